@@ -1,0 +1,90 @@
+"""MP4 video streams of camera frames, written and read with PyAV (FFmpeg in the wheel).
+
+The default codec is H.264 in its RGB flavour at constant rate factor 0: lossless, so a
+simulated recording round-trips bit for bit. A real robot logger may use lossy H.264
+(`crf` > 0 or the `libx264` codec); the reader handles both.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import av
+import numpy as np
+
+
+class VideoError(ValueError):
+    """A video file that cannot be decoded or does not hold what its metadata claims."""
+
+
+class VideoWriter:
+    """Streams RGB uint8 frames of one fixed size into an MP4 file."""
+
+    def __init__(
+        self,
+        path: str | Path,
+        width: int,
+        height: int,
+        fps: float,
+        codec: str = "libx264rgb",
+        crf: int = 0,
+        preset: str = "ultrafast",
+    ):
+        self.path = Path(path)
+        self.width, self.height = int(width), int(height)
+        self._container = av.open(str(self.path), mode="w")
+        self._stream = self._container.add_stream(
+            codec, rate=int(round(fps)), options={"crf": str(crf), "preset": preset}
+        )
+        self._stream.width, self._stream.height = self.width, self.height
+        self._stream.pix_fmt = "rgb24" if codec == "libx264rgb" else "yuv420p"
+        self.frames_written = 0
+
+    def write(self, frame: np.ndarray) -> None:
+        if frame.shape != (self.height, self.width, 3) or frame.dtype != np.uint8:
+            raise ValueError(
+                f"{self.path.name}: frame must be uint8 {(self.height, self.width, 3)}, "
+                f"got {frame.dtype} {frame.shape}"
+            )
+        video_frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24")
+        for packet in self._stream.encode(video_frame):
+            self._container.mux(packet)
+        self.frames_written += 1
+
+    def close(self) -> None:
+        if self._container is None:
+            return
+        for packet in self._stream.encode():
+            self._container.mux(packet)
+        self._container.close()
+        self._container = None
+
+    def __enter__(self) -> VideoWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def read_video(path: str | Path, expected_frames: int | None = None) -> np.ndarray:
+    """All frames of an MP4 as uint8 [N, H, W, 3]; raises VideoError naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise VideoError(f"{path}: video file is missing")
+    try:
+        with av.open(str(path)) as container:
+            if not container.streams.video:
+                raise VideoError(f"{path}: no video stream")
+            frames = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+    except VideoError:
+        raise
+    except (av.error.FFmpegError, OSError, ValueError) as err:  # corrupt or truncated container
+        raise VideoError(f"{path}: cannot decode video ({err})") from err
+    if not frames:
+        raise VideoError(f"{path}: video holds no frames")
+    if expected_frames is not None and len(frames) != expected_frames:
+        raise VideoError(
+            f"{path}: video has {len(frames)} frames but the streams have {expected_frames} steps "
+            "(truncated or mismatched recording)"
+        )
+    return np.stack(frames)
