@@ -321,3 +321,16 @@ def list_episode_dirs(root: str | Path) -> list[Path]:
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: raw dataset folder does not exist")
     return sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
+
+
+@dataclass(frozen=True)
+class RecordingSet:
+    """A folder of episode folders: what a collection run or a robot logger produced."""
+
+    root: Path
+
+    def episode_dirs(self) -> list[Path]:
+        return list_episode_dirs(self.root)
+
+    def __len__(self) -> int:
+        return len(self.episode_dirs())

@@ -1,0 +1,7 @@
+ingest:
+  validation_fraction: 0.1     # deterministic, by a hash of the episode name
+  split_seed: 0
+  skip_bad_episodes: false     # true: leave bad episodes out and report them
+  required_cameras: [overhead, front]
+  workers: 2
+  steps_row_group_size: 65536

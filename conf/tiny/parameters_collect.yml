@@ -1,0 +1,4 @@
+# A few episodes, for tests and smoke runs: `KEDRO_ENV=tiny dvc repro` or `kedro run --env tiny`.
+collect:
+  num_episodes: 6
+  camera_size: 48

@@ -1,0 +1,88 @@
+"""Kedro datasets for the project's own on-disk formats; both write atomically."""
+
+from __future__ import annotations
+
+import shutil
+import uuid
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+from kedro.io import AbstractDataset, DatasetError
+
+from cbet_pipeline.data.tables import read_table, write_table_atomic
+from cbet_pipeline.recording import RecordingSet
+
+
+class RecordingsDataset(AbstractDataset[RecordingSet, RecordingSet]):
+    """A folder of raw episode folders.
+
+    `save` takes a RecordingSet staged elsewhere (for example in a temporary folder) and
+    moves it into place in one rename, so a failed collection never replaces good data.
+    """
+
+    def __init__(self, path: str, metadata: dict[str, Any] | None = None):
+        self._path = Path(path)
+        self.metadata = metadata
+
+    def load(self) -> RecordingSet:
+        if not self._path.is_dir():
+            raise DatasetError(f"{self._path}: no raw recordings here (run the collect pipeline)")
+        return RecordingSet(self._path)
+
+    def save(self, data: RecordingSet) -> None:
+        staged = Path(data.root)
+        if staged.resolve() == self._path.resolve():
+            return
+        parent = self._path.parent
+        parent.mkdir(parents=True, exist_ok=True)
+        tag = uuid.uuid4().hex[:8]
+        incoming = parent / f".tmp-{self._path.name}-{tag}"
+        old = parent / f".old-{self._path.name}-{tag}"
+        try:
+            shutil.move(str(staged), str(incoming))  # a copy when staged on another filesystem
+            if self._path.exists():
+                self._path.rename(old)
+            incoming.rename(self._path)
+        except BaseException:
+            if old.exists() and not self._path.exists():
+                old.rename(self._path)
+            shutil.rmtree(incoming, ignore_errors=True)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+
+    def _exists(self) -> bool:
+        return self._path.is_dir()
+
+    def _describe(self) -> dict[str, Any]:
+        return {"path": str(self._path)}
+
+
+class ArrowParquetDataset(AbstractDataset[pa.Table, pa.Table]):
+    """A Parquet file as a pyarrow Table (keeps fixed-size list columns as they are)."""
+
+    def __init__(
+        self,
+        filepath: str,
+        row_group_size: int | None = None,
+        compression: str = "zstd",
+        metadata: dict[str, Any] | None = None,
+    ):
+        self._filepath = Path(filepath)
+        self._row_group_size = row_group_size
+        self._compression = compression
+        self.metadata = metadata
+
+    def load(self) -> pa.Table:
+        return read_table(self._filepath)
+
+    def save(self, data: pa.Table) -> None:
+        if not isinstance(data, pa.Table):
+            raise DatasetError(f"{self._filepath}: expected a pyarrow.Table, got {type(data).__name__}")
+        write_table_atomic(data, self._filepath, self._row_group_size, self._compression)
+
+    def _exists(self) -> bool:
+        return self._filepath.is_file()
+
+    def _describe(self) -> dict[str, Any]:
+        return {"filepath": str(self._filepath), "row_group_size": self._row_group_size}
