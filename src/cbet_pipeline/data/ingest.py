@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -81,11 +82,13 @@ def ingest_recordings(raw_root: str | Path, config: IngestConfig) -> IngestResul
     results: list[dict] = []
     progress = tqdm(total=len(jobs), desc="ingest", unit="ep")
     if config.workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(config.workers) as pool:
+        # spawn: forking a process that holds FFmpeg or EGL threads can deadlock the child
+        with ProcessPoolExecutor(config.workers, mp_context=mp.get_context("spawn")) as pool:
             for result in pool.map(_read_numeric, jobs, chunksize=4):
                 results.append(result)
                 progress.update()
                 if "error" in result and not config.skip_bad_episodes:
+                    pool.shutdown(wait=True, cancel_futures=True)  # stop at the first bad one
                     break
     else:
         for job in jobs:

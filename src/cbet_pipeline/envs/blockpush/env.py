@@ -176,23 +176,36 @@ class BlockPushMultimodalEnv(gym.Env):
         raise RuntimeError("could not sample a separated pair; check the reset ranges")
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Random layout from `seed`; `options` may pin any of `block_poses` ([2, 3]: x, y, yaw),
+        `target_poses` ([2, 3]) and `effector_xy` ([2]), e.g. to stage a test or a demo."""
         super().reset(seed=seed)
         c = self.config
+        options = options or {}
         mujoco.mj_resetData(self.model, self.data)
+        # Draw everything first so pinning one part leaves the others as `seed` makes them.
         blocks = self._sample_pair(c.block_y, c.block_x_range, c.block_y_range, c.min_block_separation)
         targets = self._sample_pair(
             c.target_y, c.target_x_range, c.target_y_range, c.min_target_separation
         )
         yaw = self.np_random.uniform(-c.block_yaw_range, c.block_yaw_range, size=2)
-        self._target_yaw = self.np_random.uniform(-c.target_yaw_range, c.target_yaw_range, size=2)
+        target_yaw = self.np_random.uniform(-c.target_yaw_range, c.target_yaw_range, size=2)
+        start = np.asarray(c.effector_start) + self.np_random.uniform(
+            -c.effector_start_noise, c.effector_start_noise, size=2
+        )
+        if "block_poses" in options:
+            poses = np.asarray(options["block_poses"], dtype=np.float64).reshape(2, 3)
+            blocks, yaw = poses[:, :2], poses[:, 2]
+        if "target_poses" in options:
+            poses = np.asarray(options["target_poses"], dtype=np.float64).reshape(2, 3)
+            targets, target_yaw = poses[:, :2], poses[:, 2]
+        if "effector_xy" in options:
+            start = np.asarray(options["effector_xy"], dtype=np.float64).reshape(2)
+        self._target_yaw = target_yaw
         for i in range(2):
             self.data.qpos[self._block_qpos[i]] = (blocks[i, 0], blocks[i, 1], yaw[i])
             self.data.mocap_pos[self._target_mocap[i]] = (targets[i, 0], targets[i, 1], 0.001)
             half = self._target_yaw[i] / 2
             self.data.mocap_quat[self._target_mocap[i]] = (np.cos(half), 0, 0, np.sin(half))
-        start = np.asarray(c.effector_start) + self.np_random.uniform(
-            -c.effector_start_noise, c.effector_start_noise, size=2
-        )
         self.data.qpos[self._pusher_qpos] = start
         self.data.ctrl[:2] = start
         mujoco.mj_forward(self.model, self.data)

@@ -1,0 +1,37 @@
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("KEDRO_DISABLE_TELEMETRY", "true")
+
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from cbet_pipeline.recording import CameraSpec, EpisodeWriter  # noqa: E402
+
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
+
+
+def write_synthetic_episode(
+    root: Path, name: str = "episode_000000", steps: int = 12, cameras=("overhead", "front"), seed: int = 0
+) -> Path:
+    """An episode with random (but exactly known) streams and frames."""
+    rng = np.random.default_rng(seed)
+    specs = [CameraSpec(c, 32, 24) for c in cameras]
+    with EpisodeWriter(
+        root / name, env_id="test/Env-v0", fps=10, seed=seed, cameras=specs, source="test",
+        extra={"mode": seed % 4, "mode_name": f"mode{seed % 4}"},
+    ) as writer:
+        for t in range(steps):
+            frames = {c: rng.integers(0, 256, (24, 32, 3), dtype=np.uint8) for c in cameras}
+            writer.add_step(t * 0.1, rng.normal(size=16), rng.normal(size=2) * 0.01, frames)
+    return root / name
+
+
+@pytest.fixture
+def synthetic_dataset(tmp_path: Path) -> Path:
+    root = tmp_path / "raw"
+    for i in range(4):
+        write_synthetic_episode(root, f"episode_{i:06d}", steps=8 + i, seed=i)
+    return root
