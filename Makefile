@@ -1,0 +1,39 @@
+# Two commands for a new user:  `make demo` (set up and run the main job), `make test`.
+SHELL := /bin/bash
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV ?= .venv
+BIN := $(VENV)/bin
+# DVC stages call `kedro`: put the project's environment first on the PATH
+export PATH := $(abspath $(BIN)):$(PATH)
+export KEDRO_DISABLE_TELEMETRY := true
+export MUJOCO_GL ?= egl
+
+.PHONY: setup system-deps demo test lint mlflow-ui clean
+
+setup: system-deps $(VENV)/.installed
+
+system-deps:
+	@scripts/install_system_deps.sh
+
+$(VENV)/.installed: pyproject.toml
+	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), "cbet-pipeline needs Python 3.11, found " + sys.version.split()[0]'
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e ".[dev]"
+	@touch $@
+
+demo: setup  ## collect play data, ingest it (and later stages) through DVC, then print the results
+	$(BIN)/dvc repro
+	$(BIN)/python -m cbet_pipeline.report
+
+test: setup
+	$(BIN)/python -m pytest
+
+lint: setup
+	$(BIN)/ruff check src tests
+
+mlflow-ui: setup
+	$(BIN)/mlflow ui --backend-store-uri sqlite:///mlflow.db
+
+clean:
+	find data -mindepth 2 -maxdepth 2 ! -name .gitkeep -exec rm -rf {} +

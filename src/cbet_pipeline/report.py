@@ -1,0 +1,61 @@
+"""`python -m cbet_pipeline.report`: print what the main job produced and where it lies."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from kedro.framework.session import KedroSession
+from kedro.framework.startup import bootstrap_project
+
+# (catalog entry, title, metrics to show with their format)
+SECTIONS = [
+    ("collect_metrics", "collect: scripted play in the simulator", [
+        ("episodes", "{:.0f}"), ("steps", "{:.0f}"), ("steps_per_s", "{:.0f}"),
+        ("push_completion", "{:.3f}"), ("mean_episode_length", "{:.1f}"),
+        ("mode0_success", "{:.2f}"), ("mode1_success", "{:.2f}"),
+        ("mode2_success", "{:.2f}"), ("mode3_success", "{:.2f}"),
+    ]),
+    ("ingest_metrics", "ingest: raw recordings -> Parquet", [
+        ("episodes", "{:.0f}"), ("frames", "{:.0f}"), ("bad_episodes", "{:.0f}"),
+        ("train_episodes", "{:.0f}"), ("validation_episodes", "{:.0f}"), ("frames_per_s", "{:.0f}"),
+    ]),
+]
+OUTPUTS = ["raw_recordings", "steps", "episodes", "play_data_plot"]
+
+
+def _where(catalog, name: str) -> str:
+    desc = catalog.get(name)._describe()
+    inner = desc.get("dataset") or {}
+    return str(desc.get("filepath") or desc.get("path") or getattr(inner, "get", lambda k: None)("filepath") or "?")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--env", default=None, help="Kedro configuration environment")
+    args = parser.parse_args(argv)
+    project = Path.cwd()
+    bootstrap_project(project)
+    with KedroSession.create(project_path=project, env=args.env) as session:
+        catalog = session.load_context().catalog
+        logging.getLogger("kedro").setLevel(logging.WARNING)  # print the report, not the loading
+        print("\n=== cbet-pipeline results ===")
+        for entry, title, fields in SECTIONS:
+            if not catalog.exists(entry):
+                print(f"\n{title}: not run yet")
+                continue
+            metrics = catalog.load(entry)
+            print(f"\n{title}")
+            for key, fmt in fields:
+                if key in metrics:
+                    print(f"  {key:<22} {fmt.format(metrics[key])}")
+        print("\nwhere the results are")
+        for name in OUTPUTS:
+            print(f"  {name:<22} {_where(catalog, name)}")
+        print("  MLflow runs            mlflow ui --backend-store-uri sqlite:///mlflow.db  (or: make mlflow-ui)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,115 @@
+"""The data half of the project run the way a user runs it: `dvc repro` and `kedro run`,
+in a fresh copy of the project, on the tiny configuration."""
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cbet_pipeline.data import column_to_numpy, read_table
+from tests.conftest import PROJECT_ROOT
+
+pytestmark = pytest.mark.integration
+
+
+def _project_files() -> list[str]:
+    out = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+        cwd=PROJECT_ROOT, check=True, capture_output=True, text=True,
+    ).stdout.split("\n")
+    return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
+
+
+def _run(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
+    env = {**os.environ, "KEDRO_ENV": "tiny", "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl", "COLUMNS": "250"}
+    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
+    return proc
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory) -> Path:
+    """A fresh copy of the project as a new git repository, with `dvc repro` already run."""
+    root = tmp_path_factory.mktemp("clone") / "cbet-pipeline"
+    for rel in _project_files():
+        if rel.startswith("data/") or rel == "dvc.lock":
+            continue  # a clone has no data and no lock from another machine's run
+        dst = root / rel
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(PROJECT_ROOT / rel, dst)
+    _run(["git", "init", "-q"], root)
+    _run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A"], root)
+    _run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "clone"], root)
+    _run(["dvc", "repro"], root)
+    return root
+
+
+def test_dvc_repro_runs_collect_then_ingest(project):
+    raw = sorted((project / "data/01_raw/blockpush").iterdir())
+    assert [p.name for p in raw] == [f"episode_{i:06d}" for i in range(6)]
+    steps = read_table(project / "data/02_intermediate/blockpush/steps.parquet")
+    episodes = read_table(project / "data/02_intermediate/blockpush/episodes.parquet")
+    assert episodes.num_rows == 6
+    assert steps.num_rows == sum(episodes.column("length").to_pylist())
+    state = column_to_numpy(steps, "state")
+    assert state.shape[1] == 16 and np.isfinite(state).all()
+    assert {"overhead_video", "front_video"} <= set(steps.column_names)
+    assert (project / "data/08_reporting/blockpush/play_data.png").stat().st_size > 10_000
+    assert (project / "dvc.lock").is_file()
+
+
+def test_second_dvc_repro_does_nothing(project):
+    before = (project / "data/02_intermediate/blockpush/steps.parquet").stat().st_mtime_ns
+    out = _run(["dvc", "repro"], project).stdout
+    assert "didn't change, skipping" in out and "Running stage" not in out
+    assert (project / "data/02_intermediate/blockpush/steps.parquet").stat().st_mtime_ns == before
+    status = _run(["dvc", "status"], project).stdout
+    assert "up to date" in status
+
+
+def test_mlflow_has_a_run_per_stage_with_params_and_metrics(project):
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("cbet_pipeline")
+    runs = {r.info.run_name: r for r in client.search_runs([experiment.experiment_id])}
+    assert {"collect", "ingest"} <= set(runs)
+    collect = runs["collect"].data
+    assert collect.params["collect.num_episodes"] == "6"
+    assert collect.metrics["collect.episodes"] == 6
+    assert collect.metrics["collect.steps_per_s"] > 0
+    assert {f"collect.mode{i}_success" for i in range(4)} <= set(collect.metrics)
+    ingest = runs["ingest"].data
+    assert ingest.params["ingest.validation_fraction"] == "0.1"
+    assert ingest.metrics["ingest.frames"] > 0 and ingest.metrics["ingest.frames_per_s"] > 0
+    artifacts = [a.path for a in client.list_artifacts(runs["ingest"].info.run_id)]
+    assert "play_data.png" in artifacts
+
+
+def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
+    out_dir = project / "data/02_intermediate/blockpush"
+    before = {p.name: p.read_bytes() for p in out_dir.iterdir()}
+    victim = project / "data/01_raw/blockpush/episode_000003/streams.npz"
+    saved = victim.read_bytes()
+    with np.load(victim) as z:
+        streams = {k: z[k] for k in z.files}
+    streams["state"][2, 0] = np.nan
+    victim.unlink()  # DVC links outs from its cache: replace the file, never write through it
+    np.savez(victim, **streams)
+    try:
+        proc = _run(["kedro", "run", "--pipeline", "ingest"], project, check=False)  # singular form too
+        assert proc.returncode != 0
+        log = proc.stdout + proc.stderr
+        assert "episode_000003" in log and "NaN" in log
+        assert {p.name: p.read_bytes() for p in out_dir.iterdir()} == before
+        proc = _run(["kedro", "run", "--pipelines", "ingest", "--params", "ingest.skip_bad_episodes=true"], project)
+        report = (project / "data/08_reporting/blockpush/ingest_report.json").read_text()
+        assert "episode_000003" in report
+        assert read_table(out_dir / "episodes.parquet").num_rows == 5
+    finally:
+        victim.unlink()
+        victim.write_bytes(saved)
