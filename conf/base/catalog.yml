@@ -42,3 +42,51 @@ play_data_plot:
     filepath: data/08_reporting/blockpush/play_data.png
     save_args:
       dpi: 110
+
+# ---------------------------------------------------------------- bins
+action_bins:
+  type: json.JSONDataset
+  filepath: data/06_models/blockpush/bins/action_bins.json
+
+action_bins_artifact:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: json.JSONDataset
+    filepath: data/08_reporting/blockpush/action_bins.json
+
+action_bins_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/action_bins.png
+
+bins_mlflow_metrics:
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: bins
+
+# ---------------------------------------------------------------- train
+cbet_checkpoint:
+  type: cbet_pipeline.datasets.CheckpointDataset
+  filepath: data/06_models/blockpush/checkpoints/cbet_last.pt
+
+cbet_policy:
+  type: cbet_pipeline.datasets.PolicyDataset
+  path: data/06_models/blockpush/cbet
+
+train_history:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/train_history.json
+
+train_loss_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/train_loss.png
+
+train_mlflow_metrics:
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: train.final
+
+cbet_model_registration:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/cbet_model_registration.json

@@ -86,3 +86,46 @@ class ArrowParquetDataset(AbstractDataset[pa.Table, pa.Table]):
 
     def _describe(self) -> dict[str, Any]:
         return {"filepath": str(self._filepath), "row_group_size": self._row_group_size}
+
+
+class PolicyDataset(AbstractDataset["Policy", "Policy"]):
+    """A trained policy folder (config.json + model.pt), written atomically."""
+
+    def __init__(self, path: str, metadata: dict[str, Any] | None = None):
+        self._path = Path(path)
+        self.metadata = metadata
+
+    def load(self):
+        from cbet_pipeline.policy import Policy
+
+        return Policy.load(self._path)
+
+    def save(self, data) -> None:
+        data.save(self._path)
+
+    def _exists(self) -> bool:
+        return (self._path / "config.json").is_file()
+
+    def _describe(self) -> dict[str, Any]:
+        return {"path": str(self._path)}
+
+
+class CheckpointDataset(AbstractDataset[Path, None]):
+    """Hands the training loop the path of its resumable checkpoint (it may not exist yet)."""
+
+    def __init__(self, filepath: str, metadata: dict[str, Any] | None = None):
+        self._filepath = Path(filepath)
+        self.metadata = metadata
+
+    def load(self) -> Path:
+        self._filepath.parent.mkdir(parents=True, exist_ok=True)
+        return self._filepath
+
+    def save(self, data) -> None:
+        raise DatasetError("the checkpoint is written by the training loop itself")
+
+    def _exists(self) -> bool:
+        return True
+
+    def _describe(self) -> dict[str, Any]:
+        return {"filepath": str(self._filepath)}

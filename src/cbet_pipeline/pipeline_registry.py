@@ -2,14 +2,16 @@
 
 from kedro.pipeline import Pipeline
 
-from cbet_pipeline.pipelines import collect, ingest
+from cbet_pipeline.pipelines import bins, collect, ingest, train
 
 
 def register_pipelines() -> dict[str, Pipeline]:
     pipelines = {
         "collect": collect.create_pipeline(),
         "ingest": ingest.create_pipeline(),
+        "bins": bins.create_pipeline(),
+        "train": train.create_pipeline(),
     }
     pipelines["data"] = pipelines["collect"] + pipelines["ingest"]
-    pipelines["__default__"] = pipelines["data"]
+    pipelines["__default__"] = pipelines["data"] + pipelines["bins"] + pipelines["train"]
     return pipelines

@@ -1,0 +1,77 @@
+"""Benchmarks that print numbers: `python -m cbet_pipeline.bench train-step --shape blockpush`.
+
+train-step times the full C-BeT training step: batch sampling from in-memory arrays (windows,
+future goals, bins), forward, backward, gradient clipping and the AdamW update, at the model
+shapes of NOTES §4 (batch 64). Reference on this 2-core machine: the authors' model alone,
+without data loading, about 3000 samples/s (block push) and 590 (kitchen).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+from cbet_pipeline.data.windows import Normalizer, WindowSampler
+from cbet_pipeline.models.cbet import CBeT, CBeTConfig
+from cbet_pipeline.models.training import TrainConfig, make_optimizer, training_step
+
+SHAPES = {
+    # obs_dim, action_dim, bins, window, goal, layers, heads, width
+    "blockpush": dict(obs_dim=16, action_dim=2, n_bins=24, window=5, goal_length=3, n_layer=4, n_head=4, n_embd=72,
+                      offset_loss_scale=1e5),
+    "kitchen": dict(obs_dim=60, action_dim=9, n_bins=64, window=10, goal_length=10, n_layer=6, n_head=6, n_embd=120,
+                    offset_loss_scale=1e3),
+}
+REFERENCE_SAMPLES_PER_S = {"blockpush": 3000.0, "kitchen": 590.0}
+
+
+def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup: int = 20,
+                     threads: int = 2, episodes: int = 500, episode_length: int = 120) -> float:
+    torch.set_num_threads(threads)
+    cfg = CBeTConfig(**SHAPES[shape])
+    rng = np.random.default_rng(0)
+    n = episodes * episode_length
+    states = rng.normal(size=(n, cfg.obs_dim)).astype(np.float32)
+    actions = rng.normal(size=(n, cfg.action_dim)).astype(np.float32)
+    first_row = np.arange(episodes) * episode_length
+    length = np.full(episodes, episode_length)
+    centers = rng.normal(size=(cfg.n_bins, cfg.action_dim)).astype(np.float32)
+    sampler = WindowSampler(states, actions, first_row, length, cfg.window, cfg.goal_length,
+                            Normalizer.fit(states), centers)
+    model = CBeT(cfg)
+    optimizer = make_optimizer(model, TrainConfig())
+    centers_t = torch.from_numpy(centers)
+    g = torch.Generator().manual_seed(0)
+    for i in range(warmup + steps):
+        if i == warmup:
+            t0 = time.perf_counter()
+        idx = torch.randint(len(sampler), (batch_size,), generator=g)
+        training_step(model, optimizer, sampler, idx, centers_t, 1.0, g)
+    return steps * batch_size / (time.perf_counter() - t0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m cbet_pipeline.bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="bench", required=True)
+    ts = sub.add_parser("train-step", help="full C-BeT training step, data loading included")
+    ts.add_argument("--shape", choices=sorted(SHAPES), default="blockpush")
+    ts.add_argument("--batch-size", type=int, default=64)
+    ts.add_argument("--steps", type=int, default=200)
+    ts.add_argument("--threads", type=int, default=2)
+    args = parser.parse_args(argv)
+    if args.bench == "train-step":
+        sps = bench_train_step(args.shape, args.batch_size, args.steps, threads=args.threads)
+        ref = REFERENCE_SAMPLES_PER_S[args.shape]
+        print(f"shape={args.shape} batch={args.batch_size} threads={args.threads}")
+        print(f"samples_per_s={sps:.0f}")
+        print(f"reference_samples_per_s={ref:.0f} (authors' model alone, no data loading)")
+        print(f"speedup_vs_reference={sps / ref:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,155 @@
+"""Training windows with goals from the same episode's strict future, sampled in batches.
+
+A sample is T consecutive observations with their actions, steps t .. t+T-1, and a goal
+window of G observations starting at t' > t + T (the issue's and the authors' rule), so the
+goal lies strictly in the window's future and inside the same episode. Everything is index arithmetic on
+whole arrays: one batch costs a handful of tensor gathers and no per-sample Python.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import pyarrow as pa
+import torch
+
+from cbet_pipeline.data.tables import column_to_numpy
+
+GoalRule = Literal["random_future", "episode_end"]
+
+
+@dataclass
+class Normalizer:
+    """Per-dimension mean and std fitted on the training split; saved with the model."""
+
+    mean: np.ndarray
+    std: np.ndarray
+
+    @classmethod
+    def fit(cls, x: np.ndarray, min_std: float = 1e-4) -> Normalizer:
+        return cls(x.mean(axis=0).astype(np.float32), np.maximum(x.std(axis=0), min_std).astype(np.float32))
+
+    def to_dict(self) -> dict:
+        return {"mean": self.mean.tolist(), "std": self.std.tolist()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Normalizer:
+        return cls(np.asarray(d["mean"], np.float32), np.asarray(d["std"], np.float32))
+
+
+def keep_mask(dim: int, keep: list[int] | None) -> np.ndarray:
+    """A 0/1 float mask over `dim` dimensions; `None` keeps all."""
+    mask = np.ones(dim, dtype=np.float32)
+    if keep is not None:
+        mask[:] = 0.0
+        mask[np.asarray(keep, dtype=np.int64)] = 1.0
+    return mask
+
+
+@dataclass
+class Batch:
+    obs: torch.Tensor  # [B, T, D] normalised and masked
+    actions: torch.Tensor  # [B, T, A]
+    action_bins: torch.Tensor  # [B, T]
+    goal: torch.Tensor  # [B, G, D] normalised and masked
+    labels: torch.Tensor | None  # [B, L]
+    start: torch.Tensor  # [B] global row of the window's first step
+    goal_start: torch.Tensor  # [B] global row of the goal's first step
+
+
+class WindowSampler:
+    """All windows of one split, held as tensors; `batch(idx)` gathers them vectorised."""
+
+    def __init__(
+        self,
+        states: np.ndarray,
+        actions: np.ndarray,
+        first_row: np.ndarray,
+        length: np.ndarray,
+        window: int,
+        goal_length: int,
+        normalizer: Normalizer,
+        bin_centers: np.ndarray,
+        goal_rule: GoalRule = "random_future",
+        obs_keep: list[int] | None = None,
+        goal_keep: list[int] | None = None,
+        labels: np.ndarray | None = None,
+    ):
+        if goal_rule not in ("random_future", "episode_end"):
+            raise ValueError(f"unknown goal rule {goal_rule!r}")
+        self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
+        norm = (states - normalizer.mean) / normalizer.std
+        self.obs = torch.from_numpy(np.ascontiguousarray(norm * keep_mask(states.shape[1], obs_keep), np.float32))
+        self.goal_obs = torch.from_numpy(
+            np.ascontiguousarray(norm * keep_mask(states.shape[1], goal_keep), np.float32)
+        )
+        self.actions = torch.from_numpy(np.ascontiguousarray(actions, np.float32))
+        centers = torch.from_numpy(np.asarray(bin_centers, np.float32))
+        self.action_bins = torch.cdist(self.actions, centers).argmin(dim=-1)
+        self.labels = None if labels is None else torch.from_numpy(np.asarray(labels, np.float32))
+
+        # A window may start at t (episode-relative) when a goal fits strictly after it:
+        # t + T + 1 <= L - G  <=>  t <= L - G - T - 1.
+        first_row = np.asarray(first_row, np.int64)
+        length = np.asarray(length, np.int64)
+        n_starts = np.maximum(length - goal_length - window, 0)
+        episode = np.repeat(np.arange(len(length)), n_starts)
+        offset = np.arange(n_starts.sum()) - np.repeat(np.cumsum(n_starts) - n_starts, n_starts)
+        self.start = torch.from_numpy(first_row[episode] + offset)
+        self.episode = torch.from_numpy(episode)
+        self.last_goal_start = torch.from_numpy(first_row[episode] + length[episode] - goal_length)
+        self._t_range = torch.arange(window)
+        self._g_range = torch.arange(goal_length)
+
+    def __len__(self) -> int:
+        return len(self.start)
+
+    def batch(self, idx: torch.Tensor, generator: torch.Generator | None = None) -> Batch:
+        start = self.start[idx]
+        rows = start[:, None] + self._t_range
+        earliest = start + self.window + 1
+        latest = self.last_goal_start[idx]
+        if self.goal_rule == "episode_end":
+            goal_start = latest
+        else:
+            span = (latest - earliest + 1).to(torch.float32)
+            u = torch.rand(len(idx), generator=generator)
+            goal_start = earliest + (u * span).long().clamp_max(span.long() - 1)
+        goal_rows = goal_start[:, None] + self._g_range
+        labels = None if self.labels is None else self.labels[self.episode[idx]]
+        return Batch(
+            obs=self.obs[rows],
+            actions=self.actions[rows],
+            action_bins=self.action_bins[rows],
+            goal=self.goal_obs[goal_rows],
+            labels=labels,
+            start=start,
+            goal_start=goal_start,
+        )
+
+    def epoch(self, batch_size: int, generator: torch.Generator | None = None, shuffle: bool = True):
+        """Every window once, in random order, in batches (the last one may be smaller)."""
+        order = torch.randperm(len(self), generator=generator) if shuffle else torch.arange(len(self))
+        for i in range(0, len(order), batch_size):
+            yield self.batch(order[i : i + batch_size], generator)
+
+
+def split_arrays(steps: pa.Table, episodes: pa.Table, split: str) -> dict[str, np.ndarray]:
+    """States, actions and episode offsets of one split, re-indexed to be contiguous."""
+    states = column_to_numpy(steps, "state")
+    actions = column_to_numpy(steps, "action")
+    mask = np.asarray(episodes.column("split").to_pylist()) == split
+    first = episodes.column("first_row").to_numpy()[mask]
+    length = episodes.column("length").to_numpy()[mask]
+    rows = np.concatenate([np.arange(f, f + n) for f, n in zip(first, length)]) if len(first) else np.array([], np.int64)
+    new_first = np.concatenate([[0], np.cumsum(length)[:-1]]) if len(first) else np.array([], np.int64)
+    return {
+        "states": states[rows],
+        "actions": actions[rows],
+        "first_row": new_first.astype(np.int64),
+        "length": length.astype(np.int64),
+        "episode_index": episodes.column("episode_index").to_numpy()[mask],
+        "mode": episodes.column("mode").to_numpy()[mask],
+    }

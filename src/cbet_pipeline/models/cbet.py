@@ -1,0 +1,223 @@
+"""Conditional Behavior Transformer: a GPT over [goal tokens | observation tokens] that
+predicts, for every observation token, a distribution over k-means action bins and a
+continuous offset per bin (BeT), trained with focal loss plus a scaled offset MSE.
+
+The file reads top to bottom like minGPT's: config, attention, block, model, loss, sampling.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Literal
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+Conditioning = Literal["goal", "none", "label"]
+
+
+@dataclass
+class CBeTConfig:
+    """Everything needed to rebuild the network; saved beside the weights as JSON."""
+
+    obs_dim: int
+    action_dim: int
+    n_bins: int = 24
+    window: int = 5  # T: current observation tokens
+    goal_length: int = 3  # G: goal tokens prepended before the window
+    conditioning: Conditioning = "goal"  # "none" is BeT; "label" concatenates a label to every token
+    label_dim: int = 0
+    n_layer: int = 4
+    n_head: int = 4
+    n_embd: int = 72
+    dropout: float = 0.1
+    focal_gamma: float = 2.0
+    offset_loss_scale: float = 1e5  # block-push actions are tiny (NOTES §1)
+    # Dimensions kept in the policy input; the rest are zeroed after normalisation.
+    obs_keep: list[int] | None = None
+    goal_keep: list[int] | None = None
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.n_embd % self.n_head:
+            raise ValueError(f"n_embd ({self.n_embd}) must be a multiple of n_head ({self.n_head})")
+        if self.conditioning == "label" and self.label_dim <= 0:
+            raise ValueError("label conditioning needs label_dim > 0")
+        if self.conditioning not in ("goal", "none", "label"):
+            raise ValueError(f"unknown conditioning {self.conditioning!r}")
+
+    @property
+    def goal_tokens(self) -> int:
+        return self.goal_length if self.conditioning == "goal" else 0
+
+    @property
+    def input_dim(self) -> int:
+        return self.obs_dim + (self.label_dim if self.conditioning == "label" else 0)
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), indent=2, sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> CBeTConfig:
+        return cls(**data)
+
+
+class CausalSelfAttention(nn.Module):
+    def __init__(self, config: CBeTConfig):
+        super().__init__()
+        self.n_head = config.n_head
+        self.qkv = nn.Linear(config.n_embd, 3 * config.n_embd)
+        self.proj = nn.Linear(config.n_embd, config.n_embd)
+        self.dropout = config.dropout
+        self.resid_dropout = nn.Dropout(config.dropout)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        B, L, C = x.shape
+        q, k, v = self.qkv(x).view(B, L, 3, self.n_head, C // self.n_head).permute(2, 0, 3, 1, 4)
+        y = F.scaled_dot_product_attention(
+            q, k, v, is_causal=True, dropout_p=self.dropout if self.training else 0.0
+        )
+        y = y.transpose(1, 2).reshape(B, L, C)
+        return self.resid_dropout(self.proj(y))
+
+
+class Block(nn.Module):
+    def __init__(self, config: CBeTConfig):
+        super().__init__()
+        self.ln_1 = nn.LayerNorm(config.n_embd)
+        self.attn = CausalSelfAttention(config)
+        self.ln_2 = nn.LayerNorm(config.n_embd)
+        self.mlp = nn.Sequential(
+            nn.Linear(config.n_embd, 4 * config.n_embd),
+            nn.GELU(),
+            nn.Linear(4 * config.n_embd, config.n_embd),
+            nn.Dropout(config.dropout),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = x + self.attn(self.ln_1(x))
+        return x + self.mlp(self.ln_2(x))
+
+
+class CBeT(nn.Module):
+    """GPT trunk + BeT head. Inputs are already normalised and masked."""
+
+    def __init__(self, config: CBeTConfig):
+        super().__init__()
+        self.config = config
+        seq_len = config.goal_tokens + config.window
+        self.embed = nn.Linear(config.input_dim, config.n_embd)
+        self.pos = nn.Parameter(torch.zeros(1, seq_len, config.n_embd))
+        self.drop = nn.Dropout(config.dropout)
+        self.blocks = nn.ModuleList(Block(config) for _ in range(config.n_layer))
+        self.ln_f = nn.LayerNorm(config.n_embd)
+        self.head = nn.Linear(config.n_embd, config.n_bins * (1 + config.action_dim))
+        self.apply(self._init_weights)
+        for name, p in self.named_parameters():  # GPT-2 scaled init of residual projections
+            if name.endswith("proj.weight") or name.endswith("mlp.2.weight"):
+                nn.init.normal_(p, 0.0, 0.02 / math.sqrt(2 * config.n_layer))
+        nn.init.normal_(self.pos, 0.0, 0.02)
+
+    @staticmethod
+    def _init_weights(module: nn.Module) -> None:
+        if isinstance(module, nn.Linear):
+            nn.init.normal_(module.weight, 0.0, 0.02)
+            if module.bias is not None:
+                nn.init.zeros_(module.bias)
+        elif isinstance(module, nn.LayerNorm):
+            nn.init.ones_(module.weight)
+            nn.init.zeros_(module.bias)
+
+    def forward(
+        self,
+        obs: torch.Tensor,
+        goal: torch.Tensor | None = None,
+        label: torch.Tensor | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """obs [B, T, D], goal [B, G, D], label [B, L] -> bin logits [B, T, K], offsets [B, T, K, A].
+
+        Without a goal (a "goal removed" run of a goal-conditioned model) the observation
+        tokens keep the positions they have when a goal is present.
+        """
+        c = self.config
+        B, T, _ = obs.shape
+        if c.conditioning == "label":
+            if label is None:
+                raise ValueError("this model is label-conditioned: pass `label`")
+            obs = torch.cat([obs, label[:, None, :].expand(B, T, label.shape[-1])], dim=-1)
+        tokens = self.embed(obs)
+        pos = self.pos[:, c.goal_tokens : c.goal_tokens + T]
+        if c.conditioning == "goal" and goal is not None:
+            tokens = torch.cat([self.embed(goal), tokens], dim=1)
+            pos = self.pos[:, : goal.shape[1] + T]
+        x = self.drop(tokens + pos)
+        for block in self.blocks:
+            x = block(x)
+        out = self.head(self.ln_f(x[:, -T:]))  # the goal positions' outputs are dropped
+        logits = out[..., : c.n_bins]
+        offsets = out[..., c.n_bins :].reshape(B, T, c.n_bins, c.action_dim)
+        return logits, offsets
+
+
+# ---------------------------------------------------------------------------- loss
+
+
+def focal_loss(logits: torch.Tensor, target: torch.Tensor, gamma: float = 2.0) -> torch.Tensor:
+    """Mean of -(1 - p_t)^gamma log p_t over all positions (Lin et al. 2017)."""
+    logp = F.log_softmax(logits.reshape(-1, logits.shape[-1]), dim=-1)
+    logp_t = logp.gather(1, target.reshape(-1, 1)).squeeze(1)
+    return (-((1 - logp_t.exp()) ** gamma) * logp_t).mean()
+
+
+def bet_loss(
+    logits: torch.Tensor,
+    offsets: torch.Tensor,
+    actions: torch.Tensor,
+    bin_centers: torch.Tensor,
+    action_bins: torch.Tensor | None = None,
+    gamma: float = 2.0,
+    offset_loss_scale: float = 1.0,
+) -> dict[str, torch.Tensor]:
+    """BeT objective: focal loss on the true action's bin + scale * MSE of that bin's offset.
+
+    logits [B, T, K], offsets [B, T, K, A], actions [B, T, A], bin_centers [K, A];
+    action_bins [B, T] (nearest centre of each action) is computed when not given.
+    """
+    if action_bins is None:
+        action_bins = nearest_bin(actions, bin_centers)
+    class_loss = focal_loss(logits, action_bins, gamma)
+    idx = action_bins[..., None, None].expand(*action_bins.shape, 1, offsets.shape[-1])
+    predicted = offsets.gather(-2, idx).squeeze(-2)  # [B, T, A]
+    true_offset = actions - bin_centers[action_bins]
+    offset_loss = F.mse_loss(predicted, true_offset)
+    return {
+        "loss": class_loss + offset_loss_scale * offset_loss,
+        "class_loss": class_loss,
+        "offset_loss": offset_loss,
+    }
+
+
+def nearest_bin(actions: torch.Tensor, bin_centers: torch.Tensor) -> torch.Tensor:
+    """Index of the nearest centre for every action ([..., A] -> [...])."""
+    flat = actions.reshape(-1, actions.shape[-1])
+    return torch.cdist(flat, bin_centers).argmin(dim=-1).reshape(actions.shape[:-1])
+
+
+def sample_actions(
+    logits: torch.Tensor,
+    offsets: torch.Tensor,
+    bin_centers: torch.Tensor,
+    temperature: float = 1.0,
+    generator: torch.Generator | None = None,
+) -> torch.Tensor:
+    """Sample a bin from logits [N, K] at `temperature`, then add its offset [N, K, A]."""
+    if temperature <= 0:
+        bins = logits.argmax(dim=-1)
+    else:
+        probs = F.softmax(logits / temperature, dim=-1)
+        bins = torch.multinomial(probs, 1, generator=generator).squeeze(-1)
+    chosen = offsets[torch.arange(len(bins)), bins]
+    return bin_centers[bins] + chosen

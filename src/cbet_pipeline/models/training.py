@@ -1,0 +1,253 @@
+"""The C-BeT training loop: AdamW, gradient clipping, per-epoch validation, and a checkpoint
+with optimizer state after every epoch so an interrupted run resumes where it stopped."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from cbet_pipeline.data.windows import Normalizer, WindowSampler
+from cbet_pipeline.models.cbet import CBeT, bet_loss
+
+
+@dataclass
+class TrainConfig:
+    epochs: int = 350
+    batch_size: int = 64
+    lr: float = 1e-4
+    weight_decay: float = 0.1
+    betas: tuple[float, float] = (0.9, 0.95)
+    grad_clip: float = 1.0
+    seed: int = 0
+    num_threads: int = 2
+    validation_batches: int = 50  # per epoch, fixed windows and goals
+
+
+@dataclass
+class TrainResult:
+    history: list[dict] = field(default_factory=list)
+    resumed_from_epoch: int = 0
+    wall_s: float = 0.0
+    samples_per_s: float = float("nan")
+
+
+def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.AdamW:
+    """AdamW with weight decay on matrix weights only (not biases, norms or positions)."""
+    decay, no_decay = [], []
+    for name, p in model.named_parameters():
+        (decay if p.ndim >= 2 and name != "pos" else no_decay).append(p)
+    groups = [
+        {"params": decay, "weight_decay": config.weight_decay},
+        {"params": no_decay, "weight_decay": 0.0},
+    ]
+    return torch.optim.AdamW(groups, lr=config.lr, betas=tuple(config.betas), foreach=True)
+
+
+def training_step(
+    model: CBeT,
+    optimizer: torch.optim.Optimizer,
+    sampler: WindowSampler,
+    idx: torch.Tensor,
+    bin_centers: torch.Tensor,
+    grad_clip: float,
+    generator: torch.Generator | None = None,
+) -> dict[str, float]:
+    """One full step: gather the batch, forward, backward, clip, update."""
+    c = model.config
+    batch = sampler.batch(idx, generator)
+    goal = batch.goal if c.conditioning == "goal" else None
+    logits, offsets = model(batch.obs, goal, batch.labels)
+    losses = bet_loss(logits, offsets, batch.actions, bin_centers, batch.action_bins,
+                      c.focal_gamma, c.offset_loss_scale)
+    optimizer.zero_grad(set_to_none=True)
+    losses["loss"].backward()
+    torch.nn.utils.clip_grad_norm_(model.parameters(), grad_clip)
+    optimizer.step()
+    return {k: v.detach() for k, v in losses.items()}
+
+
+@torch.no_grad()
+def evaluate_loss(model: CBeT, sampler: WindowSampler, bin_centers: torch.Tensor,
+                  batch_size: int, batches: int, seed: int = 1234) -> dict[str, float]:
+    """Mean losses over a fixed set of windows and goals (same every epoch)."""
+    if len(sampler) == 0:
+        return {}
+    model.eval()
+    g = torch.Generator().manual_seed(seed)
+    totals: dict[str, float] = {}
+    n = 0
+    for i, batch in enumerate(sampler.epoch(batch_size, g)):
+        if i >= batches:
+            break
+        goal = batch.goal if model.config.conditioning == "goal" else None
+        logits, offsets = model(batch.obs, goal, batch.labels)
+        losses = bet_loss(logits, offsets, batch.actions, bin_centers, batch.action_bins,
+                          model.config.focal_gamma, model.config.offset_loss_scale)
+        for k, v in losses.items():
+            totals[k] = totals.get(k, 0.0) + float(v) * len(batch.obs)
+        n += len(batch.obs)
+    model.train()
+    return {k: v / n for k, v in totals.items()}
+
+
+def run_fingerprint(model: CBeT, config: TrainConfig, data_fingerprint: str) -> str:
+    """What a checkpoint must match to be resumed: model config, training config, data."""
+    blob = json.dumps({"model": model.config.to_json(), "train": asdict(config), "data": data_fingerprint},
+                      sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _save_atomic(obj: dict, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def train(
+    model: CBeT,
+    train_sampler: WindowSampler,
+    validation_sampler: WindowSampler | None,
+    bin_centers: np.ndarray,
+    config: TrainConfig,
+    checkpoint_path: str | Path | None = None,
+    data_fingerprint: str = "",
+    on_epoch_end: Callable[[int, dict], None] | None = None,
+    stop_after_epochs: int | None = None,
+) -> TrainResult:
+    """Train in place. With `checkpoint_path`, resume a matching checkpoint and write one
+    after every epoch. `stop_after_epochs` ends early (to test interruption)."""
+    torch.set_num_threads(config.num_threads)
+    torch.manual_seed(config.seed)
+    centers = torch.from_numpy(np.asarray(bin_centers, np.float32))
+    optimizer = make_optimizer(model, config)
+    generator = torch.Generator().manual_seed(config.seed)
+    fingerprint = run_fingerprint(model, config, data_fingerprint)
+    result = TrainResult()
+    start_epoch = 0
+    ckpt_path = Path(checkpoint_path) if checkpoint_path else None
+    if ckpt_path and ckpt_path.is_file():
+        ckpt = torch.load(ckpt_path, weights_only=True)
+        if ckpt.get("fingerprint") == fingerprint:
+            model.load_state_dict(ckpt["model"])
+            optimizer.load_state_dict(ckpt["optimizer"])
+            generator.set_state(ckpt["generator"])
+            torch.set_rng_state(ckpt["torch_rng"])
+            start_epoch = int(ckpt["epoch"]) + 1
+            result.history = json.loads(ckpt["history"])
+            result.resumed_from_epoch = start_epoch
+    if len(train_sampler) == 0:
+        raise ValueError("no training windows: episodes are shorter than window + goal + 1 steps")
+
+    model.train()
+    t0 = time.perf_counter()
+    samples = 0
+    steps_per_epoch = (len(train_sampler) + config.batch_size - 1) // config.batch_size
+    bar = tqdm(total=(config.epochs - start_epoch) * steps_per_epoch, desc="train", unit="step")
+    for epoch in range(start_epoch, config.epochs):
+        sums = {"loss": 0.0, "class_loss": 0.0, "offset_loss": 0.0}
+        order = torch.randperm(len(train_sampler), generator=generator)
+        for i in range(0, len(order), config.batch_size):
+            idx = order[i : i + config.batch_size]
+            losses = training_step(model, optimizer, train_sampler, idx, centers, config.grad_clip, generator)
+            for k in sums:
+                sums[k] += float(losses[k]) * len(idx)
+            samples += len(idx)
+            bar.update()
+        record = {"epoch": epoch, **{f"train_{k}": v / len(order) for k, v in sums.items()}}
+        if validation_sampler is not None:
+            val = evaluate_loss(model, validation_sampler, centers, config.batch_size, config.validation_batches)
+            record.update({f"validation_{k}": v for k, v in val.items()})
+        result.history.append(record)
+        bar.set_postfix(loss=f"{record['train_loss']:.3f}", val=f"{record.get('validation_loss', float('nan')):.3f}")
+        if ckpt_path:
+            _save_atomic({
+                "fingerprint": fingerprint,
+                "epoch": epoch,
+                "model": model.state_dict(),
+                "optimizer": optimizer.state_dict(),
+                "generator": generator.get_state(),
+                "torch_rng": torch.get_rng_state(),
+                "history": json.dumps(result.history),
+            }, ckpt_path)
+        if on_epoch_end:
+            on_epoch_end(epoch, record)
+        if stop_after_epochs is not None and epoch + 1 - start_epoch >= stop_after_epochs:
+            break
+    bar.close()
+    result.wall_s = time.perf_counter() - t0
+    result.samples_per_s = samples / result.wall_s if result.wall_s > 0 else float("nan")
+    model.eval()
+    return result
+
+
+@dataclass
+class TrainingData:
+    train: WindowSampler
+    validation: WindowSampler | None
+    normalizer: Normalizer
+    fingerprint: str
+
+
+def build_training_data(
+    steps,
+    episodes,
+    bin_centers: np.ndarray,
+    window: int,
+    goal_length: int,
+    goal_rule: str = "random_future",
+    obs_keep: list[int] | None = None,
+    goal_keep: list[int] | None = None,
+    train_labels: np.ndarray | None = None,
+    validation_labels: np.ndarray | None = None,
+) -> TrainingData:
+    """Samplers of the train and validation splits, normalised with train statistics only."""
+    from cbet_pipeline.data.windows import split_arrays
+
+    tr = split_arrays(steps, episodes, "train")
+    va = split_arrays(steps, episodes, "validation")
+    if len(tr["states"]) == 0:
+        raise ValueError("the episodes table has no training episodes")
+    normalizer = Normalizer.fit(tr["states"])
+
+    def sampler(arrays, labels):
+        return WindowSampler(arrays["states"], arrays["actions"], arrays["first_row"], arrays["length"],
+                             window, goal_length, normalizer, bin_centers, goal_rule, obs_keep, goal_keep,
+                             labels)
+
+    validation = sampler(va, validation_labels) if len(va["states"]) else None
+    digest = hashlib.sha256()
+    for a in (tr["states"], tr["actions"], np.asarray(bin_centers, np.float32)):
+        digest.update(np.ascontiguousarray(a).tobytes())
+    return TrainingData(sampler(tr, train_labels), validation, normalizer, digest.hexdigest()[:16])
+
+
+def plot_history(history: list[dict]):
+    """Train and validation loss curves (total, class, offset) over epochs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    epochs = [r["epoch"] for r in history]
+    for ax, key in zip(axes, ("loss", "class_loss", "offset_loss")):
+        for split, style in (("train", "-"), ("validation", "--")):
+            values = [r.get(f"{split}_{key}") for r in history]
+            if any(v is not None for v in values):
+                ax.plot(epochs, values, style, label=split)
+        ax.set_title(key.replace("_", " "))
+        ax.set_xlabel("epoch")
+        ax.set_yscale("log")
+        ax.legend()
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,18 @@
+"""Nodes of the `bins` pipeline: k-means on the training split's actions."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pyarrow as pa
+
+from cbet_pipeline.data.windows import split_arrays
+from cbet_pipeline.models.bins import fit_action_bins, plot_action_bins
+
+
+def fit_bins(steps: pa.Table, episodes: pa.Table, params: dict[str, Any]):
+    actions = split_arrays(steps, episodes, "train")["actions"]  # validation actions never enter
+    bins = fit_action_bins(actions, k=params["k"], seed=params["seed"], n_init=params["n_init"])
+    metrics = {"k": bins.k, "train_actions": bins.n_actions, "inertia": bins.inertia}
+    figure = plot_action_bins(actions, bins)
+    return bins.to_dict(), bins.to_dict(), figure, {k: {"value": float(v), "step": 0} for k, v in metrics.items()}

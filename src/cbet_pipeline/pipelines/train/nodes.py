@@ -1,0 +1,64 @@
+"""Nodes of the `train` pipeline: build samplers and the model from parameters, train, log."""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+
+from cbet_pipeline.models.bins import ActionBins
+from cbet_pipeline.models.cbet import CBeT, CBeTConfig
+from cbet_pipeline.models.training import TrainConfig, build_training_data, plot_history, train
+from cbet_pipeline.policy import Policy
+from cbet_pipeline.tracking import log_epoch_metrics, log_policy_model
+
+log = logging.getLogger(__name__)
+
+
+def train_policy(
+    steps: pa.Table, episodes: pa.Table, action_bins: dict, checkpoint: Path, params: dict[str, Any]
+):
+    bins = ActionBins.from_dict(action_bins)
+    model_params = dict(params["model"])
+    data = build_training_data(
+        steps, episodes, bins.centers,
+        window=model_params["window"], goal_length=model_params["goal_length"],
+        goal_rule=params["goal_rule"],
+        obs_keep=model_params.get("obs_keep"), goal_keep=model_params.get("goal_keep"),
+    )
+    obs_dim = data.train.obs.shape[1]
+    action_dim = data.train.actions.shape[1]
+    config = CBeTConfig(obs_dim=obs_dim, action_dim=action_dim, n_bins=bins.k, **model_params)
+    train_config = TrainConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in params["optimization"].items()})
+    model = CBeT(config)
+    log.info("C-BeT with %d parameters; %d training windows, %d validation windows",
+             sum(p.numel() for p in model.parameters()), len(data.train),
+             len(data.validation) if data.validation is not None else 0)
+    result = train(model, data.train, data.validation, bins.centers, train_config,
+                   checkpoint_path=checkpoint, data_fingerprint=data.fingerprint,
+                   on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."))
+    if result.resumed_from_epoch:
+        log.info("resumed from the checkpoint at epoch %d", result.resumed_from_epoch)
+    policy = Policy(model, data.normalizer, bins.centers, temperature=params.get("temperature", 1.0),
+                    metadata={"train_samples_per_s": result.samples_per_s, "epochs": train_config.epochs,
+                              "goal_rule": params["goal_rule"], "data_fingerprint": data.fingerprint})
+    final = result.history[-1] if result.history else {}
+    metrics = {
+        "samples_per_s": result.samples_per_s,
+        "wall_s": result.wall_s,
+        "resumed_from_epoch": float(result.resumed_from_epoch),
+        **{k: v for k, v in final.items() if k != "epoch"},
+    }
+    return policy, result.history, plot_history(result.history), {k: {"value": float(v), "step": 0} for k, v in metrics.items()}
+
+
+def register_policy(policy: Policy, params: dict[str, Any]) -> dict:
+    """Log the trained policy to MLflow as a model and register it under its name."""
+    with tempfile.TemporaryDirectory() as tmp:
+        model_dir = policy.save(Path(tmp) / "policy")
+        uri = log_policy_model(model_dir, params.get("registered_model_name"))
+    log.info("policy logged to MLflow as %s", uri)
+    return {"model_uri": uri, "registered_model_name": params.get("registered_model_name")}

@@ -1,0 +1,141 @@
+import json
+import logging
+
+import numpy as np
+import pyarrow as pa
+import pytest
+
+from cbet_pipeline.data import column_to_numpy, fixed_size_list
+from cbet_pipeline.envs.blockpush.env import blocks_in_targets
+from cbet_pipeline.evaluation import GoalSet, achieved_modes, build_goal_set
+
+TARGETS = np.array([[0.3, 0.2], [0.5, 0.2]])
+START = np.array([[0.3, -0.2], [0.5, -0.2]])
+
+
+def _state(block0, block1) -> np.ndarray:
+    s = np.zeros(16, dtype=np.float32)
+    s[0:2], s[3:5] = block0, block1
+    s[10:12], s[13:15] = TARGETS[0], TARGETS[1]
+    return s
+
+
+def _episode(final0, final1, length: int = 6) -> np.ndarray:
+    """Blocks slide linearly from their start to the given final positions."""
+    a = np.linspace(0.0, 1.0, length)[:, None]
+    return np.stack([_state(START[0] + a[i] * (final0 - START[0]), START[1] + a[i] * (final1 - START[1]))
+                     for i in range(length)])  # fmt: skip
+
+
+def _tables(episodes: list[tuple[np.ndarray, str]]) -> tuple[pa.Table, pa.Table]:
+    lengths = np.array([len(s) for s, _ in episodes])
+    first = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    steps = pa.table(
+        {
+            "episode_index": pa.array(np.repeat(np.arange(len(episodes), dtype=np.int32), lengths)),
+            "state": fixed_size_list(np.concatenate([s for s, _ in episodes])),
+        }
+    )
+    table = pa.table(
+        {
+            "episode_index": pa.array(np.arange(len(episodes), dtype=np.int32)),
+            "episode_name": [f"ep{i}" for i in range(len(episodes))],
+            "first_row": pa.array(first.astype(np.int64)),
+            "length": pa.array(lengths.astype(np.int32)),
+            "split": [split for _, split in episodes],
+            "seed": pa.array(np.arange(len(episodes)) + 100, pa.int64()),
+        }
+    )
+    return steps, table
+
+
+def test_goal_set_keeps_only_solved_episodes_of_the_split_synthetic(caplog):
+    t0, t1, off = TARGETS[0], TARGETS[1], np.array([0.2, -0.1])
+    steps, episodes = _tables(
+        [
+            (_episode(t0, t1), "validation"),  # 0: solved, block0 -> target0
+            (_episode(t0, off), "validation"),  # 1: only one block in
+            (_episode(t1, t1 + 0.01), "validation"),  # 2: both in the *same* target
+            (_episode(t1, t0), "train"),  # 3: solved, other split
+            (_episode(t1, t0, length=8), "validation"),  # 4: solved, crossed
+            (_episode(t0, t1, length=2), "validation"),  # 5: solved but shorter than a goal
+        ]
+    )
+    with caplog.at_level(logging.WARNING):
+        goals = build_goal_set(steps, episodes, "validation", num_goals=10, goal_length=3, seed=0)
+    assert sorted(goals.episode_index.tolist()) == [0, 4]
+    assert "only 2 validation goal candidates" in caplog.text
+    k = goals.episode_index.tolist().index(4)
+    np.testing.assert_array_equal(goals.block_target[k], [1, 0])
+    assert goals.seed[k] == 104 and goals.episode_name[k] == "ep4"
+    state = column_to_numpy(steps, "state")
+    np.testing.assert_array_equal(goals.states[k], state[6 * 4 + 5 : 6 * 4 + 8])  # last 3 of episode 4
+    np.testing.assert_array_equal(goals.initial_state[k], state[6 * 4])
+    train = build_goal_set(steps, episodes, "train", num_goals=1)
+    assert train.episode_index.tolist() == [3] and train.split == "train"
+    with pytest.raises(ValueError, match="split must be"):
+        build_goal_set(steps, episodes, "test", 1)
+    only_unsolved, table = _tables([(_episode(t0, off), "validation")])
+    with pytest.raises(ValueError, match="no validation episode"):
+        build_goal_set(only_unsolved, table, "validation", 1)
+
+
+def test_goal_set_from_recorded_play(tiny_dataset):
+    steps, episodes = tiny_dataset.steps, tiny_dataset.episodes
+    state = column_to_numpy(steps, "state")
+    step_episode = steps.column("episode_index").to_numpy()
+    split = np.asarray(episodes.column("split").to_pylist())
+    recorded_score = episodes.column("score").to_numpy()  # the env's own verdict when recording
+    recorded_mode = episodes.column("mode").to_numpy()  # the mode the scripted player chose
+    for name in ("train", "validation"):
+        goals = build_goal_set(steps, episodes, name, num_goals=50, goal_length=4, seed=3)
+        expected = np.flatnonzero((split == name) & (recorded_score == 1.0))
+        assert sorted(goals.episode_index.tolist()) == expected.tolist()
+        assert goals.goal_length == 4 and goals.split == name
+        for k, e in enumerate(goals.episode_index):
+            rows = state[step_episode == e]
+            np.testing.assert_array_equal(goals.states[k], rows[-4:])
+            np.testing.assert_array_equal(goals.initial_state[k], rows[0])
+            bt = blocks_in_targets(rows[-1])
+            assert (bt >= 0).all() and bt[0] != bt[1]
+            np.testing.assert_array_equal(goals.block_target[k], bt)
+            assert goals.mode[k] == recorded_mode[e]
+            assert goals.seed[k] == episodes.column("seed")[int(e)].as_py()
+    # deterministic, and a smaller set is a prefix of a larger one with the same seed
+    a = build_goal_set(steps, episodes, "validation", num_goals=3, seed=3)
+    b = build_goal_set(steps, episodes, "validation", num_goals=50, seed=3)
+    c = build_goal_set(steps, episodes, "validation", num_goals=3, seed=3)
+    assert a.episode_index.tolist() == b.episode_index[:3].tolist() == c.episode_index.tolist()
+
+
+def test_goal_set_json_round_trip_is_exact(tiny_dataset, tmp_path):
+    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, "validation", num_goals=4, seed=1)
+    path = goals.save(tmp_path / "goals" / "heldout.json")
+    loaded = GoalSet.load(path)
+    assert loaded.split == goals.split and loaded.episode_name == goals.episode_name
+    assert loaded.selection_seed == 1 and loaded.goal_length == goals.goal_length
+    for name in ("episode_index", "seed", "states", "block_target", "mode", "initial_state"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(goals, name))
+        assert getattr(loaded, name).dtype == getattr(goals, name).dtype, name
+    raw = json.loads(path.read_text())
+    assert raw["goals"][0]["episode_name"] == goals.episode_name[0]
+    assert len(raw["goals"][0]["states"]) == goals.goal_length
+    (tmp_path / "bad.json").write_text('{"format": "something else"}')
+    with pytest.raises(ValueError, match="not a goal set"):
+        GoalSet.load(tmp_path / "bad.json")
+
+
+def test_achieved_modes_rule():
+    t0, t1, away = TARGETS[0], TARGETS[1], np.array([0.4, -0.2])
+    # block1 reaches target0 at step 1, block0 reaches target1 at step 2: block1 first, crossed -> 3
+    seq_a = np.stack([_state(away, away + 0.1), _state(away, t0), _state(t1, t0)])
+    # block0 enters target0 at step 1, slips out, comes back; block1 in target1 at step 2 -> 0
+    seq_b = np.stack([_state(t0, away), _state(away, t1), _state(t0, t1)])
+    # both enter in the same step: block0 counts as first -> block0 first, block0->target1 = 1
+    seq_c = np.stack([_state(away, away + 0.1), _state(t1, t0), _state(t1, t0)])
+    seq_d = np.stack([_state(away, away), _state(t0, away), _state(t0, away)])  # one block only
+    seq_e = np.stack([_state(away, away), _state(t0, t0), _state(t0, t0 + 0.01)])  # same target
+    modes = achieved_modes(np.stack([seq_a, seq_b, seq_c, seq_d, seq_e]))
+    assert modes.tolist() == [3, 0, 1, -1, -1]
+    with pytest.raises(ValueError):
+        achieved_modes(np.zeros((2, 16)))

@@ -1,0 +1,103 @@
+import numpy as np
+import pyarrow as pa
+import pytest
+import torch
+
+from cbet_pipeline.data.tables import fixed_size_list
+from cbet_pipeline.data.windows import Normalizer, WindowSampler, keep_mask, split_arrays
+from cbet_pipeline.models.bins import ActionBins, fit_action_bins
+
+
+def make_tables(lengths=(20, 15, 30, 12), splits=("train", "validation", "train", "train")):
+    rng = np.random.default_rng(0)
+    n = sum(lengths)
+    episode = np.repeat(np.arange(len(lengths)), lengths)
+    state = rng.normal(size=(n, 4)).astype(np.float32)
+    state[:, 0] = episode  # dim 0 tells a row's episode, dim 1 its step
+    state[:, 1] = np.concatenate([np.arange(k) for k in lengths])
+    action = rng.normal(size=(n, 2)).astype(np.float32)
+    action[episode == 1] += 100.0  # validation actions are far away from the rest
+    steps = pa.table({"episode_index": pa.array(episode.astype(np.int32)), "state": fixed_size_list(state),
+                      "action": fixed_size_list(action)})
+    first = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    episodes = pa.table({"episode_index": pa.array(np.arange(len(lengths), dtype=np.int32)),
+                         "first_row": pa.array(first), "length": pa.array(np.array(lengths, np.int32)),
+                         "split": pa.array(list(splits)), "mode": pa.array(np.zeros(len(lengths), np.int32))})
+    return steps, episodes
+
+
+def raw_sampler(arrays, window=3, goal_length=2, rule="random_future"):
+    identity = Normalizer(np.zeros(4, np.float32), np.ones(4, np.float32))
+    return WindowSampler(arrays["states"], arrays["actions"], arrays["first_row"], arrays["length"], window,
+                         goal_length, identity, np.zeros((3, 2), np.float32), rule)
+
+
+@pytest.mark.parametrize("rule", ["random_future", "episode_end"])
+def test_goal_windows_lie_strictly_in_the_same_episodes_future(rule):
+    steps, episodes = make_tables()
+    arrays = split_arrays(steps, episodes, "train")
+    sampler = raw_sampler(arrays, rule=rule)
+    g = torch.Generator().manual_seed(0)
+    seen_goal_starts = set()
+    for _ in range(20):
+        b = sampler.batch(torch.arange(len(sampler)), g)
+        ep_obs, t_obs = b.obs[..., 0], b.obs[..., 1]
+        ep_goal, t_goal = b.goal[..., 0], b.goal[..., 1]
+        assert (ep_goal == ep_obs[:, :1]).all() and (ep_obs == ep_obs[:, :1]).all()
+        assert (t_obs[:, 1:] - t_obs[:, :-1] == 1).all() and (t_goal[:, 1:] - t_goal[:, :-1] == 1).all()
+        assert (t_goal[:, 0] > t_obs[:, -1] + 1).all()  # t' > t + T
+        length = torch.as_tensor(arrays["length"])[_episode_pos(arrays, ep_obs[:, 0])]
+        assert (t_goal[:, -1] <= length - 1).all()
+        if rule == "episode_end":
+            assert (t_goal[:, -1] == length - 1).all()
+        seen_goal_starts |= set(b.goal_start.tolist())
+    if rule == "random_future":
+        assert len(seen_goal_starts) > 20  # goals are resampled, not fixed
+
+
+def _episode_pos(arrays, episode_values):
+    ids = torch.as_tensor(arrays["episode_index"]).long()
+    return torch.stack([(ids == int(e)).nonzero()[0, 0] for e in episode_values])
+
+
+def test_windows_cover_every_valid_start_once_per_epoch():
+    steps, episodes = make_tables()
+    arrays = split_arrays(steps, episodes, "train")
+    sampler = raw_sampler(arrays)
+    # train episodes have lengths 20, 30, 12 -> starts L - G - T = 15, 25, 7
+    assert len(sampler) == 15 + 25 + 7
+    starts = torch.cat([b.start for b in sampler.epoch(8, torch.Generator().manual_seed(1))])
+    assert sorted(starts.tolist()) == sorted(sampler.start.tolist())
+
+
+def test_masks_zero_dims_after_normalisation():
+    steps, episodes = make_tables()
+    arrays = split_arrays(steps, episodes, "train")
+    norm = Normalizer.fit(arrays["states"])
+    sampler = WindowSampler(arrays["states"], arrays["actions"], arrays["first_row"], arrays["length"], 3, 2,
+                            norm, np.zeros((3, 2), np.float32), obs_keep=[0, 1], goal_keep=[2])
+    b = sampler.batch(torch.arange(5))
+    assert (b.obs[..., 2:] == 0).all() and (b.goal[..., [0, 1, 3]] == 0).all()
+    assert b.goal[..., 2].abs().sum() > 0
+    assert keep_mask(3, None).tolist() == [1, 1, 1]
+
+
+def test_kmeans_sees_training_actions_only():
+    steps, episodes = make_tables()
+    train_actions = split_arrays(steps, episodes, "train")["actions"]
+    assert (np.abs(train_actions) < 50).all()
+    bins = fit_action_bins(train_actions, k=4, seed=0)
+    assert (np.abs(bins.centers) < 50).all()  # no centre pulled towards the +100 validation actions
+    assert bins.n_actions == 20 + 30 + 12
+
+
+def test_bins_round_trip_and_reject_bad_files(tmp_path):
+    bins = fit_action_bins(np.random.default_rng(0).normal(size=(100, 2)), k=5)
+    bins.save(tmp_path / "bins.json")
+    again = ActionBins.load(tmp_path / "bins.json")
+    np.testing.assert_array_equal(again.centers, bins.centers)
+    (tmp_path / "bad.json").write_text('{"k": 2, "centers": [[1, NaN], [0, 0]], "inertia": 1, "n_actions": 3, "seed": 0}')
+    with pytest.raises(ValueError, match="bad.json"):
+        ActionBins.load(tmp_path / "bad.json")
+    with pytest.raises(ValueError, match="at least k"):
+        fit_action_bins(np.zeros((3, 2)), k=5)
