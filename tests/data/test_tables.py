@@ -1,4 +1,5 @@
 import numpy as np
+import pyarrow as pa
 import pytest
 
 from cbet_pipeline.data import IngestConfig, assign_split, ingest_recordings
@@ -32,7 +33,7 @@ def test_atomic_write_keeps_the_old_file_on_failure(tmp_path, synthetic_dataset)
     path = tmp_path / "steps.parquet"
     write_table_atomic(result.steps, path)
     before = path.read_bytes()
-    with pytest.raises(Exception):
+    with pytest.raises(pa.ArrowException):  # unknown codec
         write_table_atomic(result.steps, path, compression="no-such-codec")
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".tmp")] == []

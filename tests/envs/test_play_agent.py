@@ -24,13 +24,15 @@ def test_play_agent_completes_pushes_and_covers_modes():
         agent = ScriptedPlayAgent(np.random.default_rng([ep, 1]))
         obs, info = env.reset(seed=ep)
         modes[agent.reset()] += 1
-        for t in range(300):
+        steps = 0
+        while steps < 300:
+            steps += 1
             action = agent.act(obs)
             hesitation_steps += int(np.linalg.norm(action) < 0.006)
             obs, _, terminated, truncated, info = env.step(action)
             if terminated or truncated or agent.done:
                 break
-        lengths.append(t + 1)
+        lengths.append(steps)
         pushes += agent.outcome(obs)
     env.close()
     completion = np.mean([p["in_target"] for p in pushes])
