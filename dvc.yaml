@@ -36,3 +36,78 @@ stages:
     metrics:
       - data/08_reporting/blockpush/ingest_metrics.json:
           cache: false
+
+  bins:
+    cmd: kedro run --pipelines bins
+    deps:
+      - data/02_intermediate/blockpush
+      - src/cbet_pipeline/models/bins.py
+      - src/cbet_pipeline/pipelines/bins
+    params:
+      - conf/base/parameters_bins.yml:
+          - bins
+    outs:
+      - data/06_models/blockpush/bins
+      - data/08_reporting/blockpush/action_bins.png:
+          cache: false
+      - data/08_reporting/blockpush/action_bins.json:
+          cache: false
+
+  train:
+    cmd: kedro run --pipelines train
+    deps:
+      - data/02_intermediate/blockpush
+      - data/06_models/blockpush/bins
+      - src/cbet_pipeline/models
+      - src/cbet_pipeline/data/windows.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/pipelines/train
+    params:
+      - conf/base/parameters_train.yml:
+          - train
+    outs:
+      - data/06_models/blockpush/cbet
+      # the resumable checkpoint survives an interrupted `dvc repro` (DVC would delete a plain out)
+      - data/06_models/blockpush/checkpoints:
+          persist: true
+          cache: false
+      - data/08_reporting/blockpush/train_loss.png:
+          cache: false
+      - data/08_reporting/blockpush/cbet_model_registration.json:
+          cache: false
+    plots:
+      - data/08_reporting/blockpush/train_history.json:
+          cache: false
+          x: epoch
+          y: validation_loss
+
+  evaluate:
+    cmd: kedro run --pipelines evaluate
+    deps:
+      - data/02_intermediate/blockpush
+      - data/06_models/blockpush/cbet
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/pipelines/evaluate
+    params:
+      - conf/base/parameters_evaluate.yml:
+          - evaluate
+    outs:
+      - data/08_reporting/blockpush/videos:
+          cache: false
+      - data/08_reporting/blockpush/goal_set_heldout.json:
+          cache: false
+      - data/08_reporting/blockpush/goal_set_train.json:
+          cache: false
+      - data/08_reporting/blockpush/evaluation_rollouts.csv:
+          cache: false
+      - data/08_reporting/blockpush/evaluation_mode_confusion.md:
+          cache: false
+      - data/08_reporting/blockpush/evaluation_trajectories.png:
+          cache: false
+      - data/08_reporting/blockpush/evaluation_mode_confusion.png:
+          cache: false
+    metrics:
+      - data/08_reporting/blockpush/evaluation_metrics.json:
+          cache: false

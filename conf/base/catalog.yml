@@ -66,7 +66,7 @@ bins_mlflow_metrics:
 
 # ---------------------------------------------------------------- train
 cbet_checkpoint:
-  type: cbet_pipeline.datasets.CheckpointDataset
+  type: cbet_pipeline.datasets.LocalPathDataset
   filepath: data/06_models/blockpush/checkpoints/cbet_last.pt
 
 cbet_policy:
@@ -90,3 +90,54 @@ train_mlflow_metrics:
 cbet_model_registration:
   type: json.JSONDataset
   filepath: data/08_reporting/blockpush/cbet_model_registration.json
+
+# ---------------------------------------------------------------- evaluate
+evaluation_video_dir:
+  type: cbet_pipeline.datasets.LocalPathDataset
+  filepath: data/08_reporting/blockpush/videos
+
+evaluation_metrics:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/evaluation_metrics.json
+
+evaluation_mlflow_metrics:
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: ""   # plain names (heldout_goal_score, ...), the same in MLflow and `dvc metrics`
+
+heldout_goal_set:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: json.JSONDataset
+    filepath: data/08_reporting/blockpush/goal_set_heldout.json
+
+train_goal_set:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: json.JSONDataset
+    filepath: data/08_reporting/blockpush/goal_set_train.json
+
+evaluation_rollouts:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: pandas.CSVDataset
+    filepath: data/08_reporting/blockpush/evaluation_rollouts.csv
+    save_args:
+      index: false
+
+evaluation_mode_confusion:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: text.TextDataset
+    filepath: data/08_reporting/blockpush/evaluation_mode_confusion.md
+
+evaluation_trajectory_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/evaluation_trajectories.png
+
+evaluation_confusion_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/evaluation_mode_confusion.png

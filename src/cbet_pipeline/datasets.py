@@ -110,8 +110,9 @@ class PolicyDataset(AbstractDataset["Policy", "Policy"]):
         return {"path": str(self._path)}
 
 
-class CheckpointDataset(AbstractDataset[Path, None]):
-    """Hands the training loop the path of its resumable checkpoint (it may not exist yet)."""
+class LocalPathDataset(AbstractDataset[Path, None]):
+    """Hands a node a path that the library writes itself: the training loop's resumable
+    checkpoint, the folder of rollout videos. The path may not exist yet."""
 
     def __init__(self, filepath: str, metadata: dict[str, Any] | None = None):
         self._filepath = Path(filepath)
@@ -122,7 +123,7 @@ class CheckpointDataset(AbstractDataset[Path, None]):
         return self._filepath
 
     def save(self, data) -> None:
-        raise DatasetError("the checkpoint is written by the training loop itself")
+        raise DatasetError(f"{self._filepath} is written by the library code that was given its path")
 
     def _exists(self) -> bool:
         return True

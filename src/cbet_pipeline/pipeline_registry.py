@@ -2,7 +2,7 @@
 
 from kedro.pipeline import Pipeline
 
-from cbet_pipeline.pipelines import bins, collect, ingest, train
+from cbet_pipeline.pipelines import bins, collect, evaluate, ingest, train
 
 
 def register_pipelines() -> dict[str, Pipeline]:
@@ -11,7 +11,10 @@ def register_pipelines() -> dict[str, Pipeline]:
         "ingest": ingest.create_pipeline(),
         "bins": bins.create_pipeline(),
         "train": train.create_pipeline(),
+        "evaluate": evaluate.create_pipeline(),
     }
     pipelines["data"] = pipelines["collect"] + pipelines["ingest"]
-    pipelines["__default__"] = pipelines["data"] + pipelines["bins"] + pipelines["train"]
+    pipelines["__default__"] = (
+        pipelines["data"] + pipelines["bins"] + pipelines["train"] + pipelines["evaluate"]
+    )
     return pipelines

@@ -73,6 +73,10 @@ class Policy:
         return self.config.obs_dim
 
     # ------------------------------------------------------------------ acting
+    def seed(self, seed: int) -> None:
+        """Reseed the action sampling, so rollouts repeat exactly."""
+        self.generator.manual_seed(int(seed))
+
     def reset(self, num_envs: int = 1) -> None:
         """Forget the observation history; the next call starts `num_envs` new episodes."""
         self._history = torch.zeros(num_envs, self.window, self.obs_dim)

@@ -21,14 +21,29 @@ SECTIONS = [
         ("episodes", "{:.0f}"), ("frames", "{:.0f}"), ("bad_episodes", "{:.0f}"),
         ("train_episodes", "{:.0f}"), ("validation_episodes", "{:.0f}"), ("frames_per_s", "{:.0f}"),
     ]),
+    ("evaluation_metrics", "evaluate: goal-conditioned rollouts of C-BeT in the simulator", [
+        ("heldout_goal_score", "{:.3f}"), ("train_goal_score", "{:.3f}"),
+        ("unconditional_goal_score", "{:.3f}"), ("heldout_success_rate", "{:.3f}"),
+        ("heldout_mode_match_rate", "{:.3f}"), ("heldout_mode_entropy", "{:.3f}"),
+        ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
+    ]),
 ]
-OUTPUTS = ["raw_recordings", "steps", "episodes", "play_data_plot"]
+OUTPUTS = ["raw_recordings", "steps", "episodes", "play_data_plot", "action_bins", "cbet_policy",
+           "train_loss_plot", "evaluation_metrics", "heldout_goal_set", "evaluation_trajectory_plot",
+           "evaluation_video_dir"]
 
 
 def _where(catalog, name: str) -> str:
-    desc = catalog.get(name)._describe()
-    inner = desc.get("dataset") or {}
-    return str(desc.get("filepath") or desc.get("path") or getattr(inner, "get", lambda k: None)("filepath") or "?")
+    dataset = catalog.get(name)
+    inner = getattr(dataset, "_artifact_wrapper", None) or getattr(dataset, "_dataset", None)
+    for candidate in (dataset, inner):
+        if candidate is None:
+            continue
+        desc = candidate._describe()
+        for key in ("filepath", "path"):
+            if desc.get(key):
+                return str(desc[key])
+    return getattr(dataset, "_filepath", "?")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,11 +64,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"\n{title}")
             for key, fmt in fields:
                 if key in metrics:
-                    print(f"  {key:<22} {fmt.format(metrics[key])}")
+                    print(f"  {key:<26} {fmt.format(metrics[key])}")
         print("\nwhere the results are")
         for name in OUTPUTS:
-            print(f"  {name:<22} {_where(catalog, name)}")
-        print("  MLflow runs            mlflow ui --backend-store-uri sqlite:///mlflow.db  (or: make mlflow-ui)")
+            print(f"  {name:<26} {_where(catalog, name)}")
+        print("  MLflow runs                mlflow ui --backend-store-uri sqlite:///mlflow.db  (or: make mlflow-ui)")
     return 0
 
 

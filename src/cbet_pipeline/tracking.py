@@ -32,3 +32,11 @@ def log_policy_model(model_dir: str | Path, registered_model_name: str | None) -
     if registered_model_name and info.registered_model_version is not None:
         return f"models:/{registered_model_name}/{info.registered_model_version}"
     return info.model_uri
+
+
+def log_artifact_dir(path: str | Path, artifact_path: str) -> None:
+    """Log every file under `path` (e.g. rollout videos) into the active run."""
+    path = Path(path)
+    if mlflow.active_run() is None or not path.is_dir():
+        return
+    mlflow.log_artifacts(str(path), artifact_path=artifact_path)

@@ -1,6 +1,8 @@
-"""The data half of the project run the way a user runs it: `dvc repro` and `kedro run`,
-in a fresh copy of the project, on the tiny configuration."""
+"""The project run the way a user runs it: `dvc repro`, `kedro run`, `dvc exp run`, the
+MLflow registry, in a fresh copy of the project, on the tiny configuration.
+The tests share one copy and run in file order (the last one damages the raw data)."""
 
+import json
 import os
 import shutil
 import subprocess
@@ -48,7 +50,7 @@ def project(tmp_path_factory) -> Path:
     return root
 
 
-def test_dvc_repro_runs_collect_then_ingest(project):
+def test_dvc_repro_runs_the_whole_chain(project):
     raw = sorted((project / "data/01_raw/blockpush").iterdir())
     assert [p.name for p in raw] == [f"episode_{i:06d}" for i in range(6)]
     steps = read_table(project / "data/02_intermediate/blockpush/steps.parquet")
@@ -60,6 +62,20 @@ def test_dvc_repro_runs_collect_then_ingest(project):
     assert {"overhead_video", "front_video"} <= set(steps.column_names)
     assert (project / "data/08_reporting/blockpush/play_data.png").stat().st_size > 10_000
     assert (project / "dvc.lock").is_file()
+    lock = (project / "dvc.lock").read_text()
+    for stage in ("collect", "ingest", "bins", "train", "evaluate"):
+        assert f"\n  {stage}:\n" in lock
+    assert (project / "data/06_models/blockpush/bins/action_bins.json").is_file()
+    assert (project / "data/06_models/blockpush/cbet/config.json").is_file()
+    assert (project / "data/06_models/blockpush/checkpoints/cbet_last.pt").is_file()
+    metrics = json.loads((project / "data/08_reporting/blockpush/evaluation_metrics.json").read_text())
+    for key in ("heldout_goal_score", "train_goal_score", "unconditional_goal_score", "env_steps_per_s"):
+        assert key in metrics
+    assert 0.0 <= metrics["heldout_goal_score"] <= 1.0
+    goals = json.loads((project / "data/08_reporting/blockpush/goal_set_heldout.json").read_text())
+    assert goals["split"] == "validation" and len(goals["goals"]) == 2
+    assert all("seed" in g and "episode_name" in g for g in goals["goals"])
+    assert list((project / "data/08_reporting/blockpush/videos/heldout").glob("*.mp4"))
 
 
 def test_second_dvc_repro_does_nothing(project):
@@ -77,17 +93,49 @@ def test_mlflow_has_a_run_per_stage_with_params_and_metrics(project):
     client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
     experiment = client.get_experiment_by_name("cbet_pipeline")
     runs = {r.info.run_name: r for r in client.search_runs([experiment.experiment_id])}
-    assert {"collect", "ingest"} <= set(runs)
+    assert {"collect", "ingest", "bins", "train", "evaluate"} <= set(runs)
     collect = runs["collect"].data
     assert collect.params["collect.num_episodes"] == "6"
     assert collect.metrics["collect.episodes"] == 6
     assert collect.metrics["collect.steps_per_s"] > 0
     assert {f"collect.mode{i}_success" for i in range(4)} <= set(collect.metrics)
     ingest = runs["ingest"].data
-    assert ingest.params["ingest.validation_fraction"] == "0.1"
+    assert ingest.params["ingest.validation_fraction"] == "0.34"  # the tiny environment's value
     assert ingest.metrics["ingest.frames"] > 0 and ingest.metrics["ingest.frames_per_s"] > 0
     artifacts = [a.path for a in client.list_artifacts(runs["ingest"].info.run_id)]
     assert "play_data.png" in artifacts
+    train = runs["train"]
+    history = client.get_metric_history(train.info.run_id, "train.train_loss")
+    assert [m.step for m in history] == [0, 1]  # one point per epoch
+    assert "train.validation_class_loss" in train.data.metrics
+    assert train.data.params["train.model.n_embd"] == "72"
+    version = client.get_model_version("cbet-blockpush-tiny", "1")
+    assert version.run_id == train.info.run_id
+    evaluate = runs["evaluate"].data.metrics
+    assert "heldout_goal_score" in evaluate and "train_goal_score" in evaluate
+    eval_artifacts = {a.path for a in client.list_artifacts(runs["evaluate"].info.run_id)}
+    assert {"videos", "evaluation_trajectories.png", "goal_set_heldout.json"} <= eval_artifacts
+
+
+def test_policy_loads_from_the_mlflow_registry(project, monkeypatch):
+    import numpy as np
+
+    from cbet_pipeline.policy import Policy
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{project / 'mlflow.db'}")
+    policy = Policy.load("models:/cbet-blockpush-tiny/1", seed=0)
+    local = Policy.load(project / "data/06_models/blockpush/cbet", seed=0)
+    obs = np.zeros((2, 16), np.float32)
+    policy.reset(2)
+    local.reset(2)
+    np.testing.assert_array_equal(policy.act_batch(obs, obs), local.act_batch(obs, obs))
+
+
+def test_dvc_exp_run_with_a_changed_parameter(project):
+    _run(["dvc", "exp", "run", "-S", "conf/base/parameters_evaluate.yml:evaluate.seed=1"], project)
+    shown = _run(["dvc", "exp", "show", "--csv"], project).stdout
+    assert "heldout_goal_score" in shown and "evaluate.seed" in shown
+    assert len([line for line in shown.splitlines() if line.strip()]) >= 3  # header, workspace/main, the experiment
 
 
 def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
@@ -113,3 +161,6 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
     finally:
         victim.unlink()
         victim.write_bytes(saved)
+
+
+

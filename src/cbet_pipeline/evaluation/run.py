@@ -1,0 +1,103 @@
+"""The evaluate stage as one library call: both goal sets, the goal-removed reference run,
+metrics, tables and figures. Kedro's node only unpacks parameters and saves the outputs."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pyarrow as pa
+
+from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
+from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
+from cbet_pipeline.evaluation.rollout import PolicyProtocol, RolloutResult, run_rollouts
+
+log = logging.getLogger(__name__)
+
+HELDOUT, TRAIN, UNCONDITIONAL = "heldout", "train", "unconditional"
+
+
+@dataclass(frozen=True)
+class EvaluateConfig:
+    num_goals: int = 50
+    rollouts_per_goal: int = 2
+    max_steps: int = 300
+    workers: int = 2
+    videos: int = 4  # rollouts filmed per goal set (overhead camera, goal drawn in)
+    camera_size: int = 96
+    seed: int = 0
+    unconditional_reference: bool = True  # also run the same model with the goal removed
+
+
+@dataclass
+class EvaluationReport:
+    metrics: dict[str, float]
+    goal_sets: dict[str, GoalSet]
+    results: dict[str, RolloutResult] = field(default_factory=dict)
+
+    def rollouts_frame(self):
+        import pandas as pd
+
+        frames = []
+        for name, result in self.results.items():
+            df = result.to_frame()
+            df.insert(0, "run", name)
+            gs = self.goal_sets[HELDOUT if name == UNCONDITIONAL else name]
+            df.insert(1, "goal_episode", [gs.episode_name[i] for i in result.goal_index])
+            frames.append(df)
+        return pd.concat(frames, ignore_index=True)
+
+    def confusion_markdown(self) -> str:
+        parts = []
+        for name, result in self.results.items():
+            table = confusion_frame(mode_confusion(result))
+            parts.append(f"## {name}: conditioned mode (rows) vs achieved mode (columns)\n\n{markdown_table(table)}\n")
+        return "\n".join(parts)
+
+
+def evaluate_goal_conditioned(
+    policy: PolicyProtocol,
+    steps: pa.Table,
+    episodes: pa.Table,
+    config: EvaluateConfig,
+    video_dir: str | Path | None = None,
+) -> EvaluationReport:
+    """Roll the policy out on held-out (validation) and training goals, and once more on the
+    held-out goals with the goal removed, as a reference for what conditioning adds."""
+    goal_sets = {
+        HELDOUT: build_goal_set(steps, episodes, "validation", config.num_goals, policy.goal_length, config.seed),
+        TRAIN: build_goal_set(steps, episodes, "train", config.num_goals, policy.goal_length, config.seed),
+    }
+    runs = [(HELDOUT, HELDOUT, True), (TRAIN, TRAIN, True)]
+    if config.unconditional_reference:
+        runs.append((UNCONDITIONAL, HELDOUT, False))
+    results: dict[str, RolloutResult] = {}
+    metrics: dict[str, float] = {}
+    for name, goal_name, conditioned in runs:
+        videos = Path(video_dir) / name if video_dir and config.videos else None
+        log.info("evaluate %s: %d goals x %d rollouts%s", name, len(goal_sets[goal_name]),
+                 config.rollouts_per_goal, "" if conditioned else " (goal removed)")
+        results[name] = run_rollouts(
+            policy, goal_sets[goal_name], rollouts_per_goal=config.rollouts_per_goal, max_steps=config.max_steps,
+            workers=config.workers, conditioned=conditioned, record_video_for=config.videos if videos else 0,
+            camera_size=config.camera_size, seed=config.seed, video_dir=videos,
+        )
+        metrics.update(summarize(results[name], prefix=name))
+    total_steps = sum(r.total_env_steps for r in results.values())
+    total_wall = sum(r.wall_s for r in results.values())
+    metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")
+    return EvaluationReport(metrics, goal_sets, results)
+
+
+def markdown_table(df) -> str:
+    """A DataFrame as a GitHub Markdown table (index included), without extra dependencies."""
+    header = [str(df.index.name or "")] + [str(c) for c in df.columns]
+    rows = [[str(i)] + [_fmt(v) for v in row] for i, row in zip(df.index, df.itertuples(index=False))]
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _fmt(value) -> str:
+    return f"{value:.3f}" if isinstance(value, float) else str(value)

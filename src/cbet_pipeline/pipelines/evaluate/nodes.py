@@ -1,0 +1,41 @@
+"""Nodes of the `evaluate` pipeline: conditioned rollouts in the simulator, then reports."""
+
+from __future__ import annotations
+
+import logging
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+
+from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
+from cbet_pipeline.evaluation.metrics import mode_confusion
+from cbet_pipeline.evaluation.run import HELDOUT, EvaluateConfig, evaluate_goal_conditioned
+from cbet_pipeline.policy import Policy
+from cbet_pipeline.tracking import log_artifact_dir
+
+log = logging.getLogger(__name__)
+
+
+def evaluate_policy(policy: Policy, steps: pa.Table, episodes: pa.Table, video_dir: Path, params: dict[str, Any]):
+    config = EvaluateConfig(**params)
+    if video_dir.exists():
+        shutil.rmtree(video_dir)  # videos of an earlier run would mislead
+    report = evaluate_goal_conditioned(policy, steps, episodes, config, video_dir)
+    m = report.metrics
+    log.info("heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
+             m["heldout_goal_score"], m["train_goal_score"], m.get("unconditional_goal_score", float("nan")),
+             m["env_steps_per_s"])
+    log_artifact_dir(video_dir, "videos")
+    heldout = report.results[HELDOUT]
+    return (
+        m,
+        {k: {"value": float(v), "step": 0} for k, v in m.items() if v == v},  # MLflow: no NaN
+        report.goal_sets[HELDOUT].to_dict(),
+        report.goal_sets["train"].to_dict(),
+        report.rollouts_frame(),
+        report.confusion_markdown(),
+        plot_trajectories(heldout, report.goal_sets[HELDOUT]),
+        plot_mode_confusion(mode_confusion(heldout), title="held-out goals: conditioned vs achieved mode"),
+    )
