@@ -33,7 +33,11 @@ class CBeTConfig:
     n_layer: int = 4
     n_head: int = 4
     n_embd: int = 72
-    dropout: float = 0.1
+    dropout: float = 0.1  # embedding, residual and MLP dropout (paper table)
+    # Dropout on attention weights. The authors' minGPT also drops attention weights; on the
+    # CPU that forces SDPA off its fused kernel and triples attention time, so it is off by
+    # default here. Set it to `dropout` to match their regularisation exactly.
+    attn_dropout: float = 0.0
     focal_gamma: float = 2.0
     offset_loss_scale: float = 1e5  # block-push actions are tiny (NOTES §1)
     # Dimensions kept in the policy input; the rest are zeroed after normalisation.
@@ -65,20 +69,44 @@ class CBeTConfig:
         return cls(**data)
 
 
+class Dropout(nn.Module):
+    """Inverted dropout with masks drawn as 16-bit lanes of 64-bit random words.
+
+    Same semantics as `nn.Dropout` (keep probability 1 - p to within 2^-16, scale 1/(1-p),
+    fresh masks from torch's generator on every call), but about 3x faster on the CPU, where
+    `bernoulli_` costs more than the rest of this small network's layers.
+    """
+
+    def __init__(self, p: float):
+        super().__init__()
+        if not 0.0 <= p < 1.0:
+            raise ValueError(f"dropout must be in [0, 1), got {p}")
+        self.p = p
+        self._threshold = -32768 + round(p * 65536)  # int16 lanes >= threshold are kept
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if not self.training or self.p == 0.0:
+            return x
+        n = x.numel()
+        words = torch.empty((n + 3) // 4, dtype=torch.int64, device=x.device).random_()
+        keep = words.view(torch.int16)[:n].view(x.shape) >= self._threshold
+        return x * keep.to(x.dtype).mul_(1.0 / (1.0 - self.p))  # a float mask: cheaper backward
+
+
 class CausalSelfAttention(nn.Module):
     def __init__(self, config: CBeTConfig):
         super().__init__()
         self.n_head = config.n_head
         self.qkv = nn.Linear(config.n_embd, 3 * config.n_embd)
         self.proj = nn.Linear(config.n_embd, config.n_embd)
-        self.dropout = config.dropout
-        self.resid_dropout = nn.Dropout(config.dropout)
+        self.attn_dropout = config.attn_dropout
+        self.resid_dropout = Dropout(config.dropout)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         B, L, C = x.shape
         q, k, v = self.qkv(x).view(B, L, 3, self.n_head, C // self.n_head).permute(2, 0, 3, 1, 4)
         y = F.scaled_dot_product_attention(
-            q, k, v, is_causal=True, dropout_p=self.dropout if self.training else 0.0
+            q, k, v, is_causal=True, dropout_p=self.attn_dropout if self.training else 0.0
         )
         y = y.transpose(1, 2).reshape(B, L, C)
         return self.resid_dropout(self.proj(y))
@@ -94,7 +122,7 @@ class Block(nn.Module):
             nn.Linear(config.n_embd, 4 * config.n_embd),
             nn.GELU(),
             nn.Linear(4 * config.n_embd, config.n_embd),
-            nn.Dropout(config.dropout),
+            Dropout(config.dropout),
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -111,7 +139,7 @@ class CBeT(nn.Module):
         seq_len = config.goal_tokens + config.window
         self.embed = nn.Linear(config.input_dim, config.n_embd)
         self.pos = nn.Parameter(torch.zeros(1, seq_len, config.n_embd))
-        self.drop = nn.Dropout(config.dropout)
+        self.drop = Dropout(config.dropout)
         self.blocks = nn.ModuleList(Block(config) for _ in range(config.n_layer))
         self.ln_f = nn.LayerNorm(config.n_embd)
         self.head = nn.Linear(config.n_embd, config.n_bins * (1 + config.action_dim))

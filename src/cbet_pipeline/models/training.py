@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import time
 from collections.abc import Callable
@@ -30,6 +31,19 @@ class TrainConfig:
     seed: int = 0
     num_threads: int = 2
     validation_batches: int = 50  # per epoch, fixed windows and goals
+    lr_schedule: str = "constant"  # "constant" (paper) or "cosine" (linear warmup, then cosine to 10%)
+    warmup_steps: int = 500
+
+
+def learning_rate(config: TrainConfig, step: int, total_steps: int) -> float:
+    if config.lr_schedule == "constant":
+        return config.lr
+    if config.lr_schedule != "cosine":
+        raise ValueError(f"unknown lr_schedule {config.lr_schedule!r}")
+    if step < config.warmup_steps:
+        return config.lr * (step + 1) / config.warmup_steps
+    progress = min(1.0, (step - config.warmup_steps) / max(1, total_steps - config.warmup_steps))
+    return config.lr * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * progress)))
 
 
 @dataclass
@@ -49,7 +63,8 @@ def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.A
         {"params": decay, "weight_decay": config.weight_decay},
         {"params": no_decay, "weight_decay": 0.0},
     ]
-    return torch.optim.AdamW(groups, lr=config.lr, betas=tuple(config.betas), foreach=True)
+    # fused: one kernel for the whole update instead of a dozen per-tensor ops (CPU supported)
+    return torch.optim.AdamW(groups, lr=config.lr, betas=tuple(config.betas), fused=True)
 
 
 def training_step(
@@ -70,7 +85,7 @@ def training_step(
                       c.focal_gamma, c.offset_loss_scale)
     optimizer.zero_grad(set_to_none=True)
     losses["loss"].backward()
-    torch.nn.utils.clip_grad_norm_(model.parameters(), grad_clip)
+    torch.nn.utils.clip_grad_norm_(model.parameters(), grad_clip, foreach=True)
     optimizer.step()
     return {k: v.detach() for k, v in losses.items()}
 
@@ -158,12 +173,15 @@ def train(
         order = torch.randperm(len(train_sampler), generator=generator)
         for i in range(0, len(order), config.batch_size):
             idx = order[i : i + config.batch_size]
+            lr = learning_rate(config, epoch * steps_per_epoch + i // config.batch_size, config.epochs * steps_per_epoch)
+            for group in optimizer.param_groups:
+                group["lr"] = lr
             losses = training_step(model, optimizer, train_sampler, idx, centers, config.grad_clip, generator)
             for k in sums:
                 sums[k] += float(losses[k]) * len(idx)
             samples += len(idx)
             bar.update()
-        record = {"epoch": epoch, **{f"train_{k}": v / len(order) for k, v in sums.items()}}
+        record = {"epoch": epoch, "lr": lr, **{f"train_{k}": v / len(order) for k, v in sums.items()}}
         if validation_sampler is not None:
             val = evaluate_loss(model, validation_sampler, centers, config.batch_size, config.validation_batches)
             record.update({f"validation_{k}": v for k, v in val.items()})

@@ -52,10 +52,13 @@ class BlockPushConfig:
     workspace_center_x: float = 0.4
     block_y: float = -0.2
     target_y: float = 0.2
-    block_x_range: float = 0.15  # blocks' x within centre +- this
-    block_y_range: float = 0.04
-    target_x_range: float = 0.12
-    target_y_range: float = 0.03
+    # Each block and each target has a nominal slot (x = centre -+ slot_offset: index 0 on the
+    # left) and a uniform random shift of up to the given range, as in the IBC task.
+    slot_offset: float = 0.1
+    block_shift: float = 0.03
+    target_shift: float = 0.02
+    block_y_range: float = 0.03
+    target_y_range: float = 0.02
     min_block_separation: float = 0.10
     min_target_separation: float = 0.12
     block_yaw_range: float = np.pi / 4
@@ -161,13 +164,14 @@ class BlockPushMultimodalEnv(gym.Env):
         score = float(score_from_assignment(block_target))
         return {"block_target": block_target, "score": score, "success": score == 1.0}
 
-    def _sample_pair(self, center_y: float, x_range: float, y_range: float, min_sep: float):
+    def _sample_pair(self, center_y: float, x_shift: float, y_shift: float, min_sep: float) -> np.ndarray:
         c = self.config
+        slots = c.workspace_center_x + np.array([-c.slot_offset, c.slot_offset])
         for _ in range(1000):
             xy = np.stack(
                 [
-                    c.workspace_center_x + self.np_random.uniform(-x_range, x_range, size=2),
-                    center_y + self.np_random.uniform(-y_range, y_range, size=2),
+                    slots + self.np_random.uniform(-x_shift, x_shift, size=2),
+                    center_y + self.np_random.uniform(-y_shift, y_shift, size=2),
                 ],
                 axis=1,
             )
@@ -183,9 +187,9 @@ class BlockPushMultimodalEnv(gym.Env):
         options = options or {}
         mujoco.mj_resetData(self.model, self.data)
         # Draw everything first so pinning one part leaves the others as `seed` makes them.
-        blocks = self._sample_pair(c.block_y, c.block_x_range, c.block_y_range, c.min_block_separation)
+        blocks = self._sample_pair(c.block_y, c.block_shift, c.block_y_range, c.min_block_separation)
         targets = self._sample_pair(
-            c.target_y, c.target_x_range, c.target_y_range, c.min_target_separation
+            c.target_y, c.target_shift, c.target_y_range, c.min_target_separation
         )
         yaw = self.np_random.uniform(-c.block_yaw_range, c.block_yaw_range, size=2)
         target_yaw = self.np_random.uniform(-c.target_yaw_range, c.target_yaw_range, size=2)
