@@ -1,5 +1,5 @@
 ingest:
-  validation_fraction: 0.1     # deterministic, by a hash of the episode name
+  validation_fraction: 0.15    # deterministic, by a hash of the episode name; 400 episodes -> ~60 held out
   split_seed: 0
   skip_bad_episodes: false     # true: leave bad episodes out and report them
   required_cameras: [overhead, front]

@@ -14,10 +14,15 @@ train:
     goal_keep: [0, 1, 3, 4]                    # condition on the blocks' xy only
   goal_rule: episode_end      # block push: the episode's last G frames; or random_future
   temperature: 1.0            # sampling temperature of the policy (1 = the authors' sampling)
+  # Optimisation sized for the main job on 2 CPU cores (about 15 minutes of training): the
+  # paper's 350 epochs at a constant 1e-4 take hours here, so this warms up to 1e-3 and
+  # decays it on a cosine. `kedro run --env paper` restores the paper's schedule.
   optimization:
-    epochs: 60
+    epochs: 100
     batch_size: 64
-    lr: 0.0001
+    lr: 0.001
+    lr_schedule: cosine
+    warmup_steps: 1000
     weight_decay: 0.1
     betas: [0.9, 0.95]
     grad_clip: 1.0

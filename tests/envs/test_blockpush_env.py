@@ -118,3 +118,19 @@ def test_render_size_is_configurable():
     env.close()
     with pytest.raises(ValueError, match="unknown cameras"):
         BlockPushMultimodalEnv(cameras=("side",))
+
+
+def test_torch_optimizers_work_after_rendering_in_the_same_process():
+    """Mesa's LLVM and Triton's clash unless Triton loads first (envs/rendering.py)."""
+    import subprocess
+    import sys
+
+    code = (
+        "from cbet_pipeline.envs.blockpush import BlockPushMultimodalEnv\n"
+        "env = BlockPushMultimodalEnv(camera_size=32); env.reset(seed=0); env.render_cameras(); env.close()\n"
+        "import torch\n"
+        "torch.optim.AdamW([torch.zeros(2, requires_grad=True)])\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "ok" in out.stdout, out.stderr[-2000:]

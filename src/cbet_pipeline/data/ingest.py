@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-from tqdm.auto import tqdm
 
 from cbet_pipeline.data.tables import assign_split, fixed_size_list
+from cbet_pipeline.progress import progress as progress_bar
 from cbet_pipeline.recording import RecordingError, list_episode_dirs, read_episode
 
 
@@ -80,7 +80,7 @@ def ingest_recordings(raw_root: str | Path, config: IngestConfig) -> IngestResul
         raise RecordingError(raw_root, "no episode folders found")
     jobs = [(str(d), tuple(config.required_cameras)) for d in dirs]
     results: list[dict] = []
-    progress = tqdm(total=len(jobs), desc="ingest", unit="ep")
+    progress = progress_bar(total=len(jobs), desc="ingest", unit="ep")
     if config.workers > 1 and len(jobs) > 1:
         # spawn: forking a process that holds FFmpeg or EGL threads can deadlock the child
         with ProcessPoolExecutor(config.workers, mp_context=mp.get_context("spawn")) as pool:

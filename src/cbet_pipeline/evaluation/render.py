@@ -7,18 +7,14 @@ model, so it cannot touch the physics of the rollout it shows.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
 from cbet_pipeline.envs.blockpush.env import OBS_DIM
 from cbet_pipeline.envs.blockpush.scene import BLOCK_COLORS, BLOCK_HALF_SIZE
+from cbet_pipeline.envs.rendering import make_renderer, mujoco
 from cbet_pipeline.recording.video import VideoWriter
-
-# Headless rendering: EGL unless the user chose another backend before importing mujoco.
-os.environ.setdefault("MUJOCO_GL", "egl")
-import mujoco  # noqa: E402
 
 GOAL_MARKER_ALPHA = 0.4
 _BLOCK_RGB = np.array([[float(v) for v in c.split()[:3]] for c in BLOCK_COLORS], dtype=np.float32)
@@ -48,7 +44,7 @@ class GoalOverlayRenderer:
     def __init__(self, model: mujoco.MjModel, height: int, width: int, camera: str = "overhead"):
         self.camera = camera
         self.height, self.width = int(height), int(width)
-        self._renderer: mujoco.Renderer | None = mujoco.Renderer(model, self.height, self.width)
+        self._renderer: mujoco.Renderer | None = make_renderer(model, self.height, self.width)
 
     def render(self, data: mujoco.MjData, goal_state: np.ndarray | None = None) -> np.ndarray:
         """RGB uint8 [H, W, 3] of the current state; ghosts of the goal's blocks when given."""

@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from cbet_pipeline.envs.blockpush.env import (
     OBS_BLOCKS_XY,
@@ -42,6 +41,7 @@ from cbet_pipeline.envs.blockpush.env import (
 )
 from cbet_pipeline.evaluation.goals import GoalSet, achieved_modes
 from cbet_pipeline.evaluation.render import GoalVideoRecorder
+from cbet_pipeline.progress import progress as progress_bar
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -412,7 +412,7 @@ def run_rollouts(
         steps = np.zeros(n, dtype=np.int64)
         policy_s, t_run = 0.0, 0
         loop_start = time.perf_counter()
-        bar = tqdm(total=max_steps, desc=f"rollouts x{n}", unit="step", disable=not progress, leave=False)
+        bar = progress_bar(total=max_steps, desc=f"rollouts x{n}", unit="step", disable=not progress, leave=False)
         for t in range(max_steps):
             if not active.any():
                 break

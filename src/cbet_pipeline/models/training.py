@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
 from cbet_pipeline.data.windows import Normalizer, WindowSampler
 from cbet_pipeline.models.cbet import CBeT, bet_loss
+from cbet_pipeline.progress import progress
 
 
 @dataclass
@@ -167,7 +167,7 @@ def train(
     t0 = time.perf_counter()
     samples = 0
     steps_per_epoch = (len(train_sampler) + config.batch_size - 1) // config.batch_size
-    bar = tqdm(total=(config.epochs - start_epoch) * steps_per_epoch, desc="train", unit="step")
+    bar = progress(total=(config.epochs - start_epoch) * steps_per_epoch, desc="train", unit="step")
     for epoch in range(start_epoch, config.epochs):
         sums = {"loss": 0.0, "class_loss": 0.0, "offset_loss": 0.0}
         order = torch.randperm(len(train_sampler), generator=generator)

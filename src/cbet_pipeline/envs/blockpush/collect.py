@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from cbet_pipeline.envs import BLOCKPUSH_ENV_ID
 from cbet_pipeline.envs.blockpush.env import OBS_NAMES, BlockPushMultimodalEnv
@@ -19,6 +18,7 @@ from cbet_pipeline.envs.blockpush.play_agent import (
     ScriptedPlayAgent,
     mode_plan,
 )
+from cbet_pipeline.progress import progress as progress_bar
 from cbet_pipeline.recording import CameraSpec, EpisodeWriter
 
 SOURCE = "sim:blockpush-scripted-play"
@@ -145,7 +145,7 @@ def collect_play_dataset(out_dir: str | Path, config: CollectConfig) -> CollectS
     jobs = [(out_dir, i) for i in range(config.num_episodes)]
     start = time.perf_counter()
     results: list[dict] = []
-    progress = tqdm(total=len(jobs), desc="collect", unit="ep")
+    progress = progress_bar(total=len(jobs), desc="collect", unit="ep")
     if config.workers <= 1:
         _init_worker(config)
         try:

@@ -8,17 +8,13 @@ modes. The episode ends when both blocks sit in distinct targets.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 
 from cbet_pipeline.envs.blockpush.scene import scene_xml
-
-# Headless rendering: EGL unless the user chose another backend before importing mujoco.
-os.environ.setdefault("MUJOCO_GL", "egl")
-import mujoco  # noqa: E402
+from cbet_pipeline.envs.rendering import make_renderer, mujoco
 
 CAMERA_NAMES = ("overhead", "front")
 
@@ -237,7 +233,7 @@ class BlockPushMultimodalEnv(gym.Env):
     # ------------------------------------------------------------- rendering
     def _ensure_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, self.camera_height, self.camera_width)
+            self._renderer = make_renderer(self.model, self.camera_height, self.camera_width)
         return self._renderer
 
     def render_camera(self, camera: str) -> np.ndarray:

@@ -9,8 +9,8 @@ from typing import Any
 
 import pyarrow as pa
 
-from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
 from cbet_pipeline.evaluation.metrics import mode_confusion
+from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
 from cbet_pipeline.evaluation.run import HELDOUT, EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.policy import Policy
 from cbet_pipeline.tracking import log_artifact_dir
@@ -30,7 +30,7 @@ def evaluate_policy(policy: Policy, steps: pa.Table, episodes: pa.Table, video_d
     log_artifact_dir(video_dir, "videos")
     heldout = report.results[HELDOUT]
     return (
-        m,
+        {k: (v if v == v else None) for k, v in m.items()},  # NaN (e.g. no mode reached) as JSON null
         {k: {"value": float(v), "step": 0} for k, v in m.items() if v == v},  # MLflow: no NaN
         report.goal_sets[HELDOUT].to_dict(),
         report.goal_sets["train"].to_dict(),

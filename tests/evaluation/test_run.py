@@ -1,0 +1,33 @@
+"""The evaluate stage's library call: both goal sets, the goal-removed reference, reports."""
+
+import numpy as np
+
+from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned, markdown_table
+from tests.evaluation.policies import GoalSteeringPolicy
+
+
+def test_evaluation_reports_both_goal_sets_and_the_reference(tiny_dataset, tmp_path):
+    config = EvaluateConfig(num_goals=3, rollouts_per_goal=2, max_steps=200, workers=1, videos=1, camera_size=32)
+    report = evaluate_goal_conditioned(GoalSteeringPolicy(), tiny_dataset.steps, tiny_dataset.episodes, config,
+                                       tmp_path / "videos")
+    m = report.metrics
+    assert report.goal_sets["heldout"].split == "validation" and report.goal_sets["train"].split == "train"
+    assert not set(report.goal_sets["heldout"].episode_name) & set(report.goal_sets["train"].episode_name)
+    assert m["heldout_goal_score"] >= 0.8 and m["train_goal_score"] >= 0.8  # a goal-following policy
+    assert "unconditional_goal_score" in m and m["env_steps_per_s"] > 0
+    assert m["heldout_rollouts"] == 2 * len(report.goal_sets["heldout"])
+    frame = report.rollouts_frame()
+    assert set(frame["run"]) == {"heldout", "train", "unconditional"}
+    assert frame["goal_episode"].str.startswith("episode_").all()
+    assert np.isclose(frame[frame.run == "heldout"]["score"].mean(), m["heldout_goal_score"])
+    md = report.confusion_markdown()
+    assert md.count("## ") == 3 and "| mode0 |" in md
+    for run in ("heldout", "train", "unconditional"):
+        assert len(list((tmp_path / "videos" / run).glob("*.mp4"))) == 1
+
+
+def test_markdown_table_formats_floats_and_index():
+    import pandas as pd
+
+    df = pd.DataFrame({"a": [1, 2], "b": [0.5, 0.25]}, index=pd.Index(["x", "y"], name="row"))
+    assert markdown_table(df).splitlines() == ["| row | a | b |", "|---|---|---|", "| x | 1 | 0.500 |", "| y | 2 | 0.250 |"]
