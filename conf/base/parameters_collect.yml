@@ -1,7 +1,7 @@
 # Scripted play on block push. Sized so the main job runs in minutes on a laptop;
 # `kedro run --env paper` collects the paper's 1000 episodes.
 collect:
-  num_episodes: 400
+  num_episodes: 500
   seed: 0
   workers: 2            # processes; each has its own simulator and EGL renderer
   camera_size: 96       # square images, pixels

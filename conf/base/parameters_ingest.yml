@@ -1,5 +1,5 @@
 ingest:
-  validation_fraction: 0.15    # deterministic, by a hash of the episode name; 400 episodes -> ~60 held out
+  validation_fraction: 0.15    # deterministic, by a hash of the episode name; 500 episodes -> ~75 held out
   split_seed: 0
   skip_bad_episodes: false     # true: leave bad episodes out and report them
   required_cameras: [overhead, front]
