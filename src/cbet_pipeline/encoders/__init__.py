@@ -1,0 +1,25 @@
+"""Image encoders: BYOL self-supervised fine-tuning of a ResNet-18 per camera (work in progress, issue 4)."""
+
+from cbet_pipeline.encoders.byol import (
+    BYOL,
+    EMBEDDING_DIM,
+    BYOLConfig,
+    embed_frames,
+    make_augmentation,
+    resnet18_backbone,
+    target_momentum,
+    to_float_images,
+    two_views,
+)
+
+__all__ = [
+    "BYOL",
+    "EMBEDDING_DIM",
+    "BYOLConfig",
+    "embed_frames",
+    "make_augmentation",
+    "resnet18_backbone",
+    "target_momentum",
+    "to_float_images",
+    "two_views",
+]
