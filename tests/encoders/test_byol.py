@@ -99,3 +99,20 @@ def test_local_weights_file_is_checked(tmp_path):
 
 def torchvision_state(backbone):
     return {k: v for k, v in backbone.state_dict().items()}
+
+
+def test_train_byol_runs_epochs_and_moves_the_target(tiny):
+    from cbet_pipeline.encoders import BYOLTrainConfig, train_byol
+
+    config, frames = tiny
+    model = BYOL(config)
+    before = [p.clone() for p in model.target_parameters()]
+    seen = []
+    history = train_byol(model, frames, BYOLTrainConfig(epochs=2, batch_size=4, lr=1e-3),
+                         on_epoch_end=lambda e, r: seen.append(e))
+    assert [r["epoch"] for r in history] == [0, 1] == seen
+    assert all(np.isfinite(r["byol_loss"]) for r in history)
+    assert any(not torch.equal(a, b) for a, b in zip(before, model.target_parameters()))
+    assert not model.training
+    with pytest.raises(ValueError, match="at least 2"):
+        train_byol(model, frames[:1], BYOLTrainConfig(epochs=1))

@@ -4,11 +4,13 @@ from cbet_pipeline.encoders.byol import (
     BYOL,
     EMBEDDING_DIM,
     BYOLConfig,
+    BYOLTrainConfig,
     embed_frames,
     make_augmentation,
     resnet18_backbone,
     target_momentum,
     to_float_images,
+    train_byol,
     two_views,
 )
 
@@ -16,10 +18,12 @@ __all__ = [
     "BYOL",
     "EMBEDDING_DIM",
     "BYOLConfig",
+    "BYOLTrainConfig",
     "embed_frames",
     "make_augmentation",
     "resnet18_backbone",
     "target_momentum",
     "to_float_images",
+    "train_byol",
     "two_views",
 ]

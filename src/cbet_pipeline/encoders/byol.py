@@ -172,3 +172,64 @@ def embed_frames(backbone: nn.Module, frames: np.ndarray, batch_size: int = 256,
         bar.update(len(x))
     bar.close()
     return out
+
+
+@dataclass
+class BYOLTrainConfig:
+    epochs: int = 10
+    batch_size: int = 64
+    lr: float = 3e-4
+    weight_decay: float = 1e-6
+    seed: int = 0
+    num_threads: int = 2
+
+
+def train_byol(
+    model: BYOL,
+    frames: np.ndarray,
+    config: BYOLTrainConfig,
+    on_epoch_end=None,
+) -> list[dict]:
+    """Fine-tune `model` on uint8 frames [N, H, W, 3] (the training split of one camera).
+
+    Every step draws two fresh augmented views per image, takes an Adam step on the online
+    network and moves the target network with the scheduled momentum. Returns the
+    per-epoch mean losses (and calls `on_epoch_end(epoch, record)`)."""
+    if len(frames) < 2:
+        raise ValueError("BYOL needs at least 2 frames (batch norm in the projector)")
+    torch.set_num_threads(config.num_threads)
+    torch.manual_seed(config.seed)
+    generator = torch.Generator().manual_seed(config.seed)
+    augment = make_augmentation(model.config)
+    images = to_float_images(frames)
+    optimizer = torch.optim.AdamW(list(model.online_parameters()), lr=config.lr, weight_decay=config.weight_decay)
+    steps_per_epoch = max(1, len(images) // config.batch_size)  # drop the last partial batch
+    total = config.epochs * steps_per_epoch
+    history: list[dict] = []
+    bar = progress(total=total, desc="byol", unit="step")
+    model.train()
+    step = 0
+    for epoch in range(config.epochs):
+        order = torch.randperm(len(images), generator=generator)
+        losses = []
+        for i in range(steps_per_epoch):
+            batch = images[order[i * config.batch_size : (i + 1) * config.batch_size]]
+            if len(batch) < 2:
+                continue
+            v1, v2_ = two_views(batch, augment)
+            loss = model.loss(v1, v2_)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            model.update_target(target_momentum(step, total, model.config.base_momentum))
+            losses.append(loss.item())
+            step += 1
+            bar.update()
+        record = {"epoch": epoch, "byol_loss": float(np.mean(losses)) if losses else float("nan")}
+        history.append(record)
+        bar.set_postfix(loss=f"{record['byol_loss']:.3f}")
+        if on_epoch_end:
+            on_epoch_end(epoch, record)
+    bar.close()
+    model.eval()
+    return history
