@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cbet_pipeline.data.windows import Normalizer, WindowSampler
+from cbet_pipeline.data.windows import Batch, Normalizer, WindowSampler
 from cbet_pipeline.models.cbet import CBeT, bet_loss
 from cbet_pipeline.progress import progress
 
@@ -67,6 +67,14 @@ def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.A
     return torch.optim.AdamW(groups, lr=config.lr, betas=tuple(config.betas), fused=True)
 
 
+def batch_losses(model: CBeT, batch: Batch, bin_centers: torch.Tensor) -> dict[str, torch.Tensor]:
+    """The BeT losses of one batch, conditioned the way the model was configured."""
+    c = model.config
+    goal = batch.goal if c.conditioning == "goal" else None
+    logits, offsets = model(batch.obs, goal, batch.labels)
+    return bet_loss(logits, offsets, batch.actions, bin_centers, batch.action_bins, c.focal_gamma, c.offset_loss_scale)
+
+
 def training_step(
     model: CBeT,
     optimizer: torch.optim.Optimizer,
@@ -77,12 +85,7 @@ def training_step(
     generator: torch.Generator | None = None,
 ) -> dict[str, float]:
     """One full step: gather the batch, forward, backward, clip, update."""
-    c = model.config
-    batch = sampler.batch(idx, generator)
-    goal = batch.goal if c.conditioning == "goal" else None
-    logits, offsets = model(batch.obs, goal, batch.labels)
-    losses = bet_loss(logits, offsets, batch.actions, bin_centers, batch.action_bins,
-                      c.focal_gamma, c.offset_loss_scale)
+    losses = batch_losses(model, sampler.batch(idx, generator), bin_centers)
     optimizer.zero_grad(set_to_none=True)
     losses["loss"].backward()
     torch.nn.utils.clip_grad_norm_(model.parameters(), grad_clip, foreach=True)
@@ -103,10 +106,7 @@ def evaluate_loss(model: CBeT, sampler: WindowSampler, bin_centers: torch.Tensor
     for i, batch in enumerate(sampler.epoch(batch_size, g)):
         if i >= batches:
             break
-        goal = batch.goal if model.config.conditioning == "goal" else None
-        logits, offsets = model(batch.obs, goal, batch.labels)
-        losses = bet_loss(logits, offsets, batch.actions, bin_centers, batch.action_bins,
-                          model.config.focal_gamma, model.config.offset_loss_scale)
+        losses = batch_losses(model, batch, bin_centers)
         for k, v in losses.items():
             totals[k] = totals.get(k, 0.0) + float(v) * len(batch.obs)
         n += len(batch.obs)

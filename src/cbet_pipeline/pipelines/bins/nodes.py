@@ -8,6 +8,7 @@ import pyarrow as pa
 
 from cbet_pipeline.data.windows import split_arrays
 from cbet_pipeline.models.bins import fit_action_bins, plot_action_bins
+from cbet_pipeline.pipelines import mlflow_metrics
 
 
 def fit_bins(steps: pa.Table, episodes: pa.Table, params: dict[str, Any]):
@@ -15,4 +16,4 @@ def fit_bins(steps: pa.Table, episodes: pa.Table, params: dict[str, Any]):
     bins = fit_action_bins(actions, k=params["k"], seed=params["seed"], n_init=params["n_init"])
     metrics = {"k": bins.k, "train_actions": bins.n_actions, "inertia": bins.inertia}
     figure = plot_action_bins(actions, bins)
-    return bins.to_dict(), bins.to_dict(), figure, {k: {"value": float(v), "step": 0} for k, v in metrics.items()}
+    return bins.to_dict(), bins.to_dict(), figure, mlflow_metrics(metrics)

@@ -9,15 +9,15 @@ from typing import Any
 
 from cbet_pipeline.envs.blockpush.collect import CollectConfig, collect_play_dataset
 from cbet_pipeline.envs.blockpush.play_agent import PlayAgentConfig
+from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.recording import RecordingSet
 
 log = logging.getLogger(__name__)
 
 
 def collect_config(params: dict[str, Any]) -> CollectConfig:
-    agent = PlayAgentConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in params.get("agent", {}).items()})
-    top = {k: tuple(v) if isinstance(v, list) else v for k, v in params.items() if k != "agent"}
-    return CollectConfig(**top, agent=agent)
+    agent = config_from_params(PlayAgentConfig, params.get("agent", {}))
+    return config_from_params(CollectConfig, {k: v for k, v in params.items() if k != "agent"}, agent=agent)
 
 
 def collect_play_data(params: dict[str, Any]) -> tuple[RecordingSet, dict, dict]:
@@ -30,5 +30,4 @@ def collect_play_data(params: dict[str, Any]) -> tuple[RecordingSet, dict, dict]
         "collected %d episodes, %d steps at %.0f steps/s (both cameras); push completion %.3f",
         summary.episodes, summary.steps, summary.steps_per_s, summary.push_completion,
     )
-    mlflow_metrics = {k: {"value": v, "step": 0} for k, v in metrics.items()}
-    return RecordingSet(staging), mlflow_metrics, metrics
+    return RecordingSet(staging), mlflow_metrics(metrics), metrics

@@ -12,6 +12,7 @@ import pyarrow as pa
 from cbet_pipeline.evaluation.metrics import mode_confusion
 from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
 from cbet_pipeline.evaluation.run import HELDOUT, EvaluateConfig, evaluate_goal_conditioned
+from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy
 from cbet_pipeline.tracking import log_artifact_dir
 
@@ -19,7 +20,7 @@ log = logging.getLogger(__name__)
 
 
 def evaluate_policy(policy: Policy, steps: pa.Table, episodes: pa.Table, video_dir: Path, params: dict[str, Any]):
-    config = EvaluateConfig(**params)
+    config = config_from_params(EvaluateConfig, params)
     if video_dir.exists():
         shutil.rmtree(video_dir)  # videos of an earlier run would mislead
     report = evaluate_goal_conditioned(policy, steps, episodes, config, video_dir)
@@ -31,7 +32,7 @@ def evaluate_policy(policy: Policy, steps: pa.Table, episodes: pa.Table, video_d
     heldout = report.results[HELDOUT]
     return (
         {k: (v if v == v else None) for k, v in m.items()},  # NaN (e.g. no mode reached) as JSON null
-        {k: {"value": float(v), "step": 0} for k, v in m.items() if v == v},  # MLflow: no NaN
+        mlflow_metrics(m),
         report.goal_sets[HELDOUT].to_dict(),
         report.goal_sets["train"].to_dict(),
         report.rollouts_frame(),

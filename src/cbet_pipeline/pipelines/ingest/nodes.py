@@ -9,6 +9,7 @@ import pyarrow as pa
 
 from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
 from cbet_pipeline.data.plots import plot_blockpush_play
+from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.recording import RecordingSet
 
 log = logging.getLogger(__name__)
@@ -18,15 +19,14 @@ def ingest_play_data(
     recordings: RecordingSet, params: dict[str, Any]
 ) -> tuple[pa.Table, pa.Table, dict, dict, dict]:
     """Everything is validated before anything is returned, so a bad episode writes nothing."""
-    config = IngestConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in params.items()})
+    config = config_from_params(IngestConfig, params)
     result = ingest_recordings(recordings.root, config)
     for bad in result.bad_episodes:
         log.warning("skipped bad episode %s: %s", bad["episode"], bad["problem"])
     metrics = result.metrics()
     log.info("ingested %d episodes, %d frames at %.0f frames/s", metrics["episodes"], metrics["frames"], metrics["frames_per_s"])
     report = {"bad_episodes": result.bad_episodes, "skipped": len(result.bad_episodes)}
-    mlflow_metrics = {k: {"value": v, "step": 0} for k, v in metrics.items()}
-    return result.steps, result.episodes, report, mlflow_metrics, metrics
+    return result.steps, result.episodes, report, mlflow_metrics(metrics), metrics
 
 
 def plot_play_data(steps: pa.Table, episodes: pa.Table):

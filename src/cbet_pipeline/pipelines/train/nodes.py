@@ -12,6 +12,7 @@ import pyarrow as pa
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.training import TrainConfig, build_training_data, plot_history, train
+from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy
 from cbet_pipeline.tracking import log_epoch_metrics, log_policy_model
 
@@ -32,7 +33,7 @@ def train_policy(
     obs_dim = data.train.obs.shape[1]
     action_dim = data.train.actions.shape[1]
     config = CBeTConfig(obs_dim=obs_dim, action_dim=action_dim, n_bins=bins.k, **model_params)
-    train_config = TrainConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in params["optimization"].items()})
+    train_config = config_from_params(TrainConfig, params["optimization"])
     model = CBeT(config)
     log.info("C-BeT with %d parameters; %d training windows, %d validation windows",
              sum(p.numel() for p in model.parameters()), len(data.train),
@@ -52,7 +53,7 @@ def train_policy(
         "resumed_from_epoch": float(result.resumed_from_epoch),
         **{k: v for k, v in final.items() if k != "epoch"},
     }
-    return policy, result.history, plot_history(result.history), {k: {"value": float(v), "step": 0} for k, v in metrics.items()}
+    return policy, result.history, plot_history(result.history), mlflow_metrics(metrics)
 
 
 def register_policy(policy: Policy, params: dict[str, Any]) -> dict:
