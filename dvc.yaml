@@ -111,3 +111,90 @@ stages:
     metrics:
       - data/08_reporting/blockpush/evaluation_metrics.json:
           cache: false
+
+  # ------------------------------------------------ the visual chain (issue 4): `dvc repro evaluate_visual`
+  encode:
+    cmd: kedro run --pipelines encode
+    deps:
+      - data/01_raw/blockpush
+      - data/02_intermediate/blockpush
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/pipelines/encode
+    params:
+      - conf/base/parameters_encode.yml:
+          - encode
+    outs:
+      - data/06_models/blockpush/visual_encoder
+      - data/04_feature/blockpush
+      - data/08_reporting/blockpush/visual/byol_history.json:
+          cache: false
+      - data/08_reporting/blockpush/visual/byol_loss.png:
+          cache: false
+      - data/08_reporting/blockpush/visual/representation_diagnostic.png:
+          cache: false
+    metrics:
+      - data/08_reporting/blockpush/visual/encode_metrics.json:
+          cache: false
+
+  train_visual:
+    cmd: kedro run --pipelines train_visual
+    deps:
+      - data/02_intermediate/blockpush
+      - data/04_feature/blockpush
+      - data/06_models/blockpush/visual_encoder
+      - data/06_models/blockpush/bins
+      - src/cbet_pipeline/models
+      - src/cbet_pipeline/data/windows.py
+      - src/cbet_pipeline/encoders/features.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/pipelines/train
+    params:
+      - conf/base/parameters_train_visual.yml:
+          - train_visual
+    outs:
+      - data/06_models/blockpush/visual_cbet
+      - data/06_models/blockpush/checkpoints_visual:
+          persist: true
+          cache: false
+      - data/08_reporting/blockpush/visual/train_loss.png:
+          cache: false
+      - data/08_reporting/blockpush/visual/cbet_model_registration.json:
+          cache: false
+    plots:
+      - data/08_reporting/blockpush/visual/train_history.json:
+          cache: false
+          x: epoch
+          y: validation_loss
+
+  evaluate_visual:
+    cmd: kedro run --pipelines evaluate_visual
+    deps:
+      - data/02_intermediate/blockpush
+      - data/04_feature/blockpush
+      - data/06_models/blockpush/visual_cbet
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/encoders/features.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/pipelines/evaluate
+    params:
+      - conf/base/parameters_evaluate_visual.yml:
+          - evaluate_visual
+    outs:
+      - data/08_reporting/blockpush/visual/videos:
+          cache: false
+      - data/08_reporting/blockpush/visual/goal_set_heldout.json:
+          cache: false
+      - data/08_reporting/blockpush/visual/goal_set_train.json:
+          cache: false
+      - data/08_reporting/blockpush/visual/evaluation_rollouts.csv:
+          cache: false
+      - data/08_reporting/blockpush/visual/evaluation_mode_confusion.md:
+          cache: false
+      - data/08_reporting/blockpush/visual/evaluation_trajectories.png:
+          cache: false
+      - data/08_reporting/blockpush/visual/evaluation_mode_confusion.png:
+          cache: false
+    metrics:
+      - data/08_reporting/blockpush/visual/evaluation_metrics.json:
+          cache: false

@@ -141,3 +141,117 @@ evaluation_confusion_plot:
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/blockpush/evaluation_mode_confusion.png
+
+# ---------------------------------------------------------------- encode (visual chain)
+visual_encoder:
+  type: cbet_pipeline.datasets.VisualEncoderDataset
+  path: data/06_models/blockpush/visual_encoder
+
+byol_history:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/visual/byol_history.json
+
+byol_loss_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/visual/byol_loss.png
+
+step_features:
+  type: cbet_pipeline.datasets.ArrowParquetDataset
+  filepath: data/04_feature/blockpush/step_features.parquet
+  row_group_size: 16384
+
+encode_metrics:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/visual/encode_metrics.json
+
+encode_mlflow_metrics:
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: encode
+
+representation_diagnostic_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/visual/representation_diagnostic.png
+
+# ---------------------------------------------------------------- train_visual
+visual_cbet_checkpoint:
+  type: cbet_pipeline.datasets.LocalPathDataset
+  filepath: data/06_models/blockpush/checkpoints_visual/visual_cbet_last.pt
+
+visual_cbet_policy:
+  type: cbet_pipeline.datasets.PolicyDataset
+  path: data/06_models/blockpush/visual_cbet
+
+visual_train_history:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/visual/train_history.json
+
+visual_train_loss_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/visual/train_loss.png
+
+visual_train_mlflow_metrics:
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: train.final
+
+visual_cbet_model_registration:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/visual/cbet_model_registration.json
+
+# ---------------------------------------------------------------- evaluate_visual
+# The same metric names as `evaluate` (heldout_goal_score, ...), in its own MLflow run and
+# its own metrics file, so MLflow's compare view and `dvc metrics show` line the two up.
+visual_evaluation_video_dir:
+  type: cbet_pipeline.datasets.LocalPathDataset
+  filepath: data/08_reporting/blockpush/visual/videos
+
+visual_evaluation_metrics:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/visual/evaluation_metrics.json
+
+visual_evaluation_mlflow_metrics:
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: ""
+
+visual_heldout_goal_set:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: json.JSONDataset
+    filepath: data/08_reporting/blockpush/visual/goal_set_heldout.json
+
+visual_train_goal_set:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: json.JSONDataset
+    filepath: data/08_reporting/blockpush/visual/goal_set_train.json
+
+visual_evaluation_rollouts:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: pandas.CSVDataset
+    filepath: data/08_reporting/blockpush/visual/evaluation_rollouts.csv
+    save_args:
+      index: false
+
+visual_evaluation_mode_confusion:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: text.TextDataset
+    filepath: data/08_reporting/blockpush/visual/evaluation_mode_confusion.md
+
+visual_evaluation_trajectory_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/visual/evaluation_trajectories.png
+
+visual_evaluation_confusion_plot:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/visual/evaluation_mode_confusion.png

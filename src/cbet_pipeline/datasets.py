@@ -89,22 +89,47 @@ class ArrowParquetDataset(AbstractDataset[pa.Table, pa.Table]):
 
 
 class PolicyDataset(AbstractDataset["Policy", "Policy"]):
-    """A trained policy folder (config.json + model.pt), written atomically."""
+    """A trained policy folder (config.json + model.pt, or a visual policy with its encoders),
+    written atomically."""
 
     def __init__(self, path: str, metadata: dict[str, Any] | None = None):
         self._path = Path(path)
         self.metadata = metadata
 
     def load(self):
-        from cbet_pipeline.policy import Policy
+        from cbet_pipeline.policy import load_policy
 
-        return Policy.load(self._path)
+        return load_policy(self._path)
 
     def save(self, data) -> None:
         data.save(self._path)
 
     def _exists(self) -> bool:
-        return (self._path / "config.json").is_file()
+        return (self._path / "config.json").is_file() or (self._path / "visual_policy.json").is_file()
+
+    def _describe(self) -> dict[str, Any]:
+        return {"path": str(self._path)}
+
+
+class VisualEncoderDataset(AbstractDataset["VisualEncoder", "VisualEncoder"]):
+    """The camera encoders of the encode stage: one folder per camera beside the observation config."""
+
+    def __init__(self, path: str, metadata: dict[str, Any] | None = None):
+        self._path = Path(path)
+        self.metadata = metadata
+
+    def load(self):
+        from cbet_pipeline.encoders.features import VisualEncoder
+
+        if not self._path.is_dir():
+            raise DatasetError(f"{self._path}: no camera encoders here (run the encode pipeline)")
+        return VisualEncoder.load(self._path)
+
+    def save(self, data) -> None:
+        data.save(self._path)
+
+    def _exists(self) -> bool:
+        return (self._path / "visual_observation.json").is_file()
 
     def _describe(self) -> dict[str, Any]:
         return {"path": str(self._path)}

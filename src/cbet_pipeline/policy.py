@@ -122,10 +122,14 @@ class Policy:
         goal = self._goal_tensor(goals, n)
         label = None if labels is None else torch.as_tensor(np.asarray(labels, np.float32))
         logits, offsets = self.model(self._history, goal, label)
-        actions = sample_actions(logits[:, -1], offsets[:, -1], self.bin_centers, self.temperature, self.generator)
+        actions = sample_actions(
+            logits[:, -1], offsets[:, -1], self.bin_centers, self.temperature, self.generator
+        )
         return actions.numpy()
 
-    def act(self, observation: np.ndarray, goal: np.ndarray | None = None, label: np.ndarray | None = None) -> np.ndarray:
+    def act(
+        self, observation: np.ndarray, goal: np.ndarray | None = None, label: np.ndarray | None = None
+    ) -> np.ndarray:
         """One environment: observation [obs_dim], goal [G, obs_dim] or [obs_dim] -> action [A]."""
         goals = None
         if goal is not None:
@@ -187,18 +191,113 @@ class Policy:
         )
 
 
-def _resolve(source: str | Path) -> Path:
-    """A local model folder for `source`, downloading MLflow artifacts when given a URI."""
+def _download(source: str | Path) -> Path:
+    """`source` itself, or a local copy of the MLflow artifacts it names."""
     text = str(source)
     if "://" in text or text.startswith(("runs:/", "models:/")):
         import mlflow
 
-        local = Path(mlflow.artifacts.download_artifacts(artifact_uri=text))
-    else:
-        local = Path(source)
+        return Path(mlflow.artifacts.download_artifacts(artifact_uri=text))
+    return Path(source)
+
+
+def _resolve(source: str | Path) -> Path:
+    """A local model folder for `source`, downloading MLflow artifacts when given a URI."""
+    local = _download(source)
     if (local / CONFIG_FILE).is_file():
         return local
     found = sorted(p.parent for p in local.rglob(CONFIG_FILE) if (p.parent / WEIGHTS_FILE).is_file())
     if not found:
         raise FileNotFoundError(f"{source}: no policy ({CONFIG_FILE} + {WEIGHTS_FILE}) found")
     return found[0]
+
+
+VISUAL_POLICY_FILE = "visual_policy.json"
+
+
+class VisualPolicy:
+    """C-BeT on camera embeddings: frames -> BYOL encoders (+ proprio) -> the C-BeT policy.
+
+        policy = VisualPolicy.load("data/06_models/blockpush/visual_cbet")
+        policy.reset(num_envs)
+        actions = policy.act_batch(states, goal_features, images={"overhead": ..., "front": ...})
+
+    `goals` are already-encoded goal frames, [N, G, obs_dim] (encode the goal images once with
+    `policy.encode`). The folder holds `policy/` (a Policy folder) and `encoder/` (a
+    VisualEncoder folder) beside `visual_policy.json`.
+    """
+
+    def __init__(self, policy: Policy, encoder):
+        if encoder.obs_dim != policy.obs_dim:
+            raise ValueError(
+                f"encoder gives {encoder.obs_dim}-D observations, the policy expects {policy.obs_dim}"
+            )
+        self.policy = policy
+        self.encoder = encoder
+
+    cameras = property(lambda self: self.encoder.cameras)
+    goal_length = property(lambda self: self.policy.goal_length)
+    window = property(lambda self: self.policy.window)
+    obs_dim = property(lambda self: self.policy.obs_dim)
+    metadata = property(lambda self: self.policy.metadata)
+
+    def seed(self, seed: int) -> None:
+        self.policy.seed(seed)
+
+    def reset(self, num_envs: int = 1) -> None:
+        self.policy.reset(num_envs)
+
+    def encode(self, images: dict[str, np.ndarray], states: np.ndarray) -> np.ndarray:
+        """The visual observations of frames {camera: uint8 [N, H, W, 3]} and states [N, S]."""
+        return self.encoder.encode(images, states)
+
+    def act_batch(
+        self,
+        observations: np.ndarray,
+        goals: np.ndarray | None = None,
+        labels: np.ndarray | None = None,
+        images: dict[str, np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """observations: robot states [N, S] (for proprioception); images: this step's frames."""
+        if images is None:
+            raise ValueError(f"a visual policy needs this step's camera frames ({list(self.cameras)})")
+        return self.policy.act_batch(self.encode(images, observations), goals, labels)
+
+    def save(self, model_dir: str | Path) -> Path:
+        model_dir = Path(model_dir)
+        tmp = model_dir.with_name(f".tmp-{model_dir.name}-{uuid.uuid4().hex[:8]}")
+        tmp.mkdir(parents=True)
+        try:
+            self.policy.save(tmp / "policy")
+            self.encoder.save(tmp / "encoder")
+            (tmp / VISUAL_POLICY_FILE).write_text(json.dumps({"format_version": FORMAT_VERSION}))
+            old = model_dir.with_name(f".old-{model_dir.name}-{uuid.uuid4().hex[:8]}")
+            if model_dir.exists():
+                os.replace(model_dir, old)
+            os.replace(tmp, model_dir)
+            shutil.rmtree(old, ignore_errors=True)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        return model_dir
+
+    @classmethod
+    def load(
+        cls, source: str | Path, temperature: float | None = None, seed: int | None = None
+    ) -> VisualPolicy:
+        from cbet_pipeline.encoders.features import VisualEncoder
+
+        local = _download(source)
+        found = [local] if (local / VISUAL_POLICY_FILE).is_file() else sorted(
+            p.parent for p in local.rglob(VISUAL_POLICY_FILE))  # fmt: skip
+        if not found:
+            raise FileNotFoundError(f"{source}: no visual policy ({VISUAL_POLICY_FILE}) found")
+        root = found[0]
+        return cls(Policy.load(root / "policy", temperature, seed), VisualEncoder.load(root / "encoder"))
+
+
+def load_policy(source: str | Path, temperature: float | None = None, seed: int | None = None):
+    """A Policy or a VisualPolicy, whichever `source` (folder or MLflow URI) holds."""
+    local = _download(source)
+    if (local / VISUAL_POLICY_FILE).is_file() or any(local.rglob(VISUAL_POLICY_FILE)):
+        return VisualPolicy.load(local, temperature, seed)
+    return Policy.load(local, temperature, seed)

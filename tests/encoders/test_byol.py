@@ -53,7 +53,10 @@ def test_target_gets_no_gradient_and_moves_as_the_ema(tiny):
         for p in model.online_parameters():
             p.add_(0.1)
     old_target = [p.clone() for p in model.target_parameters()]
-    online = [p.clone() for p in list(model.online_backbone.parameters()) + list(model.online_projector.parameters())]
+    online = [
+        p.clone()
+        for p in list(model.online_backbone.parameters()) + list(model.online_projector.parameters())
+    ]
     model.update_target(0.9)
     for t_old, o, t_new in zip(old_target, online, model.target_parameters()):
         torch.testing.assert_close(t_new, 0.9 * t_old + 0.1 * o)
@@ -101,18 +104,39 @@ def torchvision_state(backbone):
     return {k: v for k, v in backbone.state_dict().items()}
 
 
-def test_train_byol_runs_epochs_and_moves_the_target(tiny):
+def test_train_byol_runs_steps_and_moves_the_target(tiny):
     from cbet_pipeline.encoders import BYOLTrainConfig, train_byol
 
     config, frames = tiny
     model = BYOL(config)
     before = [p.clone() for p in model.target_parameters()]
     seen = []
-    history = train_byol(model, frames, BYOLTrainConfig(epochs=2, batch_size=4, lr=1e-3),
-                         on_epoch_end=lambda e, r: seen.append(e))
-    assert [r["epoch"] for r in history] == [0, 1] == seen
+    history = train_byol(
+        model, frames, BYOLTrainConfig(steps=5, batch_size=4, lr=1e-3, log_every=2), on_record=seen.append
+    )
+    assert [r["step"] for r in history] == [2, 4, 5]
+    assert seen == history
     assert all(np.isfinite(r["byol_loss"]) for r in history)
+    assert history[-1]["momentum"] == pytest.approx(1.0)
     assert any(not torch.equal(a, b) for a, b in zip(before, model.target_parameters()))
     assert not model.training
     with pytest.raises(ValueError, match="at least 2"):
-        train_byol(model, frames[:1], BYOLTrainConfig(epochs=1))
+        train_byol(model, frames[:1], BYOLTrainConfig(steps=1))
+
+
+@pytest.mark.parametrize("precision", ["float32", "bfloat16"])
+def test_saved_encoder_embeds_exactly_as_before(tiny, tmp_path, precision):
+    from cbet_pipeline.encoders import load_encoder, save_encoder
+
+    config, frames = tiny
+    config = BYOLConfig(**{**config.to_dict(), "precision": precision})
+    model = BYOL(config)
+    model.eval()
+    expected = embed_frames(model.online_backbone, frames, precision=precision)
+    save_encoder(model.online_backbone, config, tmp_path / "enc", metadata={"camera": "overhead"})
+    backbone, loaded_config, metadata = load_encoder(tmp_path / "enc")
+    assert loaded_config == config and metadata == {"camera": "overhead"}
+    np.testing.assert_array_equal(embed_frames(backbone, frames, precision=precision), expected)
+    (tmp_path / "enc" / "backbone.pt").write_bytes(b"not a state dict")
+    with pytest.raises(ValueError, match="backbone.pt"):
+        load_encoder(tmp_path / "enc")

@@ -81,7 +81,9 @@ class WindowSampler:
             raise ValueError(f"unknown goal rule {goal_rule!r}")
         self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
         norm = (states - normalizer.mean) / normalizer.std
-        self.obs = torch.from_numpy(np.ascontiguousarray(norm * keep_mask(states.shape[1], obs_keep), np.float32))
+        self.obs = torch.from_numpy(
+            np.ascontiguousarray(norm * keep_mask(states.shape[1], obs_keep), np.float32)
+        )
         self.goal_obs = torch.from_numpy(
             np.ascontiguousarray(norm * keep_mask(states.shape[1], goal_keep), np.float32)
         )
@@ -136,14 +138,24 @@ class WindowSampler:
             yield self.batch(order[i : i + batch_size], generator)
 
 
-def split_arrays(steps: pa.Table, episodes: pa.Table, split: str) -> dict[str, np.ndarray]:
-    """States, actions and episode offsets of one split, re-indexed to be contiguous."""
-    states = column_to_numpy(steps, "state")
+def split_arrays(
+    steps: pa.Table, episodes: pa.Table, split: str, observations: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
+    """States, actions and episode offsets of one split, re-indexed to be contiguous.
+
+    `observations` [rows, D] replaces the state column (e.g. encoded camera frames)."""
+    states = column_to_numpy(steps, "state") if observations is None else observations
+    if len(states) != steps.num_rows:
+        raise ValueError(f"observations have {len(states)} rows, the steps table {steps.num_rows}")
     actions = column_to_numpy(steps, "action")
     mask = np.asarray(episodes.column("split").to_pylist()) == split
     first = episodes.column("first_row").to_numpy()[mask]
     length = episodes.column("length").to_numpy()[mask]
-    rows = np.concatenate([np.arange(f, f + n) for f, n in zip(first, length)]) if len(first) else np.array([], np.int64)
+    rows = (
+        np.concatenate([np.arange(f, f + n) for f, n in zip(first, length)])
+        if len(first)
+        else np.array([], np.int64)
+    )
     new_first = np.concatenate([[0], np.cumsum(length)[:-1]]) if len(first) else np.array([], np.int64)
     return {
         "states": states[rows],

@@ -1,4 +1,4 @@
-"""Image encoders: BYOL self-supervised fine-tuning of a ResNet-18 per camera (work in progress, issue 4)."""
+"""Image encoders: BYOL self-supervised fine-tuning of a ResNet-18 per camera and the visual observation built from their embeddings."""
 
 from cbet_pipeline.encoders.byol import (
     BYOL,
@@ -6,8 +6,10 @@ from cbet_pipeline.encoders.byol import (
     BYOLConfig,
     BYOLTrainConfig,
     embed_frames,
+    load_encoder,
     make_augmentation,
     resnet18_backbone,
+    save_encoder,
     target_momentum,
     to_float_images,
     train_byol,
@@ -20,8 +22,10 @@ __all__ = [
     "BYOLConfig",
     "BYOLTrainConfig",
     "embed_frames",
+    "load_encoder",
     "make_augmentation",
     "resnet18_backbone",
+    "save_encoder",
     "target_momentum",
     "to_float_images",
     "train_byol",

@@ -9,9 +9,14 @@ camera with such a backbone: 512 numbers per frame.
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import json
 import math
-from dataclasses import asdict, dataclass
+import os
+import shutil
+import uuid
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -33,16 +38,45 @@ class BYOLConfig:
     projection_dim: int = 256
     predictor_hidden: int = 1024
     base_momentum: float = 0.99
+    # Defaults are BYOL's, except where they would teach invariance to what the task is about
+    # (paper section 5.4): conf/base/parameters_encode.yml sets milder crops, no flips and no
+    # grayscale for block push, whose blocks differ only by colour and position.
     crop_scale: tuple[float, float] = (0.2, 1.0)
-    color_jitter: tuple[float, float, float, float] = (0.4, 0.4, 0.2, 0.1)  # brightness contrast saturation hue
+    hflip_prob: float = 0.5
+    color_jitter: tuple[float, float, float, float] = (
+        0.4,
+        0.4,
+        0.2,
+        0.1,
+    )  # brightness contrast saturation hue
     color_jitter_prob: float = 0.8
     grayscale_prob: float = 0.2
     blur_prob: float = 0.5
     blur_kernel: int = 9
     blur_sigma: tuple[float, float] = (0.1, 2.0)
+    # "bfloat16": autocast + channels-last, 3-4x faster on CPUs with AMX/AVX512-BF16 (and GPUs);
+    # "float32" everywhere else. Embedding always uses the precision the encoder was trained with.
+    precision: str = "bfloat16"
+
+    def __post_init__(self) -> None:
+        if self.precision not in ("bfloat16", "float32"):
+            raise ValueError(f"precision must be 'bfloat16' or 'float32', got {self.precision!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> BYOLConfig:
+        known = {f.name for f in fields(cls)}
+        values = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items() if k in known}
+        return cls(**values)
+
+
+def autocast(precision: str):
+    """bf16 autocast on the CPU when asked for, else a no-op context."""
+    if precision == "bfloat16":
+        return torch.autocast("cpu", dtype=torch.bfloat16)
+    return contextlib.nullcontext()
 
 
 def resnet18_backbone(weights_path: str | Path | None = None) -> nn.Module:
@@ -65,14 +99,17 @@ def resnet18_backbone(weights_path: str | Path | None = None) -> nn.Module:
         except RuntimeError as err:  # shape mismatches
             raise ValueError(f"{path}: not ResNet-18 weights ({str(err).splitlines()[0]})") from err
         if unexpected or [k for k in missing if not k.startswith("fc.")]:
-            raise ValueError(f"{path}: not ResNet-18 weights (missing {missing[:3]}, unexpected {unexpected[:3]})")
+            raise ValueError(
+                f"{path}: not ResNet-18 weights (missing {missing[:3]}, unexpected {unexpected[:3]})"
+            )
     net.fc = nn.Identity()
-    return net
+    return net.to(memory_format=torch.channels_last)
 
 
 def mlp(in_dim: int, hidden: int, out_dim: int) -> nn.Sequential:
-    return nn.Sequential(nn.Linear(in_dim, hidden), nn.BatchNorm1d(hidden), nn.ReLU(inplace=True),
-                         nn.Linear(hidden, out_dim))
+    return nn.Sequential(
+        nn.Linear(in_dim, hidden), nn.BatchNorm1d(hidden), nn.ReLU(inplace=True), nn.Linear(hidden, out_dim)
+    )
 
 
 class BYOL(nn.Module):
@@ -98,12 +135,15 @@ class BYOL(nn.Module):
 
     def loss(self, view1: torch.Tensor, view2: torch.Tensor) -> torch.Tensor:
         """Symmetric BYOL loss: each view's prediction against the other view's target projection."""
-        online1 = self.predictor(self.online_projector(self.online_backbone(view1)))
-        online2 = self.predictor(self.online_projector(self.online_backbone(view2)))
-        with torch.no_grad():
-            target1 = self.target_projector(self.target_backbone(view1))
-            target2 = self.target_projector(self.target_backbone(view2))
-        return (_regression(online1, target2) + _regression(online2, target1)).mean()
+        views = torch.cat([view1, view2]).contiguous(memory_format=torch.channels_last)
+        n = len(view1)
+        with autocast(self.config.precision):
+            online = self.predictor(self.online_projector(self.online_backbone(views))).float()
+            with torch.no_grad():
+                target = self.target_projector(self.target_backbone(views)).float()
+        # One pass over both views; batch-norm statistics then span 2B images, as in BYOL's
+        # implementations that concatenate the views.
+        return (_regression(online[:n], target[n:]) + _regression(online[n:], target[:n])).mean()
 
     @torch.no_grad()
     def update_target(self, momentum: float) -> None:
@@ -129,14 +169,18 @@ def target_momentum(step: int, total_steps: int, base: float) -> float:
 
 def make_augmentation(config: BYOLConfig) -> v2.Compose:
     """One random view of a float image [3, H, W] in [0, 1] (normalised with ImageNet statistics)."""
-    return v2.Compose([
-        v2.RandomResizedCrop(config.image_size, scale=tuple(config.crop_scale), antialias=True),
-        v2.RandomHorizontalFlip(),
-        v2.RandomApply([v2.ColorJitter(*config.color_jitter)], p=config.color_jitter_prob),
-        v2.RandomGrayscale(p=config.grayscale_prob),
-        v2.RandomApply([v2.GaussianBlur(config.blur_kernel, sigma=tuple(config.blur_sigma))], p=config.blur_prob),
-        v2.Normalize(mean=IMAGENET_MEAN, std=IMAGENET_STD),
-    ])
+    return v2.Compose(
+        [
+            v2.RandomResizedCrop(config.image_size, scale=tuple(config.crop_scale), antialias=True),
+            v2.RandomHorizontalFlip(p=config.hflip_prob),
+            v2.RandomApply([v2.ColorJitter(*config.color_jitter)], p=config.color_jitter_prob),
+            v2.RandomGrayscale(p=config.grayscale_prob),
+            v2.RandomApply(
+                [v2.GaussianBlur(config.blur_kernel, sigma=tuple(config.blur_sigma))], p=config.blur_prob
+            ),
+            v2.Normalize(mean=IMAGENET_MEAN, std=IMAGENET_STD),
+        ]
+    )
 
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
@@ -159,77 +203,138 @@ def two_views(images: torch.Tensor, augment: v2.Compose) -> tuple[torch.Tensor, 
 
 
 @torch.no_grad()
-def embed_frames(backbone: nn.Module, frames: np.ndarray, batch_size: int = 256, desc: str = "embed") -> np.ndarray:
+def embed_frames(
+    backbone: nn.Module,
+    frames: np.ndarray,
+    batch_size: int = 256,
+    precision: str = "float32",
+    desc: str = "embed",
+    show_progress: bool = True,
+) -> np.ndarray:
     """512-D features of every frame (eval mode: deterministic), float32 [N, 512]."""
     backbone.eval()
     mean = torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
     std = torch.tensor(IMAGENET_STD).view(1, 3, 1, 1)
     out = np.empty((len(frames), EMBEDDING_DIM), dtype=np.float32)
-    bar = progress(total=len(frames), desc=desc, unit="img")
+    bar = progress(total=len(frames), desc=desc, unit="img", disable=not show_progress)
     for i in range(0, len(frames), batch_size):
-        x = (to_float_images(frames[i : i + batch_size]) - mean) / std
-        out[i : i + len(x)] = backbone(x).numpy()
+        x = ((to_float_images(frames[i : i + batch_size]) - mean) / std).contiguous(
+            memory_format=torch.channels_last
+        )
+        with autocast(precision):
+            out[i : i + len(x)] = backbone(x).float().numpy()
         bar.update(len(x))
     bar.close()
     return out
 
 
+# ------------------------------------------------------------------ saved encoders
+ENCODER_CONFIG_FILE = "config.json"
+ENCODER_WEIGHTS_FILE = "backbone.pt"
+
+
+def save_encoder(
+    backbone: nn.Module, config: BYOLConfig, directory: str | Path, metadata: dict | None = None
+) -> Path:
+    """One camera's encoder: the backbone's state dict beside its config, replaced atomically."""
+    directory = Path(directory)
+    tmp = directory.with_name(f".tmp-{directory.name}-{uuid.uuid4().hex[:8]}")
+    tmp.mkdir(parents=True)
+    payload = {"byol": config.to_dict(), "embedding_dim": EMBEDDING_DIM, "metadata": metadata or {}}
+    (tmp / ENCODER_CONFIG_FILE).write_text(json.dumps(payload, indent=1))
+    torch.save(backbone.state_dict(), tmp / ENCODER_WEIGHTS_FILE)
+    if directory.exists():
+        old = directory.with_name(f".old-{directory.name}-{uuid.uuid4().hex[:8]}")
+        os.replace(directory, old)
+        os.replace(tmp, directory)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, directory)
+    return directory
+
+
+def load_encoder(directory: str | Path) -> tuple[nn.Module, BYOLConfig, dict]:
+    """(backbone in eval mode, its BYOL config, metadata) from a folder written by `save_encoder`."""
+    directory = Path(directory)
+    config_path = directory / ENCODER_CONFIG_FILE
+    try:
+        payload = json.loads(config_path.read_text())
+        config = BYOLConfig.from_dict(payload["byol"])
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as err:
+        raise ValueError(f"{config_path}: not a readable encoder config ({err})") from err
+    backbone = resnet18_backbone()
+    weights = directory / ENCODER_WEIGHTS_FILE
+    try:
+        state = torch.load(weights, map_location="cpu", weights_only=True)
+        backbone.load_state_dict(state)
+    except Exception as err:  # noqa: BLE001 - torch raises pickle, runtime and OS errors for bad files
+        raise ValueError(
+            f"{weights}: not a readable ResNet-18 state dict ({str(err).splitlines()[0]})"
+        ) from err
+    return backbone.eval(), config, payload.get("metadata", {})
+
+
 @dataclass
 class BYOLTrainConfig:
-    epochs: int = 10
+    steps: int = 300  # optimisation steps; a fixed count keeps the cost independent of the data size
     batch_size: int = 64
     lr: float = 3e-4
     weight_decay: float = 1e-6
     seed: int = 0
     num_threads: int = 2
+    log_every: int = 25  # steps per history record (mean loss over them)
 
 
 def train_byol(
     model: BYOL,
     frames: np.ndarray,
     config: BYOLTrainConfig,
-    on_epoch_end=None,
+    on_record=None,
+    desc: str = "byol",
 ) -> list[dict]:
     """Fine-tune `model` on uint8 frames [N, H, W, 3] (the training split of one camera).
 
-    Every step draws two fresh augmented views per image, takes an Adam step on the online
-    network and moves the target network with the scheduled momentum. Returns the
-    per-epoch mean losses (and calls `on_epoch_end(epoch, record)`)."""
+    Every step draws a batch without replacement (a new permutation when the frames run
+    out), two fresh augmented views per image, takes an AdamW step on the online network and
+    moves the target network with the scheduled momentum. Returns history records
+    {step, byol_loss, momentum} every `log_every` steps (and calls `on_record(record)`)."""
     if len(frames) < 2:
         raise ValueError("BYOL needs at least 2 frames (batch norm in the projector)")
+    if config.steps < 1 or config.batch_size < 2:
+        raise ValueError(f"steps must be >= 1 and batch_size >= 2, got {config.steps}, {config.batch_size}")
     torch.set_num_threads(config.num_threads)
     torch.manual_seed(config.seed)
     generator = torch.Generator().manual_seed(config.seed)
     augment = make_augmentation(model.config)
-    images = to_float_images(frames)
-    optimizer = torch.optim.AdamW(list(model.online_parameters()), lr=config.lr, weight_decay=config.weight_decay)
-    steps_per_epoch = max(1, len(images) // config.batch_size)  # drop the last partial batch
-    total = config.epochs * steps_per_epoch
+    batch_size = min(config.batch_size, len(frames))
+    optimizer = torch.optim.AdamW(
+        list(model.online_parameters()), lr=config.lr, weight_decay=config.weight_decay
+    )
     history: list[dict] = []
-    bar = progress(total=total, desc="byol", unit="step")
+    bar = progress(total=config.steps, desc=desc, unit="step")
     model.train()
-    step = 0
-    for epoch in range(config.epochs):
-        order = torch.randperm(len(images), generator=generator)
-        losses = []
-        for i in range(steps_per_epoch):
-            batch = images[order[i * config.batch_size : (i + 1) * config.batch_size]]
-            if len(batch) < 2:
-                continue
-            v1, v2_ = two_views(batch, augment)
-            loss = model.loss(v1, v2_)
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            model.update_target(target_momentum(step, total, model.config.base_momentum))
-            losses.append(loss.item())
-            step += 1
-            bar.update()
-        record = {"epoch": epoch, "byol_loss": float(np.mean(losses)) if losses else float("nan")}
-        history.append(record)
-        bar.set_postfix(loss=f"{record['byol_loss']:.3f}")
-        if on_epoch_end:
-            on_epoch_end(epoch, record)
+    order, cursor, losses = torch.randperm(len(frames), generator=generator), 0, []
+    for step in range(config.steps):
+        if cursor + batch_size > len(order):
+            order, cursor = torch.randperm(len(frames), generator=generator), 0
+        idx = order[cursor : cursor + batch_size].numpy()
+        cursor += batch_size
+        v1, v2_ = two_views(to_float_images(frames[np.sort(idx)]), augment)
+        loss = model.loss(v1, v2_)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        momentum = target_momentum(step, config.steps, model.config.base_momentum)
+        model.update_target(momentum)
+        losses.append(loss.item())
+        bar.update()
+        if len(losses) == config.log_every or step == config.steps - 1:
+            record = {"step": step + 1, "byol_loss": float(np.mean(losses)), "momentum": momentum}
+            history.append(record)
+            bar.set_postfix(loss=f"{record['byol_loss']:.3f}")
+            losses = []
+            if on_record:
+                on_record(record)
     bar.close()
     model.eval()
     return history

@@ -168,14 +168,17 @@ class EnvSpec:
 class EnvSlice:
     """The envs one worker owns, reset and stepped together from whole arrays."""
 
-    def __init__(self, specs: list[EnvSpec], camera_size: int, max_steps: int):
+    def __init__(self, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()):
         config = dataclasses.replace(BlockPushConfig(), max_episode_steps=max_steps)
         self.specs = list(specs)
+        self.cameras = tuple(cameras)  # rendered for the policy at every step (visual policies)
         self.envs: list[BlockPushMultimodalEnv] = []
         self.recorders: dict[int, GoalVideoRecorder] = {}  # local slot -> recorder
         try:
             for j, spec in enumerate(self.specs):
-                env = BlockPushMultimodalEnv(camera_size=camera_size, cameras=("overhead",), config=config)
+                env = BlockPushMultimodalEnv(
+                    camera_size=camera_size, cameras=self.cameras or ("overhead",), config=config
+                )
                 self.envs.append(env)
                 if spec.video_path is not None:
                     self.recorders[j] = GoalVideoRecorder(
@@ -185,22 +188,36 @@ class EnvSlice:
             self.close()
             raise
         self._obs = np.zeros((len(self.envs), OBS_DIM), dtype=np.float32)
+        self._images = np.zeros(
+            (len(self.envs), len(self.cameras), camera_size, camera_size, 3), dtype=np.uint8
+        )
 
-    def reset(self) -> np.ndarray:
-        """[n, 16] initial observations; each env reset with its spec's seed."""
+    def reset(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """([n, 16] initial observations, [n, C, H, W, 3] frames or None); seeds from the specs."""
         for j, (env, spec) in enumerate(zip(self.envs, self.specs, strict=True)):
             self._obs[j], _ = env.reset(seed=spec.seed)
         self._capture(range(len(self.envs)))
-        return self._obs.copy()
+        return self._obs.copy(), self._frames(range(len(self.envs)))
 
-    def step(self, actions: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Step the `active` envs; returns ([n, 16] obs, [n] terminated). Inactive envs keep their obs."""
+    def step(
+        self, actions: np.ndarray, active: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Step the `active` envs; returns ([n, 16] obs, [n] terminated, frames or None).
+        Inactive envs keep their last obs and frames."""
         terminated = np.zeros(len(self.envs), dtype=bool)
         live = np.flatnonzero(active)
         for j in live:
             self._obs[j], _, terminated[j], _, _ = self.envs[j].step(actions[j])
         self._capture(live)
-        return self._obs.copy(), terminated
+        return self._obs.copy(), terminated, self._frames(live)
+
+    def _frames(self, slots) -> np.ndarray | None:
+        if not self.cameras:
+            return None
+        for j in slots:
+            for c, camera in enumerate(self.cameras):
+                self._images[j, c] = self.envs[j].render_camera(camera)
+        return self._images.copy()
 
     def _capture(self, slots) -> None:
         for j in slots:
@@ -228,11 +245,13 @@ def _dispatch(env_slice: EnvSlice, command: str, payload: Any) -> Any:
     raise ValueError(f"unknown worker command {command!r}")
 
 
-def _worker_main(conn: Connection, specs: list[EnvSpec], camera_size: int, max_steps: int) -> None:
+def _worker_main(
+    conn: Connection, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()
+) -> None:
     """Subprocess loop: build the slice, then answer commands until "close" or a broken pipe."""
     env_slice: EnvSlice | None = None
     try:
-        env_slice = EnvSlice(specs, camera_size, max_steps)
+        env_slice = EnvSlice(specs, camera_size, max_steps, cameras)
         conn.send(("ok", None))
         while True:
             command, payload = conn.recv()
@@ -257,8 +276,8 @@ def _worker_main(conn: Connection, specs: list[EnvSpec], camera_size: int, max_s
 class _LocalWorker:
     """workers=1: the slice in this process, behind the same send/recv interface."""
 
-    def __init__(self, specs: list[EnvSpec], camera_size: int, max_steps: int):
-        self._slice: EnvSlice | None = EnvSlice(specs, camera_size, max_steps)
+    def __init__(self, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()):
+        self._slice: EnvSlice | None = EnvSlice(specs, camera_size, max_steps, cameras)
         self._reply: Any = None
 
     def wait_ready(self) -> None:
@@ -283,11 +302,19 @@ class _LocalWorker:
 class _ProcessWorker:
     """A spawned process owning one slice; talks over a Pipe."""
 
-    def __init__(self, ctx: Any, rank: int, specs: list[EnvSpec], camera_size: int, max_steps: int):
+    def __init__(
+        self,
+        ctx: Any,
+        rank: int,
+        specs: list[EnvSpec],
+        camera_size: int,
+        max_steps: int,
+        cameras: tuple[str, ...] = (),
+    ):
         self.rank = rank
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(
-            target=_worker_main, args=(child, specs, camera_size, max_steps), name=f"rollout-worker-{rank}",
+            target=_worker_main, args=(child, specs, camera_size, max_steps, cameras), name=f"rollout-worker-{rank}",
             daemon=True,
         )  # fmt: skip
         self._proc.start()
@@ -342,12 +369,17 @@ def run_rollouts(
     seed: int = 0,
     video_dir: str | Path | None = None,
     progress: bool = True,
+    goal_observations: np.ndarray | None = None,
 ) -> RolloutResult:
     """Roll `policy` out `rollouts_per_goal` times from each goal's layout and score the outcomes.
 
     `conditioned=False` passes goals=None (the unconditional baseline); the outcomes are still
     scored against the goal whose layout each env started from. The first `record_video_for`
     rollouts are filmed from the overhead camera with the goal drawn in, into `video_dir`.
+
+    A policy with a non-empty `cameras` attribute (a visual policy) gets this step's frames
+    of those cameras as `act_batch(..., images={camera: [N, H, W, 3]})`, and its goals from
+    `goal_observations` [len(goal_set), G, D] (the goal frames encoded), not the goal states.
     """
     if len(goal_set) == 0:
         raise ValueError("goal set is empty")
@@ -369,7 +401,11 @@ def run_rollouts(
     goal_index = np.repeat(np.arange(len(goal_set)), rollouts_per_goal)
     rollout_index = np.tile(np.arange(rollouts_per_goal), len(goal_set))
     env_seed = goal_set.seed[goal_index]
-    goals = goal_set.states[goal_index] if conditioned else None  # [N, G, 16]
+    cameras = tuple(getattr(policy, "cameras", ()) or ())
+    goal_source = goal_set.states if goal_observations is None else np.asarray(goal_observations, np.float32)
+    if len(goal_source) != len(goal_set):
+        raise ValueError(f"goal_observations has {len(goal_source)} goals, the goal set {len(goal_set)}")
+    goals = goal_source[goal_index] if conditioned else None  # [N, G, D]
     specs = []
     for i in range(n):
         g = int(goal_index[i])
@@ -387,11 +423,13 @@ def run_rollouts(
     video_paths: list[Path] = []
     try:
         if workers == 1:
-            handles.append(_LocalWorker(specs, camera_size, max_steps))
+            handles.append(_LocalWorker(specs, camera_size, max_steps, cameras))
         else:
             ctx = mp.get_context("spawn")
             for rank, idx in enumerate(slices):
-                handles.append(_ProcessWorker(ctx, rank, [specs[i] for i in idx], camera_size, max_steps))
+                handles.append(
+                    _ProcessWorker(ctx, rank, [specs[i] for i in idx], camera_size, max_steps, cameras)
+                )
         for h in handles:
             h.wait_ready()
 
@@ -400,8 +438,16 @@ def run_rollouts(
                 h.send(command)
             return [h.recv() for h in handles]
 
-        obs = np.concatenate(broadcast("reset"))
+        replies = broadcast("reset")
+        obs = np.concatenate([r[0] for r in replies])
+        frames = np.concatenate([r[1] for r in replies]) if cameras else None  # [N, C, H, W, 3]
         setup_s = time.perf_counter() - start
+
+        def act(obs: np.ndarray) -> np.ndarray:
+            if not cameras:
+                return policy.act_batch(obs, goals)
+            images = {camera: frames[:, c] for c, camera in enumerate(cameras)}
+            return policy.act_batch(obs, goals, images=images)  # type: ignore[call-arg]
 
         if callable(getattr(policy, "seed", None)):
             policy.seed(seed)  # type: ignore[attr-defined]
@@ -412,12 +458,14 @@ def run_rollouts(
         steps = np.zeros(n, dtype=np.int64)
         policy_s, t_run = 0.0, 0
         loop_start = time.perf_counter()
-        bar = progress_bar(total=max_steps, desc=f"rollouts x{n}", unit="step", disable=not progress, leave=False)
+        bar = progress_bar(
+            total=max_steps, desc=f"rollouts x{n}", unit="step", disable=not progress, leave=False
+        )
         for t in range(max_steps):
             if not active.any():
                 break
             t_policy = time.perf_counter()
-            actions = np.asarray(policy.act_batch(obs, goals), dtype=np.float32)
+            actions = np.asarray(act(obs), dtype=np.float32)
             policy_s += time.perf_counter() - t_policy
             if actions.shape != (n, 2):
                 raise ValueError(f"act_batch returned shape {actions.shape}, expected {(n, 2)}")
@@ -435,7 +483,9 @@ def run_rollouts(
             obs = obs.copy()  # the policy may keep the previous array in its history
             terminated = np.zeros(n, dtype=bool)
             for k in busy:
-                obs[slices[k]], terminated[slices[k]] = handles[k].recv()
+                obs[slices[k]], terminated[slices[k]], slice_frames = handles[k].recv()
+                if cameras:
+                    frames[slices[k]] = slice_frames
             steps += active
             trajectory[:, t + 1] = obs
             active &= ~terminated

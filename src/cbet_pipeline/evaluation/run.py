@@ -7,6 +7,7 @@ import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
@@ -52,7 +53,9 @@ class EvaluationReport:
         parts = []
         for name, result in self.results.items():
             table = confusion_frame(mode_confusion(result))
-            parts.append(f"## {name}: conditioned mode (rows) vs achieved mode (columns)\n\n{markdown_table(table)}\n")
+            parts.append(
+                f"## {name}: conditioned mode (rows) vs achieved mode (columns)\n\n{markdown_table(table)}\n"
+            )
         return "\n".join(parts)
 
 
@@ -62,11 +65,17 @@ def evaluate_goal_conditioned(
     episodes: pa.Table,
     config: EvaluateConfig,
     video_dir: str | Path | None = None,
+    observations: np.ndarray | None = None,
 ) -> EvaluationReport:
     """Roll the policy out on held-out (validation) and training goals, and once more on the
-    held-out goals with the goal removed, as a reference for what conditioning adds."""
+    held-out goals with the goal removed, as a reference for what conditioning adds.
+
+    `observations` [steps rows, D]: what the policy observes for each recorded step when it
+    is not the state (a visual policy's encoded frames); goals are then those rows."""
     goal_sets = {
-        HELDOUT: build_goal_set(steps, episodes, "validation", config.num_goals, policy.goal_length, config.seed),
+        HELDOUT: build_goal_set(
+            steps, episodes, "validation", config.num_goals, policy.goal_length, config.seed
+        ),
         TRAIN: build_goal_set(steps, episodes, "train", config.num_goals, policy.goal_length, config.seed),
     }
     runs = [(HELDOUT, HELDOUT, True), (TRAIN, TRAIN, True)]
@@ -76,18 +85,46 @@ def evaluate_goal_conditioned(
     metrics: dict[str, float] = {}
     for name, goal_name, conditioned in runs:
         videos = Path(video_dir) / name if video_dir and config.videos else None
-        log.info("evaluate %s: %d goals x %d rollouts%s", name, len(goal_sets[goal_name]),
-                 config.rollouts_per_goal, "" if conditioned else " (goal removed)")
+        log.info(
+            "evaluate %s: %d goals x %d rollouts%s",
+            name,
+            len(goal_sets[goal_name]),
+            config.rollouts_per_goal,
+            "" if conditioned else " (goal removed)",
+        )
+        goal_obs = (
+            None if observations is None else goal_rows_of(goal_sets[goal_name], episodes, observations)
+        )
         results[name] = run_rollouts(
-            policy, goal_sets[goal_name], rollouts_per_goal=config.rollouts_per_goal, max_steps=config.max_steps,
-            workers=config.workers, conditioned=conditioned, record_video_for=config.videos if videos else 0,
-            camera_size=config.camera_size, seed=config.seed, video_dir=videos,
+            policy,
+            goal_sets[goal_name],
+            rollouts_per_goal=config.rollouts_per_goal,
+            max_steps=config.max_steps,
+            workers=config.workers,
+            conditioned=conditioned,
+            record_video_for=config.videos if videos else 0,
+            camera_size=config.camera_size,
+            seed=config.seed,
+            video_dir=videos,
+            goal_observations=goal_obs,
         )
         metrics.update(summarize(results[name], prefix=name))
     total_steps = sum(r.total_env_steps for r in results.values())
     total_wall = sum(r.wall_s for r in results.values())
     metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")
     return EvaluationReport(metrics, goal_sets, results)
+
+
+def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray) -> np.ndarray:
+    """[goals, G, D]: the rows of `observations` for each goal's last G recorded steps."""
+    index = episodes.column("episode_index").to_numpy()
+    first = dict(zip(index.tolist(), episodes.column("first_row").to_numpy().tolist()))
+    length = dict(zip(index.tolist(), episodes.column("length").to_numpy().tolist()))
+    g = goal_set.goal_length
+    rows = np.array(
+        [[first[e] + length[e] - g + k for k in range(g)] for e in goal_set.episode_index.tolist()]
+    )
+    return np.asarray(observations, np.float32)[rows]
 
 
 def markdown_table(df) -> str:

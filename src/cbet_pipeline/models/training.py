@@ -72,7 +72,9 @@ def batch_losses(model: CBeT, batch: Batch, bin_centers: torch.Tensor) -> dict[s
     c = model.config
     goal = batch.goal if c.conditioning == "goal" else None
     logits, offsets = model(batch.obs, goal, batch.labels)
-    return bet_loss(logits, offsets, batch.actions, bin_centers, batch.action_bins, c.focal_gamma, c.offset_loss_scale)
+    return bet_loss(
+        logits, offsets, batch.actions, bin_centers, batch.action_bins, c.focal_gamma, c.offset_loss_scale
+    )
 
 
 def training_step(
@@ -94,8 +96,14 @@ def training_step(
 
 
 @torch.no_grad()
-def evaluate_loss(model: CBeT, sampler: WindowSampler, bin_centers: torch.Tensor,
-                  batch_size: int, batches: int, seed: int = 1234) -> dict[str, float]:
+def evaluate_loss(
+    model: CBeT,
+    sampler: WindowSampler,
+    bin_centers: torch.Tensor,
+    batch_size: int,
+    batches: int,
+    seed: int = 1234,
+) -> dict[str, float]:
     """Mean losses over a fixed set of windows and goals (same every epoch)."""
     if len(sampler) == 0:
         return {}
@@ -116,8 +124,9 @@ def evaluate_loss(model: CBeT, sampler: WindowSampler, bin_centers: torch.Tensor
 
 def run_fingerprint(model: CBeT, config: TrainConfig, data_fingerprint: str) -> str:
     """What a checkpoint must match to be resumed: model config, training config, data."""
-    blob = json.dumps({"model": model.config.to_json(), "train": asdict(config), "data": data_fingerprint},
-                      sort_keys=True)
+    blob = json.dumps(
+        {"model": model.config.to_json(), "train": asdict(config), "data": data_fingerprint}, sort_keys=True
+    )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -173,7 +182,9 @@ def train(
         order = torch.randperm(len(train_sampler), generator=generator)
         for i in range(0, len(order), config.batch_size):
             idx = order[i : i + config.batch_size]
-            lr = learning_rate(config, epoch * steps_per_epoch + i // config.batch_size, config.epochs * steps_per_epoch)
+            lr = learning_rate(
+                config, epoch * steps_per_epoch + i // config.batch_size, config.epochs * steps_per_epoch
+            )
             for group in optimizer.param_groups:
                 group["lr"] = lr
             losses = training_step(model, optimizer, train_sampler, idx, centers, config.grad_clip, generator)
@@ -183,20 +194,27 @@ def train(
             bar.update()
         record = {"epoch": epoch, "lr": lr, **{f"train_{k}": v / len(order) for k, v in sums.items()}}
         if validation_sampler is not None:
-            val = evaluate_loss(model, validation_sampler, centers, config.batch_size, config.validation_batches)
+            val = evaluate_loss(
+                model, validation_sampler, centers, config.batch_size, config.validation_batches
+            )
             record.update({f"validation_{k}": v for k, v in val.items()})
         result.history.append(record)
-        bar.set_postfix(loss=f"{record['train_loss']:.3f}", val=f"{record.get('validation_loss', float('nan')):.3f}")
+        bar.set_postfix(
+            loss=f"{record['train_loss']:.3f}", val=f"{record.get('validation_loss', float('nan')):.3f}"
+        )
         if ckpt_path:
-            _save_atomic({
-                "fingerprint": fingerprint,
-                "epoch": epoch,
-                "model": model.state_dict(),
-                "optimizer": optimizer.state_dict(),
-                "generator": generator.get_state(),
-                "torch_rng": torch.get_rng_state(),
-                "history": json.dumps(result.history),
-            }, ckpt_path)
+            _save_atomic(
+                {
+                    "fingerprint": fingerprint,
+                    "epoch": epoch,
+                    "model": model.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "generator": generator.get_state(),
+                    "torch_rng": torch.get_rng_state(),
+                    "history": json.dumps(result.history),
+                },
+                ckpt_path,
+            )
         if on_epoch_end:
             on_epoch_end(epoch, record)
         if stop_after_epochs is not None and epoch + 1 - start_epoch >= stop_after_epochs:
@@ -227,20 +245,34 @@ def build_training_data(
     goal_keep: list[int] | None = None,
     train_labels: np.ndarray | None = None,
     validation_labels: np.ndarray | None = None,
+    observations: np.ndarray | None = None,
 ) -> TrainingData:
-    """Samplers of the train and validation splits, normalised with train statistics only."""
+    """Samplers of the train and validation splits, normalised with train statistics only.
+
+    `observations` [steps rows, D] stand in for the state column (visual features)."""
     from cbet_pipeline.data.windows import split_arrays
 
-    tr = split_arrays(steps, episodes, "train")
-    va = split_arrays(steps, episodes, "validation")
+    tr = split_arrays(steps, episodes, "train", observations)
+    va = split_arrays(steps, episodes, "validation", observations)
     if len(tr["states"]) == 0:
         raise ValueError("the episodes table has no training episodes")
     normalizer = Normalizer.fit(tr["states"])
 
     def sampler(arrays, labels):
-        return WindowSampler(arrays["states"], arrays["actions"], arrays["first_row"], arrays["length"],
-                             window, goal_length, normalizer, bin_centers, goal_rule, obs_keep, goal_keep,
-                             labels)
+        return WindowSampler(
+            arrays["states"],
+            arrays["actions"],
+            arrays["first_row"],
+            arrays["length"],
+            window,
+            goal_length,
+            normalizer,
+            bin_centers,
+            goal_rule,
+            obs_keep,
+            goal_keep,
+            labels,
+        )
 
     validation = sampler(va, validation_labels) if len(va["states"]) else None
     digest = hashlib.sha256()

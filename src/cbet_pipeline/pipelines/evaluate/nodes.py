@@ -9,25 +9,56 @@ from typing import Any
 
 import pyarrow as pa
 
+from cbet_pipeline.encoders.features import observation_matrix
 from cbet_pipeline.evaluation.metrics import mode_confusion
 from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
 from cbet_pipeline.evaluation.run import HELDOUT, EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
-from cbet_pipeline.policy import Policy
+from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.tracking import log_artifact_dir
 
 log = logging.getLogger(__name__)
 
 
-def evaluate_policy(policy: Policy, steps: pa.Table, episodes: pa.Table, video_dir: Path, params: dict[str, Any]):
+def evaluate_policy(
+    policy: Policy, steps: pa.Table, episodes: pa.Table, video_dir: Path, params: dict[str, Any]
+):
+    """Goal-conditioned rollouts of the state-based policy."""
+    return _evaluate(policy, steps, episodes, video_dir, params)
+
+
+def evaluate_visual_policy(
+    policy: VisualPolicy,
+    steps: pa.Table,
+    episodes: pa.Table,
+    features: pa.Table,
+    video_dir: Path,
+    params: dict[str, Any],
+):
+    """The same rollouts and reports for a visual policy: both cameras rendered and encoded at
+    every step, goals the encoded final frames of the goal episodes."""
+    sizes = {c.image_size for c in policy.encoder.byol_configs.values()}
+    if sizes != {int(params["camera_size"])}:
+        raise ValueError(
+            f"evaluate camera_size {params['camera_size']} differs from the encoders' frames {sizes}"
+        )
+    observations = observation_matrix(features, steps, policy.encoder.config)
+    return _evaluate(policy, steps, episodes, video_dir, params, observations)
+
+
+def _evaluate(policy, steps, episodes, video_dir, params, observations=None):
     config = config_from_params(EvaluateConfig, params)
     if video_dir.exists():
         shutil.rmtree(video_dir)  # videos of an earlier run would mislead
-    report = evaluate_goal_conditioned(policy, steps, episodes, config, video_dir)
+    report = evaluate_goal_conditioned(policy, steps, episodes, config, video_dir, observations)
     m = report.metrics
-    log.info("heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
-             m["heldout_goal_score"], m["train_goal_score"], m.get("unconditional_goal_score", float("nan")),
-             m["env_steps_per_s"])
+    log.info(
+        "heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
+        m["heldout_goal_score"],
+        m["train_goal_score"],
+        m.get("unconditional_goal_score", float("nan")),
+        m["env_steps_per_s"],
+    )
     log_artifact_dir(video_dir, "videos")
     heldout = report.results[HELDOUT]
     return (

@@ -9,11 +9,12 @@ from typing import Any
 
 import pyarrow as pa
 
+from cbet_pipeline.encoders.features import VisualEncoder, observation_matrix
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.training import TrainConfig, build_training_data, plot_history, train
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
-from cbet_pipeline.policy import Policy
+from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.tracking import log_epoch_metrics, log_policy_model
 
 log = logging.getLogger(__name__)
@@ -22,30 +23,74 @@ log = logging.getLogger(__name__)
 def train_policy(
     steps: pa.Table, episodes: pa.Table, action_bins: dict, checkpoint: Path, params: dict[str, Any]
 ):
+    """C-BeT on the state observations."""
+    return _train(steps, episodes, action_bins, checkpoint, params)
+
+
+def train_visual_policy(
+    steps: pa.Table,
+    episodes: pa.Table,
+    features: pa.Table,
+    encoder: VisualEncoder,
+    action_bins: dict,
+    checkpoint: Path,
+    params: dict[str, Any],
+):
+    """C-BeT on the encoded camera frames + proprio; goals are encoded future frames."""
+    observations = observation_matrix(features, steps, encoder.config)
+    policy, *rest = _train(steps, episodes, action_bins, checkpoint, params, observations)
+    return (VisualPolicy(policy, encoder), *rest)
+
+
+def _train(steps, episodes, action_bins, checkpoint, params, observations=None):
     bins = ActionBins.from_dict(action_bins)
     model_params = dict(params["model"])
     data = build_training_data(
-        steps, episodes, bins.centers,
-        window=model_params["window"], goal_length=model_params["goal_length"],
+        steps,
+        episodes,
+        bins.centers,
+        window=model_params["window"],
+        goal_length=model_params["goal_length"],
         goal_rule=params["goal_rule"],
-        obs_keep=model_params.get("obs_keep"), goal_keep=model_params.get("goal_keep"),
+        obs_keep=model_params.get("obs_keep"),
+        goal_keep=model_params.get("goal_keep"),
+        observations=observations,
     )
     obs_dim = data.train.obs.shape[1]
     action_dim = data.train.actions.shape[1]
     config = CBeTConfig(obs_dim=obs_dim, action_dim=action_dim, n_bins=bins.k, **model_params)
     train_config = config_from_params(TrainConfig, params["optimization"])
     model = CBeT(config)
-    log.info("C-BeT with %d parameters; %d training windows, %d validation windows",
-             sum(p.numel() for p in model.parameters()), len(data.train),
-             len(data.validation) if data.validation is not None else 0)
-    result = train(model, data.train, data.validation, bins.centers, train_config,
-                   checkpoint_path=checkpoint, data_fingerprint=data.fingerprint,
-                   on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."))
+    log.info(
+        "C-BeT with %d parameters; %d training windows, %d validation windows",
+        sum(p.numel() for p in model.parameters()),
+        len(data.train),
+        len(data.validation) if data.validation is not None else 0,
+    )
+    result = train(
+        model,
+        data.train,
+        data.validation,
+        bins.centers,
+        train_config,
+        checkpoint_path=checkpoint,
+        data_fingerprint=data.fingerprint,
+        on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."),
+    )
     if result.resumed_from_epoch:
         log.info("resumed from the checkpoint at epoch %d", result.resumed_from_epoch)
-    policy = Policy(model, data.normalizer, bins.centers, temperature=params.get("temperature", 1.0),
-                    metadata={"train_samples_per_s": result.samples_per_s, "epochs": train_config.epochs,
-                              "goal_rule": params["goal_rule"], "data_fingerprint": data.fingerprint})
+    policy = Policy(
+        model,
+        data.normalizer,
+        bins.centers,
+        temperature=params.get("temperature", 1.0),
+        metadata={
+            "train_samples_per_s": result.samples_per_s,
+            "epochs": train_config.epochs,
+            "goal_rule": params["goal_rule"],
+            "data_fingerprint": data.fingerprint,
+        },
+    )
     final = result.history[-1] if result.history else {}
     metrics = {
         "samples_per_s": result.samples_per_s,
@@ -56,7 +101,7 @@ def train_policy(
     return policy, result.history, plot_history(result.history), mlflow_metrics(metrics)
 
 
-def register_policy(policy: Policy, params: dict[str, Any]) -> dict:
+def register_policy(policy: Policy | VisualPolicy, params: dict[str, Any]) -> dict:
     """Log the trained policy to MLflow as a model and register it under its name."""
     with tempfile.TemporaryDirectory() as tmp:
         model_dir = policy.save(Path(tmp) / "policy")

@@ -1,6 +1,6 @@
 from kedro.pipeline import Node, Pipeline
 
-from cbet_pipeline.pipelines.train.nodes import register_policy, train_policy
+from cbet_pipeline.pipelines.train.nodes import register_policy, train_policy, train_visual_policy
 
 
 def create_pipeline(**kwargs) -> Pipeline:
@@ -17,6 +17,39 @@ def create_pipeline(**kwargs) -> Pipeline:
                 inputs=["cbet_policy", "params:train"],
                 outputs="cbet_model_registration",
                 name="register_cbet",
+            ),
+        ]
+    )
+
+
+def create_visual_pipeline(**kwargs) -> Pipeline:
+    """`train_visual`: C-BeT on the encode stage's camera features (goals: encoded future frames)."""
+    return Pipeline(
+        [
+            Node(
+                train_visual_policy,
+                inputs=[
+                    "steps",
+                    "episodes",
+                    "step_features",
+                    "visual_encoder",
+                    "action_bins",
+                    "visual_cbet_checkpoint",
+                    "params:train_visual",
+                ],
+                outputs=[
+                    "visual_cbet_policy",
+                    "visual_train_history",
+                    "visual_train_loss_plot",
+                    "visual_train_mlflow_metrics",
+                ],
+                name="train_visual_cbet",
+            ),  # fmt: skip
+            Node(
+                register_policy,
+                inputs=["visual_cbet_policy", "params:train_visual"],
+                outputs="visual_cbet_model_registration",
+                name="register_visual_cbet",
             ),
         ]
     )

@@ -1,0 +1,31 @@
+# C-BeT on the encode stage's camera features: the state-based model's trunk and training
+# recipe, on 2048-D observations (2 x 512 embeddings + 1024 proprio), conditioned on the
+# encoded final frames of the same episode (the paper's goal images).
+train_visual:
+  model:
+    conditioning: goal
+    window: 5
+    goal_length: 3
+    n_layer: 4
+    n_head: 4
+    n_embd: 72
+    dropout: 0.1
+    focal_gamma: 2.0
+    offset_loss_scale: 100000.0
+    obs_keep: null            # every feature; images carry no privileged target coordinates to hide
+    goal_keep: null
+  goal_rule: episode_end
+  temperature: 1.0
+  optimization:
+    epochs: 80                # about 13 minutes on 2 cores, inside the visual chain's 45
+    batch_size: 64
+    lr: 0.001
+    lr_schedule: cosine
+    warmup_steps: 1000
+    weight_decay: 0.1
+    betas: [0.9, 0.95]
+    grad_clip: 1.0
+    seed: 0
+    num_threads: 2
+    validation_batches: 50
+  registered_model_name: cbet-blockpush-visual

@@ -1,0 +1,6 @@
+evaluate_visual:
+  num_goals: 2
+  rollouts_per_goal: 1
+  max_steps: 20
+  videos: 1
+  camera_size: 48

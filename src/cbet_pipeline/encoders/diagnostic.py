@@ -1,0 +1,128 @@
+"""Can the embeddings tell object states apart? (paper section 5.4)
+
+The paper's real-robot knob task failed because frames with the knob turned and not turned
+embedded alike. This checks the same thing here: for held-out frames, look up their nearest
+training frames in embedding space (cosine) and ask whether the neighbours agree with the
+query on each block's in-target status (which target each block is in, or none) and on
+the blocks' positions (every block within `position_tolerance`). A random choice of
+neighbours is the baseline: an embedding that knows nothing scores like it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from cbet_pipeline.envs.blockpush.env import OBS_BLOCKS_XY, blocks_in_targets
+
+
+@dataclass(frozen=True)
+class DiagnosticConfig:
+    queries: int = 1000  # held-out frames looked up
+    database: int = 20000  # training frames searched
+    neighbours: int = 5
+    position_tolerance: float = 0.05  # metres, for each block's xy
+    seed: int = 0
+
+
+def _agreement(query_states: np.ndarray, neighbour_states: np.ndarray, tolerance: float) -> dict[str, float]:
+    """query_states [Q, S], neighbour_states [Q, K, S] -> agreement fractions over all Q x K pairs."""
+    q_bt = blocks_in_targets(query_states)[:, None, :]  # [Q, 1, 2]
+    n_bt = blocks_in_targets(neighbour_states.reshape(-1, neighbour_states.shape[-1]))
+    n_bt = n_bt.reshape(*neighbour_states.shape[:2], 2)
+    status = (q_bt == n_bt).all(axis=-1)
+    q_xy = query_states[:, None, OBS_BLOCKS_XY].reshape(len(query_states), 1, 2, 2)
+    n_xy = neighbour_states[..., OBS_BLOCKS_XY].reshape(*neighbour_states.shape[:2], 2, 2)
+    position = (np.linalg.norm(q_xy - n_xy, axis=-1) <= tolerance).all(axis=-1)
+    return {
+        "in_target_agreement": float(status.mean()),
+        "position_agreement": float(position.mean()),
+        "agreement": float((status & position).mean()),
+    }
+
+
+def neighbour_agreement(
+    query_embeddings: np.ndarray,
+    query_states: np.ndarray,
+    database_embeddings: np.ndarray,
+    database_states: np.ndarray,
+    config: DiagnosticConfig,
+) -> dict[str, float]:
+    """Agreement of the k nearest neighbours, and of k random ones, with each query frame."""
+    if len(query_embeddings) == 0 or len(database_embeddings) < config.neighbours:
+        raise ValueError(
+            f"need queries and at least {config.neighbours} database frames, "
+            f"got {len(query_embeddings)} and {len(database_embeddings)}"
+        )
+    q = torch.nn.functional.normalize(torch.as_tensor(query_embeddings, dtype=torch.float32), dim=1)
+    d = torch.nn.functional.normalize(torch.as_tensor(database_embeddings, dtype=torch.float32), dim=1)
+    nearest = np.concatenate([
+        torch.topk(q[i : i + 512] @ d.T, config.neighbours, dim=1).indices.numpy()
+        for i in range(0, len(q), 512)
+    ])  # fmt: skip
+    rng = np.random.default_rng(config.seed + 1)
+    random = rng.integers(0, len(d), size=nearest.shape)
+    metrics = {
+        f"nn_{k}": v
+        for k, v in _agreement(query_states, database_states[nearest], config.position_tolerance).items()
+    }
+    metrics.update(
+        {
+            f"random_{k}": v
+            for k, v in _agreement(query_states, database_states[random], config.position_tolerance).items()
+        }
+    )
+    return metrics
+
+
+def sample_rows(mask: np.ndarray, count: int, seed: int) -> np.ndarray:
+    """Up to `count` row indices where `mask` holds, sorted, drawn without replacement."""
+    rows = np.flatnonzero(mask)
+    if len(rows) > count:
+        rows = np.sort(np.random.default_rng(seed).choice(rows, size=count, replace=False))
+    return rows
+
+
+def representation_diagnostic(
+    embeddings: dict[str, np.ndarray],
+    states: np.ndarray,
+    is_validation: np.ndarray,
+    config: DiagnosticConfig,
+) -> dict[str, dict[str, float]]:
+    """{embedding name: metrics}; `embeddings` holds [rows, D] arrays per camera (and any
+    combination the caller adds), `states` the matching [rows, 16] states."""
+    queries = sample_rows(is_validation, config.queries, config.seed)
+    database = sample_rows(~is_validation, config.database, config.seed + 2)
+    if len(queries) == 0:
+        raise ValueError("no held-out (validation) frames to query")
+    return {
+        name: neighbour_agreement(emb[queries], states[queries], emb[database], states[database], config)
+        for name, emb in embeddings.items()
+    }
+
+
+def plot_diagnostic(results: dict[str, dict[str, float]], tolerance: float):
+    """Grouped bars: nearest-neighbour agreement against the random baseline, per embedding."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds = [("in_target_agreement", "in-target status"), ("position_agreement", f"positions within {tolerance} m"),
+             ("agreement", "both")]  # fmt: skip
+    fig, axes = plt.subplots(1, len(kinds), figsize=(4.2 * len(kinds), 3.6), sharey=True)
+    names = list(results)
+    x = np.arange(len(names))
+    for ax, (key, title) in zip(axes, kinds):
+        ax.bar(x - 0.2, [results[n][f"nn_{key}"] for n in names], 0.4, label="nearest neighbours")
+        ax.bar(x + 0.2, [results[n][f"random_{key}"] for n in names], 0.4, label="random frames", color="0.7")
+        ax.set_xticks(x, names)
+        ax.set_title(title)
+        ax.set_ylim(0, 1)
+    axes[0].set_ylabel("fraction of neighbours that agree")
+    axes[0].legend(loc="upper left", fontsize=8)
+    fig.suptitle("held-out frames: do their nearest training frames in embedding space share their state?")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,119 @@
+"""The encode stage as library calls: BYOL per camera on training frames, then the diagnostic."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from cbet_pipeline.data.tables import column_to_numpy
+from cbet_pipeline.encoders.byol import BYOL, BYOLConfig, BYOLTrainConfig, resnet18_backbone, train_byol
+from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, representation_diagnostic
+from cbet_pipeline.encoders.features import (
+    VisualEncoder,
+    VisualObservationConfig,
+    embedding_column,
+    iter_episode_frames,
+)
+
+log = logging.getLogger(__name__)
+
+
+def split_row_mask(steps: pa.Table, episodes: pa.Table, split: str) -> np.ndarray:
+    """[rows] bool: the steps-table rows of episodes in `split`."""
+    in_split = np.asarray(episodes.column("split").to_pylist()) == split
+    chosen = episodes.column("episode_index").to_numpy()[in_split]
+    return np.isin(steps.column("episode_index").to_numpy(), chosen)
+
+
+def training_frames(
+    steps: pa.Table, episodes: pa.Table, raw_root: str | Path, camera: str, max_frames: int, seed: int = 0
+) -> np.ndarray:
+    """Up to `max_frames` frames of `camera` drawn uniformly from the training split's steps."""
+    rows = np.flatnonzero(split_row_mask(steps, episodes, "train"))
+    if len(rows) == 0:
+        raise ValueError("the episodes table has no training episodes to fine-tune encoders on")
+    if len(rows) > max_frames:
+        rows = np.sort(np.random.default_rng(seed).choice(rows, size=max_frames, replace=False))
+    wanted = np.zeros(steps.num_rows, dtype=bool)
+    wanted[rows] = True
+    episode = steps.column("episode_index").to_numpy()
+    sub = steps.filter(pa.array(np.isin(episode, np.unique(episode[rows]))))
+    keep = wanted[np.isin(episode, np.unique(episode[rows]))]
+    parts = [frames[keep[s]] for s, frames in iter_episode_frames(sub, raw_root, camera)]
+    return np.concatenate(parts)
+
+
+def fit_visual_encoder(
+    steps: pa.Table,
+    episodes: pa.Table,
+    raw_root: str | Path,
+    observation: VisualObservationConfig,
+    byol: BYOLConfig,
+    training: BYOLTrainConfig,
+    max_frames: int = 20000,
+    weights_path: str | None = None,
+    on_record=None,
+) -> tuple[VisualEncoder, dict[str, list[dict]], dict[str, float]]:
+    """One BYOL-fine-tuned ResNet-18 per camera. Returns the encoder, per-camera loss
+    histories, and throughput metrics (`<camera>.byol_images_per_s`: augmented views
+    through the online and target networks, per second)."""
+    backbones, configs, history, metrics = {}, {}, {}, {}
+    for camera in observation.cameras:
+        frames = training_frames(steps, episodes, raw_root, camera, max_frames, training.seed)
+        if frames.shape[1] != frames.shape[2]:
+            raise ValueError(f"camera {camera!r}: frames are {frames.shape[1:3]}, square frames expected")
+        config = dataclasses.replace(byol, image_size=int(frames.shape[1]))  # views keep the recorded size
+        log.info("BYOL for camera %r on %d training frames of %dx%d", camera, len(frames), *frames.shape[1:3])
+        model = BYOL(config, resnet18_backbone(weights_path))
+        t0 = time.perf_counter()
+        history[camera] = train_byol(
+            model, frames, training, desc=f"byol {camera}",
+            on_record=(lambda r, c=camera: on_record(c, r)) if on_record else None,
+        )  # fmt: skip
+        wall = time.perf_counter() - t0
+        metrics[f"{camera}.byol_images_per_s"] = training.steps * min(training.batch_size, len(frames)) / wall
+        metrics[f"{camera}.byol_final_loss"] = history[camera][-1]["byol_loss"]
+        metrics[f"{camera}.byol_wall_s"] = wall
+        metrics[f"{camera}.byol_frames"] = float(len(frames))
+        backbones[camera], configs[camera] = model.online_backbone, config
+    return VisualEncoder(backbones, configs, observation, {"weights_path": weights_path}), history, metrics
+
+
+def diagnose_features(
+    features: pa.Table,
+    steps: pa.Table,
+    episodes: pa.Table,
+    cameras: tuple[str, ...],
+    config: DiagnosticConfig,
+) -> dict[str, dict[str, float]]:
+    """The nearest-neighbour diagnostic for each camera's embedding and for all cameras together."""
+    embeddings = {camera: column_to_numpy(features, embedding_column(camera)) for camera in cameras}
+    if len(cameras) > 1:
+        unit = [e / np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-12) for e in embeddings.values()]
+        embeddings["all cameras"] = np.concatenate(unit, axis=1)
+    states = column_to_numpy(steps, "state")
+    return representation_diagnostic(
+        embeddings, states, split_row_mask(steps, episodes, "validation"), config
+    )
+
+
+def plot_byol_history(history: dict[str, list[dict]]):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    for camera, records in history.items():
+        ax.plot([r["step"] for r in records], [r["byol_loss"] for r in records], label=camera)
+    ax.set_xlabel("BYOL step")
+    ax.set_ylabel("symmetric BYOL loss")
+    ax.set_title("BYOL fine-tuning per camera")
+    ax.legend()
+    fig.tight_layout()
+    return fig
