@@ -255,3 +255,46 @@ visual_evaluation_confusion_plot:
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/blockpush/visual/evaluation_mode_confusion.png
+
+# ---------------------------------------------------------------- compare (issue 5)
+compare_goal_sets:
+  type: json.JSONDataset
+  filepath: data/07_model_output/blockpush/compare/goal_sets.json
+
+"compare_{method}_dir":
+  type: cbet_pipeline.datasets.LocalPathDataset
+  filepath: data/07_model_output/blockpush/compare/{method}/runs
+
+"compare_{method}_results":
+  type: json.JSONDataset
+  filepath: data/07_model_output/blockpush/compare/{method}/results.json
+
+compare_table:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: pandas.CSVDataset
+    filepath: data/08_reporting/blockpush/compare/comparison.csv
+    save_args:
+      index: false
+
+compare_table_markdown:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: text.TextDataset
+    filepath: data/08_reporting/blockpush/compare/comparison.md
+
+compare_chart:
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/blockpush/compare/comparison.png
+    save_args:
+      dpi: 110
+
+compare_metrics:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/compare/compare_metrics.json
+
+compare_mlflow_metrics:
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: compare

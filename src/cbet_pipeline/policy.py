@@ -25,7 +25,12 @@ import numpy as np
 import torch
 
 from cbet_pipeline.data.windows import Normalizer, keep_mask
-from cbet_pipeline.models.cbet import CBeT, CBeTConfig, sample_actions
+from cbet_pipeline.models.cbet import CBeT, CBeTConfig
+from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
+
+# Every model behind the policy interface: config class, network class. A network has
+# `act(obs, goal, label, bin_centers, temperature, generator)` and `losses(batch, bin_centers)`.
+ARCHITECTURES = {"cbet": (CBeTConfig, CBeT), "gcbc": (GCBCConfig, GCBC)}
 
 FORMAT_VERSION = 1
 CONFIG_FILE = "config.json"
@@ -35,7 +40,7 @@ WEIGHTS_FILE = "model.pt"
 class Policy:
     def __init__(
         self,
-        model: CBeT,
+        model: CBeT | GCBC,
         normalizer: Normalizer,
         bin_centers: np.ndarray,
         temperature: float = 1.0,
@@ -43,7 +48,8 @@ class Policy:
         metadata: dict | None = None,
     ):
         self.model = model.eval()
-        self.config: CBeTConfig = model.config
+        self.config: CBeTConfig | GCBCConfig = model.config
+        self.architecture = next(name for name, (_, net) in ARCHITECTURES.items() if isinstance(model, net))
         self.normalizer = normalizer
         self.bin_centers = torch.as_tensor(np.asarray(bin_centers, np.float32))
         self.temperature = float(temperature)
@@ -71,6 +77,15 @@ class Policy:
     @property
     def obs_dim(self) -> int:
         return self.config.obs_dim
+
+    @property
+    def conditioning(self) -> str:
+        """"goal", "none" (BeT) or "label" (one-hot labels instead of goals)."""
+        return self.config.conditioning
+
+    @property
+    def label_dim(self) -> int:
+        return self.config.label_dim
 
     # ------------------------------------------------------------------ acting
     def seed(self, seed: int) -> None:
@@ -121,10 +136,9 @@ class Policy:
         self._filled += 1
         goal = self._goal_tensor(goals, n)
         label = None if labels is None else torch.as_tensor(np.asarray(labels, np.float32))
-        logits, offsets = self.model(self._history, goal, label)
-        actions = sample_actions(
-            logits[:, -1], offsets[:, -1], self.bin_centers, self.temperature, self.generator
-        )
+        if self.conditioning == "label" and label is None:
+            raise ValueError(f"this policy is label-conditioned: pass labels [N, {self.label_dim}]")
+        actions = self.model.act(self._history, goal, label, self.bin_centers, self.temperature, self.generator)
         return actions.numpy()
 
     def act(
@@ -149,6 +163,7 @@ class Policy:
         try:
             payload = {
                 "format_version": FORMAT_VERSION,
+                "architecture": self.architecture,
                 "model": json.loads(self.config.to_json()),
                 "normalizer": self.normalizer.to_dict(),
                 "bin_centers": self.bin_centers.tolist(),
@@ -177,8 +192,11 @@ class Policy:
             raise ValueError(f"{config_path}: cannot read the policy config ({err})") from err
         if payload.get("format_version") != FORMAT_VERSION:
             raise ValueError(f"{config_path}: unsupported policy format {payload.get('format_version')!r}")
-        config = CBeTConfig.from_dict(payload["model"])
-        model = CBeT(config)
+        architecture = payload.get("architecture", "cbet")
+        if architecture not in ARCHITECTURES:
+            raise ValueError(f"{config_path}: unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
+        config_cls, net_cls = ARCHITECTURES[architecture]
+        model = net_cls(config_cls.from_dict(payload["model"]))
         state = torch.load(model_dir / WEIGHTS_FILE, weights_only=True, map_location="cpu")
         model.load_state_dict(state)
         return cls(

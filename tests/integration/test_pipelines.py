@@ -63,7 +63,7 @@ def test_dvc_repro_runs_the_whole_chain(project):
     assert (project / "data/08_reporting/blockpush/play_data.png").stat().st_size > 10_000
     assert (project / "dvc.lock").is_file()
     lock = (project / "dvc.lock").read_text()
-    for stage in ("collect", "ingest", "bins", "train", "evaluate"):
+    for stage in ("collect", "ingest", "bins", "train", "evaluate", "encode", "train_visual", "evaluate_visual"):
         assert f"\n  {stage}:\n" in lock
     assert (project / "data/06_models/blockpush/bins/action_bins.json").is_file()
     assert (project / "data/06_models/blockpush/cbet/config.json").is_file()
@@ -129,6 +129,45 @@ def test_policy_loads_from_the_mlflow_registry(project, monkeypatch):
     policy.reset(2)
     local.reset(2)
     np.testing.assert_array_equal(policy.act_batch(obs, obs), local.act_batch(obs, obs))
+
+
+def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(project, monkeypatch):
+    from mlflow.tracking import MlflowClient
+
+    from cbet_pipeline.policy import VisualPolicy
+
+    steps = read_table(project / "data/02_intermediate/blockpush/steps.parquet")
+    features = read_table(project / "data/04_feature/blockpush/step_features.parquet")
+    assert features.num_rows == steps.num_rows
+    assert column_to_numpy(features, "front_embedding").shape == (steps.num_rows, 512)
+    reports = project / "data/08_reporting/blockpush"
+    encode = json.loads((reports / "visual/encode_metrics.json").read_text())
+    for key in ("overhead.byol_images_per_s", "embed_images_per_s", "diagnostic.all_cameras.nn_agreement",
+                "diagnostic.all_cameras.random_agreement"):  # fmt: skip
+        assert key in encode
+    state_metrics = json.loads((reports / "evaluation_metrics.json").read_text())
+    visual_metrics = json.loads((reports / "visual/evaluation_metrics.json").read_text())
+    assert set(visual_metrics) == set(state_metrics)  # the same names: they compare directly
+    assert list((reports / "visual/videos/heldout").glob("*.mp4"))
+    assert (reports / "visual/representation_diagnostic.png").stat().st_size > 10_000
+
+    client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("cbet_pipeline")
+    runs = {r.info.run_name: r for r in client.search_runs([experiment.experiment_id])}
+    assert {"encode", "train_visual", "evaluate_visual"} <= set(runs)
+    losses = client.get_metric_history(runs["encode"].info.run_id, "overhead.byol_loss")
+    assert [m.step for m in losses] == [1, 2, 3]  # tiny: 3 BYOL steps, logged every step
+    assert "encode.diagnostic.overhead.nn_agreement" in runs["encode"].data.metrics
+    assert "byol_loss.png" in {a.path for a in client.list_artifacts(runs["encode"].info.run_id)}
+    assert "heldout_goal_score" in runs["evaluate_visual"].data.metrics
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{project / 'mlflow.db'}")
+    policy = VisualPolicy.load("models:/cbet-blockpush-visual-tiny/1", seed=0)
+    assert policy.cameras == ("overhead", "front") and policy.obs_dim == 2 * 512 + 16
+    images = {c: np.zeros((1, 48, 48, 3), np.uint8) for c in policy.cameras}
+    policy.reset(1)
+    action = policy.act_batch(np.zeros((1, 16), np.float32), np.zeros((1, 3, policy.obs_dim), np.float32), images=images)
+    assert action.shape == (1, 2) and np.isfinite(action).all()
 
 
 def test_dvc_exp_run_with_a_changed_parameter(project):

@@ -8,6 +8,7 @@ to the episodes it came from.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 from dataclasses import dataclass
@@ -89,6 +90,12 @@ class GoalSet:
     @property
     def goal_length(self) -> int:
         return int(self.states.shape[1])
+
+    def last_frames(self, goal_length: int) -> GoalSet:
+        """The same goals with only their last `goal_length` frames (for a policy that takes fewer)."""
+        if not 1 <= goal_length <= self.goal_length:
+            raise ValueError(f"goal set has {self.goal_length} frames per goal, asked for {goal_length}")
+        return dataclasses.replace(self, states=self.states[:, self.goal_length - goal_length :])
 
     @property
     def final_state(self) -> np.ndarray:

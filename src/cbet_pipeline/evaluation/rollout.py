@@ -370,6 +370,7 @@ def run_rollouts(
     video_dir: str | Path | None = None,
     progress: bool = True,
     goal_observations: np.ndarray | None = None,
+    goal_labels: np.ndarray | None = None,
 ) -> RolloutResult:
     """Roll `policy` out `rollouts_per_goal` times from each goal's layout and score the outcomes.
 
@@ -380,6 +381,7 @@ def run_rollouts(
     A policy with a non-empty `cameras` attribute (a visual policy) gets this step's frames
     of those cameras as `act_batch(..., images={camera: [N, H, W, 3]})`, and its goals from
     `goal_observations` [len(goal_set), G, D] (the goal frames encoded), not the goal states.
+    `goal_labels` [len(goal_set), L] are passed as `labels=` (a label-conditioned policy).
     """
     if len(goal_set) == 0:
         raise ValueError("goal set is empty")
@@ -406,6 +408,7 @@ def run_rollouts(
     if len(goal_source) != len(goal_set):
         raise ValueError(f"goal_observations has {len(goal_source)} goals, the goal set {len(goal_set)}")
     goals = goal_source[goal_index] if conditioned else None  # [N, G, D]
+    labels = None if goal_labels is None or not conditioned else np.asarray(goal_labels, np.float32)[goal_index]
     specs = []
     for i in range(n):
         g = int(goal_index[i])
@@ -444,10 +447,12 @@ def run_rollouts(
         setup_s = time.perf_counter() - start
 
         def act(obs: np.ndarray) -> np.ndarray:
-            if not cameras:
-                return policy.act_batch(obs, goals)
-            images = {camera: frames[:, c] for c, camera in enumerate(cameras)}
-            return policy.act_batch(obs, goals, images=images)  # type: ignore[call-arg]
+            extra: dict[str, Any] = {}
+            if labels is not None:
+                extra["labels"] = labels
+            if cameras:
+                extra["images"] = {camera: frames[:, c] for c, camera in enumerate(cameras)}
+            return policy.act_batch(obs, goals, **extra)
 
         if callable(getattr(policy, "seed", None)):
             policy.seed(seed)  # type: ignore[attr-defined]

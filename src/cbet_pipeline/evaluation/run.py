@@ -66,18 +66,21 @@ def evaluate_goal_conditioned(
     config: EvaluateConfig,
     video_dir: str | Path | None = None,
     observations: np.ndarray | None = None,
+    goal_sets: dict[str, GoalSet] | None = None,
 ) -> EvaluationReport:
     """Roll the policy out on held-out (validation) and training goals, and once more on the
     held-out goals with the goal removed, as a reference for what conditioning adds.
 
+    `goal_sets` {"heldout": ..., "train": ...} replaces the goal sets built from the tables.
     `observations` [steps rows, D]: what the policy observes for each recorded step when it
     is not the state (a visual policy's encoded frames); goals are then those rows."""
-    goal_sets = {
-        HELDOUT: build_goal_set(
-            steps, episodes, "validation", config.num_goals, policy.goal_length, config.seed
-        ),
-        TRAIN: build_goal_set(steps, episodes, "train", config.num_goals, policy.goal_length, config.seed),
-    }
+    if goal_sets is None:  # saved goal sets (a comparison) are used as they are
+        goal_sets = {
+            HELDOUT: build_goal_set(
+                steps, episodes, "validation", config.num_goals, policy.goal_length, config.seed
+            ),
+            TRAIN: build_goal_set(steps, episodes, "train", config.num_goals, policy.goal_length, config.seed),
+        }
     runs = [(HELDOUT, HELDOUT, True), (TRAIN, TRAIN, True)]
     if config.unconditional_reference:
         runs.append((UNCONDITIONAL, HELDOUT, False))
@@ -95,6 +98,9 @@ def evaluate_goal_conditioned(
         goal_obs = (
             None if observations is None else goal_rows_of(goal_sets[goal_name], episodes, observations)
         )
+        labels = None
+        if getattr(policy, "conditioning", "goal") == "label":
+            labels = goal_labels_of(goal_sets[goal_name], episodes, policy.label_dim)  # type: ignore[attr-defined]
         results[name] = run_rollouts(
             policy,
             goal_sets[goal_name],
@@ -107,6 +113,7 @@ def evaluate_goal_conditioned(
             seed=config.seed,
             video_dir=videos,
             goal_observations=goal_obs,
+            goal_labels=labels,
         )
         metrics.update(summarize(results[name], prefix=name))
     total_steps = sum(r.total_env_steps for r in results.values())
@@ -125,6 +132,23 @@ def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray
         [[first[e] + length[e] - g + k for k in range(g)] for e in goal_set.episode_index.tolist()]
     )
     return np.asarray(observations, np.float32)[rows]
+
+
+def mode_labels(modes: np.ndarray, label_dim: int) -> np.ndarray:
+    """One-hot labels [N, label_dim] of play-metadata modes; an unknown mode (-1) is all zeros."""
+    modes = np.asarray(modes, np.int64)
+    if (modes >= label_dim).any():
+        raise ValueError(f"mode {int(modes.max())} does not fit in {label_dim} labels")
+    out = np.zeros((len(modes), label_dim), np.float32)
+    known = modes >= 0
+    out[np.flatnonzero(known), modes[known]] = 1.0
+    return out
+
+
+def goal_labels_of(goal_set: GoalSet, episodes: pa.Table, label_dim: int) -> np.ndarray:
+    """[goals, L]: each goal episode's mode label from the play metadata, one-hot."""
+    mode = dict(zip(episodes.column("episode_index").to_pylist(), episodes.column("mode").to_pylist()))
+    return mode_labels(np.array([mode[e] for e in goal_set.episode_index.tolist()]), label_dim)
 
 
 def markdown_table(df) -> str:

@@ -2,6 +2,10 @@
 predicts, for every observation token, a distribution over k-means action bins and a
 continuous offset per bin (BeT), trained with focal loss plus a scaled offset MSE.
 
+The same trunk gives the paper's variants by configuration: `conditioning="none"` is BeT,
+`"label"` concatenates a one-hot label to every token, and `action_head="continuous"` is the
+unimodal C-BeT (one action per token, MSE, no bins; the Decision-Transformer-like baseline).
+
 The file reads top to bottom like minGPT's: config, attention, block, model, loss, sampling.
 """
 
@@ -17,6 +21,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 Conditioning = Literal["goal", "none", "label"]
+ActionHead = Literal["bins", "continuous"]
 
 
 @dataclass
@@ -39,7 +44,8 @@ class CBeTConfig:
     # default here. Set it to `dropout` to match their regularisation exactly.
     attn_dropout: float = 0.0
     focal_gamma: float = 2.0
-    offset_loss_scale: float = 1e5  # block-push actions are tiny (NOTES §1)
+    offset_loss_scale: float = 1e5  # block-push actions are tiny (NOTES §1); also scales the continuous MSE
+    action_head: ActionHead = "bins"  # "continuous": unimodal, one action per token, MSE
     # Dimensions kept in the policy input; the rest are zeroed after normalisation.
     obs_keep: list[int] | None = None
     goal_keep: list[int] | None = None
@@ -52,6 +58,8 @@ class CBeTConfig:
             raise ValueError("label conditioning needs label_dim > 0")
         if self.conditioning not in ("goal", "none", "label"):
             raise ValueError(f"unknown conditioning {self.conditioning!r}")
+        if self.action_head not in ("bins", "continuous"):
+            raise ValueError(f"unknown action_head {self.action_head!r}")
 
     @property
     def goal_tokens(self) -> int:
@@ -142,7 +150,8 @@ class CBeT(nn.Module):
         self.drop = Dropout(config.dropout)
         self.blocks = nn.ModuleList(Block(config) for _ in range(config.n_layer))
         self.ln_f = nn.LayerNorm(config.n_embd)
-        self.head = nn.Linear(config.n_embd, config.n_bins * (1 + config.action_dim))
+        head_dim = config.n_bins * (1 + config.action_dim) if config.action_head == "bins" else config.action_dim
+        self.head = nn.Linear(config.n_embd, head_dim)
         self.apply(self._init_weights)
         for name, p in self.named_parameters():  # GPT-2 scaled init of residual projections
             if name.endswith("proj.weight") or name.endswith("mlp.2.weight"):
@@ -164,8 +173,9 @@ class CBeT(nn.Module):
         obs: torch.Tensor,
         goal: torch.Tensor | None = None,
         label: torch.Tensor | None = None,
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """obs [B, T, D], goal [B, G, D], label [B, L] -> bin logits [B, T, K], offsets [B, T, K, A].
+    ) -> tuple[torch.Tensor | None, torch.Tensor]:
+        """obs [B, T, D], goal [B, G, D], label [B, L] -> bin logits [B, T, K], offsets [B, T, K, A]
+        (a continuous head: None, actions [B, T, A]).
 
         Without a goal (a "goal removed" run of a goal-conditioned model) the observation
         tokens keep the positions they have when a goal is present.
@@ -185,9 +195,39 @@ class CBeT(nn.Module):
         for block in self.blocks:
             x = block(x)
         out = self.head(self.ln_f(x[:, -T:]))  # the goal positions' outputs are dropped
+        if c.action_head == "continuous":
+            return None, out
         logits = out[..., : c.n_bins]
         offsets = out[..., c.n_bins :].reshape(B, T, c.n_bins, c.action_dim)
         return logits, offsets
+
+    def losses(self, batch, bin_centers: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The training objective on a `Batch`, conditioned the way the model was configured."""
+        c = self.config
+        goal = batch.goal if c.conditioning == "goal" else None
+        logits, out = self(batch.obs, goal, batch.labels)
+        if c.action_head == "continuous":
+            action_loss = F.mse_loss(out, batch.actions)
+            return {"loss": c.offset_loss_scale * action_loss, "action_loss": action_loss}
+        return bet_loss(logits, out, batch.actions, bin_centers, batch.action_bins, c.focal_gamma,
+                        c.offset_loss_scale)  # fmt: skip
+
+    @torch.no_grad()
+    def act(
+        self,
+        obs: torch.Tensor,
+        goal: torch.Tensor | None,
+        label: torch.Tensor | None,
+        bin_centers: torch.Tensor,
+        temperature: float = 1.0,
+        generator: torch.Generator | None = None,
+    ) -> torch.Tensor:
+        """The action for the last token of each window: sampled from the bins, or the
+        continuous head's output (deterministic)."""
+        logits, out = self(obs, goal, label)
+        if logits is None:
+            return out[:, -1]
+        return sample_actions(logits[:, -1], out[:, -1], bin_centers, temperature, generator)
 
 
 # ---------------------------------------------------------------------------- loss

@@ -11,13 +11,17 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
 from cbet_pipeline.data.windows import Batch, Normalizer, WindowSampler
-from cbet_pipeline.models.cbet import CBeT, bet_loss
+from cbet_pipeline.models.cbet import CBeT
 from cbet_pipeline.progress import progress
+
+if TYPE_CHECKING:
+    from cbet_pipeline.policy import Policy
 
 
 @dataclass
@@ -68,13 +72,8 @@ def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.A
 
 
 def batch_losses(model: CBeT, batch: Batch, bin_centers: torch.Tensor) -> dict[str, torch.Tensor]:
-    """The BeT losses of one batch, conditioned the way the model was configured."""
-    c = model.config
-    goal = batch.goal if c.conditioning == "goal" else None
-    logits, offsets = model(batch.obs, goal, batch.labels)
-    return bet_loss(
-        logits, offsets, batch.actions, bin_centers, batch.action_bins, c.focal_gamma, c.offset_loss_scale
-    )
+    """The model's own losses of one batch (BeT's for C-BeT, MSE for continuous heads)."""
+    return model.losses(batch, bin_centers)
 
 
 def training_step(
@@ -178,7 +177,7 @@ def train(
     steps_per_epoch = (len(train_sampler) + config.batch_size - 1) // config.batch_size
     bar = progress(total=(config.epochs - start_epoch) * steps_per_epoch, desc="train", unit="step")
     for epoch in range(start_epoch, config.epochs):
-        sums = {"loss": 0.0, "class_loss": 0.0, "offset_loss": 0.0}
+        sums: dict[str, float] = {}
         order = torch.randperm(len(train_sampler), generator=generator)
         for i in range(0, len(order), config.batch_size):
             idx = order[i : i + config.batch_size]
@@ -188,8 +187,8 @@ def train(
             for group in optimizer.param_groups:
                 group["lr"] = lr
             losses = training_step(model, optimizer, train_sampler, idx, centers, config.grad_clip, generator)
-            for k in sums:
-                sums[k] += float(losses[k]) * len(idx)
+            for k, v in losses.items():
+                sums[k] = sums.get(k, 0.0) + float(v) * len(idx)
             samples += len(idx)
             bar.update()
         record = {"epoch": epoch, "lr": lr, **{f"train_{k}": v / len(order) for k, v in sums.items()}}
@@ -282,15 +281,16 @@ def build_training_data(
 
 
 def plot_history(history: list[dict]):
-    """Train and validation loss curves (total, class, offset) over epochs."""
+    """Train and validation loss curves (total and its parts) over epochs."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    keys = [k for k in ("loss", "class_loss", "offset_loss", "action_loss") if history and f"train_{k}" in history[-1]]
+    fig, axes = plt.subplots(1, max(len(keys), 1), figsize=(4.4 * max(len(keys), 1), 3.8), squeeze=False)
     epochs = [r["epoch"] for r in history]
-    for ax, key in zip(axes, ("loss", "class_loss", "offset_loss")):
+    for ax, key in zip(axes[0], keys):
         for split, style in (("train", "-"), ("validation", "--")):
             values = [r.get(f"{split}_{key}") for r in history]
             if any(v is not None for v in values):
@@ -301,3 +301,58 @@ def plot_history(history: list[dict]):
         ax.legend()
     fig.tight_layout()
     return fig
+
+
+@dataclass
+class FittedPolicy:
+    policy: Policy
+    result: TrainResult
+    data: TrainingData
+
+
+def fit_policy(
+    steps,
+    episodes,
+    bin_centers: np.ndarray,
+    model_params: dict,
+    train_config: TrainConfig,
+    goal_rule: str = "episode_end",
+    architecture: str = "cbet",
+    temperature: float = 1.0,
+    checkpoint_path: str | Path | None = None,
+    observations: np.ndarray | None = None,
+    on_epoch_end: Callable[[int, dict], None] | None = None,
+) -> FittedPolicy:
+    """Samplers, model and training loop for any architecture behind the policy interface.
+
+    `model_params` are the architecture's config fields (without obs/action sizes). A
+    label-conditioned model (`conditioning: label`) gets one-hot play-metadata modes of
+    each episode as its label, `label_dim` of them."""
+    from cbet_pipeline.evaluation.run import mode_labels
+    from cbet_pipeline.policy import ARCHITECTURES, Policy
+
+    if architecture not in ARCHITECTURES:
+        raise ValueError(f"unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
+    config_cls, net_cls = ARCHITECTURES[architecture]
+    params = dict(model_params)
+    labels: dict[str, np.ndarray | None] = {"train": None, "validation": None}
+    if params.get("conditioning") == "label":
+        split = np.asarray(episodes.column("split").to_pylist())
+        mode = episodes.column("mode").to_numpy()
+        labels = {s: mode_labels(mode[split == s], int(params["label_dim"])) for s in labels}
+    data = build_training_data(
+        steps, episodes, bin_centers,
+        window=params.get("window", 1), goal_length=params.get("goal_length", 1), goal_rule=goal_rule,
+        obs_keep=params.get("obs_keep"), goal_keep=params.get("goal_keep"),
+        train_labels=labels["train"], validation_labels=labels["validation"], observations=observations,
+    )  # fmt: skip
+    extra = {"n_bins": len(bin_centers)} if architecture == "cbet" else {}
+    config = config_cls(obs_dim=data.train.obs.shape[1], action_dim=data.train.actions.shape[1], **extra, **params)
+    model = net_cls(config)
+    result = train(model, data.train, data.validation, bin_centers, train_config, checkpoint_path=checkpoint_path,
+                   data_fingerprint=data.fingerprint, on_epoch_end=on_epoch_end)  # fmt: skip
+    policy = Policy(model, data.normalizer, bin_centers, temperature=temperature, metadata={
+        "architecture": architecture, "train_samples_per_s": result.samples_per_s, "epochs": train_config.epochs,
+        "goal_rule": goal_rule, "data_fingerprint": data.fingerprint,
+    })  # fmt: skip
+    return FittedPolicy(policy, result, data)

@@ -11,8 +11,7 @@ import pyarrow as pa
 
 from cbet_pipeline.encoders.features import VisualEncoder, observation_matrix
 from cbet_pipeline.models.bins import ActionBins
-from cbet_pipeline.models.cbet import CBeT, CBeTConfig
-from cbet_pipeline.models.training import TrainConfig, build_training_data, plot_history, train
+from cbet_pipeline.models.training import TrainConfig, fit_policy, plot_history
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.tracking import log_epoch_metrics, log_policy_model
@@ -44,53 +43,18 @@ def train_visual_policy(
 
 def _train(steps, episodes, action_bins, checkpoint, params, observations=None):
     bins = ActionBins.from_dict(action_bins)
-    model_params = dict(params["model"])
-    data = build_training_data(
-        steps,
-        episodes,
-        bins.centers,
-        window=model_params["window"],
-        goal_length=model_params["goal_length"],
-        goal_rule=params["goal_rule"],
-        obs_keep=model_params.get("obs_keep"),
-        goal_keep=model_params.get("goal_keep"),
-        observations=observations,
-    )
-    obs_dim = data.train.obs.shape[1]
-    action_dim = data.train.actions.shape[1]
-    config = CBeTConfig(obs_dim=obs_dim, action_dim=action_dim, n_bins=bins.k, **model_params)
     train_config = config_from_params(TrainConfig, params["optimization"])
-    model = CBeT(config)
-    log.info(
-        "C-BeT with %d parameters; %d training windows, %d validation windows",
-        sum(p.numel() for p in model.parameters()),
-        len(data.train),
-        len(data.validation) if data.validation is not None else 0,
-    )
-    result = train(
-        model,
-        data.train,
-        data.validation,
-        bins.centers,
-        train_config,
-        checkpoint_path=checkpoint,
-        data_fingerprint=data.fingerprint,
+    fitted = fit_policy(
+        steps, episodes, bins.centers, dict(params["model"]), train_config, goal_rule=params["goal_rule"],
+        architecture=params.get("architecture", "cbet"), temperature=params.get("temperature", 1.0),
+        checkpoint_path=checkpoint, observations=observations,
         on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."),
-    )
+    )  # fmt: skip
+    policy, result = fitted.policy, fitted.result
+    log.info("%s with %d parameters; %d training windows", fitted.policy.architecture,
+             sum(p.numel() for p in policy.model.parameters()), len(fitted.data.train))  # fmt: skip
     if result.resumed_from_epoch:
         log.info("resumed from the checkpoint at epoch %d", result.resumed_from_epoch)
-    policy = Policy(
-        model,
-        data.normalizer,
-        bins.centers,
-        temperature=params.get("temperature", 1.0),
-        metadata={
-            "train_samples_per_s": result.samples_per_s,
-            "epochs": train_config.epochs,
-            "goal_rule": params["goal_rule"],
-            "data_fingerprint": data.fingerprint,
-        },
-    )
     final = result.history[-1] if result.history else {}
     metrics = {
         "samples_per_s": result.samples_per_s,

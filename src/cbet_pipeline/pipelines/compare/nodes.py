@@ -1,0 +1,118 @@
+"""Nodes of the `compare` pipeline: parameters in, library calls, MLflow child runs, tables out."""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import shutil
+from pathlib import Path
+from typing import Any
+
+import mlflow
+import pyarrow as pa
+from mlflow.tracking import MlflowClient
+
+from cbet_pipeline.comparison import (
+    MethodSpec,
+    comparison_id,
+    log_child_run,
+    parent_run,
+    plot_comparison,
+    records_from_child_runs,
+    run_method_seed,
+    summary_table,
+    table_markdown,
+)
+from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
+from cbet_pipeline.evaluation.run import HELDOUT, TRAIN, EvaluateConfig
+from cbet_pipeline.models.bins import ActionBins
+from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
+
+log = logging.getLogger(__name__)
+
+
+def build_comparison_goals(steps: pa.Table, episodes: pa.Table, params: dict[str, Any]) -> dict:
+    """The goal sets every method is evaluated on, saved once (G frames; shorter-goal methods use the last ones)."""
+    c = params["common"]
+    sets = {
+        HELDOUT: build_goal_set(steps, episodes, "validation", c["num_goals"], c["goal_length"], c["goal_seed"]),
+        TRAIN: build_goal_set(steps, episodes, "train", c["num_goals"], c["goal_length"], c["goal_seed"]),
+    }
+    return {k: g.to_dict() for k, g in sets.items()}
+
+
+def _experiment_id(client: MlflowClient) -> str:
+    active = mlflow.active_run()
+    if active is not None:
+        return active.info.experiment_id
+    experiment = client.get_experiment_by_name("cbet_pipeline")
+    return experiment.experiment_id if experiment else client.create_experiment("cbet_pipeline")
+
+
+def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict) -> str:
+    names = "\n".join(episodes.column("episode_name").to_pylist()).encode()
+    return comparison_id(common, hashlib.sha256(names).hexdigest()[:16], goal_sets)
+
+
+def method_node(method: str):
+    """The node that trains and evaluates `method` for every seed of the comparison."""
+
+    def run_method(steps: pa.Table, episodes: pa.Table, action_bins: dict, goal_sets: dict, run_dir: Path,
+                   params: dict[str, Any]) -> dict:  # fmt: skip
+        common = params["common"]
+        if method not in params["methods"]:
+            raise KeyError(f"parameters_compare.yml has no method {method!r} (it has {sorted(params['methods'])})")
+        spec = MethodSpec.from_params(method, params["methods"][method], common)
+        sets = {k: GoalSet.from_dict(v) for k, v in goal_sets.items()}
+        evaluate = config_from_params(EvaluateConfig, common["evaluate"])
+        bins = ActionBins.from_dict(action_bins)
+        client = MlflowClient()
+        experiment = _experiment_id(client)
+        cid = _comparison(episodes, sets, common)
+        parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
+        if run_dir.exists():
+            shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
+        seeds = []
+        for i, seed in enumerate(common["seeds"]):
+            record = run_method_seed(
+                spec, seed, steps, episodes, bins.centers, sets, evaluate,
+                policy_dir=run_dir / f"seed{seed}" / "policy",
+                video_dir=run_dir / f"seed{seed}" / "videos" if i == 0 and evaluate.videos else None,
+            )  # fmt: skip
+            run_id = log_child_run(client, experiment, parent, spec, record)
+            log.info("%s seed %d: heldout_goal_score %.3f (MLflow run %s)", method, seed,
+                     record.metrics["heldout_goal_score"], run_id)  # fmt: skip
+            seeds.append({"seed": int(seed), "run_id": run_id, "metrics": record.metrics})
+        return {"method": method, "comparison_id": cid, "parent_run_id": parent, "seeds": seeds}
+
+    run_method.__name__ = f"run_{method}"
+    return run_method
+
+
+def summarize_comparison(params: dict[str, Any], *method_results: dict):
+    """The table, rebuilt from the parent run's child runs in MLflow (not from the JSON files)."""
+    parents = {r["parent_run_id"] for r in method_results}
+    if len(parents) != 1:
+        raise ValueError(f"method results belong to different comparisons {sorted(parents)}: re-run the methods")
+    parent = parents.pop()
+    client = MlflowClient()
+    experiment = client.get_run(parent).info.experiment_id
+    methods = [r["method"] for r in method_results]
+    records = [r for r in records_from_child_runs(client, experiment, parent) if r.method in methods]
+    seeds = set(params["common"]["seeds"])
+    missing = [(m, s) for m in methods for s in seeds if not any(r.method == m and r.seed == s for r in records)]
+    if missing:
+        raise ValueError(f"MLflow has no child runs for {missing} under comparison run {parent}")
+    records = [r for r in records if r.seed in seeds]
+    table = summary_table(records, methods)
+    markdown = table_markdown(table)
+    log.info("comparison (MLflow parent run %s):\n%s", parent, markdown)
+    figure = plot_comparison(table)
+    metrics = {f"{r.method}.{k}": getattr(r, k) for r in table.itertuples(index=False)
+               for k in ("heldout_goal_score", "ci95_low", "ci95_high", "train_goal_score", "heldout_mode_entropy")}  # fmt: skip
+    for k, v in metrics.items():
+        if v == v:
+            client.log_metric(parent, k, float(v))
+    client.set_tag(parent, "mlflow.note.content", markdown)
+    summary = {"parent_run_id": parent, **{k: (v if v == v else None) for k, v in metrics.items()}}
+    return table, markdown, figure, summary, mlflow_metrics(metrics)

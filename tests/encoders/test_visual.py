@@ -1,0 +1,188 @@
+"""The visual observation on real recordings: encoders fitted, every frame embedded, the
+features table checked against the steps table, the diagnostic, and a visual policy acting
+in the simulator from rendered frames."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pyarrow as pa
+import pytest
+import torch
+
+from cbet_pipeline.data import IngestConfig, ingest_recordings
+from cbet_pipeline.data.tables import column_to_numpy
+from cbet_pipeline.encoders.byol import BYOLConfig, BYOLTrainConfig
+from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, neighbour_agreement
+from cbet_pipeline.encoders.features import (
+    VisualEncoder,
+    VisualObservationConfig,
+    embed_steps,
+    observation_matrix,
+    proprio_features,
+)
+from cbet_pipeline.encoders.fit import diagnose_features, fit_visual_encoder
+from cbet_pipeline.envs.blockpush.collect import CollectConfig, collect_play_dataset
+
+SMALL_BYOL = BYOLConfig(projector_hidden=32, projection_dim=16, predictor_hidden=32, precision="float32")
+
+
+@pytest.fixture(scope="module")
+def recordings(tmp_path_factory):
+    raw = tmp_path_factory.mktemp("visual") / "raw"
+    collect_play_dataset(raw, CollectConfig(num_episodes=4, workers=1, camera_size=32))
+    result = ingest_recordings(raw, IngestConfig(workers=1, validation_fraction=0.5, split_seed=9))  # 0, 2 held out
+    assert set(result.episodes.column("split").to_pylist()) == {"train", "validation"}
+    return raw, result.steps, result.episodes
+
+
+@pytest.fixture(scope="module")
+def encoder(recordings):
+    raw, steps, episodes = recordings
+    config = VisualObservationConfig(proprio_repeat=3, embed_batch_size=64)
+    encoder, history, metrics = fit_visual_encoder(
+        steps, episodes, raw, config, SMALL_BYOL, BYOLTrainConfig(steps=2, batch_size=8, log_every=1), max_frames=40
+    )
+    assert set(history) == {"overhead", "front"} and all(len(h) == 2 for h in history.values())
+    assert metrics["overhead.byol_frames"] == 40 and metrics["front.byol_images_per_s"] > 0
+    assert encoder.byol_configs["overhead"].image_size == 32  # views keep the recorded frame size
+    return encoder
+
+
+def test_proprio_is_sin_cos_repeated():
+    states = np.zeros((2, 16), np.float32)
+    states[:, 6], states[:, 7] = [0.3, -0.1], [0.5, 0.2]
+    p = proprio_features(states, (6, 7), repeat=3)
+    assert p.shape == (2, 12)
+    np.testing.assert_allclose(p[:, :4], np.c_[np.sin(states[:, 6:8]), np.cos(states[:, 6:8])], rtol=1e-6)
+    np.testing.assert_array_equal(p[:, 4:8], p[:, :4])
+    assert VisualObservationConfig(proprio_repeat=256).obs_dim == 2 * 512 + 1024
+
+
+def test_features_table_matches_the_steps_and_is_deterministic(recordings, encoder, tmp_path):
+    raw, steps, episodes = recordings
+    features = embed_steps(steps, raw, encoder)
+    assert features.num_rows == steps.num_rows
+    emb = column_to_numpy(features, "overhead_embedding")
+    assert emb.shape == (steps.num_rows, 512) and np.isfinite(emb).all()
+    np.testing.assert_array_equal(column_to_numpy(embed_steps(steps, raw, encoder), "overhead_embedding"), emb)
+    obs = observation_matrix(features, steps, encoder.config)
+    assert obs.shape == (steps.num_rows, encoder.obs_dim)
+    # the stored embedding is what the encoder gives the same frame at run time
+    from cbet_pipeline.data.frames import load_camera_frames
+
+    frames = {c: load_camera_frames(steps.slice(0, 5), raw, c) for c in encoder.cameras}
+    np.testing.assert_allclose(encoder.encode(frames, column_to_numpy(steps, "state")[:5]), obs[:5], rtol=1e-5, atol=1e-6)
+    # saved and loaded, the encoder embeds identically
+    loaded = VisualEncoder.load(encoder.save(tmp_path / "enc"))
+    np.testing.assert_array_equal(loaded.embed("front", frames["front"]), encoder.embed("front", frames["front"]))
+
+    with pytest.raises(ValueError, match="rows"):
+        observation_matrix(features.slice(1), steps, encoder.config)
+    shuffled = features.set_column(1, "frame_index", pa.array(np.roll(features.column("frame_index").to_numpy(), 1)))
+    with pytest.raises(ValueError, match="frame_index"):
+        observation_matrix(shuffled, steps, encoder.config)
+
+
+def test_a_missing_camera_is_a_clear_error(recordings, encoder, tmp_path):
+    raw, steps, episodes = recordings
+    with pytest.raises(KeyError, match="no camera 'front'"):
+        embed_steps(steps.drop_columns(["front_video"]), raw, encoder)
+    damaged = tmp_path / "raw"
+    shutil.copytree(raw, damaged)
+    victim = damaged / "episode_000001" / "front.mp4"
+    victim.unlink()
+    with pytest.raises(FileNotFoundError, match=r"episode_000001/front.mp4.*camera 'front' is missing"):
+        embed_steps(steps, damaged, encoder)
+    with pytest.raises(FileNotFoundError, match="front.mp4"):
+        fit_visual_encoder(steps, episodes, damaged, encoder.config, SMALL_BYOL,
+                           BYOLTrainConfig(steps=1, batch_size=4), max_frames=10_000)  # fmt: skip
+
+
+def test_diagnostic_tells_an_informative_embedding_from_noise():
+    rng = np.random.default_rng(0)
+    # 20 scenes, each seen 20 times with 5 mm of jitter; in 5 of them block 0 sits in target 0
+    scenes = np.zeros((20, 16), np.float32)
+    scenes[:, [0, 1, 3, 4]] = rng.uniform(-0.3, 0.3, size=(20, 4))
+    scenes[:, 10:12], scenes[:, 13:15] = [0.1, 0.2], [-0.1, 0.2]
+    scenes[:5, 0:2] = [0.1, 0.2]
+    states = np.repeat(scenes, 20, axis=0)
+    states[:, [0, 1, 3, 4]] += rng.normal(scale=0.005, size=(400, 4))
+    order = rng.permutation(400)
+    states = states[order]
+    config = DiagnosticConfig(neighbours=3, position_tolerance=0.05)
+    informative = np.eye(20)[np.repeat(np.arange(20), 20)[order]] + rng.normal(scale=0.05, size=(400, 20))
+    good = neighbour_agreement(informative[:50], states[:50], informative[50:], states[50:], config)
+    noise = rng.normal(size=(400, 8))
+    bad = neighbour_agreement(noise[:50], states[:50], noise[50:], states[50:], config)
+    assert good["nn_in_target_agreement"] > 0.9 > bad["nn_in_target_agreement"]
+    assert good["nn_agreement"] > bad["nn_agreement"] + 0.3
+    assert abs(bad["nn_agreement"] - bad["random_agreement"]) < 0.15
+    # a known example: one query, its neighbours are itself, a moved copy and a frame in another state
+    q = states[:1]
+    moved = q.copy()
+    moved[0, 3] += 0.2
+    other = q.copy()
+    other[0, 0:2] = [0.5, 0.5]
+    db_states = np.concatenate([q, moved, other])
+    small = DiagnosticConfig(neighbours=3, position_tolerance=0.05)
+    result = neighbour_agreement(np.eye(3)[:1], q, np.eye(3), db_states, small)
+    assert result["nn_in_target_agreement"] == pytest.approx(2 / 3)
+    assert result["nn_position_agreement"] == pytest.approx(1 / 3)
+
+
+def test_diagnostic_on_the_features_table(recordings, encoder):
+    raw, steps, episodes = recordings
+    features = embed_steps(steps, raw, encoder)
+    results = diagnose_features(features, steps, episodes, encoder.cameras, DiagnosticConfig(queries=30, database=100))
+    assert set(results) == {"overhead", "front", "all cameras"}
+    for r in results.values():
+        assert all(0.0 <= v <= 1.0 for v in r.values())
+
+
+def test_visual_policy_acts_from_rendered_frames(recordings, encoder, tmp_path):
+    from cbet_pipeline.evaluation.goals import build_goal_set
+    from cbet_pipeline.evaluation.rollout import run_rollouts
+    from cbet_pipeline.evaluation.run import goal_rows_of
+    from cbet_pipeline.models.cbet import CBeT, CBeTConfig
+    from cbet_pipeline.policy import Policy, VisualPolicy, load_policy
+
+    raw, steps, episodes = recordings
+    features = embed_steps(steps, raw, encoder)
+    obs = observation_matrix(features, steps, encoder.config)
+    torch.manual_seed(0)
+    config = CBeTConfig(obs_dim=encoder.obs_dim, action_dim=2, n_bins=4, window=2, goal_length=2,
+                        n_layer=1, n_head=1, n_embd=8)  # fmt: skip
+    from cbet_pipeline.data.windows import Normalizer
+
+    policy = VisualPolicy(Policy(CBeT(config), Normalizer.fit(obs), np.zeros((4, 2), np.float32), seed=0), encoder)
+    with pytest.raises(ValueError, match="camera frames"):
+        policy.act_batch(np.zeros((1, 16), np.float32), None)
+
+    goal_set = build_goal_set(steps, episodes, "validation", 1, goal_length=2)
+    goal_obs = goal_rows_of(goal_set, episodes, obs)
+    assert goal_obs.shape == (1, 2, encoder.obs_dim)
+    seen = []
+    original = policy.encode
+
+    def spy(images, states):
+        seen.append({c: v.shape for c, v in images.items()})
+        return original(images, states)
+
+    policy.encode = spy
+    result = run_rollouts(policy, goal_set, rollouts_per_goal=2, max_steps=3, workers=1, camera_size=32,
+                          goal_observations=goal_obs, progress=False)  # fmt: skip
+    assert result.num_rollouts == 2 and len(seen) == 3
+    assert seen[0] == {"overhead": (2, 32, 32, 3), "front": (2, 32, 32, 3)}
+
+    loaded = load_policy(VisualPolicy(policy.policy, encoder).save(tmp_path / "visual_policy"))
+    assert isinstance(loaded, VisualPolicy) and loaded.cameras == ("overhead", "front")
+    rng = np.random.default_rng(0)
+    images = {c: rng.integers(0, 256, (1, 32, 32, 3), dtype=np.uint8) for c in loaded.cameras}
+    state = np.zeros((1, 16), np.float32)
+    for p in (policy, loaded):
+        p.seed(0)
+        p.reset(1)
+    np.testing.assert_array_equal(loaded.act_batch(state, goal_obs[:1], images=images),
+                                  policy.act_batch(state, goal_obs[:1], images=images))  # fmt: skip
