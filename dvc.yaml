@@ -198,3 +198,58 @@ stages:
     metrics:
       - data/08_reporting/blockpush/visual/evaluation_metrics.json:
           cache: false
+
+  # ------------------------------------------------ the comparison (issue 5): `dvc repro compare_summary`
+  compare_goals:
+    cmd: kedro run --pipelines compare_goals
+    deps:
+      - data/02_intermediate/blockpush
+      - src/cbet_pipeline/evaluation/goals.py
+      - src/cbet_pipeline/pipelines/compare
+    params:
+      - conf/base/parameters_compare.yml:
+          - compare.common
+    outs:
+      - data/07_model_output/blockpush/compare/goal_sets.json
+
+  compare_method:
+    foreach: [cbet, cbet_unimodal, bet, gcbc, cbet_labels]
+    do:
+      cmd: kedro run --pipelines compare_${item}
+      deps:
+        - data/02_intermediate/blockpush
+        - data/06_models/blockpush/bins
+        - data/07_model_output/blockpush/compare/goal_sets.json
+        - src/cbet_pipeline/models
+        - src/cbet_pipeline/data/windows.py
+        - src/cbet_pipeline/policy.py
+        - src/cbet_pipeline/evaluation
+        - src/cbet_pipeline/comparison.py
+        - src/cbet_pipeline/pipelines/compare
+      params:
+        - conf/base/parameters_compare.yml:
+            - compare.common
+            - compare.methods.${item}
+      outs:
+        - data/07_model_output/blockpush/compare/${item}
+
+  compare_summary:
+    cmd: kedro run --pipelines compare_summary
+    deps:
+      - data/07_model_output/blockpush/compare/cbet
+      - data/07_model_output/blockpush/compare/cbet_unimodal
+      - data/07_model_output/blockpush/compare/bet
+      - data/07_model_output/blockpush/compare/gcbc
+      - data/07_model_output/blockpush/compare/cbet_labels
+      - src/cbet_pipeline/comparison.py
+      - src/cbet_pipeline/pipelines/compare
+    outs:
+      - data/08_reporting/blockpush/compare/comparison.csv:
+          cache: false
+      - data/08_reporting/blockpush/compare/comparison.md:
+          cache: false
+      - data/08_reporting/blockpush/compare/comparison.png:
+          cache: false
+    metrics:
+      - data/08_reporting/blockpush/compare/compare_metrics.json:
+          cache: false

@@ -1,9 +1,14 @@
-"""Benchmarks that print numbers: `python -m cbet_pipeline.bench train-step --shape blockpush`.
+"""Benchmarks that print numbers: `python -m cbet_pipeline.bench train-step --shape blockpush`,
+`python -m cbet_pipeline.bench byol --precision bfloat16`.
 
 train-step times the full C-BeT training step: batch sampling from in-memory arrays (windows,
 future goals, bins), forward, backward, gradient clipping and the AdamW update, at the model
 shapes of NOTES §4 (batch 64). Reference on this 2-core machine: the authors' model alone,
 without data loading, about 3000 samples/s (block push) and 590 (kitchen).
+
+byol times the encode stage's two hot loops on random frames: BYOL training steps (two fresh
+augmented views per image through the online and target ResNet-18s, AdamW, EMA) and
+embedding frames with the online backbone in eval mode, in images per second.
 """
 
 from __future__ import annotations
@@ -53,6 +58,25 @@ def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup:
     return steps * batch_size / (time.perf_counter() - t0)
 
 
+def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, precision: str = "bfloat16",
+               threads: int = 2) -> tuple[float, float]:
+    """(BYOL training images/s, embedding images/s) on random uint8 frames."""
+    from cbet_pipeline.encoders.byol import BYOL, BYOLConfig, BYOLTrainConfig, embed_frames, train_byol
+
+    torch.set_num_threads(threads)
+    frames = np.random.default_rng(0).integers(0, 256, (max(4 * batch_size, 512), image_size, image_size, 3),
+                                               dtype=np.uint8)  # fmt: skip
+    model = BYOL(BYOLConfig(image_size=image_size, precision=precision))
+    train_byol(model, frames, BYOLTrainConfig(steps=2, batch_size=batch_size, num_threads=threads))  # warm-up
+    t0 = time.perf_counter()
+    train_byol(model, frames, BYOLTrainConfig(steps=steps, batch_size=batch_size, num_threads=threads))
+    train_ips = steps * batch_size / (time.perf_counter() - t0)
+    embed_frames(model.online_backbone, frames[:256], precision=precision, show_progress=False)
+    t0 = time.perf_counter()
+    embed_frames(model.online_backbone, frames, precision=precision, show_progress=False)
+    return train_ips, len(frames) / (time.perf_counter() - t0)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m cbet_pipeline.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -62,7 +86,18 @@ def main(argv: list[str] | None = None) -> int:
     ts.add_argument("--batch-size", type=int, default=64)
     ts.add_argument("--steps", type=int, default=200)
     ts.add_argument("--threads", type=int, default=2)
+    by = sub.add_parser("byol", help="BYOL training and frame embedding throughput (ResNet-18)")
+    by.add_argument("--image-size", type=int, default=96)
+    by.add_argument("--batch-size", type=int, default=64)
+    by.add_argument("--steps", type=int, default=10)
+    by.add_argument("--precision", choices=["bfloat16", "float32"], default="bfloat16")
+    by.add_argument("--threads", type=int, default=2)
     args = parser.parse_args(argv)
+    if args.bench == "byol":
+        train_ips, embed_ips = bench_byol(args.image_size, args.batch_size, args.steps, args.precision, args.threads)
+        print(f"image_size={args.image_size} batch={args.batch_size} precision={args.precision} threads={args.threads}")
+        print(f"byol_train_images_per_s={train_ips:.1f}")
+        print(f"embed_images_per_s={embed_ips:.0f}")
     if args.bench == "train-step":
         sps = bench_train_step(args.shape, args.batch_size, args.steps, threads=args.threads)
         ref = REFERENCE_SAMPLES_PER_S[args.shape]

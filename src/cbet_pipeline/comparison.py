@@ -221,8 +221,8 @@ def log_child_run(client, experiment_id: str, parent_id: str, spec: MethodSpec, 
     for k, v in record.metrics.items():
         if v is not None and not math.isnan(float(v)):
             client.log_metric(run_id, k, float(v))
-    for path in record.video_paths:
-        client.log_artifact(run_id, path, artifact_path="videos")
+    for path in record.video_paths:  # <video_dir>/<goal set>/<rollout>.mp4 -> videos/<goal set>/
+        client.log_artifact(run_id, path, artifact_path=f"videos/{Path(path).parent.name}")
     if record.policy_dir:
         client.log_artifacts(run_id, record.policy_dir, artifact_path="policy")
     client.set_terminated(run_id)

@@ -63,7 +63,8 @@ def test_dvc_repro_runs_the_whole_chain(project):
     assert (project / "data/08_reporting/blockpush/play_data.png").stat().st_size > 10_000
     assert (project / "dvc.lock").is_file()
     lock = (project / "dvc.lock").read_text()
-    for stage in ("collect", "ingest", "bins", "train", "evaluate", "encode", "train_visual", "evaluate_visual"):
+    for stage in ("collect", "ingest", "bins", "train", "evaluate", "encode", "train_visual", "evaluate_visual",
+                  "compare_goals", "compare_method@gcbc", "compare_summary"):
         assert f"\n  {stage}:\n" in lock
     assert (project / "data/06_models/blockpush/bins/action_bins.json").is_file()
     assert (project / "data/06_models/blockpush/cbet/config.json").is_file()
@@ -168,6 +169,57 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
     policy.reset(1)
     action = policy.act_batch(np.zeros((1, 16), np.float32), np.zeros((1, 3, policy.obs_dim), np.float32), images=images)
     assert action.shape == (1, 2) and np.isfinite(action).all()
+
+
+def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
+    import pandas as pd
+    from mlflow.tracking import MlflowClient
+
+    from cbet_pipeline.pipelines.compare import METHODS
+
+    reports = project / "data/08_reporting/blockpush/compare"
+    table = pd.read_csv(reports / "comparison.csv")
+    assert table["method"].tolist() == list(METHODS)
+    assert (table["seeds"] == 2).all()  # the tiny comparison: 2 seeds
+    assert "| cbet |" in (reports / "comparison.md").read_text()
+    assert (reports / "comparison.png").stat().st_size > 10_000
+    summary = json.loads((reports / "compare_metrics.json").read_text())
+
+    client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("cbet_pipeline").experiment_id
+    parent = summary["parent_run_id"]
+    assert "cbet.comparison" in client.get_run(parent).data.tags
+    children = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")
+    assert sorted((c.data.tags["cbet.method"], c.data.tags["cbet.seed"]) for c in children) == sorted(
+        (m, s) for m in METHODS for s in ("0", "1"))
+    for method in METHODS:
+        mine = [c.data.metrics["heldout_goal_score"] for c in children if c.data.tags["cbet.method"] == method]
+        row = table.set_index("method").loc[method]
+        assert row["heldout_goal_score"] == pytest.approx(np.mean(mine))
+        assert client.get_run(parent).data.metrics[f"{method}.heldout_goal_score"] == pytest.approx(np.mean(mine))
+    first = next(c for c in children if c.data.tags["cbet.method"] == "gcbc" and c.data.tags["cbet.seed"] == "0")
+    assert [a.path for a in client.list_artifacts(first.info.run_id, "videos/heldout")]
+    assert {"policy", "videos"} <= {a.path for a in client.list_artifacts(first.info.run_id)}
+
+
+def test_comparison_notebook_runs_headless(project):
+    import nbformat
+    from nbclient import NotebookClient
+
+    notebook = nbformat.read(project / "notebooks/compare_methods.ipynb", as_version=4)
+    os.environ["CBET_PROJECT_ROOT"] = str(project)
+    try:
+        NotebookClient(notebook, timeout=300, kernel_name="python3",
+                       resources={"metadata": {"path": str(project / "notebooks")}}).execute()  # fmt: skip
+    finally:
+        del os.environ["CBET_PROJECT_ROOT"]
+    outputs = [o for cell in notebook.cells if cell.cell_type == "code" for o in cell.get("outputs", [])]
+    text = "\n".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
+    assert "10 child runs" in text
+    videos = [o for o in outputs if "<video" in o.get("data", {}).get("text/html", "")]
+    assert len(videos) == 5  # one per method
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert images  # the chart
 
 
 def test_dvc_exp_run_with_a_changed_parameter(project):

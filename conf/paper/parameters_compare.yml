@@ -1,0 +1,7 @@
+# Paper scale for the comparison: the paper's schedule for every transformer method.
+compare:
+  common:
+    optimization:
+      epochs: 350
+      lr: 0.0001
+      lr_schedule: constant
