@@ -5,6 +5,7 @@
 compare:
   common:
     seeds: [0, 1, 2]
+    parallel_seeds: 3         # seeds trained at once, one thread each (1.4x the throughput of one 2-thread run on 2 cores)
     goal_length: 3            # frames per saved goal; GCBC uses the last one
     num_goals: 50             # per goal set, as `evaluate`
     goal_seed: 0              # the same held-out and training goals as `evaluate`

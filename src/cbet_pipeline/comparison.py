@@ -116,6 +116,43 @@ def run_method_seed(
     return SeedRecord(spec.name, int(seed), metrics, str(policy_dir) if policy_dir else None, videos)
 
 
+def run_seeds(
+    spec: MethodSpec,
+    seeds: list[int],
+    steps,
+    episodes,
+    bin_centers: np.ndarray,
+    goal_sets: dict[str, GoalSet],
+    evaluate_config: EvaluateConfig,
+    run_dir: str | Path,
+    parallel: int = 1,
+    videos_for_first_seed: bool = True,
+) -> list[SeedRecord]:
+    """Every seed of one method; with `parallel` > 1, that many seeds at once in spawned
+    processes, each with one thread and its simulators in-process. (Two single-thread
+    trainings on 2 cores train about 1.4x faster than one two-thread training.)"""
+    jobs = []
+    for i, seed in enumerate(seeds):
+        seed_dir = Path(run_dir) / f"seed{seed}"
+        videos = seed_dir / "videos" if i == 0 and videos_for_first_seed and evaluate_config.videos else None
+        jobs.append((spec, int(seed), seed_dir / "policy", videos))
+    if parallel <= 1 or len(jobs) == 1:
+        return [run_method_seed(s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v)
+                for s, seed, p, v in jobs]  # fmt: skip
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    single = {**spec.optimization, "num_threads": 1}
+    config = dataclasses.replace(evaluate_config, workers=1)
+    with ProcessPoolExecutor(min(parallel, len(jobs)), mp_context=mp.get_context("spawn")) as pool:
+        futures = [
+            pool.submit(run_method_seed, dataclasses.replace(s, optimization=single), seed, steps, episodes,
+                        bin_centers, goal_sets, config, p, v)
+            for s, seed, p, v in jobs
+        ]  # fmt: skip
+        return [f.result() for f in futures]
+
+
 # ------------------------------------------------------------------------ summary
 def mean_ci95(values) -> tuple[float, float, float]:
     """(mean, low, high) of a Student-t 95% interval for the mean; a single value has no interval."""

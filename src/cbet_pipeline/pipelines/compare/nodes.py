@@ -19,7 +19,7 @@ from cbet_pipeline.comparison import (
     parent_run,
     plot_comparison,
     records_from_child_runs,
-    run_method_seed,
+    run_seeds,
     summary_table,
     table_markdown,
 )
@@ -72,17 +72,14 @@ def method_node(method: str):
         parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
         if run_dir.exists():
             shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
+        records = run_seeds(spec, list(common["seeds"]), steps, episodes, bins.centers, sets, evaluate, run_dir,
+                            parallel=int(common.get("parallel_seeds", 1)))  # fmt: skip
         seeds = []
-        for i, seed in enumerate(common["seeds"]):
-            record = run_method_seed(
-                spec, seed, steps, episodes, bins.centers, sets, evaluate,
-                policy_dir=run_dir / f"seed{seed}" / "policy",
-                video_dir=run_dir / f"seed{seed}" / "videos" if i == 0 and evaluate.videos else None,
-            )  # fmt: skip
+        for record in records:
             run_id = log_child_run(client, experiment, parent, spec, record)
-            log.info("%s seed %d: heldout_goal_score %.3f (MLflow run %s)", method, seed,
+            log.info("%s seed %d: heldout_goal_score %.3f (MLflow run %s)", method, record.seed,
                      record.metrics["heldout_goal_score"], run_id)  # fmt: skip
-            seeds.append({"seed": int(seed), "run_id": run_id, "metrics": record.metrics})
+            seeds.append({"seed": record.seed, "run_id": run_id, "metrics": record.metrics})
         return {"method": method, "comparison_id": cid, "parent_run_id": parent, "seeds": seeds}
 
     run_method.__name__ = f"run_{method}"
