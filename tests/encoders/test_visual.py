@@ -119,6 +119,14 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
     assert good["nn_in_target_agreement"] > 0.9 > bad["nn_in_target_agreement"]
     assert good["nn_agreement"] > bad["nn_agreement"] + 0.3
     assert abs(bad["nn_agreement"] - bad["random_agreement"]) < 0.15
+    from cbet_pipeline.encoders.diagnostic import position_probe_error
+
+    xy = states[:, [0, 1, 3, 4]]
+    exact = position_probe_error(np.c_[xy, rng.normal(size=(400, 3))][:300], states[:300],
+                                 np.c_[xy, rng.normal(size=(400, 3))][300:], states[300:], ridge=1e-6)  # fmt: skip
+    assert exact["probe_block_xy_mae_m"] < 1e-3 < exact["baseline_block_xy_mae_m"]
+    blind = position_probe_error(noise[:300], states[:300], noise[300:], states[300:])
+    assert blind["probe_block_xy_mae_m"] > 0.5 * blind["baseline_block_xy_mae_m"]
     # a known example: one query, its neighbours are itself, a moved copy and a frame in another state
     q = states[:1]
     moved = q.copy()

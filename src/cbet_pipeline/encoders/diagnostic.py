@@ -5,7 +5,9 @@ embedded alike. This checks the same thing here: for held-out frames, look up th
 training frames in embedding space (cosine) and ask whether the neighbours agree with the
 query on each block's in-target status (which target each block is in, or none) and on
 the blocks' positions (every block within `position_tolerance`). A random choice of
-neighbours is the baseline: an embedding that knows nothing scores like it.
+neighbours is the baseline: an embedding that knows nothing scores like it. Beside it, a
+linear read-out of the blocks' positions says how precisely (in metres) the embedding
+places them, against predicting the mean position.
 """
 
 from __future__ import annotations
@@ -77,6 +79,28 @@ def neighbour_agreement(
     return metrics
 
 
+def position_probe_error(
+    train_embeddings: np.ndarray,
+    train_states: np.ndarray,
+    query_embeddings: np.ndarray,
+    query_states: np.ndarray,
+    ridge: float = 1.0,
+) -> dict[str, float]:
+    """Mean absolute error (metres) of a ridge-regression read-out of the blocks' xy from the
+    embeddings, fitted on training frames and measured on held-out ones: how precisely the
+    embedding places the blocks (a pusher needs centimetres, not just the right target)."""
+    x = torch.as_tensor(train_embeddings, dtype=torch.float64)
+    mean, std = x.mean(0), x.std(0).clamp_min(1e-6)
+    x = (x - mean) / std
+    y = torch.as_tensor(train_states[:, OBS_BLOCKS_XY], dtype=torch.float64)
+    y_mean = y.mean(0)
+    w = torch.linalg.solve(x.T @ x + ridge * torch.eye(x.shape[1], dtype=x.dtype), x.T @ (y - y_mean))
+    q = (torch.as_tensor(query_embeddings, dtype=torch.float64) - mean) / std
+    error = (q @ w + y_mean - torch.as_tensor(query_states[:, OBS_BLOCKS_XY], dtype=torch.float64)).abs()
+    return {"probe_block_xy_mae_m": float(error.mean()), "baseline_block_xy_mae_m": float(
+        (torch.as_tensor(query_states[:, OBS_BLOCKS_XY], dtype=torch.float64) - y_mean).abs().mean())}
+
+
 def sample_rows(mask: np.ndarray, count: int, seed: int) -> np.ndarray:
     """Up to `count` row indices where `mask` holds, sorted, drawn without replacement."""
     rows = np.flatnonzero(mask)
@@ -97,10 +121,11 @@ def representation_diagnostic(
     database = sample_rows(~is_validation, config.database, config.seed + 2)
     if len(queries) == 0:
         raise ValueError("no held-out (validation) frames to query")
-    return {
-        name: neighbour_agreement(emb[queries], states[queries], emb[database], states[database], config)
-        for name, emb in embeddings.items()
-    }
+    results = {}
+    for name, emb in embeddings.items():
+        results[name] = neighbour_agreement(emb[queries], states[queries], emb[database], states[database], config)
+        results[name].update(position_probe_error(emb[database], states[database], emb[queries], states[queries]))
+    return results
 
 
 def plot_diagnostic(results: dict[str, dict[str, float]], tolerance: float):
