@@ -80,6 +80,7 @@ class SeedRecord:
     metrics: dict[str, float]
     policy_dir: str | None = None
     video_paths: list[str] = field(default_factory=list)
+    params: dict[str, str] = field(default_factory=dict)  # the method's settings as this seed ran them
 
 
 def run_method_seed(
@@ -113,7 +114,8 @@ def run_method_seed(
         **{f"final_{k}": v for k, v in final.items() if k not in ("epoch", "lr")},
     }
     videos = [str(p) for r in report.results.values() for p in r.video_paths]
-    return SeedRecord(spec.name, int(seed), metrics, str(policy_dir) if policy_dir else None, videos)
+    return SeedRecord(spec.name, int(seed), metrics, str(policy_dir) if policy_dir else None, videos,
+                      {**spec.params(), "seed": str(seed), "evaluate.workers": str(evaluate_config.workers)})
 
 
 def run_seeds(
@@ -253,7 +255,7 @@ def log_child_run(client, experiment_id: str, parent_id: str, spec: MethodSpec, 
         tags={"mlflow.parentRunId": parent_id, METHOD_TAG: spec.name, SEED_TAG: str(record.seed)},
     )  # fmt: skip
     run_id = run.info.run_id
-    for k, v in {**spec.params(), "seed": str(record.seed)}.items():
+    for k, v in (record.params or {**spec.params(), "seed": str(record.seed)}).items():
         client.log_param(run_id, k, v[:500])
     for k, v in record.metrics.items():
         if v is not None and not math.isnan(float(v)):
