@@ -22,8 +22,8 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e ".[dev]"
 	@touch $@
 
-demo: setup  ## collect play data, ingest it (and later stages) through DVC, then print the results
-	$(BIN)/dvc repro
+demo: setup  ## the main job through DVC (collect, ingest, bins, train, evaluate), then print the results
+	$(BIN)/dvc repro evaluate
 	$(BIN)/python -m cbet_pipeline.report
 
 test: setup
