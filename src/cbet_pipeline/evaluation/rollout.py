@@ -55,6 +55,8 @@ class PolicyProtocol(Protocol):
 
     Optional: a `seed(seed: int) -> None` method; when present `run_rollouts` calls it before
     `reset`, so a sampling policy's rollouts are reproducible from the evaluation seed.
+    A visual policy also has `cameras` (names) and takes `images={camera: [N, H, W, 3]}`; a
+    label-conditioned one takes `labels=[N, L]`.
     """
 
     goal_length: int  # G, frames in a goal
