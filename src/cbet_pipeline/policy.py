@@ -16,15 +16,13 @@ settings) and `model.pt` (a state dict of tensors, loaded with `weights_only=Tru
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import uuid
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from cbet_pipeline.data.windows import Normalizer, keep_mask
+from cbet_pipeline.files import staged_directory
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
 
@@ -158,9 +156,7 @@ class Policy:
     def save(self, model_dir: str | Path) -> Path:
         """Write config.json + model.pt into `model_dir`, replacing it atomically."""
         model_dir = Path(model_dir)
-        tmp = model_dir.with_name(f".tmp-{model_dir.name}-{uuid.uuid4().hex[:8]}")
-        tmp.mkdir(parents=True)
-        try:
+        with staged_directory(model_dir) as tmp:
             payload = {
                 "format_version": FORMAT_VERSION,
                 "architecture": self.architecture,
@@ -172,13 +168,6 @@ class Policy:
             }
             (tmp / CONFIG_FILE).write_text(json.dumps(payload, indent=1))
             torch.save(self.model.state_dict(), tmp / WEIGHTS_FILE)
-            old = model_dir.with_name(f".old-{model_dir.name}-{uuid.uuid4().hex[:8]}")
-            if model_dir.exists():
-                os.replace(model_dir, old)
-            os.replace(tmp, model_dir)
-            shutil.rmtree(old, ignore_errors=True)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
         return model_dir
 
     @classmethod
@@ -283,19 +272,10 @@ class VisualPolicy:
 
     def save(self, model_dir: str | Path) -> Path:
         model_dir = Path(model_dir)
-        tmp = model_dir.with_name(f".tmp-{model_dir.name}-{uuid.uuid4().hex[:8]}")
-        tmp.mkdir(parents=True)
-        try:
+        with staged_directory(model_dir) as tmp:
             self.policy.save(tmp / "policy")
             self.encoder.save(tmp / "encoder")
             (tmp / VISUAL_POLICY_FILE).write_text(json.dumps({"format_version": FORMAT_VERSION}))
-            old = model_dir.with_name(f".old-{model_dir.name}-{uuid.uuid4().hex[:8]}")
-            if model_dir.exists():
-                os.replace(model_dir, old)
-            os.replace(tmp, model_dir)
-            shutil.rmtree(old, ignore_errors=True)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
         return model_dir
 
     @classmethod

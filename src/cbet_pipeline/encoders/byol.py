@@ -13,9 +13,6 @@ import contextlib
 import copy
 import json
 import math
-import os
-import shutil
-import uuid
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -26,6 +23,7 @@ import torch.nn.functional as F
 import torchvision
 from torchvision.transforms import v2
 
+from cbet_pipeline.files import staged_directory
 from cbet_pipeline.progress import progress
 
 EMBEDDING_DIM = 512  # ResNet-18's pooled features
@@ -238,18 +236,10 @@ def save_encoder(
 ) -> Path:
     """One camera's encoder: the backbone's state dict beside its config, replaced atomically."""
     directory = Path(directory)
-    tmp = directory.with_name(f".tmp-{directory.name}-{uuid.uuid4().hex[:8]}")
-    tmp.mkdir(parents=True)
     payload = {"byol": config.to_dict(), "embedding_dim": EMBEDDING_DIM, "metadata": metadata or {}}
-    (tmp / ENCODER_CONFIG_FILE).write_text(json.dumps(payload, indent=1))
-    torch.save(backbone.state_dict(), tmp / ENCODER_WEIGHTS_FILE)
-    if directory.exists():
-        old = directory.with_name(f".old-{directory.name}-{uuid.uuid4().hex[:8]}")
-        os.replace(directory, old)
-        os.replace(tmp, directory)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, directory)
+    with staged_directory(directory) as tmp:
+        (tmp / ENCODER_CONFIG_FILE).write_text(json.dumps(payload, indent=1))
+        torch.save(backbone.state_dict(), tmp / ENCODER_WEIGHTS_FILE)
     return directory
 
 

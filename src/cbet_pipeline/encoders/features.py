@@ -15,9 +15,6 @@ proprio part; `observation_matrix` concatenates them in the configured order.
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import uuid
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -27,6 +24,7 @@ import torch.nn as nn
 
 from cbet_pipeline.data.tables import column_to_numpy, fixed_size_list
 from cbet_pipeline.encoders.byol import EMBEDDING_DIM, BYOLConfig, embed_frames, load_encoder, save_encoder
+from cbet_pipeline.files import staged_directory
 from cbet_pipeline.progress import progress
 from cbet_pipeline.recording import read_video
 
@@ -128,9 +126,7 @@ class VisualEncoder:
     def save(self, directory: str | Path) -> Path:
         """`visual_observation.json` and one encoder folder per camera, replaced atomically."""
         directory = Path(directory)
-        tmp = directory.with_name(f".tmp-{directory.name}-{uuid.uuid4().hex[:8]}")
-        tmp.mkdir(parents=True)
-        try:
+        with staged_directory(directory) as tmp:
             for camera in self.cameras:
                 save_encoder(
                     self.backbones[camera], self.byol_configs[camera], tmp / camera, {"camera": camera}
@@ -138,13 +134,6 @@ class VisualEncoder:
             (tmp / VISUAL_CONFIG_FILE).write_text(
                 json.dumps({"visual_observation": self.config.to_dict(), "metadata": self.metadata}, indent=1)
             )
-            old = directory.with_name(f".old-{directory.name}-{uuid.uuid4().hex[:8]}")
-            if directory.exists():
-                os.replace(directory, old)
-            os.replace(tmp, directory)
-            shutil.rmtree(old, ignore_errors=True)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
         return directory
 
     @classmethod
