@@ -112,3 +112,18 @@ def test_config_validation():
     cfg = tiny_config(obs_keep=[0, 1])
     assert CBeTConfig.from_dict(__import__("json").loads(cfg.to_json())) == cfg
     assert np.isclose(cfg.offset_loss_scale, 10.0)
+
+
+def test_input_noise_perturbs_kept_dims_only_while_training():
+    torch.manual_seed(0)
+    model = CBeT(tiny_config(input_noise=0.5, obs_keep=[0, 1, 2], goal_keep=[0]))
+    obs, goal = torch.zeros(3, 4, 6), torch.zeros(3, 2, 6)
+    noisy_obs, noisy_goal = model._noisy(obs, model.obs_keep), model._noisy(goal, model.goal_keep)
+    assert noisy_obs[..., :3].abs().min() > 0 and noisy_obs[..., 3:].abs().max() == 0
+    assert noisy_goal[..., :1].std() == pytest.approx(0.5, rel=0.5) and noisy_goal[..., 1:].abs().max() == 0
+    model.eval()  # no noise at inference: the policy is deterministic given its sampler's seed
+    assert torch.equal(model(obs, goal)[0], model(obs, goal)[0])
+    model.train()
+    assert not torch.equal(model(obs, goal)[0], model(obs, goal)[0])
+    with pytest.raises(ValueError, match="input_noise"):
+        tiny_config(input_noise=-1.0)

@@ -20,6 +20,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from cbet_pipeline.data.windows import keep_mask
+
 Conditioning = Literal["goal", "none", "label"]
 ActionHead = Literal["bins", "continuous"]
 
@@ -49,6 +51,10 @@ class CBeTConfig:
     # Dimensions kept in the policy input; the rest are zeroed after normalisation.
     obs_keep: list[int] | None = None
     goal_keep: list[int] | None = None
+    # Std of Gaussian noise added to the kept input dimensions while training (normalised
+    # units). High-dimensional inputs such as camera embeddings let the trunk memorise each
+    # training frame's action; noise makes near-identical frames indistinguishable again.
+    input_noise: float = 0.0
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -60,6 +66,8 @@ class CBeTConfig:
             raise ValueError(f"unknown conditioning {self.conditioning!r}")
         if self.action_head not in ("bins", "continuous"):
             raise ValueError(f"unknown action_head {self.action_head!r}")
+        if not self.input_noise >= 0.0:
+            raise ValueError(f"input_noise must be >= 0, got {self.input_noise}")
 
     @property
     def goal_tokens(self) -> int:
@@ -157,6 +165,13 @@ class CBeT(nn.Module):
             if name.endswith("proj.weight") or name.endswith("mlp.2.weight"):
                 nn.init.normal_(p, 0.0, 0.02 / math.sqrt(2 * config.n_layer))
         nn.init.normal_(self.pos, 0.0, 0.02)
+        self.register_buffer("obs_keep", torch.as_tensor(keep_mask(config.obs_dim, config.obs_keep)), persistent=False)
+        self.register_buffer("goal_keep", torch.as_tensor(keep_mask(config.obs_dim, config.goal_keep)), persistent=False)
+
+    def _noisy(self, x: torch.Tensor, keep: torch.Tensor) -> torch.Tensor:
+        if not self.training or self.config.input_noise == 0.0:
+            return x
+        return x + torch.randn_like(x) * (self.config.input_noise * keep)
 
     @staticmethod
     def _init_weights(module: nn.Module) -> None:
@@ -182,6 +197,7 @@ class CBeT(nn.Module):
         """
         c = self.config
         B, T, _ = obs.shape
+        obs = self._noisy(obs, self.obs_keep)
         if c.conditioning == "label":
             if label is None:
                 raise ValueError("this model is label-conditioned: pass `label`")
@@ -189,7 +205,7 @@ class CBeT(nn.Module):
         tokens = self.embed(obs)
         pos = self.pos[:, c.goal_tokens : c.goal_tokens + T]
         if c.conditioning == "goal" and goal is not None:
-            tokens = torch.cat([self.embed(goal), tokens], dim=1)
+            tokens = torch.cat([self.embed(self._noisy(goal, self.goal_keep)), tokens], dim=1)
             pos = self.pos[:, : goal.shape[1] + T]
         x = self.drop(tokens + pos)
         for block in self.blocks:
