@@ -14,6 +14,10 @@ train_visual:
     offset_loss_scale: 100000.0
     obs_keep: null            # every feature; images carry no privileged target coordinates to hide
     goal_keep: null
+    # Gaussian noise (normalised units) on the inputs while training. It narrows the gap
+    # between training and validation class loss (0.63 / 1.13 at 0.5 after 40 epochs, against
+    # 0.08 / 2.12 without after 80) but the 20-goal scores fell (0.125 at 0.5, 0.06 at 1.5).
+    input_noise: 0.0
   goal_rule: episode_end
   temperature: 1.0
   optimization:

@@ -6,6 +6,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -169,6 +170,17 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
     policy.reset(1)
     action = policy.act_batch(np.zeros((1, 16), np.float32), np.zeros((1, 3, policy.obs_dim), np.float32), images=images)
     assert action.shape == (1, 2) and np.isfinite(action).all()
+
+
+def test_block_precision_study_runs_on_the_encoded_project(project):
+    """The study behind the visual chain's diagnosis: block xy read out of the embeddings."""
+    out = "data/08_reporting/blockpush/visual/block_precision.jsonl"
+    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.block_precision", "--mode", "readout",
+                 "--epochs", "1", "--goals", "2", "--threads", "1"], project)  # fmt: skip
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["mode"] == "readout" and 0 < result["readout_block_xy_mae_m"] < 1
+    assert 0 <= result["heldout_goal_score"] <= 1 and 0 <= result["train_goal_score"] <= 1
+    assert json.loads((project / out).read_text().splitlines()[-1]) == result
 
 
 def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):

@@ -79,6 +79,31 @@ def neighbour_agreement(
     return metrics
 
 
+@dataclass(frozen=True)
+class BlockReadout:
+    """A ridge-regression read-out of the blocks' xy (state dims 0, 1, 3, 4) from embeddings,
+    on standardised embeddings; `readout(embeddings)` gives [N, 4] positions in metres."""
+
+    mean: np.ndarray
+    std: np.ndarray
+    weights: np.ndarray
+    target_mean: np.ndarray
+
+    @classmethod
+    def fit(cls, embeddings: np.ndarray, states: np.ndarray, ridge: float = 1.0) -> BlockReadout:
+        x = torch.as_tensor(embeddings, dtype=torch.float64)
+        mean, std = x.mean(0), x.std(0).clamp_min(1e-6)
+        x = (x - mean) / std
+        y = torch.as_tensor(states[:, OBS_BLOCKS_XY], dtype=torch.float64)
+        y_mean = y.mean(0)
+        w = torch.linalg.solve(x.T @ x + ridge * torch.eye(x.shape[1], dtype=x.dtype), x.T @ (y - y_mean))
+        return cls(mean.numpy(), std.numpy(), w.numpy(), y_mean.numpy())
+
+    def __call__(self, embeddings: np.ndarray) -> np.ndarray:
+        x = (np.asarray(embeddings, np.float64) - self.mean) / self.std
+        return (x @ self.weights + self.target_mean).astype(np.float32)
+
+
 def position_probe_error(
     train_embeddings: np.ndarray,
     train_states: np.ndarray,
@@ -86,19 +111,14 @@ def position_probe_error(
     query_states: np.ndarray,
     ridge: float = 1.0,
 ) -> dict[str, float]:
-    """Mean absolute error (metres) of a ridge-regression read-out of the blocks' xy from the
-    embeddings, fitted on training frames and measured on held-out ones: how precisely the
-    embedding places the blocks (a pusher needs centimetres, not just the right target)."""
-    x = torch.as_tensor(train_embeddings, dtype=torch.float64)
-    mean, std = x.mean(0), x.std(0).clamp_min(1e-6)
-    x = (x - mean) / std
-    y = torch.as_tensor(train_states[:, OBS_BLOCKS_XY], dtype=torch.float64)
-    y_mean = y.mean(0)
-    w = torch.linalg.solve(x.T @ x + ridge * torch.eye(x.shape[1], dtype=x.dtype), x.T @ (y - y_mean))
-    q = (torch.as_tensor(query_embeddings, dtype=torch.float64) - mean) / std
-    error = (q @ w + y_mean - torch.as_tensor(query_states[:, OBS_BLOCKS_XY], dtype=torch.float64)).abs()
-    return {"probe_block_xy_mae_m": float(error.mean()), "baseline_block_xy_mae_m": float(
-        (torch.as_tensor(query_states[:, OBS_BLOCKS_XY], dtype=torch.float64) - y_mean).abs().mean())}
+    """Mean absolute error (metres) of a `BlockReadout` fitted on training frames, measured on
+    held-out ones: how precisely the embedding places the blocks. For scale: the state-based
+    C-BeT given block positions with 3 mm of noise scores 0.66 on held-out goals, with 8.5 mm
+    of read-out error 0.05 (`python -m cbet_pipeline.studies.block_precision`)."""
+    readout = BlockReadout.fit(train_embeddings, train_states, ridge)
+    truth = np.asarray(query_states, np.float64)[:, OBS_BLOCKS_XY]
+    return {"probe_block_xy_mae_m": float(np.abs(readout(query_embeddings) - truth).mean()),
+            "baseline_block_xy_mae_m": float(np.abs(truth - readout.target_mean).mean())}  # fmt: skip
 
 
 def sample_rows(mask: np.ndarray, count: int, seed: int) -> np.ndarray:
