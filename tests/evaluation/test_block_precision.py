@@ -28,8 +28,7 @@ def test_block_state_observation_replaces_only_the_blocks_xy():
     readout = BlockReadout.fit(embeddings, states, ridge=1e-6)
     observation = BlockStateObservation("readout", _Encoder(), readout, 0.0, 0)
     assert observation.cameras == ("overhead",)
-    frames = np.zeros((200, 2, 2, 3), np.uint8)
-    frames.reshape(200, -1)[:, :8] = 0  # the fake encoder embeds to zeros: the read-out's intercept
+    frames = np.zeros((200, 2, 2, 3), np.uint8)  # the fake encoder embeds them to zeros
     read = observation.encode({"overhead": frames}, states)
     assert np.allclose(read[:, blocks], readout(np.zeros((200, 8))), atol=1e-5)
     assert np.array_equal(read[:, others], states[:, others])

@@ -103,6 +103,10 @@ class BlockReadout:
         x = (np.asarray(embeddings, np.float64) - self.mean) / self.std
         return (x @ self.weights + self.target_mean).astype(np.float32)
 
+    def error(self, embeddings: np.ndarray, states: np.ndarray) -> float:
+        """Mean absolute error (metres) of the read-out against the states' block xy."""
+        return float(np.abs(self(embeddings) - np.asarray(states, np.float64)[:, OBS_BLOCKS_XY]).mean())
+
 
 def position_probe_error(
     train_embeddings: np.ndarray,
@@ -117,7 +121,7 @@ def position_probe_error(
     of read-out error 0.04 (`python -m cbet_pipeline.studies.block_precision`)."""
     readout = BlockReadout.fit(train_embeddings, train_states, ridge)
     truth = np.asarray(query_states, np.float64)[:, OBS_BLOCKS_XY]
-    return {"probe_block_xy_mae_m": float(np.abs(readout(query_embeddings) - truth).mean()),
+    return {"probe_block_xy_mae_m": readout.error(query_embeddings, query_states),
             "baseline_block_xy_mae_m": float(np.abs(truth - readout.target_mean).mean())}  # fmt: skip
 
 

@@ -36,6 +36,7 @@ import yaml
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.encoders.diagnostic import BlockReadout
 from cbet_pipeline.encoders.features import EMBEDDING_DIM, VisualEncoder, observation_matrix
+from cbet_pipeline.encoders.fit import split_row_mask
 from cbet_pipeline.envs.blockpush.env import OBS_BLOCKS_XY
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.models.bins import ActionBins
@@ -102,12 +103,10 @@ def run_study(
     if mode == "readout":
         features = pq.read_table(root / "data/04_feature/blockpush/step_features.parquet")
         embeddings = observation_matrix(features, steps, encoder.config)[:, : EMBEDDING_DIM * len(encoder.cameras)]
-        split = np.asarray(episodes.column("split").to_pylist())
-        train_eps = episodes.column("episode_index").to_numpy()[split == "train"]
-        train_rows = np.isin(steps.column("episode_index").to_numpy(), train_eps)
+        train_rows = split_row_mask(steps, episodes, "train")
+        held_out = split_row_mask(steps, episodes, "validation")
         readout = BlockReadout.fit(embeddings[train_rows], states[train_rows])
-        truth = states[~train_rows][:, OBS_BLOCKS_XY]
-        readout_mae = float(np.abs(readout(embeddings[~train_rows]) - truth).mean())
+        readout_mae = readout.error(embeddings[held_out], states[held_out])
     observation = BlockStateObservation(mode, encoder, readout, sigma, seed)
     observations = observation.replace_blocks(states, embeddings)
     t0 = time.perf_counter()
