@@ -28,9 +28,7 @@ stages:
       - conf/base/parameters_ingest.yml:
           - ingest
     outs:
-      - data/02_intermediate/blockpush
-      - data/08_reporting/blockpush/ingest_report.json:
-          cache: false
+      - data/02_intermediate/blockpush   # steps + episodes tables and ingest_report.json, one unit
       - data/08_reporting/blockpush/play_data.png:
           cache: false
     metrics:

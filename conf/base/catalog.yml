@@ -14,18 +14,12 @@ collect_mlflow_metrics:
   prefix: collect
 
 # ---------------------------------------------------------------- ingest
-steps:
-  type: cbet_pipeline.datasets.ArrowParquetDataset
-  filepath: data/02_intermediate/blockpush/steps.parquet
+# steps.parquet, episodes.parquet and ingest_report.json, published as one unit (a manifest
+# written last, the folder swapped in at once): readers never see a mix of two ingests.
+play_tables:
+  type: cbet_pipeline.datasets.PlayTablesDataset
+  path: data/02_intermediate/blockpush
   row_group_size: 65536
-
-episodes:
-  type: cbet_pipeline.datasets.ArrowParquetDataset
-  filepath: data/02_intermediate/blockpush/episodes.parquet
-
-ingest_report:
-  type: json.JSONDataset
-  filepath: data/08_reporting/blockpush/ingest_report.json
 
 ingest_metrics:
   type: json.JSONDataset

@@ -17,6 +17,7 @@ import hashlib
 import json
 import logging
 import math
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,7 @@ import pandas as pd
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.models.training import TrainConfig, fit_policy
+from cbet_pipeline.processes import die_with_parent, spawn_context
 
 log = logging.getLogger(__name__)
 
@@ -141,12 +143,11 @@ def run_seeds(
     if parallel <= 1 or len(jobs) == 1:
         return [run_method_seed(s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v)
                 for s, seed, p, v in jobs]  # fmt: skip
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
     single = {**spec.optimization, "num_threads": 1}
     config = dataclasses.replace(evaluate_config, workers=1)
-    with ProcessPoolExecutor(min(parallel, len(jobs)), mp_context=mp.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(
+        min(parallel, len(jobs)), mp_context=spawn_context(), initializer=die_with_parent
+    ) as pool:
         futures = [
             pool.submit(run_method_seed, dataclasses.replace(s, optimization=single), seed, steps, episodes,
                         bin_centers, goal_sets, config, p, v)

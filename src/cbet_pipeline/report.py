@@ -28,7 +28,7 @@ SECTIONS = [
         ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
     ]),
 ]
-OUTPUTS = ["raw_recordings", "steps", "episodes", "play_data_plot", "action_bins", "cbet_policy",
+OUTPUTS = ["raw_recordings", "play_tables", "play_data_plot", "action_bins", "cbet_policy",
            "train_loss_plot", "evaluation_metrics", "heldout_goal_set", "evaluation_trajectory_plot",
            "evaluation_video_dir"]
 

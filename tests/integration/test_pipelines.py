@@ -258,7 +258,7 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
         assert "episode_000003" in log and "NaN" in log
         assert {p.name: p.read_bytes() for p in out_dir.iterdir()} == before
         proc = _run(["kedro", "run", "--pipelines", "ingest", "--params", "ingest.skip_bad_episodes=true"], project)
-        report = (project / "data/08_reporting/blockpush/ingest_report.json").read_text()
+        report = (project / "data/02_intermediate/blockpush/ingest_report.json").read_text()
         assert "episode_000003" in report
         assert read_table(out_dir / "episodes.parquet").num_rows == 5
     finally:

@@ -1,5 +1,8 @@
 """Parquet tables of a play dataset: their schemas, the split rule and atomic writes.
 
+Ingest publishes steps.parquet, episodes.parquet and ingest_report.json as one unit (a
+folder with a manifest, swapped in at once: `write_play_tables` / `read_play_tables`).
+
 steps.parquet     one row per recorded step, in episode order
     episode_index int32, frame_index int32, timestamp float64,
     state  fixed_size_list<float32>[S], action fixed_size_list<float32>[A],
@@ -15,12 +18,16 @@ Fixed-size list columns load straight into [rows, dim] NumPy arrays without copy
 from __future__ import annotations
 
 import hashlib
+import json
 import os
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from cbet_pipeline.files import OperationHook, recover_directory, staged_directory
 
 TRAIN, VALIDATION = "train", "validation"
 
@@ -68,3 +75,155 @@ def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
         return pq.read_table(path, columns=columns)
     except (pa.ArrowInvalid, OSError) as err:
         raise ValueError(f"{path}: not a readable Parquet file ({err})") from err
+
+
+# ------------------------------------------------------------------ the published pair
+PLAY_TABLES_FORMAT = "cbet-play-tables"
+PLAY_TABLES_VERSION = 1
+STEPS_FILE, EPISODES_FILE, REPORT_FILE, MANIFEST_FILE = (
+    "steps.parquet", "episodes.parquet", "ingest_report.json", "manifest.json",
+)  # fmt: skip
+
+
+class PlayTablesError(ValueError):
+    """A play-tables folder that is incomplete, mixed or corrupt; the message names the file."""
+
+
+@dataclass
+class PlayTables:
+    """What ingest publishes as one unit: the steps and episodes tables and the ingest report.
+
+    The folder holds the three files and a manifest (sizes and SHA-256 of each) written
+    last; readers check it, so a table copied in by hand or left from another run is refused
+    instead of silently paired with the wrong partner."""
+
+    steps: pa.Table
+    episodes: pa.Table
+    report: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_table_pair(self.steps, self.episodes)
+
+
+def check_table_pair(steps: pa.Table, episodes: pa.Table, where: str = "play tables") -> None:
+    """The episodes table's `first_row`/`length` tile the steps table, in order."""
+    for name, table, columns in (
+        (STEPS_FILE, steps, ("episode_index", "frame_index", "state", "action")),
+        (EPISODES_FILE, episodes, ("episode_index", "episode_name", "first_row", "length", "split")),
+    ):
+        missing = [c for c in columns if c not in table.column_names]
+        if missing:
+            raise PlayTablesError(f"{where}: {name} lacks columns {missing}")
+    first = episodes.column("first_row").to_numpy().astype(np.int64)
+    length = episodes.column("length").to_numpy().astype(np.int64)
+    expected_first = np.concatenate([[0], np.cumsum(length)[:-1]]) if len(length) else first
+    if int(length.sum()) != steps.num_rows or not np.array_equal(first, expected_first):
+        raise PlayTablesError(
+            f"{where}: {EPISODES_FILE} describes {int(length.sum())} steps in {len(length)} episodes but "
+            f"{STEPS_FILE} holds {steps.num_rows} rows: the two tables are not from the same ingest"
+        )
+    episode_index = steps.column("episode_index").to_numpy()
+    if not np.array_equal(episode_index, np.repeat(np.arange(len(length), dtype=episode_index.dtype), length)):
+        raise PlayTablesError(f"{where}: {STEPS_FILE} episode_index does not follow {EPISODES_FILE}")
+
+
+def _parquet_bytes(table: pa.Table, row_group_size: int | None, compression: str) -> bytes:
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, row_group_size=row_group_size, compression=compression)
+    return sink.getvalue().to_pybytes()
+
+
+def write_play_tables(
+    tables: PlayTables,
+    directory: str | Path,
+    row_group_size: int | None = None,
+    compression: str = "zstd",
+    on_operation: OperationHook | None = None,
+) -> Path:
+    """Publish the three files as one unit: written into a staged folder, manifest last,
+    then swapped in, so a reader sees the old set or the new set, never a mix."""
+    directory = Path(directory)
+    blobs = {
+        STEPS_FILE: _parquet_bytes(tables.steps, row_group_size, compression),
+        EPISODES_FILE: _parquet_bytes(tables.episodes, None, compression),
+        REPORT_FILE: (json.dumps(tables.report, indent=2, sort_keys=True) + "\n").encode(),
+    }
+    manifest = {
+        "format": PLAY_TABLES_FORMAT,
+        "version": PLAY_TABLES_VERSION,
+        "steps": tables.steps.num_rows,
+        "episodes": tables.episodes.num_rows,
+        "files": {name: {"bytes": len(b), "sha256": hashlib.sha256(b).hexdigest()} for name, b in blobs.items()},
+    }
+    blobs[MANIFEST_FILE] = (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode()
+    with staged_directory(directory, on_operation) as stage:
+        for name, blob in blobs.items():
+            with open(stage / name, "wb") as f:
+                f.write(blob)
+                f.flush()
+                os.fsync(f.fileno())
+            if on_operation:
+                on_operation(f"write-{name}")
+    return directory
+
+
+def _read_files(directory: Path) -> dict[str, bytes]:
+    """The manifest and the files it names, all opened through one handle on the folder, so
+    a swap between two reads cannot hand us files of two different publishes."""
+    fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        def read(name: str) -> bytes:
+            with open(os.open(name, os.O_RDONLY, dir_fd=fd), "rb", closefd=True) as f:
+                return f.read()
+
+        manifest_bytes = read(MANIFEST_FILE)
+        try:
+            manifest = json.loads(manifest_bytes)
+            files = manifest["files"]
+        except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError) as err:
+            raise PlayTablesError(f"{directory / MANIFEST_FILE}: not a play-tables manifest ({err})") from err
+        if manifest.get("format") != PLAY_TABLES_FORMAT or manifest.get("version") != PLAY_TABLES_VERSION:
+            raise PlayTablesError(
+                f"{directory / MANIFEST_FILE}: format {manifest.get('format')!r} version {manifest.get('version')!r}, "
+                f"this reader reads {PLAY_TABLES_FORMAT!r} version {PLAY_TABLES_VERSION}"
+            )
+        blobs = {name: read(name) for name in (STEPS_FILE, EPISODES_FILE, REPORT_FILE)}
+    finally:
+        os.close(fd)
+    for name, blob in blobs.items():
+        entry = files.get(name) if isinstance(files, dict) else None
+        if not isinstance(entry, dict):
+            raise PlayTablesError(f"{directory / MANIFEST_FILE}: does not list {name}")
+        if len(blob) != entry.get("bytes") or hashlib.sha256(blob).hexdigest() != entry.get("sha256"):
+            raise PlayTablesError(
+                f"{directory / name}: does not match the manifest (changed or from another ingest); run ingest again"
+            )
+    return blobs
+
+
+def read_play_tables(directory: str | Path, attempts: int = 3) -> PlayTables:
+    """The tables of the last complete publish in `directory`, checked against its manifest."""
+    directory = Path(directory)
+    recover_directory(directory)
+    if not (directory / MANIFEST_FILE).is_file():
+        if (directory / STEPS_FILE).is_file():
+            raise PlayTablesError(
+                f"{directory}: tables without {MANIFEST_FILE} (written by an older version, or an ingest "
+                "that did not finish); run the ingest pipeline again"
+            )
+        raise FileNotFoundError(f"{directory}: no play tables here (run the ingest pipeline)")
+    for attempt in range(attempts):
+        try:
+            blobs = _read_files(directory)
+            break
+        except FileNotFoundError:
+            if attempt == attempts - 1:  # swapped and removed under us every time
+                raise
+    try:
+        steps = pq.read_table(pa.BufferReader(blobs[STEPS_FILE]))
+        episodes = pq.read_table(pa.BufferReader(blobs[EPISODES_FILE]))
+        report = json.loads(blobs[REPORT_FILE])
+    except (pa.ArrowInvalid, OSError, json.JSONDecodeError) as err:
+        raise PlayTablesError(f"{directory}: cannot parse the play tables ({err})") from err
+    check_table_pair(steps, episodes, str(directory))
+    return PlayTables(steps, episodes, report)

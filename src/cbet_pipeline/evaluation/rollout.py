@@ -41,6 +41,7 @@ from cbet_pipeline.envs.blockpush.env import (
 )
 from cbet_pipeline.evaluation.goals import GoalSet, achieved_modes
 from cbet_pipeline.evaluation.render import GoalVideoRecorder
+from cbet_pipeline.processes import die_with_parent
 from cbet_pipeline.progress import progress as progress_bar
 
 if TYPE_CHECKING:
@@ -251,6 +252,7 @@ def _worker_main(
     conn: Connection, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()
 ) -> None:
     """Subprocess loop: build the slice, then answer commands until "close" or a broken pipe."""
+    die_with_parent()
     env_slice: EnvSlice | None = None
     try:
         env_slice = EnvSlice(specs, camera_size, max_steps, cameras)

@@ -33,7 +33,7 @@ import pyarrow.parquet as pq
 import torch
 import yaml
 
-from cbet_pipeline.data.tables import column_to_numpy
+from cbet_pipeline.data.tables import column_to_numpy, read_play_tables
 from cbet_pipeline.encoders.diagnostic import BlockReadout
 from cbet_pipeline.encoders.features import EMBEDDING_DIM, VisualEncoder, observation_matrix
 from cbet_pipeline.encoders.fit import split_row_mask
@@ -94,8 +94,8 @@ def run_study(
     params = yaml.safe_load((root / "conf/base/parameters_train.yml").read_text())["train"]
     params["model"]["obs_keep"] = STATE_KEEP_WITHOUT_YAW  # a read-out gives positions, not yaw
     params["optimization"].update(epochs=epochs, num_threads=threads, seed=seed)
-    steps = pq.read_table(root / "data/02_intermediate/blockpush/steps.parquet")
-    episodes = pq.read_table(root / "data/02_intermediate/blockpush/episodes.parquet")
+    tables = read_play_tables(root / "data/02_intermediate/blockpush")
+    steps, episodes = tables.steps, tables.episodes
     bins = ActionBins.from_dict(json.loads((root / "data/06_models/blockpush/bins/action_bins.json").read_text()))
     encoder = VisualEncoder.load(root / "data/06_models/blockpush/visual_encoder")
     states = column_to_numpy(steps, "state").astype(np.float32)

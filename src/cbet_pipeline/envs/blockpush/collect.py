@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +17,7 @@ from cbet_pipeline.envs.blockpush.play_agent import (
     ScriptedPlayAgent,
     mode_plan,
 )
+from cbet_pipeline.processes import guarded_initializer, spawn_context
 from cbet_pipeline.progress import progress as progress_bar
 from cbet_pipeline.recording import CameraSpec, EpisodeWriter
 
@@ -155,9 +155,10 @@ def collect_play_dataset(out_dir: str | Path, config: CollectConfig) -> CollectS
         finally:
             _close_worker()
     else:
-        # spawn: each worker opens its own EGL context; forking one is unsafe.
-        ctx = mp.get_context("spawn")
-        with ctx.Pool(config.workers, initializer=_init_worker, initargs=(config,)) as pool:
+        # spawn: each worker opens its own EGL context; forking one is unsafe. The workers
+        # end with this process, even when it is killed.
+        pool = spawn_context().Pool(config.workers, initializer=guarded_initializer, initargs=(_init_worker, (config,)))
+        with pool:
             for result in pool.imap_unordered(_collect_one, jobs, chunksize=1):
                 results.append(result)
                 progress.update()

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
-import pyarrow as pa
-
+from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.data.windows import split_arrays
 from cbet_pipeline.models.bins import fit_action_bins, plot_action_bins
 from cbet_pipeline.pipelines import mlflow_metrics
 
 
-def fit_bins(steps: pa.Table, episodes: pa.Table, params: dict[str, Any]):
-    actions = split_arrays(steps, episodes, "train")["actions"]  # validation actions never enter
+def fit_bins(tables: PlayTables, params: dict[str, Any]):
+    actions = split_arrays(tables.steps, tables.episodes, "train")["actions"]  # validation actions never enter
     bins = fit_action_bins(actions, k=params["k"], seed=params["seed"], n_init=params["n_init"])
     metrics = {"k": bins.k, "train_actions": bins.n_actions, "inertia": bins.inertia}
     figure = plot_action_bins(actions, bins)

@@ -8,7 +8,7 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 fit_bins,
-                inputs=["steps", "episodes", "params:bins"],
+                inputs=["play_tables", "params:bins"],
                 outputs=["action_bins", "action_bins_artifact", "action_bins_plot", "bins_mlflow_metrics"],
                 name="fit_action_bins",
             )

@@ -23,6 +23,7 @@ from cbet_pipeline.comparison import (
     summary_table,
     table_markdown,
 )
+from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.run import HELDOUT, TRAIN, EvaluateConfig
 from cbet_pipeline.models.bins import ActionBins
@@ -31,8 +32,9 @@ from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 log = logging.getLogger(__name__)
 
 
-def build_comparison_goals(steps: pa.Table, episodes: pa.Table, params: dict[str, Any]) -> dict:
+def build_comparison_goals(tables: PlayTables, params: dict[str, Any]) -> dict:
     """The goal sets every method is evaluated on, saved once (G frames; shorter-goal methods use the last ones)."""
+    steps, episodes = tables.steps, tables.episodes
     c = params["common"]
     sets = {
         HELDOUT: build_goal_set(steps, episodes, "validation", c["num_goals"], c["goal_length"], c["goal_seed"]),
@@ -57,8 +59,9 @@ def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict)
 def method_node(method: str):
     """The node that trains and evaluates `method` for every seed of the comparison."""
 
-    def run_method(steps: pa.Table, episodes: pa.Table, action_bins: dict, goal_sets: dict, run_dir: Path,
+    def run_method(tables: PlayTables, action_bins: dict, goal_sets: dict, run_dir: Path,
                    params: dict[str, Any]) -> dict:  # fmt: skip
+        steps, episodes = tables.steps, tables.episodes
         common = params["common"]
         if method not in params["methods"]:
             raise KeyError(f"parameters_compare.yml has no method {method!r} (it has {sorted(params['methods'])})")

@@ -8,6 +8,7 @@ from typing import Any
 
 import pyarrow as pa
 
+from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.byol import BYOLConfig, BYOLTrainConfig
 from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, plot_diagnostic
 from cbet_pipeline.encoders.features import VisualEncoder, VisualObservationConfig, embed_steps
@@ -26,9 +27,9 @@ def observation_config(params: dict[str, Any]) -> VisualObservationConfig:
     )  # fmt: skip
 
 
-def fit_encoders(steps: pa.Table, episodes: pa.Table, recordings: RecordingSet, params: dict[str, Any]):
+def fit_encoders(tables: PlayTables, recordings: RecordingSet, params: dict[str, Any]):
     encoder, history, metrics = fit_visual_encoder(
-        steps, episodes, recordings.root, observation_config(params),
+        tables.steps, tables.episodes, recordings.root, observation_config(params),
         config_from_params(BYOLConfig, params["byol"]), config_from_params(BYOLTrainConfig, params["training"]),
         max_frames=int(params["max_frames"]), weights_path=params.get("weights_path"),
         on_record=lambda camera, r: log_epoch_metrics(r["step"], {"byol_loss": r["byol_loss"]}, f"{camera}."),
@@ -36,7 +37,8 @@ def fit_encoders(steps: pa.Table, episodes: pa.Table, recordings: RecordingSet, 
     return encoder, history, plot_byol_history(history), metrics
 
 
-def embed_all_steps(steps: pa.Table, recordings: RecordingSet, encoder: VisualEncoder, fit_metrics: dict):
+def embed_all_steps(tables: PlayTables, recordings: RecordingSet, encoder: VisualEncoder, fit_metrics: dict):
+    steps = tables.steps
     t0 = time.perf_counter()
     features = embed_steps(steps, recordings.root, encoder)
     wall = time.perf_counter() - t0
@@ -52,10 +54,10 @@ def embed_all_steps(steps: pa.Table, recordings: RecordingSet, encoder: VisualEn
 
 
 def diagnose(
-    features: pa.Table, steps: pa.Table, episodes: pa.Table, encode_metrics: dict, params: dict[str, Any]
+    features: pa.Table, tables: PlayTables, encode_metrics: dict, params: dict[str, Any]
 ):
     config = config_from_params(DiagnosticConfig, params["diagnostic"])
-    results = diagnose_features(features, steps, episodes, tuple(params["cameras"]), config)
+    results = diagnose_features(features, tables.steps, tables.episodes, tuple(params["cameras"]), config)
     for name, r in results.items():
         log.info(
             "diagnostic %s: nearest neighbours agree %.3f (in-target %.3f, positions %.3f); random %.3f",

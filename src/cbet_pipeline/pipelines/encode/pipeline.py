@@ -8,19 +8,19 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 fit_encoders,
-                inputs=["steps", "episodes", "raw_recordings", "params:encode"],
+                inputs=["play_tables", "raw_recordings", "params:encode"],
                 outputs=["visual_encoder", "byol_history", "byol_loss_plot", "byol_fit_metrics"],
                 name="fit_camera_encoders",
             ),
             Node(
                 embed_all_steps,
-                inputs=["steps", "raw_recordings", "visual_encoder", "byol_fit_metrics"],
+                inputs=["play_tables", "raw_recordings", "visual_encoder", "byol_fit_metrics"],
                 outputs=["step_features", "byol_encode_metrics"],
                 name="embed_frames",
             ),
             Node(
                 diagnose,
-                inputs=["step_features", "steps", "episodes", "byol_encode_metrics", "params:encode"],
+                inputs=["step_features", "play_tables", "byol_encode_metrics", "params:encode"],
                 outputs=["encode_metrics", "encode_mlflow_metrics", "representation_diagnostic_plot"],
                 name="representation_diagnostic",
             ),

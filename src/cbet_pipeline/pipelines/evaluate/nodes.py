@@ -9,6 +9,7 @@ from typing import Any
 
 import pyarrow as pa
 
+from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import observation_matrix
 from cbet_pipeline.evaluation.metrics import mode_confusion
 from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
@@ -21,16 +22,15 @@ log = logging.getLogger(__name__)
 
 
 def evaluate_policy(
-    policy: Policy, steps: pa.Table, episodes: pa.Table, video_dir: Path, params: dict[str, Any]
+    policy: Policy, tables: PlayTables, video_dir: Path, params: dict[str, Any]
 ):
     """Goal-conditioned rollouts of the state-based policy."""
-    return _evaluate(policy, steps, episodes, video_dir, params)
+    return _evaluate(policy, tables.steps, tables.episodes, video_dir, params)
 
 
 def evaluate_visual_policy(
     policy: VisualPolicy,
-    steps: pa.Table,
-    episodes: pa.Table,
+    tables: PlayTables,
     features: pa.Table,
     video_dir: Path,
     params: dict[str, Any],
@@ -42,8 +42,8 @@ def evaluate_visual_policy(
         raise ValueError(
             f"evaluate camera_size {params['camera_size']} differs from the encoders' frames {sizes}"
         )
-    observations = observation_matrix(features, steps, policy.encoder.config)
-    return _evaluate(policy, steps, episodes, video_dir, params, observations)
+    observations = observation_matrix(features, tables.steps, policy.encoder.config)
+    return _evaluate(policy, tables.steps, tables.episodes, video_dir, params, observations)
 
 
 def _evaluate(policy, steps, episodes, video_dir, params, observations=None):

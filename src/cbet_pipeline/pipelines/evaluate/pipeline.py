@@ -8,7 +8,7 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 evaluate_policy,
-                inputs=["cbet_policy", "steps", "episodes", "evaluation_video_dir", "params:evaluate"],
+                inputs=["cbet_policy", "play_tables", "evaluation_video_dir", "params:evaluate"],
                 outputs=[
                     "evaluation_metrics",
                     "evaluation_mlflow_metrics",
@@ -33,8 +33,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                 evaluate_visual_policy,
                 inputs=[
                     "visual_cbet_policy",
-                    "steps",
-                    "episodes",
+                    "play_tables",
                     "step_features",
                     "visual_evaluation_video_dir",
                     "params:evaluate_visual",

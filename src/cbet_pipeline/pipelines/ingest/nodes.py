@@ -5,10 +5,9 @@ from __future__ import annotations
 import logging
 from typing import Any
 
-import pyarrow as pa
-
 from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
 from cbet_pipeline.data.plots import plot_blockpush_play
+from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.recording import RecordingSet
 
@@ -17,7 +16,7 @@ log = logging.getLogger(__name__)
 
 def ingest_play_data(
     recordings: RecordingSet, params: dict[str, Any]
-) -> tuple[pa.Table, pa.Table, dict, dict, dict]:
+) -> tuple[PlayTables, dict, dict]:
     """Everything is validated before anything is returned, so a bad episode writes nothing."""
     config = config_from_params(IngestConfig, params)
     result = ingest_recordings(recordings.root, config)
@@ -26,8 +25,8 @@ def ingest_play_data(
     metrics = result.metrics()
     log.info("ingested %d episodes, %d frames at %.0f frames/s", metrics["episodes"], metrics["frames"], metrics["frames_per_s"])
     report = {"bad_episodes": result.bad_episodes, "skipped": len(result.bad_episodes)}
-    return result.steps, result.episodes, report, mlflow_metrics(metrics), metrics
+    return PlayTables(result.steps, result.episodes, report), mlflow_metrics(metrics), metrics
 
 
-def plot_play_data(steps: pa.Table, episodes: pa.Table):
-    return plot_blockpush_play(steps, episodes)
+def plot_play_data(tables: PlayTables):
+    return plot_blockpush_play(tables.steps, tables.episodes)

@@ -9,12 +9,12 @@ def create_pipeline(**kwargs) -> Pipeline:
             Node(
                 ingest_play_data,
                 inputs=["raw_recordings", "params:ingest"],
-                outputs=["steps", "episodes", "ingest_report", "ingest_mlflow_metrics", "ingest_metrics"],
+                outputs=["play_tables", "ingest_mlflow_metrics", "ingest_metrics"],
                 name="ingest_play_data",
             ),
             Node(
                 plot_play_data,
-                inputs=["steps", "episodes"],
+                inputs="play_tables",
                 outputs="play_data_plot",
                 name="plot_play_data",
             ),

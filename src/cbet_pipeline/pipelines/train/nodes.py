@@ -9,6 +9,7 @@ from typing import Any
 
 import pyarrow as pa
 
+from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import VisualEncoder, observation_matrix
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import TrainConfig, fit_policy, plot_history
@@ -20,15 +21,14 @@ log = logging.getLogger(__name__)
 
 
 def train_policy(
-    steps: pa.Table, episodes: pa.Table, action_bins: dict, checkpoint: Path, params: dict[str, Any]
+    tables: PlayTables, action_bins: dict, checkpoint: Path, params: dict[str, Any]
 ):
     """C-BeT on the state observations."""
-    return _train(steps, episodes, action_bins, checkpoint, params)
+    return _train(tables.steps, tables.episodes, action_bins, checkpoint, params)
 
 
 def train_visual_policy(
-    steps: pa.Table,
-    episodes: pa.Table,
+    tables: PlayTables,
     features: pa.Table,
     encoder: VisualEncoder,
     action_bins: dict,
@@ -36,8 +36,8 @@ def train_visual_policy(
     params: dict[str, Any],
 ):
     """C-BeT on the encoded camera frames + proprio; goals are encoded future frames."""
-    observations = observation_matrix(features, steps, encoder.config)
-    policy, *rest = _train(steps, episodes, action_bins, checkpoint, params, observations)
+    observations = observation_matrix(features, tables.steps, encoder.config)
+    policy, *rest = _train(tables.steps, tables.episodes, action_bins, checkpoint, params, observations)
     return (VisualPolicy(policy, encoder), *rest)
 
 

@@ -8,7 +8,7 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 train_policy,
-                inputs=["steps", "episodes", "action_bins", "cbet_checkpoint", "params:train"],
+                inputs=["play_tables", "action_bins", "cbet_checkpoint", "params:train"],
                 outputs=["cbet_policy", "train_history", "train_loss_plot", "train_mlflow_metrics"],
                 name="train_cbet",
             ),
@@ -29,8 +29,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
             Node(
                 train_visual_policy,
                 inputs=[
-                    "steps",
-                    "episodes",
+                    "play_tables",
                     "step_features",
                     "visual_encoder",
                     "action_bins",
