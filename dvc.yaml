@@ -57,6 +57,7 @@ stages:
       - data/02_intermediate/blockpush
       - data/06_models/blockpush/bins
       - src/cbet_pipeline/models
+      - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/data/windows.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/pipelines/train
@@ -72,6 +73,9 @@ stages:
       - data/08_reporting/blockpush/train_loss.png:
           cache: false
       - data/08_reporting/blockpush/cbet_model_registration.json:
+          cache: false
+    metrics:
+      - data/08_reporting/blockpush/train_metrics.json:
           cache: false
     plots:
       - data/08_reporting/blockpush/train_history.json:
@@ -117,6 +121,7 @@ stages:
       - data/01_raw/blockpush
       - data/02_intermediate/blockpush
       - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/pipelines/encode
     params:
       - conf/base/parameters_encode.yml:
@@ -142,6 +147,7 @@ stages:
       - data/06_models/blockpush/visual_encoder
       - data/06_models/blockpush/bins
       - src/cbet_pipeline/models
+      - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/data/windows.py
       - src/cbet_pipeline/encoders/features.py
       - src/cbet_pipeline/policy.py
@@ -157,6 +163,9 @@ stages:
       - data/08_reporting/blockpush/visual/train_loss.png:
           cache: false
       - data/08_reporting/blockpush/visual/cbet_model_registration.json:
+          cache: false
+    metrics:
+      - data/08_reporting/blockpush/visual/train_metrics.json:
           cache: false
     plots:
       - data/08_reporting/blockpush/visual/train_history.json:
@@ -219,6 +228,7 @@ stages:
         - data/06_models/blockpush/bins
         - data/07_model_output/blockpush/compare/goal_sets.json
         - src/cbet_pipeline/models
+        - src/cbet_pipeline/seeding.py
         - src/cbet_pipeline/data/windows.py
         - src/cbet_pipeline/policy.py
         - src/cbet_pipeline/evaluation

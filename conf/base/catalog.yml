@@ -81,6 +81,10 @@ train_mlflow_metrics:
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
   prefix: train.final
 
+train_metrics:   # final losses and timing (samples/s, wall time): kept out of the policy folder
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/train_metrics.json
+
 cbet_model_registration:
   type: json.JSONDataset
   filepath: data/08_reporting/blockpush/cbet_model_registration.json
@@ -192,6 +196,14 @@ visual_train_loss_plot:
 visual_train_mlflow_metrics:
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
   prefix: train.final
+
+visual_train_metrics:
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/visual/train_metrics.json
+
+train_metrics:   # final losses and timing (samples/s, wall time): kept out of the policy folder
+  type: json.JSONDataset
+  filepath: data/08_reporting/blockpush/train_metrics.json
 
 visual_cbet_model_registration:
   type: json.JSONDataset

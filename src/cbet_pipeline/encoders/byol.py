@@ -25,6 +25,7 @@ from torchvision.transforms import v2
 
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.progress import progress
+from cbet_pipeline.seeding import seed_everything
 
 EMBEDDING_DIM = 512  # ResNet-18's pooled features
 
@@ -292,9 +293,7 @@ def train_byol(
         raise ValueError("BYOL needs at least 2 frames (batch norm in the projector)")
     if config.steps < 1 or config.batch_size < 2:
         raise ValueError(f"steps must be >= 1 and batch_size >= 2, got {config.steps}, {config.batch_size}")
-    torch.set_num_threads(config.num_threads)
-    torch.manual_seed(config.seed)
-    generator = torch.Generator().manual_seed(config.seed)
+    generator = seed_everything(config.seed, config.num_threads)
     augment = make_augmentation(model.config)
     batch_size = min(config.batch_size, len(frames))
     optimizer = torch.optim.AdamW(

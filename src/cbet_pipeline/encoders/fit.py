@@ -19,6 +19,7 @@ from cbet_pipeline.encoders.features import (
     embedding_column,
     iter_episode_frames,
 )
+from cbet_pipeline.seeding import seed_everything
 
 log = logging.getLogger(__name__)
 
@@ -69,6 +70,7 @@ def fit_visual_encoder(
             raise ValueError(f"camera {camera!r}: frames are {frames.shape[1:3]}, square frames expected")
         config = dataclasses.replace(byol, image_size=int(frames.shape[1]))  # views keep the recorded size
         log.info("BYOL for camera %r on %d training frames of %dx%d", camera, len(frames), *frames.shape[1:3])
+        seed_everything(training.seed, training.num_threads)  # the projector's initial weights too
         model = BYOL(config, resnet18_backbone(weights_path))
         t0 = time.perf_counter()
         history[camera] = train_byol(

@@ -19,6 +19,7 @@ import torch
 from cbet_pipeline.data.windows import Batch, Normalizer, WindowSampler
 from cbet_pipeline.models.cbet import CBeT
 from cbet_pipeline.progress import progress
+from cbet_pipeline.seeding import seed_everything
 
 if TYPE_CHECKING:
     from cbet_pipeline.policy import Policy
@@ -149,11 +150,9 @@ def train(
 ) -> TrainResult:
     """Train in place. With `checkpoint_path`, resume a matching checkpoint and write one
     after every epoch. `stop_after_epochs` ends early (to test interruption)."""
-    torch.set_num_threads(config.num_threads)
-    torch.manual_seed(config.seed)
+    generator = seed_everything(config.seed, config.num_threads)
     centers = torch.from_numpy(np.asarray(bin_centers, np.float32))
     optimizer = make_optimizer(model, config)
-    generator = torch.Generator().manual_seed(config.seed)
     fingerprint = run_fingerprint(model, config, data_fingerprint)
     result = TrainResult()
     start_epoch = 0
@@ -348,11 +347,13 @@ def fit_policy(
     )  # fmt: skip
     extra = {"n_bins": len(bin_centers)} if architecture == "cbet" else {}
     config = config_cls(obs_dim=data.train.obs.shape[1], action_dim=data.train.actions.shape[1], **extra, **params)
+    seed_everything(train_config.seed, train_config.num_threads)  # the initial weights come from the run seed
     model = net_cls(config)
     result = train(model, data.train, data.validation, bin_centers, train_config, checkpoint_path=checkpoint_path,
                    data_fingerprint=data.fingerprint, on_epoch_end=on_epoch_end)  # fmt: skip
+    # Only what the run was, never how fast it went: the folder's bits must repeat.
     policy = Policy(model, data.normalizer, bin_centers, temperature=temperature, metadata={
-        "architecture": architecture, "train_samples_per_s": result.samples_per_s, "epochs": train_config.epochs,
+        "architecture": architecture, "epochs": train_config.epochs, "seed": train_config.seed,
         "goal_rule": goal_rule, "data_fingerprint": data.fingerprint,
     })  # fmt: skip
     return FittedPolicy(policy, result, data)

@@ -62,7 +62,8 @@ def _train(steps, episodes, action_bins, checkpoint, params, observations=None):
         "resumed_from_epoch": float(result.resumed_from_epoch),
         **{k: v for k, v in final.items() if k != "epoch"},
     }
-    return policy, result.history, plot_history(result.history), mlflow_metrics(metrics)
+    # timing lives here, not in the policy folder, whose bits repeat run to run
+    return policy, result.history, plot_history(result.history), mlflow_metrics(metrics), metrics
 
 
 def register_policy(policy: Policy | VisualPolicy, params: dict[str, Any]) -> dict:

@@ -9,7 +9,7 @@ def create_pipeline(**kwargs) -> Pipeline:
             Node(
                 train_policy,
                 inputs=["play_tables", "action_bins", "cbet_checkpoint", "params:train"],
-                outputs=["cbet_policy", "train_history", "train_loss_plot", "train_mlflow_metrics"],
+                outputs=["cbet_policy", "train_history", "train_loss_plot", "train_mlflow_metrics", "train_metrics"],
                 name="train_cbet",
             ),
             Node(
@@ -41,6 +41,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                     "visual_train_history",
                     "visual_train_loss_plot",
                     "visual_train_mlflow_metrics",
+                    "visual_train_metrics",
                 ],
                 name="train_visual_cbet",
             ),  # fmt: skip

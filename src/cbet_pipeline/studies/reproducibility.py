@@ -1,0 +1,111 @@
+"""Two fresh runs of the main chain give the same bits: a check anyone can rerun.
+
+    python -m cbet_pipeline.studies.reproducibility --env tiny --out /tmp/repro
+
+makes two fresh clones of the committed tree (`git archive HEAD`: no data, no MLflow store)
+in `--out`, runs
+collect -> ingest -> bins -> train -> evaluate with `kedro run --env <env>` in each copy,
+then compares every output: SHA-256 of each file of the policy folder, the play tables and
+the bins, and the metrics JSON files with timing keys (per second, wall time) left out.
+It prints one line per output and exits 1 if anything differs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+STAGES = ("collect", "ingest", "bins", "train", "evaluate")
+# Outputs whose bytes must repeat (folders: every file under them).
+BIT_EXACT = (
+    "data/06_models/blockpush/cbet",
+    "data/06_models/blockpush/bins",
+    "data/02_intermediate/blockpush",
+    "data/08_reporting/blockpush/train_history.json",
+    "data/08_reporting/blockpush/goal_set_heldout.json",
+    "data/08_reporting/blockpush/goal_set_train.json",
+    "data/08_reporting/blockpush/evaluation_rollouts.csv",
+)
+# Metrics files compared value by value, timing figures left out.
+METRICS = (
+    "data/08_reporting/blockpush/collect_metrics.json",
+    "data/08_reporting/blockpush/ingest_metrics.json",
+    "data/08_reporting/blockpush/train_metrics.json",
+    "data/08_reporting/blockpush/evaluation_metrics.json",
+)
+TIMING_MARKERS = ("per_s", "wall_s")
+
+
+def fresh_copy(project: Path, destination: Path, ref: str = "HEAD") -> Path:
+    """The tree of `ref` as a fresh clone would have it (data folders hold only .gitkeep)."""
+    if destination.exists():
+        shutil.rmtree(destination)
+    destination.mkdir(parents=True)
+    archive = subprocess.run(["git", "archive", ref], cwd=project, check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(destination)], input=archive, check=True)
+    return destination
+
+
+def run_chain(copy: Path, env: str) -> None:
+    environ = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true"}
+    for stage in STAGES:
+        subprocess.run(["kedro", "run", "--env", env, "--pipelines", stage], cwd=copy, env=environ, check=True,
+                       stdout=subprocess.DEVNULL)  # fmt: skip
+
+
+def digests(root: Path, rel: str) -> dict[str, str]:
+    """SHA-256 of the file `rel`, or of every file under the folder `rel`."""
+    path = root / rel
+    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest() for p in files if p.exists()}
+
+
+def non_timing_metrics(path: Path) -> dict:
+    if not path.is_file():
+        return {}
+    metrics = json.loads(path.read_text())
+    return {k: v for k, v in metrics.items() if not any(m in k for m in TIMING_MARKERS)}
+
+
+def compare(a: Path, b: Path) -> list[str]:
+    """One line per compared output; lines that start with DIFFERS mark a failure."""
+    lines = []
+    for rel in BIT_EXACT:
+        da, db = digests(a, rel), digests(b, rel)
+        same = da == db and bool(da)
+        for name, digest in da.items():
+            lines.append(f"{'same   ' if db.get(name) == digest else 'DIFFERS'} {digest[:16]} {name}")
+        if not same and not da:
+            lines.append(f"DIFFERS (missing) {rel}")
+    for rel in METRICS:
+        ma, mb = non_timing_metrics(a / rel), non_timing_metrics(b / rel)
+        diff = sorted(k for k in set(ma) | set(mb) if ma.get(k) != mb.get(k))
+        lines.append(f"{'same   ' if not diff and ma else 'DIFFERS'} {len(ma)} non-timing metrics {rel}"
+                     + (f" (differ: {diff})" if diff else ""))  # fmt: skip
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="tiny", help="Kedro configuration environment")
+    parser.add_argument("--out", type=Path, default=Path("/tmp/cbet-reproducibility"))
+    parser.add_argument("--project", type=Path, default=Path.cwd())
+    parser.add_argument("--ref", default="HEAD", help="the git revision to clone")
+    args = parser.parse_args(argv)
+    copies = [fresh_copy(args.project, args.out / f"run{i}", args.ref) for i in (1, 2)]
+    for copy in copies:
+        print(f"running {' -> '.join(STAGES)} in {copy}", flush=True)
+        run_chain(copy, args.env)
+    lines = compare(*copies)
+    print("\n".join(lines))
+    return 1 if any(line.startswith("DIFFERS") for line in lines) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
