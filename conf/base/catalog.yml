@@ -201,10 +201,6 @@ visual_train_metrics:
   type: json.JSONDataset
   filepath: data/08_reporting/blockpush/visual/train_metrics.json
 
-train_metrics:   # final losses and timing (samples/s, wall time): kept out of the policy folder
-  type: json.JSONDataset
-  filepath: data/08_reporting/blockpush/train_metrics.json
-
 visual_cbet_model_registration:
   type: json.JSONDataset
   filepath: data/08_reporting/blockpush/visual/cbet_model_registration.json

@@ -234,6 +234,27 @@ def test_comparison_notebook_runs_headless(project):
     assert images  # the chart
 
 
+def test_training_again_from_scratch_gives_the_same_policy_bits(project):
+    policy_dir = project / "data/06_models/blockpush/cbet"
+    reports = project / "data/08_reporting/blockpush"
+    policy = {p.name: p.read_bytes() for p in policy_dir.iterdir()}
+    history = (reports / "train_history.json").read_bytes()
+    # timing and the registry's version number change run to run: put them back afterwards
+    kept = {p: p.read_bytes() for p in (reports / "train_metrics.json", reports / "cbet_model_registration.json",
+                                        reports / "train_loss.png")}  # fmt: skip
+    shutil.rmtree(project / "data/06_models/blockpush/checkpoints")  # from scratch, not resumed
+    try:
+        _run(["kedro", "run", "--pipelines", "train"], project)
+        assert {p.name: p.read_bytes() for p in policy_dir.iterdir()} == policy
+        assert (reports / "train_history.json").read_bytes() == history
+        assert "samples_per_s" in json.loads((reports / "train_metrics.json").read_text())
+    finally:
+        for path, data in kept.items():
+            path.unlink()
+            path.write_bytes(data)
+    assert "up to date" in _run(["dvc", "status"], project).stdout  # the same bits: nothing to rerun
+
+
 def test_dvc_exp_run_with_a_changed_parameter(project):
     _run(["dvc", "exp", "run", "-S", "conf/base/parameters_evaluate.yml:evaluate.seed=1"], project)
     shown = _run(["dvc", "exp", "show", "--csv"], project).stdout
