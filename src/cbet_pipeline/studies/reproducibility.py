@@ -5,8 +5,10 @@
 makes two fresh clones of the committed tree (`git archive HEAD`: no data, no MLflow store)
 in `--out`, runs
 collect -> ingest -> bins -> train -> evaluate with `kedro run --env <env>` in each copy,
-then compares every output: SHA-256 of each file of the policy folder, the play tables and
-the bins, and the metrics JSON files with timing keys (per second, wall time) left out.
+then compares every output: SHA-256 of each file of the policy folder, the bins, the steps
+table, the goal sets and rollouts; the episodes table row by row without the recordings'
+creation times (wall-clock metadata of each raw episode); the metrics JSON files with
+timing keys (per second, wall time) left out.
 It prints one line per output and exits 1 if anything differs.
 """
 
@@ -21,12 +23,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+from cbet_pipeline.data.tables import read_play_tables
+
+TABLES = "data/02_intermediate/blockpush"
 STAGES = ("collect", "ingest", "bins", "train", "evaluate")
 # Outputs whose bytes must repeat (folders: every file under them).
 BIT_EXACT = (
     "data/06_models/blockpush/cbet",
     "data/06_models/blockpush/bins",
-    "data/02_intermediate/blockpush",
+    "data/02_intermediate/blockpush/steps.parquet",
+    "data/02_intermediate/blockpush/ingest_report.json",
     "data/08_reporting/blockpush/train_history.json",
     "data/08_reporting/blockpush/goal_set_heldout.json",
     "data/08_reporting/blockpush/goal_set_train.json",
@@ -53,10 +59,12 @@ def fresh_copy(project: Path, destination: Path, ref: str = "HEAD") -> Path:
 
 
 def run_chain(copy: Path, env: str) -> None:
+    """The stages one `kedro run` each, as DVC runs them; their output goes to `run.log`."""
     environ = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true"}
-    for stage in STAGES:
-        subprocess.run(["kedro", "run", "--env", env, "--pipelines", stage], cwd=copy, env=environ, check=True,
-                       stdout=subprocess.DEVNULL)  # fmt: skip
+    with open(copy / "run.log", "w") as log:
+        for stage in STAGES:
+            subprocess.run(["kedro", "run", "--env", env, "--pipelines", stage], cwd=copy, env=environ,
+                           check=True, stdout=log, stderr=subprocess.STDOUT)  # fmt: skip
 
 
 def digests(root: Path, rel: str) -> dict[str, str]:
@@ -64,6 +72,16 @@ def digests(root: Path, rel: str) -> dict[str, str]:
     path = root / rel
     files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
     return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest() for p in files if p.exists()}
+
+
+def episodes_without_recording_times(root: Path) -> list[dict]:
+    """The episodes table as rows, less each recording's wall-clock creation time."""
+    rows = read_play_tables(root / TABLES).episodes.to_pylist()
+    for row in rows:
+        metadata = json.loads(row["metadata_json"])
+        metadata.pop("created_unix", None)
+        row["metadata_json"] = metadata
+    return rows
 
 
 def non_timing_metrics(path: Path) -> dict:
@@ -78,11 +96,12 @@ def compare(a: Path, b: Path) -> list[str]:
     lines = []
     for rel in BIT_EXACT:
         da, db = digests(a, rel), digests(b, rel)
-        same = da == db and bool(da)
         for name, digest in da.items():
             lines.append(f"{'same   ' if db.get(name) == digest else 'DIFFERS'} {digest[:16]} {name}")
-        if not same and not da:
+        if not da:
             lines.append(f"DIFFERS (missing) {rel}")
+    same = episodes_without_recording_times(a) == episodes_without_recording_times(b)
+    lines.append(f"{'same   ' if same else 'DIFFERS'} {TABLES}/episodes.parquet rows, recording times left out")
     for rel in METRICS:
         ma, mb = non_timing_metrics(a / rel), non_timing_metrics(b / rel)
         diff = sorted(k for k in set(ma) | set(mb) if ma.get(k) != mb.get(k))
