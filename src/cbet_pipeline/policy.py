@@ -15,7 +15,10 @@ settings) and `model.pt` (a state dict of tensors, loaded with `weights_only=Tru
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -172,51 +175,209 @@ class Policy:
 
     @classmethod
     def load(cls, source: str | Path, temperature: float | None = None, seed: int | None = None) -> Policy:
-        """From a model folder, or an MLflow URI (`runs:/<id>/policy`, `models:/<name>/<version>`)."""
-        model_dir = _resolve(source)
+        """From a model folder, or an MLflow URI (`runs:/<id>/policy`, `models:/<name>/<version>`).
+
+        Everything is checked here, so a damaged folder fails now, naming the file and the
+        field, rather than at the first `act`. A local folder must itself hold config.json.
+        """
+        model_dir = _policy_folder(source, CONFIG_FILE, beside=WEIGHTS_FILE)
         config_path = model_dir / CONFIG_FILE
         try:
             payload = json.loads(config_path.read_text())
         except (OSError, json.JSONDecodeError) as err:
             raise ValueError(f"{config_path}: cannot read the policy config ({err})") from err
-        if payload.get("format_version") != FORMAT_VERSION:
-            raise ValueError(f"{config_path}: unsupported policy format {payload.get('format_version')!r}")
-        architecture = payload.get("architecture", "cbet")
-        if architecture not in ARCHITECTURES:
-            raise ValueError(f"{config_path}: unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
-        config_cls, net_cls = ARCHITECTURES[architecture]
-        model = net_cls(config_cls.from_dict(payload["model"]))
-        state = torch.load(model_dir / WEIGHTS_FILE, weights_only=True, map_location="cpu")
-        model.load_state_dict(state)
+        try:
+            architecture, config, normalizer, bin_centers, saved_temperature = _checked_config(payload)
+        except ValueError as err:
+            raise ValueError(f"{config_path}: {err}") from err
+        if temperature is not None:
+            temperature = _checked_temperature(temperature, "temperature")
+        try:
+            model = ARCHITECTURES[architecture][1](config)
+        except (TypeError, ValueError, RuntimeError) as err:  # a value the network refuses, e.g. dropout
+            raise ValueError(f"{config_path}: model: {err}") from err
+        _load_weights(model, model_dir / WEIGHTS_FILE)
         return cls(
             model,
-            Normalizer.from_dict(payload["normalizer"]),
-            np.asarray(payload["bin_centers"], np.float32),
-            temperature=payload.get("temperature", 1.0) if temperature is None else temperature,
+            normalizer,
+            bin_centers,
+            temperature=saved_temperature if temperature is None else temperature,
             seed=seed,
             metadata=payload.get("metadata"),
         )
 
 
-def _download(source: str | Path) -> Path:
-    """`source` itself, or a local copy of the MLflow artifacts it names."""
+# --------------------------------------------------------- checking a policy folder
+CONFIG_FIELDS = {"format_version", "architecture", "model", "normalizer", "bin_centers", "temperature", "metadata"}
+REQUIRED_CONFIG_FIELDS = ("format_version", "model", "normalizer", "bin_centers")
+POSITIVE_INT_FIELDS = ("obs_dim", "action_dim", "n_bins", "window", "goal_length", "n_layer", "n_head", "n_embd",
+                       "hidden")  # fmt: skip
+
+
+def _checked_config(payload: object) -> tuple[str, CBeTConfig | GCBCConfig, Normalizer, np.ndarray, float]:
+    """architecture, model config, normaliser, bin centres and temperature of a parsed config.json,
+    each checked against the model config; a ValueError names the offending field."""
+    if not isinstance(payload, dict):
+        raise ValueError(f"expected a JSON object, got {type(payload).__name__}")
+    unknown = sorted(set(payload) - CONFIG_FIELDS)
+    if unknown:
+        raise ValueError(f"unknown field(s) {unknown}; known: {sorted(CONFIG_FIELDS)}")
+    missing = [name for name in REQUIRED_CONFIG_FIELDS if name not in payload]
+    if missing:
+        raise ValueError(f"missing field(s) {missing}")
+    if payload["format_version"] != FORMAT_VERSION:
+        raise ValueError(f"format_version: unsupported policy format {payload['format_version']!r}")
+    architecture = payload.get("architecture", "cbet")
+    if architecture not in ARCHITECTURES:
+        raise ValueError(f"architecture: unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
+    config = _checked_model_config(ARCHITECTURES[architecture][0], payload["model"])
+    normalizer = _checked_normalizer(payload["normalizer"], config.obs_dim)
+    bin_centers = _checked_bin_centers(payload["bin_centers"], config)
+    temperature = _checked_temperature(payload.get("temperature", 1.0), "temperature")
+    if not isinstance(payload.get("metadata", {}), dict):
+        raise ValueError("metadata: expected a JSON object")
+    return architecture, config, normalizer, bin_centers, temperature
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _checked_model_config(config_cls: type[CBeTConfig] | type[GCBCConfig], data: object) -> CBeTConfig | GCBCConfig:
+    if not isinstance(data, dict):
+        raise ValueError(f"model: expected a JSON object of {config_cls.__name__} fields")
+    known = {f.name for f in dataclasses.fields(config_cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ValueError(f"model: unknown field(s) {unknown} for {config_cls.__name__}; known: {sorted(known)}")
+    for name in POSITIVE_INT_FIELDS:
+        if name in data and not (_is_int(data[name]) and data[name] > 0):
+            raise ValueError(f"model.{name}: expected a positive integer, got {data[name]!r}")
+    try:
+        config = config_cls.from_dict(data)
+    except (TypeError, ValueError) as err:  # a missing field, or the config's own checks
+        raise ValueError(f"model: {err}") from err
+    for name in ("obs_keep", "goal_keep"):
+        _check_kept_dims(f"model.{name}", getattr(config, name), config.obs_dim)
+    return config
+
+
+def _check_kept_dims(field: str, keep: object, obs_dim: int) -> None:
+    """`keep` is None (every dimension) or distinct indices into the observation."""
+    if keep is None:
+        return
+    if not isinstance(keep, list) or not all(_is_int(i) for i in keep):
+        raise ValueError(f"{field}: expected a list of dimension indices or null, got {keep!r}")
+    outside = [i for i in keep if not 0 <= i < obs_dim]
+    if outside:
+        raise ValueError(f"{field}: indices {outside} outside [0, model.obs_dim = {obs_dim})")
+    if len(set(keep)) != len(keep):
+        raise ValueError(f"{field}: repeated indices in {keep}")
+
+
+def _checked_normalizer(data: object, obs_dim: int) -> Normalizer:
+    if not isinstance(data, dict) or sorted(data) != ["mean", "std"]:
+        raise ValueError('normalizer: expected {"mean": [obs_dim numbers], "std": [obs_dim numbers]}')
+    for name in ("mean", "std"):
+        try:
+            values = np.asarray(data[name], np.float32)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"normalizer.{name}: expected {obs_dim} numbers ({err})") from err
+        if values.shape != (obs_dim,):
+            raise ValueError(f"normalizer.{name}: expected {obs_dim} values (model.obs_dim), got shape {values.shape}")
+        if not np.isfinite(values).all():
+            raise ValueError(f"normalizer.{name}: non-finite values at dims {np.flatnonzero(~np.isfinite(values)).tolist()}")
+        if name == "std" and (values <= 0).any():
+            raise ValueError(f"normalizer.std: must be > 0; dims {np.flatnonzero(values <= 0).tolist()} are not")
+    return Normalizer.from_dict(data)
+
+
+def _checked_bin_centers(data: object, config: CBeTConfig | GCBCConfig) -> np.ndarray:
+    """[n_bins, action_dim] for C-BeT; GCBC keeps whatever bins it was trained beside."""
+    rows = config.n_bins if isinstance(config, CBeTConfig) else None
+    want = f"[{rows if rows else 'K'}, {config.action_dim}] (model.n_bins, model.action_dim)"
+    try:
+        centers = np.asarray(data, np.float32)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"bin_centers: expected {want} numbers ({err})") from err
+    if centers.ndim != 2 or centers.shape[1] != config.action_dim or (rows is not None and len(centers) != rows):
+        raise ValueError(f"bin_centers: expected shape {want}, got {centers.shape}")
+    if not np.isfinite(centers).all():
+        raise ValueError(f"bin_centers: non-finite values in rows {np.flatnonzero(~np.isfinite(centers).all(1)).tolist()}")
+    return centers
+
+
+def _checked_temperature(value: object, field: str) -> float:
+    """A finite temperature >= 0; 0 samples the most likely bin (see `sample_actions`)."""
+    if not (isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value >= 0):
+        raise ValueError(f"{field}: expected a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+def _few(names: list[str], n: int = 4) -> str:
+    return ", ".join(names[:n]) + (f" and {len(names) - n} more" if len(names) > n else "")
+
+
+def _load_weights(model: CBeT | GCBC, weights_path: Path) -> None:
+    """Load `weights_path` into `model`, refusing weights of another shape or non-finite ones."""
+    if not weights_path.is_file():
+        raise FileNotFoundError(f"{weights_path}: no weights beside {CONFIG_FILE}")
+    try:
+        state = torch.load(weights_path, weights_only=True, map_location="cpu")
+    except (RuntimeError, EOFError, ValueError, pickle.UnpicklingError) as err:
+        raise ValueError(f"{weights_path}: cannot read the weights ({err})") from err
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise ValueError(f"{weights_path}: expected a state dict of tensors")
+    expected = model.state_dict()
+    problems = []
+    if missing := sorted(set(expected) - set(state)):
+        problems.append(f"missing {_few(missing)}")
+    if unexpected := sorted(set(state) - set(expected)):
+        problems.append(f"unexpected {_few(unexpected)}")
+    if wrong := [f"{k} {tuple(state[k].shape)} (model: {tuple(v.shape)})" for k, v in expected.items()
+                 if k in state and state[k].shape != v.shape]:  # fmt: skip
+        problems.append(f"wrong shape {_few(wrong)}")
+    if problems:
+        raise ValueError(f"{weights_path}: the weights do not fit the model of {CONFIG_FILE}: {'; '.join(problems)}")
+    if nonfinite := sorted(k for k, v in state.items() if v.is_floating_point() and not torch.isfinite(v).all()):
+        raise ValueError(f"{weights_path}: non-finite weights in {_few(nonfinite)}")
+    model.load_state_dict(state)
+
+
+# ---------------------------------------------------------------- finding the folder
+def _is_mlflow_uri(source: str | Path) -> bool:
     text = str(source)
-    if "://" in text or text.startswith(("runs:/", "models:/")):
-        import mlflow
-
-        return Path(mlflow.artifacts.download_artifacts(artifact_uri=text))
-    return Path(source)
+    return "://" in text or text.startswith(("runs:/", "models:/"))
 
 
-def _resolve(source: str | Path) -> Path:
-    """A local model folder for `source`, downloading MLflow artifacts when given a URI."""
-    local = _download(source)
-    if (local / CONFIG_FILE).is_file():
-        return local
-    found = sorted(p.parent for p in local.rglob(CONFIG_FILE) if (p.parent / WEIGHTS_FILE).is_file())
-    if not found:
-        raise FileNotFoundError(f"{source}: no policy ({CONFIG_FILE} + {WEIGHTS_FILE}) found")
-    return found[0]
+def _download(uri: str) -> Path:
+    """A local copy of the MLflow artifacts `uri` names."""
+    import mlflow
+
+    return Path(mlflow.artifacts.download_artifacts(artifact_uri=uri))
+
+
+def _find_in_download(root: Path, marker: str, beside: str | None = None) -> Path | None:
+    """The folder of an MLflow download holding `marker` (and `beside`): the download
+    itself, or the first folder beneath it (a logged model keeps it under artifacts/)."""
+    if (root / marker).is_file():
+        return root
+    found = sorted(p.parent for p in root.rglob(marker) if beside is None or (p.parent / beside).is_file())
+    return found[0] if found else None
+
+
+def _policy_folder(source: str | Path, marker: str, beside: str | None = None) -> Path:
+    """The local folder of `source`: a local folder is taken as it is and must hold `marker`;
+    only an MLflow download is searched, since its layout is MLflow's."""
+    if _is_mlflow_uri(source):
+        folder = _find_in_download(_download(str(source)), marker, beside)
+        if folder is None:
+            raise FileNotFoundError(f"{source}: no {marker} in the downloaded MLflow artifacts")
+        return folder
+    folder = Path(source)
+    if not (folder / marker).is_file():
+        raise FileNotFoundError(f"{folder}: not a policy folder (no {marker} in it)")
+    return folder
 
 
 VISUAL_POLICY_FILE = "visual_policy.json"
@@ -284,18 +445,19 @@ class VisualPolicy:
     ) -> VisualPolicy:
         from cbet_pipeline.encoders.features import VisualEncoder
 
-        local = _download(source)
-        found = [local] if (local / VISUAL_POLICY_FILE).is_file() else sorted(
-            p.parent for p in local.rglob(VISUAL_POLICY_FILE))  # fmt: skip
-        if not found:
-            raise FileNotFoundError(f"{source}: no visual policy ({VISUAL_POLICY_FILE}) found")
-        root = found[0]
+        root = _policy_folder(source, VISUAL_POLICY_FILE)
         return cls(Policy.load(root / "policy", temperature, seed), VisualEncoder.load(root / "encoder"))
 
 
 def load_policy(source: str | Path, temperature: float | None = None, seed: int | None = None):
-    """A Policy or a VisualPolicy, whichever `source` (folder or MLflow URI) holds."""
-    local = _download(source)
-    if (local / VISUAL_POLICY_FILE).is_file() or any(local.rglob(VISUAL_POLICY_FILE)):
-        return VisualPolicy.load(local, temperature, seed)
-    return Policy.load(local, temperature, seed)
+    """A Policy or a VisualPolicy, whichever `source` (folder or MLflow URI) holds.
+
+    A local folder is looked at itself, never beneath it."""
+    folder = Path(source)
+    if _is_mlflow_uri(source):
+        download = _download(str(source))
+        folder = (_find_in_download(download, VISUAL_POLICY_FILE)
+                  or _find_in_download(download, CONFIG_FILE, beside=WEIGHTS_FILE) or download)  # fmt: skip
+    if (folder / VISUAL_POLICY_FILE).is_file():
+        return VisualPolicy.load(folder, temperature, seed)
+    return Policy.load(folder, temperature, seed)

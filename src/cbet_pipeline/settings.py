@@ -2,6 +2,11 @@
 
 from kedro.config import OmegaConfigLoader
 
+from cbet_pipeline.hooks import MlflowRunHooks
+
+# kedro-mlflow's own hook registers itself through its entry point; ours run after it
+HOOKS = (MlflowRunHooks(),)
+
 CONFIG_LOADER_CLASS = OmegaConfigLoader
 CONFIG_LOADER_ARGS = {
     "base_env": "base",

@@ -1,11 +1,41 @@
-"""MLflow helpers shared by the stages: live per-epoch metrics and the policy as a model."""
+"""MLflow helpers shared by the stages: live per-epoch metrics, the policy as a model, and
+runs that end as what they were.
+
+A run is tagged with the host and process that opened it, so that a run left RUNNING by a
+process that is gone (SIGKILL, power loss) can be told from one still in progress and marked
+KILLED the next time a run starts on that host:
+
+    mlflow.set_tags(process_tags())
+    mark_stale_runs_killed(experiment_id)
+    with EndRunsOnSignal(run_ids=[run_id]):      # SIGTERM, SIGINT, SIGHUP: runs end KILLED
+        ...
+"""
 
 from __future__ import annotations
 
+import logging
 import math
+import os
+import signal
+import socket
+import threading
+from collections.abc import Iterable
 from pathlib import Path
+from types import FrameType
+from typing import Any
 
 import mlflow
+from mlflow.entities import Run, RunStatus
+from mlflow.tracking import MlflowClient
+
+log = logging.getLogger(__name__)
+
+HOST_TAG = "cbet.host"
+PID_TAG = "cbet.pid"
+PROCESS_START_TAG = "cbet.process_start"  # with the pid, tells a reused pid from the original process
+PARENT_RUN_TAG = "mlflow.parentRunId"
+RUNNING = RunStatus.to_string(RunStatus.RUNNING)
+KILLED = RunStatus.to_string(RunStatus.KILLED)
 
 
 def log_epoch_metrics(epoch: int, record: dict, prefix: str = "") -> None:
@@ -40,3 +70,182 @@ def log_artifact_dir(path: str | Path, artifact_path: str) -> None:
     if mlflow.active_run() is None or not path.is_dir():
         return
     mlflow.log_artifacts(str(path), artifact_path=artifact_path)
+
+
+# ------------------------------------------------------------------- whose run is it
+def _proc_stat(pid: int) -> list[str] | None:
+    """The fields of /proc/<pid>/stat after the command name (state first), or None."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:  # gone, or not Linux
+        return None
+    return stat[stat.rindex(")") + 2 :].split()  # the command name may hold spaces and parentheses
+
+
+def process_start(pid: int) -> str | None:
+    """When process `pid` started, as "<boot id>/<clock ticks since boot>"; None where /proc
+    cannot tell. Exact (no clock arithmetic), and different after a reboot."""
+    fields = _proc_stat(pid)
+    try:
+        boot_id = Path("/proc/sys/kernel/random/boot_id").read_text().strip()
+    except OSError:
+        return None
+    return None if fields is None else f"{boot_id}/{fields[19]}"  # field 22 of stat: starttime
+
+
+def process_tags(pid: int | None = None) -> dict[str, str]:
+    """The tags naming the process `pid` (this one by default) on this host."""
+    pid = os.getpid() if pid is None else pid
+    tags = {HOST_TAG: socket.gethostname(), PID_TAG: str(pid)}
+    if (start := process_start(pid)) is not None:
+        tags[PROCESS_START_TAG] = start
+    return tags
+
+
+def process_is_running(pid: int, start: str | None = None) -> bool:
+    """Whether process `pid` of this host runs (a zombie does not) and, when `start` is
+    given and can be checked, is the process that started then rather than a reuse of its pid."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass  # alive, another user's
+    fields = _proc_stat(pid)
+    if fields is not None and fields[0] in ("Z", "X"):
+        return False
+    now = process_start(pid)
+    return start is None or now is None or now == start
+
+
+def _is_stale(run: Run, host: str) -> bool:
+    tags = run.data.tags
+    if tags.get(HOST_TAG) != host:
+        return False  # another host's processes cannot be checked from here
+    try:
+        pid = int(tags[PID_TAG])
+    except (KeyError, ValueError):
+        return False
+    return not process_is_running(pid, tags.get(PROCESS_START_TAG))
+
+
+def _running_runs(client: MlflowClient, experiment_ids: list[str]) -> list[Run]:
+    runs, token = [], None
+    while True:
+        page = client.search_runs(experiment_ids, f"attributes.status = '{RUNNING}'", max_results=1000,
+                                  page_token=token)  # fmt: skip
+        runs += page
+        token = page.token
+        if not token:
+            return runs
+
+
+def _with_running_children(running: list[Run], run_ids: set[str]) -> set[str]:
+    """`run_ids` and every RUNNING run nested (at any depth) under them."""
+    found = set(run_ids)
+    while True:
+        more = {r.info.run_id for r in running if r.data.tags.get(PARENT_RUN_TAG) in found} - found
+        if not more:
+            return found
+        found |= more
+
+
+def mark_stale_runs_killed(
+    experiment_ids: str | Iterable[str], client: MlflowClient | None = None, host: str | None = None
+) -> list[str]:
+    """Mark KILLED the RUNNING runs of these experiments that a process of this host opened
+    and that process is gone, with the runs nested under them; returns their ids.
+
+    Runs of other hosts, of live processes, and untagged runs are left alone."""
+    client = client or MlflowClient()
+    host = host or socket.gethostname()
+    experiment_ids = [experiment_ids] if isinstance(experiment_ids, str) else list(experiment_ids)
+    running = _running_runs(client, experiment_ids)
+    stale = {r.info.run_id for r in running if _is_stale(r, host)}
+    stale = _with_running_children([r for r in running if HOST_TAG not in r.data.tags], stale)
+    for run_id in sorted(stale):
+        client.set_terminated(run_id, KILLED)
+    return sorted(stale)
+
+
+def end_runs(status: str, run_ids: Iterable[str] = (), client: MlflowClient | None = None) -> list[str]:
+    """End with `status` this thread's active runs (innermost first), the RUNNING ones of
+    `run_ids` (say, opened in other threads) and the RUNNING runs nested under any of them;
+    returns the ids of the runs ended."""
+    client = client or MlflowClient()
+    roots = []
+    while (run := mlflow.active_run()) is not None:
+        roots.append(run.info)
+        mlflow.end_run(status)
+    active = {r.run_id for r in roots}  # kedro-mlflow may have stacked its run twice
+    roots += [client.get_run(run_id).info for run_id in run_ids]
+    if not roots:
+        return []
+    running = _running_runs(client, sorted({r.experiment_id for r in roots}))
+    to_end = _with_running_children(running, {r.run_id for r in roots}) & {r.info.run_id for r in running}
+    for run_id in sorted(to_end):
+        client.set_terminated(run_id, status)
+    return sorted(active | to_end)
+
+
+class EndRunsOnSignal:
+    """While installed, SIGTERM, SIGINT and SIGHUP end this process's MLflow runs as KILLED,
+    then act as they did before: SIGINT raises KeyboardInterrupt, a default SIGTERM or SIGHUP
+    kills the process (so it reports death by that signal), a Python handler is called.
+
+    Without it, SIGTERM kills Python with no cleanup and leaves the run RUNNING, and SIGINT
+    lets MLflow's exit hook end only the innermost run, as FINISHED. A signal ignored when
+    installing (`nohup` ignores SIGHUP) stays ignored. Handlers can only be installed from the
+    main thread; elsewhere `install` does nothing.
+    """
+
+    SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
+
+    def __init__(self, run_ids: Iterable[str] = (), client: MlflowClient | None = None):
+        self.run_ids = list(run_ids)
+        self.client = client
+        self._previous: dict[int, Any] = {}
+        self._pid = os.getpid()
+
+    def install(self) -> EndRunsOnSignal:
+        if self._previous or threading.current_thread() is not threading.main_thread():
+            return self  # installed already, or signal handlers cannot be set from here
+        self._pid = os.getpid()
+        for signum in self.SIGNALS:
+            previous = signal.getsignal(signum)
+            if previous is signal.SIG_IGN:
+                continue
+            self._previous[signum] = previous
+            signal.signal(signum, self._on_signal)
+        return self
+
+    def restore(self) -> None:
+        """Put back the handlers found at `install`."""
+        for signum, previous in self._previous.items():
+            signal.signal(signum, signal.SIG_DFL if previous is None else previous)
+        self._previous.clear()
+
+    def __enter__(self) -> EndRunsOnSignal:
+        return self.install()
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.restore()
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        previous = self._previous.get(signum, signal.SIG_DFL)
+        self.restore()  # a second signal acts at once, as it would have without us
+        if os.getpid() == self._pid:  # a forked child inherits the handler, not the runs
+            try:
+                ended = end_runs(KILLED, self.run_ids, self.client)
+                log.warning("%s: MLflow run(s) %s ended as KILLED", signal.Signals(signum).name, ended)
+            except Exception:  # the store may be unreachable or locked: the process must still stop
+                log.exception("could not mark the MLflow runs KILLED")
+        if callable(previous):
+            previous(signum, frame)  # Python's SIGINT handler raises KeyboardInterrupt
+        elif signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        else:
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)

@@ -1,0 +1,58 @@
+"""Project hooks: kedro-mlflow's run of each `kedro run` ends as what happened to it.
+
+kedro-mlflow opens a run before the pipeline and ends it after it (FINISHED) or on an
+exception (FAILED). A signal gets neither: SIGTERM kills Python without cleanup and leaves
+the run RUNNING for ever. These hooks tag the run with its host and process, end it KILLED
+on SIGTERM, SIGINT or SIGHUP, and mark KILLED the runs this host's dead processes left
+RUNNING. The logic lives in `cbet_pipeline.tracking`; this is the wiring.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import mlflow
+from kedro.framework.hooks import hook_impl
+from mlflow.exceptions import MlflowException
+
+from cbet_pipeline.tracking import EndRunsOnSignal, mark_stale_runs_killed, process_tags
+
+log = logging.getLogger(__name__)
+
+
+class MlflowRunHooks:
+    def __init__(self) -> None:
+        self._on_signal: EndRunsOnSignal | None = None
+
+    # trylast: kedro-mlflow's before_pipeline_run must have started the run
+    @hook_impl(trylast=True)
+    def before_pipeline_run(self) -> None:
+        run = mlflow.active_run()
+        if run is None:
+            return  # tracking is off for this pipeline
+        try:
+            mlflow.set_tags(process_tags())
+        except MlflowException as err:  # bookkeeping must not stop the pipeline
+            log.warning("could not tag the MLflow run with its process: %s", err)
+        self._on_signal = EndRunsOnSignal(run_ids=[run.info.run_id]).install()
+        try:
+            stale = mark_stale_runs_killed(run.info.experiment_id)
+        except MlflowException as err:
+            log.warning("could not look for MLflow runs left RUNNING by dead processes: %s", err)
+            return
+        if stale:
+            log.warning("marked KILLED %d MLflow run(s) left RUNNING by dead processes: %s", len(stale), stale)
+
+    # trylast: kedro-mlflow ends the run (after logging any model) before the handlers go
+    @hook_impl(trylast=True)
+    def after_pipeline_run(self) -> None:
+        self._restore()
+
+    @hook_impl(trylast=True)
+    def on_pipeline_error(self) -> None:
+        self._restore()  # kedro-mlflow has ended the run FAILED
+
+    def _restore(self) -> None:
+        if self._on_signal is not None:
+            self._on_signal.restore()
+            self._on_signal = None
