@@ -9,4 +9,5 @@ evaluate:
   videos: 4                  # rollouts filmed per run, goal drawn in
   camera_size: 96
   seed: 0
+  num_threads: 2             # torch threads of the batched policy; fixed so a rerun repeats bit for bit
   unconditional_reference: true   # the same model with the goal removed, for reference

@@ -144,7 +144,7 @@ def run_seeds(
         return [run_method_seed(s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v)
                 for s, seed, p, v in jobs]  # fmt: skip
     single = {**spec.optimization, "num_threads": 1}
-    config = dataclasses.replace(evaluate_config, workers=1)
+    config = dataclasses.replace(evaluate_config, workers=1, num_threads=1)
     with ProcessPoolExecutor(
         min(parallel, len(jobs)), mp_context=spawn_context(), initializer=die_with_parent
     ) as pool:

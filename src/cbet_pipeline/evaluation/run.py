@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import torch
 
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
@@ -29,6 +30,7 @@ class EvaluateConfig:
     camera_size: int = 96
     seed: int = 0
     unconditional_reference: bool = True  # also run the same model with the goal removed
+    num_threads: int = 2  # torch threads of the policy (in this process): fixed, so runs repeat bit for bit
 
 
 @dataclass
@@ -74,6 +76,7 @@ def evaluate_goal_conditioned(
     `goal_sets` {"heldout": ..., "train": ...} replaces the goal sets built from the tables.
     `observations` [steps rows, D]: what the policy observes for each recorded step when it
     is not the state (a visual policy's encoded frames); goals are then those rows."""
+    torch.set_num_threads(config.num_threads)
     if goal_sets is None:  # saved goal sets (a comparison) are used as they are
         goal_sets = {
             HELDOUT: build_goal_set(
