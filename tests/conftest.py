@@ -1,4 +1,5 @@
 import os
+import shutil
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("KEDRO_DISABLE_TELEMETRY", "true")
@@ -29,9 +30,19 @@ def write_synthetic_episode(
     return root / name
 
 
-@pytest.fixture
-def synthetic_dataset(tmp_path: Path) -> Path:
-    root = tmp_path / "raw"
+@pytest.fixture(scope="session")
+def synthetic_dataset_template(tmp_path_factory) -> Path:
+    """Four tiny episodes (8 to 11 steps, cameras overhead and front), written once per session.
+    Read only: tests that change a dataset take a copy (`synthetic_dataset`)."""
+    root = tmp_path_factory.mktemp("synthetic") / "raw"
     for i in range(4):
         write_synthetic_episode(root, f"episode_{i:06d}", steps=8 + i, seed=i)
+    return root
+
+
+@pytest.fixture
+def synthetic_dataset(tmp_path: Path, synthetic_dataset_template: Path) -> Path:
+    """A private copy of the synthetic dataset, free to damage."""
+    root = tmp_path / "raw"
+    shutil.copytree(synthetic_dataset_template, root, symlinks=True)
     return root

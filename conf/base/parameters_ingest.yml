@@ -5,3 +5,5 @@ ingest:
   required_cameras: [overhead, front]
   workers: 2
   steps_row_group_size: 65536
+  allowed_roots: []            # extra folders the raw dataset's symlinks may point into; the dataset
+                               # and its DVC cache (.dvc/cache) are always allowed, anything else refused

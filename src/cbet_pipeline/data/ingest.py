@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
 import time
+from collections import Counter
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,6 +14,7 @@ import numpy as np
 import pyarrow as pa
 
 from cbet_pipeline.data.tables import assign_split, fixed_size_list
+from cbet_pipeline.processes import die_with_parent, spawn_context
 from cbet_pipeline.progress import progress as progress_bar
 from cbet_pipeline.recording import RecordingError, list_episode_dirs, read_episode
 
@@ -25,6 +27,9 @@ class IngestConfig:
     required_cameras: tuple[str, ...] = ()
     workers: int = 2
     steps_row_group_size: int = 65536
+    # Folders outside the dataset that its symlinks may point into (the dataset itself and
+    # its DVC cache are always allowed): for a dataset that really spans folders.
+    allowed_roots: tuple[str, ...] = ()
 
 
 @dataclass
@@ -51,16 +56,23 @@ class IngestResult:
         }
 
 
-def _read_numeric(args: tuple[str, tuple[str, ...]]) -> dict:
-    """Worker: validate one episode fully (videos decoded) and return its numeric part."""
-    path, required = args
+def _read_numeric(job: tuple[str, tuple[str, ...], str, tuple[str, ...]]) -> dict:
+    """Worker: validate one episode fully (videos decoded) and return its numeric part and
+    the camera files it decoded, which are what the steps table will reference."""
+    path, required, dataset_root, allowed_roots = job
     try:
-        ep = read_episode(path, load_frames=False, required_cameras=list(required))
+        ep = read_episode(
+            path, load_frames=False, required_cameras=list(required),
+            dataset_root=dataset_root, allowed_roots=allowed_roots,
+        )
     except RecordingError as err:
         return {"path": path, "error": err.problem}
+    except Exception as err:  # noqa: BLE001 - a reader bug must still name the episode (and be skippable)
+        return {"path": path, "error": f"unexpected {type(err).__name__} while reading: {err}"}
     return {
         "path": path,
         "metadata": ep.metadata,
+        "camera_files": ep.camera_files,
         "timestamp": ep.timestamp,
         "state": ep.state,
         "action": ep.action,
@@ -71,19 +83,20 @@ def ingest_recordings(raw_root: str | Path, config: IngestConfig) -> IngestResul
     """Read every episode under `raw_root` and build the tables (nothing is written here).
 
     Raises RecordingError naming the episode on the first bad one, unless
-    `config.skip_bad_episodes`, in which case bad episodes are left out and reported.
+    `config.skip_bad_episodes`, in which case bad episodes (including those that disagree
+    with the majority on state/action sizes or cameras) are left out and reported.
     """
     start = time.perf_counter()
     raw_root = Path(raw_root)
     dirs = list_episode_dirs(raw_root)
     if not dirs:
         raise RecordingError(raw_root, "no episode folders found")
-    jobs = [(str(d), tuple(config.required_cameras)) for d in dirs]
+    allowed = tuple(str(r) for r in config.allowed_roots)
+    jobs = [(str(d), tuple(config.required_cameras), str(raw_root), allowed) for d in dirs]
     results: list[dict] = []
     progress = progress_bar(total=len(jobs), desc="ingest", unit="ep")
     if config.workers > 1 and len(jobs) > 1:
-        # spawn: forking a process that holds FFmpeg or EGL threads can deadlock the child
-        with ProcessPoolExecutor(config.workers, mp_context=mp.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(config.workers, mp_context=spawn_context(), initializer=die_with_parent) as pool:
             for result in pool.map(_read_numeric, jobs, chunksize=4):
                 results.append(result)
                 progress.update()
@@ -100,32 +113,60 @@ def ingest_recordings(raw_root: str | Path, config: IngestConfig) -> IngestResul
 
     bad = [{"episode": Path(r["path"]).name, "problem": r["error"]} for r in results if "error" in r]
     if bad and not config.skip_bad_episodes:
-        raise RecordingError(Path(raw_root) / bad[0]["episode"], bad[0]["problem"])
+        raise RecordingError(raw_root / bad[0]["episode"], bad[0]["problem"])
     good = [r for r in results if "error" not in r]
     if not good:
         raise RecordingError(raw_root, f"all {len(results)} episodes are bad: {bad[:3]} ...")
-    _check_consistent(good)
+    odd = find_odd_episodes(good)
+    if odd and not config.skip_bad_episodes:
+        path, problem = next(iter(odd.items()))
+        raise RecordingError(path, problem)
+    bad += [{"episode": Path(path).name, "problem": problem} for path, problem in odd.items()]
+    good = [r for r in good if r["path"] not in odd]
+    order = {str(d): i for i, d in enumerate(dirs)}
+    bad.sort(key=lambda b: order[str(raw_root / b["episode"])])
     steps, episodes = build_tables(good, config)
     return IngestResult(steps, episodes, bad, time.perf_counter() - start)
 
 
-def _check_consistent(episodes: list[dict]) -> None:
-    """Every episode of one dataset must share state/action sizes and camera names."""
-    ref = episodes[0]
-    ref_shape = (ref["state"].shape[1], ref["action"].shape[1])
-    ref_cams = [c["name"] for c in ref["metadata"]["cameras"]]
-    for ep in episodes[1:]:
-        shape = (ep["state"].shape[1], ep["action"].shape[1])
-        if shape != ref_shape:
-            raise RecordingError(
-                ep["path"], f"state/action sizes {shape} differ from {ref_shape} of {Path(ref['path']).name}"
-            )
-        cams = [c["name"] for c in ep["metadata"]["cameras"]]
-        if cams != ref_cams:
-            raise RecordingError(ep["path"], f"cameras {cams} differ from {ref_cams} of {Path(ref['path']).name}")
+def _camera_names(episode: dict) -> tuple[str, ...]:
+    return tuple(sorted(c["name"] for c in episode["metadata"]["cameras"]))  # order does not matter
+
+
+SHARED_PROPERTIES: dict[str, Callable[[dict], object]] = {
+    "state size": lambda e: int(e["state"].shape[1]),
+    "action size": lambda e: int(e["action"].shape[1]),
+    "cameras": _camera_names,
+}
+
+
+def find_odd_episodes(episodes: list[dict]) -> dict[str, str]:
+    """Episodes that disagree with the others on a property every episode must share: path -> problem.
+
+    The reference for each property is what most episodes have (ties: the first episode's),
+    so one odd episode is blamed wherever it sorts, episode 0 included.
+    """
+    odd: dict[str, str] = {}
+    for what, value_of in SHARED_PROPERTIES.items():
+        values = [value_of(e) for e in episodes]
+        reference, votes = Counter(values).most_common(1)[0]  # equal counts: first seen wins
+        example = Path(episodes[values.index(reference)]["path"]).name
+        for episode, value in zip(episodes, values):
+            if value != reference and episode["path"] not in odd:
+                odd[episode["path"]] = (
+                    f"{what} {_show(value)} differs from {_show(reference)}, that of {votes} of "
+                    f"{len(episodes)} valid episodes (e.g. {example})"
+                )
+    order = {e["path"]: i for i, e in enumerate(episodes)}
+    return dict(sorted(odd.items(), key=lambda item: order[item[0]]))  # in episode order
+
+
+def _show(value: object) -> str:
+    return str(list(value)) if isinstance(value, tuple) else str(value)
 
 
 def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, pa.Table]:
+    """The steps and episodes tables of validated episodes (worker results, in episode order)."""
     lengths = np.array([len(e["timestamp"]) for e in episodes], dtype=np.int64)
     first_row = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     episode_index = np.repeat(np.arange(len(episodes), dtype=np.int32), lengths)
@@ -138,9 +179,15 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
         "state": fixed_size_list(np.concatenate([e["state"] for e in episodes])),
         "action": fixed_size_list(np.concatenate([e["action"] for e in episodes])),
     }
-    for cam in episodes[0]["metadata"]["cameras"]:
-        refs = np.repeat(np.array([f"{n}/{cam['file']}" for n in names], dtype=object), lengths)
-        columns[f"{cam['name']}_video"] = pa.array(refs, pa.string()).dictionary_encode()
+    for camera in [c["name"] for c in episodes[0]["metadata"]["cameras"]]:
+        # each episode's own file, the one its worker decoded: metadata may name any file
+        files = [e["camera_files"].get(camera) for e in episodes]
+        if None in files:
+            raise RecordingError(
+                episodes[files.index(None)]["path"], f"camera {camera!r} was not decoded, so it cannot be referenced"
+            )
+        refs = np.repeat(np.array([f"{n}/{f}" for n, f in zip(names, files)], dtype=object), lengths)
+        columns[f"{camera}_video"] = pa.array(refs, pa.string()).dictionary_encode()
     steps = pa.table(columns)
 
     metas = [e["metadata"] for e in episodes]
@@ -159,7 +206,7 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
             "fps": pa.array([float(m["fps"]) for m in metas]),
             "mode": pa.array([int(x.get("mode", -1)) for x in extras], pa.int32()),
             "mode_name": pa.array([str(x.get("mode_name", "")) for x in extras]),
-            "score": pa.array([float(o.get("score", np.nan)) for o in outcome]),
+            "score": pa.array([float(np.nan if o.get("score") is None else o["score"]) for o in outcome]),
             "metadata_json": pa.array([json.dumps(m, sort_keys=True) for m in metas]),
         }
     )

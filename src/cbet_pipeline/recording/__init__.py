@@ -7,11 +7,14 @@ from cbet_pipeline.recording.episode import (
     RawEpisode,
     RecordingError,
     RecordingSet,
+    link_roots,
     list_episode_dirs,
     read_episode,
     read_metadata,
+    read_streams,
+    validate_metadata,
 )
-from cbet_pipeline.recording.video import VideoError, VideoWriter, read_video
+from cbet_pipeline.recording.video import VideoError, VideoWriter, check_video, read_video
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -22,8 +25,12 @@ __all__ = [
     "RecordingSet",
     "VideoError",
     "VideoWriter",
+    "check_video",
+    "link_roots",
     "list_episode_dirs",
     "read_episode",
     "read_metadata",
+    "read_streams",
     "read_video",
+    "validate_metadata",
 ]

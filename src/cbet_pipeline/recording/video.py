@@ -7,6 +7,8 @@ simulated recording round-trips bit for bit. A real robot logger may use lossy H
 
 from __future__ import annotations
 
+import stat
+from collections.abc import Iterator
 from pathlib import Path
 
 import av
@@ -66,25 +68,66 @@ class VideoWriter:
         self.close()
 
 
-def read_video(path: str | Path, expected_frames: int | None = None) -> np.ndarray:
-    """All frames of an MP4 as uint8 [N, H, W, 3]; raises VideoError naming the file."""
-    path = Path(path)
-    if not path.is_file():
-        raise VideoError(f"{path}: video file is missing")
+def _checked_frames(
+    path: Path, expected_frames: int | None, size: tuple[int, int] | None
+) -> Iterator[av.VideoFrame]:
+    """Decode one frame at a time, checking each as it comes: its size against `size`
+    (width, height) and the running count against `expected_frames`, stopping at the first
+    frame too many. A video never has to fit in memory to be validated."""
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise VideoError(f"{path}: video file is missing") from None
+    except OSError as err:
+        raise VideoError(f"{path}: video file cannot be opened ({err.strerror})") from err
+    if not stat.S_ISREG(info.st_mode):  # a folder, or a device such as /dev/zero that never ends
+        raise VideoError(f"{path}: not a regular file")
+    count = 0
     try:
         with av.open(str(path)) as container:
             if not container.streams.video:
                 raise VideoError(f"{path}: no video stream")
-            frames = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+            for frame in container.decode(video=0):
+                count += 1
+                if expected_frames is not None and count > expected_frames:
+                    raise VideoError(
+                        f"{path}: video has more frames than the {expected_frames} steps of the streams "
+                        f"(stopped decoding at frame {count}; mismatched recording)"
+                    )
+                if size is not None and (frame.width, frame.height) != tuple(size):
+                    raise VideoError(
+                        f"{path}: frames are {frame.width}x{frame.height} (frame {count - 1}), "
+                        f"metadata says {size[0]}x{size[1]}"
+                    )
+                yield frame
     except VideoError:
         raise
     except (av.error.FFmpegError, OSError, ValueError) as err:  # corrupt or truncated container
         raise VideoError(f"{path}: cannot decode video ({err})") from err
-    if not frames:
+    if count == 0:
         raise VideoError(f"{path}: video holds no frames")
-    if expected_frames is not None and len(frames) != expected_frames:
+    if expected_frames is not None and count != expected_frames:
         raise VideoError(
-            f"{path}: video has {len(frames)} frames but the streams have {expected_frames} steps "
+            f"{path}: video has {count} frames but the streams have {expected_frames} steps "
             "(truncated or mismatched recording)"
         )
+
+
+def check_video(path: str | Path, expected_frames: int, size: tuple[int, int] | None = None) -> int:
+    """Decode a whole MP4 without keeping its pixels (constant memory); returns the frame count.
+
+    Raises VideoError naming the file unless it decodes cleanly into `expected_frames`
+    frames of `size` (width, height).
+    """
+    count = 0
+    for _ in _checked_frames(Path(path), expected_frames, size):
+        count += 1
+    return count
+
+
+def read_video(
+    path: str | Path, expected_frames: int | None = None, size: tuple[int, int] | None = None
+) -> np.ndarray:
+    """All frames of an MP4 as uint8 [N, H, W, 3]; raises VideoError naming the file."""
+    frames = [f.to_ndarray(format="rgb24") for f in _checked_frames(Path(path), expected_frames, size)]
     return np.stack(frames)
