@@ -30,7 +30,7 @@ import numpy as np
 import pytest
 
 from cbet_pipeline.data import IngestConfig, column_to_numpy, ingest_recordings, load_camera_frames
-from cbet_pipeline.data.tables import read_table, write_table_atomic
+from cbet_pipeline.data.tables import PlayTables, read_play_tables, write_play_tables
 from cbet_pipeline.recording import RecordingError, VideoWriter, read_episode, read_video
 
 REFUSED, ACCEPTED = "refused", "accepted"
@@ -494,8 +494,7 @@ def _config(case: Case, site: Site, **overrides) -> IngestConfig:
 def _ingest_and_write(root: Path, config: IngestConfig, tables: Path) -> None:
     """What the ingest node and its datasets do: build the tables, then (only then) write them."""
     result = ingest_recordings(root, config)
-    write_table_atomic(result.steps, tables / "steps.parquet")
-    write_table_atomic(result.episodes, tables / "episodes.parquet")
+    write_play_tables(PlayTables(result.steps, result.episodes, {"bad_episodes": result.bad_episodes}), tables)
 
 
 @pytest.fixture(scope="module")
@@ -523,16 +522,15 @@ def test_bad_input_matrix(case: Case, site: Site, good_tables, tmp_path):
         result = ingest_recordings(site.root, _config(case, site))
         outcome["accepted"] = True
         assert result.bad_episodes == []
-        write_table_atomic(result.steps, tmp_path / "steps.parquet")
-        write_table_atomic(result.episodes, tmp_path / "episodes.parquet")
-        steps, episodes = read_table(tmp_path / "steps.parquet"), read_table(tmp_path / "episodes.parquet")
+        write_play_tables(PlayTables(result.steps, result.episodes), tmp_path / "tables")
+        published = read_play_tables(tmp_path / "tables")
+        steps, episodes = published.steps, published.episodes
         assert_tables_hold_the_files(steps, episodes, site.root, names)  # names round-trip through Parquet
         return
 
     blamed = names[case.episode]
     tables = tmp_path / "tables"
-    write_table_atomic(good_tables[0], tables / "steps.parquet")
-    write_table_atomic(good_tables[1], tables / "episodes.parquet")
+    write_play_tables(PlayTables(*good_tables), tables)
     before = {p.name: p.read_bytes() for p in tables.iterdir()}
     try:
         _ingest_and_write(site.root, _config(case, site), tables)

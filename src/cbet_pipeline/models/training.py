@@ -133,7 +133,8 @@ def run_fingerprint(model: CBeT, config: TrainConfig, data_fingerprint: str) -> 
 def _save_atomic(obj: dict, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-    torch.save(obj, tmp)
+    with open(tmp, "wb") as f:  # a file object: torch.save would name the archive after the (pid) file name
+        torch.save(obj, f)
     os.replace(tmp, path)
 
 
