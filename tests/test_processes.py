@@ -25,7 +25,7 @@ POOLS = {
     """,
     "collect": """
         from cbet_pipeline.envs.blockpush.collect import CollectConfig, collect_play_dataset
-        collect_play_dataset(sys.argv[1], CollectConfig(num_episodes=400, workers=2, cameras=()))
+        collect_play_dataset(sys.argv[1], CollectConfig(num_episodes=400, workers=2, camera_size=32))
     """,
     "ingest": """
         from cbet_pipeline.data import IngestConfig, ingest_recordings
