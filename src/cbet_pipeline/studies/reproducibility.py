@@ -5,7 +5,8 @@
 makes two fresh clones of the committed tree (`git archive HEAD`: no data, no MLflow store)
 in `--out`, runs
 collect -> ingest -> bins -> train -> evaluate with `kedro run --env <env>` in each copy,
-then compares every output: SHA-256 of each file of the policy folder, the bins, the steps
+then compares every output: SHA-256 of each file of the policy folder, the resumable
+checkpoint, the bins, the steps
 table, the goal sets and rollouts; the episodes table row by row without the recordings'
 creation times (wall-clock metadata of each raw episode); the metrics JSON files with
 timing keys (per second, wall time) left out.
@@ -31,6 +32,7 @@ STAGES = ("collect", "ingest", "bins", "train", "evaluate")
 BIT_EXACT = (
     "data/06_models/blockpush/cbet",
     "data/06_models/blockpush/bins",
+    "data/06_models/blockpush/checkpoints",
     "data/02_intermediate/blockpush/steps.parquet",
     "data/02_intermediate/blockpush/ingest_report.json",
     "data/08_reporting/blockpush/train_history.json",
