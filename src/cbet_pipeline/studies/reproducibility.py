@@ -3,13 +3,11 @@
     python -m cbet_pipeline.studies.reproducibility --env tiny --out /tmp/repro
 
 makes two fresh clones of the committed tree (`git archive HEAD`: no data, no MLflow store)
-in `--out`, runs
-collect -> ingest -> bins -> train -> evaluate with `kedro run --env <env>` in each copy,
-then compares every output: SHA-256 of each file of the policy folder, the resumable
-checkpoint, the bins, the steps
-table, the goal sets and rollouts; the episodes table row by row without the recordings'
-creation times (wall-clock metadata of each raw episode); the metrics JSON files with
-timing keys (per second, wall time) left out.
+in `--out`, runs collect -> ingest -> bins -> train -> evaluate with `kedro run --env <env>`
+in each, then compares every output: SHA-256 of each file of the policy folder, the
+resumable checkpoint, the bins, the steps table, the goal sets and the rollouts; the
+episodes table row by row without the recordings' creation times (wall-clock metadata of
+each raw episode); the metrics JSON files with timing keys (per second, wall time) left out.
 It prints one line per output and exits 1 if anything differs.
 """
 
