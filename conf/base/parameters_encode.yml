@@ -25,6 +25,12 @@ encode:
     blur_prob: 0.5
     blur_kernel: 9
     blur_sigma: [0.1, 2.0]
+    # "byol": the augmentations above. "shift": position-preserving, for manipulation frames:
+    # a random shift of up to shift_pixels (edge padding, crop back) and mild brightness and
+    # contrast; no scale change, blur, flip or grayscale (the settings above are then unused).
+    augmentation: byol
+    shift_pixels: 4
+    shift_brightness_contrast: [0.2, 0.2]
     precision: bfloat16       # autocast on CPUs with AMX / AVX512-BF16; float32 elsewhere
   training:
     steps: 300                # per camera: about 5 minutes on 2 cores

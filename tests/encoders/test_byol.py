@@ -140,3 +140,26 @@ def test_saved_encoder_embeds_exactly_as_before(tiny, tmp_path, precision):
     (tmp_path / "enc" / "backbone.pt").write_bytes(b"not a state dict")
     with pytest.raises(ValueError, match="backbone.pt"):
         load_encoder(tmp_path / "enc")
+
+
+def test_shift_augmentation_keeps_every_pixel_within_its_shift_bound():
+    """The position-preserving preset moves content by at most `shift_pixels`, never rescales it."""
+    config = BYOLConfig(image_size=32, augmentation="shift", shift_pixels=3)
+    augment = make_augmentation(config)
+    torch.manual_seed(0)
+    for row, col in [(5, 7), (16, 16), (28, 3)]:
+        image = torch.zeros(3, 32, 32)
+        image[:, row, col] = 1.0  # one bright pixel on black
+        moved = set()
+        for _ in range(40):
+            view = augment(image).sum(0)
+            r, c = divmod(int(view.argmax()), 32)
+            assert abs(r - row) <= 3 and abs(c - col) <= 3, (row, col, r, c)
+            assert int((view > view.min() + 1e-3).sum()) == 1  # no blur, no resize: still one pixel
+            moved.add((r, c))
+        assert len(moved) > 1  # it does shift
+
+
+def test_unknown_augmentation_is_refused():
+    with pytest.raises(ValueError, match="augmentation must be one of"):
+        BYOLConfig(augmentation="crops")

@@ -28,6 +28,7 @@ from cbet_pipeline.progress import progress
 from cbet_pipeline.seeding import seed_everything
 
 EMBEDDING_DIM = 512  # ResNet-18's pooled features
+AUGMENTATIONS = ("byol", "shift")
 
 
 @dataclass
@@ -53,6 +54,13 @@ class BYOLConfig:
     blur_prob: float = 0.5
     blur_kernel: int = 9
     blur_sigma: tuple[float, float] = (0.1, 2.0)
+    # "byol": the crops, flips, colour, grayscale and blur above. "shift": for manipulation
+    # frames, where the task is *where* things are: a random shift of up to `shift_pixels`
+    # (pad with the edge pixels, crop back, as in DrQ) and mild brightness/contrast only; no
+    # scale change, blur, flip or grayscale, so every pixel stays within the shift of its place.
+    augmentation: str = "byol"
+    shift_pixels: int = 4
+    shift_brightness_contrast: tuple[float, float] = (0.2, 0.2)
     # "bfloat16": autocast + channels-last, 3-4x faster on CPUs with AMX/AVX512-BF16 (and GPUs);
     # "float32" everywhere else. Embedding always uses the precision the encoder was trained with.
     precision: str = "bfloat16"
@@ -60,6 +68,10 @@ class BYOLConfig:
     def __post_init__(self) -> None:
         if self.precision not in ("bfloat16", "float32"):
             raise ValueError(f"precision must be 'bfloat16' or 'float32', got {self.precision!r}")
+        if self.augmentation not in AUGMENTATIONS:
+            raise ValueError(f"augmentation must be one of {AUGMENTATIONS}, got {self.augmentation!r}")
+        if self.shift_pixels < 0:
+            raise ValueError(f"shift_pixels must be >= 0, got {self.shift_pixels}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -168,6 +180,15 @@ def target_momentum(step: int, total_steps: int, base: float) -> float:
 
 def make_augmentation(config: BYOLConfig) -> v2.Compose:
     """One random view of a float image [3, H, W] in [0, 1] (normalised with ImageNet statistics)."""
+    if config.augmentation == "shift":
+        brightness, contrast = config.shift_brightness_contrast
+        return v2.Compose(
+            [
+                v2.RandomCrop(config.image_size, padding=config.shift_pixels, padding_mode="edge"),
+                v2.ColorJitter(brightness=brightness, contrast=contrast),
+                v2.Normalize(mean=IMAGENET_MEAN, std=IMAGENET_STD),
+            ]
+        )
     return v2.Compose(
         [
             v2.RandomResizedCrop(config.image_size, scale=tuple(config.crop_scale), antialias=True),
