@@ -194,3 +194,56 @@ def test_visual_policy_acts_from_rendered_frames(recordings, encoder, tmp_path):
         p.reset(1)
     np.testing.assert_array_equal(loaded.act_batch(state, goal_obs[:1], images=images),
                                   policy.act_batch(state, goal_obs[:1], images=images))  # fmt: skip
+
+
+def _blocks_and_targets_scrambled(states: np.ndarray, proprio: tuple[int, ...], seed: int) -> np.ndarray:
+    """The same states with every dimension but the proprioception replaced by noise."""
+    noisy = np.random.default_rng(seed).normal(size=states.shape).astype(np.float32)
+    noisy[:, list(proprio)] = states[:, list(proprio)]
+    return noisy
+
+
+def test_the_visual_policy_never_sees_the_simulator_state(recordings, encoder):
+    """No leak: with the images fixed, scrambling the block and target dimensions of the state
+    changes neither the encoded goal nor the actions (only the effector position is read)."""
+    from cbet_pipeline.data.windows import Normalizer
+    from cbet_pipeline.models.cbet import CBeT, CBeTConfig
+    from cbet_pipeline.policy import Policy, VisualPolicy
+
+    raw, steps, _ = recordings
+    from cbet_pipeline.data.frames import load_camera_frames
+
+    rows = steps.slice(3, 4)
+    images = {c: load_camera_frames(rows, raw, c) for c in encoder.cameras}
+    states = column_to_numpy(rows, "state")
+    scrambled = _blocks_and_targets_scrambled(states, encoder.config.proprio_indices, seed=1)
+    assert not np.allclose(scrambled, states)
+    np.testing.assert_array_equal(encoder.encode(images, scrambled), encoder.encode(images, states))
+
+    torch.manual_seed(0)
+    config = CBeTConfig(obs_dim=encoder.obs_dim, action_dim=2, n_bins=4, window=2, goal_length=2,
+                        n_layer=1, n_head=1, n_embd=8)  # fmt: skip
+    obs = encoder.encode(images, states)
+    policy = VisualPolicy(Policy(CBeT(config), Normalizer.fit(obs), np.eye(4, 2, dtype=np.float32)), encoder)
+    goals = encoder.encode(images, scrambled)[:2][None]  # [1, G, D]: two encoded goal frames
+    actions = []
+    for s in (states, scrambled):
+        policy.seed(0)
+        policy.reset(1)
+        actions.append([policy.act_batch(s[i : i + 1], goals, images={c: v[i : i + 1] for c, v in images.items()})
+                        for i in range(len(s))])  # fmt: skip
+    np.testing.assert_array_equal(np.asarray(actions[0]), np.asarray(actions[1]))
+
+
+def test_visual_training_inputs_ignore_the_block_and_target_columns(recordings, encoder):
+    """The observations C-BeT trains on (and its goals, rows of the same matrix) are unchanged
+    when the steps table's block and target state columns are overwritten with noise."""
+    from cbet_pipeline.data.tables import fixed_size_list
+
+    raw, steps, _ = recordings
+    features = embed_steps(steps, raw, encoder)
+    states = column_to_numpy(steps, "state")
+    noisy = steps.set_column(steps.column_names.index("state"), "state",
+                             fixed_size_list(_blocks_and_targets_scrambled(states, encoder.config.proprio_indices, 2)))  # fmt: skip
+    np.testing.assert_array_equal(observation_matrix(features, noisy, encoder.config),
+                                  observation_matrix(features, steps, encoder.config))  # fmt: skip

@@ -183,6 +183,14 @@ def test_block_precision_study_runs_on_the_encoded_project(project):
     assert json.loads((project / out).read_text().splitlines()[-1]) == result
 
 
+def test_augmentation_readout_study_runs_on_the_project(project):
+    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.augmentation_readout", "--presets", "none", "shift",
+                 "--steps", "2", "--max-frames", "32", "--threads", "1"], project)  # fmt: skip
+    results = [json.loads(line) for line in proc.stdout.strip().splitlines()[-2:]]
+    assert [r["preset"] for r in results] == ["none", "shift"] and results[0]["byol_steps"] == 0
+    assert all(0 < r["readout_block_xy_mae_mm"] < 1000 and r["held_out_frames"] > 0 for r in results)
+
+
 def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     import pandas as pd
     from mlflow.tracking import MlflowClient
