@@ -225,5 +225,7 @@ def read_play_tables(directory: str | Path, attempts: int = 3) -> PlayTables:
         report = json.loads(blobs[REPORT_FILE])
     except (pa.ArrowInvalid, OSError, json.JSONDecodeError) as err:
         raise PlayTablesError(f"{directory}: cannot parse the play tables ({err})") from err
-    check_table_pair(steps, episodes, str(directory))
-    return PlayTables(steps, episodes, report)
+    try:
+        return PlayTables(steps, episodes, report)  # checks the pair once, in __post_init__
+    except PlayTablesError as err:
+        raise PlayTablesError(f"{directory}: {err}") from err
