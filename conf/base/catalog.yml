@@ -160,6 +160,10 @@ step_features:
   filepath: data/04_feature/blockpush/step_features.parquet
   row_group_size: 16384
 
+step_feature_maps:   # every frame's ResNet feature map per camera (encode.map_stage), float16 .npy
+  type: cbet_pipeline.datasets.FeatureMapsDataset
+  path: data/04_feature/blockpush/feature_maps
+
 encode_metrics:
   type: json.JSONDataset
   filepath: data/08_reporting/blockpush/visual/encode_metrics.json

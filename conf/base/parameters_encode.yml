@@ -7,6 +7,11 @@ encode:
   proprio_indices: [6, 7]     # block push has no joints: the effector's x, y stand in for them
   proprio_repeat: 256         # 2 x 2 x 256 = 1024 numbers, as much as the two embeddings (paper: 1036)
   embed_batch_size: 256
+  # The ResNet stage whose spatial map is stored per frame for the policy's keypoint heads:
+  # layer4, 512 x 3 x 3 at 96 px (float16, about 0.5 GB per camera for the main job's data).
+  # A keypoint read-out places the blocks to 3.5 mm from it (layer3 4.0, layer2 3.5 at 4x the
+  # size; pooled embedding 7.8): `python -m cbet_pipeline.studies.spatial_readout`. null: none.
+  map_stage: layer4
   max_frames: 20000           # training frames per camera that BYOL samples from (consecutive frames are near duplicates)
   weights_path: null          # a local torchvision ResNet-18 ImageNet state dict, if you have one; nothing is downloaded
   byol:
@@ -28,7 +33,7 @@ encode:
     # "byol": the augmentations above. "shift": position-preserving, for manipulation frames:
     # a random shift of up to shift_pixels (edge padding, crop back) and mild brightness and
     # contrast; no scale change, blur, flip or grayscale (the settings above are then unused).
-    augmentation: byol
+    augmentation: shift
     shift_pixels: 4
     shift_brightness_contrast: [0.2, 0.2]
     precision: bfloat16       # autocast on CPUs with AMX / AVX512-BF16; float32 elsewhere

@@ -2,7 +2,13 @@
 # recipe, on 2048-D observations (2 x 512 embeddings + 1024 proprio), conditioned on the
 # encoded final frames of the same episode (the paper's goal images).
 train_visual:
+  # keypoint_cbet: per camera, a spatial-softmax keypoint head (1x1 conv to K keypoints,
+  # learnable temperature, expected x and y) reads the encode stage's feature map, trained
+  # jointly with C-BeT; goal frames pass through the same heads. cbet: pooled embeddings.
+  architecture: keypoint_cbet
+  proprio_repeat: 32          # 2 x 2 x 32 = 128 proprio numbers beside 2 cameras x 32 keypoints x 2
   model:
+    keypoints: 32
     conditioning: goal
     window: 5
     goal_length: 3

@@ -1,4 +1,7 @@
 train_visual:
+  proprio_repeat: 4
+  model:
+    keypoints: 4
   optimization:
     epochs: 1
     validation_batches: 2

@@ -18,6 +18,8 @@ from cbet_pipeline.data.tables import (
     write_play_tables,
     write_table_atomic,
 )
+from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder
+from cbet_pipeline.policy import Policy, VisualPolicy, load_policy
 from cbet_pipeline.recording import RecordingSet
 
 
@@ -125,7 +127,7 @@ class PlayTablesDataset(AbstractDataset[PlayTables, PlayTables]):
         return {"path": str(self._path), "row_group_size": self._row_group_size}
 
 
-class PolicyDataset(AbstractDataset["Policy", "Policy"]):
+class PolicyDataset(AbstractDataset[Policy | VisualPolicy, Policy | VisualPolicy]):
     """A trained policy folder (config.json + model.pt, or a visual policy with its encoders),
     written atomically."""
 
@@ -133,9 +135,7 @@ class PolicyDataset(AbstractDataset["Policy", "Policy"]):
         self._path = Path(path)
         self.metadata = metadata
 
-    def load(self):
-        from cbet_pipeline.policy import load_policy
-
+    def load(self) -> Policy | VisualPolicy:
         return load_policy(self._path)
 
     def save(self, data) -> None:
@@ -148,16 +148,14 @@ class PolicyDataset(AbstractDataset["Policy", "Policy"]):
         return {"path": str(self._path)}
 
 
-class VisualEncoderDataset(AbstractDataset["VisualEncoder", "VisualEncoder"]):
+class VisualEncoderDataset(AbstractDataset[VisualEncoder, VisualEncoder]):
     """The camera encoders of the encode stage: one folder per camera beside the observation config."""
 
     def __init__(self, path: str, metadata: dict[str, Any] | None = None):
         self._path = Path(path)
         self.metadata = metadata
 
-    def load(self):
-        from cbet_pipeline.encoders.features import VisualEncoder
-
+    def load(self) -> VisualEncoder:
         if not self._path.is_dir():
             raise DatasetError(f"{self._path}: no camera encoders here (run the encode pipeline)")
         return VisualEncoder.load(self._path)
@@ -192,3 +190,24 @@ class LocalPathDataset(AbstractDataset[Path, None]):
 
     def _describe(self) -> dict[str, Any]:
         return {"filepath": str(self._filepath)}
+
+
+class FeatureMapsDataset(AbstractDataset[FeatureMaps, FeatureMaps]):
+    """The encode stage's per-camera feature maps: a folder of .npy files and a manifest,
+    checked on load and replaced atomically on save."""
+
+    def __init__(self, path: str, metadata: dict[str, Any] | None = None):
+        self._path = Path(path)
+        self.metadata = metadata
+
+    def load(self) -> FeatureMaps:
+        return FeatureMaps.load(self._path)
+
+    def save(self, data: FeatureMaps) -> None:
+        data.save(self._path)
+
+    def _exists(self) -> bool:
+        return self._path.is_dir()
+
+    def _describe(self) -> dict[str, Any]:
+        return {"path": str(self._path)}

@@ -25,13 +25,16 @@ import numpy as np
 import torch
 
 from cbet_pipeline.data.windows import Normalizer, keep_mask
+from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
+from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
 
 # Every model behind the policy interface: config class, network class. A network has
 # `act(obs, goal, label, bin_centers, temperature, generator)` and `losses(batch, bin_centers)`.
-ARCHITECTURES = {"cbet": (CBeTConfig, CBeT), "gcbc": (GCBCConfig, GCBC)}
+ARCHITECTURES = {"cbet": (CBeTConfig, CBeT), "gcbc": (GCBCConfig, GCBC),
+                 "keypoint_cbet": (KeypointCBeTConfig, KeypointCBeT)}  # fmt: skip
 
 FORMAT_VERSION = 1
 CONFIG_FILE = "config.json"
@@ -50,7 +53,7 @@ class Policy:
     ):
         self.model = model.eval()
         self.config: CBeTConfig | GCBCConfig = model.config
-        self.architecture = next(name for name, (_, net) in ARCHITECTURES.items() if isinstance(model, net))
+        self.architecture = next(name for name, (_, net) in ARCHITECTURES.items() if type(model) is net)
         self.normalizer = normalizer
         self.bin_centers = torch.as_tensor(np.asarray(bin_centers, np.float32))
         self.temperature = float(temperature)
@@ -384,24 +387,38 @@ VISUAL_POLICY_FILE = "visual_policy.json"
 
 
 class VisualPolicy:
-    """C-BeT on camera embeddings: frames -> BYOL encoders (+ proprio) -> the C-BeT policy.
+    """C-BeT on camera frames: frames -> BYOL encoders (+ proprio) -> the C-BeT policy.
 
         policy = VisualPolicy.load("data/06_models/blockpush/visual_cbet")
         policy.reset(num_envs)
-        actions = policy.act_batch(states, goal_features, images={"overhead": ..., "front": ...})
+        goals = policy.encode(goal_images, goal_states)     # once per goal
+        actions = policy.act_batch(states, goals, images={"overhead": ..., "front": ...})
 
-    `goals` are already-encoded goal frames, [N, G, obs_dim] (encode the goal images once with
-    `policy.encode`). The folder holds `policy/` (a Policy folder) and `encoder/` (a
-    VisualEncoder folder) beside `visual_policy.json`.
+    Two kinds of policy share this interface: one on the pooled 512-D embeddings (`cbet`),
+    and one whose keypoint heads read each camera's feature map (`keypoint_cbet`); for the
+    latter `encode` runs the frames through the backbone to the map stage and then through
+    the trained heads. Only camera frames and the proprio dimensions of the states are read.
+    `goals` are already-encoded goal frames, [N, G, obs_dim] or [N, obs_dim]. The folder holds
+    `policy/` (a Policy folder) and `encoder/` (a VisualEncoder folder) beside `visual_policy.json`.
     """
 
-    def __init__(self, policy: Policy, encoder):
-        if encoder.obs_dim != policy.obs_dim:
+    def __init__(self, policy: Policy, encoder: VisualEncoder):
+        self.policy = policy
+        self.encoder = encoder
+        model = policy.model
+        if isinstance(model, KeypointCBeT):
+            c = model.config
+            if tuple(c.cameras) != tuple(encoder.cameras) or c.low_dim != encoder.config.proprio_dim:
+                raise ValueError(
+                    f"the keypoint policy reads cameras {c.cameras} and {c.low_dim} proprio numbers; the encoder "
+                    f"gives {list(encoder.cameras)} and {encoder.config.proprio_dim}"
+                )
+            if encoder.config.map_stage is None:
+                raise ValueError("the keypoint policy reads feature maps; the encoder has no map_stage")
+        elif encoder.obs_dim != policy.obs_dim:
             raise ValueError(
                 f"encoder gives {encoder.obs_dim}-D observations, the policy expects {policy.obs_dim}"
             )
-        self.policy = policy
-        self.encoder = encoder
 
     cameras = property(lambda self: self.encoder.cameras)
     goal_length = property(lambda self: self.policy.goal_length)
@@ -409,15 +426,41 @@ class VisualPolicy:
     obs_dim = property(lambda self: self.policy.obs_dim)
     metadata = property(lambda self: self.policy.metadata)
 
+    @property
+    def reads_maps(self) -> bool:
+        """Whether the policy reads feature maps through keypoint heads (else pooled embeddings)."""
+        return isinstance(self.policy.model, KeypointCBeT)
+
     def seed(self, seed: int) -> None:
         self.policy.seed(seed)
 
     def reset(self, num_envs: int = 1) -> None:
         self.policy.reset(num_envs)
 
+    @torch.no_grad()
     def encode(self, images: dict[str, np.ndarray], states: np.ndarray) -> np.ndarray:
-        """The visual observations of frames {camera: uint8 [N, H, W, 3]} and states [N, S]."""
-        return self.encoder.encode(images, states)
+        """The visual observations [N, obs_dim] of frames {camera: uint8 [N, H, W, 3]} and states [N, S]."""
+        if not self.reads_maps:
+            return self.encoder.encode(images, states)
+        low = torch.as_tensor(self.encoder.proprio(states))
+        return self.policy.model.observation_features(self.encoder.feature_maps(images), low).numpy()
+
+    @torch.no_grad()
+    def observations_of(self, features, steps, feature_maps: FeatureMaps | None = None,
+                        batch_size: int = 4096) -> np.ndarray:  # fmt: skip
+        """[steps rows, obs_dim]: every recorded step's observation, from the encode stage's
+        features table (and its feature maps, for a keypoint policy), as `encode` would give it."""
+        if not self.reads_maps:
+            return observation_matrix(features, steps, self.encoder.config)
+        if feature_maps is None:
+            raise ValueError("a keypoint policy's observations need the encode stage's feature maps")
+        feature_maps.check_rows(steps)
+        low = torch.as_tensor(proprio_matrix(features, steps, self.encoder.config))
+        parts = []
+        for i in range(0, len(low), batch_size):
+            maps = {c: torch.as_tensor(feature_maps.maps[c][i : i + batch_size]) for c in self.cameras}
+            parts.append(self.policy.model.observation_features(maps, low[i : i + batch_size]).numpy())
+        return np.concatenate(parts) if parts else np.zeros((0, self.obs_dim), np.float32)
 
     def act_batch(
         self,
@@ -443,8 +486,6 @@ class VisualPolicy:
     def load(
         cls, source: str | Path, temperature: float | None = None, seed: int | None = None
     ) -> VisualPolicy:
-        from cbet_pipeline.encoders.features import VisualEncoder
-
         root = _policy_folder(source, VISUAL_POLICY_FILE)
         return cls(Policy.load(root / "policy", temperature, seed), VisualEncoder.load(root / "encoder"))
 

@@ -40,7 +40,7 @@ def recordings(tmp_path_factory):
 @pytest.fixture(scope="module")
 def encoder(recordings):
     raw, steps, episodes = recordings
-    config = VisualObservationConfig(proprio_repeat=3, embed_batch_size=64)
+    config = VisualObservationConfig(proprio_repeat=3, embed_batch_size=64, map_stage="layer2")  # 4x4 at 32 px
     encoder, history, metrics = fit_visual_encoder(
         steps, episodes, raw, config, SMALL_BYOL, BYOLTrainConfig(steps=2, batch_size=8, log_every=1), max_frames=40
     )
@@ -48,6 +48,13 @@ def encoder(recordings):
     assert metrics["overhead.byol_frames"] == 40 and metrics["front.byol_images_per_s"] > 0
     assert encoder.byol_configs["overhead"].image_size == 32  # views keep the recorded frame size
     return encoder
+
+
+@pytest.fixture(scope="module")
+def embedded(recordings, encoder):
+    """(features table, feature maps) of every recorded step."""
+    raw, steps, _ = recordings
+    return embed_steps(steps, raw, encoder)
 
 
 def test_proprio_is_sin_cos_repeated():
@@ -60,13 +67,16 @@ def test_proprio_is_sin_cos_repeated():
     assert VisualObservationConfig(proprio_repeat=256).obs_dim == 2 * 512 + 1024
 
 
-def test_features_table_matches_the_steps_and_is_deterministic(recordings, encoder, tmp_path):
+def test_features_table_matches_the_steps_and_is_deterministic(recordings, encoder, embedded, tmp_path):
     raw, steps, episodes = recordings
-    features = embed_steps(steps, raw, encoder)
+    features, maps = embedded
     assert features.num_rows == steps.num_rows
     emb = column_to_numpy(features, "overhead_embedding")
     assert emb.shape == (steps.num_rows, 512) and np.isfinite(emb).all()
-    np.testing.assert_array_equal(column_to_numpy(embed_steps(steps, raw, encoder), "overhead_embedding"), emb)
+    again, again_maps = embed_steps(steps, raw, encoder)
+    np.testing.assert_array_equal(column_to_numpy(again, "overhead_embedding"), emb)
+    np.testing.assert_array_equal(again_maps.maps["front"], maps.maps["front"])
+    assert maps.shape("overhead") == (128, 4, 4) and maps.maps["overhead"].dtype == np.float16
     obs = observation_matrix(features, steps, encoder.config)
     assert obs.shape == (steps.num_rows, encoder.obs_dim)
     # the stored embedding is what the encoder gives the same frame at run time
@@ -140,16 +150,16 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
     assert result["nn_position_agreement"] == pytest.approx(1 / 3)
 
 
-def test_diagnostic_on_the_features_table(recordings, encoder):
+def test_diagnostic_on_the_features_table(recordings, encoder, embedded):
     raw, steps, episodes = recordings
-    features = embed_steps(steps, raw, encoder)
+    features, _ = embedded
     results = diagnose_features(features, steps, episodes, encoder.cameras, DiagnosticConfig(queries=30, database=100))
     assert set(results) == {"overhead", "front", "all cameras"}
     for r in results.values():
         assert all(0.0 <= v <= 1.0 for v in r.values())
 
 
-def test_visual_policy_acts_from_rendered_frames(recordings, encoder, tmp_path):
+def test_visual_policy_acts_from_rendered_frames(recordings, encoder, embedded, tmp_path):
     from cbet_pipeline.evaluation.goals import build_goal_set
     from cbet_pipeline.evaluation.rollout import run_rollouts
     from cbet_pipeline.evaluation.run import goal_rows_of
@@ -157,7 +167,7 @@ def test_visual_policy_acts_from_rendered_frames(recordings, encoder, tmp_path):
     from cbet_pipeline.policy import Policy, VisualPolicy, load_policy
 
     raw, steps, episodes = recordings
-    features = embed_steps(steps, raw, encoder)
+    features, _ = embedded
     obs = observation_matrix(features, steps, encoder.config)
     torch.manual_seed(0)
     config = CBeTConfig(obs_dim=encoder.obs_dim, action_dim=2, n_bins=4, window=2, goal_length=2,
@@ -235,15 +245,168 @@ def test_the_visual_policy_never_sees_the_simulator_state(recordings, encoder):
     np.testing.assert_array_equal(np.asarray(actions[0]), np.asarray(actions[1]))
 
 
-def test_visual_training_inputs_ignore_the_block_and_target_columns(recordings, encoder):
+def test_visual_training_inputs_ignore_the_block_and_target_columns(recordings, encoder, embedded):
     """The observations C-BeT trains on (and its goals, rows of the same matrix) are unchanged
     when the steps table's block and target state columns are overwritten with noise."""
     from cbet_pipeline.data.tables import fixed_size_list
 
     raw, steps, _ = recordings
-    features = embed_steps(steps, raw, encoder)
+    features, _ = embedded
     states = column_to_numpy(steps, "state")
     noisy = steps.set_column(steps.column_names.index("state"), "state",
                              fixed_size_list(_blocks_and_targets_scrambled(states, encoder.config.proprio_indices, 2)))  # fmt: skip
     np.testing.assert_array_equal(observation_matrix(features, noisy, encoder.config),
                                   observation_matrix(features, steps, encoder.config))  # fmt: skip
+
+
+# ------------------------------------------------------------ keypoint visual policy
+@pytest.fixture(scope="module")
+def keypoint_policy(recordings, encoder, embedded):
+    """A keypoint C-BeT trained for two epochs on the recorded frames' layer2 maps."""
+    from cbet_pipeline.encoders.features import proprio_matrix
+    from cbet_pipeline.models.training import TrainConfig, fit_policy
+    from cbet_pipeline.policy import VisualPolicy
+
+    raw, steps, episodes = recordings
+    features, maps = embedded
+    centers = np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01], [-0.01, 0.0]], np.float32)
+    params = {"window": 2, "goal_length": 2, "n_layer": 1, "n_head": 1, "n_embd": 8, "keypoints": 4}
+    fitted = fit_policy(steps, episodes, centers, params, TrainConfig(epochs=2, batch_size=16, validation_batches=1),
+                        architecture="keypoint_cbet", observations=proprio_matrix(features, steps, encoder.config),
+                        maps=maps.maps)  # fmt: skip
+    return VisualPolicy(fitted.policy, encoder)
+
+
+def test_recorded_observations_are_what_encode_gives_the_same_frames(recordings, keypoint_policy, embedded):
+    from cbet_pipeline.data.frames import load_camera_frames
+
+    raw, steps, _ = recordings
+    features, maps = embedded
+    observations = keypoint_policy.observations_of(features, steps, maps)
+    assert observations.shape == (steps.num_rows, 2 * 2 * 4 + 4 * 3) == (steps.num_rows, keypoint_policy.obs_dim)
+    rows = steps.slice(10, 6)
+    frames = {c: load_camera_frames(rows, raw, c) for c in keypoint_policy.cameras}
+    np.testing.assert_allclose(keypoint_policy.encode(frames, column_to_numpy(rows, "state")), observations[10:16],
+                               rtol=1e-4, atol=1e-4)  # fmt: skip
+    with pytest.raises(ValueError, match="feature maps"):
+        keypoint_policy.observations_of(features, steps, None)
+
+
+def test_a_saved_keypoint_policy_acts_identically(recordings, keypoint_policy, tmp_path):
+    from cbet_pipeline.policy import VisualPolicy, load_policy
+
+    loaded = load_policy(keypoint_policy.save(tmp_path / "keypoint_policy"))
+    assert isinstance(loaded, VisualPolicy) and loaded.reads_maps
+    rng = np.random.default_rng(3)
+    images = [{c: rng.integers(0, 256, (2, 32, 32, 3), dtype=np.uint8) for c in loaded.cameras} for _ in range(3)]
+    states = rng.normal(size=(2, 16)).astype(np.float32)
+    goals = keypoint_policy.encode(images[0], states)
+    actions = []
+    for p in (keypoint_policy, loaded):
+        p.seed(5)
+        p.reset(2)
+        actions.append([p.act_batch(states, goals, images=step) for step in images])
+    np.testing.assert_array_equal(np.asarray(actions[0]), np.asarray(actions[1]))
+
+
+def test_the_keypoint_policy_never_sees_the_simulator_state(recordings, keypoint_policy):
+    """No leak, item 7 (a): with the images fixed, scrambled block and target dimensions leave
+    the encoded goals and the actions unchanged."""
+    from cbet_pipeline.data.frames import load_camera_frames
+
+    raw, steps, _ = recordings
+    rows = steps.slice(3, 4)
+    images = {c: load_camera_frames(rows, raw, c) for c in keypoint_policy.cameras}
+    states = column_to_numpy(rows, "state")
+    scrambled = _blocks_and_targets_scrambled(states, keypoint_policy.encoder.config.proprio_indices, seed=4)
+    goals = keypoint_policy.encode(images, states)[:2][None]
+    np.testing.assert_array_equal(keypoint_policy.encode(images, scrambled)[:2][None], goals)
+    actions = []
+    for s in (states, scrambled):
+        keypoint_policy.seed(0)
+        keypoint_policy.reset(1)
+        actions.append([keypoint_policy.act_batch(s[i : i + 1], goals, images={c: v[i : i + 1] for c, v in images.items()})
+                        for i in range(len(s))])  # fmt: skip
+    np.testing.assert_array_equal(np.asarray(actions[0]), np.asarray(actions[1]))
+
+
+def test_keypoint_training_inputs_ignore_the_block_and_target_columns(recordings, encoder, embedded):
+    """No leak, item 7 (b): the maps come from the frames alone and the proprio part from the
+    effector columns alone, so noise in the block and target columns changes neither."""
+    from cbet_pipeline.data.tables import fixed_size_list
+    from cbet_pipeline.encoders.features import proprio_matrix
+
+    raw, steps, _ = recordings
+    features, maps = embedded
+    states = column_to_numpy(steps, "state")
+    noisy = steps.set_column(steps.column_names.index("state"), "state",
+                             fixed_size_list(_blocks_and_targets_scrambled(states, encoder.config.proprio_indices, 5)))  # fmt: skip
+    noisy_features, noisy_maps = embed_steps(noisy, raw, encoder)
+    for camera in encoder.cameras:
+        np.testing.assert_array_equal(noisy_maps.maps[camera], maps.maps[camera])
+    np.testing.assert_array_equal(proprio_matrix(noisy_features, noisy, encoder.config),
+                                  proprio_matrix(features, steps, encoder.config))  # fmt: skip
+
+
+def test_a_shifted_frame_moves_the_trained_keypoints_the_same_way(recordings, encoder):
+    """A keypoint head trained to place the pusher (from real overhead frames' layer2 maps):
+    frames shifted right (left) by 8 pixels, one layer2 cell, move the pusher it reads out
+    along +x (-x), and less along y.
+
+    The trained keypoints are peaky (they snap to single cells), so single keypoints jump
+    rather than glide; the read-out through all of them is what follows the content."""
+    from cbet_pipeline.data.frames import load_camera_frames
+    from cbet_pipeline.models.keypoints import SpatialSoftmax
+
+    raw, steps, _ = recordings
+    frames = load_camera_frames(steps, raw, "overhead")
+    effector = torch.as_tensor(column_to_numpy(steps, "state")[:, 6:8])
+    effector = (effector - effector.mean(0)) / effector.std(0)
+
+    def maps_of(images: np.ndarray) -> torch.Tensor:
+        return encoder.feature_maps({"overhead": images, "front": images})["overhead"]
+
+    torch.manual_seed(0)
+    head = SpatialSoftmax(128, 4, 4, keypoints=8)
+    readout = torch.nn.Linear(16, 2)
+    optimizer = torch.optim.Adam([*head.parameters(), *readout.parameters()], lr=1e-2)
+    maps = maps_of(frames)
+    for _ in range(300):
+        loss = torch.nn.functional.mse_loss(readout(head(maps)), effector)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+    head.eval()
+
+    k = 8
+    padded = np.pad(frames, ((0, 0), (0, 0), (k, k), (0, 0)), mode="edge")
+    with torch.no_grad():
+        base = readout(head(maps))
+        right = readout(head(maps_of(np.ascontiguousarray(padded[:, :, :32])))) - base  # content k px right
+        left = readout(head(maps_of(np.ascontiguousarray(padded[:, :, 2 * k :])))) - base  # content k px left
+    (dx_right, dy_right), (dx_left, dy_left) = right.mean(0).tolist(), left.mean(0).tolist()
+    assert dx_right > 0.5 and dx_right > abs(dy_right), (dx_right, dy_right)  # in pusher-position stds
+    assert dx_left < -0.5 and -dx_left > abs(dy_left), (dx_left, dy_left)
+
+
+def test_feature_maps_round_trip_and_damage_is_named(embedded, recordings, tmp_path):
+    from cbet_pipeline.encoders.features import FeatureMaps, FeatureMapsError
+
+    _, steps, _ = recordings
+    _, maps = embedded
+    folder = maps.save(tmp_path / "maps")
+    loaded = FeatureMaps.load(folder)
+    assert loaded.stage == "layer2" and loaded.cameras == ("overhead", "front")
+    np.testing.assert_array_equal(loaded.maps["front"], maps.maps["front"])
+    loaded.check_rows(steps)
+    with pytest.raises(FeatureMapsError, match="rows"):
+        loaded.check_rows(steps.slice(1))
+    victim = folder / "front.npy"
+    data = bytearray(victim.read_bytes())
+    data[-1] ^= 0xFF
+    victim.write_bytes(bytes(data))
+    with pytest.raises(FeatureMapsError, match=r"front\.npy: does not match the manifest"):
+        FeatureMaps.load(folder)
+    (folder / "feature_maps.json").write_text("{")
+    with pytest.raises(FeatureMapsError, match="feature_maps.json"):
+        FeatureMaps.load(folder)

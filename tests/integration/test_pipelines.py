@@ -142,6 +142,11 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
     features = read_table(project / "data/04_feature/blockpush/step_features.parquet")
     assert features.num_rows == steps.num_rows
     assert column_to_numpy(features, "front_embedding").shape == (steps.num_rows, 512)
+    from cbet_pipeline.encoders.features import FeatureMaps
+
+    maps = FeatureMaps.load(project / "data/04_feature/blockpush/feature_maps")
+    maps.check_rows(steps)
+    assert maps.stage == "layer4" and maps.shape("overhead") == (512, 2, 2)  # 48 px frames
     reports = project / "data/08_reporting/blockpush"
     encode = json.loads((reports / "visual/encode_metrics.json").read_text())
     for key in ("overhead.byol_images_per_s", "embed_images_per_s", "diagnostic.all_cameras.nn_agreement",
@@ -165,7 +170,8 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
 
     monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{project / 'mlflow.db'}")
     policy = VisualPolicy.load("models:/cbet-blockpush-visual-tiny/1", seed=0)
-    assert policy.cameras == ("overhead", "front") and policy.obs_dim == 2 * 512 + 16
+    assert policy.reads_maps and policy.cameras == ("overhead", "front")
+    assert policy.obs_dim == 2 * 2 * 4 + 16  # two cameras x 4 keypoints x (x, y) + proprio
     images = {c: np.zeros((1, 48, 48, 3), np.uint8) for c in policy.cameras}
     policy.reset(1)
     action = policy.act_batch(np.zeros((1, 16), np.float32), np.zeros((1, 3, policy.obs_dim), np.float32), images=images)

@@ -57,6 +57,9 @@ class Batch:
     labels: torch.Tensor | None  # [B, L]
     start: torch.Tensor  # [B] global row of the window's first step
     goal_start: torch.Tensor  # [B] global row of the goal's first step
+    # Structured observations: per-camera feature maps beside `obs` (then the proprio part).
+    obs_maps: dict[str, torch.Tensor] | None = None  # {camera: [B, T, C, H, W]}
+    goal_maps: dict[str, torch.Tensor] | None = None  # {camera: [B, G, C, H, W]}
 
 
 class WindowSampler:
@@ -76,7 +79,10 @@ class WindowSampler:
         obs_keep: list[int] | None = None,
         goal_keep: list[int] | None = None,
         labels: np.ndarray | None = None,
+        maps: dict[str, np.ndarray] | None = None,
     ):
+        """`maps` {camera: [rows, C, H, W]} (any float dtype, kept as it is: float16 halves the
+        memory) are gathered beside the states, as the structured part of each observation."""
         if goal_rule not in ("random_future", "episode_end"):
             raise ValueError(f"unknown goal rule {goal_rule!r}")
         self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
@@ -91,6 +97,12 @@ class WindowSampler:
         centers = torch.from_numpy(np.asarray(bin_centers, np.float32))
         self.action_bins = torch.cdist(self.actions, centers).argmin(dim=-1)
         self.labels = None if labels is None else torch.from_numpy(np.asarray(labels, np.float32))
+        self.maps = None
+        if maps is not None:
+            wrong = {c: m.shape for c, m in maps.items() if len(m) != len(states) or m.ndim != 4}
+            if wrong:
+                raise ValueError(f"feature maps must be [{len(states)}, C, H, W] like the states; got {wrong}")
+            self.maps = {c: torch.from_numpy(np.ascontiguousarray(m)) for c, m in maps.items()}
 
         # A window may start at t (episode-relative) when a goal fits strictly after it:
         # t + T + 1 <= L - G  <=>  t <= L - G - T - 1.
@@ -121,6 +133,10 @@ class WindowSampler:
             goal_start = earliest + (u * span).long().clamp_max(span.long() - 1)
         goal_rows = goal_start[:, None] + self._g_range
         labels = None if self.labels is None else self.labels[self.episode[idx]]
+        obs_maps = goal_maps = None
+        if self.maps is not None:
+            obs_maps = {c: m[rows] for c, m in self.maps.items()}
+            goal_maps = {c: m[goal_rows] for c, m in self.maps.items()}
         return Batch(
             obs=self.obs[rows],
             actions=self.actions[rows],
@@ -129,6 +145,8 @@ class WindowSampler:
             labels=labels,
             start=start,
             goal_start=goal_start,
+            obs_maps=obs_maps,
+            goal_maps=goal_maps,
         )
 
     def epoch(self, batch_size: int, generator: torch.Generator | None = None, shuffle: bool = True):
@@ -139,14 +157,21 @@ class WindowSampler:
 
 
 def split_arrays(
-    steps: pa.Table, episodes: pa.Table, split: str, observations: np.ndarray | None = None
-) -> dict[str, np.ndarray]:
+    steps: pa.Table,
+    episodes: pa.Table,
+    split: str,
+    observations: np.ndarray | None = None,
+    maps: dict[str, np.ndarray] | None = None,
+) -> dict:
     """States, actions and episode offsets of one split, re-indexed to be contiguous.
 
-    `observations` [rows, D] replaces the state column (e.g. encoded camera frames)."""
+    `observations` [rows, D] replaces the state column (e.g. encoded camera frames);
+    `maps` {camera: [rows, C, H, W]} are split the same way (under "maps")."""
     states = column_to_numpy(steps, "state") if observations is None else observations
     if len(states) != steps.num_rows:
         raise ValueError(f"observations have {len(states)} rows, the steps table {steps.num_rows}")
+    if maps is not None and (wrong := {c: len(m) for c, m in maps.items() if len(m) != steps.num_rows}):
+        raise ValueError(f"feature maps have {wrong} rows, the steps table {steps.num_rows}")
     actions = column_to_numpy(steps, "action")
     mask = np.asarray(episodes.column("split").to_pylist()) == split
     first = episodes.column("first_row").to_numpy()[mask]
@@ -164,4 +189,5 @@ def split_arrays(
         "length": length.astype(np.int64),
         "episode_index": episodes.column("episode_index").to_numpy()[mask],
         "mode": episodes.column("mode").to_numpy()[mask],
+        "maps": None if maps is None else {c: m[rows] for c, m in maps.items()},
     }

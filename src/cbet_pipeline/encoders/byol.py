@@ -222,6 +222,13 @@ def two_views(images: torch.Tensor, augment: v2.Compose) -> tuple[torch.Tensor, 
     return v1, v2_
 
 
+def normalised_images(frames: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """uint8 [N, H, W, 3] -> the backbone's input: ImageNet-normalised float, channels-last."""
+    mean = torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
+    std = torch.tensor(IMAGENET_STD).view(1, 3, 1, 1)
+    return ((to_float_images(frames) - mean) / std).contiguous(memory_format=torch.channels_last)
+
+
 @torch.no_grad()
 def embed_frames(
     backbone: nn.Module,
@@ -233,18 +240,55 @@ def embed_frames(
 ) -> np.ndarray:
     """512-D features of every frame (eval mode: deterministic), float32 [N, 512]."""
     backbone.eval()
-    mean = torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
-    std = torch.tensor(IMAGENET_STD).view(1, 3, 1, 1)
     out = np.empty((len(frames), EMBEDDING_DIM), dtype=np.float32)
     bar = progress(total=len(frames), desc=desc, unit="img", disable=not show_progress)
     for i in range(0, len(frames), batch_size):
-        x = ((to_float_images(frames[i : i + batch_size]) - mean) / std).contiguous(
-            memory_format=torch.channels_last
-        )
+        x = normalised_images(frames[i : i + batch_size])
         with autocast(precision):
             out[i : i + len(x)] = backbone(x).float().numpy()
         bar.update(len(x))
     bar.close()
+    return out
+
+
+STAGES = ("layer1", "layer2", "layer3", "layer4")
+
+
+def backbone_stages(backbone: nn.Module, x: torch.Tensor, stages: list[str] | tuple[str, ...]) -> dict[str, torch.Tensor]:
+    """The spatial feature maps [N, C, H, W] of the named ResNet stages, running only as deep as needed."""
+    unknown = sorted(set(stages) - set(STAGES))
+    if unknown:
+        raise ValueError(f"unknown ResNet stages {unknown}; known: {list(STAGES)}")
+    x = backbone.maxpool(backbone.relu(backbone.bn1(backbone.conv1(x))))
+    out = {}
+    for name in STAGES[: max(STAGES.index(s) for s in stages) + 1]:
+        x = getattr(backbone, name)(x)
+        if name in stages:
+            out[name] = x
+    return out
+
+
+@torch.no_grad()
+def feature_maps(
+    backbone: nn.Module,
+    frames: np.ndarray,
+    stages: list[str] | tuple[str, ...] = ("layer3",),
+    batch_size: int = 256,
+    precision: str = "float32",
+    dtype: np.dtype = np.float16,
+) -> dict[str, np.ndarray]:
+    """{stage: [N, C, H, W]} spatial feature maps of every frame (eval mode), stored as `dtype`.
+
+    float16 halves the memory and disk of float32; post-ReLU activations stay far inside its range."""
+    backbone.eval()
+    out: dict[str, np.ndarray] = {}
+    for i in range(0, len(frames), batch_size):
+        with autocast(precision):
+            maps = backbone_stages(backbone, normalised_images(frames[i : i + batch_size]), stages)
+        for name, m in maps.items():
+            if name not in out:
+                out[name] = np.empty((len(frames), *m.shape[1:]), dtype=dtype)
+            out[name][i : i + len(m)] = m.float().numpy()
     return out
 
 

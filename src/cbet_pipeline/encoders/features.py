@@ -14,16 +14,29 @@ proprio part; `observation_matrix` concatenates them in the configured order.
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import torch
 import torch.nn as nn
 
 from cbet_pipeline.data.tables import column_to_numpy, fixed_size_list
-from cbet_pipeline.encoders.byol import EMBEDDING_DIM, BYOLConfig, embed_frames, load_encoder, save_encoder
+from cbet_pipeline.encoders.byol import (
+    EMBEDDING_DIM,
+    STAGES,
+    BYOLConfig,
+    autocast,
+    backbone_stages,
+    embed_frames,
+    load_encoder,
+    normalised_images,
+    save_encoder,
+)
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.progress import progress
 from cbet_pipeline.recording import read_video
@@ -37,6 +50,9 @@ class VisualObservationConfig:
     proprio_indices: tuple[int, ...] = (6, 7)  # block push: effector x, y in the 16-D state
     proprio_repeat: int = 256  # 2 dims x (sin, cos) x 256 = 1024, as much as the two cameras
     embed_batch_size: int = 256
+    # The ResNet stage whose spatial map `encode` also stores per frame, for keypoint heads
+    # (layer2: 128 x 12 x 12 at 96 px, layer3: 256 x 6 x 6); None stores pooled embeddings only.
+    map_stage: str | None = "layer4"
 
     def __post_init__(self) -> None:
         if not self.cameras:
@@ -45,6 +61,8 @@ class VisualObservationConfig:
             raise ValueError(f"cameras repeat: {self.cameras}")
         if self.proprio_repeat < 0:
             raise ValueError(f"proprio_repeat must be >= 0, got {self.proprio_repeat}")
+        if self.map_stage is not None and self.map_stage not in STAGES:
+            raise ValueError(f"map_stage must be one of {STAGES} or null, got {self.map_stage!r}")
 
     @property
     def proprio_dim(self) -> int:
@@ -64,6 +82,7 @@ class VisualObservationConfig:
             proprio_indices=tuple(d["proprio_indices"]),
             proprio_repeat=int(d["proprio_repeat"]),
             embed_batch_size=int(d.get("embed_batch_size", 256)),
+            map_stage=d.get("map_stage"),
         )
 
 
@@ -114,13 +133,57 @@ class VisualEncoder:
             show_progress=show_progress,
         )
 
+    @torch.no_grad()
+    def embed_with_maps(self, camera: str, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Pooled embeddings [N, 512] and the map stage's maps [N, C, H, W] (float16; None
+        without a map stage), from one pass through the backbone."""
+        stage = self.config.map_stage
+        if stage is None:
+            return self.embed(camera, frames), None
+        backbone, precision = self.backbones[camera].eval(), self.byol_configs[camera].precision
+        batch = self.config.embed_batch_size
+        pooled = np.empty((len(frames), EMBEDDING_DIM), np.float32)
+        maps: np.ndarray | None = None
+        for i in range(0, len(frames), batch):
+            with autocast(precision):
+                out = backbone_stages(backbone, normalised_images(frames[i : i + batch]), [stage, "layer4"])
+                pooled[i : i + len(out[stage])] = backbone.avgpool(out["layer4"]).flatten(1).float().numpy()
+            m = out[stage].float().numpy()
+            if maps is None:
+                maps = np.empty((len(frames), *m.shape[1:]), MAP_DTYPE)
+            maps[i : i + len(m)] = m
+        return pooled, maps
+
+    @torch.no_grad()
+    def feature_maps(self, images: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
+        """{camera: float32 [N, C, H, W]} maps of the map stage, rounded to the stored float16 so
+        that acting sees exactly what training saw."""
+        if self.config.map_stage is None:
+            raise ValueError("this visual encoder stores no feature maps (visual_observation.map_stage is null)")
+        out = {}
+        for camera in self.cameras:
+            backbone, precision = self.backbones[camera].eval(), self.byol_configs[camera].precision
+            with autocast(precision):
+                m = backbone_stages(backbone, normalised_images(self._frames(images, camera)), [self.config.map_stage])
+            out[camera] = m[self.config.map_stage].to(torch.float16).float()
+        return out
+
+    def _frames(self, images: dict[str, np.ndarray], camera: str) -> np.ndarray:
+        if camera not in images:
+            raise ValueError(f"images lack camera {camera!r}; got {sorted(images)}")
+        return images[camera]
+
+    def proprio(self, states: np.ndarray) -> np.ndarray:
+        """The proprio part of an observation: [N, proprio_dim]."""
+        return proprio_features(states, self.config.proprio_indices, self.config.proprio_repeat)
+
     def encode(self, images: dict[str, np.ndarray], states: np.ndarray) -> np.ndarray:
         """images {camera: uint8 [N, H, W, 3]}, states [N, S] -> observations [N, obs_dim]."""
         missing = [c for c in self.cameras if c not in images]
         if missing:
             raise ValueError(f"images lack cameras {missing}; got {sorted(images)}")
         parts = [self.embed(c, images[c]) for c in self.cameras]
-        parts.append(proprio_features(states, self.config.proprio_indices, self.config.proprio_repeat))
+        parts.append(self.proprio(states))
         return np.concatenate(parts, axis=1)
 
     def save(self, directory: str | Path) -> Path:
@@ -179,29 +242,35 @@ def iter_episode_frames(steps: pa.Table, raw_root: str | Path, camera: str):
         start = stop
 
 
-def embed_steps(steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder) -> pa.Table:
-    """The features table: every row of `steps` embedded with each camera's encoder, plus proprio."""
+def embed_steps(steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder) -> tuple[pa.Table, FeatureMaps]:
+    """The features table (every row of `steps` embedded with each camera's encoder, plus
+    proprio) and every row's feature maps per camera (none without a map stage)."""
     n = steps.num_rows
     columns: dict[str, pa.Array] = {
         "episode_index": steps.column("episode_index").combine_chunks(),
         "frame_index": steps.column("frame_index").combine_chunks(),
     }
+    maps: dict[str, np.ndarray] = {}
     bar = progress(total=n * len(encoder.cameras), desc="embed frames", unit="img")
     for camera in encoder.cameras:
-        columns[embedding_column(camera)] = fixed_size_list(
-            _embed_camera(steps, raw_root, encoder, camera, bar)
-        )
+        pooled, camera_maps = _embed_camera(steps, raw_root, encoder, camera, bar)
+        columns[embedding_column(camera)] = fixed_size_list(pooled)
+        if camera_maps is not None:
+            maps[camera] = camera_maps
     bar.close()
     states = column_to_numpy(steps, "state")
     columns["proprio"] = fixed_size_list(proprio_features(states, encoder.config.proprio_indices, 1))
-    return pa.table(columns)
+    index = np.stack([steps.column("episode_index").to_numpy(), steps.column("frame_index").to_numpy()], axis=1)
+    return pa.table(columns), FeatureMaps(encoder.config.map_stage, maps, index)
 
 
 def _embed_camera(
     steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder, camera: str, bar
-) -> np.ndarray:
-    """[rows, 512] embeddings of one camera, videos decoded one at a time and embedded in full batches."""
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """[rows, 512] embeddings (and [rows, C, H, W] maps) of one camera, videos decoded one at a
+    time and embedded in full batches."""
     out = np.empty((steps.num_rows, EMBEDDING_DIM), np.float32)
+    maps: np.ndarray | None = None
     pending: list[tuple[slice, np.ndarray]] = []
     videos = iter_episode_frames(steps, raw_root, camera)
     while True:
@@ -209,19 +278,140 @@ def _embed_camera(
         if item is not None:
             pending.append(item)
         if pending and (item is None or sum(len(f) for _, f in pending) >= encoder.config.embed_batch_size):
-            emb = encoder.embed(camera, np.concatenate([f for _, f in pending]))
+            emb, emb_maps = encoder.embed_with_maps(camera, np.concatenate([f for _, f in pending]))
+            if emb_maps is not None and maps is None:
+                maps = np.empty((steps.num_rows, *emb_maps.shape[1:]), MAP_DTYPE)
             at = 0
             for rows, f in pending:
                 out[rows] = emb[at : at + len(f)]
+                if maps is not None:
+                    maps[rows] = emb_maps[at : at + len(f)]
                 at += len(f)
             bar.update(at)
             pending = []
         if item is None:
-            return out
+            return out, maps
 
 
-def observation_matrix(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
-    """[rows, obs_dim] visual observations, checked row by row against the steps table."""
+# ------------------------------------------------------------------- feature maps
+MAP_DTYPE = np.float16  # half of float32's disk and memory; post-ReLU activations sit far inside its range
+FEATURE_MAPS_FILE = "feature_maps.json"
+FEATURE_MAPS_FORMAT, FEATURE_MAPS_VERSION = "cbet-feature-maps", 1
+
+
+class FeatureMapsError(ValueError):
+    """A feature-maps folder that is missing, damaged or does not fit the steps table."""
+
+
+@dataclass
+class FeatureMaps:
+    """Every steps-table row's spatial feature map per camera, [rows, C, H, W] float16, with
+    the (episode_index, frame_index) of each row so a reader can check it against the steps.
+
+    On disk: one `<camera>.npy` per camera and `index.npy`, then `feature_maps.json` (stage,
+    shapes, size and SHA-256 of every file) written last; the folder is replaced atomically."""
+
+    stage: str | None
+    maps: dict[str, np.ndarray]
+    index: np.ndarray  # [rows, 2] int64
+
+    def __post_init__(self) -> None:
+        rows = {c: len(m) for c, m in self.maps.items()}
+        if any(r != len(self.index) for r in rows.values()):
+            raise FeatureMapsError(f"maps have {rows} rows, the index {len(self.index)}")
+
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        return tuple(self.maps)
+
+    def shape(self, camera: str) -> tuple[int, int, int]:
+        return tuple(self.maps[camera].shape[1:])
+
+    def nbytes(self) -> int:
+        return sum(m.nbytes for m in self.maps.values())
+
+    def check_rows(self, steps: pa.Table, where: str = "feature maps") -> None:
+        """Refuse maps that do not belong row by row to `steps` (re-run the encode pipeline)."""
+        if len(self.index) != steps.num_rows:
+            raise FeatureMapsError(f"{where}: {len(self.index)} rows, the steps table {steps.num_rows}; re-run encode")
+        for i, key in enumerate(("episode_index", "frame_index")):
+            if not np.array_equal(self.index[:, i], steps.column(key).to_numpy()):
+                raise FeatureMapsError(f"{where}: disagree with the steps table on {key!r}; re-run encode")
+
+    def save(self, directory: str | Path) -> Path:
+        directory = Path(directory)
+        arrays = {f"{c}.npy": np.ascontiguousarray(m, MAP_DTYPE) for c, m in self.maps.items()}
+        arrays["index.npy"] = np.ascontiguousarray(self.index, np.int64)
+        with staged_directory(directory) as stage:
+            files = {name: _write_npy(stage / name, a) for name, a in arrays.items()}
+            manifest = {"format": FEATURE_MAPS_FORMAT, "version": FEATURE_MAPS_VERSION, "stage": self.stage,
+                        "rows": len(self.index), "cameras": {c: list(self.shape(c)) for c in self.cameras},
+                        "dtype": np.dtype(MAP_DTYPE).name, "files": files}  # fmt: skip
+            (stage / FEATURE_MAPS_FILE).write_text(json.dumps(manifest, indent=1) + "\n")  # camera order kept
+        return directory
+
+    @classmethod
+    def load(cls, directory: str | Path) -> FeatureMaps:
+        directory = Path(directory)
+        path = directory / FEATURE_MAPS_FILE
+        try:
+            manifest = json.loads(path.read_text())
+            if (manifest["format"], manifest["version"]) != (FEATURE_MAPS_FORMAT, FEATURE_MAPS_VERSION):
+                raise ValueError(f"format {manifest['format']!r} version {manifest['version']!r}")
+            cameras, files, rows = manifest["cameras"], manifest["files"], int(manifest["rows"])
+        except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
+            raise FeatureMapsError(f"{path}: not a feature-maps manifest ({err}); re-run the encode pipeline") from err
+        arrays = {}
+        for name, expected in files.items():
+            arrays[name] = _read_npy(directory / name, expected)
+        maps = {}
+        for camera, shape in cameras.items():
+            m = arrays.get(f"{camera}.npy")
+            if m is None or m.shape != (rows, *shape) or m.dtype != MAP_DTYPE:
+                got = None if m is None else f"{m.dtype} {m.shape}"
+                raise FeatureMapsError(f"{directory / (camera + '.npy')}: expected {np.dtype(MAP_DTYPE).name} "
+                                       f"{(rows, *shape)}, got {got}")  # fmt: skip
+            if not np.isfinite(m).all():
+                raise FeatureMapsError(f"{directory / (camera + '.npy')}: holds non-finite values")
+            maps[camera] = m
+        index = arrays.get("index.npy")
+        if index is None or index.shape != (rows, 2):
+            raise FeatureMapsError(f"{directory / 'index.npy'}: expected [{rows}, 2] row index")
+        return cls(manifest["stage"], maps, index)
+
+
+def _write_npy(path: Path, array: np.ndarray) -> dict:
+    """Write `array` to `path` (fsynced) and return its size and SHA-256."""
+    with open(path, "wb") as f:
+        np.save(f, array, allow_pickle=False)
+        f.flush()
+        os.fsync(f.fileno())
+    return {"bytes": path.stat().st_size, "sha256": _sha256(path)}
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        while chunk := f.read(1 << 24):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def _read_npy(path: Path, expected: dict) -> np.ndarray:
+    """`path` as an array, refused unless its size and SHA-256 match the manifest."""
+    try:
+        size = path.stat().st_size
+    except OSError as err:
+        raise FeatureMapsError(f"{path}: missing ({err}); re-run the encode pipeline") from err
+    if size != expected.get("bytes") or _sha256(path) != expected.get("sha256"):
+        raise FeatureMapsError(f"{path}: does not match the manifest (changed or half-written); re-run encode")
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as err:
+        raise FeatureMapsError(f"{path}: not a readable .npy file ({err})") from err
+
+
+def _check_features(features: pa.Table, steps: pa.Table) -> None:
     if features.num_rows != steps.num_rows:
         raise ValueError(
             f"features table has {features.num_rows} rows, steps table {steps.num_rows}: re-run the encode pipeline"
@@ -229,20 +419,34 @@ def observation_matrix(features: pa.Table, steps: pa.Table, config: VisualObserv
     for key in ("episode_index", "frame_index"):
         if not np.array_equal(features.column(key).to_numpy(), steps.column(key).to_numpy()):
             raise ValueError(f"features and steps tables disagree on {key!r}: re-run the encode pipeline")
+
+
+def _finite(obs: np.ndarray) -> np.ndarray:
+    if not np.isfinite(obs).all():
+        bad = np.flatnonzero(~np.isfinite(obs).all(axis=1))[:5]
+        raise ValueError(f"features table holds non-finite values (rows {bad.tolist()})")
+    return obs
+
+
+def proprio_matrix(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
+    """[rows, proprio_dim] proprio part of the visual observations, checked against the steps table."""
+    _check_features(features, steps)
+    proprio = column_to_numpy(features, "proprio")
+    if proprio.shape[1] != 2 * len(config.proprio_indices):
+        raise ValueError(
+            f"features proprio has {proprio.shape[1]} columns, config expects {2 * len(config.proprio_indices)}"
+        )
+    return _finite(np.tile(proprio, (1, config.proprio_repeat)).astype(np.float32))
+
+
+def observation_matrix(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
+    """[rows, obs_dim] visual observations (pooled embeddings + proprio), checked row by row
+    against the steps table."""
+    proprio = proprio_matrix(features, steps, config)
     parts = []
     for camera in config.cameras:
         column = embedding_column(camera)
         if column not in features.column_names:
             raise KeyError(f"features table has no {column!r} (it has {features.column_names})")
         parts.append(column_to_numpy(features, column))
-    proprio = column_to_numpy(features, "proprio")
-    if proprio.shape[1] != 2 * len(config.proprio_indices):
-        raise ValueError(
-            f"features proprio has {proprio.shape[1]} columns, config expects {2 * len(config.proprio_indices)}"
-        )
-    parts.append(np.tile(proprio, (1, config.proprio_repeat)))
-    obs = np.concatenate(parts, axis=1).astype(np.float32)
-    if not np.isfinite(obs).all():
-        bad = np.flatnonzero(~np.isfinite(obs).all(axis=1))[:5]
-        raise ValueError(f"features table holds non-finite values (rows {bad.tolist()})")
-    return obs
+    return _finite(np.concatenate([*parts, proprio], axis=1).astype(np.float32))

@@ -245,14 +245,16 @@ def build_training_data(
     train_labels: np.ndarray | None = None,
     validation_labels: np.ndarray | None = None,
     observations: np.ndarray | None = None,
+    maps: dict[str, np.ndarray] | None = None,
 ) -> TrainingData:
     """Samplers of the train and validation splits, normalised with train statistics only.
 
-    `observations` [steps rows, D] stand in for the state column (visual features)."""
+    `observations` [steps rows, D] stand in for the state column (visual features);
+    `maps` {camera: [steps rows, C, H, W]} travel beside them (structured observations)."""
     from cbet_pipeline.data.windows import split_arrays
 
-    tr = split_arrays(steps, episodes, "train", observations)
-    va = split_arrays(steps, episodes, "validation", observations)
+    tr = split_arrays(steps, episodes, "train", observations, maps)
+    va = split_arrays(steps, episodes, "validation", observations, maps)
     if len(tr["states"]) == 0:
         raise ValueError("the episodes table has no training episodes")
     normalizer = Normalizer.fit(tr["states"])
@@ -271,12 +273,16 @@ def build_training_data(
             obs_keep,
             goal_keep,
             labels,
+            arrays["maps"],
         )
 
     validation = sampler(va, validation_labels) if len(va["states"]) else None
     digest = hashlib.sha256()
     for a in (tr["states"], tr["actions"], np.asarray(bin_centers, np.float32)):
         digest.update(np.ascontiguousarray(a).tobytes())
+    for camera, m in sorted((tr["maps"] or {}).items()):
+        digest.update(camera.encode())
+        digest.update(np.ascontiguousarray(m).tobytes())
     return TrainingData(sampler(tr, train_labels), validation, normalizer, digest.hexdigest()[:16])
 
 
@@ -303,6 +309,13 @@ def plot_history(history: list[dict]):
     return fig
 
 
+def keypoint_normalizer(keypoint_dim: int, low: Normalizer) -> Normalizer:
+    """The policy's normaliser of [keypoints, proprio] tokens: keypoint heads normalise their
+    own output, so those dimensions pass unchanged (mean 0, std 1); proprio keeps its statistics."""
+    return Normalizer(np.concatenate([np.zeros(keypoint_dim, np.float32), low.mean]),
+                      np.concatenate([np.ones(keypoint_dim, np.float32), low.std]))  # fmt: skip
+
+
 @dataclass
 class FittedPolicy:
     policy: Policy
@@ -322,6 +335,7 @@ def fit_policy(
     checkpoint_path: str | Path | None = None,
     observations: np.ndarray | None = None,
     on_epoch_end: Callable[[int, dict], None] | None = None,
+    maps: dict[str, np.ndarray] | None = None,
 ) -> FittedPolicy:
     """Samplers, model and training loop for any architecture behind the policy interface.
 
@@ -345,15 +359,27 @@ def fit_policy(
         window=params.get("window", 1), goal_length=params.get("goal_length", 1), goal_rule=goal_rule,
         obs_keep=params.get("obs_keep"), goal_keep=params.get("goal_keep"),
         train_labels=labels["train"], validation_labels=labels["validation"], observations=observations,
+        maps=maps,
     )  # fmt: skip
-    extra = {"n_bins": len(bin_centers)} if architecture == "cbet" else {}
-    config = config_cls(obs_dim=data.train.obs.shape[1], action_dim=data.train.actions.shape[1], **extra, **params)
+    extra = {"n_bins": len(bin_centers)} if architecture in ("cbet", "keypoint_cbet") else {}
+    action_dim, low_dim = data.train.actions.shape[1], data.train.obs.shape[1]
+    normalizer = data.normalizer
+    if architecture == "keypoint_cbet":
+        if not maps:
+            raise ValueError("a keypoint_cbet policy trains on feature maps: pass `maps`")
+        cameras = list(maps)
+        config = config_cls.for_maps(cameras, list(maps[cameras[0]].shape[1:]), low_dim, action_dim, **extra, **params)
+        normalizer = keypoint_normalizer(config.keypoint_dim, data.normalizer)
+    else:
+        if maps:
+            raise ValueError(f"feature maps are read by the keypoint_cbet architecture, not {architecture!r}")
+        config = config_cls(obs_dim=low_dim, action_dim=action_dim, **extra, **params)
     seed_everything(train_config.seed, train_config.num_threads)  # the initial weights come from the run seed
     model = net_cls(config)
     result = train(model, data.train, data.validation, bin_centers, train_config, checkpoint_path=checkpoint_path,
                    data_fingerprint=data.fingerprint, on_epoch_end=on_epoch_end)  # fmt: skip
     # Only what the run was, never how fast it went: the folder's bits must repeat.
-    policy = Policy(model, data.normalizer, bin_centers, temperature=temperature, metadata={
+    policy = Policy(model, normalizer, bin_centers, temperature=temperature, metadata={
         "architecture": architecture, "epochs": train_config.epochs, "seed": train_config.seed,
         "goal_rule": goal_rule, "data_fingerprint": data.fingerprint,
     })  # fmt: skip

@@ -24,6 +24,7 @@ def observation_config(params: dict[str, Any]) -> VisualObservationConfig:
     return VisualObservationConfig(
         cameras=tuple(params["cameras"]), proprio_indices=tuple(params["proprio_indices"]),
         proprio_repeat=int(params["proprio_repeat"]), embed_batch_size=int(params.get("embed_batch_size", 256)),
+        map_stage=params.get("map_stage"),
     )  # fmt: skip
 
 
@@ -40,17 +41,18 @@ def fit_encoders(tables: PlayTables, recordings: RecordingSet, params: dict[str,
 def embed_all_steps(tables: PlayTables, recordings: RecordingSet, encoder: VisualEncoder, fit_metrics: dict):
     steps = tables.steps
     t0 = time.perf_counter()
-    features = embed_steps(steps, recordings.root, encoder)
+    features, maps = embed_steps(steps, recordings.root, encoder)
     wall = time.perf_counter() - t0
     metrics = {**fit_metrics, "embed_images_per_s": steps.num_rows * len(encoder.cameras) / wall,
-               "embed_wall_s": wall, "frames": float(steps.num_rows)}  # fmt: skip
+               "embed_wall_s": wall, "frames": float(steps.num_rows),
+               "feature_maps_mb": maps.nbytes() / 2**20}  # fmt: skip
     log.info(
         "embedded %d frames x %d cameras at %.0f images/s (decoding included)",
         steps.num_rows,
         len(encoder.cameras),
         metrics["embed_images_per_s"],
     )
-    return features, metrics
+    return features, maps, metrics
 
 
 def diagnose(

@@ -15,7 +15,7 @@ def create_pipeline(**kwargs) -> Pipeline:
             Node(
                 embed_all_steps,
                 inputs=["play_tables", "raw_recordings", "visual_encoder", "byol_fit_metrics"],
-                outputs=["step_features", "byol_encode_metrics"],
+                outputs=["step_features", "step_feature_maps", "byol_encode_metrics"],
                 name="embed_frames",
             ),
             Node(

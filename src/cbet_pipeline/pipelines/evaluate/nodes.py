@@ -10,7 +10,7 @@ from typing import Any
 import pyarrow as pa
 
 from cbet_pipeline.data.tables import PlayTables
-from cbet_pipeline.encoders.features import observation_matrix
+from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.evaluation.metrics import mode_confusion
 from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
 from cbet_pipeline.evaluation.run import HELDOUT, EvaluateConfig, evaluate_goal_conditioned
@@ -32,6 +32,7 @@ def evaluate_visual_policy(
     policy: VisualPolicy,
     tables: PlayTables,
     features: pa.Table,
+    feature_maps: FeatureMaps,
     video_dir: Path,
     params: dict[str, Any],
 ):
@@ -42,7 +43,7 @@ def evaluate_visual_policy(
         raise ValueError(
             f"evaluate camera_size {params['camera_size']} differs from the encoders' frames {sizes}"
         )
-    observations = observation_matrix(features, tables.steps, policy.encoder.config)
+    observations = policy.observations_of(features, tables.steps, feature_maps)
     return _evaluate(policy, tables.steps, tables.episodes, video_dir, params, observations)
 
 

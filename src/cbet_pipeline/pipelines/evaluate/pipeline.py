@@ -35,6 +35,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                     "visual_cbet_policy",
                     "play_tables",
                     "step_features",
+                    "step_feature_maps",
                     "visual_evaluation_video_dir",
                     "params:evaluate_visual",
                 ],

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import tempfile
 from pathlib import Path
@@ -10,7 +11,7 @@ from typing import Any
 import pyarrow as pa
 
 from cbet_pipeline.data.tables import PlayTables
-from cbet_pipeline.encoders.features import VisualEncoder, observation_matrix
+from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import TrainConfig, fit_policy, plot_history
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
@@ -30,24 +31,41 @@ def train_policy(
 def train_visual_policy(
     tables: PlayTables,
     features: pa.Table,
+    feature_maps: FeatureMaps,
     encoder: VisualEncoder,
     action_bins: dict,
     checkpoint: Path,
     params: dict[str, Any],
 ):
-    """C-BeT on the encoded camera frames + proprio; goals are encoded future frames."""
-    observations = observation_matrix(features, tables.steps, encoder.config)
-    policy, *rest = _train(tables.steps, tables.episodes, action_bins, checkpoint, params, observations)
+    """C-BeT on the encoded camera frames + proprio; goals are encoded future frames.
+
+    `architecture: keypoint_cbet` reads each camera's feature map through keypoint heads
+    trained with the policy; `cbet` reads the pooled embeddings."""
+    if params.get("proprio_repeat") is not None:  # the policy's own weighting of proprio
+        encoder = dataclasses.replace(
+            encoder, config=dataclasses.replace(encoder.config, proprio_repeat=int(params["proprio_repeat"]))
+        )
+    maps = None
+    if params.get("architecture", "cbet") == "keypoint_cbet":
+        feature_maps.check_rows(tables.steps)
+        missing = [c for c in encoder.cameras if c not in feature_maps.maps]
+        if missing:
+            raise ValueError(f"the feature maps have no cameras {missing}: set encode.map_stage and re-run encode")
+        maps = {c: feature_maps.maps[c] for c in encoder.cameras}
+        observations = proprio_matrix(features, tables.steps, encoder.config)
+    else:
+        observations = observation_matrix(features, tables.steps, encoder.config)
+    policy, *rest = _train(tables.steps, tables.episodes, action_bins, checkpoint, params, observations, maps)
     return (VisualPolicy(policy, encoder), *rest)
 
 
-def _train(steps, episodes, action_bins, checkpoint, params, observations=None):
+def _train(steps, episodes, action_bins, checkpoint, params, observations=None, maps=None):
     bins = ActionBins.from_dict(action_bins)
     train_config = config_from_params(TrainConfig, params["optimization"])
     fitted = fit_policy(
         steps, episodes, bins.centers, dict(params["model"]), train_config, goal_rule=params["goal_rule"],
         architecture=params.get("architecture", "cbet"), temperature=params.get("temperature", 1.0),
-        checkpoint_path=checkpoint, observations=observations,
+        checkpoint_path=checkpoint, observations=observations, maps=maps,
         on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."),
     )  # fmt: skip
     policy, result = fitted.policy, fitted.result

@@ -31,6 +31,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                 inputs=[
                     "play_tables",
                     "step_features",
+                    "step_feature_maps",
                     "visual_encoder",
                     "action_bins",
                     "visual_cbet_checkpoint",

@@ -1,0 +1,51 @@
+"""Spatial-softmax keypoints (Levine et al. 2016; robomimic, Diffusion Policy): *where* a
+feature map lights up, as K expected image coordinates, instead of global average pooling,
+which keeps "what" and only weakly "where".
+
+    maps [B, C, H, W] --1x1 conv--> [B, K, H, W] --softmax over H*W / temperature--> K
+    distributions --expected (x, y)--> [B, 2K] in normalised image coordinates, (0, 1)
+
+A cell's coordinate is its centre, ((j + 0.5) / W, (i + 0.5) / H): moving a single peak by k
+cells moves its keypoint by k / W. The expectation is smooth, so keypoints can resolve
+positions finer than a cell when neighbouring cells share the activation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+
+class SpatialSoftmax(nn.Module):
+    def __init__(self, channels: int, height: int, width: int, keypoints: int = 32, temperature: float = 1.0):
+        super().__init__()
+        if min(channels, height, width, keypoints) <= 0:
+            raise ValueError(f"channels, height, width and keypoints must be positive, got "
+                             f"{(channels, height, width, keypoints)}")  # fmt: skip
+        if not temperature > 0:
+            raise ValueError(f"temperature must be > 0, got {temperature}")
+        self.height, self.width, self.keypoints = height, width, keypoints
+        self.project = nn.Conv2d(channels, keypoints, kernel_size=1)
+        self.log_temperature = nn.Parameter(torch.tensor(math.log(temperature)))  # learnable
+        ys, xs = torch.meshgrid(
+            (torch.arange(height) + 0.5) / height, (torch.arange(width) + 0.5) / width, indexing="ij"
+        )
+        self.register_buffer("grid", torch.stack([xs.reshape(-1), ys.reshape(-1)], dim=1), persistent=False)
+
+    @property
+    def output_dim(self) -> int:
+        return 2 * self.keypoints
+
+    def attention(self, maps: torch.Tensor) -> torch.Tensor:
+        """[B, C, H, W] -> [B, K, H * W]: each keypoint's distribution over the cells."""
+        if maps.shape[-2:] != (self.height, self.width):
+            raise ValueError(f"feature maps must be {self.height}x{self.width}, got {tuple(maps.shape[-2:])}")
+        logits = self.project(maps).flatten(2)  # [B, K, H*W]
+        return F.softmax(logits / self.log_temperature.exp(), dim=-1)
+
+    def forward(self, maps: torch.Tensor) -> torch.Tensor:
+        """[B, C, H, W] -> [B, 2K]: (x_1, y_1, ..., x_K, y_K) in (0, 1)."""
+        return (self.attention(maps) @ self.grid).flatten(1)

@@ -1,0 +1,126 @@
+"""How precisely do a camera encoder's *spatial* feature maps place the blocks, per ResNet stage?
+
+    python -m cbet_pipeline.studies.spatial_readout --root . --encoder data/06_models/blockpush/visual_encoder
+
+On the play tables and recordings of the project at `--root`, for each camera of a saved
+visual encoder and each stage (layer2 12x12, layer3 6x6, layer4 3x3 at 96 px, and the pooled
+512-D embedding), two read-outs of the blocks' xy, fitted on training frames and measured on
+held-out frames (the encode diagnostic's frames and metric):
+
+- `ridge`: a ridge regression on the flattened map (the linear read-out of the issue);
+- `keypoints`: a spatial-softmax keypoint head (1x1 conv to K keypoints, learnable
+  temperature, expected x and y) followed by a linear layer, trained with Adam on the
+  block-xy regression directly: the most the policy's keypoint head can get from that map.
+
+Prints one JSON line per (camera, stage, read-out); `--out` also writes them to a file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn as nn
+import yaml
+
+from cbet_pipeline.data.frames import load_camera_frames
+from cbet_pipeline.data.tables import column_to_numpy, read_play_tables
+from cbet_pipeline.encoders.byol import feature_maps
+from cbet_pipeline.encoders.diagnostic import OBS_BLOCKS_XY, DiagnosticConfig, position_probe_error, sample_rows
+from cbet_pipeline.encoders.features import VisualEncoder
+from cbet_pipeline.encoders.fit import split_row_mask
+from cbet_pipeline.models.keypoints import SpatialSoftmax
+from cbet_pipeline.seeding import seed_everything
+
+STAGES = ("layer2", "layer3", "layer4", "pooled")
+
+
+def keypoint_readout_error(
+    train_maps: np.ndarray, train_xy: np.ndarray, query_maps: np.ndarray, query_xy: np.ndarray,
+    keypoints: int = 32, steps: int = 3000, batch_size: int = 256, seed: int = 0,
+) -> float:  # fmt: skip
+    """Held-out mean absolute error (metres) of a keypoint head + linear layer trained on the maps."""
+    seed_everything(seed, torch.get_num_threads())
+    channels, height, width = train_maps.shape[1:]
+    head = nn.Sequential(SpatialSoftmax(channels, height, width, keypoints), nn.Linear(2 * keypoints, 4))
+    mean = torch.as_tensor(train_xy.mean(0), dtype=torch.float32)
+    scale = torch.as_tensor(train_xy.std(0), dtype=torch.float32)
+    x_train, y_train = torch.as_tensor(train_maps), (torch.as_tensor(train_xy, dtype=torch.float32) - mean) / scale
+    optimizer = torch.optim.AdamW(head.parameters(), lr=3e-3, weight_decay=1e-4)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, steps)
+    generator = torch.Generator().manual_seed(seed)
+    for _ in range(steps):
+        idx = torch.randint(len(x_train), (batch_size,), generator=generator)
+        loss = nn.functional.smooth_l1_loss(head(x_train[idx].float()), y_train[idx], beta=0.05)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        schedule.step()
+    head.eval()
+    with torch.no_grad():
+        predicted = torch.cat([head(torch.as_tensor(query_maps[i : i + 1024]).float())
+                               for i in range(0, len(query_maps), 1024)]) * scale + mean  # fmt: skip
+    return float((predicted - torch.as_tensor(query_xy, dtype=torch.float32)).abs().mean())
+
+
+def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tuple[str, ...], steps: int) -> list[dict]:
+    params = yaml.safe_load((root / "conf/base/parameters_encode.yml").read_text())["encode"]
+    diagnostic = DiagnosticConfig(**params["diagnostic"])
+    tables = read_play_tables(root / "data/02_intermediate/blockpush")
+    raw = root / "data/01_raw/blockpush"
+    validation = split_row_mask(tables.steps, tables.episodes, "validation")
+    queries = sample_rows(validation, diagnostic.queries, diagnostic.seed)
+    database = sample_rows(~validation, diagnostic.database, diagnostic.seed + 2)
+    states = column_to_numpy(tables.steps, "state")
+    backbone, precision = encoder.backbones[camera], encoder.byol_configs[camera].precision
+    maps = {}
+    for name, rows in (("queries", queries), ("database", database)):
+        images = load_camera_frames(tables.steps.take(rows), raw, camera)
+        maps[name] = feature_maps(backbone, images, [s for s in stages if s != "pooled"] + ["layer4"], precision=precision)
+        maps[name]["pooled"] = maps[name]["layer4"].mean(axis=(2, 3))
+    results = []
+    for stage in stages:
+        train, query = maps["database"][stage], maps["queries"][stage]
+        t0 = time.perf_counter()
+        ridge = position_probe_error(train.reshape(len(train), -1), states[database],
+                                     query.reshape(len(query), -1), states[queries])  # fmt: skip
+        results.append({"camera": camera, "stage": stage, "readout": "ridge", "shape": list(train.shape[1:]),
+                        "block_xy_mae_mm": 1000 * ridge["probe_block_xy_mae_m"], "wall_s": time.perf_counter() - t0})  # fmt: skip
+        print(json.dumps(results[-1]), flush=True)
+        if stage == "pooled":
+            continue
+        t0 = time.perf_counter()
+        error = keypoint_readout_error(train, states[database][:, OBS_BLOCKS_XY], query,
+                                       states[queries][:, OBS_BLOCKS_XY], steps=steps)  # fmt: skip
+        results.append({"camera": camera, "stage": stage, "readout": "keypoints", "shape": list(train.shape[1:]),
+                        "block_xy_mae_mm": 1000 * error, "wall_s": time.perf_counter() - t0})  # fmt: skip
+        print(json.dumps(results[-1]), flush=True)
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run the main job")
+    parser.add_argument("--encoder", type=Path, required=True, help="a saved visual encoder folder")
+    parser.add_argument("--cameras", nargs="+", default=None)
+    parser.add_argument("--stages", nargs="+", choices=STAGES, default=list(STAGES))
+    parser.add_argument("--steps", type=int, default=3000, help="training steps of the keypoint read-out")
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    encoder = VisualEncoder.load(args.encoder)
+    lines = []
+    for camera in args.cameras or encoder.cameras:
+        lines += [json.dumps(r) for r in camera_readouts(args.root, encoder, camera, tuple(args.stages), args.steps)]
+    if args.out:
+        args.out.write_text("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

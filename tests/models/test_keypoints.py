@@ -1,0 +1,90 @@
+"""The spatial-softmax keypoint head and the keypoint C-BeT built on it, on constructed maps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from cbet_pipeline.data.windows import Normalizer, WindowSampler
+from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
+from cbet_pipeline.models.keypoints import SpatialSoftmax
+
+
+def _peak_head(channels: int = 1) -> SpatialSoftmax:
+    """One keypoint that follows channel 0, with a low temperature: the expectation sits on the peak."""
+    head = SpatialSoftmax(channels, 6, 8, keypoints=1, temperature=0.05)
+    with torch.no_grad():
+        head.project.weight.zero_()
+        head.project.weight[0, 0] = 1.0
+        head.project.bias.zero_()
+    return head.eval()
+
+
+@pytest.mark.parametrize("k", [1, 2, 5])
+def test_moving_a_peak_by_k_cells_moves_the_keypoint_by_k_over_w(k):
+    head = _peak_head()
+    maps = torch.zeros(2, 1, 6, 8)
+    maps[0, 0, 2, 1] = 1.0  # row 2, column 1
+    maps[1, 0, 2, 1 + k] = 1.0  # the same peak k columns to the right
+    (x0, y0), (x1, y1) = head(maps).tolist()
+    assert x1 - x0 == pytest.approx(k / 8, abs=0.01)
+    assert y1 == pytest.approx(y0, abs=1e-6) and y0 == pytest.approx(2.5 / 6, abs=0.01)
+    down = torch.zeros(1, 1, 6, 8)
+    down[0, 0, 2 + 1, 1] = 1.0
+    assert head(down)[0, 1].item() - y0 == pytest.approx(1 / 6, abs=0.01)
+
+
+def test_keypoints_lie_in_the_image_and_the_temperature_is_learnable():
+    head = SpatialSoftmax(16, 6, 6, keypoints=4)
+    out = head(torch.randn(3, 16, 6, 6))
+    assert out.shape == (3, 8) and ((out > 0) & (out < 1)).all()
+    out.sum().backward()
+    assert head.log_temperature.grad is not None and head.project.weight.grad is not None
+    with pytest.raises(ValueError, match="6x6"):
+        head(torch.randn(1, 16, 3, 3))
+
+
+def _tiny_model(seed: int = 0) -> KeypointCBeT:
+    torch.manual_seed(seed)
+    config = KeypointCBeTConfig.for_maps(["overhead", "front"], [4, 3, 3], low_dim=2, action_dim=2, n_bins=3,
+                                         window=2, goal_length=2, n_layer=1, n_head=1, n_embd=8, keypoints=3)  # fmt: skip
+    return KeypointCBeT(config)
+
+
+def test_the_keypoint_policy_is_deterministic_in_eval_mode():
+    model = _tiny_model().eval()
+    maps = {c: torch.randn(5, 4, 3, 3) for c in ("overhead", "front")}
+    low = torch.randn(5, 2)
+    a, b = model.observation_features(maps, low), model.observation_features(maps, low)
+    assert a.shape == (5, 2 * 2 * 3 + 2)
+    torch.testing.assert_close(a, b, rtol=0, atol=0)
+    torch.testing.assert_close(a[:, -2:], low)  # proprio passes through unchanged
+
+
+def test_the_heads_learn_through_the_policy_loss():
+    """A training batch with maps reaches the heads' weights; per-frame features at acting time
+    equal the features the loss computes over a window."""
+    model = _tiny_model()
+    rows, rng = 40, np.random.default_rng(0)
+    maps = {c: rng.normal(size=(rows, 4, 3, 3)).astype(np.float16) for c in ("overhead", "front")}
+    low = rng.normal(size=(rows, 2)).astype(np.float32)
+    centers = np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01]], np.float32)
+    sampler = WindowSampler(low, rng.normal(0, 0.01, (rows, 2)).astype(np.float32), np.array([0, 20]),
+                            np.array([20, 20]), 2, 2, Normalizer.fit(low), centers, maps=maps)  # fmt: skip
+    batch = sampler.batch(torch.arange(4))
+    assert batch.obs_maps["overhead"].shape == (4, 2, 4, 3, 3) and batch.goal_maps["front"].shape == (4, 2, 4, 3, 3)
+    loss = model.losses(batch, torch.as_tensor(centers))["loss"]
+    loss.backward()
+    assert model.keypoint_heads["overhead"].project.weight.grad.abs().sum() > 0
+    model.eval()
+    window = model.observation_features(batch.obs_maps, batch.obs)
+    frame = model.observation_features({c: m[:, 1] for c, m in batch.obs_maps.items()}, batch.obs[:, 1])
+    torch.testing.assert_close(window[:, 1], frame)
+
+
+def test_a_config_whose_sizes_disagree_is_refused():
+    with pytest.raises(ValueError, match="obs_dim"):
+        KeypointCBeTConfig(obs_dim=10, action_dim=2, cameras=["overhead"], map_shape=[4, 3, 3], keypoints=3, low_dim=2)
+    with pytest.raises(ValueError, match="map_shape"):
+        KeypointCBeTConfig(obs_dim=8, action_dim=2, cameras=["overhead"], map_shape=[4, 3], keypoints=3, low_dim=2)
