@@ -121,6 +121,7 @@ stages:
       - data/01_raw/blockpush
       - data/02_intermediate/blockpush
       - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/models/keypoints.py
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/pipelines/encode
     params:
@@ -151,6 +152,8 @@ stages:
       - src/cbet_pipeline/data/windows.py
       - src/cbet_pipeline/encoders/features.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/encoders/diagnostic.py
+      - src/cbet_pipeline/evaluation/readout.py
       - src/cbet_pipeline/pipelines/train
     params:
       - conf/base/parameters_train_visual.yml:
@@ -182,6 +185,8 @@ stages:
       - src/cbet_pipeline/envs
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/encoders/features.py
+      - src/cbet_pipeline/models/keypoint_cbet.py
+      - src/cbet_pipeline/models/keypoints.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/pipelines/evaluate
     params:

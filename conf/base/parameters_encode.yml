@@ -51,3 +51,5 @@ encode:
     neighbours: 5
     position_tolerance: 0.05  # metres, for each block
     seed: 0
+    keypoint_steps: 3000      # the keypoint read-out of each camera's feature map (about 15 s per camera)
+    keypoints: 32

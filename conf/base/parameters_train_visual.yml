@@ -9,6 +9,7 @@ train_visual:
   proprio_repeat: 32          # 2 x 2 x 32 = 128 proprio numbers beside 2 cameras x 32 keypoints x 2
   model:
     keypoints: 32
+    head_precision: bfloat16  # the heads' 1x1 convolutions; float32 on CPUs without AMX / AVX512-BF16
     conditioning: goal
     window: 5
     goal_length: 3

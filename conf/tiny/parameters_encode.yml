@@ -13,3 +13,4 @@ encode:
   diagnostic:
     queries: 50
     database: 200
+    keypoint_steps: 20

@@ -9,6 +9,12 @@ without data loading, about 3000 samples/s (block push) and 590 (kitchen).
 byol times the encode stage's two hot loops on random frames: BYOL training steps (two fresh
 augmented views per image through the online and target ResNet-18s, AdamW, EMA) and
 embedding frames with the online backbone in eval mode, in images per second.
+
+visual-train-step times the default visual policy's training step: windows and goals gathered
+with each camera's cached float16 feature map (layer4, 512 x 3 x 3 at 96 px), the keypoint
+heads, the C-BeT trunk, backward and AdamW. visual-eval times goal-conditioned rollouts of a
+keypoint visual policy in the block-push simulator, in env steps per second: both cameras
+rendered every step, each frame through its ResNet-18 to the map stage and its keypoint head.
 """
 
 from __future__ import annotations
@@ -20,8 +26,22 @@ import numpy as np
 import torch
 
 from cbet_pipeline.data.windows import Normalizer, WindowSampler
+from cbet_pipeline.encoders.byol import (
+    BYOL,
+    BYOLConfig,
+    BYOLTrainConfig,
+    embed_frames,
+    resnet18_backbone,
+    train_byol,
+)
+from cbet_pipeline.encoders.features import VisualEncoder, VisualObservationConfig
+from cbet_pipeline.envs.blockpush import OBS_DIM
+from cbet_pipeline.evaluation.goals import GoalSet
+from cbet_pipeline.evaluation.rollout import run_rollouts
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
-from cbet_pipeline.models.training import TrainConfig, make_optimizer, training_step
+from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
+from cbet_pipeline.models.training import TrainConfig, keypoint_normalizer, make_optimizer, training_step
+from cbet_pipeline.policy import Policy, VisualPolicy
 
 SHAPES = {
     # obs_dim, action_dim, bins, window, goal, layers, heads, width
@@ -61,8 +81,6 @@ def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup:
 def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, precision: str = "bfloat16",
                threads: int = 2) -> tuple[float, float]:
     """(BYOL training images/s, embedding images/s) on random uint8 frames."""
-    from cbet_pipeline.encoders.byol import BYOL, BYOLConfig, BYOLTrainConfig, embed_frames, train_byol
-
     torch.set_num_threads(threads)
     frames = np.random.default_rng(0).integers(0, 256, (max(4 * batch_size, 512), image_size, image_size, 3),
                                                dtype=np.uint8)  # fmt: skip
@@ -75,6 +93,64 @@ def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, prec
     t0 = time.perf_counter()
     embed_frames(model.online_backbone, frames, precision=precision, show_progress=False)
     return train_ips, len(frames) / (time.perf_counter() - t0)
+
+
+VISUAL_TRUNK = dict(n_bins=24, window=5, goal_length=3, n_layer=4, n_head=4, n_embd=72, offset_loss_scale=1e5,
+                    head_precision="bfloat16")  # conf/base/parameters_train_visual.yml
+CAMERAS = ("overhead", "front")
+
+
+def _keypoint_model(map_shape: tuple[int, int, int], keypoints: int, low_dim: int) -> KeypointCBeT:
+    return KeypointCBeT(KeypointCBeTConfig.for_maps(list(CAMERAS), list(map_shape), low_dim, 2, keypoints=keypoints,
+                                                    **VISUAL_TRUNK))  # fmt: skip
+
+
+def bench_visual_train_step(batch_size: int = 64, steps: int = 100, warmup: int = 10, threads: int = 2,
+                            episodes: int = 450, episode_length: int = 110, keypoints: int = 32,
+                            map_shape: tuple[int, int, int] = (512, 3, 3)) -> float:  # fmt: skip
+    """Samples/s of the keypoint C-BeT's training step on cached float16 maps of two cameras."""
+    torch.set_num_threads(threads)
+    rng = np.random.default_rng(0)
+    n, low_dim = episodes * episode_length, 128
+    low = rng.normal(size=(n, low_dim)).astype(np.float32)
+    maps = {c: rng.random((n, *map_shape), dtype=np.float32).astype(np.float16) for c in CAMERAS}
+    actions = rng.normal(size=(n, 2)).astype(np.float32)
+    centers = rng.normal(size=(VISUAL_TRUNK["n_bins"], 2)).astype(np.float32)
+    sampler = WindowSampler(low, actions, np.arange(episodes) * episode_length, np.full(episodes, episode_length),
+                            VISUAL_TRUNK["window"], VISUAL_TRUNK["goal_length"], Normalizer.fit(low), centers,
+                            maps=maps)  # fmt: skip
+    model = _keypoint_model(map_shape, keypoints, low_dim)
+    optimizer = make_optimizer(model, TrainConfig())
+    centers_t, g = torch.from_numpy(centers), torch.Generator().manual_seed(0)
+    for i in range(warmup + steps):
+        if i == warmup:
+            t0 = time.perf_counter()
+        idx = torch.randint(len(sampler), (batch_size,), generator=g)
+        training_step(model, optimizer, sampler, idx, centers_t, 1.0, g)
+    return steps * batch_size / (time.perf_counter() - t0)
+
+
+def bench_visual_eval(envs: int = 20, max_steps: int = 60, image_size: int = 96, keypoints: int = 32,
+                      workers: int = 2, threads: int = 2) -> float:  # fmt: skip
+    """Env steps/s of visual rollouts: rendering, encoding to the map stage, keypoints, C-BeT."""
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    config = VisualObservationConfig(cameras=CAMERAS, proprio_repeat=32, map_stage="layer4")
+    byol = BYOLConfig(image_size=image_size)
+    encoder = VisualEncoder({c: resnet18_backbone() for c in CAMERAS}, {c: byol for c in CAMERAS}, config)
+    side = -(-image_size // 32)  # layer4's stride is 32
+    model = _keypoint_model((512, side, side), keypoints, config.proprio_dim)
+    low = Normalizer(np.zeros(config.proprio_dim, np.float32), np.ones(config.proprio_dim, np.float32))
+    centers = np.random.default_rng(0).normal(0, 0.01, (VISUAL_TRUNK["n_bins"], 2)).astype(np.float32)
+    policy = VisualPolicy(Policy(model, keypoint_normalizer(model.config.keypoint_dim, low), centers, seed=0), encoder)
+    k = envs // 2
+    goals = GoalSet("bench", np.arange(k), [f"bench_{i}" for i in range(k)], np.arange(k),
+                    np.zeros((k, VISUAL_TRUNK["goal_length"], OBS_DIM), np.float32), np.tile([[0, 1]], (k, 1)),
+                    np.zeros(k), np.zeros((k, OBS_DIM), np.float32))  # fmt: skip
+    goal_obs = np.zeros((k, VISUAL_TRUNK["goal_length"], policy.obs_dim), np.float32)
+    result = run_rollouts(policy, goals, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
+                          camera_size=image_size, goal_observations=goal_obs, progress=False)  # fmt: skip
+    return result.env_steps_per_s
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -92,7 +168,26 @@ def main(argv: list[str] | None = None) -> int:
     by.add_argument("--steps", type=int, default=10)
     by.add_argument("--precision", choices=["bfloat16", "float32"], default="bfloat16")
     by.add_argument("--threads", type=int, default=2)
+    vt = sub.add_parser("visual-train-step", help="keypoint visual C-BeT training step on cached feature maps")
+    vt.add_argument("--batch-size", type=int, default=64)
+    vt.add_argument("--steps", type=int, default=100)
+    vt.add_argument("--keypoints", type=int, default=32)
+    vt.add_argument("--threads", type=int, default=2)
+    ve = sub.add_parser("visual-eval", help="visual rollouts: rendering + encoding + policy, env steps/s")
+    ve.add_argument("--envs", type=int, default=20)
+    ve.add_argument("--max-steps", type=int, default=60)
+    ve.add_argument("--image-size", type=int, default=96)
+    ve.add_argument("--workers", type=int, default=2)
+    ve.add_argument("--threads", type=int, default=2)
     args = parser.parse_args(argv)
+    if args.bench == "visual-train-step":
+        sps = bench_visual_train_step(args.batch_size, args.steps, threads=args.threads, keypoints=args.keypoints)
+        print(f"batch={args.batch_size} keypoints={args.keypoints} maps=2 x 512x3x3 float16 threads={args.threads}")
+        print(f"visual_train_samples_per_s={sps:.0f}")
+    if args.bench == "visual-eval":
+        eps = bench_visual_eval(args.envs, args.max_steps, args.image_size, workers=args.workers, threads=args.threads)
+        print(f"envs={args.envs} max_steps={args.max_steps} image_size={args.image_size} workers={args.workers}")
+        print(f"visual_eval_env_steps_per_s={eps:.1f}")
     if args.bench == "byol":
         train_ips, embed_ips = bench_byol(args.image_size, args.batch_size, args.steps, args.precision, args.threads)
         print(f"image_size={args.image_size} batch={args.batch_size} precision={args.precision} threads={args.threads}")

@@ -16,8 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+import torch.nn as nn
 
 from cbet_pipeline.envs.blockpush.env import OBS_BLOCKS_XY, blocks_in_targets
+from cbet_pipeline.models.keypoints import SpatialSoftmax
+from cbet_pipeline.seeding import seed_everything
 
 
 @dataclass(frozen=True)
@@ -27,6 +30,8 @@ class DiagnosticConfig:
     neighbours: int = 5
     position_tolerance: float = 0.05  # metres, for each block's xy
     seed: int = 0
+    keypoint_steps: int = 3000  # training steps of the keypoint read-out of the feature maps
+    keypoints: int = 32
 
 
 def _agreement(query_states: np.ndarray, neighbour_states: np.ndarray, tolerance: float) -> dict[str, float]:
@@ -150,6 +155,66 @@ def representation_diagnostic(
         results[name] = neighbour_agreement(emb[queries], states[queries], emb[database], states[database], config)
         results[name].update(position_probe_error(emb[database], states[database], emb[queries], states[queries]))
     return results
+
+
+def keypoint_readout_error(
+    train_maps: np.ndarray, train_states: np.ndarray, query_maps: np.ndarray, query_states: np.ndarray,
+    keypoints: int = 32, steps: int = 3000, batch_size: int = 256, seed: int = 0,
+) -> float:  # fmt: skip
+    """Held-out mean absolute error (metres) of the blocks' xy from a spatial-softmax keypoint
+    head + linear layer trained on the maps [N, C, H, W] directly: the most a policy's keypoint
+    head can get from these maps."""
+    seed_everything(seed, torch.get_num_threads())
+    train_xy = torch.as_tensor(np.asarray(train_states)[:, OBS_BLOCKS_XY], dtype=torch.float32)
+    query_xy = torch.as_tensor(np.asarray(query_states)[:, OBS_BLOCKS_XY], dtype=torch.float32)
+    mean, scale = train_xy.mean(0), train_xy.std(0).clamp_min(1e-6)
+    head = nn.Sequential(SpatialSoftmax(*train_maps.shape[1:], keypoints), nn.Linear(2 * keypoints, train_xy.shape[1]))
+    x_train, y_train = torch.as_tensor(train_maps), (train_xy - mean) / scale
+    optimizer = torch.optim.AdamW(head.parameters(), lr=3e-3, weight_decay=1e-4)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, max(steps, 1))
+    generator = torch.Generator().manual_seed(seed)
+    for _ in range(steps):
+        idx = torch.randint(len(x_train), (batch_size,), generator=generator)
+        loss = nn.functional.smooth_l1_loss(head(x_train[idx].float()), y_train[idx], beta=0.05)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        schedule.step()
+    head.eval()
+    with torch.no_grad():
+        predicted = torch.cat([head(torch.as_tensor(query_maps[i : i + 1024]).float())
+                               for i in range(0, len(query_maps), 1024)]) * scale + mean  # fmt: skip
+    return float((predicted - query_xy).abs().mean())
+
+
+def spatial_diagnostic(
+    maps: dict[str, np.ndarray], states: np.ndarray, is_validation: np.ndarray, config: DiagnosticConfig
+) -> dict[str, dict[str, float]]:
+    """{camera: read-out errors of its feature maps [rows, C, H, W]}: a ridge read-out of the
+    flattened map and a trained keypoint read-out, on the diagnostic's frames."""
+    queries = sample_rows(is_validation, config.queries, config.seed)
+    database = sample_rows(~is_validation, config.database, config.seed + 2)
+    results = {}
+    for camera, m in maps.items():
+        flat_db, flat_q = m[database].reshape(len(database), -1), m[queries].reshape(len(queries), -1)
+        ridge = position_probe_error(flat_db.astype(np.float32), states[database], flat_q.astype(np.float32),
+                                     states[queries])["probe_block_xy_mae_m"]  # fmt: skip
+        keypoint = keypoint_readout_error(m[database], states[database], m[queries], states[queries],
+                                          config.keypoints, config.keypoint_steps, seed=config.seed)  # fmt: skip
+        results[camera] = {"spatial_probe_block_xy_mae_m": ridge, "keypoint_probe_block_xy_mae_m": keypoint}
+    return results
+
+
+def observation_probe_errors(
+    observations: np.ndarray, parts: dict[str, slice], states: np.ndarray, is_validation: np.ndarray,
+    config: DiagnosticConfig,
+) -> dict[str, float]:  # fmt: skip
+    """{part: held-out block-xy error (metres) of a ridge read-out of observations[:, slice]}:
+    how precisely a trained policy's own inputs (say, its keypoints per camera) place the blocks."""
+    queries = sample_rows(is_validation, config.queries, config.seed)
+    database = sample_rows(~is_validation, config.database, config.seed + 2)
+    return {name: position_probe_error(observations[database, cut], states[database], observations[queries, cut],
+                                       states[queries])["probe_block_xy_mae_m"] for name, cut in parts.items()}  # fmt: skip
 
 
 def plot_diagnostic(results: dict[str, dict[str, float]], tolerance: float):

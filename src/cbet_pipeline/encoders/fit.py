@@ -12,8 +12,9 @@ import pyarrow as pa
 
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.encoders.byol import BYOL, BYOLConfig, BYOLTrainConfig, resnet18_backbone, train_byol
-from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, representation_diagnostic
+from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, representation_diagnostic, spatial_diagnostic
 from cbet_pipeline.encoders.features import (
+    FeatureMaps,
     VisualEncoder,
     VisualObservationConfig,
     embedding_column,
@@ -92,16 +93,23 @@ def diagnose_features(
     episodes: pa.Table,
     cameras: tuple[str, ...],
     config: DiagnosticConfig,
+    feature_maps: FeatureMaps | None = None,
 ) -> dict[str, dict[str, float]]:
-    """The nearest-neighbour diagnostic for each camera's embedding and for all cameras together."""
+    """The nearest-neighbour diagnostic for each camera's embedding and for all cameras
+    together, and, given feature maps, the read-outs of each camera's map."""
     embeddings = {camera: column_to_numpy(features, embedding_column(camera)) for camera in cameras}
     if len(cameras) > 1:
         unit = [e / np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-12) for e in embeddings.values()]
         embeddings["all cameras"] = np.concatenate(unit, axis=1)
     states = column_to_numpy(steps, "state")
-    return representation_diagnostic(
-        embeddings, states, split_row_mask(steps, episodes, "validation"), config
-    )
+    is_validation = split_row_mask(steps, episodes, "validation")
+    results = representation_diagnostic(embeddings, states, is_validation, config)
+    if feature_maps is not None and feature_maps.maps:
+        feature_maps.check_rows(steps)
+        maps = {camera: feature_maps.maps[camera] for camera in cameras if camera in feature_maps.maps}
+        for camera, errors in spatial_diagnostic(maps, states, is_validation, config).items():
+            results[camera].update(errors)
+    return results
 
 
 def plot_byol_history(history: dict[str, list[dict]]):

@@ -33,6 +33,7 @@ class KeypointCBeTConfig(CBeTConfig):
     map_shape: list[int] = field(default_factory=list)  # [C, H, W] of each camera's cached feature map
     keypoints: int = 32  # K per camera
     low_dim: int = 0  # proprio numbers after the keypoints in every token
+    head_precision: str = "float32"  # "bfloat16": the heads' 1x1 convolutions in bf16 (see SpatialSoftmax)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -69,7 +70,8 @@ class KeypointCBeT(CBeT):
         super().__init__(config)
         channels, height, width = config.map_shape
         self.keypoint_heads = nn.ModuleDict(
-            {camera: SpatialSoftmax(channels, height, width, config.keypoints) for camera in config.cameras}
+            {camera: SpatialSoftmax(channels, height, width, config.keypoints, precision=config.head_precision)
+             for camera in config.cameras}  # fmt: skip
         )
 
     def observation_features(self, maps: dict[str, torch.Tensor], low: torch.Tensor) -> torch.Tensor:
@@ -84,7 +86,7 @@ class KeypointCBeT(CBeT):
             m = maps[camera]
             if tuple(m.shape[len(lead):]) != tuple(c.map_shape):
                 raise ValueError(f"{camera} maps must be [..., {', '.join(map(str, c.map_shape))}], got {tuple(m.shape)}")
-            points = self.keypoint_heads[camera](m.reshape(-1, *c.map_shape).float())
+            points = self.keypoint_heads[camera](m.reshape(-1, *c.map_shape))  # float16 maps cast by the head
             parts.append(((points - KEYPOINT_CENTER) / KEYPOINT_SCALE).reshape(*lead, -1))
         return torch.cat([*parts, low], dim=-1)
 

@@ -19,9 +19,20 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 
+PRECISIONS = ("float32", "bfloat16")
+
+
 class SpatialSoftmax(nn.Module):
-    def __init__(self, channels: int, height: int, width: int, keypoints: int = 32, temperature: float = 1.0):
+    """`precision="bfloat16"` runs the 1x1 convolution in bfloat16 (about 3x faster on CPUs with
+    AMX / AVX512-BF16, where it is most of a visual training step); the softmax and the
+    expectation stay in float32."""
+
+    def __init__(self, channels: int, height: int, width: int, keypoints: int = 32, temperature: float = 1.0,
+                 precision: str = "float32"):  # fmt: skip
         super().__init__()
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+        self.dtype = torch.bfloat16 if precision == "bfloat16" else torch.float32
         if min(channels, height, width, keypoints) <= 0:
             raise ValueError(f"channels, height, width and keypoints must be positive, got "
                              f"{(channels, height, width, keypoints)}")  # fmt: skip
@@ -43,8 +54,14 @@ class SpatialSoftmax(nn.Module):
         """[B, C, H, W] -> [B, K, H * W]: each keypoint's distribution over the cells."""
         if maps.shape[-2:] != (self.height, self.width):
             raise ValueError(f"feature maps must be {self.height}x{self.width}, got {tuple(maps.shape[-2:])}")
-        logits = self.project(maps).flatten(2)  # [B, K, H*W]
-        return F.softmax(logits / self.log_temperature.exp(), dim=-1)
+        # the 1x1 convolution as one matrix product over channels: cells x channels @ channels x K
+        cells = maps.to(self.dtype).flatten(2).transpose(1, 2)  # [B, H*W, C]
+        weight = self.project.weight.view(self.keypoints, -1).to(self.dtype)
+        logits = F.linear(cells, weight, self.project.bias.to(self.dtype)).float().transpose(1, 2)  # [B, K, H*W]
+        logits = logits / self.log_temperature.exp()
+        # softmax written out: torch's CPU kernel is slow over a last dimension of a few cells
+        weights = (logits - logits.amax(dim=-1, keepdim=True).detach()).exp()
+        return weights / weights.sum(dim=-1, keepdim=True)
 
     def forward(self, maps: torch.Tensor) -> torch.Tensor:
         """[B, C, H, W] -> [B, 2K]: (x_1, y_1, ..., x_K, y_K) in (0, 1)."""

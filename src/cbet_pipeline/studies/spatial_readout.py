@@ -22,49 +22,22 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
-import torch.nn as nn
 import yaml
 
 from cbet_pipeline.data.frames import load_camera_frames
 from cbet_pipeline.data.tables import column_to_numpy, read_play_tables
 from cbet_pipeline.encoders.byol import feature_maps
-from cbet_pipeline.encoders.diagnostic import OBS_BLOCKS_XY, DiagnosticConfig, position_probe_error, sample_rows
+from cbet_pipeline.encoders.diagnostic import (
+    DiagnosticConfig,
+    keypoint_readout_error,
+    position_probe_error,
+    sample_rows,
+)
 from cbet_pipeline.encoders.features import VisualEncoder
 from cbet_pipeline.encoders.fit import split_row_mask
-from cbet_pipeline.models.keypoints import SpatialSoftmax
-from cbet_pipeline.seeding import seed_everything
 
 STAGES = ("layer2", "layer3", "layer4", "pooled")
-
-
-def keypoint_readout_error(
-    train_maps: np.ndarray, train_xy: np.ndarray, query_maps: np.ndarray, query_xy: np.ndarray,
-    keypoints: int = 32, steps: int = 3000, batch_size: int = 256, seed: int = 0,
-) -> float:  # fmt: skip
-    """Held-out mean absolute error (metres) of a keypoint head + linear layer trained on the maps."""
-    seed_everything(seed, torch.get_num_threads())
-    channels, height, width = train_maps.shape[1:]
-    head = nn.Sequential(SpatialSoftmax(channels, height, width, keypoints), nn.Linear(2 * keypoints, 4))
-    mean = torch.as_tensor(train_xy.mean(0), dtype=torch.float32)
-    scale = torch.as_tensor(train_xy.std(0), dtype=torch.float32)
-    x_train, y_train = torch.as_tensor(train_maps), (torch.as_tensor(train_xy, dtype=torch.float32) - mean) / scale
-    optimizer = torch.optim.AdamW(head.parameters(), lr=3e-3, weight_decay=1e-4)
-    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, steps)
-    generator = torch.Generator().manual_seed(seed)
-    for _ in range(steps):
-        idx = torch.randint(len(x_train), (batch_size,), generator=generator)
-        loss = nn.functional.smooth_l1_loss(head(x_train[idx].float()), y_train[idx], beta=0.05)
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-        schedule.step()
-    head.eval()
-    with torch.no_grad():
-        predicted = torch.cat([head(torch.as_tensor(query_maps[i : i + 1024]).float())
-                               for i in range(0, len(query_maps), 1024)]) * scale + mean  # fmt: skip
-    return float((predicted - torch.as_tensor(query_xy, dtype=torch.float32)).abs().mean())
 
 
 def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tuple[str, ...], steps: int) -> list[dict]:
@@ -94,8 +67,7 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
         if stage == "pooled":
             continue
         t0 = time.perf_counter()
-        error = keypoint_readout_error(train, states[database][:, OBS_BLOCKS_XY], query,
-                                       states[queries][:, OBS_BLOCKS_XY], steps=steps)  # fmt: skip
+        error = keypoint_readout_error(train, states[database], query, states[queries], steps=steps)
         results.append({"camera": camera, "stage": stage, "readout": "keypoints", "shape": list(train.shape[1:]),
                         "block_xy_mae_mm": 1000 * error, "wall_s": time.perf_counter() - t0})  # fmt: skip
         print(json.dumps(results[-1]), flush=True)

@@ -11,7 +11,7 @@ import pyarrow as pa
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.byol import BYOLConfig, BYOLTrainConfig
 from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, plot_diagnostic
-from cbet_pipeline.encoders.features import VisualEncoder, VisualObservationConfig, embed_steps
+from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, VisualObservationConfig, embed_steps
 from cbet_pipeline.encoders.fit import diagnose_features, fit_visual_encoder, plot_byol_history
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.recording import RecordingSet
@@ -56,10 +56,11 @@ def embed_all_steps(tables: PlayTables, recordings: RecordingSet, encoder: Visua
 
 
 def diagnose(
-    features: pa.Table, tables: PlayTables, encode_metrics: dict, params: dict[str, Any]
+    features: pa.Table, feature_maps: FeatureMaps, tables: PlayTables, encode_metrics: dict, params: dict[str, Any]
 ):
     config = config_from_params(DiagnosticConfig, params["diagnostic"])
-    results = diagnose_features(features, tables.steps, tables.episodes, tuple(params["cameras"]), config)
+    results = diagnose_features(features, tables.steps, tables.episodes, tuple(params["cameras"]), config,
+                                feature_maps)  # fmt: skip
     for name, r in results.items():
         log.info(
             "diagnostic %s: nearest neighbours agree %.3f (in-target %.3f, positions %.3f); random %.3f",

@@ -12,6 +12,7 @@ import pyarrow as pa
 
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
+from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import TrainConfig, fit_policy, plot_history
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
@@ -55,8 +56,16 @@ def train_visual_policy(
         observations = proprio_matrix(features, tables.steps, encoder.config)
     else:
         observations = observation_matrix(features, tables.steps, encoder.config)
-    policy, *rest = _train(tables.steps, tables.episodes, action_bins, checkpoint, params, observations, maps)
-    return (VisualPolicy(policy, encoder), *rest)
+    policy, history, plot, _, metrics = _train(
+        tables.steps, tables.episodes, action_bins, checkpoint, params, observations, maps
+    )
+    visual = VisualPolicy(policy, encoder)
+    if visual.reads_maps:  # how precisely the trained heads' keypoints place the blocks
+        errors = trained_keypoint_readout(visual, features, feature_maps, tables.steps, tables.episodes)
+        metrics.update({f"keypoints.{name}.probe_block_xy_mae_m": v for name, v in errors.items()})
+        log.info("trained keypoints place the blocks to %s mm",
+                 ", ".join(f"{n} {1000 * v:.1f}" for n, v in errors.items()))  # fmt: skip
+    return visual, history, plot, mlflow_metrics(metrics), metrics
 
 
 def _train(steps, episodes, action_bins, checkpoint, params, observations=None, maps=None):
