@@ -134,3 +134,20 @@ def test_torch_optimizers_work_after_rendering_in_the_same_process():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and "ok" in out.stdout, out.stderr[-2000:]
+
+
+def test_metres_per_pixel_is_the_table_footprint_of_a_pixel():
+    """Recorded in each camera's metadata: the overhead camera 1.05 m above the table with a
+    30 degree field of view covers 2 x 1.05 x tan(15 deg) = 0.563 m across its pixels."""
+    import math
+
+    from cbet_pipeline.envs.blockpush.env import BlockPushMultimodalEnv
+    from cbet_pipeline.recording.episode import CameraSpec
+
+    for size in (96, 128):
+        env = BlockPushMultimodalEnv(camera_size=size)
+        assert env.metres_per_pixel("overhead") == pytest.approx(2 * 1.05 * math.tan(math.radians(15)) / size)
+        assert env.metres_per_pixel("front") > env.metres_per_pixel("overhead")  # farther along its oblique axis
+        env.close()
+    assert CameraSpec("overhead", 96, 96, metres_per_pixel=0.0084).to_json()["metres_per_pixel"] == 0.0084
+    assert "metres_per_pixel" not in CameraSpec("overhead", 96, 96).to_json()

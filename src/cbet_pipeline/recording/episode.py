@@ -51,13 +51,14 @@ class CameraSpec:
     height: int
     codec: str = "libx264rgb"
     crf: int = 0
+    metres_per_pixel: float | None = None  # table-plane width of one pixel at the image centre
 
     @property
     def file(self) -> str:
         return f"{self.name}.mp4"
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        out = {
             "name": self.name,
             "width": self.width,
             "height": self.height,
@@ -65,6 +66,9 @@ class CameraSpec:
             "codec": self.codec,
             "lossless": self.codec == "libx264rgb" and self.crf == 0,
         }
+        if self.metres_per_pixel is not None:
+            out["metres_per_pixel"] = float(self.metres_per_pixel)
+        return out
 
 
 @dataclass
@@ -287,6 +291,7 @@ CAMERA_RULES = (
     ),
     FieldRule("codec", _is_str, "a string"),
     FieldRule("lossless", lambda v: isinstance(v, bool), "true or false"),
+    FieldRule("metres_per_pixel", lambda v: _is_number(v) and v > 0, "a positive number or null", nullable=True),
 )
 EXTRA_RULES = (  # the extras that the episodes table reads; anything else in `extra` is free
     FieldRule("mode", _int_between(*INT32_RANGE), "a 32-bit int"),

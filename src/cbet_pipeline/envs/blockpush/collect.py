@@ -74,7 +74,8 @@ def record_episode(
     agent = ScriptedPlayAgent(np.random.default_rng([seed, 1]), config.agent)
     obs, info = env.reset(seed=seed)
     mode = agent.reset()
-    cameras = [CameraSpec(c, config.camera_size, config.camera_size, crf=config.video_crf) for c in config.cameras]
+    cameras = [CameraSpec(c, config.camera_size, config.camera_size, crf=config.video_crf,
+                          metres_per_pixel=env.metres_per_pixel(c)) for c in config.cameras]  # fmt: skip
     fps = env.config.control_hz
     writer = EpisodeWriter(
         episode_dir,

@@ -242,6 +242,16 @@ class BlockPushMultimodalEnv(gym.Env):
         renderer.update_scene(self.data, camera=camera)
         return renderer.render()
 
+    def metres_per_pixel(self, camera: str) -> float:
+        """The table-plane width one pixel covers at the image centre: where the camera's optical
+        axis meets the table, 2 d tan(fovy / 2) / image height (d: distance along the axis)."""
+        cam = self.model.camera(camera)  # the scene's cameras hang on the world body: model frame = world frame
+        position, axis = self.model.cam_pos[cam.id], -self.model.cam_mat0[cam.id].reshape(3, 3)[:, 2]
+        if axis[2] >= 0:
+            raise ValueError(f"camera {camera!r} does not look down at the table")
+        distance = position[2] / -axis[2]
+        return float(2 * distance * np.tan(np.radians(self.model.cam_fovy[cam.id]) / 2) / self.camera_height)
+
     def render_cameras(self) -> dict[str, np.ndarray]:
         """Every configured camera's RGB image, keyed by camera name."""
         return {name: self.render_camera(name) for name in self.cameras}

@@ -1,0 +1,61 @@
+"""A trained visual policy on held-out goal sets drawn with other goal seeds.
+
+    python -m cbet_pipeline.studies.visual_goal_seeds --root . --goal-seeds 1 2
+
+The visual chain's settings were tuned on the held-out goals of seed 0 (`evaluate_visual.seed`),
+so its score there is optimistic; this rolls the same policy out on goal sets drawn with
+other seeds (50 held-out goals x 2 rollouts by default, as `evaluate_visual`), without
+touching the catalog's outputs. Settings come from conf/base/parameters_evaluate_visual.yml;
+the unconditional reference and videos are left out. Prints one JSON line per goal seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import yaml
+
+from cbet_pipeline.data.tables import read_play_tables, read_table
+from cbet_pipeline.encoders.features import FeatureMaps
+from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
+from cbet_pipeline.policy import VisualPolicy
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run the visual chain")
+    parser.add_argument("--policy", type=Path, default=None, help="default: data/06_models/blockpush/visual_cbet")
+    parser.add_argument("--goal-seeds", type=int, nargs="+", default=[1])
+    parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
+    args = parser.parse_args(argv)
+    root = args.root
+    params = yaml.safe_load((root / "conf/base/parameters_evaluate_visual.yml").read_text())["evaluate_visual"]
+    policy = VisualPolicy.load(args.policy or root / "data/06_models/blockpush/visual_cbet")
+    tables = read_play_tables(root / "data/02_intermediate/blockpush")
+    features = read_table(root / "data/04_feature/blockpush/step_features.parquet")
+    maps = FeatureMaps.load(root / "data/04_feature/blockpush/feature_maps") if policy.reads_maps else None
+    observations = policy.observations_of(features, tables.steps, maps)
+    lines = []
+    for seed in args.goal_seeds:
+        config = dataclasses.replace(EvaluateConfig(**params), seed=seed, videos=0, unconditional_reference=False)
+        t0 = time.perf_counter()
+        report = evaluate_goal_conditioned(policy, tables.steps, tables.episodes, config, None, observations)
+        m = report.metrics
+        lines.append(json.dumps({
+            "goal_seed": seed, "policy_seed": policy.metadata.get("seed"),
+            "heldout_goal_score": m["heldout_goal_score"], "train_goal_score": m["train_goal_score"],
+            "heldout_goals": int(len(report.goal_sets["heldout"])), "rollouts_per_goal": config.rollouts_per_goal,
+            "wall_s": time.perf_counter() - t0,
+        }))  # fmt: skip
+        print(lines[-1], flush=True)
+    if args.out:
+        args.out.write_text("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
