@@ -143,6 +143,7 @@ stages:
   train_visual:
     cmd: kedro run --pipelines train_visual
     deps:
+      - data/01_raw/blockpush
       - data/02_intermediate/blockpush
       - data/04_feature/blockpush
       - data/06_models/blockpush/visual_encoder

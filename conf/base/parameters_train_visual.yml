@@ -2,14 +2,15 @@
 # recipe, on 2048-D observations (2 x 512 embeddings + 1024 proprio), conditioned on the
 # encoded final frames of the same episode (the paper's goal images).
 train_visual:
+  # cbet: C-BeT on the pooled embeddings (held-out 0.225 with the shift-preset encoders).
   # keypoint_cbet: per camera, a spatial-softmax keypoint head (1x1 conv to K keypoints,
   # learnable temperature, expected x and y) reads the encode stage's feature map, trained
-  # jointly with C-BeT; goal frames pass through the same heads. cbet: pooled embeddings.
-  architecture: keypoint_cbet
-  proprio_repeat: 32          # 2 x 2 x 32 = 128 proprio numbers beside 2 cameras x 32 keypoints x 2
+  # jointly with C-BeT, goal frames through the same heads (0.165 so far; set
+  # proprio_repeat: 32, and model.keypoints / head_precision apply). docs/visual-ablation.md.
+  architecture: cbet
+  proprio_repeat: null        # keypoint_cbet: 32, i.e. 128 proprio numbers beside 2 cameras x 32 keypoints x 2
+  head_pretraining_steps: 0   # keypoint_cbet: pretrain the heads as spatial autoencoders of the frames first
   model:
-    keypoints: 32
-    head_precision: bfloat16  # the heads' 1x1 convolutions; float32 on CPUs without AMX / AVX512-BF16
     conditioning: goal
     window: 5
     goal_length: 3

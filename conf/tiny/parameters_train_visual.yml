@@ -1,5 +1,8 @@
+# The tiny visual chain exercises the keypoint policy (the default `cbet` is covered by unit tests).
 train_visual:
+  architecture: keypoint_cbet
   proprio_repeat: 4
+  head_pretraining_steps: 3
   model:
     keypoints: 4
   optimization:

@@ -15,6 +15,7 @@ with each camera's cached float16 feature map (layer4, 512 x 3 x 3 at 96 px), th
 heads, the C-BeT trunk, backward and AdamW. visual-eval times goal-conditioned rollouts of a
 keypoint visual policy in the block-push simulator, in env steps per second: both cameras
 rendered every step, each frame through its ResNet-18 to the map stage and its keypoint head.
+layer4-finetune-step times fine-tuning ResNet-18's last stage on cached layer3 maps.
 """
 
 from __future__ import annotations
@@ -130,6 +131,28 @@ def bench_visual_train_step(batch_size: int = 64, steps: int = 100, warmup: int 
     return steps * batch_size / (time.perf_counter() - t0)
 
 
+def bench_layer4_finetune_step(batch_size: int = 64, frames_per_sample: int = 8, steps: int = 5,
+                               precision: str = "bfloat16", threads: int = 2) -> float:  # fmt: skip
+    """Seconds per step of fine-tuning ResNet-18's last stage (layer4) on cached layer3 maps
+    (256 x 6 x 6 at 96 px) for two cameras: forward, backward and AdamW for the frames of one
+    batch (window + goal frames per sample), the issue's "partly trainable encoder"."""
+    from cbet_pipeline.encoders.byol import autocast
+
+    torch.set_num_threads(threads)
+    layer4 = {c: resnet18_backbone().layer4.train() for c in CAMERAS}
+    optimizer = torch.optim.AdamW([p for m in layer4.values() for p in m.parameters()], lr=1e-5)
+    maps = torch.rand(batch_size * frames_per_sample, 256, 6, 6).contiguous(memory_format=torch.channels_last)
+    for i in range(steps + 1):
+        if i == 1:
+            t0 = time.perf_counter()
+        with autocast(precision):
+            loss = sum(m(maps).float().mean() for m in layer4.values())
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+    return (time.perf_counter() - t0) / steps
+
+
 def bench_visual_eval(envs: int = 20, max_steps: int = 60, image_size: int = 96, keypoints: int = 32,
                       workers: int = 2, threads: int = 2) -> float:  # fmt: skip
     """Env steps/s of visual rollouts: rendering, encoding to the map stage, keypoints, C-BeT."""
@@ -173,6 +196,11 @@ def main(argv: list[str] | None = None) -> int:
     vt.add_argument("--steps", type=int, default=100)
     vt.add_argument("--keypoints", type=int, default=32)
     vt.add_argument("--threads", type=int, default=2)
+    ft = sub.add_parser("layer4-finetune-step", help="seconds per step of fine-tuning layer4 on cached layer3 maps")
+    ft.add_argument("--batch-size", type=int, default=64)
+    ft.add_argument("--steps", type=int, default=5)
+    ft.add_argument("--precision", choices=["bfloat16", "float32"], default="bfloat16")
+    ft.add_argument("--threads", type=int, default=2)
     ve = sub.add_parser("visual-eval", help="visual rollouts: rendering + encoding + policy, env steps/s")
     ve.add_argument("--envs", type=int, default=20)
     ve.add_argument("--max-steps", type=int, default=60)
@@ -184,6 +212,11 @@ def main(argv: list[str] | None = None) -> int:
         sps = bench_visual_train_step(args.batch_size, args.steps, threads=args.threads, keypoints=args.keypoints)
         print(f"batch={args.batch_size} keypoints={args.keypoints} maps=2 x 512x3x3 float16 threads={args.threads}")
         print(f"visual_train_samples_per_s={sps:.0f}")
+    if args.bench == "layer4-finetune-step":
+        seconds = bench_layer4_finetune_step(args.batch_size, steps=args.steps, precision=args.precision,
+                                             threads=args.threads)  # fmt: skip
+        print(f"batch={args.batch_size} frames/sample=8 cameras=2 precision={args.precision} threads={args.threads}")
+        print(f"layer4_finetune_s_per_step={seconds:.2f}")
     if args.bench == "visual-eval":
         eps = bench_visual_eval(args.envs, args.max_steps, args.image_size, workers=args.workers, threads=args.threads)
         print(f"envs={args.envs} max_steps={args.max_steps} image_size={args.image_size} workers={args.workers}")

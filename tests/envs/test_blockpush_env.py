@@ -138,7 +138,7 @@ def test_torch_optimizers_work_after_rendering_in_the_same_process():
 
 def test_metres_per_pixel_is_the_table_footprint_of_a_pixel():
     """Recorded in each camera's metadata: the overhead camera 1.05 m above the table with a
-    30 degree field of view covers 2 x 1.05 x tan(15 deg) = 0.563 m across its pixels."""
+    42 degree field of view covers 2 x 1.05 x tan(21 deg) = 0.806 m across its pixels."""
     import math
 
     from cbet_pipeline.envs.blockpush.env import BlockPushMultimodalEnv
@@ -146,7 +146,7 @@ def test_metres_per_pixel_is_the_table_footprint_of_a_pixel():
 
     for size in (96, 128):
         env = BlockPushMultimodalEnv(camera_size=size)
-        assert env.metres_per_pixel("overhead") == pytest.approx(2 * 1.05 * math.tan(math.radians(15)) / size)
+        assert env.metres_per_pixel("overhead") == pytest.approx(2 * 1.05 * math.tan(math.radians(21)) / size)
         assert env.metres_per_pixel("front") > env.metres_per_pixel("overhead")  # farther along its oblique axis
         env.close()
     assert CameraSpec("overhead", 96, 96, metres_per_pixel=0.0084).to_json()["metres_per_pixel"] == 0.0084

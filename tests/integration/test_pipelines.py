@@ -197,6 +197,20 @@ def test_augmentation_readout_study_runs_on_the_project(project):
     assert all(0 < r["readout_block_xy_mae_mm"] < 1000 and r["held_out_frames"] > 0 for r in results)
 
 
+def test_spatial_readout_and_goal_seed_studies_run_on_the_project(project):
+    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.spatial_readout", "--encoder",
+                 "data/06_models/blockpush/visual_encoder", "--cameras", "overhead", "--stages", "layer4", "pooled",
+                 "--steps", "3", "--autoencoder-steps", "3", "--threads", "1"], project)  # fmt: skip
+    results = [json.loads(line) for line in proc.stdout.strip().splitlines() if line.startswith("{")]
+    assert [(r["stage"], r["readout"]) for r in results] == [
+        ("layer4", "ridge"), ("layer4", "keypoints"), ("layer4", "autoencoder"), ("pooled", "ridge")]
+    assert all(0 < r["block_xy_mae_mm"] < 1000 for r in results)
+    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.visual_goal_seeds", "--env", "tiny",
+                 "--goal-seeds", "1"], project)  # fmt: skip
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["goal_seed"] == 1 and 0 <= result["heldout_goal_score"] <= 1 and result["heldout_goals"] >= 1
+
+
 def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     import pandas as pd
     from mlflow.tracking import MlflowClient

@@ -88,3 +88,25 @@ def test_a_config_whose_sizes_disagree_is_refused():
         KeypointCBeTConfig(obs_dim=10, action_dim=2, cameras=["overhead"], map_shape=[4, 3, 3], keypoints=3, low_dim=2)
     with pytest.raises(ValueError, match="map_shape"):
         KeypointCBeTConfig(obs_dim=8, action_dim=2, cameras=["overhead"], map_shape=[4, 3], keypoints=3, low_dim=2)
+
+
+def test_reconstruction_pretraining_trains_the_head_through_its_keypoints():
+    """A bright cell at a random place in each map and a thumbnail showing the same place: the
+    autoencoder's loss falls, and only the keypoints reach the decoder, so the head is what moved."""
+    from cbet_pipeline.models.keypoints import pretrain_by_reconstruction
+
+    torch.manual_seed(0)
+    n = 256
+    cells = torch.randint(0, 16, (n,))
+    maps = torch.zeros(n, 2, 4, 4)
+    maps[torch.arange(n), 0, cells // 4, cells % 4] = 4.0
+    thumbnails = torch.zeros(n, 3, 4, 4)
+    thumbnails[torch.arange(n), :, cells // 4, cells % 4] = 1.0
+    head = SpatialSoftmax(2, 4, 4, keypoints=2)
+    before = head.project.weight.detach().clone()
+    losses = pretrain_by_reconstruction(head, maps, thumbnails, steps=300, lr=1e-2,
+                                        generator=torch.Generator().manual_seed(0))  # fmt: skip
+    assert len(losses) == 300 and losses[-1] < 0.8 * losses[0]
+    assert not torch.equal(head.project.weight, before)
+    with pytest.raises(ValueError, match="thumbnails"):
+        pretrain_by_reconstruction(head, maps, thumbnails[:3], steps=1)

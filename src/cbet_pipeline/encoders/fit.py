@@ -9,7 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import torch
 
+from cbet_pipeline.data.frames import load_camera_frames
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.encoders.byol import BYOL, BYOLConfig, BYOLTrainConfig, resnet18_backbone, train_byol
 from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, representation_diagnostic, spatial_diagnostic
@@ -127,3 +129,21 @@ def plot_byol_history(history: dict[str, list[dict]]):
     ax.legend()
     fig.tight_layout()
     return fig
+
+
+def reconstruction_targets(
+    steps: pa.Table, episodes: pa.Table, raw_root: str | Path, feature_maps: FeatureMaps, cameras: tuple[str, ...],
+    max_frames: int = 20000, downsample: int = 4, seed: int = 0,
+) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:  # fmt: skip
+    """({camera: maps [N, C, H, W]}, {camera: thumbnails [N, 3, H / d, W / d] in [0, 1]}) of up
+    to `max_frames` training-split frames: what a keypoint head is pretrained to reconstruct."""
+    rows = np.flatnonzero(split_row_mask(steps, episodes, "train"))
+    if len(rows) > max_frames:
+        rows = np.sort(np.random.default_rng(seed).choice(rows, size=max_frames, replace=False))
+    chosen = steps.take(rows)
+    maps, thumbnails = {}, {}
+    for camera in cameras:
+        frames = torch.as_tensor(load_camera_frames(chosen, raw_root, camera)).permute(0, 3, 1, 2).float() / 255
+        thumbnails[camera] = torch.nn.functional.avg_pool2d(frames, downsample)
+        maps[camera] = torch.as_tensor(feature_maps.maps[camera][rows])
+    return maps, thumbnails

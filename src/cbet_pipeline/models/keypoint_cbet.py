@@ -22,7 +22,7 @@ import torch
 import torch.nn as nn
 
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
-from cbet_pipeline.models.keypoints import SpatialSoftmax
+from cbet_pipeline.models.keypoints import SpatialSoftmax, pretrain_by_reconstruction
 
 KEYPOINT_CENTER, KEYPOINT_SCALE = 0.5, 0.25
 
@@ -89,6 +89,17 @@ class KeypointCBeT(CBeT):
             points = self.keypoint_heads[camera](m.reshape(-1, *c.map_shape))  # float16 maps cast by the head
             parts.append(((points - KEYPOINT_CENTER) / KEYPOINT_SCALE).reshape(*lead, -1))
         return torch.cat([*parts, low], dim=-1)
+
+    def pretrain_heads(
+        self, maps: dict[str, torch.Tensor], thumbnails: dict[str, torch.Tensor], steps: int,
+        generator: torch.Generator | None = None,
+    ) -> dict[str, list[float]]:  # fmt: skip
+        """Each camera's head pretrained as a spatial autoencoder of that camera's frames
+        (see `pretrain_by_reconstruction`): the policy loss alone does not teach the heads
+        where the blocks are. Returns the reconstruction losses per camera."""
+        return {camera: pretrain_by_reconstruction(self.keypoint_heads[camera], maps[camera], thumbnails[camera],
+                                                   steps, generator=generator)
+                for camera in self.config.cameras}  # fmt: skip
 
     def losses(self, batch, bin_centers: torch.Tensor) -> dict[str, torch.Tensor]:
         """The C-BeT objective, with keypoints computed from the batch's maps (gradients reach the heads)."""

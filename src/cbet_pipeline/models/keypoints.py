@@ -18,7 +18,6 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-
 PRECISIONS = ("float32", "bfloat16")
 
 
@@ -66,3 +65,34 @@ class SpatialSoftmax(nn.Module):
     def forward(self, maps: torch.Tensor) -> torch.Tensor:
         """[B, C, H, W] -> [B, 2K]: (x_1, y_1, ..., x_K, y_K) in (0, 1)."""
         return (self.attention(maps) @ self.grid).flatten(1)
+
+
+def pretrain_by_reconstruction(
+    head: SpatialSoftmax,
+    maps: torch.Tensor,
+    thumbnails: torch.Tensor,
+    steps: int = 1000,
+    batch_size: int = 256,
+    lr: float = 1e-3,
+    hidden: int = 512,
+    generator: torch.Generator | None = None,
+) -> list[float]:
+    """Train `head` in place as the encoder of a deep spatial autoencoder (Finn et al. 2016):
+    its keypoints alone must reconstruct a small thumbnail of each frame, so they come to mark
+    where the objects are, with no labels. maps [N, C, H, W], thumbnails [N, 3, h, w] in [0, 1].
+    Returns the reconstruction loss of every step."""
+    if len(maps) != len(thumbnails):
+        raise ValueError(f"{len(maps)} maps but {len(thumbnails)} thumbnails")
+    size = thumbnails[0].numel()
+    decoder = nn.Sequential(nn.Linear(head.output_dim, hidden), nn.ReLU(), nn.Linear(hidden, size))
+    optimizer = torch.optim.Adam([*head.parameters(), *decoder.parameters()], lr=lr)
+    head.train()
+    losses = []
+    for _ in range(steps):
+        idx = torch.randint(len(maps), (min(batch_size, len(maps)),), generator=generator)
+        loss = F.mse_loss(decoder(head(maps[idx])), thumbnails[idx].reshape(len(idx), size))
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        losses.append(loss.item())
+    return losses

@@ -336,6 +336,7 @@ def fit_policy(
     observations: np.ndarray | None = None,
     on_epoch_end: Callable[[int, dict], None] | None = None,
     maps: dict[str, np.ndarray] | None = None,
+    before_training: Callable[[torch.nn.Module], None] | None = None,
 ) -> FittedPolicy:
     """Samplers, model and training loop for any architecture behind the policy interface.
 
@@ -376,6 +377,8 @@ def fit_policy(
         config = config_cls(obs_dim=low_dim, action_dim=action_dim, **extra, **params)
     seed_everything(train_config.seed, train_config.num_threads)  # the initial weights come from the run seed
     model = net_cls(config)
+    if before_training is not None:  # e.g. pretraining a keypoint model's heads
+        before_training(model)
     result = train(model, data.train, data.validation, bin_centers, train_config, checkpoint_path=checkpoint_path,
                    data_fingerprint=data.fingerprint, on_epoch_end=on_epoch_end)  # fmt: skip
     # Only what the run was, never how fast it went: the folder's bits must repeat.

@@ -10,7 +10,10 @@ held-out frames (the encode diagnostic's frames and metric):
 - `ridge`: a ridge regression on the flattened map (the linear read-out of the issue);
 - `keypoints`: a spatial-softmax keypoint head (1x1 conv to K keypoints, learnable
   temperature, expected x and y) followed by a linear layer, trained with Adam on the
-  block-xy regression directly: the most the policy's keypoint head can get from that map.
+  block-xy regression directly: the most the policy's keypoint head can get from that map;
+- `autoencoder`: the same head pretrained without labels as a spatial autoencoder (its
+  keypoints reconstruct a 4x-downsampled thumbnail of each frame), then a ridge read-out of
+  its keypoints: what the policy's heads start from with `head_pretraining_steps`.
 
 Prints one JSON line per (camera, stage, read-out); `--out` also writes them to a file.
 """
@@ -23,6 +26,7 @@ import time
 from pathlib import Path
 
 import torch
+import torch.nn as nn
 import yaml
 
 from cbet_pipeline.data.frames import load_camera_frames
@@ -36,11 +40,14 @@ from cbet_pipeline.encoders.diagnostic import (
 )
 from cbet_pipeline.encoders.features import VisualEncoder
 from cbet_pipeline.encoders.fit import split_row_mask
+from cbet_pipeline.models.keypoints import SpatialSoftmax, pretrain_by_reconstruction
+from cbet_pipeline.seeding import seed_everything
 
 STAGES = ("layer2", "layer3", "layer4", "pooled")
 
 
-def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tuple[str, ...], steps: int) -> list[dict]:
+def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tuple[str, ...], steps: int,
+                    autoencoder_steps: int = 1000) -> list[dict]:  # fmt: skip
     params = yaml.safe_load((root / "conf/base/parameters_encode.yml").read_text())["encode"]
     diagnostic = DiagnosticConfig(**params["diagnostic"])
     tables = read_play_tables(root / "data/02_intermediate/blockpush")
@@ -50,11 +57,13 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
     database = sample_rows(~validation, diagnostic.database, diagnostic.seed + 2)
     states = column_to_numpy(tables.steps, "state")
     backbone, precision = encoder.backbones[camera], encoder.byol_configs[camera].precision
-    maps = {}
+    maps, thumbnails = {}, None
     for name, rows in (("queries", queries), ("database", database)):
         images = load_camera_frames(tables.steps.take(rows), raw, camera)
         maps[name] = feature_maps(backbone, images, [s for s in stages if s != "pooled"] + ["layer4"], precision=precision)
         maps[name]["pooled"] = maps[name]["layer4"].mean(axis=(2, 3))
+        if name == "database":
+            thumbnails = nn.functional.avg_pool2d(torch.as_tensor(images).permute(0, 3, 1, 2).float() / 255, 4)
     results = []
     for stage in stages:
         train, query = maps["database"][stage], maps["queries"][stage]
@@ -71,6 +80,20 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
         results.append({"camera": camera, "stage": stage, "readout": "keypoints", "shape": list(train.shape[1:]),
                         "block_xy_mae_mm": 1000 * error, "wall_s": time.perf_counter() - t0})  # fmt: skip
         print(json.dumps(results[-1]), flush=True)
+        t0 = time.perf_counter()
+        seed_everything(0, torch.get_num_threads())
+        head = SpatialSoftmax(*train.shape[1:], keypoints=32)
+        losses = pretrain_by_reconstruction(head, torch.as_tensor(train), thumbnails, autoencoder_steps,
+                                            generator=torch.Generator().manual_seed(0))  # fmt: skip
+        head.eval()
+        with torch.no_grad():
+            points = {n: torch.cat([head(torch.as_tensor(m[i : i + 2048])) for i in range(0, len(m), 2048)]).numpy()
+                      for n, m in (("database", train), ("queries", query))}  # fmt: skip
+        error = position_probe_error(points["database"], states[database], points["queries"], states[queries])
+        results.append({"camera": camera, "stage": stage, "readout": "autoencoder", "shape": list(train.shape[1:]),
+                        "block_xy_mae_mm": 1000 * error["probe_block_xy_mae_m"], "reconstruction_loss": losses[-1],
+                        "wall_s": time.perf_counter() - t0})  # fmt: skip
+        print(json.dumps(results[-1]), flush=True)
     return results
 
 
@@ -81,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cameras", nargs="+", default=None)
     parser.add_argument("--stages", nargs="+", choices=STAGES, default=list(STAGES))
     parser.add_argument("--steps", type=int, default=3000, help="training steps of the keypoint read-out")
+    parser.add_argument("--autoencoder-steps", type=int, default=1000, help="pretraining steps of the autoencoder read-out")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
@@ -88,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     encoder = VisualEncoder.load(args.encoder)
     lines = []
     for camera in args.cameras or encoder.cameras:
-        lines += [json.dumps(r) for r in camera_readouts(args.root, encoder, camera, tuple(args.stages), args.steps)]
+        lines += [json.dumps(r) for r in camera_readouts(args.root, encoder, camera, tuple(args.stages), args.steps, args.autoencoder_steps)]
     if args.out:
         args.out.write_text("\n".join(lines) + "\n")
     return 0

@@ -6,7 +6,8 @@ The visual chain's settings were tuned on the held-out goals of seed 0 (`evaluat
 so its score there is optimistic; this rolls the same policy out on goal sets drawn with
 other seeds (50 held-out goals x 2 rollouts by default, as `evaluate_visual`), without
 touching the catalog's outputs. Settings come from conf/base/parameters_evaluate_visual.yml;
-the unconditional reference and videos are left out. Prints one JSON line per goal seed.
+`--env` overlays another Kedro environment's; the unconditional reference and videos are
+left out. Prints one JSON line per goal seed.
 """
 
 from __future__ import annotations
@@ -30,10 +31,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run the visual chain")
     parser.add_argument("--policy", type=Path, default=None, help="default: data/06_models/blockpush/visual_cbet")
     parser.add_argument("--goal-seeds", type=int, nargs="+", default=[1])
+    parser.add_argument("--env", default=None, help="a Kedro environment whose evaluate_visual settings override base")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
     root = args.root
     params = yaml.safe_load((root / "conf/base/parameters_evaluate_visual.yml").read_text())["evaluate_visual"]
+    override = root / f"conf/{args.env}/parameters_evaluate_visual.yml"
+    if args.env and override.is_file():
+        params.update(yaml.safe_load(override.read_text()).get("evaluate_visual", {}))
     policy = VisualPolicy.load(args.policy or root / "data/06_models/blockpush/visual_cbet")
     tables = read_play_tables(root / "data/02_intermediate/blockpush")
     features = read_table(root / "data/04_feature/blockpush/step_features.parquet")

@@ -40,9 +40,10 @@ _TEMPLATE = """
       <geom name="pusher" type="cylinder" size="{pusher} 0.035" mass="1.0" rgba="0.25 0.3 0.85 1"
             contype="1" conaffinity="1" friction="0.3 0.005 0.0001"/>
     </body>
-    <!-- overhead: framed on where blocks and targets can be (x 0.26-0.54, y -0.23-0.26 m),
-         0.56 m across, 5.9 mm per pixel at 96 px (42 degrees, 0.81 m before issue 11) -->
-    <camera name="overhead" pos="0.4 0.015 1.05" xyaxes="1 0 0 0 1 0" fovy="30"/>
+    <!-- overhead: 0.81 m across the table, 8.4 mm per pixel at 96 px. Framed tighter on the
+         blocks' and targets' region (pos 0.4 0.015 1.05, fovy 30: 0.56 m) the encoders placed
+         the blocks no better (docs/visual-ablation.md, item 3), so the wider view stays. -->
+    <camera name="overhead" pos="0.4 -0.02 1.05" xyaxes="1 0 0 0 1 0" fovy="42"/>
     <camera name="front" pos="0.4 -0.95 0.62" xyaxes="1 0 0 0 0.55 0.835" fovy="45"/>
   </worldbody>
   <actuator>

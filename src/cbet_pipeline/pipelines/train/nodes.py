@@ -9,14 +9,17 @@ from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
+import torch
 
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
+from cbet_pipeline.encoders.fit import reconstruction_targets
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import TrainConfig, fit_policy, plot_history
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
+from cbet_pipeline.recording import RecordingSet
 from cbet_pipeline.tracking import log_epoch_metrics, log_policy_model
 
 log = logging.getLogger(__name__)
@@ -31,6 +34,7 @@ def train_policy(
 
 def train_visual_policy(
     tables: PlayTables,
+    recordings: RecordingSet,
     features: pa.Table,
     feature_maps: FeatureMaps,
     encoder: VisualEncoder,
@@ -46,7 +50,7 @@ def train_visual_policy(
         encoder = dataclasses.replace(
             encoder, config=dataclasses.replace(encoder.config, proprio_repeat=int(params["proprio_repeat"]))
         )
-    maps = None
+    maps, before_training = None, None
     if params.get("architecture", "cbet") == "keypoint_cbet":
         feature_maps.check_rows(tables.steps)
         missing = [c for c in encoder.cameras if c not in feature_maps.maps]
@@ -54,10 +58,12 @@ def train_visual_policy(
             raise ValueError(f"the feature maps have no cameras {missing}: set encode.map_stage and re-run encode")
         maps = {c: feature_maps.maps[c] for c in encoder.cameras}
         observations = proprio_matrix(features, tables.steps, encoder.config)
+        if int(params.get("head_pretraining_steps", 0)) > 0:
+            before_training = _pretrain_heads(tables, recordings, feature_maps, encoder, params)
     else:
         observations = observation_matrix(features, tables.steps, encoder.config)
     policy, history, plot, _, metrics = _train(
-        tables.steps, tables.episodes, action_bins, checkpoint, params, observations, maps
+        tables.steps, tables.episodes, action_bins, checkpoint, params, observations, maps, before_training
     )
     visual = VisualPolicy(policy, encoder)
     if visual.reads_maps:  # how precisely the trained heads' keypoints place the blocks
@@ -68,13 +74,28 @@ def train_visual_policy(
     return visual, history, plot, mlflow_metrics(metrics), metrics
 
 
-def _train(steps, episodes, action_bins, checkpoint, params, observations=None, maps=None):
+def _pretrain_heads(tables, recordings, feature_maps, encoder, params):
+    """The hook that pretrains a keypoint model's heads as spatial autoencoders of the frames."""
+    maps, thumbnails = reconstruction_targets(tables.steps, tables.episodes, recordings.root, feature_maps,
+                                              encoder.cameras, seed=int(params["optimization"]["seed"]))  # fmt: skip
+    steps = int(params["head_pretraining_steps"])
+
+    def pretrain(model):
+        generator = torch.Generator().manual_seed(int(params["optimization"]["seed"]))
+        losses = model.pretrain_heads(maps, thumbnails, steps, generator)
+        log.info("keypoint heads pretrained for %d steps: reconstruction loss %s", steps,
+                 ", ".join(f"{c} {v[-1]:.5f}" for c, v in losses.items()))  # fmt: skip
+
+    return pretrain
+
+
+def _train(steps, episodes, action_bins, checkpoint, params, observations=None, maps=None, before_training=None):
     bins = ActionBins.from_dict(action_bins)
     train_config = config_from_params(TrainConfig, params["optimization"])
     fitted = fit_policy(
         steps, episodes, bins.centers, dict(params["model"]), train_config, goal_rule=params["goal_rule"],
         architecture=params.get("architecture", "cbet"), temperature=params.get("temperature", 1.0),
-        checkpoint_path=checkpoint, observations=observations, maps=maps,
+        checkpoint_path=checkpoint, observations=observations, maps=maps, before_training=before_training,
         on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."),
     )  # fmt: skip
     policy, result = fitted.policy, fitted.result

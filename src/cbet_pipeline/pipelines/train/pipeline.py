@@ -30,6 +30,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                 train_visual_policy,
                 inputs=[
                     "play_tables",
+                    "raw_recordings",
                     "step_features",
                     "step_feature_maps",
                     "visual_encoder",
