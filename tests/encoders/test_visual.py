@@ -213,6 +213,18 @@ def _blocks_and_targets_scrambled(states: np.ndarray, proprio: tuple[int, ...], 
     return noisy
 
 
+def _assert_same_actions(policy, images: dict, goals: np.ndarray, states: np.ndarray, scrambled: np.ndarray) -> None:
+    """Step by step through the frames under a fixed seed, the actions do not depend on the
+    block and target dimensions of the states passed beside the images."""
+    actions = []
+    for s in (states, scrambled):
+        policy.seed(0)
+        policy.reset(1)
+        actions.append([policy.act_batch(s[i : i + 1], goals, images={c: v[i : i + 1] for c, v in images.items()})
+                        for i in range(len(s))])  # fmt: skip
+    np.testing.assert_array_equal(np.asarray(actions[0]), np.asarray(actions[1]))
+
+
 def test_the_visual_policy_never_sees_the_simulator_state(recordings, encoder):
     """No leak: with the images fixed, scrambling the block and target dimensions of the state
     changes neither the encoded goal nor the actions (only the effector position is read)."""
@@ -236,13 +248,7 @@ def test_the_visual_policy_never_sees_the_simulator_state(recordings, encoder):
     obs = encoder.encode(images, states)
     policy = VisualPolicy(Policy(CBeT(config), Normalizer.fit(obs), np.eye(4, 2, dtype=np.float32)), encoder)
     goals = encoder.encode(images, scrambled)[:2][None]  # [1, G, D]: two encoded goal frames
-    actions = []
-    for s in (states, scrambled):
-        policy.seed(0)
-        policy.reset(1)
-        actions.append([policy.act_batch(s[i : i + 1], goals, images={c: v[i : i + 1] for c, v in images.items()})
-                        for i in range(len(s))])  # fmt: skip
-    np.testing.assert_array_equal(np.asarray(actions[0]), np.asarray(actions[1]))
+    _assert_same_actions(policy, images, goals, states, scrambled)
 
 
 def test_visual_training_inputs_ignore_the_block_and_target_columns(recordings, encoder, embedded):
@@ -321,13 +327,7 @@ def test_the_keypoint_policy_never_sees_the_simulator_state(recordings, keypoint
     scrambled = _blocks_and_targets_scrambled(states, keypoint_policy.encoder.config.proprio_indices, seed=4)
     goals = keypoint_policy.encode(images, states)[:2][None]
     np.testing.assert_array_equal(keypoint_policy.encode(images, scrambled)[:2][None], goals)
-    actions = []
-    for s in (states, scrambled):
-        keypoint_policy.seed(0)
-        keypoint_policy.reset(1)
-        actions.append([keypoint_policy.act_batch(s[i : i + 1], goals, images={c: v[i : i + 1] for c, v in images.items()})
-                        for i in range(len(s))])  # fmt: skip
-    np.testing.assert_array_equal(np.asarray(actions[0]), np.asarray(actions[1]))
+    _assert_same_actions(keypoint_policy, images, goals, states, scrambled)
 
 
 def test_keypoint_training_inputs_ignore_the_block_and_target_columns(recordings, encoder, embedded):
