@@ -160,18 +160,19 @@ class VisualEncoder:
         that acting sees exactly what training saw."""
         if self.config.map_stage is None:
             raise ValueError("this visual encoder stores no feature maps (visual_observation.map_stage is null)")
+        self._check_cameras(images)
         out = {}
         for camera in self.cameras:
             backbone, precision = self.backbones[camera].eval(), self.byol_configs[camera].precision
             with autocast(precision):
-                m = backbone_stages(backbone, normalised_images(self._frames(images, camera)), [self.config.map_stage])
+                m = backbone_stages(backbone, normalised_images(images[camera]), [self.config.map_stage])
             out[camera] = m[self.config.map_stage].to(torch.float16).float()
         return out
 
-    def _frames(self, images: dict[str, np.ndarray], camera: str) -> np.ndarray:
-        if camera not in images:
-            raise ValueError(f"images lack camera {camera!r}; got {sorted(images)}")
-        return images[camera]
+    def _check_cameras(self, images: dict[str, np.ndarray]) -> None:
+        missing = [c for c in self.cameras if c not in images]
+        if missing:
+            raise ValueError(f"images lack cameras {missing}; got {sorted(images)}")
 
     def proprio(self, states: np.ndarray) -> np.ndarray:
         """The proprio part of an observation: [N, proprio_dim]."""
@@ -179,9 +180,7 @@ class VisualEncoder:
 
     def encode(self, images: dict[str, np.ndarray], states: np.ndarray) -> np.ndarray:
         """images {camera: uint8 [N, H, W, 3]}, states [N, S] -> observations [N, obs_dim]."""
-        missing = [c for c in self.cameras if c not in images]
-        if missing:
-            raise ValueError(f"images lack cameras {missing}; got {sorted(images)}")
+        self._check_cameras(images)
         parts = [self.embed(c, images[c]) for c in self.cameras]
         parts.append(self.proprio(states))
         return np.concatenate(parts, axis=1)
