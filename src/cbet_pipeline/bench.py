@@ -101,14 +101,14 @@ VISUAL_TRUNK = dict(n_bins=24, window=5, goal_length=3, n_layer=4, n_head=4, n_e
 CAMERAS = ("overhead", "front")
 
 
-def _keypoint_model(map_shape: tuple[int, int, int], keypoints: int, low_dim: int) -> KeypointCBeT:
+def _keypoint_model(map_shape: tuple[int, int, int], keypoints: int, low_dim: int, **extra) -> KeypointCBeT:
     return KeypointCBeT(KeypointCBeTConfig.for_maps(list(CAMERAS), list(map_shape), low_dim, 2, keypoints=keypoints,
-                                                    **VISUAL_TRUNK))  # fmt: skip
+                                                    **VISUAL_TRUNK, **extra))  # fmt: skip
 
 
 def bench_visual_train_step(batch_size: int = 64, steps: int = 100, warmup: int = 10, threads: int = 2,
                             episodes: int = 450, episode_length: int = 110, keypoints: int = 32,
-                            map_shape: tuple[int, int, int] = (512, 3, 3)) -> float:  # fmt: skip
+                            map_shape: tuple[int, int, int] = (512, 3, 3), **model_extra) -> float:  # fmt: skip
     """Samples/s of the keypoint C-BeT's training step on cached float16 maps of two cameras."""
     torch.set_num_threads(threads)
     rng = np.random.default_rng(0)
@@ -120,7 +120,7 @@ def bench_visual_train_step(batch_size: int = 64, steps: int = 100, warmup: int 
     sampler = WindowSampler(low, actions, np.arange(episodes) * episode_length, np.full(episodes, episode_length),
                             VISUAL_TRUNK["window"], VISUAL_TRUNK["goal_length"], Normalizer.fit(low), centers,
                             maps=maps)  # fmt: skip
-    model = _keypoint_model(map_shape, keypoints, low_dim)
+    model = _keypoint_model(map_shape, keypoints, low_dim, **model_extra).train()
     optimizer = make_optimizer(model, TrainConfig())
     centers_t, g = torch.from_numpy(centers), torch.Generator().manual_seed(0)
     for i in range(warmup + steps):
@@ -131,26 +131,15 @@ def bench_visual_train_step(batch_size: int = 64, steps: int = 100, warmup: int 
     return steps * batch_size / (time.perf_counter() - t0)
 
 
-def bench_layer4_finetune_step(batch_size: int = 64, frames_per_sample: int = 8, steps: int = 5,
-                               precision: str = "bfloat16", threads: int = 2) -> float:  # fmt: skip
-    """Seconds per step of fine-tuning ResNet-18's last stage (layer4) on cached layer3 maps
-    (256 x 6 x 6 at 96 px) for two cameras: forward, backward and AdamW for the frames of one
-    batch (window + goal frames per sample), the issue's "partly trainable encoder"."""
-    from cbet_pipeline.encoders.byol import autocast
-
-    torch.set_num_threads(threads)
-    layer4 = {c: resnet18_backbone().layer4.train() for c in CAMERAS}
-    optimizer = torch.optim.AdamW([p for m in layer4.values() for p in m.parameters()], lr=1e-5)
-    maps = torch.rand(batch_size * frames_per_sample, 256, 6, 6).contiguous(memory_format=torch.channels_last)
-    for i in range(steps + 1):
-        if i == 1:
-            t0 = time.perf_counter()
-        with autocast(precision):
-            loss = sum(m(maps).float().mean() for m in layer4.values())
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-    return (time.perf_counter() - t0) / steps
+def bench_layer4_finetune_step(batch_size: int = 64, steps: int = 5, precision: str = "bfloat16",
+                               threads: int = 2) -> float:  # fmt: skip
+    """Seconds per training step of the keypoint C-BeT with a trainable layer4 per camera on
+    cached layer3 maps (256 x 6 x 6 at 96 px), two cameras, every window and goal frame
+    through layer4 (issue 11, item 4; `studies.layer4_finetune`)."""
+    samples_per_s = bench_visual_train_step(batch_size, steps, warmup=1, threads=threads, episodes=40,
+                                            map_shape=(256, 6, 6), trainable_stage="layer4",
+                                            stage_precision=precision, map_shift=0.25)  # fmt: skip
+    return batch_size / samples_per_s
 
 
 def bench_visual_eval(envs: int = 20, max_steps: int = 60, image_size: int = 96, keypoints: int = 32,

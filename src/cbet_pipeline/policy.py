@@ -29,7 +29,7 @@ from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observat
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
-from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
+from cbet_pipeline.models.keypoint_cbet import STAGE_INPUTS, KeypointCBeT, KeypointCBeTConfig
 
 # Every model behind the policy interface: config class, network class. A network has
 # `act(obs, goal, label, bin_centers, temperature, generator)` and `losses(batch, bin_centers)`.
@@ -415,6 +415,10 @@ class VisualPolicy:
                 )
             if encoder.config.map_stage is None:
                 raise ValueError("the keypoint policy reads feature maps; the encoder has no map_stage")
+            reads = STAGE_INPUTS.get(c.trainable_stage)
+            if reads is not None and encoder.config.map_stage != reads:
+                raise ValueError(f"the policy's trainable {c.trainable_stage} reads {reads} maps; the encoder "
+                                 f"gives {encoder.config.map_stage}")  # fmt: skip
         elif encoder.obs_dim != policy.obs_dim:
             raise ValueError(
                 f"encoder gives {encoder.obs_dim}-D observations, the policy expects {policy.obs_dim}"

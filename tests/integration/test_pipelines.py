@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 
 from cbet_pipeline.data import column_to_numpy, read_table
+from cbet_pipeline.encoders.features import FeatureMaps
+from cbet_pipeline.policy import VisualPolicy
 from tests.conftest import PROJECT_ROOT
 
 pytestmark = pytest.mark.integration
@@ -209,6 +211,27 @@ def test_spatial_readout_and_goal_seed_studies_run_on_the_project(project):
                  "--goal-seeds", "1"], project)  # fmt: skip
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert result["goal_seed"] == 1 and 0 <= result["heldout_goal_score"] <= 1 and result["heldout_goals"] >= 1
+
+
+def test_layer4_finetune_study_trains_through_layer4_and_logs_its_run(project, tmp_path):
+    """Item 4 on the tiny project: layer3 maps cached, layer4 fine-tuned from the tiny keypoint
+    policy, the reloaded policy scored, one MLflow run with the study's tag."""
+    from mlflow.tracking import MlflowClient
+
+    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.layer4_finetune", "--env", "tiny", "--out",
+                 str(tmp_path), "--warm-start", "data/06_models/blockpush/visual_cbet", "--epochs", "1",
+                 "--skip-warm-evaluation", "--goal-seeds", "1"], project)  # fmt: skip
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["variant"] == "layer4_finetuned" and 0 <= result["heldout_goal_score"] <= 1
+    assert result["s_per_step"] > 0 and 0 < result["keypoints.all_cameras.probe_block_xy_mae_m"] < 1
+    assert FeatureMaps.load(tmp_path / "layer3_maps").shape("overhead")[0] == 256
+    reloaded = VisualPolicy.load(tmp_path / "finetuned_policy")
+    assert reloaded.policy.model.config.trainable_stage == "layer4" and reloaded.encoder.config.map_stage == "layer3"
+    client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("cbet_pipeline").experiment_id
+    runs = client.search_runs([experiment], filter_string="tags.`cbet.study` = 'layer4_finetune'")
+    assert [r.info.run_name for r in runs] == ["layer4_finetune.layer4_finetuned"]
+    assert runs[0].data.metrics["heldout_goal_score"] == pytest.approx(result["heldout_goal_score"])
 
 
 def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):

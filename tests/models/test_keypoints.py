@@ -110,3 +110,52 @@ def test_reconstruction_pretraining_trains_the_head_through_its_keypoints():
     assert not torch.equal(head.project.weight, before)
     with pytest.raises(ValueError, match="thumbnails"):
         pretrain_by_reconstruction(head, maps, thumbnails[:3], steps=1)
+
+
+def test_a_trainable_layer4_reads_layer3_maps_and_learns_slower_with_frozen_statistics():
+    """Item 4: layer3 maps [256, 6, 6] through a trainable layer4 to heads on its [512, 3, 3]
+    output; its BatchNorm stays in eval mode while the policy trains; its parameters get the
+    scaled learning rate; a config whose maps do not fit the stage is refused."""
+    from cbet_pipeline.models.training import TrainConfig, make_optimizer
+
+    torch.manual_seed(0)
+    config = KeypointCBeTConfig.for_maps(["overhead"], [256, 6, 6], low_dim=2, action_dim=2, n_bins=3, window=1,
+                                         goal_length=1, n_layer=1, n_head=1, n_embd=8, keypoints=2,
+                                         trainable_stage="layer4", stage_lr_scale=0.1, map_shift=0.5)  # fmt: skip
+    model = KeypointCBeT(config).train()
+    assert config.head_shape == [512, 3, 3]
+    assert not any(m.training for m in model.stages["overhead"].modules())
+    maps = {"overhead": torch.rand(3, 256, 6, 6)}
+    out = model.observation_features(maps, torch.zeros(3, 2))
+    out.sum().backward()
+    assert out.shape == (3, 2 * 2 + 2) and model.stages["overhead"][1].conv2.weight.grad.abs().sum() > 0
+    model.eval()  # deterministic without the training-time shift
+    torch.testing.assert_close(model.observation_features(maps, torch.zeros(3, 2)),
+                               model.observation_features(maps, torch.zeros(3, 2)), rtol=0, atol=0)  # fmt: skip
+    groups = make_optimizer(model, TrainConfig(lr=1.0)).param_groups
+    stage_ids = {id(p) for p in model.stages.parameters()}
+    for group in groups:
+        in_stage = {id(p) in stage_ids for p in group["params"]}
+        assert in_stage == {group["lr_scale"] == 0.1}
+    with pytest.raises(ValueError, match="256-channel"):
+        KeypointCBeTConfig.for_maps(["overhead"], [512, 3, 3], low_dim=2, action_dim=2, keypoints=2,
+                                    trainable_stage="layer4")  # fmt: skip
+
+
+@pytest.mark.parametrize("shift", [0.5, 1.0])
+def test_shifted_maps_move_content_by_at_most_the_shift(shift):
+    """The cache's random shift: a peak's centre of mass moves by no more than `shift` cells,
+    and with no shift the maps are unchanged."""
+    from cbet_pipeline.models.keypoint_cbet import shifted_maps
+
+    torch.manual_seed(0)
+    maps = torch.zeros(64, 1, 8, 8)
+    maps[:, 0, 4, 3] = 1.0
+    torch.testing.assert_close(shifted_maps(maps, 0.0), maps)
+    moved = shifted_maps(maps, shift)[:, 0]
+    cells = torch.arange(8, dtype=torch.float32)
+    mass = moved.sum(dim=(1, 2))
+    x = (moved.sum(dim=1) * cells).sum(dim=1) / mass
+    y = (moved.sum(dim=2) * cells).sum(dim=1) / mass
+    assert ((x - 3).abs() <= shift + 1e-5).all() and ((y - 4).abs() <= shift + 1e-5).all()
+    assert (x - 3).abs().max() > shift / 4  # it does move

@@ -20,11 +20,14 @@ def trained_keypoint_readout(
     steps: pa.Table,
     episodes: pa.Table,
     config: DiagnosticConfig | None = None,
+    observations: np.ndarray | None = None,
 ) -> dict[str, float]:
     """{camera, "all_cameras": held-out block-xy error (metres)} of a ridge read-out of the
-    trained heads' keypoints, on the encode diagnostic's frames (its default config)."""
+    trained heads' keypoints, on the encode diagnostic's frames (its default config).
+    `observations`: the policy's `observations_of` these steps, if already computed."""
     config = config or DiagnosticConfig()
-    observations = policy.observations_of(features, steps, feature_maps)
+    if observations is None:
+        observations = policy.observations_of(features, steps, feature_maps)
     width = 2 * policy.policy.model.config.keypoints
     parts = {camera: slice(i * width, (i + 1) * width) for i, camera in enumerate(policy.cameras)}
     parts["all_cameras"] = slice(0, width * len(policy.cameras))

@@ -60,13 +60,15 @@ class TrainResult:
 
 
 def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.AdamW:
-    """AdamW with weight decay on matrix weights only (not biases, norms or positions)."""
-    decay, no_decay = [], []
+    """AdamW with weight decay on matrix weights only (not biases, norms or positions). A model
+    with `learning_rate_scale(name)` gets its parameters' learning rates scaled (group "lr_scale")."""
+    scale_of = getattr(model, "learning_rate_scale", lambda name: 1.0)
+    by_kind: dict[tuple[bool, float], list] = {}
     for name, p in model.named_parameters():
-        (decay if p.ndim >= 2 and name != "pos" else no_decay).append(p)
+        by_kind.setdefault((p.ndim >= 2 and name != "pos", float(scale_of(name))), []).append(p)
     groups = [
-        {"params": decay, "weight_decay": config.weight_decay},
-        {"params": no_decay, "weight_decay": 0.0},
+        {"params": params, "weight_decay": config.weight_decay if decay else 0.0, "lr_scale": scale}
+        for (decay, scale), params in sorted(by_kind.items(), key=lambda kv: (not kv[0][0], -kv[0][1]))
     ]
     # fused: one kernel for the whole update instead of a dozen per-tensor ops (CPU supported)
     return torch.optim.AdamW(groups, lr=config.lr, betas=tuple(config.betas), fused=True)
@@ -185,7 +187,7 @@ def train(
                 config, epoch * steps_per_epoch + i // config.batch_size, config.epochs * steps_per_epoch
             )
             for group in optimizer.param_groups:
-                group["lr"] = lr
+                group["lr"] = lr * group.get("lr_scale", 1.0)
             losses = training_step(model, optimizer, train_sampler, idx, centers, config.grad_clip, generator)
             for k, v in losses.items():
                 sums[k] = sums.get(k, 0.0) + float(v) * len(idx)
