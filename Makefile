@@ -29,8 +29,9 @@ demo: setup  ## the main job through DVC (collect, ingest, bins, train, evaluate
 test: setup
 	$(BIN)/python -m pytest
 
-lint: setup
+lint: setup  ## ruff, and the import-layer contract of pyproject.toml
 	$(BIN)/ruff check src tests
+	$(BIN)/lint-imports
 
 mlflow-ui: setup
 	$(BIN)/mlflow ui --backend-store-uri sqlite:///mlflow.db

@@ -60,6 +60,7 @@ stages:
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/data/windows.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/train
     params:
       - conf/base/parameters_train.yml:
@@ -153,6 +154,7 @@ stages:
       - src/cbet_pipeline/data/windows.py
       - src/cbet_pipeline/encoders/features.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/encoders/diagnostic.py
       - src/cbet_pipeline/evaluation/readout.py
       - src/cbet_pipeline/pipelines/train
@@ -237,6 +239,7 @@ stages:
         - src/cbet_pipeline/seeding.py
         - src/cbet_pipeline/data/windows.py
         - src/cbet_pipeline/policy.py
+        - src/cbet_pipeline/fitting.py
         - src/cbet_pipeline/evaluation
         - src/cbet_pipeline/comparison.py
         - src/cbet_pipeline/pipelines/compare

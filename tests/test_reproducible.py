@@ -24,7 +24,8 @@ RUN = """
 
     from cbet_pipeline.data.windows import split_arrays
     from cbet_pipeline.models.bins import fit_action_bins
-    from cbet_pipeline.models.training import TrainConfig, fit_policy
+    from cbet_pipeline.fitting import fit_policy
+    from cbet_pipeline.models.training import TrainConfig
     from tests.models.test_windows_and_bins import make_tables
     steps, episodes = make_tables()
     bins = fit_action_bins(split_arrays(steps, episodes, "train")["actions"], k=4)

@@ -27,7 +27,8 @@ import pandas as pd
 
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.models.training import TrainConfig, fit_policy
+from cbet_pipeline.fitting import fit_policy
+from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.processes import die_with_parent, spawn_context
 
 log = logging.getLogger(__name__)

@@ -10,11 +10,11 @@ import numpy as np
 from mlflow.models import set_model
 from mlflow.pyfunc import PythonModel
 
+from cbet_pipeline.policy import load_policy
+
 
 class PolicyModel(PythonModel):
     def load_context(self, context):
-        from cbet_pipeline.policy import load_policy
-
         self.policy = load_policy(context.artifacts["policy"])
 
     def predict(self, context, model_input, params=None):

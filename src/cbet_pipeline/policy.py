@@ -29,12 +29,8 @@ from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observat
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
-from cbet_pipeline.models.keypoint_cbet import STAGE_INPUTS, KeypointCBeT, KeypointCBeTConfig
-
-# Every model behind the policy interface: config class, network class. A network has
-# `act(obs, goal, label, bin_centers, temperature, generator)` and `losses(batch, bin_centers)`.
-ARCHITECTURES = {"cbet": (CBeTConfig, CBeT), "gcbc": (GCBCConfig, GCBC),
-                 "keypoint_cbet": (KeypointCBeTConfig, KeypointCBeT)}  # fmt: skip
+from cbet_pipeline.models.keypoint_cbet import STAGE_INPUTS, KeypointCBeT
+from cbet_pipeline.models.registry import ARCHITECTURES, architecture_of
 
 FORMAT_VERSION = 1
 CONFIG_FILE = "config.json"
@@ -53,7 +49,7 @@ class Policy:
     ):
         self.model = model.eval()
         self.config: CBeTConfig | GCBCConfig = model.config
-        self.architecture = next(name for name, (_, net) in ARCHITECTURES.items() if type(model) is net)
+        self.architecture = architecture_of(model)
         self.normalizer = normalizer
         self.bin_centers = torch.as_tensor(np.asarray(bin_centers, np.float32))
         self.temperature = float(temperature)

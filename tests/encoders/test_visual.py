@@ -270,7 +270,8 @@ def test_visual_training_inputs_ignore_the_block_and_target_columns(recordings, 
 def keypoint_policy(recordings, encoder, embedded):
     """A keypoint C-BeT trained for two epochs on the recorded frames' layer2 maps."""
     from cbet_pipeline.encoders.features import proprio_matrix
-    from cbet_pipeline.models.training import TrainConfig, fit_policy
+    from cbet_pipeline.fitting import fit_policy
+    from cbet_pipeline.models.training import TrainConfig
     from cbet_pipeline.policy import VisualPolicy
 
     raw, steps, episodes = recordings

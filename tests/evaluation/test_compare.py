@@ -22,8 +22,8 @@ from cbet_pipeline.comparison import (
 )
 from cbet_pipeline.evaluation.goals import build_goal_set
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
+from cbet_pipeline.fitting import fit_policy
 from cbet_pipeline.models.bins import fit_action_bins
-from cbet_pipeline.models.training import fit_policy
 from cbet_pipeline.pipelines.compare import METHODS
 from cbet_pipeline.policy import Policy
 from tests.conftest import PROJECT_ROOT

@@ -52,6 +52,17 @@ def column_to_numpy(table: pa.Table, name: str) -> np.ndarray:
     return column.flatten().to_numpy(zero_copy_only=False).reshape(-1, dim)
 
 
+def mode_labels(modes: np.ndarray, label_dim: int) -> np.ndarray:
+    """One-hot labels [N, label_dim] of play-metadata modes; an unknown mode (-1) is all zeros."""
+    modes = np.asarray(modes, np.int64)
+    if (modes >= label_dim).any():
+        raise ValueError(f"mode {int(modes.max())} does not fit in {label_dim} labels")
+    out = np.zeros((len(modes), label_dim), np.float32)
+    known = modes >= 0
+    out[np.flatnonzero(known), modes[known]] = 1.0
+    return out
+
+
 def write_table_atomic(
     table: pa.Table, path: str | Path, row_group_size: int | None = None, compression: str = "zstd"
 ) -> None:

@@ -11,6 +11,7 @@ import numpy as np
 import pyarrow as pa
 import torch
 
+from cbet_pipeline.data.tables import mode_labels
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
 from cbet_pipeline.evaluation.rollout import PolicyProtocol, RolloutResult, run_rollouts
@@ -135,17 +136,6 @@ def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray
         [[first[e] + length[e] - g + k for k in range(g)] for e in goal_set.episode_index.tolist()]
     )
     return np.asarray(observations, np.float32)[rows]
-
-
-def mode_labels(modes: np.ndarray, label_dim: int) -> np.ndarray:
-    """One-hot labels [N, label_dim] of play-metadata modes; an unknown mode (-1) is all zeros."""
-    modes = np.asarray(modes, np.int64)
-    if (modes >= label_dim).any():
-        raise ValueError(f"mode {int(modes.max())} does not fit in {label_dim} labels")
-    out = np.zeros((len(modes), label_dim), np.float32)
-    known = modes >= 0
-    out[np.flatnonzero(known), modes[known]] = 1.0
-    return out
 
 
 def goal_labels_of(goal_set: GoalSet, episodes: pa.Table, label_dim: int) -> np.ndarray:

@@ -39,8 +39,9 @@ from cbet_pipeline.encoders.features import EMBEDDING_DIM, VisualEncoder, observ
 from cbet_pipeline.encoders.fit import split_row_mask
 from cbet_pipeline.envs.blockpush.env import OBS_BLOCKS_XY
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
+from cbet_pipeline.fitting import fit_policy
 from cbet_pipeline.models.bins import ActionBins
-from cbet_pipeline.models.training import TrainConfig, fit_policy
+from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.policy import VisualPolicy
 
 MODES = ("exact", "noise", "readout")

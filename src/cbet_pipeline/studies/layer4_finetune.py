@@ -37,9 +37,10 @@ from cbet_pipeline.data.tables import PlayTables, read_play_tables, read_table
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, embed_steps, proprio_matrix
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
+from cbet_pipeline.fitting import fit_policy
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT
-from cbet_pipeline.models.training import TrainConfig, fit_policy
+from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.policy import VisualPolicy
 
 DATASET = "blockpush"

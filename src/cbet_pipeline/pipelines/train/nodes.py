@@ -15,8 +15,9 @@ from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
 from cbet_pipeline.encoders.fit import reconstruction_targets
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
+from cbet_pipeline.fitting import fit_policy
 from cbet_pipeline.models.bins import ActionBins
-from cbet_pipeline.models.training import TrainConfig, fit_policy, plot_history
+from cbet_pipeline.models.training import TrainConfig, plot_history
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.recording import RecordingSet

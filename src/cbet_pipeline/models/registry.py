@@ -1,0 +1,40 @@
+"""Every network behind the policy interface, by the architecture name saved with a policy."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import torch
+
+from cbet_pipeline.models.cbet import CBeT, CBeTConfig
+from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
+from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
+
+
+class PolicyNetwork(Protocol):
+    """What `Policy` and the training loop use of a network."""
+
+    config: CBeTConfig | GCBCConfig
+
+    def act(self, obs: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None,
+            bin_centers: torch.Tensor, temperature: float = 1.0,
+            generator: torch.Generator | None = None) -> torch.Tensor: ...  # fmt: skip
+
+    def losses(self, batch, bin_centers: torch.Tensor) -> dict[str, torch.Tensor]: ...
+
+
+# name: (config class, network class)
+ARCHITECTURES: dict[str, tuple[type, type]] = {
+    "cbet": (CBeTConfig, CBeT),
+    "gcbc": (GCBCConfig, GCBC),
+    "keypoint_cbet": (KeypointCBeTConfig, KeypointCBeT),
+}
+BINNED = ("cbet", "keypoint_cbet")  # architectures that predict k-means bins and offsets (need n_bins)
+
+
+def architecture_of(model: torch.nn.Module) -> str:
+    """The registered name of a network's exact class."""
+    for name, (_, net) in ARCHITECTURES.items():
+        if type(model) is net:
+            return name
+    raise ValueError(f"{type(model).__name__} is not a registered architecture ({sorted(ARCHITECTURES)})")
