@@ -4,7 +4,9 @@ kedro-mlflow opens a run before the pipeline and ends it after it (FINISHED) or 
 exception (FAILED). A signal gets neither: SIGTERM kills Python without cleanup and leaves
 the run RUNNING for ever. These hooks tag the run with its host and process, end it KILLED
 on SIGTERM, SIGINT or SIGHUP, and mark KILLED the runs this host's dead processes left
-RUNNING. The logic lives in `cbet_pipeline.tracking`; this is the wiring.
+RUNNING. They also tag each run with the git commit of the code, and give the experiment
+MLflow's model-training kind so the UI opens on its runs table. The logic lives in
+`cbet_pipeline.tracking`; this is the wiring.
 """
 
 from __future__ import annotations
@@ -15,7 +17,13 @@ import mlflow
 from kedro.framework.hooks import hook_impl
 from mlflow.exceptions import MlflowException
 
-from cbet_pipeline.tracking import EndRunsOnSignal, mark_stale_runs_killed, process_tags
+from cbet_pipeline.tracking import (
+    EndRunsOnSignal,
+    git_commit_tags,
+    mark_model_training_experiment,
+    mark_stale_runs_killed,
+    process_tags,
+)
 
 log = logging.getLogger(__name__)
 
@@ -31,9 +39,10 @@ class MlflowRunHooks:
         if run is None:
             return  # tracking is off for this pipeline
         try:
-            mlflow.set_tags(process_tags())
+            mlflow.set_tags({**process_tags(), **git_commit_tags()})
+            mark_model_training_experiment(run.info.experiment_id)
         except MlflowException as err:  # bookkeeping must not stop the pipeline
-            log.warning("could not tag the MLflow run with its process: %s", err)
+            log.warning("could not tag the MLflow run and its experiment: %s", err)
         self._on_signal = EndRunsOnSignal(run_ids=[run.info.run_id]).install()
         try:
             stale = mark_stale_runs_killed(run.info.experiment_id)

@@ -18,6 +18,7 @@ import math
 import os
 import signal
 import socket
+import subprocess
 import threading
 from collections.abc import Iterable
 from pathlib import Path
@@ -34,6 +35,10 @@ HOST_TAG = "cbet.host"
 PID_TAG = "cbet.pid"
 PROCESS_START_TAG = "cbet.process_start"  # with the pid, tells a reused pid from the original process
 PARENT_RUN_TAG = "mlflow.parentRunId"
+GIT_COMMIT_TAG = "cbet.git_commit"  # the commit of the code that ran, "+dirty" with local changes
+# MLflow 3's UI opens an experiment of no kind on its GenAI "first trace" page; this kind
+# makes it open on the runs table
+EXPERIMENT_KIND_TAG, MODEL_TRAINING = "mlflow.experimentKind", "custom_model_development"
 RUNNING = RunStatus.to_string(RunStatus.RUNNING)
 KILLED = RunStatus.to_string(RunStatus.KILLED)
 
@@ -100,6 +105,27 @@ def process_tags(pid: int | None = None) -> dict[str, str]:
     if (start := process_start(pid)) is not None:
         tags[PROCESS_START_TAG] = start
     return tags
+
+
+def git_commit_tags(directory: str | Path = ".") -> dict[str, str]:
+    """{GIT_COMMIT_TAG: commit} of the git checkout at `directory` (none outside one)."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=directory, capture_output=True, text=True,
+                                timeout=10, check=True).stdout.strip()  # fmt: skip
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=directory,
+                               capture_output=True, text=True, timeout=10, check=True).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    return {GIT_COMMIT_TAG: commit + ("+dirty" if dirty else "")}
+
+
+def mark_model_training_experiment(experiment_id: str, client: MlflowClient | None = None) -> bool:
+    """Give the experiment MLflow's model-training kind unless it has one; True if it was set."""
+    client = client or MlflowClient()
+    if EXPERIMENT_KIND_TAG in client.get_experiment(experiment_id).tags:
+        return False
+    client.set_experiment_tag(experiment_id, EXPERIMENT_KIND_TAG, MODEL_TRAINING)
+    return True
 
 
 def process_is_running(pid: int, start: str | None = None) -> bool:

@@ -249,7 +249,13 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     summary = json.loads((reports / "compare_metrics.json").read_text())
 
     client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
-    experiment = client.get_experiment_by_name("cbet_pipeline").experiment_id
+    experiment = client.get_experiment_by_name("cbet_pipeline")
+    # the UI opens on the runs table, and each kedro run names the commit of its code
+    assert experiment.tags["mlflow.experimentKind"] == "custom_model_development"
+    commit = _run(["git", "rev-parse", "HEAD"], project).stdout.strip()
+    kedro_runs = client.search_runs([experiment.experiment_id], filter_string="tags.`cbet.pid` != ''")
+    assert kedro_runs and all(r.data.tags["cbet.git_commit"].startswith(commit) for r in kedro_runs)
+    experiment = experiment.experiment_id
     parent = summary["parent_run_id"]
     assert "cbet.comparison" in client.get_run(parent).data.tags
     children = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")
