@@ -29,7 +29,7 @@ from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observat
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
-from cbet_pipeline.models.keypoint_cbet import STAGE_INPUTS, KeypointCBeT
+from cbet_pipeline.models.keypoint_cbet import TRAINABLE_STAGES, KeypointCBeT
 from cbet_pipeline.models.registry import ARCHITECTURES, architecture_of
 
 FORMAT_VERSION = 1
@@ -411,7 +411,7 @@ class VisualPolicy:
                 )
             if encoder.config.map_stage is None:
                 raise ValueError("the keypoint policy reads feature maps; the encoder has no map_stage")
-            reads = STAGE_INPUTS.get(c.trainable_stage)
+            reads = TRAINABLE_STAGES[c.trainable_stage][0] if c.trainable_stage is not None else None
             if reads is not None and encoder.config.map_stage != reads:
                 raise ValueError(f"the policy's trainable {c.trainable_stage} reads {reads} maps; the encoder "
                                  f"gives {encoder.config.map_stage}")  # fmt: skip

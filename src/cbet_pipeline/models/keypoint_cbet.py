@@ -34,8 +34,8 @@ from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.keypoints import SpatialSoftmax, pretrain_by_reconstruction
 
 KEYPOINT_CENTER, KEYPOINT_SCALE = 0.5, 0.25
-TRAINABLE_STAGES = {"layer4": (256, 512)}  # ResNet-18 stage: (input channels, output channels); stride 2
-STAGE_INPUTS = {"layer4": "layer3"}  # the cached maps a trainable stage reads
+# ResNet-18 stage: (the cached stage it reads, input channels, output channels); stride 2
+TRAINABLE_STAGES = {"layer4": ("layer3", 256, 512)}
 STAGE_PRECISIONS = ("float32", "bfloat16")
 
 
@@ -63,9 +63,10 @@ class KeypointCBeTConfig(CBeTConfig):
             if self.trainable_stage not in TRAINABLE_STAGES:
                 raise ValueError(f"trainable_stage must be one of {sorted(TRAINABLE_STAGES)} or null, "
                                  f"got {self.trainable_stage!r}")  # fmt: skip
-            if self.map_shape[0] != TRAINABLE_STAGES[self.trainable_stage][0]:
-                raise ValueError(f"a trainable {self.trainable_stage} reads {TRAINABLE_STAGES[self.trainable_stage][0]}"
-                                 f"-channel maps, got map_shape {self.map_shape}")  # fmt: skip
+            _, channels, _ = TRAINABLE_STAGES[self.trainable_stage]
+            if self.map_shape[0] != channels:
+                raise ValueError(f"a trainable {self.trainable_stage} reads {channels}-channel maps, "
+                                 f"got map_shape {self.map_shape}")  # fmt: skip
         if self.stage_precision not in STAGE_PRECISIONS:
             raise ValueError(f"stage_precision must be one of {STAGE_PRECISIONS}, got {self.stage_precision!r}")
         if not (self.stage_lr_scale > 0 and self.map_shift >= 0):
@@ -87,7 +88,7 @@ class KeypointCBeTConfig(CBeTConfig):
         if self.trainable_stage is None:
             return list(self.map_shape)
         _, height, width = self.map_shape
-        return [TRAINABLE_STAGES[self.trainable_stage][1], (height + 1) // 2, (width + 1) // 2]
+        return [TRAINABLE_STAGES[self.trainable_stage][2], (height + 1) // 2, (width + 1) // 2]
 
     @classmethod
     def for_maps(cls, cameras: list[str], map_shape: list[int], low_dim: int, action_dim: int, **params) -> KeypointCBeTConfig:

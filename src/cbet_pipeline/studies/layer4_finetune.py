@@ -57,13 +57,13 @@ def stage_params(root: Path, stage: str, envs: list[str]) -> dict:
     return params
 
 
-def layer3_maps(tables: PlayTables, raw_root: Path, encoder: VisualEncoder, directory: Path) -> FeatureMaps:
-    """Every row's layer3 maps per camera, loaded from `directory` or computed and saved there."""
+def layer3_maps(tables: PlayTables, raw_root: Path, at_layer3: VisualEncoder, directory: Path) -> FeatureMaps:
+    """Every row's layer3 maps per camera (`at_layer3`: the encoder with `map_stage: layer3`),
+    loaded from `directory` or computed and saved there."""
     if (directory / "feature_maps.json").is_file():
         maps = FeatureMaps.load(directory)
         maps.check_rows(tables.steps, str(directory))
         return maps
-    at_layer3 = dataclasses.replace(encoder, config=dataclasses.replace(encoder.config, map_stage="layer3"))
     _, maps = embed_steps(tables.steps, raw_root, at_layer3)
     maps.save(directory)
     return maps
@@ -152,7 +152,10 @@ def main(argv: list[str] | None = None) -> int:
                                "s_per_step": optimization["batch_size"] / fitted.result.samples_per_s,
                                **{k: v for k, v in last.items() if k.startswith("validation_")}}  # fmt: skip
 
-    layer4 = FeatureMaps.load(root / f"data/04_feature/{DATASET}/feature_maps")
+    # the encode stage's layer4 maps (966 MB at the default scale), read only if the warm policy needs them
+    layer4 = None
+    if args.warm_start is None or not args.skip_warm_evaluation:
+        layer4 = FeatureMaps.load(root / f"data/04_feature/{DATASET}/feature_maps")
     if args.warm_start is not None:
         warm = VisualPolicy.load(args.warm_start)
         warm_metrics: dict = {"warm_start": str(args.warm_start)}
@@ -166,12 +169,12 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(lines[-1]), flush=True)
     del layer4
 
-    maps = layer3_maps(tables, root / f"data/01_raw/{DATASET}", encoder, out / "layer3_maps")
+    at_layer3 = dataclasses.replace(encoder, config=dataclasses.replace(encoder.config, map_stage="layer3"))
+    maps = layer3_maps(tables, root / f"data/01_raw/{DATASET}", at_layer3, out / "layer3_maps")
     model_params = {**params["model"], "trainable_stage": "layer4", "stage_lr_scale": args.stage_lr_scale,
                     "stage_precision": "bfloat16", "map_shift": args.map_shift}  # fmt: skip
     optimization = {**params["optimization"], "epochs": args.epochs, "lr": args.lr, "warmup_steps": args.warmup_steps}
     policy, tuned_metrics = fit(model_params, optimization, maps, warm_start(warm.policy.model, encoder))
-    at_layer3 = dataclasses.replace(encoder, config=dataclasses.replace(encoder.config, map_stage="layer3"))
     tuned = VisualPolicy(policy, at_layer3)
     tuned.save(out / "finetuned_policy")
     lines.append(run_variant("layer4_finetuned", tuned, tables, features, maps, tuned_metrics,
