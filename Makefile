@@ -8,7 +8,7 @@ export PATH := $(abspath $(BIN)):$(PATH)
 export KEDRO_DISABLE_TELEMETRY := true
 export MUJOCO_GL ?= egl
 
-.PHONY: setup system-deps demo test lint mlflow-ui clean
+.PHONY: setup system-deps demo test lint mlflow-ui viz clean
 
 setup: system-deps $(VENV)/.installed
 
@@ -35,6 +35,9 @@ lint: setup  ## ruff, and the import-layer contract of pyproject.toml
 
 mlflow-ui: setup
 	$(BIN)/mlflow ui --backend-store-uri sqlite:///mlflow.db
+
+viz: setup  ## the pipelines' graph in Kedro-Viz on http://127.0.0.1:4141 (VIZ_FLAGS, e.g. "--pipeline train")
+	$(BIN)/kedro viz run --host 127.0.0.1 --port 4141 --no-browser $(VIZ_FLAGS)
 
 clean:
 	find data -mindepth 2 -maxdepth 2 ! -name .gitkeep -exec rm -rf {} +

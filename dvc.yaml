@@ -1,61 +1,73 @@
 # The pipeline as DVC stages; each stage runs one Kedro pipeline, which logs an MLflow run.
 # Parameters come from conf/base (what DVC tracks); `dvc exp run -S` edits those files.
+# Every stage runs once per dataset (a Kedro namespace): `dvc repro evaluate@blockpush`.
+vars:
+  - datasets: [blockpush]   # the datasets of cbet_pipeline.envs.registry that have recordings here
+
 stages:
   collect:
-    cmd: kedro run --pipelines collect
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines collect --namespaces ${item.dataset}
     deps:
       - src/cbet_pipeline/envs
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/pipelines/collect
     params:
       - conf/base/parameters_collect.yml:
-          - collect
+          - ${item.dataset}.collect
     outs:
-      - data/01_raw/blockpush
+      - data/01_raw/${item.dataset}
     metrics:
-      - data/08_reporting/blockpush/collect_metrics.json:
+      - data/08_reporting/${item.dataset}/collect_metrics.json:
           cache: false
 
   ingest:
-    cmd: kedro run --pipelines ingest
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines ingest --namespaces ${item.dataset}
     deps:
-      - data/01_raw/blockpush
+      - data/01_raw/${item.dataset}
       - src/cbet_pipeline/data
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/datasets.py
       - src/cbet_pipeline/pipelines/ingest
     params:
       - conf/base/parameters_ingest.yml:
-          - ingest
+          - ${item.dataset}.ingest
     outs:
-      - data/02_intermediate/blockpush   # steps + episodes tables and ingest_report.json, one unit
-      - data/08_reporting/blockpush/play_data.png:
+      - data/02_intermediate/${item.dataset}   # steps + episodes tables and ingest_report.json, one unit
+      - data/08_reporting/${item.dataset}/play_data.png:
           cache: false
     metrics:
-      - data/08_reporting/blockpush/ingest_metrics.json:
+      - data/08_reporting/${item.dataset}/ingest_metrics.json:
           cache: false
 
   bins:
-    cmd: kedro run --pipelines bins
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines bins --namespaces ${item.dataset}
     deps:
-      - data/02_intermediate/blockpush
+      - data/02_intermediate/${item.dataset}
       - src/cbet_pipeline/models/bins.py
       - src/cbet_pipeline/pipelines/bins
     params:
       - conf/base/parameters_bins.yml:
-          - bins
+          - ${item.dataset}.bins
     outs:
-      - data/06_models/blockpush/bins
-      - data/08_reporting/blockpush/action_bins.png:
+      - data/06_models/${item.dataset}/bins
+      - data/08_reporting/${item.dataset}/action_bins.png:
           cache: false
-      - data/08_reporting/blockpush/action_bins.json:
+      - data/08_reporting/${item.dataset}/action_bins.json:
           cache: false
 
   train:
-    cmd: kedro run --pipelines train
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines train --namespaces ${item.dataset}
     deps:
-      - data/02_intermediate/blockpush
-      - data/06_models/blockpush/bins
+      - data/02_intermediate/${item.dataset}
+      - data/06_models/${item.dataset}/bins
       - src/cbet_pipeline/models
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/data/windows.py
@@ -64,91 +76,97 @@ stages:
       - src/cbet_pipeline/pipelines/train
     params:
       - conf/base/parameters_train.yml:
-          - train
+          - ${item.dataset}.train
     outs:
-      - data/06_models/blockpush/cbet
+      - data/06_models/${item.dataset}/cbet
       # the resumable checkpoint survives an interrupted `dvc repro` (DVC would delete a plain out)
-      - data/06_models/blockpush/checkpoints:
+      - data/06_models/${item.dataset}/checkpoints:
           persist: true
           cache: false
-      - data/08_reporting/blockpush/train_loss.png:
+      - data/08_reporting/${item.dataset}/train_loss.png:
           cache: false
-      - data/08_reporting/blockpush/cbet_model_registration.json:
+      - data/08_reporting/${item.dataset}/cbet_model_registration.json:
           cache: false
     metrics:
-      - data/08_reporting/blockpush/train_metrics.json:
+      - data/08_reporting/${item.dataset}/train_metrics.json:
           cache: false
     plots:
-      - data/08_reporting/blockpush/train_history.json:
+      - data/08_reporting/${item.dataset}/train_history.json:
           cache: false
           x: epoch
           y: validation_loss
 
   evaluate:
-    cmd: kedro run --pipelines evaluate
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines evaluate --namespaces ${item.dataset}
     deps:
-      - data/02_intermediate/blockpush
-      - data/06_models/blockpush/cbet
+      - data/02_intermediate/${item.dataset}
+      - data/06_models/${item.dataset}/cbet
       - src/cbet_pipeline/envs
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/pipelines/evaluate
     params:
       - conf/base/parameters_evaluate.yml:
-          - evaluate
+          - ${item.dataset}.evaluate
     outs:
-      - data/08_reporting/blockpush/videos:
+      - data/08_reporting/${item.dataset}/videos:
           cache: false
-      - data/08_reporting/blockpush/goal_set_heldout.json:
+      - data/08_reporting/${item.dataset}/goal_set_heldout.json:
           cache: false
-      - data/08_reporting/blockpush/goal_set_train.json:
+      - data/08_reporting/${item.dataset}/goal_set_train.json:
           cache: false
-      - data/08_reporting/blockpush/evaluation_rollouts.csv:
+      - data/08_reporting/${item.dataset}/evaluation_rollouts.csv:
           cache: false
-      - data/08_reporting/blockpush/evaluation_mode_confusion.md:
+      - data/08_reporting/${item.dataset}/evaluation_mode_confusion.md:
           cache: false
-      - data/08_reporting/blockpush/evaluation_trajectories.png:
+      - data/08_reporting/${item.dataset}/evaluation_trajectories.png:
           cache: false
-      - data/08_reporting/blockpush/evaluation_mode_confusion.png:
+      - data/08_reporting/${item.dataset}/evaluation_mode_confusion.png:
           cache: false
     metrics:
-      - data/08_reporting/blockpush/evaluation_metrics.json:
+      - data/08_reporting/${item.dataset}/evaluation_metrics.json:
           cache: false
 
   # ------------------------------------------------ the visual chain (issue 4): `dvc repro evaluate_visual`
   encode:
-    cmd: kedro run --pipelines encode
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines encode --namespaces ${item.dataset}
     deps:
-      - data/01_raw/blockpush
-      - data/02_intermediate/blockpush
+      - data/01_raw/${item.dataset}
+      - data/02_intermediate/${item.dataset}
       - src/cbet_pipeline/encoders
       - src/cbet_pipeline/models/keypoints.py
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/pipelines/encode
     params:
       - conf/base/parameters_encode.yml:
-          - encode
+          - ${item.dataset}.encode
     outs:
-      - data/06_models/blockpush/visual_encoder
-      - data/04_feature/blockpush
-      - data/08_reporting/blockpush/visual/byol_history.json:
+      - data/06_models/${item.dataset}/visual_encoder
+      - data/04_feature/${item.dataset}
+      - data/08_reporting/${item.dataset}/visual/byol_history.json:
           cache: false
-      - data/08_reporting/blockpush/visual/byol_loss.png:
+      - data/08_reporting/${item.dataset}/visual/byol_loss.png:
           cache: false
-      - data/08_reporting/blockpush/visual/representation_diagnostic.png:
+      - data/08_reporting/${item.dataset}/visual/representation_diagnostic.png:
           cache: false
     metrics:
-      - data/08_reporting/blockpush/visual/encode_metrics.json:
+      - data/08_reporting/${item.dataset}/visual/encode_metrics.json:
           cache: false
 
   train_visual:
-    cmd: kedro run --pipelines train_visual
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines train_visual --namespaces ${item.dataset}
     deps:
-      - data/01_raw/blockpush
-      - data/02_intermediate/blockpush
-      - data/04_feature/blockpush
-      - data/06_models/blockpush/visual_encoder
-      - data/06_models/blockpush/bins
+      - data/01_raw/${item.dataset}
+      - data/02_intermediate/${item.dataset}
+      - data/04_feature/${item.dataset}
+      - data/06_models/${item.dataset}/visual_encoder
+      - data/06_models/${item.dataset}/bins
       - src/cbet_pipeline/models
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/data/windows.py
@@ -160,31 +178,33 @@ stages:
       - src/cbet_pipeline/pipelines/train
     params:
       - conf/base/parameters_train_visual.yml:
-          - train_visual
+          - ${item.dataset}.train_visual
     outs:
-      - data/06_models/blockpush/visual_cbet
-      - data/06_models/blockpush/checkpoints_visual:
+      - data/06_models/${item.dataset}/visual_cbet
+      - data/06_models/${item.dataset}/checkpoints_visual:
           persist: true
           cache: false
-      - data/08_reporting/blockpush/visual/train_loss.png:
+      - data/08_reporting/${item.dataset}/visual/train_loss.png:
           cache: false
-      - data/08_reporting/blockpush/visual/cbet_model_registration.json:
+      - data/08_reporting/${item.dataset}/visual/cbet_model_registration.json:
           cache: false
     metrics:
-      - data/08_reporting/blockpush/visual/train_metrics.json:
+      - data/08_reporting/${item.dataset}/visual/train_metrics.json:
           cache: false
     plots:
-      - data/08_reporting/blockpush/visual/train_history.json:
+      - data/08_reporting/${item.dataset}/visual/train_history.json:
           cache: false
           x: epoch
           y: validation_loss
 
   evaluate_visual:
-    cmd: kedro run --pipelines evaluate_visual
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines evaluate_visual --namespaces ${item.dataset}
     deps:
-      - data/02_intermediate/blockpush
-      - data/04_feature/blockpush
-      - data/06_models/blockpush/visual_cbet
+      - data/02_intermediate/${item.dataset}
+      - data/04_feature/${item.dataset}
+      - data/06_models/${item.dataset}/visual_cbet
       - src/cbet_pipeline/envs
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/encoders/features.py
@@ -194,79 +214,84 @@ stages:
       - src/cbet_pipeline/pipelines/evaluate
     params:
       - conf/base/parameters_evaluate_visual.yml:
-          - evaluate_visual
+          - ${item.dataset}.evaluate_visual
     outs:
-      - data/08_reporting/blockpush/visual/videos:
+      - data/08_reporting/${item.dataset}/visual/videos:
           cache: false
-      - data/08_reporting/blockpush/visual/goal_set_heldout.json:
+      - data/08_reporting/${item.dataset}/visual/goal_set_heldout.json:
           cache: false
-      - data/08_reporting/blockpush/visual/goal_set_train.json:
+      - data/08_reporting/${item.dataset}/visual/goal_set_train.json:
           cache: false
-      - data/08_reporting/blockpush/visual/evaluation_rollouts.csv:
+      - data/08_reporting/${item.dataset}/visual/evaluation_rollouts.csv:
           cache: false
-      - data/08_reporting/blockpush/visual/evaluation_mode_confusion.md:
+      - data/08_reporting/${item.dataset}/visual/evaluation_mode_confusion.md:
           cache: false
-      - data/08_reporting/blockpush/visual/evaluation_trajectories.png:
+      - data/08_reporting/${item.dataset}/visual/evaluation_trajectories.png:
           cache: false
-      - data/08_reporting/blockpush/visual/evaluation_mode_confusion.png:
+      - data/08_reporting/${item.dataset}/visual/evaluation_mode_confusion.png:
           cache: false
     metrics:
-      - data/08_reporting/blockpush/visual/evaluation_metrics.json:
+      - data/08_reporting/${item.dataset}/visual/evaluation_metrics.json:
           cache: false
 
   # ------------------------------------------------ the comparison (issue 5): `dvc repro compare_summary`
   compare_goals:
-    cmd: kedro run --pipelines compare_goals
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines compare_goals --namespaces ${item.dataset}
     deps:
-      - data/02_intermediate/blockpush
+      - data/02_intermediate/${item.dataset}
       - src/cbet_pipeline/evaluation/goals.py
       - src/cbet_pipeline/pipelines/compare
     params:
       - conf/base/parameters_compare.yml:
-          - compare.common
+          - ${item.dataset}.compare.common
     outs:
-      - data/07_model_output/blockpush/compare/goal_sets.json
+      - data/07_model_output/${item.dataset}/compare/goal_sets.json
 
   compare_method:
-    foreach: [cbet, cbet_unimodal, bet, gcbc, cbet_labels]
-    do:
-      cmd: kedro run --pipelines compare_${item}
-      deps:
-        - data/02_intermediate/blockpush
-        - data/06_models/blockpush/bins
-        - data/07_model_output/blockpush/compare/goal_sets.json
-        - src/cbet_pipeline/models
-        - src/cbet_pipeline/seeding.py
-        - src/cbet_pipeline/data/windows.py
-        - src/cbet_pipeline/policy.py
-        - src/cbet_pipeline/fitting.py
-        - src/cbet_pipeline/evaluation
-        - src/cbet_pipeline/comparison.py
-        - src/cbet_pipeline/pipelines/compare
-      params:
-        - conf/base/parameters_compare.yml:
-            - compare.common
-            - compare.methods.${item}
-      outs:
-        - data/07_model_output/blockpush/compare/${item}
+    matrix:
+      dataset: ${datasets}
+      method: [cbet, cbet_unimodal, bet, gcbc, cbet_labels]
+    cmd: kedro run --pipelines compare_${item.method} --namespaces ${item.dataset}
+    deps:
+      - data/02_intermediate/${item.dataset}
+      - data/06_models/${item.dataset}/bins
+      - data/07_model_output/${item.dataset}/compare/goal_sets.json
+      - src/cbet_pipeline/models
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/data/windows.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/comparison.py
+      - src/cbet_pipeline/pipelines/compare
+    params:
+      - conf/base/parameters_compare.yml:
+          - ${item.dataset}.compare.common
+          - ${item.dataset}.compare.methods.${item.method}
+    outs:
+      - data/07_model_output/${item.dataset}/compare/${item.method}
 
   compare_summary:
-    cmd: kedro run --pipelines compare_summary
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines compare_summary --namespaces ${item.dataset}
     deps:
-      - data/07_model_output/blockpush/compare/cbet
-      - data/07_model_output/blockpush/compare/cbet_unimodal
-      - data/07_model_output/blockpush/compare/bet
-      - data/07_model_output/blockpush/compare/gcbc
-      - data/07_model_output/blockpush/compare/cbet_labels
+      - data/07_model_output/${item.dataset}/compare/cbet
+      - data/07_model_output/${item.dataset}/compare/cbet_unimodal
+      - data/07_model_output/${item.dataset}/compare/bet
+      - data/07_model_output/${item.dataset}/compare/gcbc
+      - data/07_model_output/${item.dataset}/compare/cbet_labels
       - src/cbet_pipeline/comparison.py
       - src/cbet_pipeline/pipelines/compare
     outs:
-      - data/08_reporting/blockpush/compare/comparison.csv:
+      - data/08_reporting/${item.dataset}/compare/comparison.csv:
           cache: false
-      - data/08_reporting/blockpush/compare/comparison.md:
+      - data/08_reporting/${item.dataset}/compare/comparison.md:
           cache: false
-      - data/08_reporting/blockpush/compare/comparison.png:
+      - data/08_reporting/${item.dataset}/compare/comparison.png:
           cache: false
     metrics:
-      - data/08_reporting/blockpush/compare/compare_metrics.json:
+      - data/08_reporting/${item.dataset}/compare/compare_metrics.json:
           cache: false

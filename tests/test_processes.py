@@ -41,13 +41,15 @@ POOLS = {
     "rollout": """
         import numpy as np
         from cbet_pipeline.evaluation.goals import GoalSet
+        from cbet_pipeline.envs.registry import dataset_description
         from cbet_pipeline.evaluation.rollout import run_rollouts
         from tests.evaluation.policies import RandomModePolicy
+        BLOCKPUSH = dataset_description("blockpush")
         n = 4
         goals = GoalSet("validation", np.arange(n), [f"e{i}" for i in range(n)], np.arange(n),
                         np.zeros((n, 3, 16)), np.zeros((n, 2)), np.zeros(n), np.zeros((n, 16)))
         while True:
-            run_rollouts(RandomModePolicy(), goals, rollouts_per_goal=1, max_steps=100000, workers=2, progress=False)
+            run_rollouts(RandomModePolicy(), goals, BLOCKPUSH, rollouts_per_goal=1, max_steps=100000, workers=2, progress=False)
     """,
 }
 

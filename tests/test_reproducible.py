@@ -52,12 +52,14 @@ RUN = """
     encoder.save(out / "encoder")
 
     from cbet_pipeline.evaluation.goals import GoalSet
+    from cbet_pipeline.envs.registry import dataset_description
     from cbet_pipeline.evaluation.rollout import run_rollouts
     from tests.evaluation.policies import RandomModePolicy
+    BLOCKPUSH = dataset_description("blockpush")
     n = 3
     goals = GoalSet("validation", np.arange(n), [f"e{i}" for i in range(n)], np.arange(n) + 7,
                     np.zeros((n, 3, 16)), np.zeros((n, 2)), np.zeros(n), np.zeros((n, 16)))
-    result = run_rollouts(RandomModePolicy(), goals, rollouts_per_goal=2, max_steps=60, workers=1, seed=5,
+    result = run_rollouts(RandomModePolicy(), goals, BLOCKPUSH, rollouts_per_goal=2, max_steps=60, workers=1, seed=5,
                           progress=False)
 
     print(json.dumps({

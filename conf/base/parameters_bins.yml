@@ -1,5 +1,6 @@
 # k-means action bins on the training split's actions (BeT); K = 24 for block push (paper table).
-bins:
-  k: 24
-  seed: 0
-  n_init: 4
+blockpush:
+  bins:
+    k: 24
+    seed: 0
+    n_init: 4

@@ -2,54 +2,55 @@
 # cameras: one BYOL-fine-tuned ResNet-18 per camera (512 numbers each) + (sin, cos) of the
 # proprio part repeated R times. Sized so that encode + train_visual + evaluate_visual
 # finish within 45 minutes on 2 CPU cores; `--env paper` has the paper-scale setting.
-encode:
-  cameras: [overhead, front]
-  proprio_indices: [6, 7]     # block push has no joints: the effector's x, y stand in for them
-  proprio_repeat: 256         # 2 x 2 x 256 = 1024 numbers, as much as the two embeddings (paper: 1036)
-  embed_batch_size: 256
-  # The ResNet stage whose spatial map is stored per frame for the policy's keypoint heads:
-  # layer4, 512 x 3 x 3 at 96 px (float16, about 0.5 GB per camera for the main job's data).
-  # A keypoint read-out places the blocks to 3.5 mm from it (layer3 4.0, layer2 3.5 at 4x the
-  # size; pooled embedding 7.8): `python -m cbet_pipeline.studies.spatial_readout`. null: none.
-  map_stage: layer4
-  max_frames: 20000           # training frames per camera that BYOL samples from (consecutive frames are near duplicates)
-  weights_path: null          # a local torchvision ResNet-18 ImageNet state dict, if you have one; nothing is downloaded
-  byol:
-    projector_hidden: 1024    # BYOL: 4096; 1024 is plenty for 96x96 frames on a CPU
-    projection_dim: 256
-    predictor_hidden: 1024
-    base_momentum: 0.99
-    # Augmentations: BYOL's, made milder where they would erase what the task is about
-    # (paper section 5.4): the blocks differ only by colour and the mode by positions, so
-    # no grayscale, no flips, little hue and crops that keep most of the table in view.
-    crop_scale: [0.6, 1.0]
-    hflip_prob: 0.0
-    color_jitter: [0.4, 0.4, 0.2, 0.02]   # brightness, contrast, saturation, hue
-    color_jitter_prob: 0.8
-    grayscale_prob: 0.0
-    blur_prob: 0.5
-    blur_kernel: 9
-    blur_sigma: [0.1, 2.0]
-    # "byol": the augmentations above. "shift": position-preserving, for manipulation frames:
-    # a random shift of up to shift_pixels (edge padding, crop back) and mild brightness and
-    # contrast; no scale change, blur, flip or grayscale (the settings above are then unused).
-    augmentation: shift
-    shift_pixels: 4
-    shift_brightness_contrast: [0.2, 0.2]
-    precision: bfloat16       # autocast on CPUs with AMX / AVX512-BF16; float32 elsewhere
-  training:
-    steps: 300                # per camera: about 5 minutes on 2 cores
-    batch_size: 64
-    lr: 0.0003
-    weight_decay: 0.000001
-    seed: 0
-    num_threads: 2
-    log_every: 10
-  diagnostic:
-    queries: 1000             # held-out frames
-    database: 20000           # training frames searched for their neighbours
-    neighbours: 5
-    position_tolerance: 0.05  # metres, for each block
-    seed: 0
-    keypoint_steps: 3000      # the keypoint read-out of each camera's feature map (about 15 s per camera)
-    keypoints: 32
+blockpush:
+  encode:
+    cameras: [overhead, front]
+    proprio_indices: [6, 7]     # block push has no joints: the effector's x, y stand in for them
+    proprio_repeat: 256         # 2 x 2 x 256 = 1024 numbers, as much as the two embeddings (paper: 1036)
+    embed_batch_size: 256
+    # The ResNet stage whose spatial map is stored per frame for the policy's keypoint heads:
+    # layer4, 512 x 3 x 3 at 96 px (float16, about 0.5 GB per camera for the main job's data).
+    # A keypoint read-out places the blocks to 3.5 mm from it (layer3 4.0, layer2 3.5 at 4x the
+    # size; pooled embedding 7.8): `python -m cbet_pipeline.studies.spatial_readout`. null: none.
+    map_stage: layer4
+    max_frames: 20000           # training frames per camera that BYOL samples from (consecutive frames are near duplicates)
+    weights_path: null          # a local torchvision ResNet-18 ImageNet state dict, if you have one; nothing is downloaded
+    byol:
+      projector_hidden: 1024    # BYOL: 4096; 1024 is plenty for 96x96 frames on a CPU
+      projection_dim: 256
+      predictor_hidden: 1024
+      base_momentum: 0.99
+      # Augmentations: BYOL's, made milder where they would erase what the task is about
+      # (paper section 5.4): the blocks differ only by colour and the mode by positions, so
+      # no grayscale, no flips, little hue and crops that keep most of the table in view.
+      crop_scale: [0.6, 1.0]
+      hflip_prob: 0.0
+      color_jitter: [0.4, 0.4, 0.2, 0.02]   # brightness, contrast, saturation, hue
+      color_jitter_prob: 0.8
+      grayscale_prob: 0.0
+      blur_prob: 0.5
+      blur_kernel: 9
+      blur_sigma: [0.1, 2.0]
+      # "byol": the augmentations above. "shift": position-preserving, for manipulation frames:
+      # a random shift of up to shift_pixels (edge padding, crop back) and mild brightness and
+      # contrast; no scale change, blur, flip or grayscale (the settings above are then unused).
+      augmentation: shift
+      shift_pixels: 4
+      shift_brightness_contrast: [0.2, 0.2]
+      precision: bfloat16       # autocast on CPUs with AMX / AVX512-BF16; float32 elsewhere
+    training:
+      steps: 300                # per camera: about 5 minutes on 2 cores
+      batch_size: 64
+      lr: 0.0003
+      weight_decay: 0.000001
+      seed: 0
+      num_threads: 2
+      log_every: 10
+    diagnostic:
+      queries: 1000             # held-out frames
+      database: 20000           # training frames searched for their neighbours
+      neighbours: 5
+      position_tolerance: 0.05  # metres, for each block
+      seed: 0
+      keypoint_steps: 3000      # the keypoint read-out of each camera's feature map (about 15 s per camera)
+      keypoints: 32

@@ -1,11 +1,12 @@
 # The visual policy on the same goal sets as `evaluate` (same seed, same episodes): both
 # cameras rendered and encoded at every step, goals the encoded final frames.
-evaluate_visual:
-  num_goals: 50
-  rollouts_per_goal: 2
-  max_steps: 300
-  workers: 2
-  videos: 4
-  camera_size: 96            # must be the recorded frame size the encoders were trained on
-  seed: 0
-  unconditional_reference: true
+blockpush:
+  evaluate_visual:
+    num_goals: 50
+    rollouts_per_goal: 2
+    max_steps: 300
+    workers: 2
+    videos: 4
+    camera_size: 96            # must be the recorded frame size the encoders were trained on
+    seed: 0
+    unconditional_reference: true

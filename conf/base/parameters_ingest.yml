@@ -1,9 +1,10 @@
-ingest:
-  validation_fraction: 0.15    # deterministic, by a hash of the episode name; 500 episodes -> ~75 held out
-  split_seed: 0
-  skip_bad_episodes: false     # true: leave bad episodes out and report them
-  required_cameras: [overhead, front]
-  workers: 2
-  steps_row_group_size: 65536
-  allowed_roots: []            # extra folders the raw dataset's symlinks may point into; the dataset
-                               # and its DVC cache (.dvc/cache) are always allowed, anything else refused
+blockpush:
+  ingest:
+    validation_fraction: 0.15    # deterministic, by a hash of the episode name; 500 episodes -> ~75 held out
+    split_seed: 0
+    skip_bad_episodes: false     # true: leave bad episodes out and report them
+    required_cameras: [overhead, front]
+    workers: 2
+    steps_row_group_size: 65536
+    allowed_roots: []            # extra folders the raw dataset's symlinks may point into; the dataset
+                                 # and its DVC cache (.dvc/cache) are always allowed, anything else refused

@@ -1,32 +1,33 @@
 # C-BeT on block push: the paper's hyperparameters (appendix table, NOTES §1) unless noted.
-train:
-  model:
-    conditioning: goal        # goal tokens prepended before the observation window
-    window: 5                 # T, current frames (paper 5; the authors' code uses 3)
-    goal_length: 3            # G, future conditional frames
-    n_layer: 4
-    n_head: 4
-    n_embd: 72
-    dropout: 0.1
-    focal_gamma: 2.0
-    offset_loss_scale: 100000.0   # block-push actions are tiny (1e5 as the authors)
-    obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]   # target dims zeroed, as the authors do
-    goal_keep: [0, 1, 3, 4]                    # condition on the blocks' xy only
-  goal_rule: episode_end      # block push: the episode's last G frames; or random_future
-  temperature: 1.0            # sampling temperature of the policy (1 = the authors' sampling)
-  # Optimisation sized for the main job on 2 CPU cores (about 15 minutes of training): the
-  # paper's 350 epochs at a constant 1e-4 take hours here, so this warms up to 1e-3 and
-  # decays it on a cosine. `kedro run --env paper` restores the paper's schedule.
-  optimization:
-    epochs: 100
-    batch_size: 64
-    lr: 0.001
-    lr_schedule: cosine
-    warmup_steps: 1000
-    weight_decay: 0.1
-    betas: [0.9, 0.95]
-    grad_clip: 1.0
-    seed: 0
-    num_threads: 2
-    validation_batches: 50
-  registered_model_name: cbet-blockpush
+blockpush:
+  train:
+    model:
+      conditioning: goal        # goal tokens prepended before the observation window
+      window: 5                 # T, current frames (paper 5; the authors' code uses 3)
+      goal_length: 3            # G, future conditional frames
+      n_layer: 4
+      n_head: 4
+      n_embd: 72
+      dropout: 0.1
+      focal_gamma: 2.0
+      offset_loss_scale: 100000.0   # block-push actions are tiny (1e5 as the authors)
+      obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]   # target dims zeroed, as the authors do
+      goal_keep: [0, 1, 3, 4]                    # condition on the blocks' xy only
+    goal_rule: episode_end      # block push: the episode's last G frames; or random_future
+    temperature: 1.0            # sampling temperature of the policy (1 = the authors' sampling)
+    # Optimisation sized for the main job on 2 CPU cores (about 15 minutes of training): the
+    # paper's 350 epochs at a constant 1e-4 take hours here, so this warms up to 1e-3 and
+    # decays it on a cosine. `kedro run --env paper` restores the paper's schedule.
+    optimization:
+      epochs: 100
+      batch_size: 64
+      lr: 0.001
+      lr_schedule: cosine
+      warmup_steps: 1000
+      weight_decay: 0.1
+      betas: [0.9, 0.95]
+      grad_clip: 1.0
+      seed: 0
+      num_threads: 2
+      validation_batches: 50
+    registered_model_name: cbet-blockpush

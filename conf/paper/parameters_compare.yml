@@ -1,7 +1,8 @@
 # Paper scale for the comparison: the paper's schedule for every transformer method.
-compare:
-  common:
-    optimization:
-      epochs: 350
-      lr: 0.0001
-      lr_schedule: constant
+blockpush:
+  compare:
+    common:
+      optimization:
+        epochs: 350
+        lr: 0.0001
+        lr_schedule: constant

@@ -1,4 +1,5 @@
 # A few episodes, for tests and smoke runs: `KEDRO_ENV=tiny dvc repro` or `kedro run --env tiny`.
-collect:
-  num_episodes: 6
-  camera_size: 48
+blockpush:
+  collect:
+    num_episodes: 6
+    camera_size: 48

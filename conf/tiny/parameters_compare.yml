@@ -1,12 +1,13 @@
-compare:
-  common:
-    seeds: [0, 1]
-    num_goals: 2
-    evaluate:
-      rollouts_per_goal: 1
-      max_steps: 10
-      videos: 1
-      camera_size: 48
-    optimization:
-      epochs: 1
-      validation_batches: 2
+blockpush:
+  compare:
+    common:
+      seeds: [0, 1]
+      num_goals: 2
+      evaluate:
+        rollouts_per_goal: 1
+        max_steps: 10
+        videos: 1
+        camera_size: 48
+      optimization:
+        epochs: 1
+        validation_batches: 2

@@ -1,6 +1,7 @@
-evaluate:
-  num_goals: 2
-  rollouts_per_goal: 1
-  max_steps: 20
-  videos: 1
-  camera_size: 48
+blockpush:
+  evaluate:
+    num_goals: 2
+    rollouts_per_goal: 1
+    max_steps: 20
+    videos: 1
+    camera_size: 48

@@ -1,3 +1,4 @@
-ingest:
-  validation_fraction: 0.34   # so six episodes still give a validation split
-  split_seed: 4               # episodes 0 and 3 (both solved) are held out
+blockpush:
+  ingest:
+    validation_fraction: 0.34   # so six episodes still give a validation split
+    split_seed: 4               # episodes 0 and 3 (both solved) are held out

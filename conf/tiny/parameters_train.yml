@@ -1,5 +1,6 @@
-train:
-  optimization:
-    epochs: 2
-    validation_batches: 2
-  registered_model_name: cbet-blockpush-tiny
+blockpush:
+  train:
+    optimization:
+      epochs: 2
+      validation_batches: 2
+    registered_model_name: cbet-blockpush-tiny

@@ -1,11 +1,12 @@
 # The tiny visual chain exercises the keypoint policy (the default `cbet` is covered by unit tests).
-train_visual:
-  architecture: keypoint_cbet
-  proprio_repeat: 4
-  head_pretraining_steps: 3
-  model:
-    keypoints: 4
-  optimization:
-    epochs: 1
-    validation_batches: 2
-  registered_model_name: cbet-blockpush-visual-tiny
+blockpush:
+  train_visual:
+    architecture: keypoint_cbet
+    proprio_repeat: 4
+    head_pretraining_steps: 3
+    model:
+      keypoints: 4
+    optimization:
+      epochs: 1
+      validation_batches: 2
+    registered_model_name: cbet-blockpush-visual-tiny

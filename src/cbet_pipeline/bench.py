@@ -36,7 +36,7 @@ from cbet_pipeline.encoders.byol import (
     train_byol,
 )
 from cbet_pipeline.encoders.features import VisualEncoder, VisualObservationConfig
-from cbet_pipeline.envs.blockpush import OBS_DIM
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.rollout import run_rollouts
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
@@ -155,12 +155,14 @@ def bench_visual_eval(envs: int = 20, max_steps: int = 60, image_size: int = 96,
     low = Normalizer(np.zeros(config.proprio_dim, np.float32), np.ones(config.proprio_dim, np.float32))
     centers = np.random.default_rng(0).normal(0, 0.01, (VISUAL_TRUNK["n_bins"], 2)).astype(np.float32)
     policy = VisualPolicy(Policy(model, keypoint_normalizer(model.config.keypoint_dim, low), centers, seed=0), encoder)
+    task = dataset_description("blockpush")
+    OBS_DIM = task.state_dim  # noqa: N806
     k = envs // 2
     goals = GoalSet("bench", np.arange(k), [f"bench_{i}" for i in range(k)], np.arange(k),
                     np.zeros((k, VISUAL_TRUNK["goal_length"], OBS_DIM), np.float32), np.tile([[0, 1]], (k, 1)),
                     np.zeros(k), np.zeros((k, OBS_DIM), np.float32))  # fmt: skip
     goal_obs = np.zeros((k, VISUAL_TRUNK["goal_length"], policy.obs_dim), np.float32)
-    result = run_rollouts(policy, goals, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
+    result = run_rollouts(policy, goals, task, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
                           camera_size=image_size, goal_observations=goal_obs, progress=False)  # fmt: skip
     return result.env_steps_per_s
 

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.fitting import fit_policy
@@ -87,6 +88,7 @@ class SeedRecord:
 
 
 def run_method_seed(
+    task: DatasetDescription,
     spec: MethodSpec,
     seed: int,
     steps,
@@ -108,7 +110,7 @@ def run_method_seed(
         policy.save(policy_dir)
     config = dataclasses.replace(evaluate_config, seed=int(seed), unconditional_reference=False)
     goals = {k: g.last_frames(policy.goal_length) for k, g in goal_sets.items()}
-    report = evaluate_goal_conditioned(policy, steps, episodes, config, video_dir, goal_sets=goals)
+    report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, goal_sets=goals)
     final = fitted.result.history[-1] if fitted.result.history else {}
     metrics = {
         **report.metrics,
@@ -122,6 +124,7 @@ def run_method_seed(
 
 
 def run_seeds(
+    task: DatasetDescription,
     spec: MethodSpec,
     seeds: list[int],
     steps,
@@ -142,7 +145,7 @@ def run_seeds(
         videos = seed_dir / "videos" if i == 0 and videos_for_first_seed and evaluate_config.videos else None
         jobs.append((spec, int(seed), seed_dir / "policy", videos))
     if parallel <= 1 or len(jobs) == 1:
-        return [run_method_seed(s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v)
+        return [run_method_seed(task, s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v)
                 for s, seed, p, v in jobs]  # fmt: skip
     single = {**spec.optimization, "num_threads": 1}
     config = dataclasses.replace(evaluate_config, workers=1, num_threads=1)
@@ -150,7 +153,7 @@ def run_seeds(
         min(parallel, len(jobs)), mp_context=spawn_context(), initializer=die_with_parent
     ) as pool:
         futures = [
-            pool.submit(run_method_seed, dataclasses.replace(s, optimization=single), seed, steps, episodes,
+            pool.submit(run_method_seed, task, dataclasses.replace(s, optimization=single), seed, steps, episodes,
                         bin_centers, goal_sets, config, p, v)
             for s, seed, p, v in jobs
         ]  # fmt: skip

@@ -1,4 +1,5 @@
-"""Kedro datasets for the project's own on-disk formats; both write atomically."""
+"""Kedro datasets for the project's own on-disk formats (each writes atomically), and the
+dataset description each namespace's stages read."""
 
 from __future__ import annotations
 
@@ -19,8 +20,31 @@ from cbet_pipeline.data.tables import (
     write_table_atomic,
 )
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder
+from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.policy import Policy, VisualPolicy, load_policy
 from cbet_pipeline.recording import RecordingSet
+
+
+class DatasetDescriptionDataset(AbstractDataset[DatasetDescription, DatasetDescription]):
+    """The registered description of dataset `name` (read only): the stages' one view of the
+    simulator, its dimensions and its scoring rules."""
+
+    def __init__(self, name: str, metadata: dict[str, Any] | None = None):
+        self._name = name
+        self.metadata = metadata
+
+    def load(self) -> DatasetDescription:
+        try:
+            return dataset_description(self._name)
+        except KeyError as err:
+            raise DatasetError(str(err.args[0])) from err
+
+    def save(self, data: DatasetDescription) -> None:
+        raise DatasetError(f"the description of {self._name!r} is code (envs.registry), not data: it is not saved")
+
+    def _describe(self) -> dict[str, Any]:
+        return {"name": self._name}
 
 
 class RecordingsDataset(AbstractDataset[RecordingSet, RecordingSet]):

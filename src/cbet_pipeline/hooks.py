@@ -4,7 +4,8 @@ kedro-mlflow opens a run before the pipeline and ends it after it (FINISHED) or 
 exception (FAILED). A signal gets neither: SIGTERM kills Python without cleanup and leaves
 the run RUNNING for ever. These hooks tag the run with its host and process, end it KILLED
 on SIGTERM, SIGINT or SIGHUP, and mark KILLED the runs this host's dead processes left
-RUNNING. They also tag each run with the git commit of the code, and give the experiment
+RUNNING. They also tag each run with the git commit of the code and the datasets (Kedro
+namespaces) its nodes belong to, and give the experiment
 MLflow's model-training kind so the UI opens on its runs table. The logic lives in
 `cbet_pipeline.tracking`; this is the wiring.
 """
@@ -15,10 +16,12 @@ import logging
 
 import mlflow
 from kedro.framework.hooks import hook_impl
+from kedro.pipeline import Pipeline
 from mlflow.exceptions import MlflowException
 
 from cbet_pipeline.tracking import (
     EndRunsOnSignal,
+    dataset_tags,
     git_commit_tags,
     mark_model_training_experiment,
     mark_stale_runs_killed,
@@ -34,12 +37,12 @@ class MlflowRunHooks:
 
     # trylast: kedro-mlflow's before_pipeline_run must have started the run
     @hook_impl(trylast=True)
-    def before_pipeline_run(self) -> None:
+    def before_pipeline_run(self, pipeline: Pipeline) -> None:
         run = mlflow.active_run()
         if run is None:
             return  # tracking is off for this pipeline
         try:
-            mlflow.set_tags({**process_tags(), **git_commit_tags()})
+            mlflow.set_tags({**process_tags(), **git_commit_tags(), **dataset_tags(node.namespace for node in pipeline.nodes)})
             mark_model_training_experiment(run.info.experiment_id)
         except MlflowException as err:  # bookkeeping must not stop the pipeline
             log.warning("could not tag the MLflow run and its experiment: %s", err)

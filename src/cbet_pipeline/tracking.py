@@ -36,6 +36,7 @@ PID_TAG = "cbet.pid"
 PROCESS_START_TAG = "cbet.process_start"  # with the pid, tells a reused pid from the original process
 PARENT_RUN_TAG = "mlflow.parentRunId"
 GIT_COMMIT_TAG = "cbet.git_commit"  # the commit of the code that ran, "+dirty" with local changes
+DATASET_TAG = "cbet.dataset"  # the datasets (Kedro namespaces) a run's nodes belong to
 # MLflow 3's UI opens an experiment of no kind on its GenAI "first trace" page; this kind
 # makes it open on the runs table
 EXPERIMENT_KIND_TAG, MODEL_TRAINING = "mlflow.experimentKind", "custom_model_development"
@@ -117,6 +118,13 @@ def git_commit_tags(directory: str | Path = ".") -> dict[str, str]:
     except (OSError, subprocess.SubprocessError):
         return {}
     return {GIT_COMMIT_TAG: commit + ("+dirty" if dirty else "")}
+
+
+def dataset_tags(namespaces: Iterable[str | None]) -> dict[str, str]:
+    """{DATASET_TAG: "blockpush"}: the datasets (first part of each node's namespace) a run
+    covers, comma-separated when it covers several; none for nodes outside any dataset."""
+    names = sorted({ns.split(".")[0] for ns in namespaces if ns})
+    return {DATASET_TAG: ",".join(names)} if names else {}
 
 
 def mark_model_training_experiment(experiment_id: str, client: MlflowClient | None = None) -> bool:

@@ -24,6 +24,9 @@ from cbet_pipeline.encoders.features import (
 )
 from cbet_pipeline.encoders.fit import diagnose_features, fit_visual_encoder
 from cbet_pipeline.envs.blockpush.collect import CollectConfig, collect_play_dataset
+from cbet_pipeline.envs.registry import dataset_description
+
+BLOCKPUSH = dataset_description("blockpush")
 
 SMALL_BYOL = BYOLConfig(projector_hidden=32, projection_dim=16, predictor_hidden=32, precision="float32")
 
@@ -123,19 +126,19 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
     states = states[order]
     config = DiagnosticConfig(neighbours=3, position_tolerance=0.05)
     informative = np.eye(20)[np.repeat(np.arange(20), 20)[order]] + rng.normal(scale=0.05, size=(400, 20))
-    good = neighbour_agreement(informative[:50], states[:50], informative[50:], states[50:], config)
+    good = neighbour_agreement(BLOCKPUSH, informative[:50], states[:50], informative[50:], states[50:], config)
     noise = rng.normal(size=(400, 8))
-    bad = neighbour_agreement(noise[:50], states[:50], noise[50:], states[50:], config)
+    bad = neighbour_agreement(BLOCKPUSH, noise[:50], states[:50], noise[50:], states[50:], config)
     assert good["nn_in_target_agreement"] > 0.9 > bad["nn_in_target_agreement"]
     assert good["nn_agreement"] > bad["nn_agreement"] + 0.3
     assert abs(bad["nn_agreement"] - bad["random_agreement"]) < 0.15
     from cbet_pipeline.encoders.diagnostic import position_probe_error
 
     xy = states[:, [0, 1, 3, 4]]
-    exact = position_probe_error(np.c_[xy, rng.normal(size=(400, 3))][:300], states[:300],
+    exact = position_probe_error(BLOCKPUSH.probe_dims, np.c_[xy, rng.normal(size=(400, 3))][:300], states[:300],
                                  np.c_[xy, rng.normal(size=(400, 3))][300:], states[300:], ridge=1e-6)  # fmt: skip
     assert exact["probe_block_xy_mae_m"] < 1e-3 < exact["baseline_block_xy_mae_m"]
-    blind = position_probe_error(noise[:300], states[:300], noise[300:], states[300:])
+    blind = position_probe_error(BLOCKPUSH.probe_dims, noise[:300], states[:300], noise[300:], states[300:])
     assert blind["probe_block_xy_mae_m"] > 0.5 * blind["baseline_block_xy_mae_m"]
     # a known example: one query, its neighbours are itself, a moved copy and a frame in another state
     q = states[:1]
@@ -145,7 +148,7 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
     other[0, 0:2] = [0.5, 0.5]
     db_states = np.concatenate([q, moved, other])
     small = DiagnosticConfig(neighbours=3, position_tolerance=0.05)
-    result = neighbour_agreement(np.eye(3)[:1], q, np.eye(3), db_states, small)
+    result = neighbour_agreement(BLOCKPUSH, np.eye(3)[:1], q, np.eye(3), db_states, small)
     assert result["nn_in_target_agreement"] == pytest.approx(2 / 3)
     assert result["nn_position_agreement"] == pytest.approx(1 / 3)
 
@@ -153,7 +156,7 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
 def test_diagnostic_on_the_features_table(recordings, encoder, embedded):
     raw, steps, episodes = recordings
     features, _ = embedded
-    results = diagnose_features(features, steps, episodes, encoder.cameras, DiagnosticConfig(queries=30, database=100))
+    results = diagnose_features(BLOCKPUSH, features, steps, episodes, encoder.cameras, DiagnosticConfig(queries=30, database=100))
     assert set(results) == {"overhead", "front", "all cameras"}
     for r in results.values():
         assert all(0.0 <= v <= 1.0 for v in r.values())
@@ -178,7 +181,7 @@ def test_visual_policy_acts_from_rendered_frames(recordings, encoder, embedded, 
     with pytest.raises(ValueError, match="camera frames"):
         policy.act_batch(np.zeros((1, 16), np.float32), None)
 
-    goal_set = build_goal_set(steps, episodes, "validation", 1, goal_length=2)
+    goal_set = build_goal_set(steps, episodes, BLOCKPUSH, "validation", 1, goal_length=2)
     goal_obs = goal_rows_of(goal_set, episodes, obs)
     assert goal_obs.shape == (1, 2, encoder.obs_dim)
     seen = []
@@ -189,7 +192,7 @@ def test_visual_policy_acts_from_rendered_frames(recordings, encoder, embedded, 
         return original(images, states)
 
     policy.encode = spy
-    result = run_rollouts(policy, goal_set, rollouts_per_goal=2, max_steps=3, workers=1, camera_size=32,
+    result = run_rollouts(policy, goal_set, BLOCKPUSH, rollouts_per_goal=2, max_steps=3, workers=1, camera_size=32,
                           goal_observations=goal_obs, progress=False)  # fmt: skip
     assert result.num_rollouts == 2 and len(seen) == 3
     assert seen[0] == {"overhead": (2, 32, 32, 3), "front": (2, 32, 32, 3)}

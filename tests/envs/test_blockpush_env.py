@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import cbet_pipeline.envs  # noqa: F401  (registers the environment)
-from cbet_pipeline.envs import BLOCKPUSH_ENV_ID
+from cbet_pipeline.envs.blockpush import ENV_ID as BLOCKPUSH_ENV_ID
 from cbet_pipeline.envs.blockpush import BlockPushMultimodalEnv, blocks_in_targets, goal_score
 
 TARGETS = [[0.3, 0.2, 0.0], [0.5, 0.2, 0.0]]

@@ -3,6 +3,9 @@ import pytest
 
 from cbet_pipeline.encoders.diagnostic import BlockReadout
 from cbet_pipeline.studies.block_precision import BlockStateObservation
+from cbet_pipeline.envs.registry import dataset_description
+
+BLOCKPUSH = dataset_description("blockpush")
 
 
 class _Encoder:
@@ -25,7 +28,7 @@ def test_block_state_observation_replaces_only_the_blocks_xy():
     assert np.std(noisy[:, blocks] - states[:, blocks]) == pytest.approx(0.01, rel=0.15)
 
     embeddings = np.c_[states[:, blocks], rng.normal(size=(200, 4))]
-    readout = BlockReadout.fit(embeddings, states, ridge=1e-6)
+    readout = BlockReadout.fit(embeddings, states, BLOCKPUSH.probe_dims, ridge=1e-6)
     observation = BlockStateObservation("readout", _Encoder(), readout, 0.0, 0)
     assert observation.cameras == ("overhead",)
     frames = np.zeros((200, 2, 2, 3), np.uint8)  # the fake encoder embeds them to zeros

@@ -27,8 +27,11 @@ from cbet_pipeline.models.bins import fit_action_bins
 from cbet_pipeline.pipelines.compare import METHODS
 from cbet_pipeline.policy import Policy
 from tests.conftest import PROJECT_ROOT
+from cbet_pipeline.envs.registry import dataset_description
 
-COMPARE = yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_compare.yml").read_text())["compare"]
+BLOCKPUSH = dataset_description("blockpush")
+
+COMPARE = yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_compare.yml").read_text())["blockpush"]["compare"]
 
 
 def test_every_pipeline_method_has_a_config():
@@ -52,7 +55,7 @@ def test_method_trains_and_acts_through_the_policy_interface(method, tiny_datase
                 "gcbc": ("gcbc", "goal"), "cbet_labels": ("cbet", "label")}[method]  # fmt: skip
     assert (policy.architecture, policy.conditioning) == expected
 
-    goal_set = build_goal_set(steps, episodes, "validation", 2, goal_length=3).last_frames(policy.goal_length)
+    goal_set = build_goal_set(steps, episodes, BLOCKPUSH, "validation", 2, goal_length=3).last_frames(policy.goal_length)
     obs = goal_set.initial_state
     labels = np.eye(4, dtype=np.float32)[[0, 1]] if policy.conditioning == "label" else None
     policy.seed(0)
@@ -69,7 +72,7 @@ def test_method_trains_and_acts_through_the_policy_interface(method, tiny_datase
             policy.act_batch(obs, goal_set.states)
     # and through the evaluation, on saved goal sets, labels handed over by the evaluation itself
     config = EvaluateConfig(rollouts_per_goal=1, max_steps=4, workers=1, videos=0, unconditional_reference=False)
-    report = evaluate_goal_conditioned(policy, steps, episodes, config,
+    report = evaluate_goal_conditioned(policy, BLOCKPUSH, steps, episodes, config,
                                        goal_sets={"heldout": goal_set, "train": goal_set})  # fmt: skip
     assert 0.0 <= report.metrics["heldout_goal_score"] <= 1.0
 

@@ -6,8 +6,12 @@ import pyarrow as pa
 import pytest
 
 from cbet_pipeline.data import column_to_numpy, fixed_size_list
+from cbet_pipeline.envs.blockpush.description import achieved_modes
 from cbet_pipeline.envs.blockpush.env import blocks_in_targets
-from cbet_pipeline.evaluation import GoalSet, achieved_modes, build_goal_set
+from cbet_pipeline.evaluation import GoalSet, build_goal_set
+from cbet_pipeline.envs.registry import dataset_description
+
+BLOCKPUSH = dataset_description("blockpush")
 
 TARGETS = np.array([[0.3, 0.2], [0.5, 0.2]])
 START = np.array([[0.3, -0.2], [0.5, -0.2]])
@@ -62,22 +66,22 @@ def test_goal_set_keeps_only_solved_episodes_of_the_split_synthetic(caplog):
         ]
     )
     with caplog.at_level(logging.WARNING):
-        goals = build_goal_set(steps, episodes, "validation", num_goals=10, goal_length=3, seed=0)
+        goals = build_goal_set(steps, episodes, BLOCKPUSH, "validation", num_goals=10, goal_length=3, seed=0)
     assert sorted(goals.episode_index.tolist()) == [0, 4]
     assert "only 2 validation goal candidates" in caplog.text
     k = goals.episode_index.tolist().index(4)
-    np.testing.assert_array_equal(goals.block_target[k], [1, 0])
+    np.testing.assert_array_equal(goals.outcome[k], [1, 0])
     assert goals.seed[k] == 104 and goals.episode_name[k] == "ep4"
     state = column_to_numpy(steps, "state")
     np.testing.assert_array_equal(goals.states[k], state[6 * 4 + 5 : 6 * 4 + 8])  # last 3 of episode 4
     np.testing.assert_array_equal(goals.initial_state[k], state[6 * 4])
-    train = build_goal_set(steps, episodes, "train", num_goals=1)
+    train = build_goal_set(steps, episodes, BLOCKPUSH, "train", num_goals=1)
     assert train.episode_index.tolist() == [3] and train.split == "train"
     with pytest.raises(ValueError, match="split must be"):
-        build_goal_set(steps, episodes, "test", 1)
+        build_goal_set(steps, episodes, BLOCKPUSH, "test", 1)
     only_unsolved, table = _tables([(_episode(t0, off), "validation")])
     with pytest.raises(ValueError, match="no validation episode"):
-        build_goal_set(only_unsolved, table, "validation", 1)
+        build_goal_set(only_unsolved, table, BLOCKPUSH, "validation", 1)
 
 
 def test_goal_set_from_recorded_play(tiny_dataset):
@@ -88,7 +92,7 @@ def test_goal_set_from_recorded_play(tiny_dataset):
     recorded_score = episodes.column("score").to_numpy()  # the env's own verdict when recording
     recorded_mode = episodes.column("mode").to_numpy()  # the mode the scripted player chose
     for name in ("train", "validation"):
-        goals = build_goal_set(steps, episodes, name, num_goals=50, goal_length=4, seed=3)
+        goals = build_goal_set(steps, episodes, BLOCKPUSH, name, num_goals=50, goal_length=4, seed=3)
         expected = np.flatnonzero((split == name) & (recorded_score == 1.0))
         assert sorted(goals.episode_index.tolist()) == expected.tolist()
         assert goals.goal_length == 4 and goals.split == name
@@ -98,23 +102,23 @@ def test_goal_set_from_recorded_play(tiny_dataset):
             np.testing.assert_array_equal(goals.initial_state[k], rows[0])
             bt = blocks_in_targets(rows[-1])
             assert (bt >= 0).all() and bt[0] != bt[1]
-            np.testing.assert_array_equal(goals.block_target[k], bt)
+            np.testing.assert_array_equal(goals.outcome[k], bt)
             assert goals.mode[k] == recorded_mode[e]
             assert goals.seed[k] == episodes.column("seed")[int(e)].as_py()
     # deterministic, and a smaller set is a prefix of a larger one with the same seed
-    a = build_goal_set(steps, episodes, "validation", num_goals=3, seed=3)
-    b = build_goal_set(steps, episodes, "validation", num_goals=50, seed=3)
-    c = build_goal_set(steps, episodes, "validation", num_goals=3, seed=3)
+    a = build_goal_set(steps, episodes, BLOCKPUSH, "validation", num_goals=3, seed=3)
+    b = build_goal_set(steps, episodes, BLOCKPUSH, "validation", num_goals=50, seed=3)
+    c = build_goal_set(steps, episodes, BLOCKPUSH, "validation", num_goals=3, seed=3)
     assert a.episode_index.tolist() == b.episode_index[:3].tolist() == c.episode_index.tolist()
 
 
 def test_goal_set_json_round_trip_is_exact(tiny_dataset, tmp_path):
-    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, "validation", num_goals=4, seed=1)
+    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, BLOCKPUSH, "validation", num_goals=4, seed=1)
     path = goals.save(tmp_path / "goals" / "heldout.json")
     loaded = GoalSet.load(path)
     assert loaded.split == goals.split and loaded.episode_name == goals.episode_name
     assert loaded.selection_seed == 1 and loaded.goal_length == goals.goal_length
-    for name in ("episode_index", "seed", "states", "block_target", "mode", "initial_state"):
+    for name in ("episode_index", "seed", "states", "outcome", "mode", "initial_state"):
         np.testing.assert_array_equal(getattr(loaded, name), getattr(goals, name))
         assert getattr(loaded, name).dtype == getattr(goals, name).dtype, name
     raw = json.loads(path.read_text())

@@ -1,7 +1,7 @@
 import numpy as np
 
 from cbet_pipeline.envs.blockpush.env import BlockPushMultimodalEnv
-from cbet_pipeline.evaluation import GoalOverlayRenderer, GoalVideoRecorder
+from cbet_pipeline.envs.blockpush.render import GoalOverlayRenderer, GoalVideoRecorder
 from cbet_pipeline.recording import read_video
 
 
@@ -39,10 +39,10 @@ def test_goal_video_has_one_frame_per_capture(tmp_path):
     obs, _ = env.reset(seed=3)
     recorder = GoalVideoRecorder(env.model, tmp_path / "v.mp4", _goal_state(obs), size=32, fps=10)
     try:
-        recorder.capture(env.data)
+        recorder.capture(env)
         for _ in range(4):
             env.step(np.array([0.02, 0.02], dtype=np.float32))
-            recorder.capture(env.data)
+            recorder.capture(env)
     finally:
         path = recorder.close()
         env.close()

@@ -13,6 +13,9 @@ from cbet_pipeline.evaluation import (
 from cbet_pipeline.recording import read_video
 
 from .policies import GoalSteeringPolicy, RandomModePolicy
+from cbet_pipeline.envs.registry import dataset_description
+
+BLOCKPUSH = dataset_description("blockpush")
 
 
 class RecordingPolicy(RandomModePolicy):
@@ -34,13 +37,13 @@ class RecordingPolicy(RandomModePolicy):
 
 def _outcome(result: RolloutResult) -> dict[str, np.ndarray]:
     return {
-        "block_target": result.block_target,
+        "outcome": result.outcome,
         "score": result.score,
         "steps": result.steps,
         "achieved_mode": result.achieved_mode,
         "initial_obs": result.initial_obs,
         "final_obs": result.final_obs,
-        "block_xy": result.block_xy,
+        "trace": result.trace,
     }
 
 
@@ -50,22 +53,22 @@ def test_policies_follow_the_protocol():
 
 
 def test_goal_steering_beats_unconditional_play(tiny_dataset):
-    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, "validation", num_goals=8)
+    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, BLOCKPUSH, "validation", num_goals=8)
     assert len(goals) >= 5
-    steered = run_rollouts(GoalSteeringPolicy(), goals, rollouts_per_goal=6, max_steps=300, workers=1,
+    steered = run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, rollouts_per_goal=6, max_steps=300, workers=1,
                            progress=False)  # fmt: skip
     n = len(goals) * 6
     assert steered.num_rollouts == n and steered.conditioned and steered.split == "validation"
     np.testing.assert_array_equal(steered.goal_index, np.repeat(np.arange(len(goals)), 6))
-    np.testing.assert_array_equal(steered.score, goal_score(steered.block_target, steered.goal_block_target))
+    np.testing.assert_array_equal(steered.score, goal_score(steered.outcome, steered.goal_outcome))
     assert steered.score.mean() >= 0.8, steered.score
     # a finished rollout stopped because its blocks sat in distinct targets, or at the cap
-    solved = (steered.block_target >= 0).all(1) & (steered.block_target[:, 0] != steered.block_target[:, 1])
+    solved = (steered.outcome >= 0).all(1) & (steered.outcome[:, 0] != steered.outcome[:, 1])
     assert np.all(solved | (steered.steps == 300))
     assert np.all((steered.achieved_mode >= 0) == solved)
 
     play = RecordingPolicy()
-    free = run_rollouts(play, goals, rollouts_per_goal=6, max_steps=300, workers=1, conditioned=False,
+    free = run_rollouts(play, goals, BLOCKPUSH, rollouts_per_goal=6, max_steps=300, workers=1, conditioned=False,
                         progress=False)  # fmt: skip
     assert not free.conditioned and play.num_envs == n
     assert play.goal_args and all(g is None for g in play.goal_args)
@@ -77,12 +80,12 @@ def test_goal_steering_beats_unconditional_play(tiny_dataset):
 
 def test_layouts_come_from_goal_seeds_and_workers_agree(tiny_dataset, tmp_path):
     steps, episodes = tiny_dataset.steps, tiny_dataset.episodes
-    goals = build_goal_set(steps, episodes, "train", num_goals=3, seed=2)
+    goals = build_goal_set(steps, episodes, BLOCKPUSH, "train", num_goals=3, seed=2)
     kwargs = dict(
         rollouts_per_goal=2, max_steps=120, record_video_for=3, camera_size=32, seed=5, progress=False
     )
-    one = run_rollouts(GoalSteeringPolicy(), goals, workers=1, video_dir=tmp_path / "w1", **kwargs)
-    two = run_rollouts(GoalSteeringPolicy(), goals, workers=2, video_dir=tmp_path / "w2", **kwargs)
+    one = run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, workers=1, video_dir=tmp_path / "w1", **kwargs)
+    two = run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, workers=2, video_dir=tmp_path / "w2", **kwargs)
     for name, value in _outcome(one).items():
         np.testing.assert_array_equal(getattr(two, name), value, err_msg=name)
 
@@ -93,7 +96,7 @@ def test_layouts_come_from_goal_seeds_and_workers_agree(tiny_dataset, tmp_path):
     np.testing.assert_array_equal(one.seed, goals.seed[one.goal_index])
     # both rollouts of a goal share the layout: same targets, same block starts
     np.testing.assert_array_equal(one.initial_obs[0::2], one.initial_obs[1::2])
-    assert not np.array_equal(one.block_xy[0], one.block_xy[1])  # ...and differ through the policy only
+    assert not np.array_equal(one.trace[0], one.trace[1])  # ...and differ through the policy only
 
     # videos: the first 3 rollouts, written by the worker that owns each env, one frame per state
     for result in (one, two):
@@ -106,7 +109,7 @@ def test_layouts_come_from_goal_seeds_and_workers_agree(tiny_dataset, tmp_path):
 
 
 def test_bad_policy_output_stops_the_run_and_frees_the_workers(tiny_dataset):
-    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, "train", num_goals=2)
+    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, BLOCKPUSH, "train", num_goals=2)
 
     class NaNPolicy(GoalSteeringPolicy):
         def act_batch(self, observations, goals):
@@ -115,19 +118,19 @@ def test_bad_policy_output_stops_the_run_and_frees_the_workers(tiny_dataset):
             return actions
 
     with pytest.raises(ValueError, match=r"non-finite actions at step 0 for rollouts \[1\]"):
-        run_rollouts(NaNPolicy(), goals, max_steps=5, workers=2, progress=False)
+        run_rollouts(NaNPolicy(), goals, BLOCKPUSH, max_steps=5, workers=2, progress=False)
     with pytest.raises(ValueError, match="goals of 5 frames"):
-        run_rollouts(GoalSteeringPolicy(goal_length=5), goals, max_steps=5, workers=1, progress=False)
+        run_rollouts(GoalSteeringPolicy(goal_length=5), goals, BLOCKPUSH, max_steps=5, workers=1, progress=False)
     with pytest.raises(ValueError, match="video_dir"):
-        run_rollouts(GoalSteeringPolicy(), goals, max_steps=5, workers=1, record_video_for=1, progress=False)
+        run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, max_steps=5, workers=1, record_video_for=1, progress=False)
 
 
 def test_a_failing_worker_reports_its_traceback(tiny_dataset, tmp_path):
-    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, "train", num_goals=2)
+    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, BLOCKPUSH, "train", num_goals=2)
     not_a_dir = tmp_path / "file"
     not_a_dir.write_text("")  # the worker cannot create its video folder here
     with pytest.raises(
         RolloutWorkerError, match=r"(?s)rollout worker 0 failed.*(FileExistsError|NotADirectoryError)"
     ):
-        run_rollouts(GoalSteeringPolicy(), goals, max_steps=5, workers=2, record_video_for=1,
+        run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, max_steps=5, workers=2, record_video_for=1,
                      camera_size=32, video_dir=not_a_dir / "videos", progress=False)  # fmt: skip

@@ -4,11 +4,14 @@ import numpy as np
 
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned, markdown_table
 from tests.evaluation.policies import GoalSteeringPolicy
+from cbet_pipeline.envs.registry import dataset_description
+
+BLOCKPUSH = dataset_description("blockpush")
 
 
 def test_evaluation_reports_both_goal_sets_and_the_reference(tiny_dataset, tmp_path):
     config = EvaluateConfig(num_goals=3, rollouts_per_goal=2, max_steps=200, workers=1, videos=1, camera_size=32)
-    report = evaluate_goal_conditioned(GoalSteeringPolicy(), tiny_dataset.steps, tiny_dataset.episodes, config,
+    report = evaluate_goal_conditioned(GoalSteeringPolicy(), BLOCKPUSH, tiny_dataset.steps, tiny_dataset.episodes, config,
                                        tmp_path / "videos")
     m = report.metrics
     assert report.goal_sets["heldout"].split == "validation" and report.goal_sets["train"].split == "train"

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 import torch.nn as nn
 
-from cbet_pipeline.envs.blockpush.env import OBS_BLOCKS_XY, blocks_in_targets
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.models.keypoints import SpatialSoftmax
 from cbet_pipeline.seeding import seed_everything
 
@@ -34,14 +34,18 @@ class DiagnosticConfig:
     keypoints: int = 32
 
 
-def _agreement(query_states: np.ndarray, neighbour_states: np.ndarray, tolerance: float) -> dict[str, float]:
-    """query_states [Q, S], neighbour_states [Q, K, S] -> agreement fractions over all Q x K pairs."""
-    q_bt = blocks_in_targets(query_states)[:, None, :]  # [Q, 1, 2]
-    n_bt = blocks_in_targets(neighbour_states.reshape(-1, neighbour_states.shape[-1]))
-    n_bt = n_bt.reshape(*neighbour_states.shape[:2], 2)
-    status = (q_bt == n_bt).all(axis=-1)
-    q_xy = query_states[:, None, OBS_BLOCKS_XY].reshape(len(query_states), 1, 2, 2)
-    n_xy = neighbour_states[..., OBS_BLOCKS_XY].reshape(*neighbour_states.shape[:2], 2, 2)
+def _agreement(
+    task: DatasetDescription, query_states: np.ndarray, neighbour_states: np.ndarray, tolerance: float
+) -> dict[str, float]:
+    """query_states [Q, S], neighbour_states [Q, K, S] -> agreement fractions over all Q x K pairs:
+    the same outcome (block push: in-target status), and every probed xy pair within `tolerance`."""
+    q_out = np.asarray(task.outcomes(query_states))[:, None, :]  # [Q, 1, A]
+    n_out = np.asarray(task.outcomes(neighbour_states.reshape(-1, neighbour_states.shape[-1])))
+    n_out = n_out.reshape(*neighbour_states.shape[:2], -1)
+    status = (q_out == n_out).all(axis=-1)
+    dims = list(task.probe_dims)
+    q_xy = query_states[:, None, dims].reshape(len(query_states), 1, -1, 2)
+    n_xy = neighbour_states[..., dims].reshape(*neighbour_states.shape[:2], -1, 2)
     position = (np.linalg.norm(q_xy - n_xy, axis=-1) <= tolerance).all(axis=-1)
     return {
         "in_target_agreement": float(status.mean()),
@@ -51,6 +55,7 @@ def _agreement(query_states: np.ndarray, neighbour_states: np.ndarray, tolerance
 
 
 def neighbour_agreement(
+    task: DatasetDescription,
     query_embeddings: np.ndarray,
     query_states: np.ndarray,
     database_embeddings: np.ndarray,
@@ -73,12 +78,12 @@ def neighbour_agreement(
     random = rng.integers(0, len(d), size=nearest.shape)
     metrics = {
         f"nn_{k}": v
-        for k, v in _agreement(query_states, database_states[nearest], config.position_tolerance).items()
+        for k, v in _agreement(task, query_states, database_states[nearest], config.position_tolerance).items()
     }
     metrics.update(
         {
             f"random_{k}": v
-            for k, v in _agreement(query_states, database_states[random], config.position_tolerance).items()
+            for k, v in _agreement(task, query_states, database_states[random], config.position_tolerance).items()
         }
     )
     return metrics
@@ -86,23 +91,24 @@ def neighbour_agreement(
 
 @dataclass(frozen=True)
 class BlockReadout:
-    """A ridge-regression read-out of the blocks' xy (state dims 0, 1, 3, 4) from embeddings,
-    on standardised embeddings; `readout(embeddings)` gives [N, 4] positions in metres."""
+    """A ridge-regression read-out of the probed state dims (`dims`; block push: the blocks'
+    xy, 0, 1, 3, 4) from standardised embeddings; `readout(embeddings)` gives [N, len(dims)]."""
 
     mean: np.ndarray
     std: np.ndarray
     weights: np.ndarray
     target_mean: np.ndarray
+    dims: tuple[int, ...]
 
     @classmethod
-    def fit(cls, embeddings: np.ndarray, states: np.ndarray, ridge: float = 1.0) -> BlockReadout:
+    def fit(cls, embeddings: np.ndarray, states: np.ndarray, dims: tuple[int, ...], ridge: float = 1.0) -> BlockReadout:
         x = torch.as_tensor(embeddings, dtype=torch.float64)
         mean, std = x.mean(0), x.std(0).clamp_min(1e-6)
         x = (x - mean) / std
-        y = torch.as_tensor(states[:, OBS_BLOCKS_XY], dtype=torch.float64)
+        y = torch.as_tensor(np.asarray(states)[:, list(dims)], dtype=torch.float64)
         y_mean = y.mean(0)
         w = torch.linalg.solve(x.T @ x + ridge * torch.eye(x.shape[1], dtype=x.dtype), x.T @ (y - y_mean))
-        return cls(mean.numpy(), std.numpy(), w.numpy(), y_mean.numpy())
+        return cls(mean.numpy(), std.numpy(), w.numpy(), y_mean.numpy(), tuple(int(d) for d in dims))
 
     def __call__(self, embeddings: np.ndarray) -> np.ndarray:
         x = (np.asarray(embeddings, np.float64) - self.mean) / self.std
@@ -110,10 +116,11 @@ class BlockReadout:
 
     def error(self, embeddings: np.ndarray, states: np.ndarray) -> float:
         """Mean absolute error (metres) of the read-out against the states' block xy."""
-        return float(np.abs(self(embeddings) - np.asarray(states, np.float64)[:, OBS_BLOCKS_XY]).mean())
+        return float(np.abs(self(embeddings) - np.asarray(states, np.float64)[:, list(self.dims)]).mean())
 
 
 def position_probe_error(
+    probe_dims: tuple[int, ...],
     train_embeddings: np.ndarray,
     train_states: np.ndarray,
     query_embeddings: np.ndarray,
@@ -124,8 +131,8 @@ def position_probe_error(
     held-out ones: how precisely the embedding places the blocks. For scale: the state-based
     C-BeT given block positions with 3 mm of noise scores 0.66-0.76 on held-out goals, with 8.5 mm
     of read-out error 0.04 (`python -m cbet_pipeline.studies.block_precision`)."""
-    readout = BlockReadout.fit(train_embeddings, train_states, ridge)
-    truth = np.asarray(query_states, np.float64)[:, OBS_BLOCKS_XY]
+    readout = BlockReadout.fit(train_embeddings, train_states, probe_dims, ridge)
+    truth = np.asarray(query_states, np.float64)[:, list(probe_dims)]
     return {"probe_block_xy_mae_m": readout.error(query_embeddings, query_states),
             "baseline_block_xy_mae_m": float(np.abs(truth - readout.target_mean).mean())}  # fmt: skip
 
@@ -139,34 +146,37 @@ def sample_rows(mask: np.ndarray, count: int, seed: int) -> np.ndarray:
 
 
 def representation_diagnostic(
+    task: DatasetDescription,
     embeddings: dict[str, np.ndarray],
     states: np.ndarray,
     is_validation: np.ndarray,
     config: DiagnosticConfig,
 ) -> dict[str, dict[str, float]]:
     """{embedding name: metrics}; `embeddings` holds [rows, D] arrays per camera (and any
-    combination the caller adds), `states` the matching [rows, 16] states."""
+    combination the caller adds), `states` the matching [rows, D] states of `task`."""
     queries = sample_rows(is_validation, config.queries, config.seed)
     database = sample_rows(~is_validation, config.database, config.seed + 2)
     if len(queries) == 0:
         raise ValueError("no held-out (validation) frames to query")
     results = {}
     for name, emb in embeddings.items():
-        results[name] = neighbour_agreement(emb[queries], states[queries], emb[database], states[database], config)
-        results[name].update(position_probe_error(emb[database], states[database], emb[queries], states[queries]))
+        results[name] = neighbour_agreement(task, emb[queries], states[queries], emb[database], states[database],
+                                            config)  # fmt: skip
+        results[name].update(position_probe_error(task.probe_dims, emb[database], states[database], emb[queries],
+                                                  states[queries]))  # fmt: skip
     return results
 
 
 def keypoint_readout_error(
-    train_maps: np.ndarray, train_states: np.ndarray, query_maps: np.ndarray, query_states: np.ndarray,
+    probe_dims: tuple[int, ...], train_maps: np.ndarray, train_states: np.ndarray, query_maps: np.ndarray, query_states: np.ndarray,
     keypoints: int = 32, steps: int = 3000, batch_size: int = 256, seed: int = 0,
 ) -> float:  # fmt: skip
     """Held-out mean absolute error (metres) of the blocks' xy from a spatial-softmax keypoint
     head + linear layer trained on the maps [N, C, H, W] directly: the most a policy's keypoint
     head can get from these maps."""
     seed_everything(seed, torch.get_num_threads())
-    train_xy = torch.as_tensor(np.asarray(train_states)[:, OBS_BLOCKS_XY], dtype=torch.float32)
-    query_xy = torch.as_tensor(np.asarray(query_states)[:, OBS_BLOCKS_XY], dtype=torch.float32)
+    train_xy = torch.as_tensor(np.asarray(train_states)[:, list(probe_dims)], dtype=torch.float32)
+    query_xy = torch.as_tensor(np.asarray(query_states)[:, list(probe_dims)], dtype=torch.float32)
     mean, scale = train_xy.mean(0), train_xy.std(0).clamp_min(1e-6)
     head = nn.Sequential(SpatialSoftmax(*train_maps.shape[1:], keypoints), nn.Linear(2 * keypoints, train_xy.shape[1]))
     x_train, y_train = torch.as_tensor(train_maps), (train_xy - mean) / scale
@@ -188,7 +198,7 @@ def keypoint_readout_error(
 
 
 def spatial_diagnostic(
-    maps: dict[str, np.ndarray], states: np.ndarray, is_validation: np.ndarray, config: DiagnosticConfig
+    task: DatasetDescription, maps: dict[str, np.ndarray], states: np.ndarray, is_validation: np.ndarray, config: DiagnosticConfig
 ) -> dict[str, dict[str, float]]:
     """{camera: read-out errors of its feature maps [rows, C, H, W]}: a ridge read-out of the
     flattened map and a trained keypoint read-out, on the diagnostic's frames."""
@@ -197,23 +207,23 @@ def spatial_diagnostic(
     results = {}
     for camera, m in maps.items():
         flat_db, flat_q = m[database].reshape(len(database), -1), m[queries].reshape(len(queries), -1)
-        ridge = position_probe_error(flat_db.astype(np.float32), states[database], flat_q.astype(np.float32),
-                                     states[queries])["probe_block_xy_mae_m"]  # fmt: skip
-        keypoint = keypoint_readout_error(m[database], states[database], m[queries], states[queries],
+        ridge = position_probe_error(task.probe_dims, flat_db.astype(np.float32), states[database],
+                                     flat_q.astype(np.float32), states[queries])["probe_block_xy_mae_m"]  # fmt: skip
+        keypoint = keypoint_readout_error(task.probe_dims, m[database], states[database], m[queries], states[queries],
                                           config.keypoints, config.keypoint_steps, seed=config.seed)  # fmt: skip
         results[camera] = {"spatial_probe_block_xy_mae_m": ridge, "keypoint_probe_block_xy_mae_m": keypoint}
     return results
 
 
 def observation_probe_errors(
-    observations: np.ndarray, parts: dict[str, slice], states: np.ndarray, is_validation: np.ndarray,
+    task: DatasetDescription, observations: np.ndarray, parts: dict[str, slice], states: np.ndarray, is_validation: np.ndarray,
     config: DiagnosticConfig,
 ) -> dict[str, float]:  # fmt: skip
     """{part: held-out block-xy error (metres) of a ridge read-out of observations[:, slice]}:
     how precisely a trained policy's own inputs (say, its keypoints per camera) place the blocks."""
     queries = sample_rows(is_validation, config.queries, config.seed)
     database = sample_rows(~is_validation, config.database, config.seed + 2)
-    return {name: position_probe_error(observations[database, cut], states[database], observations[queries, cut],
+    return {name: position_probe_error(task.probe_dims, observations[database, cut], states[database], observations[queries, cut],
                                        states[queries])["probe_block_xy_mae_m"] for name, cut in parts.items()}  # fmt: skip
 
 

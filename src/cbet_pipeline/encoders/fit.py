@@ -22,6 +22,7 @@ from cbet_pipeline.encoders.features import (
     embedding_column,
     iter_episode_frames,
 )
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.seeding import seed_everything
 
 log = logging.getLogger(__name__)
@@ -90,6 +91,7 @@ def fit_visual_encoder(
 
 
 def diagnose_features(
+    task: DatasetDescription,
     features: pa.Table,
     steps: pa.Table,
     episodes: pa.Table,
@@ -105,11 +107,11 @@ def diagnose_features(
         embeddings["all cameras"] = np.concatenate(unit, axis=1)
     states = column_to_numpy(steps, "state")
     is_validation = split_row_mask(steps, episodes, "validation")
-    results = representation_diagnostic(embeddings, states, is_validation, config)
+    results = representation_diagnostic(task, embeddings, states, is_validation, config)
     if feature_maps is not None and feature_maps.maps:
         feature_maps.check_rows(steps)
         maps = {camera: feature_maps.maps[camera] for camera in cameras if camera in feature_maps.maps}
-        for camera, errors in spatial_diagnostic(maps, states, is_validation, config).items():
+        for camera, errors in spatial_diagnostic(task, maps, states, is_validation, config).items():
             results[camera].update(errors)
     return results
 

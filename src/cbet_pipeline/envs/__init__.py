@@ -1,14 +1,6 @@
-"""Simulators with the Gymnasium API; importing this package registers them."""
+"""Simulators with the Gymnasium API, and the dataset descriptions that generic code uses.
 
-import gymnasium as gym
-
-BLOCKPUSH_ENV_ID = "cbet_pipeline/BlockPushMultimodal-v0"
-
-if BLOCKPUSH_ENV_ID not in gym.registry:
-    gym.register(
-        id=BLOCKPUSH_ENV_ID,
-        entry_point="cbet_pipeline.envs.blockpush.env:BlockPushMultimodalEnv",
-        max_episode_steps=None,  # the env truncates itself at config.max_episode_steps
-    )
-
-__all__ = ["BLOCKPUSH_ENV_ID"]
+`envs.task` defines what a dataset description and a simulator offer; `envs.registry`
+names the concrete ones (`dataset_description("blockpush")`). Each simulator lives in
+its own subpackage, which only the registry imports.
+"""

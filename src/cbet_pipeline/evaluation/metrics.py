@@ -1,7 +1,10 @@
 """Numbers from a set of rollouts: goal score, success, per-mode score, mode entropy, confusion.
 
 The metric names carry a caller-chosen prefix ("heldout" for validation goals, "train" for
-training goals) so both can be logged side by side in one MLflow run.
+training goals) so both can be logged side by side in one MLflow run. The names are the
+same for every dataset; `<prefix>_goal_fraction` is the score over its maximum, so block
+push (0-1) and kitchen (0-4) sit in one table. Modes are the dataset description's play
+modes (none: no per-mode numbers, entropy NaN).
 """
 
 from __future__ import annotations
@@ -9,13 +12,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from cbet_pipeline.envs.blockpush.play_agent import MODE_NAMES, NUM_MODES
 from cbet_pipeline.evaluation.rollout import RolloutResult
 
-CONFUSION_COLUMNS = (*(f"mode{m}" for m in range(NUM_MODES)), "none")
+
+def confusion_columns(num_modes: int) -> tuple[str, ...]:
+    return (*(f"mode{m}" for m in range(num_modes)), "none")
 
 
-def entropy_bits(labels: np.ndarray, num_classes: int = NUM_MODES) -> float:
+def entropy_bits(labels: np.ndarray, num_classes: int) -> float:
     """Entropy in bits of the empirical distribution of `labels` in 0..num_classes-1 (others ignored).
 
     NaN when no label is valid: "no mode reached" is not a zero-entropy distribution.
@@ -29,19 +33,20 @@ def entropy_bits(labels: np.ndarray, num_classes: int = NUM_MODES) -> float:
     return float(-(p * np.log2(p)).sum()) + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
-def summarize(result: RolloutResult, prefix: str = "heldout") -> dict[str, float]:
+def summarize(result: RolloutResult, num_modes: int, prefix: str = "heldout") -> dict[str, float]:
     """Flat float metrics, e.g. `heldout_goal_score`; per-mode scores are NaN for modes no goal had."""
     p = f"{prefix}_" if prefix else ""
     score = result.score
     out = {
         f"{p}goal_score": float(score.mean()) if score.size else float("nan"),
+        f"{p}goal_fraction": float(result.normalized_score.mean()) if score.size else float("nan"),
         f"{p}success_rate": float(result.success.mean()) if score.size else float("nan"),
     }
-    for m in range(NUM_MODES):
+    for m in range(num_modes):
         sel = result.goal_mode == m
         out[f"{p}mode{m}_score"] = float(score[sel].mean()) if sel.any() else float("nan")
     reached = result.achieved_mode >= 0
-    out[f"{p}mode_entropy"] = entropy_bits(result.achieved_mode)
+    out[f"{p}mode_entropy"] = entropy_bits(result.achieved_mode, num_modes)
     out[f"{p}mode_match_rate"] = (
         float((result.achieved_mode == result.goal_mode).mean()) if score.size else float("nan")
     )
@@ -52,23 +57,24 @@ def summarize(result: RolloutResult, prefix: str = "heldout") -> dict[str, float
     return out
 
 
-def mode_confusion(result: RolloutResult) -> np.ndarray:
-    """Counts [4, 5]: rows the goal's (conditioned) mode, columns the achieved mode 0..3 and "none"."""
+def mode_confusion(result: RolloutResult, num_modes: int) -> np.ndarray:
+    """Counts [M, M + 1]: rows the goal's (conditioned) mode, columns the achieved mode and "none"."""
     rows = np.asarray(result.goal_mode)
-    cols = np.where(result.achieved_mode >= 0, result.achieved_mode, NUM_MODES)
-    keep = (rows >= 0) & (rows < NUM_MODES)
-    matrix = np.zeros((NUM_MODES, NUM_MODES + 1), dtype=np.int64)
+    cols = np.where(result.achieved_mode >= 0, result.achieved_mode, num_modes)
+    keep = (rows >= 0) & (rows < num_modes)
+    matrix = np.zeros((num_modes, num_modes + 1), dtype=np.int64)
     np.add.at(matrix, (rows[keep], cols[keep]), 1)
     return matrix
 
 
-def confusion_frame(matrix: np.ndarray) -> pd.DataFrame:
+def confusion_frame(matrix: np.ndarray, mode_names: tuple[str, ...]) -> pd.DataFrame:
     """The confusion counts as a labelled DataFrame (`.to_csv()` / `.to_markdown()` ready)."""
     matrix = np.asarray(matrix)
-    if matrix.shape != (NUM_MODES, NUM_MODES + 1):
-        raise ValueError(f"confusion matrix must be {(NUM_MODES, NUM_MODES + 1)}, got {matrix.shape}")
-    frame = pd.DataFrame(matrix, columns=list(CONFUSION_COLUMNS))
-    frame.insert(0, "goal_mode_name", list(MODE_NAMES))
-    frame.insert(0, "goal_mode", [f"mode{m}" for m in range(NUM_MODES)])
+    m = len(mode_names)
+    if matrix.shape != (m, m + 1):
+        raise ValueError(f"confusion matrix must be {(m, m + 1)}, got {matrix.shape}")
+    frame = pd.DataFrame(matrix, columns=list(confusion_columns(m)))
+    frame.insert(0, "goal_mode_name", list(mode_names))
+    frame.insert(0, "goal_mode", [f"mode{k}" for k in range(m)])
     frame["total"] = matrix.sum(axis=1)
     return frame

@@ -10,10 +10,12 @@ from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, observation_probe_errors
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.encoders.fit import split_row_mask
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.policy import VisualPolicy
 
 
 def trained_keypoint_readout(
+    task: DatasetDescription,
     policy: VisualPolicy,
     features: pa.Table,
     feature_maps: FeatureMaps,
@@ -33,5 +35,5 @@ def trained_keypoint_readout(
     parts["all_cameras"] = slice(0, width * len(policy.cameras))
     states = column_to_numpy(steps, "state")
     return observation_probe_errors(
-        np.asarray(observations), parts, states, split_row_mask(steps, episodes, "validation"), config
+        task, np.asarray(observations), parts, states, split_row_mask(steps, episodes, "validation"), config
     )

@@ -1,47 +1,32 @@
-"""Goal-conditioned rollouts: many block-push envs in lockstep, one batched policy call per step.
+"""Goal-conditioned rollouts: a pool of the dataset's envs in lockstep, one batched policy call per step.
 
 Layout of the work
     N = goals x rollouts_per_goal envs; env i plays goal `i // rollouts_per_goal` and is reset
     with that goal episode's env seed, so its layout is the one the goal was recorded in.
-    The envs are cut into `workers` contiguous slices (`np.array_split`); each slice lives in
-    one worker process ("spawn": every worker opens its own EGL context for videos) that
-    steps *all* its envs per command. Commands and replies are whole NumPy arrays over a
-    Pipe, never per-env messages. The policy runs in the main process.
-    With workers=1 the slice lives in the main process: no subprocess, easy to debug.
+    The envs live in an `envs.pool.EnvPool` (worker processes stepping whole slices); the
+    policy runs in this process. Outcomes, scores and modes come from the dataset description.
 
 Per step
     The policy always receives all N observations (finished envs repeat their final one),
     so slot i of the policy's history is env i for the whole run. Actions for finished envs
     are ignored (zeroed, and those envs are not stepped).
 
-An env finishes when it terminates (both blocks in distinct targets) or after `max_steps`.
+An env finishes when it terminates (block push: both blocks in distinct targets) or after `max_steps`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import logging
-import multiprocessing as mp
 import time
-import traceback
 from dataclasses import dataclass, field
-from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from cbet_pipeline.envs.blockpush.env import (
-    OBS_BLOCKS_XY,
-    OBS_DIM,
-    BlockPushConfig,
-    BlockPushMultimodalEnv,
-    blocks_in_targets,
-    goal_score,
-)
-from cbet_pipeline.evaluation.goals import GoalSet, achieved_modes
-from cbet_pipeline.evaluation.render import GoalVideoRecorder
-from cbet_pipeline.processes import die_with_parent
+from cbet_pipeline.envs.pool import EnvPool, EnvSpec
+from cbet_pipeline.envs.task import DatasetDescription
+from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.progress import progress as progress_bar
 
 if TYPE_CHECKING:
@@ -67,35 +52,36 @@ class PolicyProtocol(Protocol):
         ...
 
     def act_batch(self, observations: np.ndarray, goals: np.ndarray | None) -> np.ndarray:
-        """observations [N, 16] float32, goals [N, G, 16] float32 or None -> actions [N, 2]."""
+        """observations [N, D] float32, goals [N, G, D] float32 or None -> actions [N, A]."""
         ...
-
-
-class RolloutWorkerError(RuntimeError):
-    """A worker process failed; the message carries its traceback."""
 
 
 # ------------------------------------------------------------------------- results
 @dataclass
 class RolloutResult:
-    """Per-rollout outcomes as parallel arrays over N rollouts (row i is env i)."""
+    """Per-rollout outcomes as parallel arrays over N rollouts (row i is env i).
+
+    An outcome is what the dataset description's `outcomes` says a state achieved (block
+    push: the target each block sits in, or -1); `outcome_names` name its columns."""
 
     goal_index: np.ndarray  # [N] row of the goal in the GoalSet
-    goal_mode: np.ndarray  # [N] mode of the goal episode ("conditioned mode")
-    goal_block_target: np.ndarray  # [N, 2]
-    block_target: np.ndarray  # [N, 2] final target of each block, -1 if none
-    score: np.ndarray  # [N] goal score 0 / 0.5 / 1
+    goal_mode: np.ndarray  # [N] mode of the goal episode ("conditioned mode"), -1 without modes
+    goal_outcome: np.ndarray  # [N, A]
+    outcome: np.ndarray  # [N, A] the final state's outcome
+    score: np.ndarray  # [N] goal score, 0..max_score
     steps: np.ndarray  # [N] env steps taken
-    achieved_mode: np.ndarray  # [N] see goals.achieved_modes; -1 if not both in distinct targets
+    achieved_mode: np.ndarray  # [N] the description's mode of the trajectory, or -1
     wall_s: float  # stepping loop wall time (policy + envs), setup excluded
+    outcome_names: tuple[str, ...] = ()
+    max_score: float = 1.0
     split: str = ""
     conditioned: bool = True
     rollout_index: np.ndarray | None = None  # [N] 0..R-1 within a goal
     goal_episode_index: np.ndarray | None = None  # [N]
     seed: np.ndarray | None = None  # [N] env seed used for reset
-    initial_obs: np.ndarray | None = None  # [N, 16]
-    final_obs: np.ndarray | None = None  # [N, 16]
-    block_xy: np.ndarray | None = None  # [N, T+1, 4] block0 xy, block1 xy; frozen after the end
+    initial_obs: np.ndarray | None = None  # [N, D]
+    final_obs: np.ndarray | None = None  # [N, D]
+    trace: np.ndarray | None = None  # [N, T+1, P] the description's probe dims; frozen after the end
     policy_s: float = float("nan")  # part of wall_s spent in act_batch
     setup_s: float = float("nan")  # worker start and env creation
     video_paths: list[Path] = field(default_factory=list)
@@ -103,14 +89,18 @@ class RolloutResult:
     def __post_init__(self) -> None:
         for name in ("goal_index", "goal_mode", "steps", "achieved_mode"):
             setattr(self, name, np.asarray(getattr(self, name), dtype=np.int64).reshape(-1))
-        self.goal_block_target = np.asarray(self.goal_block_target, dtype=np.int64).reshape(-1, 2)
-        self.block_target = np.asarray(self.block_target, dtype=np.int64).reshape(-1, 2)
-        self.score = np.asarray(self.score, dtype=np.float64).reshape(-1)
         n = len(self.goal_index)
-        sizes = {len(self.goal_mode), len(self.goal_block_target), len(self.block_target), len(self.score),
+        self.goal_outcome = np.asarray(self.goal_outcome, dtype=np.int64).reshape(n, -1)
+        self.outcome = np.asarray(self.outcome, dtype=np.int64).reshape(n, -1)
+        self.score = np.asarray(self.score, dtype=np.float64).reshape(-1)
+        self.outcome_names = tuple(self.outcome_names) or tuple(f"outcome{a}" for a in range(self.outcome.shape[1]))
+        sizes = {len(self.goal_mode), len(self.goal_outcome), len(self.outcome), len(self.score),
                  len(self.steps), len(self.achieved_mode)}  # fmt: skip
         if sizes != {n}:
             raise ValueError(f"rollout result fields disagree on the number of rollouts: {sizes | {n}}")
+        if self.goal_outcome.shape != self.outcome.shape or self.outcome.shape[1] != len(self.outcome_names):
+            raise ValueError(f"outcomes {self.outcome.shape} / goal outcomes {self.goal_outcome.shape} do not match "
+                             f"the names {self.outcome_names}")  # fmt: skip
 
     @property
     def num_rollouts(self) -> int:
@@ -118,8 +108,13 @@ class RolloutResult:
 
     @property
     def success(self) -> np.ndarray:
-        """[N] bool: the goal's assignment was achieved in full."""
-        return self.score >= 1.0
+        """[N] bool: the goal was achieved in full."""
+        return self.score >= self.max_score
+
+    @property
+    def normalized_score(self) -> np.ndarray:
+        """[N] score over its maximum, 0..1: block push and kitchen on one scale."""
+        return self.score / self.max_score
 
     @property
     def total_env_steps(self) -> int:
@@ -138,232 +133,26 @@ class RolloutResult:
         def opt(a: np.ndarray | None) -> np.ndarray:
             return np.full(n, -1, dtype=np.int64) if a is None else np.asarray(a)
 
-        return pd.DataFrame(
-            {
-                "rollout": np.arange(n),
-                "goal_index": self.goal_index,
-                "rollout_index": opt(self.rollout_index),
-                "goal_episode_index": opt(self.goal_episode_index),
-                "seed": opt(self.seed),
-                "goal_mode": self.goal_mode,
-                "achieved_mode": self.achieved_mode,
-                "goal_block0_target": self.goal_block_target[:, 0],
-                "goal_block1_target": self.goal_block_target[:, 1],
-                "block0_target": self.block_target[:, 0],
-                "block1_target": self.block_target[:, 1],
-                "score": self.score,
-                "steps": self.steps,
-            }
-        )
-
-
-# ------------------------------------------------------------------------- workers
-@dataclass(frozen=True)
-class EnvSpec:
-    """One env of a slice: its global rollout index, reset seed and optional video."""
-
-    index: int
-    seed: int
-    video_path: str | None = None
-    goal_state: np.ndarray | None = None  # [16] drawn into the video
-
-
-class EnvSlice:
-    """The envs one worker owns, reset and stepped together from whole arrays."""
-
-    def __init__(self, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()):
-        config = dataclasses.replace(BlockPushConfig(), max_episode_steps=max_steps)
-        self.specs = list(specs)
-        self.cameras = tuple(cameras)  # rendered for the policy at every step (visual policies)
-        self.envs: list[BlockPushMultimodalEnv] = []
-        self.recorders: dict[int, GoalVideoRecorder] = {}  # local slot -> recorder
-        try:
-            for j, spec in enumerate(self.specs):
-                env = BlockPushMultimodalEnv(
-                    camera_size=camera_size, cameras=self.cameras or ("overhead",), config=config
-                )
-                self.envs.append(env)
-                if spec.video_path is not None:
-                    self.recorders[j] = GoalVideoRecorder(
-                        env.model, spec.video_path, spec.goal_state, camera_size, config.control_hz
-                    )
-        except BaseException:
-            self.close()
-            raise
-        self._obs = np.zeros((len(self.envs), OBS_DIM), dtype=np.float32)
-        self._images = np.zeros(
-            (len(self.envs), len(self.cameras), camera_size, camera_size, 3), dtype=np.uint8
-        )
-
-    def reset(self) -> tuple[np.ndarray, np.ndarray | None]:
-        """([n, 16] initial observations, [n, C, H, W, 3] frames or None); seeds from the specs."""
-        for j, (env, spec) in enumerate(zip(self.envs, self.specs, strict=True)):
-            self._obs[j], _ = env.reset(seed=spec.seed)
-        self._capture(range(len(self.envs)))
-        return self._obs.copy(), self._frames(range(len(self.envs)))
-
-    def step(
-        self, actions: np.ndarray, active: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """Step the `active` envs; returns ([n, 16] obs, [n] terminated, frames or None).
-        Inactive envs keep their last obs and frames."""
-        terminated = np.zeros(len(self.envs), dtype=bool)
-        live = np.flatnonzero(active)
-        for j in live:
-            self._obs[j], _, terminated[j], _, _ = self.envs[j].step(actions[j])
-        self._capture(live)
-        return self._obs.copy(), terminated, self._frames(live)
-
-    def _frames(self, slots) -> np.ndarray | None:
-        if not self.cameras:
-            return None
-        for j in slots:
-            for c, camera in enumerate(self.cameras):
-                self._images[j, c] = self.envs[j].render_camera(camera)
-        return self._images.copy()
-
-    def _capture(self, slots) -> None:
-        for j in slots:
-            recorder = self.recorders.get(int(j))
-            if recorder is not None:
-                recorder.capture(self.envs[j].data)
-
-    def close(self) -> list[str]:
-        """Finish videos and free every env's GL context; returns the video paths written."""
-        paths = [str(r.close()) for r in self.recorders.values()]
-        self.recorders = {}
-        for env in self.envs:
-            env.close()
-        self.envs = []
-        return paths
-
-
-def _dispatch(env_slice: EnvSlice, command: str, payload: Any) -> Any:
-    if command == "reset":
-        return env_slice.reset()
-    if command == "step":
-        return env_slice.step(*payload)
-    if command == "close":
-        return env_slice.close()
-    raise ValueError(f"unknown worker command {command!r}")
-
-
-def _worker_main(
-    conn: Connection, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()
-) -> None:
-    """Subprocess loop: build the slice, then answer commands until "close" or a broken pipe."""
-    die_with_parent()
-    env_slice: EnvSlice | None = None
-    try:
-        env_slice = EnvSlice(specs, camera_size, max_steps, cameras)
-        conn.send(("ok", None))
-        while True:
-            command, payload = conn.recv()
-            result = _dispatch(env_slice, command, payload)
-            conn.send(("ok", result))
-            if command == "close":
-                env_slice = None
-                break
-    except (EOFError, KeyboardInterrupt):
-        pass  # the main process went away or was interrupted: just clean up
-    except BaseException:
-        try:
-            conn.send(("error", traceback.format_exc()))
-        except (BrokenPipeError, OSError):
-            pass
-    finally:
-        if env_slice is not None:
-            env_slice.close()
-        conn.close()
-
-
-class _LocalWorker:
-    """workers=1: the slice in this process, behind the same send/recv interface."""
-
-    def __init__(self, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()):
-        self._slice: EnvSlice | None = EnvSlice(specs, camera_size, max_steps, cameras)
-        self._reply: Any = None
-
-    def wait_ready(self) -> None:
-        pass
-
-    def send(self, command: str, payload: Any = None) -> None:
-        assert self._slice is not None
-        self._reply = _dispatch(self._slice, command, payload)
-        if command == "close":
-            self._slice = None
-
-    def recv(self) -> Any:
-        reply, self._reply = self._reply, None
-        return reply
-
-    def shutdown(self) -> None:
-        if self._slice is not None:
-            self._slice.close()
-            self._slice = None
-
-
-class _ProcessWorker:
-    """A spawned process owning one slice; talks over a Pipe."""
-
-    def __init__(
-        self,
-        ctx: Any,
-        rank: int,
-        specs: list[EnvSpec],
-        camera_size: int,
-        max_steps: int,
-        cameras: tuple[str, ...] = (),
-    ):
-        self.rank = rank
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(
-            target=_worker_main, args=(child, specs, camera_size, max_steps, cameras), name=f"rollout-worker-{rank}",
-            daemon=True,
-        )  # fmt: skip
-        self._proc.start()
-        child.close()
-
-    def wait_ready(self) -> None:
-        self.recv()
-
-    def send(self, command: str, payload: Any = None) -> None:
-        try:
-            self._conn.send((command, payload))
-        except (BrokenPipeError, OSError) as err:
-            raise RolloutWorkerError(f"rollout worker {self.rank} is gone ({err})") from err
-
-    def recv(self) -> Any:
-        try:
-            status, value = self._conn.recv()
-        except EOFError as err:
-            raise RolloutWorkerError(
-                f"rollout worker {self.rank} died (exit code {self._proc.exitcode})"
-            ) from err
-        if status == "error":
-            raise RolloutWorkerError(f"rollout worker {self.rank} failed:\n{value}")
-        return value
-
-    def shutdown(self, timeout: float = 10.0) -> None:
-        if self._proc.is_alive():
-            try:
-                self._conn.send(("close", None))
-                if self._conn.poll(timeout):
-                    self._conn.recv()
-            except (BrokenPipeError, EOFError, OSError):
-                pass
-            self._proc.join(timeout)
-        if self._proc.is_alive():
-            log.warning("rollout worker %d did not stop; terminating it", self.rank)
-            self._proc.terminate()
-            self._proc.join(timeout)
-        self._conn.close()
+        columns: dict[str, Any] = {
+            "rollout": np.arange(n),
+            "goal_index": self.goal_index,
+            "rollout_index": opt(self.rollout_index),
+            "goal_episode_index": opt(self.goal_episode_index),
+            "seed": opt(self.seed),
+            "goal_mode": self.goal_mode,
+            "achieved_mode": self.achieved_mode,
+        }
+        columns.update({f"goal_{name}": self.goal_outcome[:, a] for a, name in enumerate(self.outcome_names)})
+        columns.update({name: self.outcome[:, a] for a, name in enumerate(self.outcome_names)})
+        columns.update({"score": self.score, "steps": self.steps})
+        return pd.DataFrame(columns)
 
 
 # ------------------------------------------------------------------------- driver
 def run_rollouts(
     policy: PolicyProtocol,
     goal_set: GoalSet,
+    task: DatasetDescription,
     rollouts_per_goal: int = 2,
     max_steps: int = 300,
     workers: int = 2,
@@ -376,17 +165,19 @@ def run_rollouts(
     goal_observations: np.ndarray | None = None,
     goal_labels: np.ndarray | None = None,
 ) -> RolloutResult:
-    """Roll `policy` out `rollouts_per_goal` times from each goal's layout and score the outcomes.
+    """Roll `policy` out `rollouts_per_goal` times from each goal's layout in `task`'s simulator
+    and score the outcomes with `task`'s rules.
 
     `conditioned=False` passes goals=None (the unconditional baseline); the outcomes are still
     scored against the goal whose layout each env started from. The first `record_video_for`
-    rollouts are filmed from the overhead camera with the goal drawn in, into `video_dir`.
+    rollouts are filmed (the simulator's goal video) with the goal drawn in, into `video_dir`.
 
     A policy with a non-empty `cameras` attribute (a visual policy) gets this step's frames
     of those cameras as `act_batch(..., images={camera: [N, H, W, 3]})`, and its goals from
     `goal_observations` [len(goal_set), G, D] (the goal frames encoded), not the goal states.
     `goal_labels` [len(goal_set), L] are passed as `labels=` (a label-conditioned policy).
     """
+    simulator = task.require_simulator()
     if len(goal_set) == 0:
         raise ValueError("goal set is empty")
     if rollouts_per_goal < 1 or max_steps < 1 or workers < 1:
@@ -423,31 +214,9 @@ def run_rollouts(
             path = str(Path(video_dir) / name)
         specs.append(EnvSpec(i, int(env_seed[i]), path, goal_set.final_state[g] if path else None))
 
-    workers = min(workers, n)
-    slices = np.array_split(np.arange(n), workers)  # contiguous: concatenated replies are in env order
     start = time.perf_counter()
-    handles: list[_LocalWorker | _ProcessWorker] = []
-    video_paths: list[Path] = []
-    try:
-        if workers == 1:
-            handles.append(_LocalWorker(specs, camera_size, max_steps, cameras))
-        else:
-            ctx = mp.get_context("spawn")
-            for rank, idx in enumerate(slices):
-                handles.append(
-                    _ProcessWorker(ctx, rank, [specs[i] for i in idx], camera_size, max_steps, cameras)
-                )
-        for h in handles:
-            h.wait_ready()
-
-        def broadcast(command: str) -> list[Any]:
-            for h in handles:
-                h.send(command)
-            return [h.recv() for h in handles]
-
-        replies = broadcast("reset")
-        obs = np.concatenate([r[0] for r in replies])
-        frames = np.concatenate([r[1] for r in replies]) if cameras else None  # [N, C, H, W, 3]
+    with EnvPool(simulator, specs, camera_size, max_steps, cameras, workers) as pool:
+        obs, frames = pool.reset()
         setup_s = time.perf_counter() - start
 
         def act(obs: np.ndarray) -> np.ndarray:
@@ -461,7 +230,7 @@ def run_rollouts(
         if callable(getattr(policy, "seed", None)):
             policy.seed(seed)  # type: ignore[attr-defined]
         policy.reset(num_envs=n)
-        trajectory = np.empty((n, max_steps + 1, OBS_DIM), dtype=np.float32)
+        trajectory = np.empty((n, max_steps + 1, obs.shape[1]), dtype=np.float32)
         trajectory[:, 0] = obs
         active = np.ones(n, dtype=bool)
         steps = np.zeros(n, dtype=np.int64)
@@ -476,25 +245,15 @@ def run_rollouts(
             t_policy = time.perf_counter()
             actions = np.asarray(act(obs), dtype=np.float32)
             policy_s += time.perf_counter() - t_policy
-            if actions.shape != (n, 2):
-                raise ValueError(f"act_batch returned shape {actions.shape}, expected {(n, 2)}")
+            if actions.shape != (n, task.action_dim):
+                raise ValueError(f"act_batch returned shape {actions.shape}, expected {(n, task.action_dim)}")
             bad = active & ~np.isfinite(actions).all(axis=1)
             if bad.any():
                 raise ValueError(
                     f"non-finite actions at step {t} for rollouts {np.flatnonzero(bad)[:10].tolist()}"
                 )
             actions = np.where(active[:, None], actions, 0.0).astype(np.float32)
-            # Only workers with a running env get a command: in the long tail of a run most
-            # of them are idle, and waking them would only cost context switches.
-            busy = [k for k, idx in enumerate(slices) if active[idx].any()]
-            for k in busy:
-                handles[k].send("step", (actions[slices[k]], active[slices[k]]))
-            obs = obs.copy()  # the policy may keep the previous array in its history
-            terminated = np.zeros(n, dtype=bool)
-            for k in busy:
-                obs[slices[k]], terminated[slices[k]], slice_frames = handles[k].recv()
-                if cameras:
-                    frames[slices[k]] = slice_frames
+            obs, terminated, frames = pool.step(obs, actions, active)
             steps += active
             trajectory[:, t + 1] = obs
             active &= ~terminated
@@ -503,25 +262,23 @@ def run_rollouts(
             bar.set_postfix(active=int(active.sum()), refresh=False)
         bar.close()
         wall_s = time.perf_counter() - loop_start
-        for paths in broadcast("close"):
-            video_paths.extend(Path(p) for p in paths)
-    finally:
-        for h in handles:
-            h.shutdown()
+        video_paths = [Path(p) for p in pool.close()]
 
     trajectory = trajectory[:, : t_run + 1]
     final_obs = trajectory[:, -1]
-    block_target = blocks_in_targets(final_obs)
-    goal_bt = goal_set.block_target[goal_index]
+    outcome = task.outcomes(final_obs)
+    goal_outcome = goal_set.outcome[goal_index]
     result = RolloutResult(
         goal_index=goal_index,
         goal_mode=goal_set.mode[goal_index],
-        goal_block_target=goal_bt,
-        block_target=block_target,
-        score=goal_score(block_target, goal_bt),
+        goal_outcome=goal_outcome,
+        outcome=outcome,
+        score=task.goal_scores(outcome, goal_outcome),
         steps=steps,
-        achieved_mode=achieved_modes(trajectory),
+        achieved_mode=task.modes_of(trajectory),
         wall_s=wall_s,
+        outcome_names=task.outcome_names,
+        max_score=task.max_score,
         split=goal_set.split,
         conditioned=conditioned,
         rollout_index=rollout_index,
@@ -529,7 +286,7 @@ def run_rollouts(
         seed=env_seed,
         initial_obs=trajectory[:, 0].copy(),
         final_obs=final_obs.copy(),
-        block_xy=trajectory[:, :, OBS_BLOCKS_XY].copy(),
+        trace=trajectory[:, :, list(task.probe_dims)].copy(),
         policy_s=policy_s,
         setup_s=setup_s,
         video_paths=sorted(video_paths),

@@ -12,6 +12,7 @@ import pyarrow as pa
 import torch
 
 from cbet_pipeline.data.tables import mode_labels
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
 from cbet_pipeline.evaluation.rollout import PolicyProtocol, RolloutResult, run_rollouts
@@ -36,6 +37,7 @@ class EvaluateConfig:
 
 @dataclass
 class EvaluationReport:
+    task: DatasetDescription
     metrics: dict[str, float]
     goal_sets: dict[str, GoalSet]
     results: dict[str, RolloutResult] = field(default_factory=dict)
@@ -54,8 +56,10 @@ class EvaluationReport:
 
     def confusion_markdown(self) -> str:
         parts = []
+        if not self.task.num_modes:
+            return f"{self.task.name} has no play modes: no mode confusion.\n"
         for name, result in self.results.items():
-            table = confusion_frame(mode_confusion(result))
+            table = confusion_frame(mode_confusion(result, self.task.num_modes), self.task.mode_names)
             parts.append(
                 f"## {name}: conditioned mode (rows) vs achieved mode (columns)\n\n{markdown_table(table)}\n"
             )
@@ -64,6 +68,7 @@ class EvaluationReport:
 
 def evaluate_goal_conditioned(
     policy: PolicyProtocol,
+    task: DatasetDescription,
     steps: pa.Table,
     episodes: pa.Table,
     config: EvaluateConfig,
@@ -81,9 +86,9 @@ def evaluate_goal_conditioned(
     if goal_sets is None:  # saved goal sets (a comparison) are used as they are
         goal_sets = {
             HELDOUT: build_goal_set(
-                steps, episodes, "validation", config.num_goals, policy.goal_length, config.seed
+                steps, episodes, task, "validation", config.num_goals, policy.goal_length, config.seed
             ),
-            TRAIN: build_goal_set(steps, episodes, "train", config.num_goals, policy.goal_length, config.seed),
+            TRAIN: build_goal_set(steps, episodes, task, "train", config.num_goals, policy.goal_length, config.seed),
         }
     runs = [(HELDOUT, HELDOUT, True), (TRAIN, TRAIN, True)]
     if config.unconditional_reference:
@@ -108,6 +113,7 @@ def evaluate_goal_conditioned(
         results[name] = run_rollouts(
             policy,
             goal_sets[goal_name],
+            task,
             rollouts_per_goal=config.rollouts_per_goal,
             max_steps=config.max_steps,
             workers=config.workers,
@@ -119,11 +125,11 @@ def evaluate_goal_conditioned(
             goal_observations=goal_obs,
             goal_labels=labels,
         )
-        metrics.update(summarize(results[name], prefix=name))
+        metrics.update(summarize(results[name], task.num_modes, prefix=name))
     total_steps = sum(r.total_env_steps for r in results.values())
     total_wall = sum(r.wall_s for r in results.values())
     metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")
-    return EvaluationReport(metrics, goal_sets, results)
+    return EvaluationReport(task, metrics, goal_sets, results)
 
 
 def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray) -> np.ndarray:

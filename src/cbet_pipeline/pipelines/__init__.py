@@ -3,15 +3,10 @@
 from __future__ import annotations
 
 import math
-from typing import Any, TypeVar
 
-T = TypeVar("T")
+from cbet_pipeline.configs import config_from_params
 
-
-def config_from_params(cls: type[T], params: dict[str, Any], **extra: Any) -> T:
-    """A library config dataclass from a parameters block (YAML lists become tuples)."""
-    values = {k: tuple(v) if isinstance(v, list) else v for k, v in params.items()}
-    return cls(**values, **extra)
+__all__ = ["config_from_params", "mlflow_metrics"]
 
 
 def mlflow_metrics(metrics: dict[str, float]) -> dict[str, dict[str, float]]:

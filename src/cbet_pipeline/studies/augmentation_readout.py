@@ -34,9 +34,12 @@ from cbet_pipeline.encoders.byol import (
 )
 from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, position_probe_error, sample_rows
 from cbet_pipeline.encoders.fit import split_row_mask, training_frames
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.seeding import seed_everything
 
 PRESETS = ("none", "byol", "shift")
+
+PROBE_DIMS = dataset_description("blockpush").probe_dims  # the blocks' xy
 
 
 def readout_error(root: Path, camera: str, preset: str, steps: int, max_frames: int, threads: int) -> dict:
@@ -64,7 +67,7 @@ def readout_error(root: Path, camera: str, preset: str, steps: int, max_frames: 
     for name, rows in (("queries", queries), ("database", database)):
         images = load_camera_frames(tables.steps.take(rows), raw, camera)
         embedded[name] = embed_frames(model.online_backbone, images, precision=config.precision, desc=name)
-    error = position_probe_error(embedded["database"], states[database], embedded["queries"], states[queries])
+    error = position_probe_error(PROBE_DIMS, embedded["database"], states[database], embedded["queries"], states[queries])
     return {
         "camera": camera, "preset": preset, "byol_steps": steps if preset != "none" else 0,
         "readout_block_xy_mae_mm": 1000 * error["probe_block_xy_mae_m"],

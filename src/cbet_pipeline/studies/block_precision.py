@@ -37,12 +37,15 @@ from cbet_pipeline.data.tables import column_to_numpy, read_play_tables
 from cbet_pipeline.encoders.diagnostic import BlockReadout
 from cbet_pipeline.encoders.features import EMBEDDING_DIM, VisualEncoder, observation_matrix
 from cbet_pipeline.encoders.fit import split_row_mask
-from cbet_pipeline.envs.blockpush.env import OBS_BLOCKS_XY
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.fitting import fit_policy
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.policy import VisualPolicy
+
+TASK = dataset_description("blockpush")
+BLOCKS_XY = list(TASK.probe_dims)  # the blocks' xy
 
 MODES = ("exact", "noise", "readout")
 STATE_KEEP_WITHOUT_YAW = [0, 1, 3, 4, 6, 7, 8, 9]  # blocks' xy, effector, effector target
@@ -68,9 +71,9 @@ class BlockStateObservation:
     def replace_blocks(self, states: np.ndarray, embeddings: np.ndarray | None) -> np.ndarray:
         out = np.asarray(states, np.float32).copy()
         if self.mode == "noise":
-            out[:, OBS_BLOCKS_XY] += self.rng.normal(0.0, self.sigma, (len(out), len(OBS_BLOCKS_XY)))
+            out[:, BLOCKS_XY] += self.rng.normal(0.0, self.sigma, (len(out), len(BLOCKS_XY)))
         elif self.mode == "readout":
-            out[:, OBS_BLOCKS_XY] = self.readout(embeddings)
+            out[:, BLOCKS_XY] = self.readout(embeddings)
         return out
 
     def encode(self, images: dict[str, np.ndarray], states: np.ndarray) -> np.ndarray:
@@ -106,7 +109,7 @@ def run_study(
         embeddings = observation_matrix(features, steps, encoder.config)[:, : EMBEDDING_DIM * len(encoder.cameras)]
         train_rows = split_row_mask(steps, episodes, "train")
         held_out = split_row_mask(steps, episodes, "validation")
-        readout = BlockReadout.fit(embeddings[train_rows], states[train_rows])
+        readout = BlockReadout.fit(embeddings[train_rows], states[train_rows], TASK.probe_dims)
         readout_mae = readout.error(embeddings[held_out], states[held_out])
     observation = BlockStateObservation(mode, encoder, readout, sigma, seed)
     observations = observation.replace_blocks(states, embeddings)
@@ -121,7 +124,7 @@ def run_study(
     camera_size = next(iter(encoder.byol_configs.values())).image_size  # the frames the encoders know
     config = EvaluateConfig(num_goals=goals, rollouts_per_goal=2, workers=min(2, threads), videos=0,
                             camera_size=camera_size, unconditional_reference=False, seed=seed)  # fmt: skip
-    metrics = evaluate_goal_conditioned(policy, steps, episodes, config, None, observations).metrics
+    metrics = evaluate_goal_conditioned(policy, TASK, steps, episodes, config, None, observations).metrics
     final = fitted.result.history[-1]
     return {
         "mode": mode, "sigma_m": sigma, "epochs": epochs, "goals": goals, "seed": seed,

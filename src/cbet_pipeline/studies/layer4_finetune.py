@@ -35,6 +35,7 @@ import yaml
 
 from cbet_pipeline.data.tables import PlayTables, read_play_tables, read_table
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, embed_steps, proprio_matrix
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.fitting import fit_policy
@@ -87,7 +88,7 @@ def warm_start(warm: KeypointCBeT, encoder: VisualEncoder):
 def evaluate(policy: VisualPolicy, tables: PlayTables, observations, params: dict, goal_seed: int) -> dict:
     config = dataclasses.replace(EvaluateConfig(**params), seed=goal_seed, videos=0, unconditional_reference=False)
     t0 = time.perf_counter()
-    metrics = evaluate_goal_conditioned(policy, tables.steps, tables.episodes, config, None, observations).metrics
+    metrics = evaluate_goal_conditioned(policy, dataset_description(DATASET), tables.steps, tables.episodes, config, None, observations).metrics
     return {"heldout_goal_score": metrics["heldout_goal_score"], "train_goal_score": metrics["train_goal_score"],
             "goal_seed": goal_seed, "evaluate_wall_s": time.perf_counter() - t0}  # fmt: skip
 
@@ -98,7 +99,7 @@ def run_variant(name: str, policy: VisualPolicy, tables, features, maps, fit_met
     with mlflow.start_run(run_name=f"layer4_finetune.{name}", tags={"cbet.study": "layer4_finetune"}):
         mlflow.log_params({k: str(v) for k, v in run_params.items()})
         observations = policy.observations_of(features, tables.steps, maps)
-        readout = trained_keypoint_readout(policy, features, maps, tables.steps, tables.episodes,
+        readout = trained_keypoint_readout(dataset_description(DATASET), policy, features, maps, tables.steps, tables.episodes,
                                            observations=observations)  # fmt: skip
         result = {"variant": name, **fit_metrics,
                   **{f"keypoints.{k}.probe_block_xy_mae_m": v for k, v in readout.items()}}  # fmt: skip

@@ -40,10 +40,13 @@ from cbet_pipeline.encoders.diagnostic import (
 )
 from cbet_pipeline.encoders.features import VisualEncoder
 from cbet_pipeline.encoders.fit import split_row_mask
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.models.keypoints import SpatialSoftmax, pretrain_by_reconstruction
 from cbet_pipeline.seeding import seed_everything
 
 STAGES = ("layer2", "layer3", "layer4", "pooled")
+
+PROBE_DIMS = dataset_description("blockpush").probe_dims  # the blocks' xy
 
 
 def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tuple[str, ...], steps: int,
@@ -68,7 +71,7 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
     for stage in stages:
         train, query = maps["database"][stage], maps["queries"][stage]
         t0 = time.perf_counter()
-        ridge = position_probe_error(train.reshape(len(train), -1), states[database],
+        ridge = position_probe_error(PROBE_DIMS, train.reshape(len(train), -1), states[database],
                                      query.reshape(len(query), -1), states[queries])  # fmt: skip
         results.append({"camera": camera, "stage": stage, "readout": "ridge", "shape": list(train.shape[1:]),
                         "block_xy_mae_mm": 1000 * ridge["probe_block_xy_mae_m"], "wall_s": time.perf_counter() - t0})  # fmt: skip
@@ -76,7 +79,7 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
         if stage == "pooled":
             continue
         t0 = time.perf_counter()
-        error = keypoint_readout_error(train, states[database], query, states[queries], steps=steps)
+        error = keypoint_readout_error(PROBE_DIMS, train, states[database], query, states[queries], steps=steps)
         results.append({"camera": camera, "stage": stage, "readout": "keypoints", "shape": list(train.shape[1:]),
                         "block_xy_mae_mm": 1000 * error, "wall_s": time.perf_counter() - t0})  # fmt: skip
         print(json.dumps(results[-1]), flush=True)
@@ -89,7 +92,7 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
         with torch.no_grad():
             points = {n: torch.cat([head(torch.as_tensor(m[i : i + 2048])) for i in range(0, len(m), 2048)]).numpy()
                       for n, m in (("database", train), ("queries", query))}  # fmt: skip
-        error = position_probe_error(points["database"], states[database], points["queries"], states[queries])
+        error = position_probe_error(PROBE_DIMS, points["database"], states[database], points["queries"], states[queries])
         results.append({"camera": camera, "stage": stage, "readout": "autoencoder", "shape": list(train.shape[1:]),
                         "block_xy_mae_mm": 1000 * error["probe_block_xy_mae_m"], "reconstruction_loss": losses[-1],
                         "wall_s": time.perf_counter() - t0})  # fmt: skip

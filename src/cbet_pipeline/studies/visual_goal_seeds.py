@@ -22,8 +22,11 @@ import yaml
 
 from cbet_pipeline.data.tables import read_play_tables, read_table
 from cbet_pipeline.encoders.features import FeatureMaps
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.policy import VisualPolicy
+
+DATASET = "blockpush"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,16 +42,16 @@ def main(argv: list[str] | None = None) -> int:
     override = root / f"conf/{args.env}/parameters_evaluate_visual.yml"
     if args.env and override.is_file():
         params.update(yaml.safe_load(override.read_text()).get("evaluate_visual", {}))
-    policy = VisualPolicy.load(args.policy or root / "data/06_models/blockpush/visual_cbet")
-    tables = read_play_tables(root / "data/02_intermediate/blockpush")
-    features = read_table(root / "data/04_feature/blockpush/step_features.parquet")
-    maps = FeatureMaps.load(root / "data/04_feature/blockpush/feature_maps") if policy.reads_maps else None
+    policy = VisualPolicy.load(args.policy or root / f"data/06_models/{DATASET}/visual_cbet")
+    tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
+    features = read_table(root / f"data/04_feature/{DATASET}/step_features.parquet")
+    maps = FeatureMaps.load(root / f"data/04_feature/{DATASET}/feature_maps") if policy.reads_maps else None
     observations = policy.observations_of(features, tables.steps, maps)
     lines = []
     for seed in args.goal_seeds:
         config = dataclasses.replace(EvaluateConfig(**params), seed=seed, videos=0, unconditional_reference=False)
         t0 = time.perf_counter()
-        report = evaluate_goal_conditioned(policy, tables.steps, tables.episodes, config, None, observations)
+        report = evaluate_goal_conditioned(policy, dataset_description(DATASET), tables.steps, tables.episodes, config, None, observations)
         m = report.metrics
         lines.append(json.dumps({
             "goal_seed": seed, "policy_seed": policy.metadata.get("seed"),

@@ -1,7 +1,13 @@
-"""Multimodal block pushing: scene, environment and scripted play agent."""
+"""Multimodal block pushing: scene, environment and scripted play agent.
+
+Importing it registers the environment with Gymnasium as `ENV_ID`.
+"""
+
+import gymnasium as gym
 
 from cbet_pipeline.envs.blockpush.env import (
     CAMERA_NAMES,
+    ENV_ID,
     OBS_DIM,
     OBS_NAMES,
     BlockPushConfig,
@@ -11,8 +17,16 @@ from cbet_pipeline.envs.blockpush.env import (
     score_from_assignment,
 )
 
+if ENV_ID not in gym.registry:
+    gym.register(
+        id=ENV_ID,
+        entry_point="cbet_pipeline.envs.blockpush.env:BlockPushMultimodalEnv",
+        max_episode_steps=None,  # the env truncates itself at config.max_episode_steps
+    )
+
 __all__ = [
     "CAMERA_NAMES",
+    "ENV_ID",
     "OBS_DIM",
     "OBS_NAMES",
     "BlockPushConfig",

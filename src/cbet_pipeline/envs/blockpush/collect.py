@@ -8,8 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cbet_pipeline.envs import BLOCKPUSH_ENV_ID
-from cbet_pipeline.envs.blockpush.env import OBS_NAMES, BlockPushMultimodalEnv
+from cbet_pipeline.envs.blockpush.env import ENV_ID, OBS_NAMES, BlockPushMultimodalEnv
 from cbet_pipeline.envs.blockpush.play_agent import (
     MODE_NAMES,
     NUM_MODES,
@@ -47,6 +46,10 @@ class CollectSummary:
     success_per_mode: dict[str, float]
     mean_episode_length: float
 
+    def describe(self) -> str:
+        return (f"collected {self.episodes} episodes, {self.steps} steps at {self.steps_per_s:.0f} steps/s "
+                f"(all cameras); push completion {self.push_completion:.3f}")
+
     def metrics(self) -> dict[str, float]:
         out = {
             "episodes": float(self.episodes),
@@ -79,7 +82,7 @@ def record_episode(
     fps = env.config.control_hz
     writer = EpisodeWriter(
         episode_dir,
-        env_id=BLOCKPUSH_ENV_ID,
+        env_id=ENV_ID,
         fps=fps,
         seed=seed,
         cameras=cameras,

@@ -16,6 +16,7 @@ import numpy as np
 from cbet_pipeline.envs.blockpush.scene import scene_xml
 from cbet_pipeline.envs.rendering import make_renderer, mujoco
 
+ENV_ID = "cbet_pipeline/BlockPushMultimodal-v0"  # registered with Gymnasium by this package
 CAMERA_NAMES = ("overhead", "front")
 
 # Index layout of the 16-D state observation.

@@ -8,7 +8,7 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 collect_play_data,
-                inputs="params:collect",
+                inputs=["dataset_description", "params:collect"],
                 outputs=["raw_recordings", "collect_mlflow_metrics", "collect_metrics"],
                 name="collect_play_data",
             )

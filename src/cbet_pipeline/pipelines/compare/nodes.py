@@ -24,6 +24,7 @@ from cbet_pipeline.comparison import (
     table_markdown,
 )
 from cbet_pipeline.data.tables import PlayTables
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.run import HELDOUT, TRAIN, EvaluateConfig
 from cbet_pipeline.models.bins import ActionBins
@@ -32,13 +33,13 @@ from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 log = logging.getLogger(__name__)
 
 
-def build_comparison_goals(tables: PlayTables, params: dict[str, Any]) -> dict:
+def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params: dict[str, Any]) -> dict:
     """The goal sets every method is evaluated on, saved once (G frames; shorter-goal methods use the last ones)."""
     steps, episodes = tables.steps, tables.episodes
     c = params["common"]
     sets = {
-        HELDOUT: build_goal_set(steps, episodes, "validation", c["num_goals"], c["goal_length"], c["goal_seed"]),
-        TRAIN: build_goal_set(steps, episodes, "train", c["num_goals"], c["goal_length"], c["goal_seed"]),
+        HELDOUT: build_goal_set(steps, episodes, task, "validation", c["num_goals"], c["goal_length"], c["goal_seed"]),
+        TRAIN: build_goal_set(steps, episodes, task, "train", c["num_goals"], c["goal_length"], c["goal_seed"]),
     }
     return {k: g.to_dict() for k, g in sets.items()}
 
@@ -59,7 +60,7 @@ def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict)
 def method_node(method: str):
     """The node that trains and evaluates `method` for every seed of the comparison."""
 
-    def run_method(tables: PlayTables, action_bins: dict, goal_sets: dict, run_dir: Path,
+    def run_method(task: DatasetDescription, tables: PlayTables, action_bins: dict, goal_sets: dict, run_dir: Path,
                    params: dict[str, Any]) -> dict:  # fmt: skip
         steps, episodes = tables.steps, tables.episodes
         common = params["common"]
@@ -75,7 +76,7 @@ def method_node(method: str):
         parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
         if run_dir.exists():
             shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
-        records = run_seeds(spec, list(common["seeds"]), steps, episodes, bins.centers, sets, evaluate, run_dir,
+        records = run_seeds(task, spec, list(common["seeds"]), steps, episodes, bins.centers, sets, evaluate, run_dir,
                             parallel=int(common.get("parallel_seeds", 1)))  # fmt: skip
         seeds = []
         for record in records:

@@ -7,7 +7,7 @@ METHODS = ("cbet", "cbet_unimodal", "bet", "gcbc", "cbet_labels")
 
 
 def create_goals_pipeline() -> Pipeline:
-    return Pipeline([Node(build_comparison_goals, inputs=["play_tables", "params:compare"],
+    return Pipeline([Node(build_comparison_goals, inputs=["dataset_description", "play_tables", "params:compare"],
                           outputs="compare_goal_sets", name="compare_goal_sets")])  # fmt: skip
 
 
@@ -15,7 +15,7 @@ def create_method_pipeline(method: str) -> Pipeline:
     return Pipeline([
         Node(
             method_node(method),
-            inputs=["play_tables", "action_bins", "compare_goal_sets", f"compare_{method}_dir",
+            inputs=["dataset_description", "play_tables", "action_bins", "compare_goal_sets", f"compare_{method}_dir",
                     "params:compare"],
             outputs=f"compare_{method}_results",
             name=f"compare_{method}",

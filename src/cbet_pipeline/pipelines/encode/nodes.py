@@ -13,6 +13,7 @@ from cbet_pipeline.encoders.byol import BYOLConfig, BYOLTrainConfig
 from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, plot_diagnostic
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, VisualObservationConfig, embed_steps
 from cbet_pipeline.encoders.fit import diagnose_features, fit_visual_encoder, plot_byol_history
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.recording import RecordingSet
 from cbet_pipeline.tracking import log_epoch_metrics
@@ -56,10 +57,11 @@ def embed_all_steps(tables: PlayTables, recordings: RecordingSet, encoder: Visua
 
 
 def diagnose(
-    features: pa.Table, feature_maps: FeatureMaps, tables: PlayTables, encode_metrics: dict, params: dict[str, Any]
-):
+    task: DatasetDescription, features: pa.Table, feature_maps: FeatureMaps, tables: PlayTables,
+    encode_metrics: dict, params: dict[str, Any],
+):  # fmt: skip
     config = config_from_params(DiagnosticConfig, params["diagnostic"])
-    results = diagnose_features(features, tables.steps, tables.episodes, tuple(params["cameras"]), config,
+    results = diagnose_features(task, features, tables.steps, tables.episodes, tuple(params["cameras"]), config,
                                 feature_maps)  # fmt: skip
     for name, r in results.items():
         log.info(

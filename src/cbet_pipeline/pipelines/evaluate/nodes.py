@@ -11,6 +11,7 @@ import pyarrow as pa
 
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import FeatureMaps
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.metrics import mode_confusion
 from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
 from cbet_pipeline.evaluation.run import HELDOUT, EvaluateConfig, evaluate_goal_conditioned
@@ -22,13 +23,14 @@ log = logging.getLogger(__name__)
 
 
 def evaluate_policy(
-    policy: Policy, tables: PlayTables, video_dir: Path, params: dict[str, Any]
+    task: DatasetDescription, policy: Policy, tables: PlayTables, video_dir: Path, params: dict[str, Any]
 ):
     """Goal-conditioned rollouts of the state-based policy."""
-    return _evaluate(policy, tables.steps, tables.episodes, video_dir, params)
+    return _evaluate(task, policy, tables.steps, tables.episodes, video_dir, params)
 
 
 def evaluate_visual_policy(
+    task: DatasetDescription,
     policy: VisualPolicy,
     tables: PlayTables,
     features: pa.Table,
@@ -44,17 +46,18 @@ def evaluate_visual_policy(
             f"evaluate camera_size {params['camera_size']} differs from the encoders' frames {sizes}"
         )
     observations = policy.observations_of(features, tables.steps, feature_maps)
-    return _evaluate(policy, tables.steps, tables.episodes, video_dir, params, observations)
+    return _evaluate(task, policy, tables.steps, tables.episodes, video_dir, params, observations)
 
 
-def _evaluate(policy, steps, episodes, video_dir, params, observations=None):
+def _evaluate(task, policy, steps, episodes, video_dir, params, observations=None):
     config = config_from_params(EvaluateConfig, params)
     if video_dir.exists():
         shutil.rmtree(video_dir)  # videos of an earlier run would mislead
-    report = evaluate_goal_conditioned(policy, steps, episodes, config, video_dir, observations)
+    report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, observations)
     m = report.metrics
     log.info(
-        "heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
+        "%s: heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
+        task.name,
         m["heldout_goal_score"],
         m["train_goal_score"],
         m.get("unconditional_goal_score", float("nan")),
@@ -69,6 +72,7 @@ def _evaluate(policy, steps, episodes, video_dir, params, observations=None):
         report.goal_sets["train"].to_dict(),
         report.rollouts_frame(),
         report.confusion_markdown(),
-        plot_trajectories(heldout, report.goal_sets[HELDOUT]),
-        plot_mode_confusion(mode_confusion(heldout), title="held-out goals: conditioned vs achieved mode"),
+        plot_trajectories(heldout, report.goal_sets[HELDOUT], task),
+        plot_mode_confusion(mode_confusion(heldout, task.num_modes), task.mode_names,
+                            title=f"{task.name}, held-out goals: conditioned vs achieved mode"),  # fmt: skip
     )

@@ -8,7 +8,7 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 evaluate_policy,
-                inputs=["cbet_policy", "play_tables", "evaluation_video_dir", "params:evaluate"],
+                inputs=["dataset_description", "cbet_policy", "play_tables", "evaluation_video_dir", "params:evaluate"],
                 outputs=[
                     "evaluation_metrics",
                     "evaluation_mlflow_metrics",
@@ -32,6 +32,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
             Node(
                 evaluate_visual_policy,
                 inputs=[
+                    "dataset_description",
                     "visual_cbet_policy",
                     "play_tables",
                     "step_features",

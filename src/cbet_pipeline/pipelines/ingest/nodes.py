@@ -5,9 +5,14 @@ from __future__ import annotations
 import logging
 from typing import Any
 
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
 from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
-from cbet_pipeline.data.plots import plot_blockpush_play
 from cbet_pipeline.data.tables import PlayTables
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.recording import RecordingSet
 
@@ -28,5 +33,10 @@ def ingest_play_data(
     return PlayTables(result.steps, result.episodes, report), mlflow_metrics(metrics), metrics
 
 
-def plot_play_data(tables: PlayTables):
-    return plot_blockpush_play(tables.steps, tables.episodes)
+def plot_play_data(task: DatasetDescription, tables: PlayTables):
+    """The dataset's own figure of its play; a blank note for a dataset without one."""
+    if task.plot_play is not None:
+        return task.plot_play(tables.steps, tables.episodes)
+    figure = plt.figure(figsize=(4, 1.5))
+    figure.text(0.5, 0.5, f"{task.name}: no play figure", ha="center", va="center")
+    return figure

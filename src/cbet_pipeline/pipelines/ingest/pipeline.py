@@ -14,7 +14,7 @@ def create_pipeline(**kwargs) -> Pipeline:
             ),
             Node(
                 plot_play_data,
-                inputs="play_tables",
+                inputs=["dataset_description", "play_tables"],
                 outputs="play_data_plot",
                 name="plot_play_data",
             ),

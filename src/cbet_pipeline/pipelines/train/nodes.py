@@ -14,6 +14,7 @@ import torch
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
 from cbet_pipeline.encoders.fit import reconstruction_targets
+from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.fitting import fit_policy
 from cbet_pipeline.models.bins import ActionBins
@@ -34,6 +35,7 @@ def train_policy(
 
 
 def train_visual_policy(
+    task: DatasetDescription,
     tables: PlayTables,
     recordings: RecordingSet,
     features: pa.Table,
@@ -68,7 +70,7 @@ def train_visual_policy(
     )
     visual = VisualPolicy(policy, encoder)
     if visual.reads_maps:  # how precisely the trained heads' keypoints place the blocks
-        errors = trained_keypoint_readout(visual, features, feature_maps, tables.steps, tables.episodes)
+        errors = trained_keypoint_readout(task, visual, features, feature_maps, tables.steps, tables.episodes)
         metrics.update({f"keypoints.{name}.probe_block_xy_mae_m": v for name, v in errors.items()})
         log.info("trained keypoints place the blocks to %s mm",
                  ", ".join(f"{n} {1000 * v:.1f}" for n, v in errors.items()))  # fmt: skip

@@ -29,6 +29,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
             Node(
                 train_visual_policy,
                 inputs=[
+                    "dataset_description",
                     "play_tables",
                     "raw_recordings",
                     "step_features",

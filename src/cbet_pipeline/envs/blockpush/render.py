@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cbet_pipeline.envs.blockpush.env import OBS_DIM
+from cbet_pipeline.envs.blockpush.env import OBS_DIM, BlockPushMultimodalEnv
 from cbet_pipeline.envs.blockpush.scene import BLOCK_COLORS, BLOCK_HALF_SIZE
 from cbet_pipeline.envs.rendering import make_renderer, mujoco
 from cbet_pipeline.recording.video import VideoWriter
@@ -86,11 +86,18 @@ class GoalVideoRecorder:
     def frames_written(self) -> int:
         return self._writer.frames_written
 
-    def capture(self, data: mujoco.MjData) -> None:
-        self._writer.write(self._renderer.render(data, self.goal_state))
+    def capture(self, env: BlockPushMultimodalEnv) -> None:
+        self._writer.write(self._renderer.render(env.data, self.goal_state))
 
     def close(self) -> Path:
         """Finish the file (an unclosed MP4 is unreadable) and free the GL context."""
         self._writer.close()
         self._renderer.close()
         return self.path
+
+
+def goal_video(
+    env: BlockPushMultimodalEnv, path: str | Path, goal_state: np.ndarray | None, size: int, fps: float
+) -> GoalVideoRecorder:
+    """The simulator's goal video: the overhead camera with the goal's blocks drawn in."""
+    return GoalVideoRecorder(env.model, path, goal_state, size, fps)

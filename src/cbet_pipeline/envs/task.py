@@ -1,0 +1,151 @@
+"""What every stage needs to know about a dataset, written once per simulator.
+
+A `DatasetDescription` names a dataset's state and action dimensions, which of them the
+policy and its goals keep, its cameras and play modes, and the functions that say what a
+state sequence achieved and how well it matches a goal. `Simulator` is the part only a
+dataset recorded in simulation has: an environment to roll policies out in, a goal-drawing
+video recorder and a scripted play collector. Generic code (evaluation, encoders, the
+pipelines) reaches a simulator only through these two types, never by importing it.
+
+Outcomes are small integer arrays per state (block push: the target each block sits in,
+or -1). Everything here is vectorised over leading dimensions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+
+class SimulatorEnv(Protocol):
+    """What the rollout pool uses of an environment (Gymnasium API plus camera frames)."""
+
+    def reset(self, *, seed: int | None = None) -> tuple[np.ndarray, dict]: ...
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]: ...
+
+    def render_camera(self, camera: str) -> np.ndarray: ...
+
+    def close(self) -> None: ...
+
+
+class GoalVideo(Protocol):
+    """One rollout's video: a frame per `capture(env)`, with the goal drawn in."""
+
+    def capture(self, env: Any) -> None: ...
+
+    def close(self) -> Path: ...
+
+
+class CollectResult(Protocol):
+    """What a play collector reports: flat float metrics and one line for the log."""
+
+    def metrics(self) -> dict[str, float]: ...
+
+    def describe(self) -> str: ...
+
+
+@dataclass(frozen=True)
+class Simulator:
+    """A dataset's simulator: environments, goal videos and scripted play collection.
+
+    `make_env(camera_size, cameras, max_steps)` builds one environment (picklable
+    arguments only: rollout workers build their own). `goal_video(env, path, goal_state,
+    size, fps)` films a rollout with the goal drawn in. `collect(out_dir, params)` records
+    the scripted play dataset from the `collect` parameters.
+    """
+
+    env_id: str
+    control_hz: float
+    make_env: Callable[[int, tuple[str, ...], int], SimulatorEnv]
+    goal_video: Callable[[Any, str | Path, np.ndarray | None, int, float], GoalVideo]
+    collect: Callable[[Path, dict[str, Any]], CollectResult]
+
+
+@dataclass(frozen=True)
+class EvaluationProtocol:
+    """The dataset's default goal-conditioned evaluation (the evaluate parameters override it)."""
+
+    num_goals: int = 50
+    rollouts_per_goal: int = 2
+    max_steps: int = 300
+
+
+@dataclass(frozen=True)
+class DatasetDescription:
+    """A dataset/task: names, dimensions, and the rules that score what a policy did.
+
+    `outcomes(states[..., D]) -> [..., len(outcome_names)]` int: what each state has
+    achieved. `goal_scores(outcomes[N, A], goal_outcomes[N, A]) -> [N]` in 0..max_score.
+    `is_goal(outcomes[N, A]) -> [N]` bool: an episode ending there can serve as a goal.
+    `achieved_modes(states[N, T, D]) -> [N]`: the play mode a state sequence carried out,
+    or -1; None for a dataset without play modes. `probe_dims` are the state dimensions an
+    image representation must recover (block push: the blocks' xy), read out by the encoder
+    diagnostic. `draw_rollout(ax, trace[T, len(probe_dims)], start_state, goal_state)` draws
+    one rollout panel; `plot_play(steps, episodes)` a figure of the recorded play.
+    """
+
+    name: str
+    state_names: tuple[str, ...]
+    action_names: tuple[str, ...]
+    outcome_names: tuple[str, ...]
+    max_score: float
+    outcomes: Callable[[np.ndarray], np.ndarray]
+    goal_scores: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    is_goal: Callable[[np.ndarray], np.ndarray]
+    cameras: tuple[str, ...] = ()
+    proprio_dims: tuple[int, ...] = ()
+    policy_state_dims: tuple[int, ...] | None = None  # None: the policy sees every state dimension
+    goal_dims: tuple[int, ...] | None = None  # None: goals keep every state dimension
+    mode_names: tuple[str, ...] = ()
+    achieved_modes: Callable[[np.ndarray], np.ndarray] | None = None
+    goal_rule: str = "episode_end"
+    probe_dims: tuple[int, ...] = ()
+    evaluation: EvaluationProtocol = EvaluationProtocol()
+    draw_rollout: Callable[..., None] | None = None
+    plot_play: Callable[..., Any] | None = None
+    simulator: Simulator | None = None
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier():
+            raise ValueError(f"dataset name {self.name!r} must be an identifier (it names folders and namespaces)")
+        for field_name in ("policy_state_dims", "goal_dims", "proprio_dims", "probe_dims"):
+            dims = getattr(self, field_name)
+            if dims is not None and any(not 0 <= d < self.state_dim for d in dims):
+                raise ValueError(f"{self.name}: {field_name} {dims} lie outside the {self.state_dim} state dims")
+        if self.max_score <= 0:
+            raise ValueError(f"{self.name}: max_score must be > 0, got {self.max_score}")
+
+    @property
+    def state_dim(self) -> int:
+        return len(self.state_names)
+
+    @property
+    def action_dim(self) -> int:
+        return len(self.action_names)
+
+    @property
+    def num_modes(self) -> int:
+        return len(self.mode_names)
+
+    @property
+    def has_simulator(self) -> bool:
+        return self.simulator is not None
+
+    def require_simulator(self) -> Simulator:
+        if self.simulator is None:
+            raise ValueError(f"dataset {self.name!r} has no simulator: its rollout stages cannot run")
+        return self.simulator
+
+    def modes_of(self, states: np.ndarray) -> np.ndarray:
+        """[N] play mode of each state sequence [N, T, D], all -1 for a dataset without modes."""
+        states = np.asarray(states)
+        if states.ndim != 3 or states.shape[-1] != self.state_dim or states.shape[1] == 0:
+            raise ValueError(f"states must be [N, T>0, {self.state_dim}], got {states.shape}")
+        if self.achieved_modes is None:
+            return np.full(len(states), -1, dtype=np.int64)
+        return np.asarray(self.achieved_modes(states), dtype=np.int64)
