@@ -23,7 +23,7 @@ $(VENV)/.installed: pyproject.toml
 	@touch $@
 
 demo: setup  ## the main job through DVC (collect, ingest, bins, train, evaluate), then print the results
-	$(BIN)/dvc repro evaluate
+	$(BIN)/dvc repro evaluate@blockpush
 	$(BIN)/python -m cbet_pipeline.report
 
 test: setup

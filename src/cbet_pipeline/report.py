@@ -1,4 +1,5 @@
-"""`python -m cbet_pipeline.report`: print what the main job produced and where it lies."""
+"""`python -m cbet_pipeline.report [--dataset blockpush]`: print what the main job produced for
+one dataset and where it lies. Fields a dataset does not report (play modes) are left out."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ SECTIONS = [
         ("train_episodes", "{:.0f}"), ("validation_episodes", "{:.0f}"), ("frames_per_s", "{:.0f}"),
     ]),
     ("evaluation_metrics", "evaluate: goal-conditioned rollouts of C-BeT in the simulator", [
-        ("heldout_goal_score", "{:.3f}"), ("train_goal_score", "{:.3f}"),
+        ("heldout_goal_score", "{:.3f}"), ("heldout_goal_fraction", "{:.3f}"), ("train_goal_score", "{:.3f}"),
         ("unconditional_goal_score", "{:.3f}"), ("heldout_success_rate", "{:.3f}"),
         ("heldout_mode_match_rate", "{:.3f}"), ("heldout_mode_entropy", "{:.3f}"),
         ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
@@ -49,25 +50,28 @@ def _where(catalog, name: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--env", default=None, help="Kedro configuration environment")
+    parser.add_argument("--dataset", default="blockpush", help="the dataset (Kedro namespace) to report")
     args = parser.parse_args(argv)
     project = Path.cwd()
     bootstrap_project(project)
     with KedroSession.create(project_path=project, env=args.env) as session:
         catalog = session.load_context().catalog
         logging.getLogger("kedro").setLevel(logging.WARNING)  # print the report, not the loading
-        print("\n=== cbet-pipeline results ===")
+        print(f"\n=== cbet-pipeline results: {args.dataset} ===")
         for entry, title, fields in SECTIONS:
+            entry = f"{args.dataset}.{entry}"
             if not catalog.exists(entry):
                 print(f"\n{title}: not run yet")
                 continue
             metrics = catalog.load(entry)
             print(f"\n{title}")
             for key, fmt in fields:
-                if key in metrics:
-                    print(f"  {key:<26} {fmt.format(metrics[key])}")
+                if key in metrics:  # None: undefined on this run (no rollout reached a mode)
+                    value = "n/a" if metrics[key] is None else fmt.format(metrics[key])
+                    print(f"  {key:<26} {value}")
         print("\nwhere the results are")
         for name in OUTPUTS:
-            print(f"  {name:<26} {_where(catalog, name)}")
+            print(f"  {name:<26} {_where(catalog, f'{args.dataset}.{name}')}")
         print("  MLflow runs                mlflow ui --backend-store-uri sqlite:///mlflow.db  (or: make mlflow-ui)")
     return 0
 

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from cbet_pipeline.encoders.diagnostic import BlockReadout
-from cbet_pipeline.studies.block_precision import BlockStateObservation
 from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.studies.block_precision import BlockStateObservation
 
 BLOCKPUSH = dataset_description("blockpush")
 

@@ -20,6 +20,7 @@ from cbet_pipeline.comparison import (
     summary_table,
     table_markdown,
 )
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.goals import build_goal_set
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.fitting import fit_policy
@@ -27,7 +28,6 @@ from cbet_pipeline.models.bins import fit_action_bins
 from cbet_pipeline.pipelines.compare import METHODS
 from cbet_pipeline.policy import Policy
 from tests.conftest import PROJECT_ROOT
-from cbet_pipeline.envs.registry import dataset_description
 
 BLOCKPUSH = dataset_description("blockpush")
 

@@ -8,8 +8,8 @@ import pytest
 from cbet_pipeline.data import column_to_numpy, fixed_size_list
 from cbet_pipeline.envs.blockpush.description import achieved_modes
 from cbet_pipeline.envs.blockpush.env import blocks_in_targets
-from cbet_pipeline.evaluation import GoalSet, build_goal_set
 from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.evaluation import GoalSet, build_goal_set
 
 BLOCKPUSH = dataset_description("blockpush")
 

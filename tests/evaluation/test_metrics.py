@@ -4,6 +4,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation import (
     GoalSet,
     RolloutResult,
@@ -15,7 +16,6 @@ from cbet_pipeline.evaluation import (
     plot_trajectories,
     summarize,
 )
-from cbet_pipeline.envs.registry import dataset_description
 
 BLOCKPUSH = dataset_description("blockpush")
 MODES = BLOCKPUSH.num_modes

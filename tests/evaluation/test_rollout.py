@@ -3,6 +3,7 @@ import pytest
 
 from cbet_pipeline.data import column_to_numpy
 from cbet_pipeline.envs.blockpush.env import goal_score
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation import (
     PolicyProtocol,
     RolloutResult,
@@ -13,7 +14,6 @@ from cbet_pipeline.evaluation import (
 from cbet_pipeline.recording import read_video
 
 from .policies import GoalSteeringPolicy, RandomModePolicy
-from cbet_pipeline.envs.registry import dataset_description
 
 BLOCKPUSH = dataset_description("blockpush")
 

@@ -2,9 +2,9 @@
 
 import numpy as np
 
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned, markdown_table
 from tests.evaluation.policies import GoalSteeringPolicy
-from cbet_pipeline.envs.registry import dataset_description
 
 BLOCKPUSH = dataset_description("blockpush")
 

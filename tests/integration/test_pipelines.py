@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from cbet_pipeline.data import column_to_numpy, read_table
 from cbet_pipeline.encoders.features import FeatureMaps
@@ -65,17 +66,20 @@ def test_dvc_repro_runs_the_whole_chain(project):
     assert {"overhead_video", "front_video"} <= set(steps.column_names)
     assert (project / "data/08_reporting/blockpush/play_data.png").stat().st_size > 10_000
     assert (project / "dvc.lock").is_file()
-    lock = (project / "dvc.lock").read_text()
+    lock = yaml.safe_load((project / "dvc.lock").read_text())["stages"]
     for stage in ("collect", "ingest", "bins", "train", "evaluate", "encode", "train_visual", "evaluate_visual",
-                  "compare_goals", "compare_method@gcbc", "compare_summary"):
-        assert f"\n  {stage}:\n" in lock
+                  "compare_goals", "compare_summary"):  # fmt: skip
+        assert f"{stage}@blockpush" in lock  # one matrix stage per dataset
+    assert {f"compare_method@blockpush-{m}" for m in ("cbet", "gcbc")} <= set(lock)
     assert (project / "data/06_models/blockpush/bins/action_bins.json").is_file()
     assert (project / "data/06_models/blockpush/cbet/config.json").is_file()
     assert (project / "data/06_models/blockpush/checkpoints/cbet_last.pt").is_file()
     metrics = json.loads((project / "data/08_reporting/blockpush/evaluation_metrics.json").read_text())
-    for key in ("heldout_goal_score", "train_goal_score", "unconditional_goal_score", "env_steps_per_s"):
+    for key in ("heldout_goal_score", "heldout_goal_fraction", "train_goal_score", "unconditional_goal_score",
+                "env_steps_per_s"):  # fmt: skip
         assert key in metrics
     assert 0.0 <= metrics["heldout_goal_score"] <= 1.0
+    assert metrics["heldout_goal_fraction"] == metrics["heldout_goal_score"]  # block push scores out of 1
     goals = json.loads((project / "data/08_reporting/blockpush/goal_set_heldout.json").read_text())
     assert goals["split"] == "validation" and len(goals["goals"]) == 2
     assert all("seed" in g and "episode_name" in g for g in goals["goals"])
@@ -98,13 +102,14 @@ def test_mlflow_has_a_run_per_stage_with_params_and_metrics(project):
     experiment = client.get_experiment_by_name("cbet_pipeline")
     runs = {r.info.run_name: r for r in client.search_runs([experiment.experiment_id])}
     assert {"collect", "ingest", "bins", "train", "evaluate"} <= set(runs)
+    assert {r.data.tags["cbet.dataset"] for r in runs.values() if "cbet.pid" in r.data.tags} == {"blockpush"}
     collect = runs["collect"].data
-    assert collect.params["collect.num_episodes"] == "6"
+    assert collect.params["blockpush.collect.num_episodes"] == "6"
     assert collect.metrics["collect.episodes"] == 6
     assert collect.metrics["collect.steps_per_s"] > 0
     assert {f"collect.mode{i}_success" for i in range(4)} <= set(collect.metrics)
     ingest = runs["ingest"].data
-    assert ingest.params["ingest.validation_fraction"] == "0.34"  # the tiny environment's value
+    assert ingest.params["blockpush.ingest.validation_fraction"] == "0.34"  # the tiny environment's value
     assert ingest.metrics["ingest.frames"] > 0 and ingest.metrics["ingest.frames_per_s"] > 0
     artifacts = [a.path for a in client.list_artifacts(runs["ingest"].info.run_id)]
     assert "play_data.png" in artifacts
@@ -112,7 +117,7 @@ def test_mlflow_has_a_run_per_stage_with_params_and_metrics(project):
     history = client.get_metric_history(train.info.run_id, "train.train_loss")
     assert [m.step for m in history] == [0, 1]  # one point per epoch
     assert "train.validation_class_loss" in train.data.metrics
-    assert train.data.params["train.model.n_embd"] == "72"
+    assert train.data.params["blockpush.train.model.n_embd"] == "72"
     version = client.get_model_version("cbet-blockpush-tiny", "1")
     assert version.run_id == train.info.run_id
     evaluate = runs["evaluate"].data.metrics
@@ -313,9 +318,9 @@ def test_training_again_from_scratch_gives_the_same_policy_bits(project):
 
 
 def test_dvc_exp_run_with_a_changed_parameter(project):
-    _run(["dvc", "exp", "run", "-S", "conf/base/parameters_evaluate.yml:evaluate.seed=1"], project)
+    _run(["dvc", "exp", "run", "-S", "conf/base/parameters_evaluate.yml:blockpush.evaluate.seed=1"], project)
     shown = _run(["dvc", "exp", "show", "--csv"], project).stdout
-    assert "heldout_goal_score" in shown and "evaluate.seed" in shown
+    assert "heldout_goal_score" in shown and "blockpush.evaluate.seed" in shown
     assert len([line for line in shown.splitlines() if line.strip()]) >= 3  # header, workspace/main, the experiment
 
 
@@ -335,7 +340,7 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
         log = proc.stdout + proc.stderr
         assert "episode_000003" in log and "NaN" in log
         assert {p.name: p.read_bytes() for p in out_dir.iterdir()} == before
-        proc = _run(["kedro", "run", "--pipelines", "ingest", "--params", "ingest.skip_bad_episodes=true"], project)
+        proc = _run(["kedro", "run", "--pipelines", "ingest", "--params", "blockpush.ingest.skip_bad_episodes=true"], project)
         report = (project / "data/02_intermediate/blockpush/ingest_report.json").read_text()
         assert "episode_000003" in report
         assert read_table(out_dir / "episodes.parquet").num_rows == 5
