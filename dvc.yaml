@@ -10,9 +10,19 @@ stages:
       dataset: ${datasets}
     cmd: kedro run --pipelines collect --namespaces ${item.dataset}
     deps:
+      - src/cbet_pipeline/data
       - src/cbet_pipeline/envs
-      - src/cbet_pipeline/recording
       - src/cbet_pipeline/pipelines/collect
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/recordings.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
     params:
       - conf/base/parameters_collect.yml:
           - ${item.dataset}.collect
@@ -29,9 +39,19 @@ stages:
     deps:
       - data/01_raw/${item.dataset}
       - src/cbet_pipeline/data
-      - src/cbet_pipeline/recording
-      - src/cbet_pipeline/datasets.py
+      - src/cbet_pipeline/envs
       - src/cbet_pipeline/pipelines/ingest
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/recordings.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
     params:
       - conf/base/parameters_ingest.yml:
           - ${item.dataset}.ingest
@@ -49,8 +69,16 @@ stages:
     cmd: kedro run --pipelines bins --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
-      - src/cbet_pipeline/models/bins.py
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/bins
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/bins.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/pipelines/__init__.py
     params:
       - conf/base/parameters_bins.yml:
           - ${item.dataset}.bins
@@ -68,12 +96,27 @@ stages:
     deps:
       - data/02_intermediate/${item.dataset}
       - data/06_models/${item.dataset}/bins
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
-      - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/data/windows.py
-      - src/cbet_pipeline/policy.py
-      - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/bins.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/policy.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_train.yml:
           - ${item.dataset}.train
@@ -103,10 +146,28 @@ stages:
     deps:
       - data/02_intermediate/${item.dataset}
       - data/06_models/${item.dataset}/cbet
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
       - src/cbet_pipeline/envs
       - src/cbet_pipeline/evaluation
-      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/evaluate
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/goals.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/policy.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_evaluate.yml:
           - ${item.dataset}.evaluate
@@ -137,10 +198,25 @@ stages:
     deps:
       - data/01_raw/${item.dataset}
       - data/02_intermediate/${item.dataset}
+      - src/cbet_pipeline/data
       - src/cbet_pipeline/encoders
-      - src/cbet_pipeline/models/keypoints.py
-      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/encode
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/recordings.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_encode.yml:
           - ${item.dataset}.encode
@@ -167,15 +243,31 @@ stages:
       - data/04_feature/${item.dataset}
       - data/06_models/${item.dataset}/visual_encoder
       - data/06_models/${item.dataset}/bins
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
-      - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/data/windows.py
-      - src/cbet_pipeline/encoders/features.py
-      - src/cbet_pipeline/policy.py
-      - src/cbet_pipeline/fitting.py
-      - src/cbet_pipeline/encoders/diagnostic.py
-      - src/cbet_pipeline/evaluation/readout.py
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/bins.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/policy.py
+      - src/cbet_pipeline/datasets/recordings.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_train_visual.yml:
           - ${item.dataset}.train_visual
@@ -205,13 +297,29 @@ stages:
       - data/02_intermediate/${item.dataset}
       - data/04_feature/${item.dataset}
       - data/06_models/${item.dataset}/visual_cbet
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
       - src/cbet_pipeline/envs
       - src/cbet_pipeline/evaluation
-      - src/cbet_pipeline/encoders/features.py
-      - src/cbet_pipeline/models/keypoint_cbet.py
-      - src/cbet_pipeline/models/keypoints.py
-      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/evaluate
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/goals.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/policy.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_evaluate_visual.yml:
           - ${item.dataset}.evaluate_visual
@@ -241,8 +349,26 @@ stages:
     cmd: kedro run --pipelines compare_goals --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
-      - src/cbet_pipeline/evaluation/goals.py
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/comparison.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
     params:
       - conf/base/parameters_compare.yml:
           - ${item.dataset}.compare.common
@@ -258,14 +384,28 @@ stages:
       - data/02_intermediate/${item.dataset}
       - data/06_models/${item.dataset}/bins
       - data/07_model_output/${item.dataset}/compare/goal_sets.json
-      - src/cbet_pipeline/models
-      - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/data/windows.py
-      - src/cbet_pipeline/policy.py
-      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
       - src/cbet_pipeline/evaluation
-      - src/cbet_pipeline/comparison.py
+      - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/comparison.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/bins.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
     params:
       - conf/base/parameters_compare.yml:
           - ${item.dataset}.compare.common
@@ -283,8 +423,23 @@ stages:
       - data/07_model_output/${item.dataset}/compare/bet
       - data/07_model_output/${item.dataset}/compare/gcbc
       - data/07_model_output/${item.dataset}/compare/cbet_labels
-      - src/cbet_pipeline/comparison.py
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/comparison.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
     outs:
       - data/08_reporting/${item.dataset}/compare/comparison.csv:
           cache: false

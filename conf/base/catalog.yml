@@ -3,12 +3,12 @@
 # The datasets themselves are described in code: cbet_pipeline.envs.registry.
 
 "{dataset}.dataset_description":
-  type: cbet_pipeline.datasets.DatasetDescriptionDataset
+  type: cbet_pipeline.datasets.description.DatasetDescriptionDataset
   name: "{dataset}"
 
 # ---------------------------------------------------------------- collect
 "{dataset}.raw_recordings":
-  type: cbet_pipeline.datasets.RecordingsDataset
+  type: cbet_pipeline.datasets.recordings.RecordingsDataset
   path: data/01_raw/{dataset}
 
 "{dataset}.collect_metrics":
@@ -23,7 +23,7 @@
 # steps.parquet, episodes.parquet and ingest_report.json, published as one unit (a manifest
 # written last, the folder swapped in at once): readers never see a mix of two ingests.
 "{dataset}.play_tables":
-  type: cbet_pipeline.datasets.PlayTablesDataset
+  type: cbet_pipeline.datasets.tables.PlayTablesDataset
   path: data/02_intermediate/{dataset}
   row_group_size: 65536
 
@@ -45,13 +45,13 @@
 
 # ---------------------------------------------------------------- bins
 "{dataset}.action_bins":
-  type: json.JSONDataset
+  type: cbet_pipeline.datasets.bins.ActionBinsDataset
   filepath: data/06_models/{dataset}/bins/action_bins.json
 
-"{dataset}.action_bins_artifact":
+"{dataset}.action_bins_artifact":   # the same bins, logged to the run
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   dataset:
-    type: json.JSONDataset
+    type: cbet_pipeline.datasets.bins.ActionBinsDataset
     filepath: data/08_reporting/{dataset}/action_bins.json
 
 "{dataset}.action_bins_plot":
@@ -66,11 +66,11 @@
 
 # ---------------------------------------------------------------- train
 "{dataset}.cbet_checkpoint":
-  type: cbet_pipeline.datasets.LocalPathDataset
+  type: cbet_pipeline.datasets.paths.LocalPathDataset
   filepath: data/06_models/{dataset}/checkpoints/cbet_last.pt
 
 "{dataset}.cbet_policy":
-  type: cbet_pipeline.datasets.PolicyDataset
+  type: cbet_pipeline.datasets.policy.PolicyDataset
   path: data/06_models/{dataset}/cbet
 
 "{dataset}.train_history":
@@ -97,7 +97,7 @@
 
 # ---------------------------------------------------------------- evaluate
 "{dataset}.evaluation_video_dir":
-  type: cbet_pipeline.datasets.LocalPathDataset
+  type: cbet_pipeline.datasets.paths.LocalPathDataset
   filepath: data/08_reporting/{dataset}/videos
 
 "{dataset}.evaluation_metrics":
@@ -111,13 +111,13 @@
 "{dataset}.heldout_goal_set":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   dataset:
-    type: json.JSONDataset
+    type: cbet_pipeline.datasets.goals.GoalSetDataset
     filepath: data/08_reporting/{dataset}/goal_set_heldout.json
 
 "{dataset}.train_goal_set":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   dataset:
-    type: json.JSONDataset
+    type: cbet_pipeline.datasets.goals.GoalSetDataset
     filepath: data/08_reporting/{dataset}/goal_set_train.json
 
 "{dataset}.evaluation_rollouts":
@@ -148,7 +148,7 @@
 
 # ---------------------------------------------------------------- encode (visual chain)
 "{dataset}.visual_encoder":
-  type: cbet_pipeline.datasets.VisualEncoderDataset
+  type: cbet_pipeline.datasets.encoders.VisualEncoderDataset
   path: data/06_models/{dataset}/visual_encoder
 
 "{dataset}.byol_history":
@@ -162,12 +162,12 @@
     filepath: data/08_reporting/{dataset}/visual/byol_loss.png
 
 "{dataset}.step_features":
-  type: cbet_pipeline.datasets.ArrowParquetDataset
+  type: cbet_pipeline.datasets.tables.ArrowParquetDataset
   filepath: data/04_feature/{dataset}/step_features.parquet
   row_group_size: 16384
 
 "{dataset}.step_feature_maps":   # every frame's ResNet feature map per camera (encode.map_stage), float16 .npy
-  type: cbet_pipeline.datasets.FeatureMapsDataset
+  type: cbet_pipeline.datasets.encoders.FeatureMapsDataset
   path: data/04_feature/{dataset}/feature_maps
 
 "{dataset}.encode_metrics":
@@ -186,11 +186,11 @@
 
 # ---------------------------------------------------------------- train_visual
 "{dataset}.visual_cbet_checkpoint":
-  type: cbet_pipeline.datasets.LocalPathDataset
+  type: cbet_pipeline.datasets.paths.LocalPathDataset
   filepath: data/06_models/{dataset}/checkpoints_visual/visual_cbet_last.pt
 
 "{dataset}.visual_cbet_policy":
-  type: cbet_pipeline.datasets.PolicyDataset
+  type: cbet_pipeline.datasets.policy.PolicyDataset
   path: data/06_models/{dataset}/visual_cbet
 
 "{dataset}.visual_train_history":
@@ -219,7 +219,7 @@
 # The same metric names as `evaluate` (heldout_goal_score, ...), in its own MLflow run and
 # its own metrics file, so MLflow's compare view and `dvc metrics show` line the two up.
 "{dataset}.visual_evaluation_video_dir":
-  type: cbet_pipeline.datasets.LocalPathDataset
+  type: cbet_pipeline.datasets.paths.LocalPathDataset
   filepath: data/08_reporting/{dataset}/visual/videos
 
 "{dataset}.visual_evaluation_metrics":
@@ -233,13 +233,13 @@
 "{dataset}.visual_heldout_goal_set":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   dataset:
-    type: json.JSONDataset
+    type: cbet_pipeline.datasets.goals.GoalSetDataset
     filepath: data/08_reporting/{dataset}/visual/goal_set_heldout.json
 
 "{dataset}.visual_train_goal_set":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   dataset:
-    type: json.JSONDataset
+    type: cbet_pipeline.datasets.goals.GoalSetDataset
     filepath: data/08_reporting/{dataset}/visual/goal_set_train.json
 
 "{dataset}.visual_evaluation_rollouts":
@@ -274,7 +274,7 @@
   filepath: data/07_model_output/{dataset}/compare/goal_sets.json
 
 "{dataset}.compare_{method}_dir":
-  type: cbet_pipeline.datasets.LocalPathDataset
+  type: cbet_pipeline.datasets.paths.LocalPathDataset
   filepath: data/07_model_output/{dataset}/compare/{method}/runs
 
 "{dataset}.compare_{method}_results":

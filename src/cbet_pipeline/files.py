@@ -1,4 +1,8 @@
-"""Writing a folder so that readers see the old one or the complete new one, never a half.
+"""Writing a file or a folder so that readers see the old one or the complete new one, never a half.
+
+`staged_file` hands out a hidden sibling path to write one file into and renames it over
+the target when the writer is done (`os.replace`, atomic on POSIX); `write_text_atomic`
+is the common case.
 
 `staged_directory` hands out a hidden sibling folder to write into and publishes it in one
 step: on Linux an atomic exchange of the two folders (`renameat2(RENAME_EXCHANGE)`), so the
@@ -133,3 +137,25 @@ def staged_directory(directory: str | Path, on_operation: OperationHook | None =
         publish_directory(tmp, directory, on_operation)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def staged_file(path: str | Path) -> Iterator[Path]:
+    """Yield a hidden sibling path to write one file into; on success it replaces `path`, on
+    error it is removed and `path` is left as it was."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}-{path.name}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """`path.write_text(text)`, all or nothing."""
+    with staged_file(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)

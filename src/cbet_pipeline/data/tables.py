@@ -27,7 +27,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from cbet_pipeline.files import OperationHook, recover_directory, staged_directory
+from cbet_pipeline.files import OperationHook, recover_directory, staged_directory, staged_file
 
 TRAIN, VALIDATION = "train", "validation"
 
@@ -52,6 +52,11 @@ def column_to_numpy(table: pa.Table, name: str) -> np.ndarray:
     return column.flatten().to_numpy(zero_copy_only=False).reshape(-1, dim)
 
 
+def column_width(table: pa.Table, name: str) -> int:
+    """The size of a fixed-size list column (a state or action's dimensions)."""
+    return int(table.schema.field(name).type.list_size)
+
+
 def mode_labels(modes: np.ndarray, label_dim: int) -> np.ndarray:
     """One-hot labels [N, label_dim] of play-metadata modes; an unknown mode (-1) is all zeros."""
     modes = np.asarray(modes, np.int64)
@@ -67,15 +72,8 @@ def write_table_atomic(
     table: pa.Table, path: str | Path, row_group_size: int | None = None, compression: str = "zstd"
 ) -> None:
     """Write to a hidden temporary file beside `path`, then rename: readers never see half a file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-    try:
+    with staged_file(path) as tmp:
         pq.write_table(table, tmp, row_group_size=row_group_size, compression=compression)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:

@@ -141,6 +141,14 @@ class DatasetDescription:
             raise ValueError(f"dataset {self.name!r} has no simulator: its rollout stages cannot run")
         return self.simulator
 
+    def check_recorded(self, state_dim: int, action_dim: int, where: str) -> None:
+        """Refuse recordings whose sizes are not this dataset's (say, another simulator's)."""
+        if (state_dim, action_dim) != (self.state_dim, self.action_dim):
+            raise ValueError(
+                f"{where}: recorded states have {state_dim} dims and actions {action_dim}, but dataset "
+                f"{self.name!r} has {self.state_dim} ({', '.join(self.state_names)}) and {self.action_dim}"
+            )
+
     def modes_of(self, states: np.ndarray) -> np.ndarray:
         """[N] play mode of each state sequence [N, T, D], all -1 for a dataset without modes."""
         states = np.asarray(states)

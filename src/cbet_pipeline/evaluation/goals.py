@@ -20,6 +20,7 @@ import pyarrow as pa
 
 from cbet_pipeline.data.tables import TRAIN, VALIDATION, column_to_numpy
 from cbet_pipeline.envs.task import DatasetDescription
+from cbet_pipeline.files import write_text_atomic
 
 log = logging.getLogger(__name__)
 
@@ -122,10 +123,7 @@ class GoalSet:
         )
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_dict(), indent=1))
-        return path
+        return write_text_atomic(path, json.dumps(self.to_dict(), indent=1))
 
     @classmethod
     def load(cls, path: str | Path) -> GoalSet:

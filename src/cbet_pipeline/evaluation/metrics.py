@@ -34,7 +34,8 @@ def entropy_bits(labels: np.ndarray, num_classes: int) -> float:
 
 
 def summarize(result: RolloutResult, num_modes: int, prefix: str = "heldout") -> dict[str, float]:
-    """Flat float metrics, e.g. `heldout_goal_score`; per-mode scores are NaN for modes no goal had."""
+    """Flat float metrics, e.g. `heldout_goal_score`, with the same names for every dataset;
+    per-mode scores are NaN for modes no goal had, mode metrics NaN for a dataset without modes."""
     p = f"{prefix}_" if prefix else ""
     score = result.score
     out = {
@@ -46,11 +47,12 @@ def summarize(result: RolloutResult, num_modes: int, prefix: str = "heldout") ->
         sel = result.goal_mode == m
         out[f"{p}mode{m}_score"] = float(score[sel].mean()) if sel.any() else float("nan")
     reached = result.achieved_mode >= 0
-    out[f"{p}mode_entropy"] = entropy_bits(result.achieved_mode, num_modes)
+    has_modes = num_modes > 0 and score.size > 0  # a dataset without play modes: the same names, NaN
+    out[f"{p}mode_entropy"] = entropy_bits(result.achieved_mode, num_modes) if has_modes else float("nan")
     out[f"{p}mode_match_rate"] = (
-        float((result.achieved_mode == result.goal_mode).mean()) if score.size else float("nan")
+        float((result.achieved_mode == result.goal_mode).mean()) if has_modes else float("nan")
     )
-    out[f"{p}no_mode_rate"] = float((~reached).mean()) if score.size else float("nan")
+    out[f"{p}no_mode_rate"] = float((~reached).mean()) if has_modes else float("nan")
     out[f"{p}mean_steps"] = float(result.steps.mean()) if score.size else float("nan")
     out[f"{p}rollouts"] = float(result.num_rollouts)
     out[f"{p}env_steps_per_s"] = float(result.env_steps_per_s)

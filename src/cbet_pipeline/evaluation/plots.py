@@ -20,15 +20,28 @@ def _mode_label(mode: int) -> str:
     return f"m{mode}" if mode >= 0 else "none"
 
 
+def _draw_probe_path(ax, trace: np.ndarray, start: np.ndarray, goal: np.ndarray, task: DatasetDescription) -> None:
+    dims = list(task.probe_dims[:2])
+    if len(dims) < 2:
+        ax.plot(trace[:, 0])
+        ax.axhline(goal[dims[0]] if dims else 0.0, ls="--")
+        return
+    ax.plot(trace[:, 0], trace[:, 1], lw=1)
+    ax.plot(*trace[0, :2], "o", ms=4)
+    ax.plot(*trace[-1, :2], "s", ms=4)
+    ax.plot(goal[dims[0]], goal[dims[1]], "x", ms=7, color="k")
+    ax.set_xlabel(task.state_names[dims[0]], fontsize=7)
+    ax.set_ylabel(task.state_names[dims[1]], fontsize=7)
+
+
 def plot_trajectories(
     result: RolloutResult, goal_set: GoalSet, task: DatasetDescription, max_rollouts: int = 12
 ) -> plt.Figure:
     """One panel per rollout, drawn by the dataset's `draw_rollout` (block push: top down, the
-    targets, the goal's block poses as ghosts and the block paths)."""
+    targets, the goal's block poses as ghosts and the block paths); without one, the path of
+    the first two probe dimensions against the goal's."""
     if result.trace is None:
         raise ValueError("rollout result has no trajectories (trace)")
-    if task.draw_rollout is None:
-        raise ValueError(f"dataset {task.name!r} has no draw_rollout: no trajectory figure")
     n = min(max_rollouts, result.num_rollouts)
     if n < 1:
         raise ValueError("no rollouts to plot")
@@ -42,7 +55,10 @@ def plot_trajectories(
         g = int(result.goal_index[i])
         trace = result.trace[i, : int(result.steps[i]) + 1]
         start = result.initial_obs[i] if result.initial_obs is not None else goal_set.initial_state[g]
-        task.draw_rollout(ax, trace, start, goal_set.final_state[g])
+        if task.draw_rollout is not None:
+            task.draw_rollout(ax, trace, start, goal_set.final_state[g])
+        else:
+            _draw_probe_path(ax, trace, start, goal_set.final_state[g], task)
         ax.set_title(
             f"goal {g} ({goal_set.episode_name[g]})\nmode {_mode_label(int(result.goal_mode[i]))} -> "
             f"{_mode_label(int(result.achieved_mode[i]))}, score {result.score[i]:.1f}",

@@ -66,6 +66,16 @@ class EvaluationReport:
         return "\n".join(parts)
 
 
+def select_goal_sets(
+    task: DatasetDescription, steps: pa.Table, episodes: pa.Table, config: EvaluateConfig, goal_length: int
+) -> dict[str, GoalSet]:
+    """The held-out (validation) and training goal sets `evaluate_goal_conditioned` rolls out on."""
+    return {
+        HELDOUT: build_goal_set(steps, episodes, task, "validation", config.num_goals, goal_length, config.seed),
+        TRAIN: build_goal_set(steps, episodes, task, "train", config.num_goals, goal_length, config.seed),
+    }
+
+
 def evaluate_goal_conditioned(
     policy: PolicyProtocol,
     task: DatasetDescription,
@@ -83,13 +93,8 @@ def evaluate_goal_conditioned(
     `observations` [steps rows, D]: what the policy observes for each recorded step when it
     is not the state (a visual policy's encoded frames); goals are then those rows."""
     torch.set_num_threads(config.num_threads)
-    if goal_sets is None:  # saved goal sets (a comparison) are used as they are
-        goal_sets = {
-            HELDOUT: build_goal_set(
-                steps, episodes, task, "validation", config.num_goals, policy.goal_length, config.seed
-            ),
-            TRAIN: build_goal_set(steps, episodes, task, "train", config.num_goals, policy.goal_length, config.seed),
-        }
+    if goal_sets is None:  # saved goal sets (the evaluate stage's, a comparison's) are used as they are
+        goal_sets = select_goal_sets(task, steps, episodes, config, policy.goal_length)
     runs = [(HELDOUT, HELDOUT, True), (TRAIN, TRAIN, True)]
     if config.unconditional_reference:
         runs.append((UNCONDITIONAL, HELDOUT, False))

@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 from sklearn.cluster import KMeans
 
+from cbet_pipeline.files import write_text_atomic
+
 
 @dataclass
 class ActionBins:
@@ -40,7 +42,7 @@ class ActionBins:
         return cls(centers, float(d["inertia"]), int(d["n_actions"]), int(d["seed"]))
 
     def save(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps(self.to_dict(), indent=1))
+        write_text_atomic(path, json.dumps(self.to_dict(), indent=1))
 
     @classmethod
     def load(cls, path: str | Path) -> ActionBins:

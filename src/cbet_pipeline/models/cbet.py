@@ -224,9 +224,12 @@ class CBeT(nn.Module):
         logits, out = self(batch.obs, goal, batch.labels)
         if c.action_head == "continuous":
             action_loss = F.mse_loss(out, batch.actions)
-            return {"loss": c.offset_loss_scale * action_loss, "action_loss": action_loss}
-        return bet_loss(logits, out, batch.actions, bin_centers, batch.action_bins, c.focal_gamma,
-                        c.offset_loss_scale)  # fmt: skip
+            losses = {"loss": c.offset_loss_scale * action_loss, "action_loss": action_loss}
+        else:
+            losses = bet_loss(logits, out, batch.actions, bin_centers, batch.action_bins, c.focal_gamma,
+                              c.offset_loss_scale)  # fmt: skip
+        losses["action_error"] = action_error(logits, out, batch.actions, bin_centers)
+        return losses
 
     @torch.no_grad()
     def act(
@@ -282,6 +285,22 @@ def bet_loss(
         "class_loss": class_loss,
         "offset_loss": offset_loss,
     }
+
+
+@torch.no_grad()
+def action_error(
+    logits: torch.Tensor | None, out: torch.Tensor, actions: torch.Tensor, bin_centers: torch.Tensor
+) -> torch.Tensor:
+    """Mean distance from the recorded action to the most likely one (the likeliest bin's centre
+    plus its offset; the continuous head's output): an offline score in action units that
+    reads the same for every head and every dataset. Not part of the objective."""
+    if logits is None:
+        predicted = out
+    else:
+        best = logits.argmax(dim=-1)  # [B, T]
+        idx = best[..., None, None].expand(*best.shape, 1, out.shape[-1])
+        predicted = bin_centers[best] + out.gather(-2, idx).squeeze(-2)
+    return (predicted - actions).norm(dim=-1).mean()
 
 
 def nearest_bin(actions: torch.Tensor, bin_centers: torch.Tensor) -> torch.Tensor:

@@ -65,8 +65,10 @@ class GCBC(nn.Module):
         return self.mlp(torch.cat([obs[:, -1], goal[:, 0]], dim=-1))
 
     def losses(self, batch, bin_centers: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-        action_loss = F.mse_loss(self(batch.obs, batch.goal), batch.actions[:, -1])
-        return {"loss": self.config.action_loss_scale * action_loss, "action_loss": action_loss}
+        predicted = self(batch.obs, batch.goal)
+        action_loss = F.mse_loss(predicted, batch.actions[:, -1])
+        error = (predicted.detach() - batch.actions[:, -1]).norm(dim=-1).mean()  # as C-BeT's action_error
+        return {"loss": self.config.action_loss_scale * action_loss, "action_loss": action_loss, "action_error": error}
 
     @torch.no_grad()
     def act(self, obs, goal, label=None, bin_centers=None, temperature: float = 1.0, generator=None) -> torch.Tensor:

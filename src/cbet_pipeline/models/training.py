@@ -6,7 +6,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -16,6 +15,7 @@ import numpy as np
 import torch
 
 from cbet_pipeline.data.windows import Batch, Normalizer, WindowSampler, split_arrays
+from cbet_pipeline.files import staged_file
 from cbet_pipeline.models.cbet import CBeT
 from cbet_pipeline.progress import progress
 from cbet_pipeline.seeding import seed_everything
@@ -129,11 +129,8 @@ def run_fingerprint(model: CBeT, config: TrainConfig, data_fingerprint: str) -> 
 
 
 def _save_atomic(obj: dict, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-    with open(tmp, "wb") as f:  # a file object: torch.save would name the archive after the (pid) file name
+    with staged_file(path) as tmp, open(tmp, "wb") as f:  # a file object: torch.save would name the archive after the stage
         torch.save(obj, f)
-    os.replace(tmp, path)
 
 
 def train(

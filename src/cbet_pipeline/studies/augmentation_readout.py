@@ -20,8 +20,6 @@ import json
 import time
 from pathlib import Path
 
-import yaml
-
 from cbet_pipeline.data.frames import load_camera_frames
 from cbet_pipeline.data.tables import column_to_numpy, read_play_tables
 from cbet_pipeline.encoders.byol import (
@@ -36,6 +34,7 @@ from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, position_probe_e
 from cbet_pipeline.encoders.fit import split_row_mask, training_frames
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.seeding import seed_everything
+from cbet_pipeline.studies.parameters import stage_parameters
 
 PRESETS = ("none", "byol", "shift")
 
@@ -44,7 +43,7 @@ PROBE_DIMS = dataset_description("blockpush").probe_dims  # the blocks' xy
 
 def readout_error(root: Path, camera: str, preset: str, steps: int, max_frames: int, threads: int) -> dict:
     """Fine-tune (unless `preset` is none) and measure the held-out read-out error."""
-    params = yaml.safe_load((root / "conf/base/parameters_encode.yml").read_text())["encode"]
+    params = stage_parameters(root, "encode")
     tables = read_play_tables(root / "data/02_intermediate/blockpush")
     raw = root / "data/01_raw/blockpush"
     diagnostic = DiagnosticConfig(**params["diagnostic"])

@@ -31,7 +31,6 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import torch
-import yaml
 
 from cbet_pipeline.data.tables import column_to_numpy, read_play_tables
 from cbet_pipeline.encoders.diagnostic import BlockReadout
@@ -43,6 +42,7 @@ from cbet_pipeline.fitting import fit_policy
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.policy import VisualPolicy
+from cbet_pipeline.studies.parameters import stage_parameters
 
 TASK = dataset_description("blockpush")
 BLOCKS_XY = list(TASK.probe_dims)  # the blocks' xy
@@ -95,7 +95,7 @@ def run_study(
     """Train and evaluate one setting; returns its figures."""
     root = Path(root)
     torch.set_num_threads(threads)
-    params = yaml.safe_load((root / "conf/base/parameters_train.yml").read_text())["train"]
+    params = stage_parameters(root, "train")
     params["model"]["obs_keep"] = STATE_KEEP_WITHOUT_YAW  # a read-out gives positions, not yaw
     params["optimization"].update(epochs=epochs, num_threads=threads, seed=seed)
     tables = read_play_tables(root / "data/02_intermediate/blockpush")

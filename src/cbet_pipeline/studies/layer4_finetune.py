@@ -31,7 +31,6 @@ from pathlib import Path
 
 import mlflow
 import torch
-import yaml
 
 from cbet_pipeline.data.tables import PlayTables, read_play_tables, read_table
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, embed_steps, proprio_matrix
@@ -43,19 +42,7 @@ from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT
 from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.policy import VisualPolicy
-
-DATASET = "blockpush"
-
-
-def stage_params(root: Path, stage: str, envs: list[str]) -> dict:
-    """`<stage>` parameters of conf/base overlaid with each Kedro environment's in turn."""
-    params = yaml.safe_load((root / f"conf/base/parameters_{stage}.yml").read_text())[stage]
-    for env in envs:
-        path = root / f"conf/{env}/parameters_{stage}.yml"
-        overlay = yaml.safe_load(path.read_text()).get(stage, {}) if path.is_file() else {}
-        for key, value in overlay.items():
-            params[key] = {**params[key], **value} if isinstance(value, dict) and key in params else value
-    return params
+from cbet_pipeline.studies.parameters import DATASET, stage_parameters
 
 
 def layer3_maps(tables: PlayTables, raw_root: Path, at_layer3: VisualEncoder, directory: Path) -> FeatureMaps:
@@ -133,8 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     mlflow.set_experiment("cbet_pipeline")
 
     envs = ["keypoints", *([args.env] if args.env else [])]
-    params = stage_params(root, "train_visual", envs)
-    evaluate_params = stage_params(root, "evaluate_visual", envs)
+    params = stage_parameters(root, "train_visual", envs)
+    evaluate_params = stage_parameters(root, "evaluate_visual", envs)
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
     features = read_table(root / f"data/04_feature/{DATASET}/step_features.parquet")
     encoder = VisualEncoder.load(root / f"data/06_models/{DATASET}/visual_encoder")

@@ -27,7 +27,6 @@ from pathlib import Path
 
 import torch
 import torch.nn as nn
-import yaml
 
 from cbet_pipeline.data.frames import load_camera_frames
 from cbet_pipeline.data.tables import column_to_numpy, read_play_tables
@@ -43,6 +42,7 @@ from cbet_pipeline.encoders.fit import split_row_mask
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.models.keypoints import SpatialSoftmax, pretrain_by_reconstruction
 from cbet_pipeline.seeding import seed_everything
+from cbet_pipeline.studies.parameters import stage_parameters
 
 STAGES = ("layer2", "layer3", "layer4", "pooled")
 
@@ -51,7 +51,7 @@ PROBE_DIMS = dataset_description("blockpush").probe_dims  # the blocks' xy
 
 def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tuple[str, ...], steps: int,
                     autoencoder_steps: int = 1000) -> list[dict]:  # fmt: skip
-    params = yaml.safe_load((root / "conf/base/parameters_encode.yml").read_text())["encode"]
+    params = stage_parameters(root, "encode")
     diagnostic = DiagnosticConfig(**params["diagnostic"])
     tables = read_play_tables(root / "data/02_intermediate/blockpush")
     raw = root / "data/01_raw/blockpush"

@@ -18,15 +18,12 @@ import json
 import time
 from pathlib import Path
 
-import yaml
-
 from cbet_pipeline.data.tables import read_play_tables, read_table
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.policy import VisualPolicy
-
-DATASET = "blockpush"
+from cbet_pipeline.studies.parameters import DATASET, stage_parameters
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,10 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
     root = args.root
-    params = yaml.safe_load((root / "conf/base/parameters_evaluate_visual.yml").read_text())["evaluate_visual"]
-    override = root / f"conf/{args.env}/parameters_evaluate_visual.yml"
-    if args.env and override.is_file():
-        params.update(yaml.safe_load(override.read_text()).get("evaluate_visual", {}))
+    params = stage_parameters(root, "evaluate_visual", [args.env] if args.env else [])
     policy = VisualPolicy.load(args.policy or root / f"data/06_models/{DATASET}/visual_cbet")
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
     features = read_table(root / f"data/04_feature/{DATASET}/step_features.parquet")

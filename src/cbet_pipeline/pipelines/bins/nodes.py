@@ -15,4 +15,4 @@ def fit_bins(tables: PlayTables, params: dict[str, Any]):
     bins = fit_action_bins(actions, k=params["k"], seed=params["seed"], n_init=params["n_init"])
     metrics = {"k": bins.k, "train_actions": bins.n_actions, "inertia": bins.inertia}
     figure = plot_action_bins(actions, bins)
-    return bins.to_dict(), bins.to_dict(), figure, mlflow_metrics(metrics)
+    return bins, bins, figure, mlflow_metrics(metrics)

@@ -60,7 +60,7 @@ def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict)
 def method_node(method: str):
     """The node that trains and evaluates `method` for every seed of the comparison."""
 
-    def run_method(task: DatasetDescription, tables: PlayTables, action_bins: dict, goal_sets: dict, run_dir: Path,
+    def run_method(task: DatasetDescription, tables: PlayTables, bins: ActionBins, goal_sets: dict, run_dir: Path,
                    params: dict[str, Any]) -> dict:  # fmt: skip
         steps, episodes = tables.steps, tables.episodes
         common = params["common"]
@@ -69,7 +69,6 @@ def method_node(method: str):
         spec = MethodSpec.from_params(method, params["methods"][method], common)
         sets = {k: GoalSet.from_dict(v) for k, v in goal_sets.items()}
         evaluate = config_from_params(EvaluateConfig, common["evaluate"])
-        bins = ActionBins.from_dict(action_bins)
         client = MlflowClient()
         experiment = _experiment_id(client)
         cid = _comparison(episodes, sets, common)

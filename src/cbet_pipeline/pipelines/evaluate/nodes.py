@@ -12,9 +12,16 @@ import pyarrow as pa
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.envs.task import DatasetDescription
+from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.metrics import mode_confusion
 from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
-from cbet_pipeline.evaluation.run import HELDOUT, EvaluateConfig, evaluate_goal_conditioned
+from cbet_pipeline.evaluation.run import (
+    HELDOUT,
+    TRAIN,
+    EvaluateConfig,
+    evaluate_goal_conditioned,
+    select_goal_sets,
+)
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.tracking import log_artifact_dir
@@ -22,11 +29,27 @@ from cbet_pipeline.tracking import log_artifact_dir
 log = logging.getLogger(__name__)
 
 
+def select_goals(
+    task: DatasetDescription, policy: Policy | VisualPolicy, tables: PlayTables, params: dict[str, Any]
+) -> tuple[GoalSet, GoalSet]:
+    """The held-out and training goal sets, sized for the policy's goal length."""
+    sets = select_goal_sets(task, tables.steps, tables.episodes, config_from_params(EvaluateConfig, params),
+                            policy.goal_length)  # fmt: skip
+    return sets[HELDOUT], sets[TRAIN]
+
+
 def evaluate_policy(
-    task: DatasetDescription, policy: Policy, tables: PlayTables, video_dir: Path, params: dict[str, Any]
+    task: DatasetDescription,
+    policy: Policy,
+    tables: PlayTables,
+    heldout_goals: GoalSet,
+    train_goals: GoalSet,
+    video_dir: Path,
+    params: dict[str, Any],
 ):
     """Goal-conditioned rollouts of the state-based policy."""
-    return _evaluate(task, policy, tables.steps, tables.episodes, video_dir, params)
+    goal_sets = {HELDOUT: heldout_goals, TRAIN: train_goals}
+    return _evaluate(task, policy, tables.steps, tables.episodes, goal_sets, video_dir, params)
 
 
 def evaluate_visual_policy(
@@ -35,6 +58,8 @@ def evaluate_visual_policy(
     tables: PlayTables,
     features: pa.Table,
     feature_maps: FeatureMaps,
+    heldout_goals: GoalSet,
+    train_goals: GoalSet,
     video_dir: Path,
     params: dict[str, Any],
 ):
@@ -46,14 +71,15 @@ def evaluate_visual_policy(
             f"evaluate camera_size {params['camera_size']} differs from the encoders' frames {sizes}"
         )
     observations = policy.observations_of(features, tables.steps, feature_maps)
-    return _evaluate(task, policy, tables.steps, tables.episodes, video_dir, params, observations)
+    goal_sets = {HELDOUT: heldout_goals, TRAIN: train_goals}
+    return _evaluate(task, policy, tables.steps, tables.episodes, goal_sets, video_dir, params, observations)
 
 
-def _evaluate(task, policy, steps, episodes, video_dir, params, observations=None):
+def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, params, observations=None):
     config = config_from_params(EvaluateConfig, params)
     if video_dir.exists():
         shutil.rmtree(video_dir)  # videos of an earlier run would mislead
-    report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, observations)
+    report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, observations, goal_sets)
     m = report.metrics
     log.info(
         "%s: heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
@@ -68,8 +94,6 @@ def _evaluate(task, policy, steps, episodes, video_dir, params, observations=Non
     return (
         {k: (v if v == v else None) for k, v in m.items()},  # NaN (e.g. no mode reached) as JSON null
         mlflow_metrics(m),
-        report.goal_sets[HELDOUT].to_dict(),
-        report.goal_sets["train"].to_dict(),
         report.rollouts_frame(),
         report.confusion_markdown(),
         plot_trajectories(heldout, report.goal_sets[HELDOUT], task),

@@ -1,26 +1,29 @@
+"""The `evaluate` pipeline: goal sets chosen from the held-out and training episodes, then
+goal-conditioned rollouts in the simulator; `evaluate_visual` the same for the visual policy."""
+
 from kedro.pipeline import Node, Pipeline
 
-from cbet_pipeline.pipelines.evaluate.nodes import evaluate_policy, evaluate_visual_policy
+from cbet_pipeline.pipelines.evaluate.nodes import evaluate_policy, evaluate_visual_policy, select_goals
+
+REPORTS = ["evaluation_rollouts", "evaluation_mode_confusion", "evaluation_trajectory_plot", "evaluation_confusion_plot"]
 
 
 def create_pipeline(**kwargs) -> Pipeline:
     return Pipeline(
         [
             Node(
+                select_goals,
+                inputs=["dataset_description", "cbet_policy", "play_tables", "params:evaluate"],
+                outputs=["heldout_goal_set", "train_goal_set"],
+                name="select_goals",
+            ),
+            Node(
                 evaluate_policy,
-                inputs=["dataset_description", "cbet_policy", "play_tables", "evaluation_video_dir", "params:evaluate"],
-                outputs=[
-                    "evaluation_metrics",
-                    "evaluation_mlflow_metrics",
-                    "heldout_goal_set",
-                    "train_goal_set",
-                    "evaluation_rollouts",
-                    "evaluation_mode_confusion",
-                    "evaluation_trajectory_plot",
-                    "evaluation_confusion_plot",
-                ],
+                inputs=["dataset_description", "cbet_policy", "play_tables", "heldout_goal_set", "train_goal_set",
+                        "evaluation_video_dir", "params:evaluate"],  # fmt: skip
+                outputs=["evaluation_metrics", "evaluation_mlflow_metrics", *REPORTS],
                 name="evaluate_cbet",
-            )
+            ),
         ]
     )
 
@@ -30,27 +33,19 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
     return Pipeline(
         [
             Node(
+                select_goals,
+                inputs=["dataset_description", "visual_cbet_policy", "play_tables", "params:evaluate_visual"],
+                outputs=["visual_heldout_goal_set", "visual_train_goal_set"],
+                name="select_visual_goals",
+            ),
+            Node(
                 evaluate_visual_policy,
-                inputs=[
-                    "dataset_description",
-                    "visual_cbet_policy",
-                    "play_tables",
-                    "step_features",
-                    "step_feature_maps",
-                    "visual_evaluation_video_dir",
-                    "params:evaluate_visual",
-                ],
-                outputs=[
-                    "visual_evaluation_metrics",
-                    "visual_evaluation_mlflow_metrics",
-                    "visual_heldout_goal_set",
-                    "visual_train_goal_set",
-                    "visual_evaluation_rollouts",
-                    "visual_evaluation_mode_confusion",
-                    "visual_evaluation_trajectory_plot",
-                    "visual_evaluation_confusion_plot",
-                ],
+                inputs=["dataset_description", "visual_cbet_policy", "play_tables", "step_features",
+                        "step_feature_maps", "visual_heldout_goal_set", "visual_train_goal_set",
+                        "visual_evaluation_video_dir", "params:evaluate_visual"],  # fmt: skip
+                outputs=["visual_evaluation_metrics", "visual_evaluation_mlflow_metrics",
+                         *(f"visual_{name}" for name in REPORTS)],  # fmt: skip
                 name="evaluate_visual_cbet",
-            )  # fmt: skip
+            ),
         ]
     )

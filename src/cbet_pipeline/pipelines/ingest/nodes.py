@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
-from cbet_pipeline.data.tables import PlayTables
+from cbet_pipeline.data.tables import PlayTables, column_width
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.recording import RecordingSet
@@ -20,11 +20,12 @@ log = logging.getLogger(__name__)
 
 
 def ingest_play_data(
-    recordings: RecordingSet, params: dict[str, Any]
+    task: DatasetDescription, recordings: RecordingSet, params: dict[str, Any]
 ) -> tuple[PlayTables, dict, dict]:
     """Everything is validated before anything is returned, so a bad episode writes nothing."""
     config = config_from_params(IngestConfig, params)
     result = ingest_recordings(recordings.root, config)
+    task.check_recorded(column_width(result.steps, "state"), column_width(result.steps, "action"), str(recordings.root))
     for bad in result.bad_episodes:
         log.warning("skipped bad episode %s: %s", bad["episode"], bad["problem"])
     metrics = result.metrics()

@@ -8,7 +8,7 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 ingest_play_data,
-                inputs=["raw_recordings", "params:ingest"],
+                inputs=["dataset_description", "raw_recordings", "params:ingest"],
                 outputs=["play_tables", "ingest_mlflow_metrics", "ingest_metrics"],
                 name="ingest_play_data",
             ),

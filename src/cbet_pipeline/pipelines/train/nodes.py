@@ -28,7 +28,7 @@ log = logging.getLogger(__name__)
 
 
 def train_policy(
-    tables: PlayTables, action_bins: dict, checkpoint: Path, params: dict[str, Any]
+    tables: PlayTables, action_bins: ActionBins, checkpoint: Path, params: dict[str, Any]
 ):
     """C-BeT on the state observations."""
     return _train(tables.steps, tables.episodes, action_bins, checkpoint, params)
@@ -41,7 +41,7 @@ def train_visual_policy(
     features: pa.Table,
     feature_maps: FeatureMaps,
     encoder: VisualEncoder,
-    action_bins: dict,
+    action_bins: ActionBins,
     checkpoint: Path,
     params: dict[str, Any],
 ):
@@ -92,8 +92,7 @@ def _pretrain_heads(tables, recordings, feature_maps, encoder, params):
     return pretrain
 
 
-def _train(steps, episodes, action_bins, checkpoint, params, observations=None, maps=None, before_training=None):
-    bins = ActionBins.from_dict(action_bins)
+def _train(steps, episodes, bins, checkpoint, params, observations=None, maps=None, before_training=None):
     train_config = config_from_params(TrainConfig, params["optimization"])
     fitted = fit_policy(
         steps, episodes, bins.centers, dict(params["model"]), train_config, goal_rule=params["goal_rule"],

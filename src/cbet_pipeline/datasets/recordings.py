@@ -1,0 +1,56 @@
+"""Raw recordings: a folder of episode folders, swapped in whole."""
+
+from __future__ import annotations
+
+import shutil
+import uuid
+from pathlib import Path
+from typing import Any
+
+from kedro.io import AbstractDataset, DatasetError
+
+from cbet_pipeline.recording import RecordingSet
+
+
+class RecordingsDataset(AbstractDataset[RecordingSet, RecordingSet]):
+    """A folder of raw episode folders.
+
+    `save` takes a RecordingSet staged elsewhere (for example in a temporary folder) and
+    moves it into place in one rename, so a failed collection never replaces good data.
+    """
+
+    def __init__(self, path: str, metadata: dict[str, Any] | None = None):
+        self._path = Path(path)
+        self.metadata = metadata
+
+    def load(self) -> RecordingSet:
+        if not self._path.is_dir():
+            raise DatasetError(f"{self._path}: no raw recordings here (run the collect pipeline)")
+        return RecordingSet(self._path)
+
+    def save(self, data: RecordingSet) -> None:
+        staged = Path(data.root)
+        if staged.resolve() == self._path.resolve():
+            return
+        parent = self._path.parent
+        parent.mkdir(parents=True, exist_ok=True)
+        tag = uuid.uuid4().hex[:8]
+        incoming = parent / f".tmp-{self._path.name}-{tag}"
+        old = parent / f".old-{self._path.name}-{tag}"
+        try:
+            shutil.move(str(staged), str(incoming))  # a copy when staged on another filesystem
+            if self._path.exists():
+                self._path.rename(old)
+            incoming.rename(self._path)
+        except BaseException:
+            if old.exists() and not self._path.exists():
+                old.rename(self._path)
+            shutil.rmtree(incoming, ignore_errors=True)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+
+    def _exists(self) -> bool:
+        return self._path.is_dir()
+
+    def _describe(self) -> dict[str, Any]:
+        return {"path": str(self._path)}

@@ -1,0 +1,115 @@
+"""A second dataset through the same stages, with no stage code written for it: the toy point
+reacher of `tests.toy_dataset` (4-D state, 3-D actions, a score out of 2, random-future
+goals, no modes, no cameras) is registered, given parameters, and run with Kedro through
+collect -> ingest -> bins -> train -> evaluate on the project's own catalog and MLflow
+store; then the same recordings as a dataset without a simulator, which gets the offline
+stages only."""
+
+from __future__ import annotations
+
+import copy
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from kedro.config import OmegaConfigLoader
+from kedro.framework.project import pipelines
+from kedro.framework.session import KedroSession
+from kedro.framework.startup import bootstrap_project
+
+from cbet_pipeline.data import column_to_numpy, read_table
+from cbet_pipeline.envs.registry import DATASETS, register_dataset
+from cbet_pipeline.models.bins import ActionBins
+from cbet_pipeline.pipeline_registry import stage_pipeline
+from cbet_pipeline.policy import Policy
+from cbet_pipeline.settings import CONFIG_LOADER_ARGS
+from tests.conftest import PROJECT_ROOT
+from tests.toy_dataset import TOY, TOY_OFFLINE
+
+pytestmark = pytest.mark.integration
+
+
+def _toy_parameters(name: str) -> dict:
+    """The tiny block-push parameters with what differs for the toy: its collector, no cameras,
+    no block-push keep-masks, its goal rule and its registry name."""
+    loader = OmegaConfigLoader(str(PROJECT_ROOT / "conf"), env="tiny", **CONFIG_LOADER_ARGS)
+    tiny = loader["parameters"]
+    params = copy.deepcopy(tiny["blockpush"])
+    params["collect"] = {"num_episodes": 8, "max_steps": 60, "seed": 0}
+    params["ingest"]["required_cameras"] = []
+    params["bins"]["k"] = 8
+    model = params["train"]["model"]
+    model["obs_keep"] = model["goal_keep"] = None  # every toy dimension
+    params["train"].update(goal_rule="random_future", registered_model_name=f"cbet-{name}-tiny")
+    params["evaluate"].update(num_goals=2, max_steps=20, videos=1, camera_size=32, workers=1)
+    return params
+
+
+@pytest.fixture
+def toy_project(tmp_path, monkeypatch):
+    """The project's configuration in a fresh folder (data and mlflow.db land there), with the
+    toy datasets registered for the duration of the test."""
+    root = tmp_path / "project"
+    shutil.copytree(PROJECT_ROOT / "conf", root / "conf")
+    shutil.copy2(PROJECT_ROOT / "pyproject.toml", root / "pyproject.toml")
+    (root / "src").mkdir()  # Kedro wants a source folder; the package is the installed one
+    monkeypatch.chdir(root)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{root / 'mlflow.db'}")
+    bootstrap_project(root)
+    for description in (TOY, TOY_OFFLINE):
+        register_dataset(description)
+    pipelines.configure("cbet_pipeline.pipeline_registry")  # rebuilt with the toy namespaces
+    yield root
+    for description in (TOY, TOY_OFFLINE):
+        DATASETS.pop(description.name, None)
+    pipelines.configure("cbet_pipeline.pipeline_registry")
+
+
+def _run(root: Path, name: str, stages: list[str]) -> None:
+    with KedroSession.create(project_path=root, env="tiny", runtime_params={name: _toy_parameters(name)}) as session:
+        session.run(pipeline_names=stages, namespaces=[name])
+
+
+def test_toy_dataset_runs_the_tiny_chain_through_the_same_stages(toy_project):
+    from mlflow.tracking import MlflowClient
+
+    root = toy_project
+    _run(root, "toy", ["collect", "ingest", "bins", "train", "evaluate"])
+
+    assert len(list((root / "data/01_raw/toy").glob("episode_*"))) == 8
+    steps = read_table(root / "data/02_intermediate/toy/steps.parquet")
+    assert column_to_numpy(steps, "state").shape[1] == 4 and column_to_numpy(steps, "action").shape[1] == 3
+    assert not [c for c in steps.column_names if c.endswith("_video")]  # no cameras
+    bins = ActionBins.load(root / "data/06_models/toy/bins/action_bins.json")
+    assert bins.centers.shape == (8, 3)
+    policy = Policy.load(root / "data/06_models/toy/cbet")
+    assert (policy.model.config.obs_dim, policy.model.config.action_dim) == (4, 3)
+
+    metrics = json.loads((root / "data/08_reporting/toy/evaluation_metrics.json").read_text())
+    assert 0.0 <= metrics["heldout_goal_score"] <= 2.0  # the toy's own score, out of 2
+    assert metrics["heldout_goal_fraction"] == pytest.approx(metrics["heldout_goal_score"] / 2)
+    mode_metrics = [k for k in metrics if "_mode_" in k or k.endswith("_no_mode_rate")]
+    assert "heldout_mode_match_rate" in mode_metrics  # the same names as block push's ...
+    assert all(metrics[k] is None for k in mode_metrics)  # ... undefined without play modes
+    goals = json.loads((root / "data/08_reporting/toy/goal_set_heldout.json").read_text())
+    assert all(len(g["outcome"]) == 2 and g["outcome"][0] >= 0 for g in goals["goals"])  # a corner reached
+    assert list((root / "data/08_reporting/toy/videos/heldout").glob("*.mp4"))
+
+    client = MlflowClient()
+    experiment = client.get_experiment_by_name("cbet_pipeline")
+    (run,) = client.search_runs([experiment.experiment_id])
+    assert run.data.tags["cbet.dataset"] == "toy"
+    assert run.data.metrics["heldout_goal_fraction"] == pytest.approx(metrics["heldout_goal_fraction"])
+    assert run.data.params["toy.train.goal_rule"] == "random_future"
+    assert not (root / "data/01_raw/blockpush").exists()  # the namespace kept block push out
+
+    # the same recordings, as a dataset without a simulator: ingest, bins and train only
+    shutil.copytree(root / "data/01_raw/toy", root / "data/01_raw/toy_offline")
+    for stage in ("collect", "evaluate", "compare_goals", "evaluate_visual", "encode"):
+        assert not stage_pipeline(stage, {TOY_OFFLINE.name: TOY_OFFLINE}).nodes
+    _run(root, "toy_offline", ["ingest", "bins", "train"])
+    train = json.loads((root / "data/08_reporting/toy_offline/train_metrics.json").read_text())
+    assert np.isfinite(train["validation_loss"]) and np.isfinite(train["validation_action_error"])
+    assert not (root / "data/08_reporting/toy_offline/evaluation_metrics.json").exists()
