@@ -1,4 +1,4 @@
-# C-BeT on block push: the paper's hyperparameters (appendix table, NOTES §1) unless noted.
+# C-BeT on block push: the paper's hyperparameters (their appendix table) unless noted.
 blockpush:
   train:
     model:

@@ -3,7 +3,7 @@
 
 train-step times the full C-BeT training step: batch sampling from in-memory arrays (windows,
 future goals, bins), forward, backward, gradient clipping and the AdamW update, at the model
-shapes of NOTES §4 (batch 64). Reference on this 2-core machine: the authors' model alone,
+shapes of the paper's block-push model (batch 64). Reference on this 2-core machine: the authors' model alone,
 without data loading, about 3000 samples/s (block push) and 590 (kitchen).
 
 byol times the encode stage's two hot loops on random frames: BYOL training steps (two fresh

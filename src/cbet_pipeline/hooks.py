@@ -5,14 +5,15 @@ exception (FAILED). A signal gets neither: SIGTERM kills Python without cleanup 
 the run RUNNING for ever. These hooks tag the run with its host and process, end it KILLED
 on SIGTERM, SIGINT or SIGHUP, and mark KILLED the runs this host's dead processes left
 RUNNING. They also tag each run with the git commit of the code and the datasets (Kedro
-namespaces) its nodes belong to, and give the experiment
-MLflow's model-training kind so the UI opens on its runs table. The logic lives in
-`cbet_pipeline.tracking`; this is the wiring.
+namespaces) its nodes belong to, log the files the run reads as MLflow dataset inputs with
+their DVC data versions, and give the experiment MLflow's model-training kind so the UI opens
+on its runs table. The logic lives in `cbet_pipeline.tracking`; this is the wiring.
 """
 
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 import mlflow
 from kedro.framework.hooks import hook_impl
@@ -21,8 +22,10 @@ from mlflow.exceptions import MlflowException
 
 from cbet_pipeline.tracking import (
     EndRunsOnSignal,
+    data_inputs,
     dataset_tags,
     git_commit_tags,
+    log_input_datasets,
     mark_model_training_experiment,
     mark_stale_runs_killed,
     process_tags,
@@ -31,19 +34,22 @@ from cbet_pipeline.tracking import (
 log = logging.getLogger(__name__)
 
 
+
 class MlflowRunHooks:
     def __init__(self) -> None:
         self._on_signal: EndRunsOnSignal | None = None
 
     # trylast: kedro-mlflow's before_pipeline_run must have started the run
     @hook_impl(trylast=True)
-    def before_pipeline_run(self, pipeline: Pipeline) -> None:
+    def before_pipeline_run(self, run_params: dict[str, Any], pipeline: Pipeline, catalog: Any) -> None:
         run = mlflow.active_run()
         if run is None:
             return  # tracking is off for this pipeline
         try:
             mlflow.set_tags({**process_tags(), **git_commit_tags(), **dataset_tags(node.namespace for node in pipeline.nodes)})
             mark_model_training_experiment(run.info.experiment_id)
+            stage = "+".join(run_params.get("pipeline_names") or [run_params.get("pipeline_name") or "__default__"])
+            log_input_datasets(data_inputs(pipeline, catalog), context=stage)
         except MlflowException as err:  # bookkeeping must not stop the pipeline
             log.warning("could not tag the MLflow run and its experiment: %s", err)
         self._on_signal = EndRunsOnSignal(run_ids=[run.info.run_id]).install()

@@ -87,6 +87,11 @@ class Policy:
     def label_dim(self) -> int:
         return self.config.label_dim
 
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        """None: a state-based policy sees no camera (a `VisualPolicy` wraps one that does)."""
+        return ()
+
     # ------------------------------------------------------------------ acting
     def seed(self, seed: int) -> None:
         """Reseed the action sampling, so rollouts repeat exactly."""
@@ -117,9 +122,14 @@ class Policy:
 
     @torch.no_grad()
     def act_batch(
-        self, observations: np.ndarray, goals: np.ndarray | None = None, labels: np.ndarray | None = None
+        self,
+        observations: np.ndarray,
+        goals: np.ndarray | None = None,
+        labels: np.ndarray | None = None,
+        images: dict[str, np.ndarray] | None = None,
     ) -> np.ndarray:
-        """observations [N, obs_dim], goals [N, G, obs_dim] or [N, obs_dim] -> actions [N, A]."""
+        """observations [N, obs_dim], goals [N, G, obs_dim] or [N, obs_dim] -> actions [N, A].
+        `images` is not read: a state-based policy has no cameras."""
         obs = torch.as_tensor(np.asarray(observations, np.float32))
         if obs.ndim != 2 or obs.shape[1] != self.obs_dim:
             raise ValueError(f"observations must be [N, {self.obs_dim}], got {tuple(obs.shape)}")
@@ -420,8 +430,10 @@ class VisualPolicy:
                 f"encoder gives {encoder.obs_dim}-D observations, the policy expects {policy.obs_dim}"
             )
 
-    cameras = property(lambda self: self.encoder.cameras)
+    cameras = property(lambda self: tuple(self.encoder.cameras))
     goal_length = property(lambda self: self.policy.goal_length)
+    conditioning = property(lambda self: self.policy.conditioning)
+    label_dim = property(lambda self: self.policy.label_dim)
     window = property(lambda self: self.policy.window)
     obs_dim = property(lambda self: self.policy.obs_dim)
     metadata = property(lambda self: self.policy.metadata)

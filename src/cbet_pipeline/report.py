@@ -10,6 +10,8 @@ from pathlib import Path
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
+from cbet_pipeline.tracking import dataset_path
+
 # (catalog entry, title, metrics to show with their format)
 SECTIONS = [
     ("collect_metrics", "collect: scripted play in the simulator", [
@@ -35,16 +37,8 @@ OUTPUTS = ["raw_recordings", "play_tables", "play_data_plot", "action_bins", "cb
 
 
 def _where(catalog, name: str) -> str:
-    dataset = catalog.get(name)
-    inner = getattr(dataset, "_artifact_wrapper", None) or getattr(dataset, "_dataset", None)
-    for candidate in (dataset, inner):
-        if candidate is None:
-            continue
-        desc = candidate._describe()
-        for key in ("filepath", "path"):
-            if desc.get(key):
-                return str(desc[key])
-    return getattr(dataset, "_filepath", "?")
+    path = dataset_path(catalog.get(name))
+    return "?" if path is None else str(path)
 
 
 def main(argv: list[str] | None = None) -> int:

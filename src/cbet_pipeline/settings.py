@@ -6,6 +6,8 @@ from cbet_pipeline.hooks import MlflowRunHooks
 
 # kedro-mlflow's own hook registers itself through its entry point; ours run after it
 HOOKS = (MlflowRunHooks(),)
+# kedro-viz's own hooks collect dataset statistics into .viz/ on every `kedro run`
+DISABLE_HOOKS_FOR_PLUGINS = ("kedro-viz",)
 
 CONFIG_LOADER_CLASS = OmegaConfigLoader
 CONFIG_LOADER_ARGS = {

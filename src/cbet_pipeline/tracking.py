@@ -13,6 +13,7 @@ KILLED the next time a run starts on that host:
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
 import os
@@ -20,12 +21,18 @@ import signal
 import socket
 import subprocess
 import threading
+import warnings
 from collections.abc import Iterable
 from pathlib import Path
 from types import FrameType
 from typing import Any
 
 import mlflow
+import yaml
+from kedro.io import AbstractDataset
+from kedro.pipeline import Pipeline
+from mlflow.data.dataset_source_registry import resolve_dataset_source
+from mlflow.data.meta_dataset import MetaDataset
 from mlflow.entities import Run, RunStatus
 from mlflow.tracking import MlflowClient
 
@@ -37,6 +44,7 @@ PROCESS_START_TAG = "cbet.process_start"  # with the pid, tells a reused pid fro
 PARENT_RUN_TAG = "mlflow.parentRunId"
 GIT_COMMIT_TAG = "cbet.git_commit"  # the commit of the code that ran, "+dirty" with local changes
 DATASET_TAG = "cbet.dataset"  # the datasets (Kedro namespaces) a run's nodes belong to
+DATA_VERSION_TAG_PREFIX = "cbet.data_version."  # + input name: its DVC md5 (dvc.lock), or "untracked:<digest>"
 # MLflow 3's UI opens an experiment of no kind on its GenAI "first trace" page; this kind
 # makes it open on the runs table
 EXPERIMENT_KIND_TAG, MODEL_TRAINING = "mlflow.experimentKind", "custom_model_development"
@@ -125,6 +133,89 @@ def dataset_tags(namespaces: Iterable[str | None]) -> dict[str, str]:
     covers, comma-separated when it covers several; none for nodes outside any dataset."""
     names = sorted({ns.split(".")[0] for ns in namespaces if ns})
     return {DATASET_TAG: ",".join(names)} if names else {}
+
+
+def dvc_locked_versions(lock_file: str | Path = "dvc.lock") -> dict[str, str]:
+    """{path: md5} of every output DVC recorded in `lock_file` (none without one). Under
+    `dvc repro` the stages upstream of the running one are recorded before it starts."""
+    lock_file = Path(lock_file)
+    if not lock_file.is_file():
+        return {}
+    stages = (yaml.safe_load(lock_file.read_text()) or {}).get("stages", {})
+    return {out["path"]: out["md5"] for stage in stages.values() for out in stage.get("outs", []) if "md5" in out}
+
+
+def _fingerprint(path: Path) -> str:
+    """A cheap digest of files' names, sizes and modification times (data DVC does not track)."""
+    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    h = hashlib.md5()
+    for f in files:
+        st = f.stat()
+        h.update(f"{f.relative_to(path) if path.is_dir() else f.name}:{st.st_size}:{st.st_mtime_ns}\n".encode())
+    return h.hexdigest()
+
+
+def data_version(path: str | Path, locked: dict[str, str], root: str | Path = ".") -> str:
+    """The DVC md5 of `path` (or of the tracked folder holding it), else "untracked:<digest>"."""
+    path = Path(path)
+    try:
+        rel = path.resolve().relative_to(Path(root).resolve())
+    except ValueError:
+        rel = path
+    for candidate in (rel, *rel.parents):
+        if candidate.as_posix() in locked:
+            return locked[candidate.as_posix()]
+    return f"untracked:{_fingerprint(path)}"
+
+
+def log_input_datasets(inputs: dict[str, Path], context: str, root: str | Path = ".") -> dict[str, str]:
+    """Log each existing input as an MLflow dataset input (name, digest, source: the runs
+    table's Dataset column) and tag the run with each one's DVC data version."""
+    locked = dvc_locked_versions(Path(root) / "dvc.lock")
+    tags = {}
+    for name, path in inputs.items():
+        if not Path(path).exists():
+            continue
+        version = data_version(path, locked, root)
+        digest = version.removeprefix("untracked:").removesuffix(".dir")[:32]
+        with warnings.catch_warnings():  # MLflow registers the local file source twice and says so
+            warnings.filterwarnings("ignore", message="The specified dataset source can be interpreted")
+            source = resolve_dataset_source(str(Path(path).resolve()))
+        mlflow.log_input(MetaDataset(source, name=name, digest=digest), context=context)
+        tags[f"{DATA_VERSION_TAG_PREFIX}{name}"] = version
+    if tags:
+        mlflow.set_tags(tags)
+    return tags
+
+
+def dataset_path(dataset: AbstractDataset) -> Path | None:
+    """The file or folder a catalog dataset reads (through an MLflow artifact wrapper too)."""
+    inner = getattr(dataset, "_artifact_wrapper", None) or getattr(dataset, "_dataset", None)
+    for candidate in (dataset, inner):
+        if candidate is None:
+            continue
+        desc = candidate._describe()
+        for key in ("filepath", "path"):
+            if desc.get(key):
+                return Path(str(desc[key]))
+    filepath = getattr(dataset, "_filepath", None)
+    return Path(str(filepath)) if filepath else None
+
+
+def data_inputs(pipeline: Pipeline, catalog: Any) -> dict[str, Path]:
+    """{dataset name: path} of the files and folders a pipeline reads and does not write
+    (parameters, descriptions and the paths handed to writers left out)."""
+    out = {}
+    for name in sorted(pipeline.inputs()):
+        if name.startswith("params:") or name == "parameters" or name.endswith("dataset_description"):
+            continue
+        dataset = catalog.get(name)
+        if dataset is None or type(dataset).__name__ == "LocalPathDataset":
+            continue
+        path = dataset_path(dataset)
+        if path is not None:
+            out[name] = path
+    return out
 
 
 def mark_model_training_experiment(experiment_id: str, client: MlflowClient | None = None) -> bool:

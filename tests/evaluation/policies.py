@@ -1,4 +1,4 @@
-"""Real (scripted) policies behind the evaluation's PolicyProtocol, for the evaluation tests.
+"""Real (scripted) policies behind the evaluation's RolloutPolicy protocol, for the evaluation tests.
 
 One `ScriptedPlayAgent` per env slot. The goal-steering policy reads where the goal's blocks
 ended, picks the mode whose assignment matches and retries the plan while the blocks are not
@@ -15,6 +15,10 @@ from cbet_pipeline.envs.blockpush.play_agent import ScriptedPlayAgent, mode_of
 
 class GoalSteeringPolicy:
     """Pushes each block to the target it occupies in the goal's last frame."""
+
+    conditioning = "goal"
+    label_dim = 0
+    cameras: tuple[str, ...] = ()
 
     def __init__(self, goal_length: int = 3, seed: int = 0, retry: bool = True):
         self.goal_length = goal_length
@@ -38,7 +42,7 @@ class GoalSteeringPolicy:
         first = int(self.agents[i].rng.integers(2))  # the goal's assignment fixes the score, not the order
         return mode_of((first, 1 - first), (int(target[0]), int(target[1])))
 
-    def act_batch(self, observations: np.ndarray, goals: np.ndarray | None) -> np.ndarray:
+    def act_batch(self, observations: np.ndarray, goals: np.ndarray | None = None, labels=None, images=None) -> np.ndarray:
         if len(observations) != len(self.agents):
             raise ValueError(f"reset(num_envs={len(observations)}) first")
         actions = np.zeros((len(observations), 2), dtype=np.float32)

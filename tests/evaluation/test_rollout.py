@@ -5,7 +5,7 @@ from cbet_pipeline.data import column_to_numpy
 from cbet_pipeline.envs.blockpush.env import goal_score
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation import (
-    PolicyProtocol,
+    RolloutPolicy,
     RolloutResult,
     RolloutWorkerError,
     build_goal_set,
@@ -30,7 +30,7 @@ class RecordingPolicy(RandomModePolicy):
         super().reset(num_envs)
         self.num_envs = num_envs
 
-    def act_batch(self, observations, goals):
+    def act_batch(self, observations, goals=None, labels=None, images=None):
         self.goal_args.append(goals)
         return super().act_batch(observations, goals)
 
@@ -48,8 +48,8 @@ def _outcome(result: RolloutResult) -> dict[str, np.ndarray]:
 
 
 def test_policies_follow_the_protocol():
-    assert isinstance(GoalSteeringPolicy(), PolicyProtocol)
-    assert isinstance(RandomModePolicy(), PolicyProtocol)
+    assert isinstance(GoalSteeringPolicy(), RolloutPolicy)
+    assert isinstance(RandomModePolicy(), RolloutPolicy)
 
 
 def test_goal_steering_beats_unconditional_play(tiny_dataset):
@@ -112,7 +112,7 @@ def test_bad_policy_output_stops_the_run_and_frees_the_workers(tiny_dataset):
     goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, BLOCKPUSH, "train", num_goals=2)
 
     class NaNPolicy(GoalSteeringPolicy):
-        def act_batch(self, observations, goals):
+        def act_batch(self, observations, goals=None, labels=None, images=None):
             actions = super().act_batch(observations, goals)
             actions[1] = np.nan
             return actions

@@ -118,6 +118,13 @@ def test_mlflow_has_a_run_per_stage_with_params_and_metrics(project):
     assert [m.step for m in history] == [0, 1]  # one point per epoch
     assert "train.validation_class_loss" in train.data.metrics
     assert train.data.params["blockpush.train.model.n_embd"] == "72"
+    # the runs table's Dataset column: what train read, at the DVC version dvc.lock records
+    inputs = {d.dataset.name: d.dataset for d in train.inputs.dataset_inputs}
+    assert {"blockpush.play_tables", "blockpush.action_bins"} <= set(inputs)
+    lock = yaml.safe_load((project / "dvc.lock").read_text())["stages"]
+    tables_md5 = next(o["md5"] for o in lock["ingest@blockpush"]["outs"] if o["path"] == "data/02_intermediate/blockpush")
+    assert train.data.tags["cbet.data_version.blockpush.play_tables"] == tables_md5
+    assert inputs["blockpush.play_tables"].digest == tables_md5.removesuffix(".dir")
     version = client.get_model_version("cbet-blockpush-tiny", "1")
     assert version.run_id == train.info.run_id
     evaluate = runs["evaluate"].data.metrics

@@ -14,13 +14,13 @@ from cbet_pipeline.evaluation.metrics import (
     summarize,
 )
 from cbet_pipeline.evaluation.plots import plot_mode_confusion, plot_trajectories
-from cbet_pipeline.evaluation.rollout import PolicyProtocol, RolloutResult, run_rollouts
+from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts
 
 __all__ = [
     "EnvPool",
     "EnvSpec",
     "GoalSet",
-    "PolicyProtocol",
+    "RolloutPolicy",
     "RolloutResult",
     "RolloutWorkerError",
     "build_goal_set",

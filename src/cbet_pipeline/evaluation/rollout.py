@@ -36,23 +36,47 @@ log = logging.getLogger(__name__)
 
 
 @runtime_checkable
-class PolicyProtocol(Protocol):
-    """What `run_rollouts` needs from a policy.
+class RolloutPolicy(Protocol):
+    """Everything `run_rollouts` and `evaluate_goal_conditioned` use of a policy (`Policy` and
+    `VisualPolicy` both are one)."""
 
-    Optional: a `seed(seed: int) -> None` method; when present `run_rollouts` calls it before
-    `reset`, so a sampling policy's rollouts are reproducible from the evaluation seed.
-    A visual policy also has `cameras` (names) and takes `images={camera: [N, H, W, 3]}`; a
-    label-conditioned one takes `labels=[N, L]`.
-    """
+    @property
+    def goal_length(self) -> int:
+        """G, the frames of a goal."""
+        ...
 
-    goal_length: int  # G, frames in a goal
+    @property
+    def conditioning(self) -> str:
+        """"goal" (goal frames), "label" (one-hot labels of the goal's mode) or "none" (BeT)."""
+        ...
+
+    @property
+    def label_dim(self) -> int:
+        """The labels' size when conditioning is "label"."""
+        ...
+
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        """The cameras rendered for it at every step; () for a state-based policy."""
+        ...
+
+    def seed(self, seed: int) -> None:
+        """Reseed the action sampling, so rollouts repeat exactly from the evaluation seed."""
+        ...
 
     def reset(self, num_envs: int = 1) -> None:
         """Clear the observation history of each of `num_envs` env slots."""
         ...
 
-    def act_batch(self, observations: np.ndarray, goals: np.ndarray | None) -> np.ndarray:
-        """observations [N, D] float32, goals [N, G, D] float32 or None -> actions [N, A]."""
+    def act_batch(
+        self,
+        observations: np.ndarray,
+        goals: np.ndarray | None = None,
+        labels: np.ndarray | None = None,
+        images: dict[str, np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """observations [N, D], goals [N, G, D] or None, labels [N, L] or None, images
+        {camera: uint8 [N, H, W, 3]} when it has cameras -> actions [N, A]."""
         ...
 
 
@@ -150,7 +174,7 @@ class RolloutResult:
 
 # ------------------------------------------------------------------------- driver
 def run_rollouts(
-    policy: PolicyProtocol,
+    policy: RolloutPolicy,
     goal_set: GoalSet,
     task: DatasetDescription,
     rollouts_per_goal: int = 2,
@@ -198,7 +222,7 @@ def run_rollouts(
     goal_index = np.repeat(np.arange(len(goal_set)), rollouts_per_goal)
     rollout_index = np.tile(np.arange(rollouts_per_goal), len(goal_set))
     env_seed = goal_set.seed[goal_index]
-    cameras = tuple(getattr(policy, "cameras", ()) or ())
+    cameras = tuple(policy.cameras)
     goal_source = goal_set.states if goal_observations is None else np.asarray(goal_observations, np.float32)
     if len(goal_source) != len(goal_set):
         raise ValueError(f"goal_observations has {len(goal_source)} goals, the goal set {len(goal_set)}")
@@ -220,15 +244,10 @@ def run_rollouts(
         setup_s = time.perf_counter() - start
 
         def act(obs: np.ndarray) -> np.ndarray:
-            extra: dict[str, Any] = {}
-            if labels is not None:
-                extra["labels"] = labels
-            if cameras:
-                extra["images"] = {camera: frames[:, c] for c, camera in enumerate(cameras)}
-            return policy.act_batch(obs, goals, **extra)
+            images = {camera: frames[:, c] for c, camera in enumerate(cameras)} if cameras else None
+            return policy.act_batch(obs, goals, labels=labels, images=images)
 
-        if callable(getattr(policy, "seed", None)):
-            policy.seed(seed)  # type: ignore[attr-defined]
+        policy.seed(seed)
         policy.reset(num_envs=n)
         trajectory = np.empty((n, max_steps + 1, obs.shape[1]), dtype=np.float32)
         trajectory[:, 0] = obs

@@ -15,7 +15,7 @@ from cbet_pipeline.data.tables import mode_labels
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
-from cbet_pipeline.evaluation.rollout import PolicyProtocol, RolloutResult, run_rollouts
+from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts
 
 log = logging.getLogger(__name__)
 
@@ -77,7 +77,7 @@ def select_goal_sets(
 
 
 def evaluate_goal_conditioned(
-    policy: PolicyProtocol,
+    policy: RolloutPolicy,
     task: DatasetDescription,
     steps: pa.Table,
     episodes: pa.Table,
@@ -113,8 +113,8 @@ def evaluate_goal_conditioned(
             None if observations is None else goal_rows_of(goal_sets[goal_name], episodes, observations)
         )
         labels = None
-        if getattr(policy, "conditioning", "goal") == "label":
-            labels = goal_labels_of(goal_sets[goal_name], episodes, policy.label_dim)  # type: ignore[attr-defined]
+        if policy.conditioning == "label":
+            labels = goal_labels_of(goal_sets[goal_name], episodes, policy.label_dim)
         results[name] = run_rollouts(
             policy,
             goal_sets[goal_name],

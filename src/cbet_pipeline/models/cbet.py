@@ -46,7 +46,7 @@ class CBeTConfig:
     # default here. Set it to `dropout` to match their regularisation exactly.
     attn_dropout: float = 0.0
     focal_gamma: float = 2.0
-    offset_loss_scale: float = 1e5  # block-push actions are tiny (NOTES §1); also scales the continuous MSE
+    offset_loss_scale: float = 1e5  # block-push actions are tiny (the authors use 1e5); also scales the continuous MSE
     action_head: ActionHead = "bins"  # "continuous": unimodal, one action per token, MSE
     # Dimensions kept in the policy input; the rest are zeroed after normalisation.
     obs_keep: list[int] | None = None

@@ -1,4 +1,4 @@
-"""Multimodal block pushing in MuJoCo with the Gymnasium API (NOTES §2).
+"""Multimodal block pushing in MuJoCo with the Gymnasium API, as the paper and the authors define it (docs/design.md).
 
 A cylindrical pusher moves on a table at 10 Hz; each action shifts the pusher's position
 target by a small clipped 2-D step. Two blocks start near y = -0.2, two square targets lie
@@ -40,7 +40,7 @@ OBS_NAMES = (
 
 @dataclass(frozen=True)
 class BlockPushConfig:
-    """Geometry and timing of the task; defaults follow NOTES §2."""
+    """Geometry and timing of the task; defaults follow the authors' block-push environment."""
 
     control_hz: float = 10.0
     physics_timestep: float = 0.005
@@ -87,7 +87,7 @@ def score_from_assignment(block_target: np.ndarray) -> np.ndarray:
 
 
 def goal_score(block_target: np.ndarray, goal_block_target: np.ndarray) -> np.ndarray:
-    """Fraction of the goal's (block, target) pairs achieved: 0, 0.5 or 1 (NOTES §2)."""
+    """Fraction of the goal's (block, target) pairs achieved: 0, 0.5 or 1 (the paper's block-push score)."""
     achieved = np.asarray(block_target)
     goal = np.asarray(goal_block_target)
     hits = (achieved == goal) & (goal >= 0)

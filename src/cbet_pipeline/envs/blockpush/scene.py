@@ -1,7 +1,7 @@
 """The MJCF scene of the multimodal block-push table (after IBC's block-push environment).
 
 Kept as a template string so the offscreen buffer always matches the requested camera
-size: a larger buffer than the image costs render time on the CPU (NOTES §3).
+size: a larger buffer than the image costs render time on the CPU.
 """
 
 from __future__ import annotations
