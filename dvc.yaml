@@ -349,6 +349,7 @@ stages:
     cmd: kedro run --pipelines compare_goals --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
+      - src/cbet_pipeline/comparison
       - src/cbet_pipeline/data
       - src/cbet_pipeline/encoders
       - src/cbet_pipeline/envs
@@ -357,7 +358,6 @@ stages:
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
-      - src/cbet_pipeline/comparison.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
       - src/cbet_pipeline/datasets/description.py
@@ -369,6 +369,7 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_compare.yml:
           - ${item.dataset}.compare.common
@@ -384,6 +385,7 @@ stages:
       - data/02_intermediate/${item.dataset}
       - data/06_models/${item.dataset}/bins
       - data/07_model_output/${item.dataset}/compare/goal_sets.json
+      - src/cbet_pipeline/comparison
       - src/cbet_pipeline/data
       - src/cbet_pipeline/encoders
       - src/cbet_pipeline/envs
@@ -392,7 +394,6 @@ stages:
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
-      - src/cbet_pipeline/comparison.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
       - src/cbet_pipeline/datasets/bins.py
@@ -406,6 +407,7 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_compare.yml:
           - ${item.dataset}.compare.common
@@ -423,6 +425,7 @@ stages:
       - data/07_model_output/${item.dataset}/compare/bet
       - data/07_model_output/${item.dataset}/compare/gcbc
       - data/07_model_output/${item.dataset}/compare/cbet_labels
+      - src/cbet_pipeline/comparison
       - src/cbet_pipeline/data
       - src/cbet_pipeline/encoders
       - src/cbet_pipeline/envs
@@ -431,8 +434,9 @@ stages:
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
-      - src/cbet_pipeline/comparison.py
       - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/__init__.py
@@ -440,6 +444,7 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
     outs:
       - data/08_reporting/${item.dataset}/compare/comparison.csv:
           cache: false

@@ -218,6 +218,74 @@ def data_inputs(pipeline: Pipeline, catalog: Any) -> dict[str, Path]:
     return out
 
 
+def find_or_create_parent_run(
+    client: MlflowClient, experiment_id: str, tag: str, value: str, run_name: str, params: dict[str, Any] | None = None
+) -> str:
+    """The oldest run tagged `tag`=`value`, or a new (terminated) one with those params: the
+    parent that several processes' child runs share."""
+    found = client.search_runs([experiment_id], filter_string=f"tags.`{tag}` = '{value}'",
+                               order_by=["attributes.start_time ASC"], max_results=1)  # fmt: skip
+    if found:
+        return found[0].info.run_id
+    run = client.create_run(experiment_id, run_name=run_name, tags={tag: value})
+    for k, v in (params or {}).items():
+        client.log_param(run.info.run_id, k, str(v)[:500])
+    client.set_terminated(run.info.run_id)
+    return run.info.run_id
+
+
+def log_child_run(
+    client: MlflowClient,
+    experiment_id: str,
+    parent_id: str,
+    run_name: str,
+    tags: dict[str, str],
+    params: dict[str, str],
+    metrics: dict[str, float | None],
+    files: Iterable[tuple[str | Path, str]] = (),
+    folders: Iterable[tuple[str | Path, str]] = (),
+) -> str:
+    """A finished child run of `parent_id`: params, finite metrics, (path, artifact folder) files
+    and folders."""
+    run = client.create_run(experiment_id, run_name=run_name, tags={PARENT_RUN_TAG: parent_id, **tags})
+    run_id = run.info.run_id
+    for k, v in params.items():
+        client.log_param(run_id, k, str(v)[:500])
+    for k, v in metrics.items():
+        if v is not None and not math.isnan(float(v)):
+            client.log_metric(run_id, k, float(v))
+    for path, artifact_path in files:
+        client.log_artifact(run_id, str(path), artifact_path=artifact_path)
+    for path, artifact_path in folders:
+        client.log_artifacts(run_id, str(path), artifact_path=artifact_path)
+    client.set_terminated(run_id)
+    return run_id
+
+
+def child_runs(client: MlflowClient, experiment_id: str, parent_id: str) -> list[Run]:
+    """Every child run of `parent_id`, newest first."""
+    return client.search_runs([experiment_id], filter_string=f"tags.`{PARENT_RUN_TAG}` = '{parent_id}'",
+                              order_by=["attributes.start_time DESC"], max_results=5000)  # fmt: skip
+
+
+def annotate_run(client: MlflowClient, run_id: str, metrics: dict[str, float | None], note: str | None = None) -> None:
+    """Add finite metrics and a markdown note (the UI's Description) to a finished run."""
+    for k, v in metrics.items():
+        if v is not None and not math.isnan(float(v)):
+            client.log_metric(run_id, k, float(v))
+    if note is not None:
+        client.set_tag(run_id, "mlflow.note.content", note)
+
+
+def active_experiment_id(client: MlflowClient, name: str = "cbet_pipeline") -> str:
+    """The active run's experiment, else experiment `name` (created if missing)."""
+    active = mlflow.active_run()
+    if active is not None:
+        return active.info.experiment_id
+    experiment = client.get_experiment_by_name(name)
+    return experiment.experiment_id if experiment else client.create_experiment(name)
+
+
 def mark_model_training_experiment(experiment_id: str, client: MlflowClient | None = None) -> bool:
     """Give the experiment MLflow's model-training kind unless it has one; True if it was set."""
     client = client or MlflowClient()

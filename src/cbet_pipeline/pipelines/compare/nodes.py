@@ -8,7 +8,6 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-import mlflow
 import pyarrow as pa
 from mlflow.tracking import MlflowClient
 
@@ -29,6 +28,7 @@ from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.run import HELDOUT, TRAIN, EvaluateConfig
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
+from cbet_pipeline.tracking import active_experiment_id, annotate_run
 
 log = logging.getLogger(__name__)
 
@@ -42,14 +42,6 @@ def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params:
         TRAIN: build_goal_set(steps, episodes, task, "train", c["num_goals"], c["goal_length"], c["goal_seed"]),
     }
     return {k: g.to_dict() for k, g in sets.items()}
-
-
-def _experiment_id(client: MlflowClient) -> str:
-    active = mlflow.active_run()
-    if active is not None:
-        return active.info.experiment_id
-    experiment = client.get_experiment_by_name("cbet_pipeline")
-    return experiment.experiment_id if experiment else client.create_experiment("cbet_pipeline")
 
 
 def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict) -> str:
@@ -70,7 +62,7 @@ def method_node(method: str):
         sets = {k: GoalSet.from_dict(v) for k, v in goal_sets.items()}
         evaluate = config_from_params(EvaluateConfig, common["evaluate"])
         client = MlflowClient()
-        experiment = _experiment_id(client)
+        experiment = active_experiment_id(client)
         cid = _comparison(episodes, sets, common)
         parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
         if run_dir.exists():
@@ -89,7 +81,7 @@ def method_node(method: str):
     return run_method
 
 
-def summarize_comparison(params: dict[str, Any], *method_results: dict):
+def summarize_comparison(task: DatasetDescription, params: dict[str, Any], *method_results: dict):
     """The table, rebuilt from the parent run's child runs in MLflow (not from the JSON files)."""
     parents = {r["parent_run_id"] for r in method_results}
     if len(parents) != 1:
@@ -107,12 +99,9 @@ def summarize_comparison(params: dict[str, Any], *method_results: dict):
     table = summary_table(records, methods)
     markdown = table_markdown(table)
     log.info("comparison (MLflow parent run %s):\n%s", parent, markdown)
-    figure = plot_comparison(table)
+    figure = plot_comparison(table, f"{task.name}: goal-conditioned score per method", task.max_score)
     metrics = {f"{r.method}.{k}": getattr(r, k) for r in table.itertuples(index=False)
                for k in ("heldout_goal_score", "ci95_low", "ci95_high", "train_goal_score", "heldout_mode_entropy")}  # fmt: skip
-    for k, v in metrics.items():
-        if v == v:
-            client.log_metric(parent, k, float(v))
-    client.set_tag(parent, "mlflow.note.content", markdown)
+    annotate_run(client, parent, metrics, note=markdown)
     summary = {"parent_run_id": parent, **{k: (v if v == v else None) for k, v in metrics.items()}}
     return table, markdown, figure, summary, mlflow_metrics(metrics)

@@ -27,7 +27,7 @@ def create_summary_pipeline() -> Pipeline:
     return Pipeline([
         Node(
             summarize_comparison,
-            inputs=["params:compare", *[f"compare_{m}_results" for m in METHODS]],
+            inputs=["dataset_description", "params:compare", *[f"compare_{m}_results" for m in METHODS]],
             outputs=["compare_table", "compare_table_markdown", "compare_chart", "compare_metrics",
                      "compare_mlflow_metrics"],
             name="compare_summary",

@@ -1,0 +1,49 @@
+"""The paper's comparison (Table 3 and the labels ablation) as library calls, in four parts:
+running (`methods`), statistics (`statistics`), the chart (`plots`) and its MLflow runs (`runs`).
+
+Every method trains on the same tables and bins and is evaluated on the same saved goal
+sets, once per seed. Each (method, seed) is one MLflow child run under one parent run for
+the comparison; the summary table is rebuilt from the child runs' metrics, so what the
+table says is what MLflow holds.
+
+    spec = MethodSpec.from_params("cbet", params["methods"]["cbet"], params["common"])
+    record = run_method_seed(task, spec, seed, steps, episodes, bin_centers, goal_sets, evaluate_config)
+    table = summary_table(records)        # method, mean held-out score, 95% CI, ...
+"""
+
+from cbet_pipeline.comparison.methods import MethodSpec, SeedRecord, run_method_seed, run_seeds
+from cbet_pipeline.comparison.plots import plot_comparison
+from cbet_pipeline.comparison.runs import (
+    METHOD_TAG,
+    PARENT_TAG,
+    SEED_TAG,
+    log_child_run,
+    parent_run,
+    records_from_child_runs,
+)
+from cbet_pipeline.comparison.statistics import (
+    SUMMARY_METRICS,
+    comparison_id,
+    mean_ci95,
+    summary_table,
+    table_markdown,
+)
+
+__all__ = [
+    "METHOD_TAG",
+    "PARENT_TAG",
+    "SEED_TAG",
+    "SUMMARY_METRICS",
+    "MethodSpec",
+    "SeedRecord",
+    "comparison_id",
+    "log_child_run",
+    "mean_ci95",
+    "parent_run",
+    "plot_comparison",
+    "records_from_child_runs",
+    "run_method_seed",
+    "run_seeds",
+    "summary_table",
+    "table_markdown",
+]

@@ -1,0 +1,44 @@
+"""The comparison in MLflow: one parent run per comparison, one child run per (method, seed);
+the summary is rebuilt from the children. The MLflow calls themselves live in `tracking`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from mlflow.tracking import MlflowClient
+
+from cbet_pipeline.comparison.methods import MethodSpec, SeedRecord
+from cbet_pipeline.tracking import child_runs, find_or_create_parent_run
+from cbet_pipeline.tracking import log_child_run as log_run_under
+
+PARENT_TAG = "cbet.comparison"  # on the parent run: the comparison's id
+METHOD_TAG, SEED_TAG = "cbet.method", "cbet.seed"
+
+
+def parent_run(client: MlflowClient, experiment_id: str, cid: str, params: dict[str, Any] | None = None) -> str:
+    """The parent run of comparison `cid`, created on first use (every method stage shares it)."""
+    return find_or_create_parent_run(client, experiment_id, PARENT_TAG, cid, f"compare-{cid}", params)
+
+
+def log_child_run(client: MlflowClient, experiment_id: str, parent_id: str, spec: MethodSpec, record: SeedRecord) -> str:
+    """One child run per (method, seed): the method's params, every metric, its videos and policy."""
+    return log_run_under(
+        client, experiment_id, parent_id, f"{spec.name}-seed{record.seed}",
+        tags={METHOD_TAG: spec.name, SEED_TAG: str(record.seed)},
+        params=record.params or {**spec.params(), "seed": str(record.seed)},
+        metrics=record.metrics,
+        # <video_dir>/<goal set>/<rollout>.mp4 -> videos/<goal set>/
+        files=[(path, f"videos/{Path(path).parent.name}") for path in record.video_paths],
+        folders=[(record.policy_dir, "policy")] if record.policy_dir else [],
+    )  # fmt: skip
+
+
+def records_from_child_runs(client: MlflowClient, experiment_id: str, parent_id: str) -> list[SeedRecord]:
+    """The latest child run per (method, seed) of a parent, as records: what the table is built from."""
+    latest: dict[tuple[str, int], SeedRecord] = {}
+    for run in child_runs(client, experiment_id, parent_id):
+        key = (run.data.tags.get(METHOD_TAG, ""), int(run.data.tags.get(SEED_TAG, -1)))
+        if key not in latest:
+            latest[key] = SeedRecord(key[0], key[1], dict(run.data.metrics))
+    return sorted(latest.values(), key=lambda r: (r.method, r.seed))
