@@ -4,6 +4,7 @@ result. It sits above `policy.py` because it returns a `Policy`."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import mode_labels
 from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
 from cbet_pipeline.models.training import (
@@ -58,12 +60,13 @@ def fit_policy(
     params = dict(model_params)
     labels: dict[str, np.ndarray | None] = {"train": None, "validation": None}
     if params.get("conditioning") == "label":
-        split = np.asarray(episodes.column("split").to_pylist())
-        mode = episodes.column("mode").to_numpy()
-        labels = {s: mode_labels(mode[split == s], int(params["label_dim"])) for s in labels}
+        view = Episodes.of(episodes)
+        labels = {s: mode_labels(view.mode[view.in_split(s)], int(params["label_dim"])) for s in labels}
+    defaults = {f.name: f.default for f in dataclasses.fields(config_cls)}  # one source for the window sizes
     data = build_training_data(
         steps, episodes, bin_centers,
-        window=params.get("window", 1), goal_length=params.get("goal_length", 1), goal_rule=goal_rule,
+        window=params.get("window", defaults["window"]), goal_length=params.get("goal_length", defaults["goal_length"]),
+        goal_rule=goal_rule,
         obs_keep=params.get("obs_keep"), goal_keep=params.get("goal_keep"),
         train_labels=labels["train"], validation_labels=labels["validation"], observations=observations,
         maps=maps,

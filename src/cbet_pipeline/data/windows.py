@@ -15,6 +15,7 @@ import numpy as np
 import pyarrow as pa
 import torch
 
+from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import column_to_numpy
 
 GoalRule = Literal["random_future", "episode_end"]
@@ -173,21 +174,17 @@ def split_arrays(
     if maps is not None and (wrong := {c: len(m) for c, m in maps.items() if len(m) != steps.num_rows}):
         raise ValueError(f"feature maps have {wrong} rows, the steps table {steps.num_rows}")
     actions = column_to_numpy(steps, "action")
-    mask = np.asarray(episodes.column("split").to_pylist()) == split
-    first = episodes.column("first_row").to_numpy()[mask]
-    length = episodes.column("length").to_numpy()[mask]
-    rows = (
-        np.concatenate([np.arange(f, f + n) for f, n in zip(first, length)])
-        if len(first)
-        else np.array([], np.int64)
-    )
-    new_first = np.concatenate([[0], np.cumsum(length)[:-1]]) if len(first) else np.array([], np.int64)
+    view = Episodes.of(episodes)
+    mask = view.in_split(split)
+    length = view.length[mask]
+    rows = view.rows(mask)
+    new_first = np.concatenate([[0], np.cumsum(length)[:-1]]) if len(length) else np.array([], np.int64)
     return {
         "states": states[rows],
         "actions": actions[rows],
         "first_row": new_first.astype(np.int64),
         "length": length.astype(np.int64),
-        "episode_index": episodes.column("episode_index").to_numpy()[mask],
-        "mode": episodes.column("mode").to_numpy()[mask],
+        "episode_index": view.index[mask],
+        "mode": view.mode[mask],
         "maps": None if maps is None else {c: m[rows] for c, m in maps.items()},
     }

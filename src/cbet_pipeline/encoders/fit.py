@@ -11,6 +11,7 @@ import numpy as np
 import pyarrow as pa
 import torch
 
+from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.frames import load_camera_frames
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.encoders.byol import BYOL, BYOLConfig, BYOLTrainConfig, resnet18_backbone, train_byol
@@ -30,9 +31,7 @@ log = logging.getLogger(__name__)
 
 def split_row_mask(steps: pa.Table, episodes: pa.Table, split: str) -> np.ndarray:
     """[rows] bool: the steps-table rows of episodes in `split`."""
-    in_split = np.asarray(episodes.column("split").to_pylist()) == split
-    chosen = episodes.column("episode_index").to_numpy()[in_split]
-    return np.isin(steps.column("episode_index").to_numpy(), chosen)
+    return Episodes.of(episodes).row_mask(split, steps.num_rows)
 
 
 def training_frames(

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from cbet_pipeline.data.tables import TRAIN, VALIDATION, column_to_numpy
+from cbet_pipeline.data.episodes import Episodes
+from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.files import write_text_atomic
 
@@ -149,26 +150,23 @@ def build_goal_set(
     extends a smaller set instead of replacing it. Episodes shorter than `goal_length` or
     without an env seed cannot serve as goals and are skipped.
     """
-    if split not in (TRAIN, VALIDATION):
-        raise ValueError(f"split must be {TRAIN!r} or {VALIDATION!r}, got {split!r}")
+    view = Episodes.of(episodes)
+    in_split = view.in_split(split)
     if num_goals < 1 or goal_length < 1:
         raise ValueError(f"num_goals and goal_length must be >= 1, got {num_goals}, {goal_length}")
     state = column_to_numpy(steps, "state")
     if state.shape[1] != task.state_dim:
         raise ValueError(f"the steps' states have {state.shape[1]} dims, dataset {task.name!r} {task.state_dim}")
-    first = episodes.column("first_row").to_numpy().astype(np.int64)
-    length = episodes.column("length").to_numpy().astype(np.int64)
+    first, length, episode_index = view.first_row, view.length, view.index
     if len(first) and (first.min() < 0 or (first + length).max() > len(state)):
         raise ValueError("episodes table points past the end of the steps table")
     step_episode = steps.column("episode_index").to_numpy()
-    episode_index = episodes.column("episode_index").to_numpy().astype(np.int64)
     bad = np.flatnonzero(step_episode[first[length > 0]] != episode_index[length > 0])
     if len(bad):
         raise ValueError(f"steps and episodes tables disagree for episodes {episode_index[bad][:5].tolist()}")
 
     env_seed = episodes.column("seed").to_numpy(zero_copy_only=False)
     has_seed = ~np.isnan(env_seed.astype(np.float64))
-    in_split = np.asarray(episodes.column("split").to_pylist()) == split
     long_enough = length >= max(goal_length, 1)
     last = state[np.clip(first + length - 1, 0, max(len(state) - 1, 0))]
     final_outcome = np.asarray(task.outcomes(last)).reshape(len(last), -1)
@@ -183,15 +181,14 @@ def build_goal_set(
         log.warning("only %d %s goal candidates for %d goals requested", len(candidates), split, num_goals)
     chosen = np.random.default_rng(seed).permutation(candidates)[:num_goals]
 
-    goal_states = np.stack([state[first[e] + length[e] - goal_length : first[e] + length[e]] for e in chosen])
+    goal_states = state[view.last_rows(chosen, goal_length)]
     # The mode needs the whole episode: pad to a common length by repeating the last state.
     t_max = int(length[chosen].max())
     rows = first[chosen, None] + np.minimum(np.arange(t_max)[None, :], length[chosen, None] - 1)
-    names = episodes.column("episode_name").to_pylist()
     return GoalSet(
         split=split,
         episode_index=episode_index[chosen],
-        episode_name=[names[e] for e in chosen],
+        episode_name=[view.name[e] for e in chosen],
         seed=env_seed[chosen].astype(np.int64),
         states=goal_states,
         outcome=final_outcome[chosen],

@@ -83,6 +83,10 @@ def plot_mode_confusion(
     m = len(mode_names)
     if matrix.shape != (m, m + 1):
         raise ValueError(f"confusion matrix must be {(m, m + 1)}, got {matrix.shape}")
+    if m == 0:  # a dataset without play modes
+        fig = plt.figure(figsize=(4, 1.5))
+        fig.text(0.5, 0.5, f"{title}\n(no play modes)", ha="center", va="center", fontsize=9)
+        return fig
     totals = matrix.sum(axis=1, keepdims=True)
     fraction = np.divide(matrix, totals, out=np.zeros(matrix.shape, dtype=np.float64), where=totals > 0)
     fig, ax = plt.subplots(figsize=(7.5, 3.6))

@@ -11,7 +11,9 @@ import numpy as np
 import pyarrow as pa
 import torch
 
-from cbet_pipeline.data.tables import mode_labels
+from cbet_pipeline.data.episodes import Episodes
+from cbet_pipeline.data.tables import TRAIN as TRAIN_SPLIT
+from cbet_pipeline.data.tables import VALIDATION, mode_labels
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
@@ -20,6 +22,7 @@ from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_r
 log = logging.getLogger(__name__)
 
 HELDOUT, TRAIN, UNCONDITIONAL = "heldout", "train", "unconditional"
+GOAL_SET_SPLITS = {HELDOUT: VALIDATION, TRAIN: TRAIN_SPLIT}  # goal set -> the split its episodes come from
 
 
 @dataclass(frozen=True)
@@ -71,8 +74,8 @@ def select_goal_sets(
 ) -> dict[str, GoalSet]:
     """The held-out (validation) and training goal sets `evaluate_goal_conditioned` rolls out on."""
     return {
-        HELDOUT: build_goal_set(steps, episodes, task, "validation", config.num_goals, goal_length, config.seed),
-        TRAIN: build_goal_set(steps, episodes, task, "train", config.num_goals, goal_length, config.seed),
+        name: build_goal_set(steps, episodes, task, split, config.num_goals, goal_length, config.seed)
+        for name, split in GOAL_SET_SPLITS.items()
     }
 
 
@@ -139,20 +142,15 @@ def evaluate_goal_conditioned(
 
 def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray) -> np.ndarray:
     """[goals, G, D]: the rows of `observations` for each goal's last G recorded steps."""
-    index = episodes.column("episode_index").to_numpy()
-    first = dict(zip(index.tolist(), episodes.column("first_row").to_numpy().tolist()))
-    length = dict(zip(index.tolist(), episodes.column("length").to_numpy().tolist()))
-    g = goal_set.goal_length
-    rows = np.array(
-        [[first[e] + length[e] - g + k for k in range(g)] for e in goal_set.episode_index.tolist()]
-    )
+    view = Episodes.of(episodes)
+    rows = view.last_rows(view.positions_of(goal_set.episode_index), goal_set.goal_length)
     return np.asarray(observations, np.float32)[rows]
 
 
 def goal_labels_of(goal_set: GoalSet, episodes: pa.Table, label_dim: int) -> np.ndarray:
     """[goals, L]: each goal episode's mode label from the play metadata, one-hot."""
-    mode = dict(zip(episodes.column("episode_index").to_pylist(), episodes.column("mode").to_pylist()))
-    return mode_labels(np.array([mode[e] for e in goal_set.episode_index.tolist()]), label_dim)
+    view = Episodes.of(episodes)
+    return mode_labels(view.mode[view.positions_of(goal_set.episode_index)], label_dim)
 
 
 def markdown_table(df) -> str:

@@ -10,6 +10,7 @@ import numpy as np  # noqa: E402
 import pyarrow as pa  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
+from cbet_pipeline.data.episodes import Episodes  # noqa: E402
 from cbet_pipeline.data.tables import column_to_numpy  # noqa: E402
 from cbet_pipeline.envs.blockpush.scene import (  # noqa: E402
     BLOCK_COLORS,
@@ -54,9 +55,8 @@ def draw_rollout(ax: plt.Axes, trace: np.ndarray, start_state: np.ndarray, goal_
 def plot_play(steps: pa.Table, episodes: pa.Table, max_episodes: int = 24) -> plt.Figure:
     """Top-down block paths of some episodes, one colour per play mode, and the mode counts."""
     state = column_to_numpy(steps, "state")
-    first = episodes.column("first_row").to_numpy()
-    length = episodes.column("length").to_numpy()
-    mode = episodes.column("mode").to_numpy()
+    view = Episodes.of(episodes)
+    first, length, mode = view.first_row, view.length, view.mode
     names = episodes.column("mode_name").to_pylist()
     fig, (ax, bars) = plt.subplots(1, 2, figsize=(11, 4.8), gridspec_kw={"width_ratios": [1.3, 1]})
     colors = plt.get_cmap("tab10")

@@ -25,7 +25,7 @@ from cbet_pipeline.comparison import (
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
-from cbet_pipeline.evaluation.run import HELDOUT, TRAIN, EvaluateConfig
+from cbet_pipeline.evaluation.run import GOAL_SET_SPLITS, EvaluateConfig
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.tracking import active_experiment_id, annotate_run
@@ -38,8 +38,8 @@ def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params:
     steps, episodes = tables.steps, tables.episodes
     c = params["common"]
     sets = {
-        HELDOUT: build_goal_set(steps, episodes, task, "validation", c["num_goals"], c["goal_length"], c["goal_seed"]),
-        TRAIN: build_goal_set(steps, episodes, task, "train", c["num_goals"], c["goal_length"], c["goal_seed"]),
+        name: build_goal_set(steps, episodes, task, split, c["num_goals"], c["goal_length"], c["goal_seed"])
+        for name, split in GOAL_SET_SPLITS.items()
     }
     return {k: g.to_dict() for k, g in sets.items()}
 
