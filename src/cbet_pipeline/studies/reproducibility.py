@@ -9,6 +9,11 @@ resumable checkpoint, the bins, the steps table, the goal sets and the rollouts;
 episodes table row by row without the recordings' creation times (wall-clock metadata of
 each raw episode); the metrics JSON files with timing keys (per second, wall time) left out.
 It prints one line per output and exits 1 if anything differs.
+
+    python -m cbet_pipeline.studies.reproducibility --env tiny --against 42e46e1
+
+compares the tree of `--ref` with that of another revision instead (a refactor that must
+not change what the chain produces).
 """
 
 from __future__ import annotations
@@ -116,8 +121,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("/tmp/cbet-reproducibility"))
     parser.add_argument("--project", type=Path, default=Path.cwd())
     parser.add_argument("--ref", default="HEAD", help="the git revision to clone")
+    parser.add_argument("--against", default=None, help="the second run's revision (default: --ref again)")
     args = parser.parse_args(argv)
-    copies = [fresh_copy(args.project, args.out / f"run{i}", args.ref) for i in (1, 2)]
+    refs = (args.ref, args.against or args.ref)
+    copies = [fresh_copy(args.project, args.out / f"run{i}", ref) for i, ref in zip((1, 2), refs, strict=True)]
     for copy in copies:
         print(f"running {' -> '.join(STAGES)} in {copy}", flush=True)
         run_chain(copy, args.env)
