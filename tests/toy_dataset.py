@@ -5,15 +5,20 @@ the random future, no play modes, no cameras. Nothing in the stages is written f
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from kedro.config import OmegaConfigLoader
 
 from cbet_pipeline.envs.task import DatasetDescription, EvaluationProtocol, Simulator
 from cbet_pipeline.recording import EpisodeWriter
 from cbet_pipeline.recording.video import VideoWriter
+from cbet_pipeline.settings import CONFIG_LOADER_ARGS
+
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
 
 ENV_ID = "cbet-tests/PointReach-v0"
 CORNERS = np.array([[0.8, 0.8, 0.0], [-0.8, 0.8, 0.0], [0.0, -0.8, 0.8]], np.float32)
@@ -153,3 +158,20 @@ TOY = DatasetDescription(
 
 # the same recordings as a dataset without a simulator (a real robot's logs): offline stages only
 TOY_OFFLINE = DatasetDescription(**{**TOY.__dict__, "name": "toy_offline", "simulator": None})
+
+
+def toy_parameters(name: str = "toy") -> dict[str, Any]:
+    """The tiny block-push parameters with what differs for the toy: its collector, no cameras,
+    no block-push keep-masks, its goal rule and its registry name."""
+    loader = OmegaConfigLoader(str(PROJECT_ROOT / "conf"), env="tiny", **CONFIG_LOADER_ARGS)
+    params = copy.deepcopy(loader["parameters"]["blockpush"])
+    params["collect"] = {"num_episodes": 8, "max_steps": 60, "seed": 0}
+    params["ingest"]["required_cameras"] = []
+    params["bins"]["k"] = 8
+    for model in (params["train"]["model"], *(m["model"] for m in params["compare"]["methods"].values())):
+        model["obs_keep"] = model["goal_keep"] = None  # every toy dimension
+    params["train"].update(goal_rule="random_future", registered_model_name=f"cbet-{name}-tiny")
+    params["evaluate"].update(num_goals=2, max_steps=20, videos=1, camera_size=32, workers=1)
+    params["compare"]["common"].update(num_goals=2, parallel_seeds=1)
+    params["compare"]["common"]["evaluate"].update(max_steps=10, camera_size=32, workers=1)
+    return params

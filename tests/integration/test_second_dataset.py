@@ -7,14 +7,12 @@ stages only."""
 
 from __future__ import annotations
 
-import copy
 import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
-from kedro.config import OmegaConfigLoader
 from kedro.framework.project import pipelines
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
@@ -24,27 +22,11 @@ from cbet_pipeline.envs.registry import DATASETS, register_dataset
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipeline_registry import stage_pipeline
 from cbet_pipeline.policy import Policy
-from cbet_pipeline.settings import CONFIG_LOADER_ARGS
 from tests.conftest import PROJECT_ROOT
-from tests.toy_dataset import TOY, TOY_OFFLINE
+from tests.toy_dataset import TOY, TOY_OFFLINE, toy_parameters
 
 pytestmark = pytest.mark.integration
 
-
-def _toy_parameters(name: str) -> dict:
-    """The tiny block-push parameters with what differs for the toy: its collector, no cameras,
-    no block-push keep-masks, its goal rule and its registry name."""
-    loader = OmegaConfigLoader(str(PROJECT_ROOT / "conf"), env="tiny", **CONFIG_LOADER_ARGS)
-    tiny = loader["parameters"]
-    params = copy.deepcopy(tiny["blockpush"])
-    params["collect"] = {"num_episodes": 8, "max_steps": 60, "seed": 0}
-    params["ingest"]["required_cameras"] = []
-    params["bins"]["k"] = 8
-    model = params["train"]["model"]
-    model["obs_keep"] = model["goal_keep"] = None  # every toy dimension
-    params["train"].update(goal_rule="random_future", registered_model_name=f"cbet-{name}-tiny")
-    params["evaluate"].update(num_goals=2, max_steps=20, videos=1, camera_size=32, workers=1)
-    return params
 
 
 @pytest.fixture
@@ -68,7 +50,7 @@ def toy_project(tmp_path, monkeypatch):
 
 
 def _run(root: Path, name: str, stages: list[str]) -> None:
-    with KedroSession.create(project_path=root, env="tiny", runtime_params={name: _toy_parameters(name)}) as session:
+    with KedroSession.create(project_path=root, env="tiny", runtime_params={name: toy_parameters(name)}) as session:
         session.run(pipeline_names=stages, namespaces=[name])
 
 

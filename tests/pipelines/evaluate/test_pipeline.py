@@ -1,0 +1,20 @@
+import pytest
+
+from cbet_pipeline.evaluation.goals import GoalSet
+from cbet_pipeline.pipelines import evaluate
+from tests.pipelines.conftest import run_in_memory
+from tests.toy_dataset import TOY
+
+
+def test_evaluate_selects_goal_sets_then_rolls_out_on_them(ingested, trained, params, work):
+    inputs = {"dataset_description": TOY, "cbet_policy": trained["cbet_policy"], "play_tables": ingested["play_tables"],
+              "evaluation_video_dir": work / "videos", "params:evaluate": params["evaluate"]}  # fmt: skip
+    out = run_in_memory(evaluate.create_pipeline(), inputs)
+    heldout = out["heldout_goal_set"]
+    assert isinstance(heldout, GoalSet) and heldout.split == "validation" and len(heldout) >= 1
+    metrics = out["evaluation_metrics"]
+    assert metrics["heldout_goal_fraction"] == pytest.approx(metrics["heldout_goal_score"] / TOY.max_score)
+    assert metrics["heldout_mode_match_rate"] is None  # the toy has no play modes
+    assert len(out["evaluation_rollouts"]) == metrics["heldout_rollouts"] + metrics["train_rollouts"] + (
+        metrics["unconditional_rollouts"])
+    assert list((work / "videos" / "heldout").glob("*.mp4"))

@@ -1,0 +1,15 @@
+import numpy as np
+from mlflow.tracking import MlflowClient
+
+from cbet_pipeline.policy import Policy
+
+
+def test_train_fits_a_policy_and_registers_it(trained, params):
+    policy = trained["cbet_policy"]
+    assert isinstance(policy, Policy) and (policy.obs_dim, policy.model.config.action_dim) == (4, 3)
+    history = trained["train_history"]
+    assert len(history) == params["train"]["optimization"]["epochs"]
+    assert np.isfinite(history[-1]["validation_loss"]) and np.isfinite(history[-1]["validation_action_error"])
+    registration = trained["cbet_model_registration"]
+    assert registration["registered_model_name"] == "cbet-toy-tiny"
+    assert MlflowClient().get_registered_model("cbet-toy-tiny").latest_versions
