@@ -26,7 +26,7 @@ import time
 import numpy as np
 import torch
 
-from cbet_pipeline.data.windows import Normalizer, WindowSampler
+from cbet_pipeline.data.windows import Normalizer, ObservationProcessor, WindowSampler
 from cbet_pipeline.encoders.byol import (
     BYOL,
     BYOLConfig,
@@ -66,7 +66,7 @@ def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup:
     length = np.full(episodes, episode_length)
     centers = rng.normal(size=(cfg.n_bins, cfg.action_dim)).astype(np.float32)
     sampler = WindowSampler(states, actions, first_row, length, cfg.window, cfg.goal_length,
-                            Normalizer.fit(states), centers)
+                            ObservationProcessor(Normalizer.fit(states)), centers)
     model = CBeT(cfg)
     optimizer = make_optimizer(model, TrainConfig())
     centers_t = torch.from_numpy(centers)
@@ -118,7 +118,7 @@ def bench_visual_train_step(batch_size: int = 64, steps: int = 100, warmup: int 
     actions = rng.normal(size=(n, 2)).astype(np.float32)
     centers = rng.normal(size=(VISUAL_TRUNK["n_bins"], 2)).astype(np.float32)
     sampler = WindowSampler(low, actions, np.arange(episodes) * episode_length, np.full(episodes, episode_length),
-                            VISUAL_TRUNK["window"], VISUAL_TRUNK["goal_length"], Normalizer.fit(low), centers,
+                            VISUAL_TRUNK["window"], VISUAL_TRUNK["goal_length"], ObservationProcessor(Normalizer.fit(low)), centers,
                             maps=maps)  # fmt: skip
     model = _keypoint_model(map_shape, keypoints, low_dim, **model_extra).train()
     optimizer = make_optimizer(model, TrainConfig())

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cbet_pipeline.data.windows import Normalizer, keep_mask
+from cbet_pipeline.data.windows import Normalizer, ObservationProcessor
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
@@ -57,11 +57,7 @@ class Policy:
         self.generator = torch.Generator()
         if seed is not None:
             self.generator.manual_seed(seed)
-        d = self.config.obs_dim
-        self._mean = torch.as_tensor(normalizer.mean)
-        self._std = torch.as_tensor(normalizer.std)
-        self._obs_mask = torch.as_tensor(keep_mask(d, self.config.obs_keep))
-        self._goal_mask = torch.as_tensor(keep_mask(d, self.config.goal_keep))
+        self.processor = ObservationProcessor(normalizer, self.config.obs_keep, self.config.goal_keep)
         self._history: torch.Tensor | None = None
         self._filled = 0
 
@@ -102,9 +98,6 @@ class Policy:
         self._history = torch.zeros(num_envs, self.window, self.obs_dim)
         self._filled = 0
 
-    def _normalise(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        return (x - self._mean) / self._std * mask
-
     def _goal_tensor(self, goals: np.ndarray | None, n: int) -> torch.Tensor | None:
         if goals is None or self.config.conditioning != "goal":
             return None
@@ -118,7 +111,7 @@ class Policy:
             )
         if not torch.isfinite(g).all():
             raise ValueError("goals hold non-finite values")
-        return self._normalise(g, self._goal_mask)
+        return self.processor.goals(g)
 
     @torch.no_grad()
     def act_batch(
@@ -138,7 +131,7 @@ class Policy:
         n = obs.shape[0]
         if self._history is None or self._history.shape[0] != n:
             self.reset(n)
-        obs = self._normalise(obs, self._obs_mask)
+        obs = self.processor.observations(obs)
         if self._filled == 0:
             self._history[:] = obs[:, None, :]  # pad the first window with the first observation
         else:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from cbet_pipeline.data.windows import Normalizer, WindowSampler
+from cbet_pipeline.data.windows import Normalizer, ObservationProcessor, WindowSampler
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
 from cbet_pipeline.models.keypoints import SpatialSoftmax
 
@@ -71,7 +71,7 @@ def test_the_heads_learn_through_the_policy_loss():
     low = rng.normal(size=(rows, 2)).astype(np.float32)
     centers = np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01]], np.float32)
     sampler = WindowSampler(low, rng.normal(0, 0.01, (rows, 2)).astype(np.float32), np.array([0, 20]),
-                            np.array([20, 20]), 2, 2, Normalizer.fit(low), centers, maps=maps)  # fmt: skip
+                            np.array([20, 20]), 2, 2, ObservationProcessor(Normalizer.fit(low)), centers, maps=maps)  # fmt: skip
     batch = sampler.batch(torch.arange(4))
     assert batch.obs_maps["overhead"].shape == (4, 2, 4, 3, 3) and batch.goal_maps["front"].shape == (4, 2, 4, 3, 3)
     loss = model.losses(batch, torch.as_tensor(centers))["loss"]

@@ -4,7 +4,13 @@ import pytest
 import torch
 
 from cbet_pipeline.data.tables import fixed_size_list
-from cbet_pipeline.data.windows import Normalizer, WindowSampler, keep_mask, split_arrays
+from cbet_pipeline.data.windows import (
+    Normalizer,
+    ObservationProcessor,
+    WindowSampler,
+    keep_mask,
+    split_arrays,
+)
 from cbet_pipeline.models.bins import ActionBins, fit_action_bins
 
 
@@ -29,7 +35,7 @@ def make_tables(lengths=(20, 15, 30, 12), splits=("train", "validation", "train"
 def raw_sampler(arrays, window=3, goal_length=2, rule="random_future"):
     identity = Normalizer(np.zeros(4, np.float32), np.ones(4, np.float32))
     return WindowSampler(arrays["states"], arrays["actions"], arrays["first_row"], arrays["length"], window,
-                         goal_length, identity, np.zeros((3, 2), np.float32), rule)
+                         goal_length, ObservationProcessor(identity), np.zeros((3, 2), np.float32), rule)
 
 
 @pytest.mark.parametrize("rule", ["random_future", "episode_end"])
@@ -75,7 +81,7 @@ def test_masks_zero_dims_after_normalisation():
     arrays = split_arrays(steps, episodes, "train")
     norm = Normalizer.fit(arrays["states"])
     sampler = WindowSampler(arrays["states"], arrays["actions"], arrays["first_row"], arrays["length"], 3, 2,
-                            norm, np.zeros((3, 2), np.float32), obs_keep=[0, 1], goal_keep=[2])
+                            ObservationProcessor(norm, obs_keep=[0, 1], goal_keep=[2]), np.zeros((3, 2), np.float32))
     b = sampler.batch(torch.arange(5))
     assert (b.obs[..., 2:] == 0).all() and (b.goal[..., [0, 1, 3]] == 0).all()
     assert b.goal[..., 2].abs().sum() > 0
@@ -101,3 +107,14 @@ def test_bins_round_trip_and_reject_bad_files(tmp_path):
         ActionBins.load(tmp_path / "bad.json")
     with pytest.raises(ValueError, match="at least k"):
         fit_action_bins(np.zeros((3, 2)), k=5)
+
+
+def test_observation_processor_gives_the_same_bits_in_numpy_and_torch():
+    """The sampler (NumPy) and the policy (torch) process observations through one object."""
+    rng = np.random.default_rng(0)
+    states = rng.normal(size=(50, 4)).astype(np.float32)
+    processor = ObservationProcessor(Normalizer.fit(states), obs_keep=[0, 1, 3], goal_keep=[1])
+    as_numpy = processor.observations(states)
+    as_torch = processor.observations(torch.from_numpy(states)).numpy()
+    assert as_numpy.dtype == np.float32 and np.array_equal(as_numpy, as_torch)
+    assert (as_numpy[:, 2] == 0).all() and (processor.goals(states)[:, [0, 2, 3]] == 0).all()

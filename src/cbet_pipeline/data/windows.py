@@ -49,6 +49,59 @@ def keep_mask(dim: int, keep: list[int] | None) -> np.ndarray:
     return mask
 
 
+Array = np.ndarray | torch.Tensor
+
+
+@dataclass(frozen=True)
+class ObservationProcessor:
+    """What every observation goes through before the network, in training and acting alike:
+    normalised with the training split's statistics, then the dimensions the policy must not
+    see zeroed, with one mask for observations and one for goals (block push: the targets'
+    poses hidden; goals keep the blocks' xy). The sampler, the policy and the network's input
+    noise all read it; the policy folder saves its parts (the normaliser, the model's keep lists)."""
+
+    normalizer: Normalizer
+    obs_keep: list[int] | None = None
+    goal_keep: list[int] | None = None
+
+    @property
+    def dim(self) -> int:
+        return len(self.normalizer.mean)
+
+    @property
+    def obs_mask(self) -> np.ndarray:
+        return keep_mask(self.dim, self.obs_keep)
+
+    @property
+    def goal_mask(self) -> np.ndarray:
+        return keep_mask(self.dim, self.goal_keep)
+
+    def normalise(self, x: Array) -> Array:
+        """(x - mean) / std, in NumPy or torch (the same float32 operations, the same bits)."""
+        mean, std = self.normalizer.mean, self.normalizer.std
+        if isinstance(x, torch.Tensor):
+            mean, std = torch.as_tensor(mean), torch.as_tensor(std)
+        return (x - mean) / std
+
+    def observations(self, x: Array, normalised: bool = False) -> Array:
+        """Observations [..., D] as the network reads them."""
+        return self._masked(x if normalised else self.normalise(x), self.obs_mask)
+
+    def goals(self, x: Array, normalised: bool = False) -> Array:
+        """Goal frames [..., D] as the network reads them."""
+        return self._masked(x if normalised else self.normalise(x), self.goal_mask)
+
+    @staticmethod
+    def _masked(x: Array, mask: np.ndarray) -> Array:
+        return x * (torch.as_tensor(mask) if isinstance(x, torch.Tensor) else mask)
+
+
+def nearest_bin(actions: torch.Tensor, bin_centers: torch.Tensor) -> torch.Tensor:
+    """Index of the nearest centre for every action ([..., A] -> [...]): BeT's bin of an action."""
+    flat = actions.reshape(-1, actions.shape[-1])
+    return torch.cdist(flat, bin_centers).argmin(dim=-1).reshape(actions.shape[:-1])
+
+
 @dataclass
 class Batch:
     obs: torch.Tensor  # [B, T, D] normalised and masked
@@ -74,11 +127,9 @@ class WindowSampler:
         length: np.ndarray,
         window: int,
         goal_length: int,
-        normalizer: Normalizer,
+        processor: ObservationProcessor,
         bin_centers: np.ndarray,
         goal_rule: GoalRule = "random_future",
-        obs_keep: list[int] | None = None,
-        goal_keep: list[int] | None = None,
         labels: np.ndarray | None = None,
         maps: dict[str, np.ndarray] | None = None,
     ):
@@ -87,16 +138,12 @@ class WindowSampler:
         if goal_rule not in ("random_future", "episode_end"):
             raise ValueError(f"unknown goal rule {goal_rule!r}")
         self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
-        norm = (states - normalizer.mean) / normalizer.std
-        self.obs = torch.from_numpy(
-            np.ascontiguousarray(norm * keep_mask(states.shape[1], obs_keep), np.float32)
-        )
-        self.goal_obs = torch.from_numpy(
-            np.ascontiguousarray(norm * keep_mask(states.shape[1], goal_keep), np.float32)
-        )
+        norm = processor.normalise(states)
+        self.obs = torch.from_numpy(np.ascontiguousarray(processor.observations(norm, normalised=True), np.float32))
+        self.goal_obs = torch.from_numpy(np.ascontiguousarray(processor.goals(norm, normalised=True), np.float32))
         self.actions = torch.from_numpy(np.ascontiguousarray(actions, np.float32))
         centers = torch.from_numpy(np.asarray(bin_centers, np.float32))
-        self.action_bins = torch.cdist(self.actions, centers).argmin(dim=-1)
+        self.action_bins = nearest_bin(self.actions, centers)
         self.labels = None if labels is None else torch.from_numpy(np.asarray(labels, np.float32))
         self.maps = None
         if maps is not None:

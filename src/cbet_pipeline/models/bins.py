@@ -7,8 +7,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 from sklearn.cluster import KMeans
 
+from cbet_pipeline.data.windows import nearest_bin
 from cbet_pipeline.files import write_text_atomic
 
 
@@ -25,8 +27,7 @@ class ActionBins:
 
     def assign(self, actions: np.ndarray) -> np.ndarray:
         """Nearest centre of each action ([N, A] -> [N])."""
-        d = ((actions[:, None, :] - self.centers[None]) ** 2).sum(-1)
-        return d.argmin(axis=1)
+        return nearest_bin(torch.as_tensor(np.asarray(actions, np.float32)), torch.as_tensor(self.centers)).numpy()
 
     def to_dict(self) -> dict:
         return {"k": self.k, "centers": self.centers.tolist(), "inertia": self.inertia,

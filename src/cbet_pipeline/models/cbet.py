@@ -20,7 +20,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from cbet_pipeline.data.windows import keep_mask
+from cbet_pipeline.data.windows import keep_mask, nearest_bin
 
 Conditioning = Literal["goal", "none", "label"]
 ActionHead = Literal["bins", "continuous"]
@@ -301,12 +301,6 @@ def action_error(
         idx = best[..., None, None].expand(*best.shape, 1, out.shape[-1])
         predicted = bin_centers[best] + out.gather(-2, idx).squeeze(-2)
     return (predicted - actions).norm(dim=-1).mean()
-
-
-def nearest_bin(actions: torch.Tensor, bin_centers: torch.Tensor) -> torch.Tensor:
-    """Index of the nearest centre for every action ([..., A] -> [...])."""
-    flat = actions.reshape(-1, actions.shape[-1])
-    return torch.cdist(flat, bin_centers).argmin(dim=-1).reshape(actions.shape[:-1])
 
 
 def sample_actions(

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cbet_pipeline.data.windows import Batch, Normalizer, WindowSampler, split_arrays
+from cbet_pipeline.data.windows import Batch, Normalizer, ObservationProcessor, WindowSampler, split_arrays
 from cbet_pipeline.files import staged_file
 from cbet_pipeline.models.cbet import CBeT
 from cbet_pipeline.progress import progress
@@ -251,6 +251,7 @@ def build_training_data(
     if len(tr["states"]) == 0:
         raise ValueError("the episodes table has no training episodes")
     normalizer = Normalizer.fit(tr["states"])
+    processor = ObservationProcessor(normalizer, obs_keep, goal_keep)
 
     def sampler(arrays, labels):
         return WindowSampler(
@@ -260,11 +261,9 @@ def build_training_data(
             arrays["length"],
             window,
             goal_length,
-            normalizer,
+            processor,
             bin_centers,
             goal_rule,
-            obs_keep,
-            goal_keep,
             labels,
             arrays["maps"],
         )
