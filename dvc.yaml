@@ -269,6 +269,8 @@ stages:
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/tracking.py
     params:
+      - conf/base/parameters_train.yml:      # the recipe train_visual overrides
+          - ${item.dataset}.train
       - conf/base/parameters_train_visual.yml:
           - ${item.dataset}.train_visual
     outs:
@@ -409,6 +411,8 @@ stages:
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/tracking.py
     params:
+      - conf/base/parameters_train.yml:      # the recipe every method overrides
+          - ${item.dataset}.train
       - conf/base/parameters_compare.yml:
           - ${item.dataset}.compare.common
           - ${item.dataset}.compare.methods.${item.method}

@@ -168,7 +168,7 @@ def toy_parameters(name: str = "toy") -> dict[str, Any]:
     params["collect"] = {"num_episodes": 8, "max_steps": 60, "seed": 0}
     params["ingest"]["required_cameras"] = []
     params["bins"]["k"] = 8
-    for model in (params["train"]["model"], *(m["model"] for m in params["compare"]["methods"].values())):
+    for model in (params["train"]["model"], *(m["model"] for m in params["compare"]["methods"].values() if "model" in m)):
         model["obs_keep"] = model["goal_keep"] = None  # every toy dimension
     params["train"].update(goal_rule="random_future", registered_model_name=f"cbet-{name}-tiny")
     params["evaluate"].update(num_goals=2, max_steps=20, videos=1, camera_size=32, workers=1)

@@ -1,7 +1,10 @@
 # The paper's comparison on block push (Table 3 and the labels ablation): every method x
 # seed trained on the same tables and bins, evaluated on the same saved goal sets.
-# Each method's settings are its own, with the reason beside them; none is tuned against
-# the evaluation. Sized so that the whole comparison runs within 90 minutes on 2 cores.
+# Every method is the train recipe (parameters_train.yml) with the overrides written here:
+# first `common.optimization`, then the method's own recipe keys (architecture, model,
+# optimization, goal_rule, temperature). Each override has its reason beside it; none is
+# tuned against the evaluation. Sized so that the whole comparison runs within 90 minutes
+# on 2 cores.
 blockpush:
   compare:
     common:
@@ -16,60 +19,32 @@ blockpush:
         workers: 2
         videos: 1               # one filmed rollout per method (first seed), for the notebook
         camera_size: 96
-      # Shared by the transformer methods: the main C-BeT recipe (parameters_train.yml) with
-      # fewer epochs, so 12 transformer runs fit the budget. The same for all four, so they
-      # differ only in what the issue asks them to differ in.
+      # The train recipe with fewer epochs, so 12 transformer runs fit the budget; the same
+      # for every method, so they differ only in what the comparison asks them to differ in.
       optimization:
         epochs: 35
-        batch_size: 64
-        lr: 0.001
-        lr_schedule: cosine
-        warmup_steps: 1000
-        weight_decay: 0.1
-        betas: [0.9, 0.95]
-        grad_clip: 1.0
-        num_threads: 2
         validation_batches: 20
     methods:
       cbet:
         description: "C-BeT: goal tokens + k-means bins and offsets (multimodal)"
-        architecture: cbet
-        goal_rule: episode_end
-        model: &cbet_model
-          conditioning: goal
-          window: 5
-          goal_length: 3
-          n_layer: 4
-          n_head: 4
-          n_embd: 72
-          dropout: 0.1
-          focal_gamma: 2.0
-          offset_loss_scale: 100000.0
-          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-          goal_keep: [0, 1, 3, 4]
       cbet_unimodal:
         # The paper's Decision-Transformer-like variant: the same trunk, goals and schedule;
         # one continuous action per token, MSE scaled like C-BeT's offset loss (actions ~1e-2).
         description: "unimodal C-BeT: same trunk and goals, continuous head, MSE, no bins"
-        architecture: cbet
-        goal_rule: episode_end
         model:
-          <<: *cbet_model
           action_head: continuous
       bet:
         # Unconditional: no goal tokens, so it sees the same windows with nothing to steer it.
         description: "BeT: C-BeT without goal tokens (unconditional)"
-        architecture: cbet
-        goal_rule: episode_end
         model:
-          <<: *cbet_model
           conditioning: none
       gcbc:
         # Lynch et al.'s baseline: an MLP on [observation, goal], goals relabelled uniformly
         # from the same episode's future (hindsight relabelling), MSE. An MLP trains far
         # faster per step than the transformer, so it gets more epochs, a bigger batch and
         # a shorter warm-up within a similar wall time; 3 x 256 GELU layers with dropout 0.1
-        # are the usual size for 16-D block-push states.
+        # are the usual size for 16-D block-push states. (Another architecture: its model
+        # starts from these keys, not from C-BeT's.)
         description: "GCBC: MLP on [observation, future goal], MSE"
         architecture: gcbc
         goal_rule: random_future
@@ -90,9 +65,6 @@ blockpush:
         # The paper's "labels" column: the play agent's mode (one of 4) as a one-hot label on
         # every token instead of goal tokens; at evaluation the goal episode's mode.
         description: "C-BeT conditioned on one-hot mode labels instead of goals"
-        architecture: cbet
-        goal_rule: episode_end
         model:
-          <<: *cbet_model
           conditioning: label
           label_dim: 4

@@ -1,17 +1,27 @@
 """Fit any registered architecture behind the policy interface: samplers from the play
 tables, the model from its parameters, the training loop, and the `Policy` that wraps the
-result. It sits above `policy.py` because it returns a `Policy`."""
+result. It sits above `policy.py` because it returns a `Policy`.
+
+`TrainingRecipe` is how a policy is trained, read once from `parameters_train.yml`; the
+visual chain and every compared method are overrides of it:
+
+    recipe = TrainingRecipe.from_params(params["train"])          # unknown keys are refused
+    gcbc = recipe.overridden({"architecture": "gcbc", "model": {...}})
+    fitted = recipe.fit(steps, episodes, bins.centers, seed=1)
+"""
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 
+from cbet_pipeline.configs import config_from_params
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import mode_labels
 from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
@@ -96,3 +106,97 @@ def fit_policy(
         "goal_rule": goal_rule, "data_fingerprint": data.fingerprint,
     })  # fmt: skip
     return FittedPolicy(policy, result, data)
+
+
+RECIPE_KEYS = ("architecture", "model", "optimization", "goal_rule", "temperature")
+GOAL_RULES = ("episode_end", "random_future")
+# config fields the data sets (sizes, cameras), never a recipe
+DATA_FIELDS = ("obs_dim", "action_dim", "n_bins", "cameras", "map_shape", "low_dim")
+
+
+@dataclass(frozen=True)
+class TrainingRecipe:
+    """How a policy is trained: the network (`architecture` and its config fields in `model`),
+    the optimisation (`TrainConfig` fields), how goals are drawn from an episode's future
+    (`goal_rule`) and the policy's sampling `temperature`."""
+
+    model: dict[str, Any] = field(default_factory=dict)
+    optimization: dict[str, Any] = field(default_factory=dict)
+    architecture: str = "cbet"
+    goal_rule: str = "episode_end"
+    temperature: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.architecture not in ARCHITECTURES:
+            raise ValueError(f"unknown architecture {self.architecture!r}; known: {sorted(ARCHITECTURES)}")
+        config_cls = ARCHITECTURES[self.architecture][0]
+        known = {f.name for f in dataclasses.fields(config_cls)} - set(DATA_FIELDS)
+        if unknown := sorted(set(self.model) - known):
+            raise ValueError(f"unknown {self.architecture} model parameters {unknown}; known: {sorted(known)}")
+        if unknown := sorted(set(self.optimization) - {f.name for f in dataclasses.fields(TrainConfig)}):
+            raise ValueError(f"unknown optimization parameters {unknown}; known: "
+                             f"{sorted(f.name for f in dataclasses.fields(TrainConfig))}")  # fmt: skip
+        if self.goal_rule not in GOAL_RULES:
+            raise ValueError(f"goal_rule must be one of {GOAL_RULES}, got {self.goal_rule!r}")
+
+    @classmethod
+    def from_params(cls, params: dict[str, Any]) -> TrainingRecipe:
+        """A recipe from its parameters block; a key it does not know is an error, not ignored."""
+        if unknown := sorted(set(params) - set(RECIPE_KEYS)):
+            raise ValueError(f"unknown training recipe parameters {unknown}; a recipe has {list(RECIPE_KEYS)}")
+        return cls(
+            model=dict(params.get("model") or {}),
+            optimization=dict(params.get("optimization") or {}),
+            architecture=str(params.get("architecture", "cbet")),
+            goal_rule=str(params.get("goal_rule", "episode_end")),
+            temperature=float(params.get("temperature", 1.0)),
+        )
+
+    def overridden(self, overrides: dict[str, Any]) -> TrainingRecipe:
+        """This recipe with `overrides` (recipe keys) applied: `optimization` merges key by key;
+        `model` merges too, unless the architecture changes to one whose config does not extend
+        this one's (C-BeT -> keypoint C-BeT merges, C-BeT -> GCBC starts from the override)."""
+        if unknown := sorted(set(overrides) - set(RECIPE_KEYS)):
+            raise ValueError(f"unknown training recipe parameters {unknown}; a recipe has {list(RECIPE_KEYS)}")
+        architecture = str(overrides.get("architecture", self.architecture))
+        if architecture not in ARCHITECTURES:
+            raise ValueError(f"unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
+        extends = issubclass(ARCHITECTURES[architecture][0], ARCHITECTURES[self.architecture][0])
+        model = {**(self.model if extends else {}), **(overrides.get("model") or {})}
+        return TrainingRecipe(
+            model=model,
+            optimization={**self.optimization, **(overrides.get("optimization") or {})},
+            architecture=architecture,
+            goal_rule=str(overrides.get("goal_rule", self.goal_rule)),
+            temperature=float(overrides.get("temperature", self.temperature)),
+        )
+
+    def train_config(self, **changes: Any) -> TrainConfig:
+        return config_from_params(TrainConfig, {**self.optimization, **changes})
+
+    def fit(self, steps, episodes, bin_centers: np.ndarray, seed: int | None = None, **kwargs: Any) -> FittedPolicy:
+        """`fit_policy` with this recipe (`seed` replaces the optimisation's); `kwargs` are
+        fit_policy's data and hooks (observations, maps, checkpoint_path, on_epoch_end, ...)."""
+        config = self.train_config(**({} if seed is None else {"seed": int(seed)}))
+        return fit_policy(steps, episodes, bin_centers, dict(self.model), config, goal_rule=self.goal_rule,
+                          architecture=self.architecture, temperature=self.temperature, **kwargs)  # fmt: skip
+
+
+def split_stage_params(params: dict[str, Any], stage_keys: tuple[str, ...]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(the recipe's part, the stage's own keys) of a training stage's parameters."""
+    return ({k: v for k, v in params.items() if k not in stage_keys},
+            {k: v for k, v in params.items() if k in stage_keys})  # fmt: skip
+
+
+TRAIN_KEYS = ("registered_model_name",)  # the train stage's own keys beside its recipe (parameters_train.yml)
+VISUAL_KEYS = ("registered_model_name", "proprio_repeat", "head_pretraining_steps")
+
+
+def training_recipe(params: dict[str, Any]) -> TrainingRecipe:
+    """The train stage's recipe (parameters_train.yml)."""
+    return TrainingRecipe.from_params(split_stage_params(params, TRAIN_KEYS)[0])
+
+
+def visual_training_recipe(train_params: dict[str, Any], visual_params: dict[str, Any]) -> TrainingRecipe:
+    """The visual chain's recipe: the train recipe with parameters_train_visual.yml's overrides."""
+    return training_recipe(train_params).overridden(split_stage_params(visual_params, VISUAL_KEYS)[0])

@@ -23,7 +23,7 @@ from cbet_pipeline.comparison import (
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.goals import build_goal_set
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.fitting import fit_policy
+from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import fit_action_bins
 from cbet_pipeline.pipelines.compare import METHODS
 from cbet_pipeline.policy import Policy
@@ -32,6 +32,7 @@ from tests.conftest import PROJECT_ROOT
 BLOCKPUSH = dataset_description("blockpush")
 
 COMPARE = yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_compare.yml").read_text())["blockpush"]["compare"]
+RECIPE = training_recipe(yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_train.yml").read_text())["blockpush"]["train"])
 
 
 def test_every_pipeline_method_has_a_config():
@@ -43,11 +44,10 @@ def test_method_trains_and_acts_through_the_policy_interface(method, tiny_datase
     from cbet_pipeline.data.tables import column_to_numpy
 
     steps, episodes = tiny_dataset.steps, tiny_dataset.episodes
-    spec = MethodSpec.from_params(method, COMPARE["methods"][method], COMPARE["common"])
-    spec = MethodSpec(**{**spec.__dict__, "optimization": {**spec.optimization, "epochs": 1, "validation_batches": 1}})
+    spec = MethodSpec.from_params(method, COMPARE["methods"][method], RECIPE, COMPARE["common"])
+    recipe = spec.recipe.overridden({"optimization": {"epochs": 1, "validation_batches": 1}})
     bins = fit_action_bins(column_to_numpy(steps, "action"), k=8, seed=0)
-    fitted = fit_policy(steps, episodes, bins.centers, spec.model, spec.train_config(0), goal_rule=spec.goal_rule,
-                        architecture=spec.architecture)  # fmt: skip
+    fitted = recipe.fit(steps, episodes, bins.centers, seed=0)
     history = fitted.result.history
     assert len(history) == 1 and math.isfinite(history[0]["train_loss"])
     policy = fitted.policy
@@ -109,8 +109,8 @@ def test_table_is_rebuilt_from_the_child_runs(tmp_path):
     experiment = client.create_experiment("compare-test", artifact_location=str(tmp_path / "artifacts"))
     parent = parent_run(client, experiment, "abc123")
     assert parent_run(client, experiment, "abc123") == parent  # found again, not duplicated
-    spec = MethodSpec.from_params("cbet", COMPARE["methods"]["cbet"], COMPARE["common"])
-    other = MethodSpec.from_params("gcbc", COMPARE["methods"]["gcbc"], COMPARE["common"])
+    spec = MethodSpec.from_params("cbet", COMPARE["methods"]["cbet"], RECIPE, COMPARE["common"])
+    other = MethodSpec.from_params("gcbc", COMPARE["methods"]["gcbc"], RECIPE, COMPARE["common"])
     scores = {("cbet", 0): 0.8, ("cbet", 1): 0.9, ("cbet", 2): 1.0, ("gcbc", 0): 0.2, ("gcbc", 1): 0.4, ("gcbc", 2): 0.3}
     log_child_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.1}))  # superseded
     for (method, seed), score in scores.items():

@@ -15,7 +15,7 @@ import numpy as np
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.fitting import fit_policy
+from cbet_pipeline.fitting import TrainingRecipe
 from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.processes import die_with_parent, spawn_context
 
@@ -23,33 +23,38 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class MethodSpec:
-    """One method of the comparison: which network, its config, its goals and its training."""
+    """One method of the comparison: its name and its training recipe (the train recipe with
+    the comparison's overrides)."""
 
     name: str
-    architecture: str  # "cbet" or "gcbc"
-    model: dict[str, Any]
-    goal_rule: str
-    optimization: dict[str, Any]
+    recipe: TrainingRecipe
     description: str = ""
-    temperature: float = 1.0
 
     @classmethod
-    def from_params(cls, name: str, method: dict[str, Any], common: dict[str, Any]) -> MethodSpec:
-        """A method block of parameters_compare.yml; its `optimization` overrides the common one."""
-        optimization = {**common.get("optimization", {}), **method.get("optimization", {})}
-        return cls(
-            name=name,
-            architecture=method.get("architecture", "cbet"),
-            model={k: (list(v) if isinstance(v, tuple) else v) for k, v in method["model"].items()},
-            goal_rule=method.get("goal_rule", "episode_end"),
-            optimization=optimization,
-            description=method.get("description", ""),
-            temperature=float(method.get("temperature", 1.0)),
-        )
+    def from_params(cls, name: str, method: dict[str, Any], base: TrainingRecipe, common: dict[str, Any]) -> MethodSpec:
+        """A method block of parameters_compare.yml: `base` with `common.optimization`, then the
+        method's own recipe keys, applied."""
+        overrides = {k: v for k, v in method.items() if k != "description"}
+        recipe = base.overridden({"optimization": common.get("optimization", {})}).overridden(overrides)
+        return cls(name=name, recipe=recipe, description=method.get("description", ""))
+
+    architecture = property(lambda self: self.recipe.architecture)
+    model = property(lambda self: self.recipe.model)
+    goal_rule = property(lambda self: self.recipe.goal_rule)
+    temperature = property(lambda self: self.recipe.temperature)
+
+    @property
+    def optimization(self) -> dict[str, Any]:
+        """The optimisation settings; the seed is each run's own."""
+        return {k: v for k, v in self.recipe.optimization.items() if k != "seed"}
 
     def train_config(self, seed: int) -> TrainConfig:
-        values = {k: tuple(v) if isinstance(v, list) else v for k, v in self.optimization.items()}
-        return TrainConfig(**{**values, "seed": int(seed)})
+        return self.recipe.train_config(seed=int(seed))
+
+    def with_threads(self, threads: int) -> MethodSpec:
+        """The same method trained with `threads` torch threads (seeds run side by side)."""
+        recipe = dataclasses.replace(self.recipe, optimization={**self.recipe.optimization, "num_threads": threads})
+        return dataclasses.replace(self, recipe=recipe)
 
     def params(self) -> dict[str, str]:
         """Flat MLflow params of the child run."""
@@ -83,10 +88,7 @@ def run_method_seed(
 ) -> SeedRecord:
     """Train one method with one seed, save its policy, and evaluate it on the saved goal sets."""
     log.info("compare: %s, seed %d", spec.name, seed)
-    fitted = fit_policy(
-        steps, episodes, bin_centers, spec.model, spec.train_config(seed), goal_rule=spec.goal_rule,
-        architecture=spec.architecture, temperature=spec.temperature,
-    )  # fmt: skip
+    fitted = spec.recipe.fit(steps, episodes, bin_centers, seed=seed)
     policy = fitted.policy
     if policy_dir is not None:
         policy.save(policy_dir)
@@ -129,13 +131,12 @@ def run_seeds(
     if parallel <= 1 or len(jobs) == 1:
         return [run_method_seed(task, s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v)
                 for s, seed, p, v in jobs]  # fmt: skip
-    single = {**spec.optimization, "num_threads": 1}
     config = dataclasses.replace(evaluate_config, workers=1, num_threads=1)
     with ProcessPoolExecutor(
         min(parallel, len(jobs)), mp_context=spawn_context(), initializer=die_with_parent
     ) as pool:
         futures = [
-            pool.submit(run_method_seed, task, dataclasses.replace(s, optimization=single), seed, steps, episodes,
+            pool.submit(run_method_seed, task, s.with_threads(1), seed, steps, episodes,
                         bin_centers, goal_sets, config, p, v)
             for s, seed, p, v in jobs
         ]  # fmt: skip

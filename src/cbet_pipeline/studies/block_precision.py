@@ -38,9 +38,8 @@ from cbet_pipeline.encoders.features import EMBEDDING_DIM, VisualEncoder, observ
 from cbet_pipeline.encoders.fit import split_row_mask
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.fitting import fit_policy
+from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
-from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.policy import VisualPolicy
 from cbet_pipeline.studies.parameters import stage_parameters
 
@@ -95,9 +94,10 @@ def run_study(
     """Train and evaluate one setting; returns its figures."""
     root = Path(root)
     torch.set_num_threads(threads)
-    params = stage_parameters(root, "train")
-    params["model"]["obs_keep"] = STATE_KEEP_WITHOUT_YAW  # a read-out gives positions, not yaw
-    params["optimization"].update(epochs=epochs, num_threads=threads, seed=seed)
+    recipe = training_recipe(stage_parameters(root, "train")).overridden({
+        "model": {"obs_keep": STATE_KEEP_WITHOUT_YAW},  # a read-out gives positions, not yaw
+        "optimization": {"epochs": epochs, "num_threads": threads, "seed": seed},
+    })  # fmt: skip
     tables = read_play_tables(root / "data/02_intermediate/blockpush")
     steps, episodes = tables.steps, tables.episodes
     bins = ActionBins.from_dict(json.loads((root / "data/06_models/blockpush/bins/action_bins.json").read_text()))
@@ -114,8 +114,7 @@ def run_study(
     observation = BlockStateObservation(mode, encoder, readout, sigma, seed)
     observations = observation.replace_blocks(states, embeddings)
     t0 = time.perf_counter()
-    fitted = fit_policy(steps, episodes, bins.centers, dict(params["model"]), TrainConfig(**params["optimization"]),
-                        goal_rule=params["goal_rule"], observations=observations)  # fmt: skip
+    fitted = recipe.fit(steps, episodes, bins.centers, observations=observations)
     train_s = time.perf_counter() - t0
     if observation.cameras:
         policy = VisualPolicy(fitted.policy, observation)

@@ -37,10 +37,9 @@ from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, embed_st
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.fitting import fit_policy
+from cbet_pipeline.fitting import visual_training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT
-from cbet_pipeline.models.training import TrainConfig
 from cbet_pipeline.policy import VisualPolicy
 from cbet_pipeline.studies.parameters import DATASET, stage_parameters
 
@@ -121,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
 
     envs = ["keypoints", *([args.env] if args.env else [])]
     params = stage_parameters(root, "train_visual", envs)
+    recipe = visual_training_recipe(stage_parameters(root, "train", envs[1:]), params)
     evaluate_params = stage_parameters(root, "evaluate_visual", envs)
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
     features = read_table(root / f"data/04_feature/{DATASET}/step_features.parquet")
@@ -132,9 +132,9 @@ def main(argv: list[str] | None = None) -> int:
 
     def fit(model_params: dict, optimization: dict, maps: FeatureMaps, hook=None):
         t0 = time.perf_counter()
-        fitted = fit_policy(tables.steps, tables.episodes, bins.centers, model_params, TrainConfig(**{**optimization, "betas": tuple(optimization["betas"])}),
-                            goal_rule=params["goal_rule"], architecture="keypoint_cbet", temperature=params["temperature"],
-                            observations=low, maps={c: maps.maps[c] for c in encoder.cameras}, before_training=hook)  # fmt: skip
+        variant = dataclasses.replace(recipe, model=model_params, optimization=optimization)
+        fitted = variant.fit(tables.steps, tables.episodes, bins.centers, observations=low,
+                             maps={c: maps.maps[c] for c in encoder.cameras}, before_training=hook)  # fmt: skip
         last = fitted.result.history[-1]
         return fitted.policy, {"train_wall_s": time.perf_counter() - t0, "samples_per_s": fitted.result.samples_per_s,
                                "s_per_step": optimization["batch_size"] / fitted.result.samples_per_s,
@@ -148,20 +148,20 @@ def main(argv: list[str] | None = None) -> int:
         warm = VisualPolicy.load(args.warm_start)
         warm_metrics: dict = {"warm_start": str(args.warm_start)}
     else:
-        policy, warm_metrics = fit(dict(params["model"]), dict(params["optimization"]), layer4)
+        policy, warm_metrics = fit(dict(recipe.model), dict(recipe.optimization), layer4)
         warm = VisualPolicy(policy, encoder)
         warm.save(out / "keypoint_policy")
     if not args.skip_warm_evaluation:
         lines.append(run_variant("keypoint_layer4_maps", warm, tables, features, layer4, warm_metrics,
-                                 {"architecture": "keypoint_cbet", **params["model"]}, evaluate_params, args.goal_seeds))  # fmt: skip
+                                 {"architecture": recipe.architecture, **recipe.model}, evaluate_params, args.goal_seeds))  # fmt: skip
         print(json.dumps(lines[-1]), flush=True)
     del layer4
 
     at_layer3 = dataclasses.replace(encoder, config=dataclasses.replace(encoder.config, map_stage="layer3"))
     maps = layer3_maps(tables, root / f"data/01_raw/{DATASET}", at_layer3, out / "layer3_maps")
-    model_params = {**params["model"], "trainable_stage": "layer4", "stage_lr_scale": args.stage_lr_scale,
+    model_params = {**recipe.model, "trainable_stage": "layer4", "stage_lr_scale": args.stage_lr_scale,
                     "stage_precision": "bfloat16", "map_shift": args.map_shift}  # fmt: skip
-    optimization = {**params["optimization"], "epochs": args.epochs, "lr": args.lr, "warmup_steps": args.warmup_steps}
+    optimization = {**recipe.optimization, "epochs": args.epochs, "lr": args.lr, "warmup_steps": args.warmup_steps}
     policy, tuned_metrics = fit(model_params, optimization, maps, warm_start(warm.policy.model, encoder))
     tuned = VisualPolicy(policy, at_layer3)
     tuned.save(out / "finetuned_policy")

@@ -9,6 +9,7 @@ def test_compare_runs_a_method_over_seeds_on_shared_goal_sets(ingested, binned, 
     assert set(goals["compare_goal_sets"]) == {"heldout", "train"}
     inputs = {"dataset_description": TOY, "play_tables": ingested["play_tables"], "action_bins": binned["action_bins"],
               "compare_goal_sets": goals["compare_goal_sets"], "compare_gcbc_dir": work / "compare" / "gcbc",
+              "params:train": params["train"],
               "params:compare": params["compare"]}  # fmt: skip
     result = run_in_memory(create_method_pipeline("gcbc"), inputs)["compare_gcbc_results"]
     assert result["method"] == "gcbc" and len(result["seeds"]) == len(params["compare"]["common"]["seeds"])

@@ -26,6 +26,7 @@ from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.run import GOAL_SET_SPLITS, EvaluateConfig
+from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.tracking import active_experiment_id, annotate_run
@@ -53,12 +54,12 @@ def method_node(method: str):
     """The node that trains and evaluates `method` for every seed of the comparison."""
 
     def run_method(task: DatasetDescription, tables: PlayTables, bins: ActionBins, goal_sets: dict, run_dir: Path,
-                   params: dict[str, Any]) -> dict:  # fmt: skip
+                   train_params: dict[str, Any], params: dict[str, Any]) -> dict:  # fmt: skip
         steps, episodes = tables.steps, tables.episodes
         common = params["common"]
         if method not in params["methods"]:
             raise KeyError(f"parameters_compare.yml has no method {method!r} (it has {sorted(params['methods'])})")
-        spec = MethodSpec.from_params(method, params["methods"][method], common)
+        spec = MethodSpec.from_params(method, params["methods"][method], training_recipe(train_params), common)
         sets = {k: GoalSet.from_dict(v) for k, v in goal_sets.items()}
         evaluate = config_from_params(EvaluateConfig, common["evaluate"])
         client = MlflowClient()

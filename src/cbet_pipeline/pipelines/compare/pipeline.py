@@ -16,7 +16,7 @@ def create_method_pipeline(method: str) -> Pipeline:
         Node(
             method_node(method),
             inputs=["dataset_description", "play_tables", "action_bins", "compare_goal_sets", f"compare_{method}_dir",
-                    "params:compare"],
+                    "params:train", "params:compare"],
             outputs=f"compare_{method}_results",
             name=f"compare_{method}",
         )

@@ -1,4 +1,7 @@
-"""Nodes of the `train` pipeline: build samplers and the model from parameters, train, log."""
+"""Nodes of the `train` pipeline: the training recipe from parameters, train, log.
+
+`train` parameters are the recipe (`fitting.TrainingRecipe`) plus the registry name;
+`train_visual` parameters are overrides of that recipe plus the visual chain's own keys."""
 
 from __future__ import annotations
 
@@ -16,10 +19,10 @@ from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observat
 from cbet_pipeline.encoders.fit import reconstruction_targets
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
-from cbet_pipeline.fitting import fit_policy
+from cbet_pipeline.fitting import TrainingRecipe, training_recipe, visual_training_recipe
 from cbet_pipeline.models.bins import ActionBins
-from cbet_pipeline.models.training import TrainConfig, plot_history
-from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
+from cbet_pipeline.models.training import plot_history
+from cbet_pipeline.pipelines import mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.recording import RecordingSet
 from cbet_pipeline.tracking import log_epoch_metrics, log_policy_model
@@ -27,11 +30,12 @@ from cbet_pipeline.tracking import log_epoch_metrics, log_policy_model
 log = logging.getLogger(__name__)
 
 
+
 def train_policy(
     tables: PlayTables, action_bins: ActionBins, checkpoint: Path, params: dict[str, Any]
 ):
     """C-BeT on the state observations."""
-    return _train(tables.steps, tables.episodes, action_bins, checkpoint, params)
+    return _train(tables.steps, tables.episodes, action_bins, checkpoint, training_recipe(params))
 
 
 def train_visual_policy(
@@ -43,18 +47,21 @@ def train_visual_policy(
     encoder: VisualEncoder,
     action_bins: ActionBins,
     checkpoint: Path,
+    train_params: dict[str, Any],
     params: dict[str, Any],
 ):
     """C-BeT on the encoded camera frames + proprio; goals are encoded future frames.
 
     `architecture: keypoint_cbet` reads each camera's feature map through keypoint heads
     trained with the policy; `cbet` reads the pooled embeddings."""
+    recipe = visual_training_recipe(train_params, params)
+    seed = int(recipe.train_config().seed)
     if params.get("proprio_repeat") is not None:  # the policy's own weighting of proprio
         encoder = dataclasses.replace(
             encoder, config=dataclasses.replace(encoder.config, proprio_repeat=int(params["proprio_repeat"]))
         )
     maps, before_training = None, None
-    if params.get("architecture", "cbet") == "keypoint_cbet":
+    if recipe.architecture == "keypoint_cbet":
         feature_maps.check_rows(tables.steps)
         missing = [c for c in encoder.cameras if c not in feature_maps.maps]
         if missing:
@@ -62,11 +69,11 @@ def train_visual_policy(
         maps = {c: feature_maps.maps[c] for c in encoder.cameras}
         observations = proprio_matrix(features, tables.steps, encoder.config)
         if int(params.get("head_pretraining_steps", 0)) > 0:
-            before_training = _pretrain_heads(tables, recordings, feature_maps, encoder, params)
+            before_training = _pretrain_heads(tables, recordings, feature_maps, encoder, params, seed)
     else:
         observations = observation_matrix(features, tables.steps, encoder.config)
     policy, history, plot, _, metrics = _train(
-        tables.steps, tables.episodes, action_bins, checkpoint, params, observations, maps, before_training
+        tables.steps, tables.episodes, action_bins, checkpoint, recipe, observations, maps, before_training
     )
     visual = VisualPolicy(policy, encoder)
     if visual.reads_maps:  # how precisely the trained heads' keypoints place the blocks
@@ -77,14 +84,14 @@ def train_visual_policy(
     return visual, history, plot, mlflow_metrics(metrics), metrics
 
 
-def _pretrain_heads(tables, recordings, feature_maps, encoder, params):
+def _pretrain_heads(tables, recordings, feature_maps, encoder, params, seed: int):
     """The hook that pretrains a keypoint model's heads as spatial autoencoders of the frames."""
     maps, thumbnails = reconstruction_targets(tables.steps, tables.episodes, recordings.root, feature_maps,
-                                              encoder.cameras, seed=int(params["optimization"]["seed"]))  # fmt: skip
+                                              encoder.cameras, seed=seed)  # fmt: skip
     steps = int(params["head_pretraining_steps"])
 
     def pretrain(model):
-        generator = torch.Generator().manual_seed(int(params["optimization"]["seed"]))
+        generator = torch.Generator().manual_seed(seed)
         losses = model.pretrain_heads(maps, thumbnails, steps, generator)
         log.info("keypoint heads pretrained for %d steps: reconstruction loss %s", steps,
                  ", ".join(f"{c} {v[-1]:.5f}" for c, v in losses.items()))  # fmt: skip
@@ -92,13 +99,11 @@ def _pretrain_heads(tables, recordings, feature_maps, encoder, params):
     return pretrain
 
 
-def _train(steps, episodes, bins, checkpoint, params, observations=None, maps=None, before_training=None):
-    train_config = config_from_params(TrainConfig, params["optimization"])
-    fitted = fit_policy(
-        steps, episodes, bins.centers, dict(params["model"]), train_config, goal_rule=params["goal_rule"],
-        architecture=params.get("architecture", "cbet"), temperature=params.get("temperature", 1.0),
-        checkpoint_path=checkpoint, observations=observations, maps=maps, before_training=before_training,
-        on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."),
+def _train(steps, episodes, bins, checkpoint, recipe: TrainingRecipe, observations=None, maps=None,
+           before_training=None):  # fmt: skip
+    fitted = recipe.fit(
+        steps, episodes, bins.centers, checkpoint_path=checkpoint, observations=observations, maps=maps,
+        before_training=before_training, on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."),
     )  # fmt: skip
     policy, result = fitted.policy, fitted.result
     log.info("%s with %d parameters; %d training windows", fitted.policy.architecture,

@@ -37,6 +37,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                     "visual_encoder",
                     "action_bins",
                     "visual_cbet_checkpoint",
+                    "params:train",
                     "params:train_visual",
                 ],
                 outputs=[
