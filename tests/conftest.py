@@ -1,5 +1,6 @@
 import os
 import shutil
+import subprocess
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("KEDRO_DISABLE_TELEMETRY", "true")
@@ -12,6 +13,15 @@ import pytest  # noqa: E402
 from cbet_pipeline.recording import CameraSpec, EpisodeWriter  # noqa: E402
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
+
+
+def project_files() -> list[str]:
+    """The project's files as a fresh clone has them (tracked, plus untracked ones git does not ignore)."""
+    out = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+        cwd=PROJECT_ROOT, check=True, capture_output=True, text=True,
+    ).stdout.split("\n")
+    return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
 
 
 def write_synthetic_episode(

@@ -13,17 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import PROJECT_ROOT
+from tests.conftest import PROJECT_ROOT, project_files
 
 pytestmark = pytest.mark.integration  # one `kedro viz build`: about 10 s on 2 cores
-
-
-def _project_files() -> list[str]:
-    out = subprocess.run(
-        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
-        cwd=PROJECT_ROOT, check=True, capture_output=True, text=True,
-    ).stdout.split("\n")
-    return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
 
 
 def _leaf(name: str) -> str:
@@ -34,7 +26,7 @@ def _leaf(name: str) -> str:
 def project(tmp_path_factory) -> Path:
     """A fresh copy of the project's files (as in tests/integration), without data or a DVC lock."""
     root = tmp_path_factory.mktemp("viz") / "cbet-pipeline"
-    for rel in _project_files():
+    for rel in project_files():
         if rel.startswith("data/") or rel == "dvc.lock":
             continue
         dst = root / rel

@@ -16,17 +16,9 @@ import yaml
 from cbet_pipeline.data import column_to_numpy, read_table
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.policy import VisualPolicy
-from tests.conftest import PROJECT_ROOT
+from tests.conftest import PROJECT_ROOT, project_files
 
 pytestmark = pytest.mark.integration
-
-
-def _project_files() -> list[str]:
-    out = subprocess.run(
-        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
-        cwd=PROJECT_ROOT, check=True, capture_output=True, text=True,
-    ).stdout.split("\n")
-    return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
 
 
 def _run(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
@@ -41,7 +33,7 @@ def _run(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedP
 def project(tmp_path_factory) -> Path:
     """A fresh copy of the project as a new git repository, with `dvc repro` already run."""
     root = tmp_path_factory.mktemp("clone") / "cbet-pipeline"
-    for rel in _project_files():
+    for rel in project_files():
         if rel.startswith("data/") or rel == "dvc.lock":
             continue  # a clone has no data and no lock from another machine's run
         dst = root / rel

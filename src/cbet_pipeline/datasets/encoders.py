@@ -2,20 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
+from kedro.io import DatasetError
 
-from kedro.io import AbstractDataset, DatasetError
-
+from cbet_pipeline.datasets.base import PathDataset
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder
 
 
-class VisualEncoderDataset(AbstractDataset[VisualEncoder, VisualEncoder]):
+class VisualEncoderDataset(PathDataset):
     """The camera encoders of the encode stage: one folder per camera beside the observation config."""
-
-    def __init__(self, path: str, metadata: dict[str, Any] | None = None):
-        self._path = Path(path)
-        self.metadata = metadata
 
     def load(self) -> VisualEncoder:
         if not self._path.is_dir():
@@ -28,17 +22,11 @@ class VisualEncoderDataset(AbstractDataset[VisualEncoder, VisualEncoder]):
     def _exists(self) -> bool:
         return (self._path / "visual_observation.json").is_file()
 
-    def _describe(self) -> dict[str, Any]:
-        return {"path": str(self._path)}
 
 
-class FeatureMapsDataset(AbstractDataset[FeatureMaps, FeatureMaps]):
+class FeatureMapsDataset(PathDataset):
     """The encode stage's per-camera feature maps: a folder of .npy files and a manifest,
     checked on load and replaced atomically on save."""
-
-    def __init__(self, path: str, metadata: dict[str, Any] | None = None):
-        self._path = Path(path)
-        self.metadata = metadata
 
     def load(self) -> FeatureMaps:
         return FeatureMaps.load(self._path)
@@ -48,6 +36,3 @@ class FeatureMapsDataset(AbstractDataset[FeatureMaps, FeatureMaps]):
 
     def _exists(self) -> bool:
         return self._path.is_dir()
-
-    def _describe(self) -> dict[str, Any]:
-        return {"path": str(self._path)}

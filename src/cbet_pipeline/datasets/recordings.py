@@ -5,23 +5,19 @@ from __future__ import annotations
 import shutil
 import uuid
 from pathlib import Path
-from typing import Any
 
-from kedro.io import AbstractDataset, DatasetError
+from kedro.io import DatasetError
 
+from cbet_pipeline.datasets.base import PathDataset
 from cbet_pipeline.recording import RecordingSet
 
 
-class RecordingsDataset(AbstractDataset[RecordingSet, RecordingSet]):
+class RecordingsDataset(PathDataset):
     """A folder of raw episode folders.
 
     `save` takes a RecordingSet staged elsewhere (for example in a temporary folder) and
     moves it into place in one rename, so a failed collection never replaces good data.
     """
-
-    def __init__(self, path: str, metadata: dict[str, Any] | None = None):
-        self._path = Path(path)
-        self.metadata = metadata
 
     def load(self) -> RecordingSet:
         if not self._path.is_dir():
@@ -51,6 +47,3 @@ class RecordingsDataset(AbstractDataset[RecordingSet, RecordingSet]):
 
     def _exists(self) -> bool:
         return self._path.is_dir()
-
-    def _describe(self) -> dict[str, Any]:
-        return {"path": str(self._path)}
