@@ -53,6 +53,17 @@ def exchange_paths(a: str | Path, b: str | Path) -> bool:
     raise OSError(err, os.strerror(err), str(a), None, str(b))
 
 
+def new_stage(directory: str | Path) -> Path:
+    """A fresh, empty hidden sibling of `directory` to build it in, for writers that cannot
+    use `staged_directory` as one `with` block; `publish_directory` puts it in place."""
+    directory = Path(directory)
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    recover_directory(directory)
+    stage = _stage_name("tmp", directory)
+    stage.mkdir()
+    return stage
+
+
 def _stage_name(kind: str, directory: Path, pid: int | None = None) -> Path:
     return directory.with_name(f".{kind}-{directory.name}-{pid or os.getpid()}-{uuid.uuid4().hex[:8]}")
 

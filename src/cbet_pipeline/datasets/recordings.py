@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import shutil
-import uuid
 from pathlib import Path
 
 from kedro.io import DatasetError
 
 from cbet_pipeline.datasets.base import PathDataset
+from cbet_pipeline.files import staged_directory
 from cbet_pipeline.recording import RecordingSet
 
 
@@ -16,7 +16,7 @@ class RecordingsDataset(PathDataset):
     """A folder of raw episode folders.
 
     `save` takes a RecordingSet staged elsewhere (for example in a temporary folder) and
-    moves it into place in one rename, so a failed collection never replaces good data.
+    publishes it with `files.staged_directory`, so a failed collection never replaces good data.
     """
 
     def load(self) -> RecordingSet:
@@ -28,22 +28,9 @@ class RecordingsDataset(PathDataset):
         staged = Path(data.root)
         if staged.resolve() == self._path.resolve():
             return
-        parent = self._path.parent
-        parent.mkdir(parents=True, exist_ok=True)
-        tag = uuid.uuid4().hex[:8]
-        incoming = parent / f".tmp-{self._path.name}-{tag}"
-        old = parent / f".old-{self._path.name}-{tag}"
-        try:
-            shutil.move(str(staged), str(incoming))  # a copy when staged on another filesystem
-            if self._path.exists():
-                self._path.rename(old)
-            incoming.rename(self._path)
-        except BaseException:
-            if old.exists() and not self._path.exists():
-                old.rename(self._path)
-            shutil.rmtree(incoming, ignore_errors=True)
-            raise
-        shutil.rmtree(old, ignore_errors=True)
+        with staged_directory(self._path) as stage:
+            stage.rmdir()  # the recordings take the stage's place
+            shutil.move(str(staged), str(stage))  # a copy when staged on another filesystem
 
     def _exists(self) -> bool:
         return self._path.is_dir()

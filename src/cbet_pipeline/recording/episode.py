@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from cbet_pipeline.files import new_stage, publish_directory
 from cbet_pipeline.recording.video import VideoError, VideoWriter, check_video, read_video
 
 SCHEMA_VERSION = "1.0"
@@ -110,10 +111,7 @@ class EpisodeWriter:
         self.episode_dir = Path(episode_dir)
         if self.episode_dir.exists():
             raise FileExistsError(f"{self.episode_dir} already exists; refusing to overwrite it")
-        self._tmp_dir = self.episode_dir.with_name(f".tmp-{self.episode_dir.name}")
-        if self._tmp_dir.exists():
-            shutil.rmtree(self._tmp_dir)
-        self._tmp_dir.mkdir(parents=True)
+        self._tmp_dir = new_stage(self.episode_dir)
         self.metadata: dict[str, Any] = {
             "schema_version": SCHEMA_VERSION,
             "env_id": env_id,
@@ -172,7 +170,7 @@ class EpisodeWriter:
         self.metadata["extra"].update(extra or {})
         with open(self._tmp_dir / METADATA_FILE, "w") as f:
             json.dump(_jsonable(self.metadata), f, indent=2)
-        self._tmp_dir.rename(self.episode_dir)
+        publish_directory(self._tmp_dir, self.episode_dir)
         self._closed = True
         return self.episode_dir
 
