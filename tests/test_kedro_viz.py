@@ -68,3 +68,6 @@ def test_kedro_viz_build_shows_the_pipelines_and_datasets(project):
     assert any(
         e["source"] in table_ids and "train" in _leaf(tasks.get(e["target"], "")) for e in default["edges"]
     ), default["edges"]
+    # the picture is drawn in the data layers of the README's diagram
+    assert {"raw", "intermediate", "models", "reporting"} <= set(default.get("layers", [])), default.get("layers")
+    assert all(n.get("layer") == "intermediate" for n in tables), tables

@@ -1,7 +1,8 @@
 """A second dataset for the tests, written only against `envs.task`: a point that reaches one of
 three corners of a cube, sometimes lighting a lamp on the way. Other state and action sizes
 than block push (4 and 3), a score out of 2 (corner reached, lamp as in the goal), goals from
-the random future, no play modes, no cameras. Nothing in the stages is written for it."""
+the random future, no play modes, no cameras (`TOY_CAMERA`: the same with a top-view camera,
+for the visual chain). Nothing in the stages is written for it."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import numpy as np
 from kedro.config import OmegaConfigLoader
 
 from cbet_pipeline.envs.task import DatasetDescription, EvaluationProtocol, Simulator
-from cbet_pipeline.recording import EpisodeWriter
+from cbet_pipeline.recording import CameraSpec, EpisodeWriter
 from cbet_pipeline.recording.video import VideoWriter
 from cbet_pipeline.settings import CONFIG_LOADER_ARGS
 
@@ -116,13 +117,15 @@ class ToyCollectResult:
 def collect(out_dir: Path, params: dict[str, Any]) -> ToyCollectResult:
     """A noisy scripted reacher: to the switch first half of the time, then to a random corner."""
     result = ToyCollectResult()
-    env = PointReachEnv(max_steps=int(params["max_steps"]))
+    size = int(params.get("camera_size", 32))
+    cameras = [CameraSpec(name, size, size) for name in params.get("cameras", [])]
+    env = PointReachEnv(camera_size=size, max_steps=int(params["max_steps"]))
     for i in range(int(params["num_episodes"])):
         seed = int(params["seed"]) * 1000 + i
         rng = np.random.default_rng([seed, 1])
         obs, _ = env.reset(seed=seed)
         targets = ([SWITCH] if rng.random() < 0.5 else []) + [CORNERS[rng.integers(3)]]
-        with EpisodeWriter(out_dir / f"episode_{i:06d}", env_id=ENV_ID, fps=CONTROL_HZ, seed=seed, cameras=[],
+        with EpisodeWriter(out_dir / f"episode_{i:06d}", env_id=ENV_ID, fps=CONTROL_HZ, seed=seed, cameras=cameras,
                            state_names=["x", "y", "z", "lamp"], action_names=["dx", "dy", "dz"],
                            source="tests.toy_dataset") as writer:  # fmt: skip
             for t in range(env.max_steps):
@@ -131,7 +134,7 @@ def collect(out_dir: Path, params: dict[str, Any]) -> ToyCollectResult:
                 done = not targets or t == env.max_steps - 1
                 action = np.zeros(3, np.float32) if done else np.clip(
                     targets[0] - obs[:3] + rng.normal(0, 0.02, 3), -MAX_SPEED, MAX_SPEED).astype(np.float32)
-                writer.add_step(t / CONTROL_HZ, obs, action)
+                writer.add_step(t / CONTROL_HZ, obs, action, {c.name: env.render_camera(c.name) for c in cameras})
                 if done:
                     break
                 obs, *_ = env.step(action)
@@ -158,6 +161,8 @@ TOY = DatasetDescription(
 
 # the same recordings as a dataset without a simulator (a real robot's logs): offline stages only
 TOY_OFFLINE = DatasetDescription(**{**TOY.__dict__, "name": "toy_offline", "simulator": None})
+# the same world filmed from above: the visual chain's stages
+TOY_CAMERA = DatasetDescription(**{**TOY.__dict__, "name": "toy_camera", "cameras": ("top",), "proprio_dims": (0, 1, 2)})
 
 
 def toy_parameters(name: str = "toy") -> dict[str, Any]:
@@ -174,4 +179,10 @@ def toy_parameters(name: str = "toy") -> dict[str, Any]:
     params["evaluate"].update(num_goals=2, max_steps=20, videos=1, camera_size=32, workers=1)
     params["compare"]["common"].update(num_goals=2, parallel_seeds=1)
     params["compare"]["common"]["evaluate"].update(max_steps=10, camera_size=32, workers=1)
+    if name == "toy_camera":  # the visual chain on 48-pixel top views
+        params["collect"].update(cameras=["top"], camera_size=48)
+        params["ingest"]["required_cameras"] = ["top"]
+        params["encode"].update(cameras=["top"], proprio_indices=[0, 1, 2])
+        params["train_visual"]["model"].update(obs_keep=None, goal_keep=None)
+        params["evaluate_visual"].update(num_goals=2, max_steps=10, videos=1, camera_size=48, workers=1)
     return params

@@ -9,10 +9,16 @@
 # ---------------------------------------------------------------- collect
 "{dataset}.raw_recordings":
   type: cbet_pipeline.datasets.recordings.RecordingsDataset
+  metadata:
+    kedro-viz:
+      layer: raw
   path: data/01_raw/{dataset}
 
 "{dataset}.collect_metrics":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/collect_metrics.json
 
 "{dataset}.collect_mlflow_metrics":
@@ -24,11 +30,17 @@
 # written last, the folder swapped in at once): readers never see a mix of two ingests.
 "{dataset}.play_tables":
   type: cbet_pipeline.datasets.tables.PlayTablesDataset
+  metadata:
+    kedro-viz:
+      layer: intermediate
   path: data/02_intermediate/{dataset}
   row_group_size: 65536
 
 "{dataset}.ingest_metrics":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/ingest_metrics.json
 
 "{dataset}.ingest_mlflow_metrics":
@@ -37,6 +49,9 @@
 
 "{dataset}.play_data_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/play_data.png
@@ -46,16 +61,25 @@
 # ---------------------------------------------------------------- bins
 "{dataset}.action_bins":
   type: cbet_pipeline.datasets.bins.ActionBinsDataset
+  metadata:
+    kedro-viz:
+      layer: models
   filepath: data/06_models/{dataset}/bins/action_bins.json
 
 "{dataset}.action_bins_artifact":   # the same bins, logged to the run
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: cbet_pipeline.datasets.bins.ActionBinsDataset
     filepath: data/08_reporting/{dataset}/action_bins.json
 
 "{dataset}.action_bins_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/action_bins.png
@@ -67,18 +91,30 @@
 # ---------------------------------------------------------------- train
 "{dataset}.cbet_checkpoint":
   type: cbet_pipeline.datasets.paths.LocalPathDataset
+  metadata:
+    kedro-viz:
+      layer: models
   filepath: data/06_models/{dataset}/checkpoints/cbet_last.pt
 
 "{dataset}.cbet_policy":
   type: cbet_pipeline.datasets.policy.PolicyDataset
+  metadata:
+    kedro-viz:
+      layer: models
   path: data/06_models/{dataset}/cbet
 
 "{dataset}.train_history":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/train_history.json
 
 "{dataset}.train_loss_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/train_loss.png
@@ -89,19 +125,31 @@
 
 "{dataset}.train_metrics":   # final losses and timing (samples/s, wall time): kept out of the policy folder
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/train_metrics.json
 
 "{dataset}.cbet_model_registration":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/cbet_model_registration.json
 
 # ---------------------------------------------------------------- evaluate
 "{dataset}.evaluation_video_dir":
   type: cbet_pipeline.datasets.paths.LocalPathDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/videos
 
 "{dataset}.evaluation_metrics":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/evaluation_metrics.json
 
 "{dataset}.evaluation_mlflow_metrics":
@@ -110,18 +158,27 @@
 
 "{dataset}.heldout_goal_set":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: cbet_pipeline.datasets.goals.GoalSetDataset
     filepath: data/08_reporting/{dataset}/goal_set_heldout.json
 
 "{dataset}.train_goal_set":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: cbet_pipeline.datasets.goals.GoalSetDataset
     filepath: data/08_reporting/{dataset}/goal_set_train.json
 
 "{dataset}.evaluation_rollouts":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: pandas.CSVDataset
     filepath: data/08_reporting/{dataset}/evaluation_rollouts.csv
@@ -130,18 +187,27 @@
 
 "{dataset}.evaluation_mode_confusion":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: text.TextDataset
     filepath: data/08_reporting/{dataset}/evaluation_mode_confusion.md
 
 "{dataset}.evaluation_trajectory_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/evaluation_trajectories.png
 
 "{dataset}.evaluation_confusion_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/evaluation_mode_confusion.png
@@ -149,29 +215,47 @@
 # ---------------------------------------------------------------- encode (visual chain)
 "{dataset}.visual_encoder":
   type: cbet_pipeline.datasets.encoders.VisualEncoderDataset
+  metadata:
+    kedro-viz:
+      layer: models
   path: data/06_models/{dataset}/visual_encoder
 
 "{dataset}.byol_history":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/visual/byol_history.json
 
 "{dataset}.byol_loss_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/visual/byol_loss.png
 
 "{dataset}.step_features":
   type: cbet_pipeline.datasets.tables.ArrowParquetDataset
+  metadata:
+    kedro-viz:
+      layer: feature
   filepath: data/04_feature/{dataset}/step_features.parquet
   row_group_size: 16384
 
 "{dataset}.step_feature_maps":   # every frame's ResNet feature map per camera (encode.map_stage), float16 .npy
   type: cbet_pipeline.datasets.encoders.FeatureMapsDataset
+  metadata:
+    kedro-viz:
+      layer: feature
   path: data/04_feature/{dataset}/feature_maps
 
 "{dataset}.encode_metrics":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/visual/encode_metrics.json
 
 "{dataset}.encode_mlflow_metrics":
@@ -180,6 +264,9 @@
 
 "{dataset}.representation_diagnostic_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/visual/representation_diagnostic.png
@@ -187,18 +274,30 @@
 # ---------------------------------------------------------------- train_visual
 "{dataset}.visual_cbet_checkpoint":
   type: cbet_pipeline.datasets.paths.LocalPathDataset
+  metadata:
+    kedro-viz:
+      layer: models
   filepath: data/06_models/{dataset}/checkpoints_visual/visual_cbet_last.pt
 
 "{dataset}.visual_cbet_policy":
   type: cbet_pipeline.datasets.policy.PolicyDataset
+  metadata:
+    kedro-viz:
+      layer: models
   path: data/06_models/{dataset}/visual_cbet
 
 "{dataset}.visual_train_history":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/visual/train_history.json
 
 "{dataset}.visual_train_loss_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/visual/train_loss.png
@@ -209,10 +308,16 @@
 
 "{dataset}.visual_train_metrics":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/visual/train_metrics.json
 
 "{dataset}.visual_cbet_model_registration":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/visual/cbet_model_registration.json
 
 # ---------------------------------------------------------------- evaluate_visual
@@ -220,10 +325,16 @@
 # its own metrics file, so MLflow's compare view and `dvc metrics show` line the two up.
 "{dataset}.visual_evaluation_video_dir":
   type: cbet_pipeline.datasets.paths.LocalPathDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/visual/videos
 
 "{dataset}.visual_evaluation_metrics":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/visual/evaluation_metrics.json
 
 "{dataset}.visual_evaluation_mlflow_metrics":
@@ -232,18 +343,27 @@
 
 "{dataset}.visual_heldout_goal_set":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: cbet_pipeline.datasets.goals.GoalSetDataset
     filepath: data/08_reporting/{dataset}/visual/goal_set_heldout.json
 
 "{dataset}.visual_train_goal_set":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: cbet_pipeline.datasets.goals.GoalSetDataset
     filepath: data/08_reporting/{dataset}/visual/goal_set_train.json
 
 "{dataset}.visual_evaluation_rollouts":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: pandas.CSVDataset
     filepath: data/08_reporting/{dataset}/visual/evaluation_rollouts.csv
@@ -252,18 +372,27 @@
 
 "{dataset}.visual_evaluation_mode_confusion":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: text.TextDataset
     filepath: data/08_reporting/{dataset}/visual/evaluation_mode_confusion.md
 
 "{dataset}.visual_evaluation_trajectory_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/visual/evaluation_trajectories.png
 
 "{dataset}.visual_evaluation_confusion_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/visual/evaluation_mode_confusion.png
@@ -271,18 +400,30 @@
 # ---------------------------------------------------------------- compare (issue 5)
 "{dataset}.compare_goal_sets":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: model_output
   filepath: data/07_model_output/{dataset}/compare/goal_sets.json
 
 "{dataset}.compare_{method}_dir":
   type: cbet_pipeline.datasets.paths.LocalPathDataset
+  metadata:
+    kedro-viz:
+      layer: model_output
   filepath: data/07_model_output/{dataset}/compare/{method}/runs
 
 "{dataset}.compare_{method}_results":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: model_output
   filepath: data/07_model_output/{dataset}/compare/{method}/results.json
 
 "{dataset}.compare_table":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: pandas.CSVDataset
     filepath: data/08_reporting/{dataset}/compare/comparison.csv
@@ -291,12 +432,18 @@
 
 "{dataset}.compare_table_markdown":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: text.TextDataset
     filepath: data/08_reporting/{dataset}/compare/comparison.md
 
 "{dataset}.compare_chart":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   dataset:
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/compare/comparison.png
@@ -305,6 +452,9 @@
 
 "{dataset}.compare_metrics":
   type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
   filepath: data/08_reporting/{dataset}/compare/compare_metrics.json
 
 "{dataset}.compare_mlflow_metrics":
