@@ -154,6 +154,7 @@ TOY = DatasetDescription(
     is_goal=is_goal,
     goal_rule="random_future",
     probe_dims=(0, 1, 2),
+    probe_point_size=3,  # one 3-D point
     evaluation=EvaluationProtocol(num_goals=2, rollouts_per_goal=1, max_steps=20),
     simulator=Simulator(env_id=ENV_ID, control_hz=CONTROL_HZ, make_env=make_env, goal_video=PointVideo,
                         collect=collect),  # fmt: skip

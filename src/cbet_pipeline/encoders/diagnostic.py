@@ -44,8 +44,9 @@ def _agreement(
     n_out = n_out.reshape(*neighbour_states.shape[:2], -1)
     status = (q_out == n_out).all(axis=-1)
     dims = list(task.probe_dims)
-    q_xy = query_states[:, None, dims].reshape(len(query_states), 1, -1, 2)
-    n_xy = neighbour_states[..., dims].reshape(*neighbour_states.shape[:2], -1, 2)
+    k = task.probe_point_size  # block push: the xy of each block
+    q_xy = query_states[:, None, dims].reshape(len(query_states), 1, -1, k)
+    n_xy = neighbour_states[..., dims].reshape(*neighbour_states.shape[:2], -1, k)
     position = (np.linalg.norm(q_xy - n_xy, axis=-1) <= tolerance).all(axis=-1)
     return {
         "in_target_agreement": float(status.mean()),

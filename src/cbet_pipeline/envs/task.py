@@ -85,8 +85,8 @@ class DatasetDescription:
     `achieved_modes(states[N, T, D]) -> [N]`: the play mode a state sequence carried out,
     or -1; None for a dataset without play modes. `probe_dims` are the state dimensions an
     image representation must recover (block push: the blocks' xy), read out by the encoder
-    diagnostic. `draw_rollout(ax, trace[T, len(probe_dims)], start_state, goal_state)` draws
-    one rollout panel; `plot_play(steps, episodes)` a figure of the recorded play.
+    diagnostic, in points of `probe_point_size` coordinates.
+    `draw_rollout(ax, trace[T, len(probe_dims)], start_state, goal_state)` draws one rollout panel; `plot_play(steps, episodes)` a figure of the recorded play.
     """
 
     name: str
@@ -105,6 +105,7 @@ class DatasetDescription:
     achieved_modes: Callable[[np.ndarray], np.ndarray] | None = None
     goal_rule: str = "episode_end"
     probe_dims: tuple[int, ...] = ()
+    probe_point_size: int = 2  # probe_dims come in points of this many coordinates (block push: xy)
     evaluation: EvaluationProtocol = EvaluationProtocol()
     draw_rollout: Callable[..., None] | None = None
     plot_play: Callable[..., Any] | None = None
@@ -117,6 +118,8 @@ class DatasetDescription:
             dims = getattr(self, field_name)
             if dims is not None and any(not 0 <= d < self.state_dim for d in dims):
                 raise ValueError(f"{self.name}: {field_name} {dims} lie outside the {self.state_dim} state dims")
+        if self.probe_point_size < 1 or len(self.probe_dims) % self.probe_point_size:
+            raise ValueError(f"{self.name}: probe_dims {self.probe_dims} are not points of {self.probe_point_size}")
         if self.max_score <= 0:
             raise ValueError(f"{self.name}: max_score must be > 0, got {self.max_score}")
 

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder
-from cbet_pipeline.pipelines import bins, collect, encode, evaluate, ingest, train
+from cbet_pipeline.pipelines import bins, collect, encode, ingest
+from cbet_pipeline.pipelines.evaluate.pipeline import create_visual_pipeline as create_evaluate_visual
+from cbet_pipeline.pipelines.train.pipeline import create_visual_pipeline as create_train_visual
 from cbet_pipeline.policy import VisualPolicy
 from tests.pipelines.conftest import run_in_memory
 from tests.toy_dataset import TOY_CAMERA, toy_parameters
@@ -23,13 +25,13 @@ def chain(work):
     common = {"dataset_description": TOY_CAMERA, "play_tables": data["play_tables"], "raw_recordings": data["raw_recordings"]}
     data |= run_in_memory(encode.create_pipeline(), {**common, "params:encode": params["encode"]})
     with mlflow.start_run(run_name="train_visual"):
-        data |= run_in_memory(train.create_visual_pipeline(), {
+        data |= run_in_memory(create_train_visual(), {
             **common, "step_features": data["step_features"], "step_feature_maps": data["step_feature_maps"],
             "visual_encoder": data["visual_encoder"], "action_bins": data["action_bins"],
             "visual_cbet_checkpoint": work / "visual" / "checkpoint.pt", "params:train": params["train"],
             "params:train_visual": {**params["train_visual"], "registered_model_name": "cbet-toy-camera-tiny"},
         })  # fmt: skip
-    data |= run_in_memory(evaluate.create_visual_pipeline(), {
+    data |= run_in_memory(create_evaluate_visual(), {
         "dataset_description": TOY_CAMERA, "visual_cbet_policy": data["visual_cbet_policy"],
         "play_tables": data["play_tables"], "step_features": data["step_features"],
         "step_feature_maps": data["step_feature_maps"], "visual_evaluation_video_dir": work / "visual" / "videos",
