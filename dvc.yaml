@@ -17,6 +17,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/recordings.py
       - src/cbet_pipeline/files.py
@@ -45,6 +46,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/recordings.py
       - src/cbet_pipeline/datasets/tables.py
@@ -75,6 +77,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/bins.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
@@ -106,6 +109,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/bins.py
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/policy.py
@@ -156,6 +160,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/goals.py
       - src/cbet_pipeline/datasets/paths.py
@@ -207,6 +212,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/encoders.py
       - src/cbet_pipeline/datasets/recordings.py
@@ -253,6 +259,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/bins.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/encoders.py
@@ -309,6 +316,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/encoders.py
       - src/cbet_pipeline/datasets/goals.py
@@ -398,6 +406,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/bins.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/paths.py
