@@ -370,6 +370,7 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py

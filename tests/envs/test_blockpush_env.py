@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 import cbet_pipeline.envs  # noqa: F401  (registers the environment)
-from cbet_pipeline.envs.blockpush import ENV_ID as BLOCKPUSH_ENV_ID
-from cbet_pipeline.envs.blockpush import BlockPushMultimodalEnv, blocks_in_targets, goal_score
+from cbet_pipeline.envs.blockpush.env import ENV_ID as BLOCKPUSH_ENV_ID
+from cbet_pipeline.envs.blockpush.env import BlockPushMultimodalEnv, blocks_in_targets, goal_score
 
 TARGETS = [[0.3, 0.2, 0.0], [0.5, 0.2, 0.0]]
 
@@ -85,7 +85,7 @@ def test_two_blocks_in_one_target_count_once():
     obs = np.zeros(16)
     obs[[0, 1, 3, 4]] = [0.3, 0.2, 0.32, 0.21]
     obs[[10, 11, 13, 14]] = [0.3, 0.2, 0.5, 0.2]
-    from cbet_pipeline.envs.blockpush import score_from_assignment
+    from cbet_pipeline.envs.blockpush.env import score_from_assignment
 
     assert list(blocks_in_targets(obs)) == [0, 0]
     assert score_from_assignment(blocks_in_targets(obs)) == 0.5
@@ -126,7 +126,7 @@ def test_torch_optimizers_work_after_rendering_in_the_same_process():
     import sys
 
     code = (
-        "from cbet_pipeline.envs.blockpush import BlockPushMultimodalEnv\n"
+        "from cbet_pipeline.envs.blockpush.env import BlockPushMultimodalEnv\n"
         "env = BlockPushMultimodalEnv(camera_size=32); env.reset(seed=0); env.render_cameras(); env.close()\n"
         "import torch\n"
         "torch.optim.AdamW([torch.zeros(2, requires_grad=True)])\n"

@@ -2,8 +2,8 @@ import collections
 
 import numpy as np
 
-from cbet_pipeline.envs.blockpush import BlockPushMultimodalEnv
 from cbet_pipeline.envs.blockpush.collect import CollectConfig, collect_play_dataset
+from cbet_pipeline.envs.blockpush.env import BlockPushMultimodalEnv
 from cbet_pipeline.envs.blockpush.play_agent import NUM_MODES, ScriptedPlayAgent, mode_of, mode_plan
 
 

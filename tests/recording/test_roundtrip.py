@@ -72,8 +72,8 @@ def test_writer_refuses_wrong_frames_and_overwrites(tmp_path):
 
 
 def test_simulator_recording_reads_back(tmp_path):
-    from cbet_pipeline.envs.blockpush import BlockPushMultimodalEnv
     from cbet_pipeline.envs.blockpush.collect import CollectConfig, record_episode
+    from cbet_pipeline.envs.blockpush.env import BlockPushMultimodalEnv
 
     env = BlockPushMultimodalEnv(camera_size=32)
     outcome = record_episode(env, tmp_path / "episode_000000", seed=5, config=CollectConfig(camera_size=32))

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
-from kedro.io import AbstractDataset, DatasetError
+from kedro.io import DatasetError
 
 from cbet_pipeline.data.tables import (
     MANIFEST_FILE,
@@ -16,40 +15,11 @@ from cbet_pipeline.data.tables import (
     write_play_tables,
     write_table_atomic,
 )
+from cbet_pipeline.datasets.base import PathDataset
 
 
-class ArrowParquetDataset(AbstractDataset[pa.Table, pa.Table]):
-    """A Parquet file as a pyarrow Table (keeps fixed-size list columns as they are)."""
-
-    def __init__(
-        self,
-        filepath: str,
-        row_group_size: int | None = None,
-        compression: str = "zstd",
-        metadata: dict[str, Any] | None = None,
-    ):
-        self._filepath = Path(filepath)
-        self._row_group_size = row_group_size
-        self._compression = compression
-        self.metadata = metadata
-
-    def load(self) -> pa.Table:
-        return read_table(self._filepath)
-
-    def save(self, data: pa.Table) -> None:
-        if not isinstance(data, pa.Table):
-            raise DatasetError(f"{self._filepath}: expected a pyarrow.Table, got {type(data).__name__}")
-        write_table_atomic(data, self._filepath, self._row_group_size, self._compression)
-
-    def _exists(self) -> bool:
-        return self._filepath.is_file()
-
-    def _describe(self) -> dict[str, Any]:
-        return {"filepath": str(self._filepath), "row_group_size": self._row_group_size}
-
-
-class PlayTablesDataset(AbstractDataset[PlayTables, PlayTables]):
-    """The folder ingest publishes: steps + episodes tables and the ingest report, as one unit."""
+class ParquetDataset(PathDataset):
+    """What both table datasets share: where, and how the Parquet files are written."""
 
     def __init__(
         self,
@@ -58,10 +28,16 @@ class PlayTablesDataset(AbstractDataset[PlayTables, PlayTables]):
         compression: str = "zstd",
         metadata: dict[str, Any] | None = None,
     ):
-        self._path = Path(path)
+        super().__init__(path, metadata)
         self._row_group_size = row_group_size
         self._compression = compression
-        self.metadata = metadata
+
+    def _describe(self) -> dict[str, Any]:
+        return {**super()._describe(), "row_group_size": self._row_group_size}
+
+
+class PlayTablesDataset(ParquetDataset):
+    """The folder ingest publishes: steps + episodes tables and the ingest report, as one unit."""
 
     def load(self) -> PlayTables:
         return read_play_tables(self._path)
@@ -74,5 +50,26 @@ class PlayTablesDataset(AbstractDataset[PlayTables, PlayTables]):
     def _exists(self) -> bool:
         return (self._path / MANIFEST_FILE).is_file()
 
-    def _describe(self) -> dict[str, Any]:
-        return {"path": str(self._path), "row_group_size": self._row_group_size}
+
+class ArrowParquetDataset(ParquetDataset):
+    """A Parquet file as a pyarrow Table (keeps fixed-size list columns as they are)."""
+
+    path_key = "filepath"
+
+    def __init__(
+        self, filepath: str, row_group_size: int | None = None, compression: str = "zstd",
+        metadata: dict[str, Any] | None = None,
+    ):  # fmt: skip
+        super().__init__(filepath, row_group_size, compression, metadata)
+        self._filepath = self._path
+
+    def load(self) -> pa.Table:
+        return read_table(self._path)
+
+    def save(self, data: pa.Table) -> None:
+        if not isinstance(data, pa.Table):
+            raise DatasetError(f"{self._path}: expected a pyarrow.Table, got {type(data).__name__}")
+        write_table_atomic(data, self._path, self._row_group_size, self._compression)
+
+    def _exists(self) -> bool:
+        return self._path.is_file()

@@ -1,21 +1,12 @@
-"""Multimodal block pushing: scene, environment and scripted play agent.
+"""Multimodal block pushing: scene, environment and scripted play agent (`env`, `scene`,
+`play_agent`, `collect`), described for the stages in `description`.
 
 Importing it registers the environment with Gymnasium as `ENV_ID`.
 """
 
 import gymnasium as gym
 
-from cbet_pipeline.envs.blockpush.env import (
-    CAMERA_NAMES,
-    ENV_ID,
-    OBS_DIM,
-    OBS_NAMES,
-    BlockPushConfig,
-    BlockPushMultimodalEnv,
-    blocks_in_targets,
-    goal_score,
-    score_from_assignment,
-)
+from cbet_pipeline.envs.blockpush.env import ENV_ID
 
 if ENV_ID not in gym.registry:
     gym.register(
@@ -24,14 +15,4 @@ if ENV_ID not in gym.registry:
         max_episode_steps=None,  # the env truncates itself at config.max_episode_steps
     )
 
-__all__ = [
-    "CAMERA_NAMES",
-    "ENV_ID",
-    "OBS_DIM",
-    "OBS_NAMES",
-    "BlockPushConfig",
-    "BlockPushMultimodalEnv",
-    "blocks_in_targets",
-    "goal_score",
-    "score_from_assignment",
-]
+__all__ = ["ENV_ID"]
