@@ -11,6 +11,7 @@ import json
 import shutil
 from pathlib import Path
 
+import mlflow
 import numpy as np
 import pytest
 from kedro.framework.project import pipelines
@@ -43,10 +44,14 @@ def toy_project(tmp_path, monkeypatch):
     for description in (TOY, TOY_OFFLINE):
         register_dataset(description)
     pipelines.configure("cbet_pipeline.pipeline_registry")  # rebuilt with the toy namespaces
+    previous = mlflow.get_tracking_uri()
     yield root
     for description in (TOY, TOY_OFFLINE):
         DATASETS.pop(description.name, None)
     pipelines.configure("cbet_pipeline.pipeline_registry")
+    while mlflow.active_run() is not None:  # kedro-mlflow's runs are this process's: leave none behind
+        mlflow.end_run()
+    mlflow.set_tracking_uri(previous)
 
 
 def _run(root: Path, name: str, stages: list[str]) -> None:

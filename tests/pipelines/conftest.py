@@ -56,10 +56,19 @@ def work(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="package", autouse=True)
 def mlflow_store(work):
-    """Nodes that log to MLflow (model registration, the comparison) write a real sqlite store here."""
+    """Nodes that log to MLflow (model registration, the comparison) write a real sqlite store
+    here; a run another test left active in this process, and its store, are set aside first."""
+    while mlflow.active_run() is not None:
+        mlflow.end_run()
+    previous = mlflow.get_tracking_uri()
     mp = pytest.MonkeyPatch()
-    mp.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{work / 'mlflow.db'}")
+    uri = f"sqlite:///{work / 'mlflow.db'}"
+    mp.setenv("MLFLOW_TRACKING_URI", uri)
+    mlflow.set_tracking_uri(uri)
     yield
+    while mlflow.active_run() is not None:
+        mlflow.end_run()
+    mlflow.set_tracking_uri(previous)
     mp.undo()
 
 
