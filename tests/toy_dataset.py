@@ -172,7 +172,6 @@ def toy_parameters(name: str = "toy") -> dict[str, Any]:
     loader = OmegaConfigLoader(str(PROJECT_ROOT / "conf"), env="tiny", **CONFIG_LOADER_ARGS)
     params = copy.deepcopy(loader["parameters"]["blockpush"])
     params["collect"] = {"num_episodes": 8, "max_steps": 60, "seed": 0}
-    params["ingest"]["required_cameras"] = []
     params["bins"]["k"] = 8
     for model in (params["train"]["model"], *(m["model"] for m in params["compare"]["methods"].values() if "model" in m)):
         model["obs_keep"] = model["goal_keep"] = None  # every toy dimension
@@ -182,8 +181,6 @@ def toy_parameters(name: str = "toy") -> dict[str, Any]:
     params["compare"]["common"]["evaluate"].update(max_steps=10, camera_size=32, workers=1)
     if name == "toy_camera":  # the visual chain on 48-pixel top views
         params["collect"].update(cameras=["top"], camera_size=48)
-        params["ingest"]["required_cameras"] = ["top"]
-        params["encode"].update(cameras=["top"], proprio_indices=[0, 1, 2])
         params["train_visual"]["model"].update(obs_keep=None, goal_keep=None)
         params["evaluate_visual"].update(num_goals=2, max_steps=10, videos=1, camera_size=48, workers=1)
     return params

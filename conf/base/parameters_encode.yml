@@ -4,8 +4,8 @@
 # finish within 45 minutes on 2 CPU cores; `--env paper` has the paper-scale setting.
 blockpush:
   encode:
-    cameras: [overhead, front]
-    proprio_indices: [6, 7]     # block push has no joints: the effector's x, y stand in for them
+    cameras: null               # null: the dataset's cameras (block push: overhead, front)
+    proprio_indices: null       # null: the dataset's proprioception (block push: the effector's x, y)
     proprio_repeat: 256         # 2 x 2 x 256 = 1024 numbers, as much as the two embeddings (paper: 1036)
     embed_batch_size: 256
     # The ResNet stage whose spatial map is stored per frame for the policy's keypoint heads:

@@ -3,7 +3,7 @@ blockpush:
     validation_fraction: 0.15    # deterministic, by a hash of the episode name; 500 episodes -> ~75 held out
     split_seed: 0
     skip_bad_episodes: false     # true: leave bad episodes out and report them
-    required_cameras: [overhead, front]
+    required_cameras: null       # null: every camera of the dataset description; [] requires none
     workers: 2
     steps_row_group_size: 65536
     allowed_roots: []            # extra folders the raw dataset's symlinks may point into; the dataset

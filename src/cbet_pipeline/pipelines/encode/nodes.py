@@ -21,17 +21,21 @@ from cbet_pipeline.tracking import log_epoch_metrics
 log = logging.getLogger(__name__)
 
 
-def observation_config(params: dict[str, Any]) -> VisualObservationConfig:
+def observation_config(task: DatasetDescription, params: dict[str, Any]) -> VisualObservationConfig:
+    """The encoders' view of an observation: the dataset's cameras and proprioception unless
+    the parameters name others (`cameras`, `proprio_indices`)."""
+    cameras = params.get("cameras") or task.cameras
+    proprio = params.get("proprio_indices") or task.proprio_dims
     return VisualObservationConfig(
-        cameras=tuple(params["cameras"]), proprio_indices=tuple(params["proprio_indices"]),
+        cameras=tuple(cameras), proprio_indices=tuple(proprio),
         proprio_repeat=int(params["proprio_repeat"]), embed_batch_size=int(params.get("embed_batch_size", 256)),
         map_stage=params.get("map_stage"),
     )  # fmt: skip
 
 
-def fit_encoders(tables: PlayTables, recordings: RecordingSet, params: dict[str, Any]):
+def fit_encoders(task: DatasetDescription, tables: PlayTables, recordings: RecordingSet, params: dict[str, Any]):
     encoder, history, metrics = fit_visual_encoder(
-        tables.steps, tables.episodes, recordings.root, observation_config(params),
+        tables.steps, tables.episodes, recordings.root, observation_config(task, params),
         config_from_params(BYOLConfig, params["byol"]), config_from_params(BYOLTrainConfig, params["training"]),
         max_frames=int(params["max_frames"]), weights_path=params.get("weights_path"),
         on_record=lambda camera, r: log_epoch_metrics(r["step"], {"byol_loss": r["byol_loss"]}, f"{camera}."),
@@ -61,7 +65,7 @@ def diagnose(
     encode_metrics: dict, params: dict[str, Any],
 ):  # fmt: skip
     config = config_from_params(DiagnosticConfig, params["diagnostic"])
-    results = diagnose_features(task, features, tables.steps, tables.episodes, tuple(params["cameras"]), config,
+    results = diagnose_features(task, features, tables.steps, tables.episodes, tuple(params.get("cameras") or task.cameras), config,
                                 feature_maps)  # fmt: skip
     for name, r in results.items():
         log.info(

@@ -8,7 +8,7 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 fit_encoders,
-                inputs=["play_tables", "raw_recordings", "params:encode"],
+                inputs=["dataset_description", "play_tables", "raw_recordings", "params:encode"],
                 outputs=["visual_encoder", "byol_history", "byol_loss_plot", "byol_fit_metrics"],
                 name="fit_camera_encoders",
             ),

@@ -23,6 +23,8 @@ def ingest_play_data(
     task: DatasetDescription, recordings: RecordingSet, params: dict[str, Any]
 ) -> tuple[PlayTables, dict, dict]:
     """Everything is validated before anything is returned, so a bad episode writes nothing."""
+    if params.get("required_cameras") is None:  # unset: every camera the dataset has
+        params = {**params, "required_cameras": list(task.cameras)}
     config = config_from_params(IngestConfig, params)
     result = ingest_recordings(recordings.root, config)
     task.check_recorded(column_width(result.steps, "state"), column_width(result.steps, "action"), str(recordings.root))
