@@ -234,17 +234,9 @@ def find_or_create_parent_run(
     return run.info.run_id
 
 
-def log_child_run(
-    client: MlflowClient,
-    experiment_id: str,
-    parent_id: str,
-    run_name: str,
-    tags: dict[str, str],
-    params: dict[str, str],
-    metrics: dict[str, float | None],
-    files: Iterable[tuple[str | Path, str]] = (),
-    folders: Iterable[tuple[str | Path, str]] = (),
-) -> str:
+def log_child_run(client: MlflowClient, experiment_id: str, parent_id: str, run_name: str, tags: dict[str, str],
+                  params: dict[str, str], metrics: dict[str, float | None],
+                  files: Iterable[tuple[str | Path, str]] = (), folders: Iterable[tuple[str | Path, str]] = ()) -> str:  # fmt: skip
     """A finished child run of `parent_id`: params, finite metrics, (path, artifact folder) files
     and folders."""
     run = client.create_run(experiment_id, run_name=run_name, tags={PARENT_RUN_TAG: parent_id, **tags})

@@ -68,13 +68,8 @@ class RolloutPolicy(Protocol):
         """Clear the observation history of each of `num_envs` env slots."""
         ...
 
-    def act_batch(
-        self,
-        observations: np.ndarray,
-        goals: np.ndarray | None = None,
-        labels: np.ndarray | None = None,
-        images: dict[str, np.ndarray] | None = None,
-    ) -> np.ndarray:
+    def act_batch(self, observations: np.ndarray, goals: np.ndarray | None = None, labels: np.ndarray | None = None,
+                  images: dict[str, np.ndarray] | None = None) -> np.ndarray:  # fmt: skip
         """observations [N, D], goals [N, G, D] or None, labels [N, L] or None, images
         {camera: uint8 [N, H, W, 3]} when it has cameras -> actions [N, A]."""
         ...
