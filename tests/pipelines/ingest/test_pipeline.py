@@ -16,7 +16,12 @@ def test_ingest_turns_recordings_into_tables_and_a_figure(ingested):
 
 
 def test_ingest_refuses_recordings_of_another_dataset(collected, params):
-    inputs = {"dataset_description": dataset_description("blockpush"), "raw_recordings": collected["raw_recordings"],
+    """As block push, the toy's recordings lack its cameras, and, cameras aside, its sizes."""
+    blockpush = dataset_description("blockpush")
+    inputs = {"dataset_description": blockpush, "raw_recordings": collected["raw_recordings"],
               "params:ingest": params["ingest"]}  # fmt: skip
+    with pytest.raises(ValueError, match=r"episode_000000: camera '(overhead|front)' is missing"):
+        run_in_memory(ingest.create_pipeline(), inputs)
+    inputs["params:ingest"] = {**params["ingest"], "required_cameras": []}
     with pytest.raises(ValueError, match="recorded states have 4 dims and actions 3"):
         run_in_memory(ingest.create_pipeline(), inputs)
