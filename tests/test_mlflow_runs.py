@@ -176,3 +176,19 @@ def test_handlers_are_put_back_and_an_ignored_signal_stays_ignored():
         assert after == {**before, signal.SIGHUP: signal.SIG_IGN}
     finally:
         signal.signal(signal.SIGHUP, hangup)
+
+
+def test_data_version_is_dvcs_md5_only_while_the_lock_still_describes_the_data(tmp_path):
+    from cbet_pipeline.tracking import data_version, dvc_locked_versions
+
+    tables = tmp_path / "data/02_intermediate/toy"
+    tables.mkdir(parents=True)
+    (tables / "steps.parquet").write_bytes(b"x" * 10)
+    (tmp_path / "dvc.lock").write_text(
+        "schema: '2.0'\nstages:\n  ingest@toy:\n    cmd: kedro run\n    outs:\n"
+        "    - path: data/02_intermediate/toy\n      hash: md5\n      md5: abc.dir\n      size: 10\n      nfiles: 1\n"
+    )
+    locked = dvc_locked_versions(tmp_path / "dvc.lock")
+    assert data_version(tables / "steps.parquet", locked, tmp_path) == "abc.dir"  # a file inside the tracked folder
+    (tables / "steps.parquet").write_bytes(b"y" * 11)  # changed by a plain `kedro run`: the lock is stale
+    assert data_version(tables, locked, tmp_path).startswith("untracked:")

@@ -135,36 +135,53 @@ def dataset_tags(namespaces: Iterable[str | None]) -> dict[str, str]:
     return {DATASET_TAG: ",".join(names)} if names else {}
 
 
-def dvc_locked_versions(lock_file: str | Path = "dvc.lock") -> dict[str, str]:
-    """{path: md5} of every output DVC recorded in `lock_file` (none without one). Under
-    `dvc repro` the stages upstream of the running one are recorded before it starts."""
+def dvc_locked_versions(lock_file: str | Path = "dvc.lock") -> dict[str, dict]:
+    """{path: DVC's record of it (md5, size, nfiles)} for every output `lock_file` records
+    (none without one). Under `dvc repro` the stages upstream of the running one are recorded
+    before it starts."""
     lock_file = Path(lock_file)
     if not lock_file.is_file():
         return {}
     stages = (yaml.safe_load(lock_file.read_text()) or {}).get("stages", {})
-    return {out["path"]: out["md5"] for stage in stages.values() for out in stage.get("outs", []) if "md5" in out}
+    return {out["path"]: out for stage in stages.values() for out in stage.get("outs", []) if "md5" in out}
+
+
+def _files(path: Path) -> list[Path]:
+    return sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+
+
+def _still_recorded(path: Path, record: dict) -> bool:
+    """Whether DVC's record still describes `path` (its size and file count): a plain `kedro
+    run` after `dvc repro` changes the data without updating dvc.lock."""
+    files = _files(path)
+    if "size" in record and sum(f.stat().st_size for f in files) != record["size"]:
+        return False
+    return "nfiles" not in record or len(files) == record["nfiles"]
 
 
 def _fingerprint(path: Path) -> str:
     """A cheap digest of files' names, sizes and modification times (data DVC does not track)."""
-    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
     h = hashlib.md5()
-    for f in files:
+    for f in _files(path):
         st = f.stat()
         h.update(f"{f.relative_to(path) if path.is_dir() else f.name}:{st.st_size}:{st.st_mtime_ns}\n".encode())
     return h.hexdigest()
 
 
-def data_version(path: str | Path, locked: dict[str, str], root: str | Path = ".") -> str:
-    """The DVC md5 of `path` (or of the tracked folder holding it), else "untracked:<digest>"."""
+def data_version(path: str | Path, locked: dict[str, dict], root: str | Path = ".") -> str:
+    """The DVC md5 of `path` (or of the tracked folder holding it) while dvc.lock still
+    describes it, else "untracked:<digest>"."""
     path = Path(path)
     try:
         rel = path.resolve().relative_to(Path(root).resolve())
     except ValueError:
         rel = path
     for candidate in (rel, *rel.parents):
-        if candidate.as_posix() in locked:
-            return locked[candidate.as_posix()]
+        record = locked.get(candidate.as_posix())
+        if record is not None:
+            if _still_recorded(Path(root) / candidate, record):
+                return record["md5"]
+            break
     return f"untracked:{_fingerprint(path)}"
 
 
