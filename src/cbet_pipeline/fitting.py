@@ -142,8 +142,7 @@ class TrainingRecipe:
     @classmethod
     def from_params(cls, params: dict[str, Any]) -> TrainingRecipe:
         """A recipe from its parameters block; a key it does not know is an error, not ignored."""
-        if unknown := sorted(set(params) - set(RECIPE_KEYS)):
-            raise ValueError(f"unknown training recipe parameters {unknown}; a recipe has {list(RECIPE_KEYS)}")
+        _check_recipe_keys(params)
         return cls(
             model=dict(params.get("model") or {}),
             optimization=dict(params.get("optimization") or {}),
@@ -156,8 +155,7 @@ class TrainingRecipe:
         """This recipe with `overrides` (recipe keys) applied: `optimization` merges key by key;
         `model` merges too, unless the architecture changes to one whose config does not extend
         this one's (C-BeT -> keypoint C-BeT merges, C-BeT -> GCBC starts from the override)."""
-        if unknown := sorted(set(overrides) - set(RECIPE_KEYS)):
-            raise ValueError(f"unknown training recipe parameters {unknown}; a recipe has {list(RECIPE_KEYS)}")
+        _check_recipe_keys(overrides)
         architecture = str(overrides.get("architecture", self.architecture))
         if architecture not in ARCHITECTURES:
             raise ValueError(f"unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
@@ -180,6 +178,11 @@ class TrainingRecipe:
         config = self.train_config(**({} if seed is None else {"seed": int(seed)}))
         return fit_policy(steps, episodes, bin_centers, dict(self.model), config, goal_rule=self.goal_rule,
                           architecture=self.architecture, temperature=self.temperature, **kwargs)  # fmt: skip
+
+
+def _check_recipe_keys(params: dict[str, Any]) -> None:
+    if unknown := sorted(set(params) - set(RECIPE_KEYS)):
+        raise ValueError(f"unknown training recipe parameters {unknown}; a recipe has {list(RECIPE_KEYS)}")
 
 
 def split_stage_params(params: dict[str, Any], stage_keys: tuple[str, ...]) -> tuple[dict[str, Any], dict[str, Any]]:

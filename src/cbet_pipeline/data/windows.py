@@ -8,6 +8,7 @@ whole arrays: one batch costs a handful of tensor gathers and no per-sample Pyth
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Literal
 
@@ -68,32 +69,31 @@ class ObservationProcessor:
     def dim(self) -> int:
         return len(self.normalizer.mean)
 
-    @property
-    def obs_mask(self) -> np.ndarray:
-        return keep_mask(self.dim, self.obs_keep)
+    @functools.cached_property
+    def _numpy(self) -> tuple[np.ndarray, ...]:
+        """mean, std, observation mask, goal mask: built once (the policy reads them every step)."""
+        return (self.normalizer.mean, self.normalizer.std, keep_mask(self.dim, self.obs_keep),
+                keep_mask(self.dim, self.goal_keep))  # fmt: skip
 
-    @property
-    def goal_mask(self) -> np.ndarray:
-        return keep_mask(self.dim, self.goal_keep)
+    @functools.cached_property
+    def _torch(self) -> tuple[torch.Tensor, ...]:
+        return tuple(torch.as_tensor(a) for a in self._numpy)
+
+    def _parts(self, x: Array) -> tuple:
+        return self._torch if isinstance(x, torch.Tensor) else self._numpy
 
     def normalise(self, x: Array) -> Array:
         """(x - mean) / std, in NumPy or torch (the same float32 operations, the same bits)."""
-        mean, std = self.normalizer.mean, self.normalizer.std
-        if isinstance(x, torch.Tensor):
-            mean, std = torch.as_tensor(mean), torch.as_tensor(std)
+        mean, std, _, _ = self._parts(x)
         return (x - mean) / std
 
     def observations(self, x: Array, normalised: bool = False) -> Array:
         """Observations [..., D] as the network reads them."""
-        return self._masked(x if normalised else self.normalise(x), self.obs_mask)
+        return (x if normalised else self.normalise(x)) * self._parts(x)[2]
 
     def goals(self, x: Array, normalised: bool = False) -> Array:
         """Goal frames [..., D] as the network reads them."""
-        return self._masked(x if normalised else self.normalise(x), self.goal_mask)
-
-    @staticmethod
-    def _masked(x: Array, mask: np.ndarray) -> Array:
-        return x * (torch.as_tensor(mask) if isinstance(x, torch.Tensor) else mask)
+        return (x if normalised else self.normalise(x)) * self._parts(x)[3]
 
 
 def nearest_bin(actions: torch.Tensor, bin_centers: torch.Tensor) -> torch.Tensor:

@@ -65,7 +65,7 @@ def diagnose(
     encode_metrics: dict, params: dict[str, Any],
 ):  # fmt: skip
     config = config_from_params(DiagnosticConfig, params["diagnostic"])
-    results = diagnose_features(task, features, tables.steps, tables.episodes, tuple(params.get("cameras") or task.cameras), config,
+    results = diagnose_features(task, features, tables.steps, tables.episodes, observation_config(task, params).cameras, config,
                                 feature_maps)  # fmt: skip
     for name, r in results.items():
         log.info(
