@@ -86,7 +86,8 @@ class DatasetDescription:
     or -1; None for a dataset without play modes. `probe_dims` are the state dimensions an
     image representation must recover (block push: the blocks' xy), read out by the encoder
     diagnostic, in points of `probe_point_size` coordinates.
-    `draw_rollout(ax, trace[T, len(probe_dims)], start_state, goal_state)` draws one rollout panel; `plot_play(steps, episodes)` a figure of the recorded play.
+    `draw_rollout(ax, trace[T, len(probe_dims)], start_state, goal_state)` draws one rollout
+    panel; `plot_play(steps, episodes)` a figure of the recorded play.
     """
 
     name: str

@@ -22,9 +22,12 @@ def _mode_label(mode: int) -> str:
 
 def _draw_probe_path(ax, trace: np.ndarray, start: np.ndarray, goal: np.ndarray, task: DatasetDescription) -> None:
     dims = list(task.probe_dims[:2])
-    if len(dims) < 2:
+    if not dims:  # nothing probed: the trace is empty
+        ax.text(0.5, 0.5, "no probe dimensions", ha="center", va="center", transform=ax.transAxes, fontsize=7)
+        return
+    if len(dims) == 1:  # one dimension over time against the goal's value
         ax.plot(trace[:, 0])
-        ax.axhline(goal[dims[0]] if dims else 0.0, ls="--")
+        ax.axhline(goal[dims[0]], ls="--")
         return
     ax.plot(trace[:, 0], trace[:, 1], lw=1)
     ax.plot(*trace[0, :2], "o", ms=4)
