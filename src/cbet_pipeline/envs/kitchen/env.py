@@ -1,0 +1,189 @@
+"""Franka Kitchen: gymnasium-robotics' `FrankaKitchen-v1`, wrapped for play recording and evaluation.
+
+The physics, the task checks and the observation noise are the upstream env's; this wrapper
+only flattens what it returns and keeps everything a recording needs to replay exactly.
+
+State layout (89 floats, `STATE_NAMES`):
+    [0:30]   what the policy sees: the env's noisy robot joint positions (9) and object joint
+             positions (21), BeT's relay-kitchen layout (`OBS_DIMS`)
+    [30:60]  the true joint positions `qpos` (robot 9 + objects 21), noise free (`QPOS_DIMS`)
+    [60:89]  the true joint velocities `qvel` (robot 9 + objects 20) (`QVEL_DIMS`)
+Task completion is read from the true positions, as the env does (`task_completion`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import gymnasium_robotics
+import numpy as np
+
+from cbet_pipeline.envs.rendering import make_renderer, mujoco
+
+gym.register_envs(gymnasium_robotics)
+
+ENV_ID = "FrankaKitchen-v1"
+CAMERA_NAMES = ("left_cap", "right_cap")
+# BeT's one-hot goal order of the seven tasks.
+TASKS = ("bottom burner", "top burner", "light switch", "slide cabinet", "hinge cabinet", "microwave", "kettle")
+TASK_QPOS = {  # the env's OBS_ELEMENT_INDICES: joints of qpos whose distance to the goal decides a task
+    "bottom burner": (11, 12), "top burner": (15, 16), "light switch": (17, 18), "slide cabinet": (19,),
+    "hinge cabinet": (20, 21), "microwave": (22,), "kettle": (23, 24, 25, 26, 27, 28, 29),
+}  # fmt: skip
+TASK_GOALS = {  # the env's OBS_ELEMENT_GOALS (its docstring is wrong on several: trust these)
+    "bottom burner": (-0.88, -0.01), "top burner": (-0.92, -0.01), "light switch": (-0.69, -0.05),
+    "slide cabinet": (0.37,), "hinge cabinet": (0.0, 1.45), "microwave": (-0.75,),
+    "kettle": (-0.23, 0.75, 1.62, 0.99, 0.0, 0.0, -0.06),
+}  # fmt: skip
+COMPLETION_THRESHOLD = 0.3  # the env's BONUS_THRESH
+
+ROBOT_JOINTS = (*(f"panda_joint{i}" for i in range(1, 8)), "finger_right", "finger_left")
+OBJECT_QPOS = (
+    "knob1", "bottom_right_burner", "knob2", "bottom_left_burner", "knob3", "top_right_burner", "knob4",
+    "top_left_burner", "light_switch", "light_joint", "slide_cabinet", "left_hinge_cabinet",
+    "right_hinge_cabinet", "microwave", "kettle_x", "kettle_y", "kettle_z", "kettle_qw", "kettle_qx",
+    "kettle_qy", "kettle_qz",
+)  # fmt: skip
+OBJECT_QVEL = (*OBJECT_QPOS[:14], "kettle_vx", "kettle_vy", "kettle_vz", "kettle_wx", "kettle_wy", "kettle_wz")
+QPOS_NAMES = (*ROBOT_JOINTS, *OBJECT_QPOS)
+STATE_NAMES = (
+    *(f"obs_{n}" for n in QPOS_NAMES),
+    *(f"qpos_{n}" for n in QPOS_NAMES),
+    *(f"qvel_{n}" for n in (*ROBOT_JOINTS, *OBJECT_QVEL)),
+)
+ACTION_NAMES = tuple(f"{n}_velocity" for n in ROBOT_JOINTS)
+OBS_DIMS = tuple(range(0, 30))
+QPOS_DIMS = tuple(range(30, 60))
+QVEL_DIMS = tuple(range(60, 89))
+STATE_DIM = len(STATE_NAMES)
+NQ, NV = 30, 29
+
+
+def task_completion(states: np.ndarray) -> np.ndarray:
+    """[..., 7] int: 1 where a task's true joints lie within the env's threshold of its goal."""
+    states = np.asarray(states)
+    if states.shape[-1] != STATE_DIM:
+        raise ValueError(f"kitchen states have {STATE_DIM} dims, got shape {states.shape}")
+    qpos = states[..., QPOS_DIMS[0] : QPOS_DIMS[-1] + 1]
+    done = [
+        np.linalg.norm(qpos[..., list(TASK_QPOS[t])] - np.asarray(TASK_GOALS[t]), axis=-1) < COMPLETION_THRESHOLD
+        for t in TASKS
+    ]
+    return np.stack(done, axis=-1).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class KitchenConfig:
+    max_episode_steps: int = 280  # the env's default
+    robot_noise_ratio: float = 0.01  # the env's defaults: the noise the policy sees
+    object_noise_ratio: float = 0.0005
+
+
+class KitchenEnv:
+    """`FrankaKitchen-v1` with flat 89-D states, all seven tasks tracked, and resets to recorded states.
+
+    `step` returns `(state, reward, terminated, truncated, info)`; `info["completed"]` is the
+    list of tasks completed so far in order (a copy: the env reuses its own), and
+    `info["completion"]` the [7] 0/1 flags of this step. Episodes never terminate on
+    completion (play goes on); they are truncated at `max_episode_steps`.
+    """
+
+    def __init__(self, config: KitchenConfig | None = None, camera_size: int = 96, cameras: tuple[str, ...] = ()):
+        self.config = config or KitchenConfig()
+        unknown = set(cameras) - set(CAMERA_NAMES)
+        if unknown:
+            raise ValueError(f"unknown cameras {sorted(unknown)}; available: {CAMERA_NAMES}")
+        self.env = gym.make(
+            ENV_ID,
+            tasks_to_complete=list(TASKS),
+            terminate_on_tasks_completed=False,
+            remove_task_when_completed=True,
+            max_episode_steps=self.config.max_episode_steps,
+            robot_noise_ratio=self.config.robot_noise_ratio,
+            object_noise_ratio=self.config.object_noise_ratio,
+        )
+        self.kitchen = self.env.unwrapped
+        self.model: mujoco.MjModel = self.kitchen.model
+        self.data: mujoco.MjData = self.kitchen.data
+        self.cameras = tuple(cameras)
+        self.camera_size = int(camera_size)
+        self._renderer: mujoco.Renderer | None = None
+        self._observation = np.zeros(30)
+        self._completed: list[str] = []
+        self.dt = float(self.kitchen.robot_env.dt)
+
+    @property
+    def completed(self) -> list[str]:
+        return list(self._completed)
+
+    def _state(self) -> np.ndarray:
+        return np.concatenate([self._observation, self.data.qpos, self.data.qvel]).astype(np.float32)
+
+    def _info(self) -> dict:
+        state = self._state()
+        return {"completed": list(self._completed), "completion": task_completion(state)}
+
+    def _remember(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float64)
+        self._observation = np.concatenate([obs[0:9], obs[18:39]])  # noisy robot qpos, object qpos
+        return self._state()
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        """The env's fixed reset pose; `seed` sets its observation noise. `options` may hold
+        `qpos` [30] and `qvel` [29]: start from that recorded state instead."""
+        obs, _ = self.env.reset(seed=seed)
+        self._completed = []
+        state = self._remember(obs["observation"])
+        if options and "qpos" in options:
+            state = self.set_state(np.asarray(options["qpos"]), np.asarray(options.get("qvel", np.zeros(NV))))
+        return state, self._info()
+
+    def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """Put the simulator in a recorded state; the next action is taken relative to it."""
+        if qpos.shape != (NQ,) or qvel.shape != (NV,):
+            raise ValueError(f"a kitchen state is qpos [{NQ}] and qvel [{NV}], got {qpos.shape} and {qvel.shape}")
+        robot = self.kitchen.robot_env
+        robot.set_state(qpos, qvel)
+        robot_obs = robot._get_obs()  # refreshes the noisy joint positions the next action is relative to
+        self._completed = [t for t, done in zip(TASKS, task_completion(self._state_with(qpos, qvel))) if done]
+        self.kitchen.tasks_to_complete = set(TASKS) - set(self._completed)
+        return self._remember(self.kitchen._get_obs(robot_obs)["observation"])
+
+    def _state_with(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        return np.concatenate([self._observation, qpos, qvel]).astype(np.float32)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        action = np.asarray(action, dtype=np.float64).reshape(9)
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action must be finite, got {action}")
+        obs, reward, _, truncated, info = self.env.step(action)
+        for task in info["step_task_completions"]:
+            if task not in self._completed:
+                self._completed.append(task)
+        return self._remember(obs["observation"]), float(reward), False, bool(truncated), self._info()
+
+    # ------------------------------------------------------------- rendering
+    def _ensure_renderer(self) -> mujoco.Renderer:
+        if self._renderer is None:
+            # The model asks for a 2560x1920 buffer with large shadow maps: far too slow on a CPU.
+            self.model.vis.global_.offwidth = self.camera_size
+            self.model.vis.global_.offheight = self.camera_size
+            self.model.vis.quality.shadowsize = 0
+            self._renderer = make_renderer(self.model, self.camera_size, self.camera_size)
+        return self._renderer
+
+    def render_camera(self, camera: str) -> np.ndarray:
+        """One camera's RGB image, uint8 [H, W, 3]."""
+        renderer = self._ensure_renderer()
+        renderer.update_scene(self.data, camera=camera)
+        return renderer.render()
+
+    def render_cameras(self) -> dict[str, np.ndarray]:
+        return {name: self.render_camera(name) for name in self.cameras}
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        self.env.close()

@@ -1,0 +1,229 @@
+"""A scripted play agent for the seven kitchen tasks, imperfect on purpose.
+
+Each primitive is a generator of Cartesian commands (end-effector position, orientation,
+finger width, speed) for `ArmController`, reading the simulator's true state: where the
+handles are now, how far its object joint has moved. A primitive watches its own task's
+joints and stops before overshooting; a failed attempt backs off and is retried. Play-like
+variety comes from the strategy drawn per task (grasp or push, two grasps of a door), the
+jitter of every waypoint, the speed of each episode, short hesitations and occasional
+give-ups, all from the episode's random generator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cbet_pipeline.envs.kitchen.control import FINGER_CLOSED, FINGER_OPEN, ArmController, rotation_about
+from cbet_pipeline.envs.kitchen.env import TASK_GOALS, TASK_QPOS, TASKS, KitchenEnv, task_completion
+from cbet_pipeline.envs.rendering import mujoco
+
+Command = tuple[np.ndarray, np.ndarray, float, float]  # position, rotation [3, 3], finger width, speed
+Z = np.array([0.0, 0.0, 1.0])
+Y = np.array([0.0, 1.0, 0.0])
+
+
+@dataclass(frozen=True)
+class PlayAgentConfig:
+    tasks_per_episode: int = 4
+    jitter: float = 0.008  # metres of uniform waypoint jitter, per axis
+    speed_range: tuple[float, float] = (0.7, 1.0)  # of the controller's speeds, drawn per episode
+    hesitation_prob: float = 0.01  # per step: pause for a few steps
+    hesitation_steps: tuple[int, int] = (2, 6)
+    retries: int = 1  # further attempts after a failed one
+    give_up_prob: float = 0.03  # per task: abandon it part-way, as a distracted player would
+    reach_tolerance: float = 0.012  # metres: a waypoint is reached this close
+    waypoint_steps: int = 45  # at most, per waypoint
+
+
+@dataclass
+class TaskAttempt:
+    task: str
+    strategy: str
+    completed: bool = False
+    abandoned: bool = False
+    steps: int = 0
+
+
+class Scene:
+    """What primitives read and command: the arm's pose, sites, task joints, the episode's randomness."""
+
+    def __init__(self, env: KitchenEnv, controller: ArmController, rng: np.random.Generator,
+                 config: PlayAgentConfig, speed: float):  # fmt: skip
+        self.env, self.controller, self.rng, self.config, self.speed = env, controller, rng, config, speed
+        self.home_rotation = controller.rotation
+        self.home_position = controller.position
+
+    def site(self, name: str) -> np.ndarray:
+        return self.env.data.site(name).xpos.copy()
+
+    def joint(self, qpos_index: int) -> float:
+        return float(self.env.data.qpos[qpos_index])
+
+    def done(self, task: str) -> bool:
+        state = np.concatenate([np.zeros(30), self.env.data.qpos, self.env.data.qvel])
+        return bool(task_completion(state)[TASKS.index(task)])
+
+    def distance(self, task: str) -> float:
+        q = self.env.data.qpos[list(TASK_QPOS[task])]
+        return float(np.linalg.norm(q - np.asarray(TASK_GOALS[task])))
+
+    def jitter(self, scale: float = 1.0) -> np.ndarray:
+        return self.rng.uniform(-1, 1, 3) * self.config.jitter * scale
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.controller.position
+
+    def move(self, position: np.ndarray, rotation: np.ndarray, finger: float, speed: float = 1.0,
+             tolerance: float | None = None, steps: int | None = None) -> Iterator[Command]:  # fmt: skip
+        """Command one waypoint until the effector is within `tolerance` of it or `steps` pass."""
+        tolerance = self.config.reach_tolerance if tolerance is None else tolerance
+        for _ in range(steps or self.config.waypoint_steps):
+            yield position, rotation, finger, speed * self.speed
+            if np.linalg.norm(self.position - position) < tolerance:
+                return
+
+    def hold(self, steps: int, finger: float | None = None) -> Iterator[Command]:
+        position, rotation = self.position, self.controller.rotation
+        width = float(np.mean(self.env.data.qpos[7:9])) if finger is None else finger
+        for _ in range(steps):
+            yield position, rotation, width, self.speed
+
+    def push(self, direction: np.ndarray, rotation: np.ndarray, finger: float, reached: Callable[[], bool],
+             lead: float = 0.03, steps: int = 80) -> Iterator[Command]:  # fmt: skip
+        """Drive the effector along `direction`, `lead` metres ahead of where it is, until `reached()`."""
+        direction = np.asarray(direction, np.float64) / np.linalg.norm(direction)
+        for _ in range(steps):
+            if reached():
+                return
+            yield self.position + lead * direction, rotation, finger, self.speed
+
+    def arc(self, anchor: np.ndarray, axis: np.ndarray, grip: np.ndarray, rotation: np.ndarray, finger: float,
+            angle_now: Callable[[], float], stop: Callable[[], bool], rate: float, steps: int) -> Iterator[Command]:  # fmt: skip
+        """Carry a gripped handle around a hinge: lead the door's measured angle by a little each step."""
+        radius = grip - anchor
+        start = angle_now()
+        for _ in range(steps):
+            if stop():
+                return
+            turned = angle_now() - start + rate
+            turn = rotation_about(axis, turned)
+            yield anchor + turn @ radius, turn @ rotation, finger, self.speed
+
+
+# ---------------------------------------------------------------------- the seven primitives
+def _approach(scene: Scene, point: np.ndarray, rotation: np.ndarray, finger: float,
+              back: np.ndarray = -0.12 * Y) -> Iterator[Command]:  # fmt: skip
+    """Come in to `point` from `back` of it (a pre-grasp pose first), fingers set on the way."""
+    yield from scene.move(point + back, rotation, finger, tolerance=0.03)
+    yield from scene.move(point, rotation, finger)
+
+
+def _release(scene: Scene, back: np.ndarray = -0.12 * Y) -> Iterator[Command]:
+    """Open the fingers and back away (toward the robot, -y, unless told otherwise)."""
+    yield from scene.hold(3, FINGER_OPEN)
+    yield from scene.move(scene.position + back, scene.controller.rotation, FINGER_OPEN, tolerance=0.03, steps=20)
+
+
+def slide_cabinet(scene: Scene, strategy: str) -> Iterator[Command]:
+    """Open the sliding door along +x: push the handle's left side ("push"), or grasp it and pull ("grasp")."""
+    rot = scene.home_rotation
+    target = TASK_GOALS["slide cabinet"][0] + scene.rng.uniform(-0.03, 0.03)
+    handle = scene.site("slide_site")
+    if strategy == "push":
+        yield from _approach(scene, handle + np.array([-0.07, 0.0, 0.0]) + scene.jitter(), rot, FINGER_CLOSED)
+    else:
+        yield from _approach(scene, handle + scene.jitter(0.5), rot, FINGER_OPEN)
+        yield from scene.hold(4, FINGER_CLOSED)
+    yield from scene.push(np.array([1.0, 0, 0]), rot, FINGER_CLOSED, lambda: scene.joint(19) >= target)
+    yield from _release(scene)
+
+
+def light_switch(scene: Scene, strategy: str) -> Iterator[Command]:
+    """Flip the light switch's lever toward -x, from its +x side, at its tip ("tip") or nearer the pivot ("near")."""
+    rot = scene.home_rotation
+    lever = scene.site("light_site")
+    offset = np.array([0.06, 0.0, 0.0]) if strategy == "tip" else np.array([0.05, 0.02, 0.0])
+    yield from _approach(scene, lever + offset + scene.jitter(), rot, FINGER_CLOSED)
+    target = TASK_GOALS["light switch"][0] + 0.05
+    yield from scene.push(np.array([-1.0, -0.3, 0]), rot, FINGER_CLOSED, lambda: scene.joint(17) <= target)
+    yield from _release(scene)
+
+
+def _burner(scene: Scene, task: str, strategy: str) -> Iterator[Command]:
+    """Grasp a burner knob from the front and turn it with the wrist until the burner reads on."""
+    site, joint = ("knob2_site", 11) if task == "bottom burner" else ("knob4_site", 15)
+    knob = scene.site(site)
+    rot = scene.home_rotation
+    yield from _approach(scene, knob + np.array([0, 0.01, 0]) + scene.jitter(0.5), rot, FINGER_OPEN)
+    yield from scene.hold(5, FINGER_CLOSED)
+    goal = TASK_GOALS[task][0] + scene.rng.uniform(-0.05, 0.05)
+    grip = scene.position
+    turned = 0.0
+    for _ in range(60):
+        if scene.joint(joint) <= goal:
+            break
+        turned = min(turned + 0.08, 1.6)
+        yield grip, rotation_about(Y, turned) @ rot, FINGER_CLOSED, scene.speed
+    yield from _release(scene)
+
+
+def bottom_burner(scene: Scene, strategy: str) -> Iterator[Command]:
+    yield from _burner(scene, "bottom burner", strategy)
+
+
+def top_burner(scene: Scene, strategy: str) -> Iterator[Command]:
+    yield from _burner(scene, "top burner", strategy)
+
+
+def _door(scene: Scene, handle_site: str, joint: int, opening: float, goal: float, strategy: str,
+          steps: int = 90) -> Iterator[Command]:  # fmt: skip
+    """Grasp a door's handle and carry it around the hinge until the door is open to `goal`."""
+    anchor = scene.env.data.xanchor[scene.env.model.jnt_qposadr.tolist().index(joint)].copy()
+    rot = scene.home_rotation
+    handle = scene.site(handle_site)
+    yield from _approach(scene, handle + scene.jitter(0.5), rot, FINGER_OPEN)
+    yield from scene.hold(5, FINGER_CLOSED)
+    yield from scene.arc(anchor, Z, scene.position, rot, FINGER_CLOSED, lambda: scene.joint(joint),
+                         lambda: opening * (scene.joint(joint) - goal) >= 0, opening * 0.12, steps)
+    yield from _release(scene, back=-0.06 * Y)
+
+
+def microwave(scene: Scene, strategy: str) -> Iterator[Command]:
+    goal = TASK_GOALS["microwave"][0] + scene.rng.uniform(-0.08, 0.05)
+    yield from _door(scene, "microhandle_site", 22, -1.0, goal, strategy)
+
+
+def hinge_cabinet(scene: Scene, strategy: str) -> Iterator[Command]:
+    goal = TASK_GOALS["hinge cabinet"][1] + scene.rng.uniform(-0.1, 0.05)
+    yield from _door(scene, "hinge_site2", 21, 1.0, goal, strategy, steps=120)
+
+
+def kettle(scene: Scene, strategy: str) -> Iterator[Command]:
+    """Grasp the kettle's handle from above, lift it, carry it onto the back-left burner and set it down."""
+    down = rotation_about(np.array([1.0, 0, 0]), np.pi / 2) @ scene.home_rotation
+    handle = scene.site("kettle_site")
+    yield from _approach(scene, handle + scene.jitter(0.5), down, FINGER_OPEN, back=0.12 * Z)
+    yield from scene.hold(6, FINGER_CLOSED)
+    lift = scene.position + np.array([0, 0, 0.12])
+    yield from scene.move(lift, down, FINGER_CLOSED, tolerance=0.02)
+    goal = np.asarray(TASK_GOALS["kettle"][:3])
+    offset = scene.position - scene.env.data.qpos[23:26]  # handle above the kettle's origin
+    place = goal + offset + scene.jitter()
+    yield from scene.move(place + np.array([0, 0, 0.12]), down, FINGER_CLOSED, tolerance=0.02, steps=60)
+    yield from scene.move(place + np.array([0, 0, 0.01]), down, FINGER_CLOSED, tolerance=0.01)
+    yield from _release(scene, back=0.12 * Z)
+
+
+PRIMITIVES: dict[str, tuple[Callable[[Scene, str], Iterator[Command]], tuple[str, ...]]] = {
+    "bottom burner": (bottom_burner, ("front",)),
+    "top burner": (top_burner, ("front",)),
+    "light switch": (light_switch, ("tip", "near")),
+    "slide cabinet": (slide_cabinet, ("push", "grasp")),
+    "hinge cabinet": (hinge_cabinet, ("grasp",)),
+    "microwave": (microwave, ("grasp",)),
+    "kettle": (kettle, ("above",)),
+}
