@@ -57,12 +57,16 @@ class ControllerConfig:
 class ArmController:
     """Joint-velocity actions that servo `end_effector` to a Cartesian pose and the fingers to a width."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, dt: float, config: ControllerConfig | None = None):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, dt: float, position_bounds: np.ndarray,
+                 config: ControllerConfig | None = None):  # fmt: skip
+        """`position_bounds` [9, 2]: the env's own clip of the actuator targets (joint 6 may not go
+        below 0 there, although the model allows it); the tighter of it and the joint ranges is used."""
         self.model, self.data, self.dt = model, data, float(dt)
         self.config = config or ControllerConfig()
         self.site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
-        self.lower = model.jnt_range[:9, 0].copy()
-        self.upper = model.jnt_range[:9, 1].copy()
+        bounds = np.asarray(position_bounds, np.float64)[:9]
+        self.lower = np.maximum(model.jnt_range[:9, 0], bounds[:, 0])
+        self.upper = np.minimum(model.jnt_range[:9, 1], bounds[:, 1])
         self._jac_pos = np.zeros((3, model.nv))
         self._jac_rot = np.zeros((3, model.nv))
         self.rest = None

@@ -114,6 +114,11 @@ class KitchenEnv:
         self.dt = float(self.kitchen.robot_env.dt)
 
     @property
+    def position_bounds(self) -> np.ndarray:
+        """[9, 2] the env's clip of the robot's actuator targets."""
+        return np.asarray(self.kitchen.robot_env.robot_pos_bound[:9], np.float64).copy()
+
+    @property
     def completed(self) -> list[str]:
         return list(self._completed)
 

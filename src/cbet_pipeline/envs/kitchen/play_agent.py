@@ -101,17 +101,22 @@ class Scene:
                 return
             yield self.position + lead * direction, rotation, finger, self.speed
 
-    def arc(self, anchor: np.ndarray, axis: np.ndarray, grip: np.ndarray, rotation: np.ndarray, finger: float,
-            angle_now: Callable[[], float], stop: Callable[[], bool], rate: float, steps: int) -> Iterator[Command]:  # fmt: skip
-        """Carry a gripped handle around a hinge: lead the door's measured angle by a little each step."""
-        radius = grip - anchor
+    def arc(self, anchor: np.ndarray, axis: np.ndarray, rotation: np.ndarray, finger: float,
+            angle_now: Callable[[], float], reached: Callable[[], bool], rate: float, steps: int,
+            follow: float = 0.0, max_lead: float = 0.15) -> Iterator[Command]:  # fmt: skip
+        """Carry a gripped handle around a hinge: the grip point turns by `rate` per step about
+        `axis` through `anchor`, never more than `max_lead` ahead of the door's measured angle.
+        The hand turns `follow` x as much (0: it keeps its orientation, which holds a bar best)."""
+        radius = self.position - anchor
         start = angle_now()
+        turned = 0.0
         for _ in range(steps):
-            if stop():
+            if reached():
                 return
-            turned = angle_now() - start + rate
-            turn = rotation_about(axis, turned)
-            yield anchor + turn @ radius, turn @ rotation, finger, self.speed
+            door = angle_now() - start
+            turned = door + float(np.clip(turned + rate - door, -max_lead, max_lead))
+            yield anchor + rotation_about(axis, turned) @ radius, rotation_about(axis, turned * follow) @ rotation, \
+                finger, self.speed
 
 
 # ---------------------------------------------------------------------- the seven primitives
@@ -179,27 +184,28 @@ def top_burner(scene: Scene, strategy: str) -> Iterator[Command]:
     yield from _burner(scene, "top burner", strategy)
 
 
-def _door(scene: Scene, handle_site: str, joint: int, opening: float, goal: float, strategy: str,
-          steps: int = 90) -> Iterator[Command]:  # fmt: skip
+def _door(scene: Scene, handle_site: str, joint: int, opening: float, goal: float, strategy: str, rate: float,
+          follow: float = 0.0, steps: int = 90) -> Iterator[Command]:  # fmt: skip
     """Grasp a door's handle and carry it around the hinge until the door is open to `goal`."""
-    anchor = scene.env.data.xanchor[scene.env.model.jnt_qposadr.tolist().index(joint)].copy()
+    model, data = scene.env.model, scene.env.data
+    anchor = data.xanchor[model.jnt_qposadr.tolist().index(joint)].copy()
     rot = scene.home_rotation
     handle = scene.site(handle_site)
     yield from _approach(scene, handle + scene.jitter(0.5), rot, FINGER_OPEN)
     yield from scene.hold(5, FINGER_CLOSED)
-    yield from scene.arc(anchor, Z, scene.position, rot, FINGER_CLOSED, lambda: scene.joint(joint),
-                         lambda: opening * (scene.joint(joint) - goal) >= 0, opening * 0.12, steps)
+    yield from scene.arc(anchor, Z, rot, FINGER_CLOSED, lambda: scene.joint(joint),
+                         lambda: opening * (scene.joint(joint) - goal) >= 0, opening * rate, steps, follow)
     yield from _release(scene, back=-0.06 * Y)
 
 
 def microwave(scene: Scene, strategy: str) -> Iterator[Command]:
     goal = TASK_GOALS["microwave"][0] + scene.rng.uniform(-0.08, 0.05)
-    yield from _door(scene, "microhandle_site", 22, -1.0, goal, strategy)
+    yield from _door(scene, "microhandle_site", 22, -1.0, goal, strategy, rate=0.015)
 
 
 def hinge_cabinet(scene: Scene, strategy: str) -> Iterator[Command]:
     goal = TASK_GOALS["hinge cabinet"][1] + scene.rng.uniform(-0.1, 0.05)
-    yield from _door(scene, "hinge_site2", 21, 1.0, goal, strategy, steps=120)
+    yield from _door(scene, "hinge_site2", 21, 1.0, goal, strategy, rate=0.03, steps=120)
 
 
 def kettle(scene: Scene, strategy: str) -> Iterator[Command]:
@@ -227,3 +233,5 @@ PRIMITIVES: dict[str, tuple[Callable[[Scene, str], Iterator[Command]], tuple[str
     "microwave": (microwave, ("grasp",)),
     "kettle": (kettle, ("above",)),
 }
+
+
