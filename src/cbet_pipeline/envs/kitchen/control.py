@@ -52,6 +52,7 @@ class ControllerConfig:
     rotation_weight: float = 0.3  # metres per radian: how much orientation errors count
     posture_gain: float = 0.05  # null-space pull toward the rest posture, per step
     max_lead: float = 0.25  # rad the joint target may lead the measured joints (anti wind-up)
+    max_joint_speed: float = 1.2  # rad/s per joint in joint-space moves
 
 
 class ArmController:
@@ -119,5 +120,15 @@ class ArmController:
             free &= ~pinned
         self.q_cmd[ARM] = np.clip(self.q_cmd[ARM] + dq, self.lower[ARM], self.upper[ARM])
         self.q_cmd[ARM] = np.clip(self.q_cmd[ARM], q - c.max_lead, q + c.max_lead)
+        self.q_cmd[FINGERS] = finger
+        return np.clip((self.q_cmd - np.asarray(observed_qpos)[:9]) / (2 * self.dt), -1.0, 1.0)
+
+    def joint_action(self, observed_qpos: np.ndarray, joints: np.ndarray, finger: float, speed: float = 1.0) -> np.ndarray:
+        """The [9] action that moves the arm's joint target toward `joints` [7] (a posture), at
+        most `max_joint_speed` x `speed` rad/s per joint: a reset between tasks."""
+        assert self.q_cmd is not None, "reset the controller first"
+        step = self.dt * self.config.max_joint_speed * speed
+        q = self.data.qpos[ARM]
+        self.q_cmd[ARM] = q + np.clip(np.asarray(joints) - q, -step, step)
         self.q_cmd[FINGERS] = finger
         return np.clip((self.q_cmd - np.asarray(observed_qpos)[:9]) / (2 * self.dt), -1.0, 1.0)

@@ -1,6 +1,6 @@
 """A scripted play agent for the seven kitchen tasks, imperfect on purpose.
 
-Each primitive is a generator of Cartesian commands (end-effector position, orientation,
+Each primitive is a generator of `Command`s (end-effector position, orientation,
 finger width, speed) for `ArmController`, reading the simulator's true state: where the
 handles are now, how far its object joint has moved. A primitive watches its own task's
 joints and stops before overshooting; a failed attempt backs off and is retried. Play-like
@@ -11,17 +11,43 @@ give-ups, all from the episode's random generator.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from cbet_pipeline.envs.kitchen.control import FINGER_CLOSED, FINGER_OPEN, ArmController, rotation_about
+from cbet_pipeline.envs.kitchen.control import (
+    FINGER_CLOSED,
+    FINGER_OPEN,
+    ArmController,
+    rotation_about,
+    rotation_error,
+)
 from cbet_pipeline.envs.kitchen.env import TASK_GOALS, TASK_QPOS, TASKS, KitchenEnv, task_completion
 from cbet_pipeline.envs.rendering import mujoco
 
-Command = tuple[np.ndarray, np.ndarray, float, float]  # position, rotation [3, 3], finger width, speed
+# The end effector at the env's (fixed) reset pose: gripper pointing +y, fingers closing along x.
+HOME_POSITION = np.array([-0.432, 0.119, 2.025])
+HOME_ROTATION = np.array([[-0.036, 0.997, 0.073], [-0.049, -0.075, 0.996], [0.998, 0.032, 0.052]])
+HOME_JOINTS = np.array([0.148, -1.768, 1.844, -2.477, 0.26, 0.713, 1.595])  # the env's init_qpos of the arm
+HOME_ROTATION = np.linalg.qr(HOME_ROTATION)[0] * np.sign(np.diag(np.linalg.qr(HOME_ROTATION)[1]))  # orthonormal
+
+
+@dataclass(frozen=True)
+class Command:
+    """One step's target: an end-effector pose (position, rotation [3, 3]) or, when `joints` is
+    set, an arm posture [7]; the finger width; the speed, a fraction of the controller's."""
+
+    position: np.ndarray
+    rotation: np.ndarray
+    finger: float
+    speed: float = 1.0
+    joints: np.ndarray | None = None
+
+
 Z = np.array([0.0, 0.0, 1.0])
+X = np.array([1.0, 0.0, 0.0])
 Y = np.array([0.0, 1.0, 0.0])
 
 
@@ -53,8 +79,8 @@ class Scene:
     def __init__(self, env: KitchenEnv, controller: ArmController, rng: np.random.Generator,
                  config: PlayAgentConfig, speed: float):  # fmt: skip
         self.env, self.controller, self.rng, self.config, self.speed = env, controller, rng, config, speed
-        self.home_rotation = controller.rotation
-        self.home_position = controller.position
+        self.home_rotation = HOME_ROTATION.copy()
+        self.home_position = HOME_POSITION.copy()
 
     def site(self, name: str) -> np.ndarray:
         return self.env.data.site(name).xpos.copy()
@@ -78,19 +104,22 @@ class Scene:
         return self.controller.position
 
     def move(self, position: np.ndarray, rotation: np.ndarray, finger: float, speed: float = 1.0,
-             tolerance: float | None = None, steps: int | None = None) -> Iterator[Command]:  # fmt: skip
-        """Command one waypoint until the effector is within `tolerance` of it or `steps` pass."""
+             tolerance: float | None = None, steps: int | None = None, turn_tolerance: float = 0.15,
+             ) -> Iterator[Command]:  # fmt: skip
+        """Command one waypoint until the effector is within `tolerance` metres and
+        `turn_tolerance` radians of it, or `steps` pass."""
         tolerance = self.config.reach_tolerance if tolerance is None else tolerance
         for _ in range(steps or self.config.waypoint_steps):
-            yield position, rotation, finger, speed * self.speed
-            if np.linalg.norm(self.position - position) < tolerance:
+            yield Command(position, rotation, finger, speed * self.speed)
+            if (np.linalg.norm(self.position - position) < tolerance
+                    and np.linalg.norm(rotation_error(self.controller.rotation, rotation)) < turn_tolerance):
                 return
 
     def hold(self, steps: int, finger: float | None = None) -> Iterator[Command]:
         position, rotation = self.position, self.controller.rotation
         width = float(np.mean(self.env.data.qpos[7:9])) if finger is None else finger
         for _ in range(steps):
-            yield position, rotation, width, self.speed
+            yield Command(position, rotation, width, self.speed)
 
     def push(self, direction: np.ndarray, rotation: np.ndarray, finger: float, reached: Callable[[], bool],
              lead: float = 0.03, steps: int = 80) -> Iterator[Command]:  # fmt: skip
@@ -99,7 +128,7 @@ class Scene:
         for _ in range(steps):
             if reached():
                 return
-            yield self.position + lead * direction, rotation, finger, self.speed
+            yield Command(self.position + lead * direction, rotation, finger, self.speed)
 
     def arc(self, anchor: np.ndarray, axis: np.ndarray, rotation: np.ndarray, finger: float,
             angle_now: Callable[[], float], reached: Callable[[], bool], rate: float, steps: int,
@@ -115,8 +144,8 @@ class Scene:
                 return
             door = angle_now() - start
             turned = door + float(np.clip(turned + rate - door, -max_lead, max_lead))
-            yield anchor + rotation_about(axis, turned) @ radius, rotation_about(axis, turned * follow) @ rotation, \
-                finger, self.speed
+            yield Command(anchor + rotation_about(axis, turned) @ radius,
+                          rotation_about(axis, turned * follow) @ rotation, finger, self.speed)
 
 
 # ---------------------------------------------------------------------- the seven primitives
@@ -172,7 +201,7 @@ def _burner(scene: Scene, task: str, strategy: str) -> Iterator[Command]:
         if scene.joint(joint) <= goal:
             break
         turned = min(turned + 0.08, 1.6)
-        yield grip, rotation_about(Y, turned) @ rot, FINGER_CLOSED, scene.speed
+        yield Command(grip, rotation_about(Y, turned) @ rot, FINGER_CLOSED, scene.speed)
     yield from _release(scene)
 
 
@@ -209,19 +238,23 @@ def hinge_cabinet(scene: Scene, strategy: str) -> Iterator[Command]:
 
 
 def kettle(scene: Scene, strategy: str) -> Iterator[Command]:
-    """Grasp the kettle's handle from above, lift it, carry it onto the back-left burner and set it down."""
-    down = rotation_about(np.array([1.0, 0, 0]), np.pi / 2) @ scene.home_rotation
+    """Grasp the kettle's handle from above and behind, lift it, carry it onto the back-left
+    burner and set it down. The hand is tilted forward (45 or 30 degrees: the strategy), so the
+    wrist stays clear of the knob panel that overhangs the back burners."""
+    tilt = {"tilted": np.radians(45), "level": np.radians(30)}[strategy] + scene.rng.uniform(-0.05, 0.05)
+    pitch = rotation_about(X, -tilt)
+    approach = pitch @ Y  # forward and down
+    grip_rotation = rotation_about(approach, np.pi / 2) @ pitch @ scene.home_rotation  # fingers across the bar
     handle = scene.site("kettle_site")
-    yield from _approach(scene, handle + scene.jitter(0.5), down, FINGER_OPEN, back=0.12 * Z)
+    yield from _approach(scene, handle + scene.jitter(0.5), grip_rotation, FINGER_OPEN, back=-0.12 * approach)
     yield from scene.hold(6, FINGER_CLOSED)
-    lift = scene.position + np.array([0, 0, 0.12])
-    yield from scene.move(lift, down, FINGER_CLOSED, tolerance=0.02)
-    goal = np.asarray(TASK_GOALS["kettle"][:3])
-    offset = scene.position - scene.env.data.qpos[23:26]  # handle above the kettle's origin
-    place = goal + offset + scene.jitter()
-    yield from scene.move(place + np.array([0, 0, 0.12]), down, FINGER_CLOSED, tolerance=0.02, steps=60)
-    yield from scene.move(place + np.array([0, 0, 0.01]), down, FINGER_CLOSED, tolerance=0.01)
-    yield from _release(scene, back=0.12 * Z)
+    offset = scene.position - scene.env.data.qpos[23:26]  # the grip, from the kettle's origin
+    lift = np.array([0, 0, 0.08])
+    yield from scene.move(scene.position + lift, grip_rotation, FINGER_CLOSED, tolerance=0.02)
+    place = np.asarray(TASK_GOALS["kettle"][:3]) + offset + scene.jitter()
+    yield from scene.move(place + lift, grip_rotation, FINGER_CLOSED, tolerance=0.02, steps=60)
+    yield from scene.move(place + np.array([0, 0, 0.01]), grip_rotation, FINGER_CLOSED, tolerance=0.01)
+    yield from _release(scene, back=-0.10 * approach)
 
 
 PRIMITIVES: dict[str, tuple[Callable[[Scene, str], Iterator[Command]], tuple[str, ...]]] = {
@@ -231,7 +264,99 @@ PRIMITIVES: dict[str, tuple[Callable[[Scene, str], Iterator[Command]], tuple[str
     "slide cabinet": (slide_cabinet, ("push", "grasp")),
     "hinge cabinet": (hinge_cabinet, ("grasp",)),
     "microwave": (microwave, ("grasp",)),
-    "kettle": (kettle, ("above",)),
+    "kettle": (kettle, ("tilted", "level")),
 }
 
 
+
+
+class KitchenPlayAgent:
+    """Plays one episode: a plan of tasks in order, each by a drawn strategy, retried when it fails.
+
+    `act(observation)` returns the next [9] action; `done` turns True once the plan is over
+    (the episode then ends). Everything random comes from `rng`, so an episode repeats from its seed.
+    """
+
+    def __init__(self, env: KitchenEnv, rng: np.random.Generator, plan: tuple[str, ...],
+                 config: PlayAgentConfig | None = None):  # fmt: skip
+        unknown = set(plan) - set(TASKS)
+        if unknown:
+            raise ValueError(f"unknown kitchen tasks {sorted(unknown)}; known: {TASKS}")
+        self.env, self.rng, self.plan = env, rng, tuple(plan)
+        self.config = config or PlayAgentConfig()
+        self.controller = ArmController(env.model, env.data, env.dt, env.position_bounds)
+        self.attempts: list[TaskAttempt] = []
+        self.done = False
+        self._commands: Iterator[Command] | None = None
+        self._pause = 0
+        self._last: Command | None = None
+
+    def reset(self) -> None:
+        """Call after the env's reset (or after putting it in a recorded state)."""
+        self.controller.reset()
+        low, high = self.config.speed_range
+        self.scene = Scene(self.env, self.controller, self.rng, self.config, float(self.rng.uniform(low, high)))
+        self.attempts, self.done, self._pause = [], False, 0
+        self._commands = self._play()
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        assert self._commands is not None, "reset the agent first"
+        c = self.config
+        if self._pause == 0 and self._last is not None and self.rng.random() < c.hesitation_prob:
+            self._pause = int(self.rng.integers(c.hesitation_steps[0], c.hesitation_steps[1] + 1))
+        if self._pause > 0 and self._last is not None:
+            self._pause -= 1
+            command = self._last
+        else:
+            command = next(self._commands, None)
+            if command is None:
+                self.done = True
+                command = Command(self.controller.position, self.controller.rotation,
+                                  float(np.mean(self.env.data.qpos[7:9])), self.scene.speed)  # fmt: skip
+            self._last = command
+        if command.joints is not None:
+            action = self.controller.joint_action(observation, command.joints, command.finger, command.speed)
+        else:
+            action = self.controller.action(observation, command.position, command.rotation, command.finger,
+                                            command.speed)  # fmt: skip
+        return action.astype(np.float32)
+
+    def _play(self) -> Iterator[Command]:
+        c, scene = self.config, self.scene
+        for task in self.plan:
+            primitive, strategies = PRIMITIVES[task]
+            for _ in range(1 + c.retries):
+                if scene.done(task):
+                    break
+                attempt = TaskAttempt(task, str(self.rng.choice(strategies)))
+                self.attempts.append(attempt)
+                give_up = int(self.rng.integers(15, 60)) if self.rng.random() < c.give_up_prob else None
+                for command in primitive(scene, attempt.strategy):
+                    attempt.steps += 1
+                    if give_up is not None and attempt.steps >= give_up:
+                        attempt.abandoned = True
+                        break
+                    yield command
+                yield from scene.hold(3, FINGER_OPEN)
+                attempt.completed = scene.done(task)
+                if attempt.completed:
+                    break
+                yield from _release(scene)
+            yield from _go_home(scene)
+
+    def outcome(self) -> dict:
+        """The episode's tasks: planned, attempted (with strategies) and completed, in order."""
+        return {
+            "plan": list(self.plan),
+            "attempts": [dataclasses.asdict(a) for a in self.attempts],
+        }
+
+
+def _go_home(scene: Scene) -> Iterator[Command]:
+    """Back to the reset posture between tasks (jittered), fingers open, in joint space: it
+    unwinds whatever arm configuration the last task left, so every primitive starts alike."""
+    posture = HOME_JOINTS + scene.rng.uniform(-0.05, 0.05, 7)
+    for _ in range(40):
+        yield Command(scene.position, scene.home_rotation, FINGER_OPEN, scene.speed, joints=posture)
+        if np.abs(scene.env.data.qpos[:7] - posture).max() < 0.05:
+            return
