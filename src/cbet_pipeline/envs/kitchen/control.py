@@ -47,12 +47,12 @@ def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
 @dataclass(frozen=True)
 class ControllerConfig:
     damping: float = 0.05  # lambda of the damped least squares
-    max_speed: float = 0.4  # m/s of the end effector
-    max_turn: float = 1.5  # rad/s of the end effector
+    max_speed: float = 0.6  # m/s of the end effector
+    max_turn: float = 2.0  # rad/s of the end effector
     rotation_weight: float = 0.3  # metres per radian: how much orientation errors count
     posture_gain: float = 0.05  # null-space pull toward the rest posture, per step
     max_lead: float = 0.25  # rad the joint target may lead the measured joints (anti wind-up)
-    max_joint_speed: float = 1.2  # rad/s per joint in joint-space moves
+    max_joint_speed: float = 1.6  # rad/s per joint in joint-space moves
 
 
 class ArmController:

@@ -151,9 +151,10 @@ class Scene:
 # ---------------------------------------------------------------------- the seven primitives
 def _approach(scene: Scene, point: np.ndarray, rotation: np.ndarray, finger: float,
               back: np.ndarray = -0.12 * Y) -> Iterator[Command]:  # fmt: skip
-    """Come in to `point` from `back` of it (a pre-grasp pose first), fingers set on the way."""
+    """Come in to `point` from `back` of it (a pre-grasp pose first), fingers set on the way;
+    the last few centimetres slowly, so the object is not bumped away."""
     yield from scene.move(point + back, rotation, finger, tolerance=0.03)
-    yield from scene.move(point, rotation, finger)
+    yield from scene.move(point, rotation, finger, speed=0.5)
 
 
 def _release(scene: Scene, back: np.ndarray = -0.12 * Y) -> Iterator[Command]:
@@ -250,10 +251,11 @@ def kettle(scene: Scene, strategy: str) -> Iterator[Command]:
     yield from scene.hold(6, FINGER_CLOSED)
     offset = scene.position - scene.env.data.qpos[23:26]  # the grip, from the kettle's origin
     lift = np.array([0, 0, 0.08])
-    yield from scene.move(scene.position + lift, grip_rotation, FINGER_CLOSED, tolerance=0.02)
+    carry = 0.6  # of the usual speed: a kettle swung fast slips in the fingers
+    yield from scene.move(scene.position + lift, grip_rotation, FINGER_CLOSED, carry, tolerance=0.02)
     place = np.asarray(TASK_GOALS["kettle"][:3]) + offset + scene.jitter()
-    yield from scene.move(place + lift, grip_rotation, FINGER_CLOSED, tolerance=0.02, steps=60)
-    yield from scene.move(place + np.array([0, 0, 0.01]), grip_rotation, FINGER_CLOSED, tolerance=0.01)
+    yield from scene.move(place + lift, grip_rotation, FINGER_CLOSED, carry, tolerance=0.02, steps=60)
+    yield from scene.move(place + np.array([0, 0, 0.01]), grip_rotation, FINGER_CLOSED, carry, tolerance=0.01)
     yield from _release(scene, back=-0.10 * approach)
 
 
