@@ -51,7 +51,7 @@ class ControllerConfig:
     max_turn: float = 2.0  # rad/s of the end effector
     rotation_weight: float = 0.3  # metres per radian: how much orientation errors count
     posture_gain: float = 0.05  # null-space pull toward the rest posture, per step
-    max_lead: float = 0.25  # rad the joint target may lead the measured joints (anti wind-up)
+    max_lead: float = 0.15  # rad the joint target may lead the measured joints (anti wind-up)
     max_joint_speed: float = 1.6  # rad/s per joint in joint-space moves
 
 

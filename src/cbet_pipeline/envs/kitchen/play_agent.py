@@ -109,10 +109,15 @@ class Scene:
         """Command one waypoint until the effector is within `tolerance` metres and
         `turn_tolerance` radians of it, or `steps` pass."""
         tolerance = self.config.reach_tolerance if tolerance is None else tolerance
+        best, since_best = np.inf, 0
         for _ in range(steps or self.config.waypoint_steps):
             yield Command(position, rotation, finger, speed * self.speed)
-            if (np.linalg.norm(self.position - position) < tolerance
-                    and np.linalg.norm(rotation_error(self.controller.rotation, rotation)) < turn_tolerance):
+            distance = float(np.linalg.norm(self.position - position))
+            turn = float(np.linalg.norm(rotation_error(self.controller.rotation, rotation)))
+            if distance < tolerance and turn < turn_tolerance:
+                return
+            best, since_best = (distance + turn * 0.1, 0) if distance + turn * 0.1 < best - 0.002 else (best, since_best + 1)
+            if since_best >= 6:  # blocked (a handle, a panel): stop pushing into it
                 return
 
     def hold(self, steps: int, finger: float | None = None) -> Iterator[Command]:
@@ -193,15 +198,16 @@ def _burner(scene: Scene, task: str, strategy: str) -> Iterator[Command]:
     site, joint = ("knob2_site", 11) if task == "bottom burner" else ("knob4_site", 15)
     knob = scene.site(site)
     rot = scene.home_rotation
-    yield from _approach(scene, knob + np.array([0, 0.01, 0]) + scene.jitter(0.5), rot, FINGER_OPEN)
+    yield from _approach(scene, knob + np.array([0, 0.005, 0]) + scene.jitter(0.5), rot, FINGER_OPEN)
     yield from scene.hold(5, FINGER_CLOSED)
     goal = TASK_GOALS[task][0] + scene.rng.uniform(-0.05, 0.05)
     grip = scene.position
     turned = 0.0
     for _ in range(60):
-        if scene.joint(joint) <= goal:
+        remaining = scene.joint(joint) - goal  # the knob turns toward negative angles
+        if remaining <= 0.06:  # stop a little early: the knob coasts on
             break
-        turned = min(turned + 0.08, 1.6)
+        turned = min(turned + float(np.clip(0.6 * remaining, 0.02, 0.08)), 1.6)
         yield Command(grip, rotation_about(Y, turned) @ rot, FINGER_CLOSED, scene.speed)
     yield from _release(scene)
 
@@ -230,12 +236,12 @@ def _door(scene: Scene, handle_site: str, joint: int, opening: float, goal: floa
 
 def microwave(scene: Scene, strategy: str) -> Iterator[Command]:
     goal = TASK_GOALS["microwave"][0] + scene.rng.uniform(-0.08, 0.05)
-    yield from _door(scene, "microhandle_site", 22, -1.0, goal, strategy, rate=0.015)
+    yield from _door(scene, "microhandle_site", 22, -1.0, goal, strategy, rate=0.025)
 
 
 def hinge_cabinet(scene: Scene, strategy: str) -> Iterator[Command]:
     goal = TASK_GOALS["hinge cabinet"][1] + scene.rng.uniform(-0.1, 0.05)
-    yield from _door(scene, "hinge_site2", 21, 1.0, goal, strategy, rate=0.03, steps=120)
+    yield from _door(scene, "hinge_site2", 21, 1.0, goal, strategy, rate=0.04, steps=120)
 
 
 def kettle(scene: Scene, strategy: str) -> Iterator[Command]:

@@ -1,0 +1,238 @@
+"""Record scripted kitchen play into raw episode folders, on several processes.
+
+Each episode carries out one plan (four distinct tasks in an order) drawn from a fixed set of
+plans. Plans are built from the 35 four-task combinations: `heldout_combinations` of them are
+recorded only into the validation split (pinned in the episode's metadata), so held-out goals
+include combinations the policy never saw done together.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cbet_pipeline.envs.kitchen.env import (
+    ACTION_NAMES,
+    CAMERA_NAMES,
+    ENV_ID,
+    QPOS_DIMS,
+    QVEL_DIMS,
+    STATE_NAMES,
+    TASKS,
+    KitchenConfig,
+    KitchenEnv,
+)
+from cbet_pipeline.envs.kitchen.play_agent import KitchenPlayAgent, PlayAgentConfig
+from cbet_pipeline.processes import guarded_initializer, spawn_context
+from cbet_pipeline.progress import progress as progress_bar
+from cbet_pipeline.recording import CameraSpec, EpisodeWriter
+
+SOURCE = "sim:kitchen-scripted-play"
+COMBINATIONS = tuple(itertools.combinations(TASKS, 4))  # 35, each in TASKS order
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    num_episodes: int = 300
+    seed: int = 0
+    workers: int = 2
+    max_steps: int = 700  # an episode ends when its plan is over, or here
+    num_plans: int = 24  # plans the training split is played from
+    heldout_combinations: int = 3  # combinations played only into the validation split (one plan each)
+    cameras: tuple[str, ...] = ()  # state-only by default; "left_cap", "right_cap" render (slowly)
+    camera_size: int = 96
+    video_crf: int = 0
+    robot_noise_ratio: float = 0.01  # the env's observation noise (its defaults)
+    object_noise_ratio: float = 0.0005
+    agent: PlayAgentConfig = field(default_factory=PlayAgentConfig)
+
+    def __post_init__(self) -> None:
+        unknown = set(self.cameras) - set(CAMERA_NAMES)
+        if unknown:
+            raise ValueError(f"unknown kitchen cameras {sorted(unknown)}; available: {CAMERA_NAMES}")
+        if not 0 <= self.heldout_combinations < len(COMBINATIONS) or self.num_plans < 1:
+            raise ValueError(f"need 0 <= heldout_combinations < {len(COMBINATIONS)} and num_plans >= 1")
+
+
+@dataclass(frozen=True)
+class Plan:
+    tasks: tuple[str, ...]
+    heldout: bool  # its combination is recorded only into the validation split
+
+
+def play_plans(config: CollectConfig) -> tuple[Plan, ...]:
+    """The collection's plans, from its seed: training plans cover every task; each held-out
+    combination gets one order of its own and never appears in a training plan."""
+    rng = np.random.default_rng([config.seed, 7])
+    order = rng.permutation(len(COMBINATIONS))
+    heldout = [COMBINATIONS[i] for i in order[: config.heldout_combinations]]
+    allowed = [COMBINATIONS[i] for i in order[config.heldout_combinations :]]
+    plans: list[Plan] = []
+    while len(plans) < config.num_plans:
+        combination = allowed[int(rng.integers(len(allowed)))]
+        tasks = tuple(combination[i] for i in rng.permutation(4))
+        if all(p.tasks != tasks for p in plans):
+            plans.append(Plan(tasks, heldout=False))
+        if len(plans) == config.num_plans and not set(TASKS) <= {t for p in plans for t in p.tasks}:
+            plans.pop(int(rng.integers(len(plans))))  # some task is missing: draw again
+    plans += [Plan(tuple(c[i] for i in rng.permutation(4)), heldout=True) for c in heldout]
+    return tuple(plans)
+
+
+def multi_hot(tasks: list[str] | tuple[str, ...]) -> list[float]:
+    """The 7-D label of a set of tasks (BeT's task order), the label-conditioned baseline's goal."""
+    return [float(t in tasks) for t in TASKS]
+
+
+@dataclass
+class CollectSummary:
+    episodes: int
+    steps: int
+    wall_s: float
+    steps_per_s: float
+    plan_completion: float  # fraction of planned tasks completed
+    all_tasks_rate: float  # episodes that completed all four
+    extra_tasks: float  # tasks completed outside the plan, per episode
+    task_success: dict[str, float]  # per task: completed when planned
+    heldout_episodes: int
+    mean_episode_length: float
+
+    def describe(self) -> str:
+        return (f"collected {self.episodes} kitchen episodes, {self.steps} steps at {self.steps_per_s:.0f} steps/s; "
+                f"planned tasks completed {self.plan_completion:.3f}, all four {self.all_tasks_rate:.3f}")
+
+    def metrics(self) -> dict[str, float]:
+        out = {
+            "episodes": float(self.episodes), "steps": float(self.steps), "wall_s": self.wall_s,
+            "steps_per_s": self.steps_per_s, "plan_completion": self.plan_completion,
+            "all_tasks_rate": self.all_tasks_rate, "extra_tasks": self.extra_tasks,
+            "heldout_episodes": float(self.heldout_episodes), "mean_episode_length": self.mean_episode_length,
+        }  # fmt: skip
+        out.update({f"{t.replace(' ', '_')}_success": v for t, v in self.task_success.items()})
+        return out
+
+
+def episode_seed(base_seed: int, index: int) -> int:
+    """A well-mixed 31-bit seed per episode, stable under changes of the episode count."""
+    return int(np.random.SeedSequence([base_seed, index]).generate_state(1)[0] & 0x7FFFFFFF)
+
+
+def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, config: CollectConfig) -> dict:
+    """Play one plan with the scripted agent and write it; returns its outcome."""
+    agent = KitchenPlayAgent(env, np.random.default_rng([seed, 1]), plan.tasks, config.agent)
+    state, info = env.reset(seed=seed)
+    agent.reset()
+    cameras = [CameraSpec(c, config.camera_size, config.camera_size, crf=config.video_crf) for c in config.cameras]
+    fps = 1.0 / env.dt
+    writer = EpisodeWriter(
+        episode_dir, env_id=ENV_ID, fps=fps, seed=seed, cameras=cameras, state_names=list(STATE_NAMES),
+        action_names=list(ACTION_NAMES), source=SOURCE,
+        extra={
+            "plan": list(plan.tasks),
+            "heldout_combination": plan.heldout,
+            "state_layout": {"policy_observation": [0, 30], "qpos": [QPOS_DIMS[0], QPOS_DIMS[-1] + 1],
+                             "qvel": [QVEL_DIMS[0], QVEL_DIMS[-1] + 1]},
+            "env_kwargs": {"max_episode_steps": config.max_steps, "robot_noise_ratio": config.robot_noise_ratio,
+                           "object_noise_ratio": config.object_noise_ratio},
+            **({"split": "validation"} if plan.heldout else {}),
+        },
+    )  # fmt: skip
+    with writer:
+        step = 0
+        while True:
+            frames = env.render_cameras() if cameras else {}
+            action = agent.act(state[:9])
+            writer.add_step(step / fps, state, action, frames)
+            if agent.done or step >= config.max_steps - 1:
+                break
+            state, _, _, _, info = env.step(action)
+            step += 1
+        completed = list(info["completed"])
+        outcome = {
+            "num_steps": step + 1,
+            "score": float(len(set(plan.tasks) & set(completed))),
+            "tasks_completed": completed,
+            "extra_tasks": [t for t in completed if t not in plan.tasks],
+            "attempts": agent.outcome()["attempts"],
+        }
+        writer.close(extra={
+            "outcome": outcome,
+            "tasks_attempted": [a["task"] for a in outcome["attempts"]],
+            "tasks_completed": completed,
+            "label": multi_hot(completed),
+        })  # fmt: skip
+    return {"plan": plan, **outcome}
+
+
+# ---------------------------------------------------------------- parallel collection
+_worker_env: KitchenEnv | None = None
+_worker_cfg: CollectConfig | None = None
+_worker_plans: tuple[Plan, ...] = ()
+
+
+def _init_worker(config: CollectConfig) -> None:
+    global _worker_env, _worker_cfg, _worker_plans
+    _worker_cfg, _worker_plans = config, play_plans(config)
+    env_config = KitchenConfig(config.max_steps, config.robot_noise_ratio, config.object_noise_ratio)
+    _worker_env = KitchenEnv(env_config, camera_size=config.camera_size, cameras=config.cameras)
+
+
+def _collect_one(args: tuple[Path, int]) -> dict:
+    out_dir, index = args
+    assert _worker_env is not None and _worker_cfg is not None
+    seed = episode_seed(_worker_cfg.seed, index)
+    plan = _worker_plans[int(np.random.default_rng([seed, 2]).integers(len(_worker_plans)))]
+    return record_episode(_worker_env, out_dir / f"episode_{index:06d}", seed, plan, _worker_cfg)
+
+
+def _close_worker() -> None:
+    if _worker_env is not None:
+        _worker_env.close()
+
+
+def collect_play_dataset(out_dir: str | Path, config: CollectConfig) -> CollectSummary:
+    """Write `config.num_episodes` episodes into `out_dir` using `config.workers` processes."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    jobs = [(out_dir, i) for i in range(config.num_episodes)]
+    start = time.perf_counter()
+    results: list[dict] = []
+    progress = progress_bar(total=len(jobs), desc="collect kitchen", unit="ep")
+    if config.workers <= 1:
+        _init_worker(config)
+        try:
+            for job in jobs:
+                results.append(_collect_one(job))
+                progress.update()
+        finally:
+            _close_worker()
+    else:
+        pool = spawn_context().Pool(config.workers, initializer=guarded_initializer, initargs=(_init_worker, (config,)))
+        with pool:
+            for result in pool.imap_unordered(_collect_one, jobs, chunksize=1):
+                results.append(result)
+                progress.update()
+    progress.close()
+    return summarize(results, time.perf_counter() - start)
+
+
+def summarize(results: list[dict], wall_s: float) -> CollectSummary:
+    steps = sum(r["num_steps"] for r in results)
+    planned = [(t, t in r["tasks_completed"]) for r in results for t in r["plan"].tasks]
+    return CollectSummary(
+        episodes=len(results),
+        steps=steps,
+        wall_s=wall_s,
+        steps_per_s=steps / wall_s if wall_s > 0 else float("nan"),
+        plan_completion=float(np.mean([done for _, done in planned])) if planned else float("nan"),
+        all_tasks_rate=float(np.mean([r["score"] == 4 for r in results])) if results else float("nan"),
+        extra_tasks=float(np.mean([len(r["extra_tasks"]) for r in results])) if results else float("nan"),
+        task_success={t: float(np.mean([d for u, d in planned if u == t])) if any(u == t for u, _ in planned)
+                      else float("nan") for t in TASKS},  # fmt: skip
+        heldout_episodes=sum(r["plan"].heldout for r in results),
+        mean_episode_length=steps / max(len(results), 1),
+    )
