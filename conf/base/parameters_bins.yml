@@ -4,3 +4,10 @@ blockpush:
     k: 24
     seed: 0
     n_init: 4
+
+# K = 64 for the kitchen (paper table).
+kitchen:
+  bins:
+    k: 64
+    seed: 0
+    n_init: 4

@@ -19,3 +19,29 @@ blockpush:
       give_up_prob: 0.03          # per push: abandoned attempts stay in the data
       placed_tolerance: 0.02
       max_push_steps: 120
+
+# Scripted seven-task play in gymnasium-robotics' FrankaKitchen-v1: each episode carries out
+# one plan (four distinct tasks in an order). State-only by default (cameras render at about
+# 25 steps/s on a CPU).
+kitchen:
+  collect:
+    num_episodes: 400
+    seed: 0
+    workers: 2
+    max_steps: 700              # an episode ends when its plan is over (about 410 steps), or here
+    num_plans: 24               # plans the training split is played from
+    heldout_combinations: 3     # 4-task combinations recorded only into validation (one plan each)
+    cameras: []                 # [left_cap, right_cap] to record the env's cameras
+    camera_size: 96
+    video_crf: 0
+    robot_noise_ratio: 0.01     # the env's observation noise (its defaults)
+    object_noise_ratio: 0.0005
+    agent:
+      jitter: 0.008             # m of uniform waypoint jitter per axis
+      speed_range: [0.7, 1.0]   # of the controller's speeds, drawn per episode
+      hesitation_prob: 0.01     # per step
+      hesitation_steps: [2, 6]
+      retries: 1                # further attempts at a failed task
+      give_up_prob: 0.03        # per task: abandoned attempts stay in the data
+      reach_tolerance: 0.012
+      waypoint_steps: 45

@@ -12,3 +12,17 @@ blockpush:
     seed: 0
     num_threads: 2             # torch threads of the batched policy; fixed so a rerun repeats bit for bit
     unconditional_reference: true   # the same model with the goal removed, for reference
+
+# The authors' kitchen protocol: 20 goals x 5 rollouts, the goal = the last 10 observations of
+# an episode that completed its 4 tasks; every rollout starts from the env's fixed reset.
+kitchen:
+  evaluate:
+    num_goals: 20
+    rollouts_per_goal: 5
+    max_steps: 600             # the scripted play takes about 410 steps for 4 tasks (the authors: 300)
+    workers: 2
+    videos: 2
+    camera_size: 128
+    seed: 0
+    num_threads: 2
+    unconditional_reference: true

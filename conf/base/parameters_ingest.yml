@@ -8,3 +8,13 @@ blockpush:
     steps_row_group_size: 65536
     allowed_roots: []            # extra folders the raw dataset's symlinks may point into; the dataset
                                  # and its DVC cache (.dvc/cache) are always allowed, anything else refused
+
+kitchen:
+  ingest:
+    validation_fraction: 0.1     # by name hash, beside the held-out combinations the recorder pins to validation
+    split_seed: 0
+    skip_bad_episodes: false
+    required_cameras: null
+    workers: 2
+    steps_row_group_size: 65536
+    allowed_roots: []

@@ -31,3 +31,35 @@ blockpush:
       num_threads: 2
       validation_batches: 50
     registered_model_name: cbet-blockpush
+
+# C-BeT on the kitchen. The paper's model (6 layers, 6 heads, 120 wide) is `--env paper`;
+# this default is sized so the kitchen main job fits about 45 minutes on 2 cores.
+kitchen:
+  train:
+    model:
+      conditioning: goal
+      window: 10                # T, current frames (paper)
+      goal_length: 10           # G, future conditional frames (paper)
+      n_layer: 4
+      n_head: 4
+      n_embd: 96
+      dropout: 0.1
+      focal_gamma: 2.0
+      offset_loss_scale: 1000.0 # the paper's kitchen scale
+      obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # the env's noisy observation: robot qpos 9 + objects 21
+      goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+    goal_rule: random_future    # goals relabelled from the same episode's future
+    temperature: 1.0
+    optimization:
+      epochs: 12
+      batch_size: 64
+      lr: 0.001
+      lr_schedule: cosine
+      warmup_steps: 1000
+      weight_decay: 0.1
+      betas: [0.9, 0.95]
+      grad_clip: 1.0
+      seed: 0
+      num_threads: 2
+      validation_batches: 50
+    registered_model_name: cbet-kitchen

@@ -6,3 +6,10 @@ blockpush:
         epochs: 350
         lr: 0.0001
         lr_schedule: constant
+kitchen:
+  compare:
+    common:
+      optimization:
+        epochs: 50
+        lr: 0.0001
+        lr_schedule: constant

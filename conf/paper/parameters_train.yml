@@ -6,3 +6,14 @@ blockpush:
       epochs: 350
       lr: 0.0001
       lr_schedule: constant
+# The paper's kitchen model and schedule: 6 layers, 6 heads, 120 wide, 50 epochs at 1e-4.
+kitchen:
+  train:
+    model:
+      n_layer: 6
+      n_head: 6
+      n_embd: 120
+    optimization:
+      epochs: 50
+      lr: 0.0001
+      lr_schedule: constant

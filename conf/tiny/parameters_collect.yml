@@ -3,3 +3,9 @@ blockpush:
   collect:
     num_episodes: 6
     camera_size: 48
+kitchen:
+  collect:
+    num_episodes: 4
+    max_steps: 500
+    num_plans: 3
+    heldout_combinations: 1

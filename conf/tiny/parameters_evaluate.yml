@@ -5,3 +5,10 @@ blockpush:
     max_steps: 20
     videos: 1
     camera_size: 48
+kitchen:
+  evaluate:
+    num_goals: 1
+    rollouts_per_goal: 2
+    max_steps: 20
+    videos: 1
+    camera_size: 48

@@ -23,7 +23,6 @@ import torch
 
 from cbet_pipeline.configs import config_from_params
 from cbet_pipeline.data.episodes import Episodes
-from cbet_pipeline.data.tables import mode_labels
 from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
 from cbet_pipeline.models.training import (
     TrainConfig,
@@ -62,8 +61,8 @@ def fit_policy(
     """Samplers, model and training loop for any architecture behind the policy interface.
 
     `model_params` are the architecture's config fields (without obs/action sizes). A
-    label-conditioned model (`conditioning: label`) gets one-hot play-metadata modes of
-    each episode as its label, `label_dim` of them."""
+    label-conditioned model (`conditioning: label`) gets each episode's label (`Episodes.labels`:
+    the recorder's label vector, or the play mode one-hot), `label_dim` of them."""
     if architecture not in ARCHITECTURES:
         raise ValueError(f"unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
     config_cls, net_cls = ARCHITECTURES[architecture]
@@ -71,7 +70,7 @@ def fit_policy(
     labels: dict[str, np.ndarray | None] = {"train": None, "validation": None}
     if params.get("conditioning") == "label":
         view = Episodes.of(episodes)
-        labels = {s: mode_labels(view.mode[view.in_split(s)], int(params["label_dim"])) for s in labels}
+        labels = {s: view.labels(int(params["label_dim"]), view.in_split(s)) for s in labels}
     defaults = {f.name: f.default for f in dataclasses.fields(config_cls)}  # one source for the window sizes
     data = build_training_data(
         steps, episodes, bin_centers,

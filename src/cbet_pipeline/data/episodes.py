@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from cbet_pipeline.data.tables import TRAIN, VALIDATION
+from cbet_pipeline.data.tables import TRAIN, VALIDATION, column_to_numpy, mode_labels
 
 SPLITS = (TRAIN, VALIDATION)
 
@@ -33,6 +33,7 @@ class Episodes:
     length: np.ndarray  # [n] int64
     split: np.ndarray  # [n] str
     mode: np.ndarray  # [n] int64, -1 where the play metadata has none
+    label: np.ndarray | None = None  # [n, L] float32: the recorder's label vectors, where it wrote them
 
     @classmethod
     def of(cls, episodes: pa.Table) -> Episodes:
@@ -47,7 +48,21 @@ class Episodes:
             length=episodes.column("length").to_numpy().astype(np.int64),
             split=np.asarray(episodes.column("split").to_pylist()),
             mode=np.full(n, -1, np.int64) if mode is None else mode.astype(np.int64),
+            label=column_to_numpy(episodes, "label").astype(np.float32) if "label" in columns else None,
         )
+
+    def labels(self, label_dim: int, which: np.ndarray | None = None) -> np.ndarray:
+        """[len(which), label_dim] what a label-conditioned policy reads for each chosen episode
+        (a bool mask or positions): the recorder's label vectors where the table has them
+        (kitchen: completed tasks, multi-hot), else the play mode one-hot."""
+        chosen = np.arange(len(self)) if which is None else np.asarray(which)
+        if chosen.dtype == bool:
+            chosen = np.flatnonzero(chosen)
+        if self.label is None:
+            return mode_labels(self.mode[chosen], label_dim)
+        if self.label.shape[1] != label_dim:
+            raise ValueError(f"the episodes' labels have {self.label.shape[1]} dims, the policy takes {label_dim}")
+        return self.label[chosen]
 
     def __len__(self) -> int:
         return len(self.index)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from cbet_pipeline.data.tables import assign_split, fixed_size_list
+from cbet_pipeline.data.tables import TRAIN, VALIDATION, assign_split, fixed_size_list
 from cbet_pipeline.processes import die_with_parent, spawn_context
 from cbet_pipeline.progress import progress as progress_bar
 from cbet_pipeline.recording import RecordingError, list_episode_dirs, read_episode
@@ -193,13 +193,16 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
     metas = [e["metadata"] for e in episodes]
     extras = [m.get("extra") or {} for m in metas]
     outcome = [x.get("outcome") or {} for x in extras]
+    splits = [_pinned_split(e, x) or assign_split(n, config.validation_fraction, config.split_seed)
+              for e, x, n in zip(episodes, extras, names)]  # fmt: skip
+    optional = {"label": _labels(episodes, extras)} if any("label" in x for x in extras) else {}
     episodes_table = pa.table(
         {
             "episode_index": pa.array(np.arange(len(episodes), dtype=np.int32)),
             "episode_name": pa.array(names),
             "first_row": pa.array(first_row),
             "length": pa.array(lengths.astype(np.int32)),
-            "split": pa.array([assign_split(n, config.validation_fraction, config.split_seed) for n in names]),
+            "split": pa.array(splits),
             "source": pa.array([str(m.get("source", "unknown")) for m in metas]),
             "env_id": pa.array([str(m["env_id"]) for m in metas]),
             "seed": pa.array([m.get("seed") for m in metas], pa.int64()),
@@ -207,7 +210,37 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
             "mode": pa.array([int(x.get("mode", -1)) for x in extras], pa.int32()),
             "mode_name": pa.array([str(x.get("mode_name", "")) for x in extras]),
             "score": pa.array([float(np.nan if o.get("score") is None else o["score"]) for o in outcome]),
+            "tasks_attempted": pa.array([_str_list(x.get("tasks_attempted")) for x in extras], pa.list_(pa.string())),
+            "tasks_completed": pa.array([_str_list(x.get("tasks_completed")) for x in extras], pa.list_(pa.string())),
+            **optional,
             "metadata_json": pa.array([json.dumps(m, sort_keys=True) for m in metas]),
         }
     )
     return steps, episodes_table
+
+
+def _str_list(value: object) -> list[str]:
+    return [str(v) for v in value] if isinstance(value, list) else []
+
+
+def _pinned_split(episode: dict, extra: dict) -> str | None:
+    """A recorder may pin an episode to a split (kitchen: held-out task combinations go to validation)."""
+    split = extra.get("split")
+    if split is None:
+        return None
+    if split not in (TRAIN, VALIDATION):
+        raise RecordingError(episode["path"], f"metadata extra.split is {split!r}; it must be {TRAIN!r} or {VALIDATION!r}")
+    return str(split)
+
+
+def _labels(episodes: list[dict], extras: list[dict]) -> pa.FixedSizeListArray:
+    """Each episode's label vector (metadata extra.label; kitchen: its completed tasks, multi-hot),
+    all of one length: what a label-conditioned policy is conditioned on."""
+    sizes = {len(x["label"]) if isinstance(x.get("label"), list) else -1 for x in extras}
+    for episode, x in zip(episodes, extras):
+        label = x.get("label")
+        ok = isinstance(label, list) and label and all(isinstance(v, (int, float)) and np.isfinite(v) for v in label)
+        if not ok or len(sizes) != 1:
+            raise RecordingError(episode["path"], f"metadata extra.label must be a list of finite numbers of one "
+                                                  f"length in every episode, got {label!r}")  # fmt: skip
+    return fixed_size_list(np.array([x["label"] for x in extras], dtype=np.float32))

@@ -10,7 +10,9 @@ steps.parquet     one row per recorded step, in episode order
     relative to the raw dataset root
 episodes.parquet  one row per episode
     episode_index, episode_name, first_row (into steps), length, split, source,
-    env_id, seed, fps, mode, mode_name, score, metadata_json
+    env_id, seed, fps, mode, mode_name, score, tasks_attempted, tasks_completed
+    (list<string>, in order; empty where the recorder names no tasks), label
+    (fixed_size_list<float32>[L], only where the recorder writes one), metadata_json
 
 Fixed-size list columns load straight into [rows, dim] NumPy arrays without copying.
 """

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from cbet_pipeline.envs.blockpush.description import BLOCKPUSH
+from cbet_pipeline.envs.kitchen.description import KITCHEN
 from cbet_pipeline.envs.task import DatasetDescription
 
-DATASETS: dict[str, DatasetDescription] = {BLOCKPUSH.name: BLOCKPUSH}
+DATASETS: dict[str, DatasetDescription] = {BLOCKPUSH.name: BLOCKPUSH, KITCHEN.name: KITCHEN}
 
 
 def dataset_description(name: str) -> DatasetDescription:

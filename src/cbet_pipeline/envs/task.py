@@ -88,6 +88,10 @@ class DatasetDescription:
     diagnostic, in points of `probe_point_size` coordinates.
     `draw_rollout(ax, trace[T, len(probe_dims)], start_state, goal_state)` draws one rollout
     panel; `plot_play(steps, episodes)` a figure of the recorded play.
+    With `outcome_once_reached` a trajectory's outcome is the largest each column reached at
+    any step (kitchen: a task completed stays completed, as the env counts it), not its final
+    state's. `outcome_metrics(outcome, goal_outcome, first_reached, goal_first_reached)`
+    returns the dataset's own rollout numbers (kitchen: per-task rates, extra tasks, order).
     """
 
     name: str
@@ -108,6 +112,8 @@ class DatasetDescription:
     probe_dims: tuple[int, ...] = ()
     probe_point_size: int = 2  # probe_dims come in points of this many coordinates (block push: xy)
     evaluation: EvaluationProtocol = EvaluationProtocol()
+    outcome_once_reached: bool = False
+    outcome_metrics: Callable[..., dict[str, float]] | None = None
     draw_rollout: Callable[..., None] | None = None
     plot_play: Callable[..., Any] | None = None
     simulator: Simulator | None = None
@@ -152,6 +158,19 @@ class DatasetDescription:
                 f"{where}: recorded states have {state_dim} dims and actions {action_dim}, but dataset "
                 f"{self.name!r} has {self.state_dim} ({', '.join(self.state_names)}) and {self.action_dim}"
             )
+
+    def trajectory_outcomes(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(outcome [N, A], first_reached [N, A]) of state sequences [N, T, D]: what each achieved
+        (its final state's outcome, or with `outcome_once_reached` the most each column reached)
+        and the first step at which each column held that value. Sequences padded by repeating
+        their last state give the same answer."""
+        states = np.asarray(states)
+        if states.ndim != 3 or states.shape[-1] != self.state_dim or states.shape[1] == 0:
+            raise ValueError(f"states must be [N, T>0, {self.state_dim}], got {states.shape}")
+        per_step = np.asarray(self.outcomes(states)).reshape(states.shape[0], states.shape[1], -1)
+        outcome = per_step.max(axis=1) if self.outcome_once_reached else per_step[:, -1]
+        first_reached = (per_step == outcome[:, None, :]).argmax(axis=1)
+        return outcome, first_reached
 
     def modes_of(self, states: np.ndarray) -> np.ndarray:
         """[N] play mode of each state sequence [N, T, D], all -1 for a dataset without modes."""

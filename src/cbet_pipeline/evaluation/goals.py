@@ -42,6 +42,7 @@ class GoalSet:
     mode: np.ndarray  # [K] int64: mode the goal episode played out, -1 for a dataset without modes
     initial_state: np.ndarray  # [K, D] float32: the episode's first recorded state
     selection_seed: int = 0
+    first_reached: np.ndarray | None = None  # [K, A] int64: step of the episode at which each outcome column was reached
 
     def __post_init__(self) -> None:
         self.episode_index = np.asarray(self.episode_index, dtype=np.int64).reshape(-1)
@@ -54,6 +55,8 @@ class GoalSet:
         self.mode = np.asarray(self.mode, dtype=np.int64).reshape(-1)
         self.initial_state = np.asarray(self.initial_state, dtype=np.float32).reshape(-1, self.state_dim)
         self.episode_name = [str(n) for n in self.episode_name]
+        if self.first_reached is not None:
+            self.first_reached = np.asarray(self.first_reached, dtype=np.int64).reshape(self.outcome.shape)
         sizes = {len(self.episode_name), len(self.seed), len(self.outcome), len(self.mode),
                  len(self.initial_state)}  # fmt: skip
         if sizes != {k}:
@@ -98,6 +101,7 @@ class GoalSet:
                     "mode": int(self.mode[k]),
                     "initial_state": self.initial_state[k].tolist(),
                     "states": self.states[k].tolist(),
+                    **({} if self.first_reached is None else {"first_reached": self.first_reached[k].tolist()}),
                 }
                 for k in range(len(self))
             ],
@@ -121,6 +125,8 @@ class GoalSet:
             mode=np.array([x["mode"] for x in goals], dtype=np.int64),
             initial_state=np.array([x["initial_state"] for x in goals], dtype=np.float32).reshape(-1, dim),
             selection_seed=int(d.get("selection_seed", 0)),
+            first_reached=(np.array([x["first_reached"] for x in goals], dtype=np.int64)
+                           if goals and all("first_reached" in x for x in goals) else None),  # fmt: skip
         )
 
     def save(self, path: str | Path) -> Path:
@@ -170,6 +176,8 @@ def build_goal_set(
     long_enough = length >= max(goal_length, 1)
     last = state[np.clip(first + length - 1, 0, max(len(state) - 1, 0))]
     final_outcome = np.asarray(task.outcomes(last)).reshape(len(last), -1)
+    if task.outcome_once_reached and (length > 0).all() and len(first):  # the most each column reached, per episode
+        final_outcome = np.maximum.reduceat(np.asarray(task.outcomes(state)).reshape(len(state), -1), first, axis=0)
     solved = np.asarray(task.is_goal(final_outcome), dtype=bool).reshape(-1)
     unseeded = in_split & long_enough & solved & ~has_seed
     if unseeded.any():
@@ -185,6 +193,7 @@ def build_goal_set(
     # The mode needs the whole episode: pad to a common length by repeating the last state.
     t_max = int(length[chosen].max())
     rows = first[chosen, None] + np.minimum(np.arange(t_max)[None, :], length[chosen, None] - 1)
+    first_reached = task.trajectory_outcomes(state[rows])[1] if task.outcome_metrics is not None else None
     return GoalSet(
         split=split,
         episode_index=episode_index[chosen],
@@ -195,4 +204,5 @@ def build_goal_set(
         mode=task.modes_of(state[rows]),
         initial_state=state[first[chosen]],
         selection_seed=seed,
+        first_reached=first_reached,
     )

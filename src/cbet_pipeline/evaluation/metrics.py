@@ -9,6 +9,8 @@ modes (none: no per-mode numbers, entropy NaN).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pandas as pd
 
@@ -33,9 +35,11 @@ def entropy_bits(labels: np.ndarray, num_classes: int) -> float:
     return float(-(p * np.log2(p)).sum()) + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
-def summarize(result: RolloutResult, num_modes: int, prefix: str = "heldout") -> dict[str, float]:
+def summarize(result: RolloutResult, num_modes: int, prefix: str = "heldout",
+              outcome_metrics: Callable[..., dict[str, float]] | None = None) -> dict[str, float]:  # fmt: skip
     """Flat float metrics, e.g. `heldout_goal_score`, with the same names for every dataset;
-    per-mode scores are NaN for modes no goal had, mode metrics NaN for a dataset without modes."""
+    per-mode scores are NaN for modes no goal had, mode metrics NaN for a dataset without modes.
+    `outcome_metrics` (the dataset description's) adds the dataset's own numbers, prefixed too."""
     p = f"{prefix}_" if prefix else ""
     score = result.score
     out = {
@@ -56,6 +60,9 @@ def summarize(result: RolloutResult, num_modes: int, prefix: str = "heldout") ->
     out[f"{p}mean_steps"] = float(result.steps.mean()) if score.size else float("nan")
     out[f"{p}rollouts"] = float(result.num_rollouts)
     out[f"{p}env_steps_per_s"] = float(result.env_steps_per_s)
+    if outcome_metrics is not None and score.size:
+        extra = outcome_metrics(result.outcome, result.goal_outcome, result.first_reached, result.goal_first_reached)
+        out.update({f"{p}{k}": float(v) for k, v in extra.items()})
     return out
 
 

@@ -101,6 +101,8 @@ class RolloutResult:
     initial_obs: np.ndarray | None = None  # [N, D]
     final_obs: np.ndarray | None = None  # [N, D]
     trace: np.ndarray | None = None  # [N, T+1, P] the description's probe dims; frozen after the end
+    first_reached: np.ndarray | None = None  # [N, A] step at which each outcome column was reached
+    goal_first_reached: np.ndarray | None = None  # [N, A] the same in the goal episode
     policy_s: float = float("nan")  # part of wall_s spent in act_batch
     setup_s: float = float("nan")  # worker start and env creation
     video_paths: list[Path] = field(default_factory=list)
@@ -280,7 +282,7 @@ def run_rollouts(
 
     trajectory = trajectory[:, : t_run + 1]
     final_obs = trajectory[:, -1]
-    outcome = task.outcomes(final_obs)
+    outcome, first_reached = task.trajectory_outcomes(trajectory)
     goal_outcome = goal_set.outcome[goal_index]
     result = RolloutResult(
         goal_index=goal_index,
@@ -301,6 +303,8 @@ def run_rollouts(
         initial_obs=trajectory[:, 0].copy(),
         final_obs=final_obs.copy(),
         trace=trajectory[:, :, list(task.probe_dims)].copy(),
+        first_reached=first_reached,
+        goal_first_reached=None if goal_set.first_reached is None else goal_set.first_reached[goal_index],
         policy_s=policy_s,
         setup_s=setup_s,
         video_paths=sorted(video_paths),

@@ -13,7 +13,7 @@ import torch
 
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import TRAIN as TRAIN_SPLIT
-from cbet_pipeline.data.tables import VALIDATION, mode_labels
+from cbet_pipeline.data.tables import VALIDATION
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
@@ -133,7 +133,7 @@ def evaluate_goal_conditioned(
             goal_observations=goal_obs,
             goal_labels=labels,
         )
-        metrics.update(summarize(results[name], task.num_modes, prefix=name))
+        metrics.update(summarize(results[name], task.num_modes, prefix=name, outcome_metrics=task.outcome_metrics))
     total_steps = sum(r.total_env_steps for r in results.values())
     total_wall = sum(r.wall_s for r in results.values())
     metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")
@@ -148,9 +148,9 @@ def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray
 
 
 def goal_labels_of(goal_set: GoalSet, episodes: pa.Table, label_dim: int) -> np.ndarray:
-    """[goals, L]: each goal episode's mode label from the play metadata, one-hot."""
+    """[goals, L]: each goal episode's label (`Episodes.labels`), what a label-conditioned policy reads."""
     view = Episodes.of(episodes)
-    return mode_labels(view.mode[view.positions_of(goal_set.episode_index)], label_dim)
+    return view.labels(label_dim, view.positions_of(goal_set.episode_index))
 
 
 def markdown_table(df) -> str:

@@ -60,6 +60,15 @@ STATE_DIM = len(STATE_NAMES)
 NQ, NV = 30, 29
 
 
+def shrink_offscreen_buffer(model: mujoco.MjModel, size: int) -> None:
+    """The model asks for a 2560x1920 offscreen buffer with large shadow maps, far too slow on a
+    CPU: make the buffer just large enough for `size` pixels and turn shadows off."""
+    pristine = model.vis.quality.shadowsize != 0
+    model.vis.global_.offwidth = size if pristine else max(int(model.vis.global_.offwidth), size)
+    model.vis.global_.offheight = size if pristine else max(int(model.vis.global_.offheight), size)
+    model.vis.quality.shadowsize = 0
+
+
 def task_completion(states: np.ndarray) -> np.ndarray:
     """[..., 7] int: 1 where a task's true joints lie within the env's threshold of its goal."""
     states = np.asarray(states)
@@ -171,10 +180,7 @@ class KitchenEnv:
     # ------------------------------------------------------------- rendering
     def _ensure_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
-            # The model asks for a 2560x1920 buffer with large shadow maps: far too slow on a CPU.
-            self.model.vis.global_.offwidth = self.camera_size
-            self.model.vis.global_.offheight = self.camera_size
-            self.model.vis.quality.shadowsize = 0
+            shrink_offscreen_buffer(self.model, self.camera_size)
             self._renderer = make_renderer(self.model, self.camera_size, self.camera_size)
         return self._renderer
 

@@ -1,0 +1,4 @@
+kitchen:
+  bins:
+    k: 16
+    n_init: 1
