@@ -2,7 +2,8 @@
 # Parameters come from conf/base (what DVC tracks); `dvc exp run -S` edits those files.
 # Every stage runs once per dataset (a Kedro namespace): `dvc repro evaluate@blockpush`.
 vars:
-  - datasets: [blockpush]   # the datasets of cbet_pipeline.envs.registry that have recordings here
+  - datasets: [blockpush, kitchen]   # the datasets of cbet_pipeline.envs.registry that have recordings here
+  - visual_datasets: [blockpush]     # those recorded with cameras (the visual chain)
 
 stages:
   collect:
@@ -198,7 +199,7 @@ stages:
   # ------------------------------------------------ the visual chain (issue 4): `dvc repro evaluate_visual`
   encode:
     matrix:
-      dataset: ${datasets}
+      dataset: ${visual_datasets}
     cmd: kedro run --pipelines encode --namespaces ${item.dataset}
     deps:
       - data/01_raw/${item.dataset}
@@ -241,7 +242,7 @@ stages:
 
   train_visual:
     matrix:
-      dataset: ${datasets}
+      dataset: ${visual_datasets}
     cmd: kedro run --pipelines train_visual --namespaces ${item.dataset}
     deps:
       - data/01_raw/${item.dataset}
@@ -300,7 +301,7 @@ stages:
 
   evaluate_visual:
     matrix:
-      dataset: ${datasets}
+      dataset: ${visual_datasets}
     cmd: kedro run --pipelines evaluate_visual --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
