@@ -22,9 +22,11 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e ".[dev]"
 	@touch $@
 
-demo: setup  ## the main job through DVC (collect, ingest, bins, train, evaluate), then print the results
-	$(BIN)/dvc repro evaluate@blockpush
-	$(BIN)/python -m cbet_pipeline.report
+DATASET ?= blockpush
+
+demo: setup  ## the main job through DVC (collect, ingest, bins, train, evaluate), then print the results; DATASET=kitchen for the kitchen
+	$(BIN)/dvc repro evaluate@$(DATASET)
+	$(BIN)/python -m cbet_pipeline.report --dataset $(DATASET)
 
 test: setup
 	$(BIN)/python -m pytest

@@ -1,10 +1,13 @@
 """Benchmarks that print numbers: `python -m cbet_pipeline.bench train-step --shape blockpush`,
 `python -m cbet_pipeline.bench byol --precision bfloat16`.
 
-train-step times the full C-BeT training step: batch sampling from in-memory arrays (windows,
-future goals, bins), forward, backward, gradient clipping and the AdamW update, at the model
-shapes of the paper's block-push model (batch 64). Reference on this 2-core machine: the authors' model alone,
-without data loading, about 3000 samples/s (block push) and 590 (kitchen).
+train-step times the full C-BeT training step: batch sampling from in-memory arrays with the
+project's window sampler (windows, future goals, bins), forward, backward, gradient clipping and
+the AdamW update (batch 64), at the paper's block-push model, the paper's kitchen model
+(`kitchen`: 89-D recorded states of which 30 are seen, goals relabelled from the future of
+400 episodes of 410 steps) or the default kitchen model (`kitchen-default`). Reference on this
+2-core machine: the authors' model alone, without data loading, about 3000 samples/s (block
+push) and 590 (kitchen).
 
 byol times the encode stage's two hot loops on random frames: BYOL training steps (two fresh
 augmented views per image through the online and target ResNet-18s, AdamW, EMA) and
@@ -16,6 +19,9 @@ heads, the C-BeT trunk, backward and AdamW. visual-eval times goal-conditioned r
 keypoint visual policy in the block-push simulator, in env steps per second: both cameras
 rendered every step, each frame through its ResNet-18 to the map stage and its keypoint head.
 layer4-finetune-step times fine-tuning ResNet-18's last stage on cached layer3 maps.
+kitchen-eval times kitchen rollouts in the evaluate stage's env pool, in env steps per second,
+with a C-BeT policy batched over all envs in the loop and with no policy at all (the physics
+ceiling).
 """
 
 from __future__ import annotations
@@ -44,20 +50,26 @@ from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
 from cbet_pipeline.models.training import TrainConfig, keypoint_normalizer, make_optimizer, training_step
 from cbet_pipeline.policy import Policy, VisualPolicy
 
+_KITCHEN = dict(obs_dim=89, action_dim=9, n_bins=64, window=10, goal_length=10, offset_loss_scale=1e3,
+                obs_keep=list(range(30)), goal_keep=list(range(30)))  # the recorded 89-D state, 30 of it seen
 SHAPES = {
     # obs_dim, action_dim, bins, window, goal, layers, heads, width
     "blockpush": dict(obs_dim=16, action_dim=2, n_bins=24, window=5, goal_length=3, n_layer=4, n_head=4, n_embd=72,
                       offset_loss_scale=1e5),
-    "kitchen": dict(obs_dim=60, action_dim=9, n_bins=64, window=10, goal_length=10, n_layer=6, n_head=6, n_embd=120,
-                    offset_loss_scale=1e3),
+    "kitchen": dict(**_KITCHEN, n_layer=6, n_head=6, n_embd=120),  # the paper's kitchen model
+    "kitchen-default": dict(**_KITCHEN, n_layer=4, n_head=4, n_embd=96),  # parameters_train.yml's
 }
-REFERENCE_SAMPLES_PER_S = {"blockpush": 3000.0, "kitchen": 590.0}
+REFERENCE_SAMPLES_PER_S = {"blockpush": 3000.0, "kitchen": 590.0, "kitchen-default": 590.0}
+# the sampler's data: episodes x steps, and how goals are drawn (kitchen: relabelled from the future)
+SAMPLER_DATA = {"blockpush": (500, 120, "episode_end"), "kitchen": (400, 410, "random_future"),
+                "kitchen-default": (400, 410, "random_future")}
 
 
 def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup: int = 20,
-                     threads: int = 2, episodes: int = 500, episode_length: int = 120) -> float:
+                     threads: int = 2) -> float:
     torch.set_num_threads(threads)
     cfg = CBeTConfig(**SHAPES[shape])
+    episodes, episode_length, goal_rule = SAMPLER_DATA[shape]
     rng = np.random.default_rng(0)
     n = episodes * episode_length
     states = rng.normal(size=(n, cfg.obs_dim)).astype(np.float32)
@@ -65,8 +77,9 @@ def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup:
     first_row = np.arange(episodes) * episode_length
     length = np.full(episodes, episode_length)
     centers = rng.normal(size=(cfg.n_bins, cfg.action_dim)).astype(np.float32)
-    sampler = WindowSampler(states, actions, first_row, length, cfg.window, cfg.goal_length,
-                            ObservationProcessor(Normalizer.fit(states)), centers)
+    processor = ObservationProcessor(Normalizer.fit(states), cfg.obs_keep, cfg.goal_keep)
+    sampler = WindowSampler(states, actions, first_row, length, cfg.window, cfg.goal_length, processor, centers,
+                            goal_rule)  # fmt: skip
     model = CBeT(cfg)
     optimizer = make_optimizer(model, TrainConfig())
     centers_t = torch.from_numpy(centers)
@@ -167,6 +180,42 @@ def bench_visual_eval(envs: int = 20, max_steps: int = 60, image_size: int = 96,
     return result.env_steps_per_s
 
 
+class _HoldPolicy:
+    """No network: every env gets a zero action (what the env's physics alone costs in the pool)."""
+
+    goal_length, conditioning, label_dim, cameras = 10, "goal", 0, ()
+
+    def seed(self, seed: int) -> None: ...
+
+    def reset(self, num_envs: int = 1) -> None: ...
+
+    def act_batch(self, observations, goals=None, labels=None, images=None):
+        return np.zeros((len(observations), 9), np.float32)
+
+
+def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, threads: int = 2,
+                       shape: str = "kitchen-default") -> tuple[float, float]:  # fmt: skip
+    """(env steps/s with a C-BeT policy of `shape` in the loop, env steps/s with no policy) of
+    kitchen rollouts in the evaluate stage's env pool (state-based, no cameras)."""
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    task = dataset_description("kitchen")
+    cfg = CBeTConfig(**SHAPES[shape])
+    rng = np.random.default_rng(0)
+    normalizer = Normalizer(np.zeros(cfg.obs_dim, np.float32), np.ones(cfg.obs_dim, np.float32))
+    policy = Policy(CBeT(cfg), normalizer, rng.uniform(-0.2, 0.2, (cfg.n_bins, 9)).astype(np.float32), seed=0)
+    k = envs // 2
+    goals = GoalSet("bench", np.arange(k), [f"bench_{i}" for i in range(k)], np.arange(k),
+                    np.zeros((k, cfg.goal_length, cfg.obs_dim), np.float32), np.zeros((k, 7), np.int64),
+                    np.full(k, -1), np.zeros((k, cfg.obs_dim), np.float32))  # fmt: skip
+    rates = []
+    for actor in (policy, _HoldPolicy()):
+        result = run_rollouts(actor, goals, task, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
+                              progress=False)  # fmt: skip
+        rates.append(result.env_steps_per_s)
+    return rates[0], rates[1]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m cbet_pipeline.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -198,7 +247,19 @@ def main(argv: list[str] | None = None) -> int:
     ve.add_argument("--image-size", type=int, default=96)
     ve.add_argument("--workers", type=int, default=2)
     ve.add_argument("--threads", type=int, default=2)
+    ke = sub.add_parser("kitchen-eval", help="kitchen rollouts with a C-BeT policy in the loop vs physics alone")
+    ke.add_argument("--envs", type=int, default=100)
+    ke.add_argument("--max-steps", type=int, default=200)
+    ke.add_argument("--workers", type=int, default=2)
+    ke.add_argument("--threads", type=int, default=2)
+    ke.add_argument("--shape", choices=["kitchen", "kitchen-default"], default="kitchen-default")
     args = parser.parse_args(argv)
+    if args.bench == "kitchen-eval":
+        with_policy, physics = bench_kitchen_eval(args.envs, args.max_steps, args.workers, args.threads, args.shape)
+        print(f"envs={args.envs} max_steps={args.max_steps} workers={args.workers} policy={args.shape}")
+        print(f"kitchen_eval_env_steps_per_s={with_policy:.0f}")
+        print(f"physics_only_env_steps_per_s={physics:.0f}")
+        print(f"fraction_of_physics_only={with_policy / physics:.2f}")
     if args.bench == "visual-train-step":
         sps = bench_visual_train_step(args.batch_size, args.steps, threads=args.threads, keypoints=args.keypoints)
         print(f"batch={args.batch_size} keypoints={args.keypoints} maps=2 x 512x3x3 float16 threads={args.threads}")

@@ -16,7 +16,8 @@ from cbet_pipeline.tracking import dataset_path
 SECTIONS = [
     ("collect_metrics", "collect: scripted play in the simulator", [
         ("episodes", "{:.0f}"), ("steps", "{:.0f}"), ("steps_per_s", "{:.0f}"),
-        ("push_completion", "{:.3f}"), ("mean_episode_length", "{:.1f}"),
+        ("push_completion", "{:.3f}"), ("plan_completion", "{:.3f}"), ("all_tasks_rate", "{:.3f}"),
+        ("mean_episode_length", "{:.1f}"),
         ("mode0_success", "{:.2f}"), ("mode1_success", "{:.2f}"),
         ("mode2_success", "{:.2f}"), ("mode3_success", "{:.2f}"),
     ]),
@@ -26,7 +27,8 @@ SECTIONS = [
     ]),
     ("evaluation_metrics", "evaluate: goal-conditioned rollouts of C-BeT in the simulator", [
         ("heldout_goal_score", "{:.3f}"), ("heldout_goal_fraction", "{:.3f}"), ("train_goal_score", "{:.3f}"),
-        ("unconditional_goal_score", "{:.3f}"), ("heldout_success_rate", "{:.3f}"),
+        ("unconditional_goal_score", "{:.3f}"), ("scripted_goal_score", "{:.3f}"), ("heldout_success_rate", "{:.3f}"),
+        ("heldout_extra_tasks", "{:.2f}"), ("heldout_order_match_rate", "{:.3f}"),
         ("heldout_mode_match_rate", "{:.3f}"), ("heldout_mode_entropy", "{:.3f}"),
         ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
     ]),

@@ -31,3 +31,13 @@ def test_unknown_split_and_episode_are_refused():
         view.in_split("heldout")  # the goal set's name, not a split
     with pytest.raises(KeyError, match="episode_index 7"):
         view.positions_of([7])
+
+
+def test_labels_are_the_recorders_vectors_or_else_the_mode_one_hot():
+    view = Episodes.of(_episodes())
+    np.testing.assert_array_equal(view.labels(3), [[0, 0, 1], [0, 0, 0], [1, 0, 0]])  # no label column: modes
+    labelled = _episodes().append_column("label", pa.FixedSizeListArray.from_arrays(
+        pa.array(np.arange(6, dtype=np.float32)), 2))  # fmt: skip
+    view = Episodes.of(labelled)
+    np.testing.assert_array_equal(view.labels(2, np.array([2, 0])), [[4, 5], [0, 1]])
+    np.testing.assert_array_equal(view.labels(2, view.in_split("validation")), [[2, 3]])

@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import logging
 
@@ -124,6 +125,10 @@ def test_goal_set_json_round_trip_is_exact(tiny_dataset, tmp_path):
     raw = json.loads(path.read_text())
     assert raw["goals"][0]["episode_name"] == goals.episode_name[0]
     assert len(raw["goals"][0]["states"]) == goals.goal_length
+    assert loaded.first_reached is None and "first_reached" not in raw["goals"][0]  # block push has no order metrics
+    ordered = dataclasses.replace(goals, first_reached=np.arange(len(goals) * 2).reshape(-1, 2))
+    np.testing.assert_array_equal(GoalSet.load(ordered.save(tmp_path / "ordered.json")).first_reached,
+                                  ordered.first_reached)  # fmt: skip
     (tmp_path / "bad.json").write_text('{"format": "something else"}')
     with pytest.raises(ValueError, match="not a goal set"):
         GoalSet.load(tmp_path / "bad.json")

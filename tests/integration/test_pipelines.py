@@ -19,6 +19,9 @@ from cbet_pipeline.policy import VisualPolicy
 from tests.conftest import PROJECT_ROOT, project_files
 
 pytestmark = pytest.mark.integration
+# Every block-push stage (the kitchen's tiny chain runs in test_second_dataset.py): what a bare
+# `dvc repro` runs for one dataset.
+BLOCKPUSH_STAGES = ["evaluate@blockpush", "evaluate_visual@blockpush", "compare_summary@blockpush"]
 
 
 def _run(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
@@ -42,7 +45,7 @@ def project(tmp_path_factory) -> Path:
     _run(["git", "init", "-q"], root)
     _run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A"], root)
     _run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "clone"], root)
-    _run(["dvc", "repro"], root)
+    _run(["dvc", "repro", *BLOCKPUSH_STAGES], root)
     return root
 
 
@@ -80,10 +83,10 @@ def test_dvc_repro_runs_the_whole_chain(project):
 
 def test_second_dvc_repro_does_nothing(project):
     before = (project / "data/02_intermediate/blockpush/steps.parquet").stat().st_mtime_ns
-    out = _run(["dvc", "repro"], project).stdout
+    out = _run(["dvc", "repro", *BLOCKPUSH_STAGES], project).stdout
     assert "didn't change, skipping" in out and "Running stage" not in out
     assert (project / "data/02_intermediate/blockpush/steps.parquet").stat().st_mtime_ns == before
-    status = _run(["dvc", "status"], project).stdout
+    status = _run(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout
     assert "up to date" in status
 
 
@@ -305,7 +308,7 @@ def test_training_again_from_scratch_gives_the_same_policy_bits(project):
                                         reports / "train_loss.png")}  # fmt: skip
     shutil.rmtree(project / "data/06_models/blockpush/checkpoints")  # from scratch, not resumed
     try:
-        _run(["kedro", "run", "--pipelines", "train"], project)
+        _run(["kedro", "run", "--pipelines", "train", "--namespaces", "blockpush"], project)
         assert {p.name: p.read_bytes() for p in policy_dir.iterdir()} == policy
         assert (reports / "train_history.json").read_bytes() == history
         assert "samples_per_s" in json.loads((reports / "train_metrics.json").read_text())
@@ -313,11 +316,12 @@ def test_training_again_from_scratch_gives_the_same_policy_bits(project):
         for path, data in kept.items():
             path.unlink()
             path.write_bytes(data)
-    assert "up to date" in _run(["dvc", "status"], project).stdout  # the same bits: nothing to rerun
+    assert "up to date" in _run(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout  # the same bits: nothing to rerun
 
 
 def test_dvc_exp_run_with_a_changed_parameter(project):
-    _run(["dvc", "exp", "run", "-S", "conf/base/parameters_evaluate.yml:blockpush.evaluate.seed=1"], project)
+    _run(["dvc", "exp", "run", "evaluate@blockpush", "-S", "conf/base/parameters_evaluate.yml:blockpush.evaluate.seed=1"],
+         project)  # fmt: skip
     shown = _run(["dvc", "exp", "show", "--csv"], project).stdout
     assert "heldout_goal_score" in shown and "blockpush.evaluate.seed" in shown
     assert len([line for line in shown.splitlines() if line.strip()]) >= 3  # header, workspace/main, the experiment
@@ -334,12 +338,13 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
     victim.unlink()  # DVC links outs from its cache: replace the file, never write through it
     np.savez(victim, **streams)
     try:
-        proc = _run(["kedro", "run", "--pipeline", "ingest"], project, check=False)  # singular form too
+        proc = _run(["kedro", "run", "--pipeline", "ingest", "--namespaces", "blockpush"], project, check=False)  # singular form too
         assert proc.returncode != 0
         log = proc.stdout + proc.stderr
         assert "episode_000003" in log and "NaN" in log
         assert {p.name: p.read_bytes() for p in out_dir.iterdir()} == before
-        proc = _run(["kedro", "run", "--pipelines", "ingest", "--params", "blockpush.ingest.skip_bad_episodes=true"], project)
+        proc = _run(["kedro", "run", "--pipelines", "ingest", "--namespaces", "blockpush", "--params",
+                     "blockpush.ingest.skip_bad_episodes=true"], project)  # fmt: skip
         report = (project / "data/02_intermediate/blockpush/ingest_report.json").read_text()
         assert "episode_000003" in report
         assert read_table(out_dir / "episodes.parquet").num_rows == 5

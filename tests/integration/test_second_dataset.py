@@ -54,8 +54,9 @@ def toy_project(tmp_path, monkeypatch):
     mlflow.set_tracking_uri(previous)
 
 
-def _run(root: Path, name: str, stages: list[str]) -> None:
-    with KedroSession.create(project_path=root, env="tiny", runtime_params={name: toy_parameters(name)}) as session:
+def _run(root: Path, name: str, stages: list[str], params: dict | None = None) -> None:
+    params = toy_parameters(name) if params is None else params
+    with KedroSession.create(project_path=root, env="tiny", runtime_params={name: params} if params else {}) as session:
         session.run(pipeline_names=stages, namespaces=[name])
 
 
@@ -100,3 +101,26 @@ def test_toy_dataset_runs_the_tiny_chain_through_the_same_stages(toy_project):
     train = json.loads((root / "data/08_reporting/toy_offline/train_metrics.json").read_text())
     assert np.isfinite(train["validation_loss"]) and np.isfinite(train["validation_action_error"])
     assert not (root / "data/08_reporting/toy_offline/evaluation_metrics.json").exists()
+
+
+def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
+    """The kitchen (registered like block push) through the same stages, on its own tiny parameters:
+    89-D recorded states, 30-D policy input, scores out of 4 with its own task metrics, and the
+    label baseline conditioned on the goal's completed tasks (7-D multi-hot)."""
+    root = toy_project
+    _run(root, "kitchen", ["collect", "ingest", "bins", "train", "evaluate", "compare_goals", "compare_cbet_labels"],
+         params={})  # fmt: skip
+    episodes = read_table(root / "data/02_intermediate/kitchen/episodes.parquet")
+    assert "validation" in episodes.column("split").to_pylist()  # the held-out combination's episodes
+    assert all(len(t) == 4 for t in episodes.column("tasks_completed").to_pylist())
+    policy = Policy.load(root / "data/06_models/kitchen/cbet")
+    assert policy.model.config.obs_dim == 89 and policy.model.config.goal_keep == list(range(30))
+    metrics = json.loads((root / "data/08_reporting/kitchen/evaluation_metrics.json").read_text())
+    assert 0.0 <= metrics["heldout_goal_score"] <= 4.0
+    assert metrics["heldout_goal_fraction"] == pytest.approx(metrics["heldout_goal_score"] / 4)
+    assert {"heldout_kettle_rate", "heldout_extra_tasks", "train_order_match_rate", "scripted_goal_score"} <= set(metrics)
+    goals = json.loads((root / "data/08_reporting/kitchen/goal_set_heldout.json").read_text())
+    assert all(sum(g["outcome"]) == 4 and len(g["first_reached"]) == 7 for g in goals["goals"])
+    labels = json.loads((root / "data/07_model_output/kitchen/compare/cbet_labels/seed_0/evaluation_metrics.json")
+                        .read_text())  # fmt: skip
+    assert 0.0 <= labels["heldout_goal_score"] <= 4.0

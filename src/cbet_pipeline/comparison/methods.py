@@ -92,7 +92,7 @@ def run_method_seed(
     policy = fitted.policy
     if policy_dir is not None:
         policy.save(policy_dir)
-    config = dataclasses.replace(evaluate_config, seed=int(seed), unconditional_reference=False)
+    config = dataclasses.replace(evaluate_config, seed=int(seed), unconditional_reference=False, scripted_reference=False)
     goals = {k: g.last_frames(policy.goal_length) for k, g in goal_sets.items()}
     report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, goal_sets=goals)
     final = fitted.result.history[-1] if fitted.result.history else {}

@@ -219,6 +219,10 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
     return steps, episodes_table
 
 
+def _is_finite_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and bool(np.isfinite(value))
+
+
 def _str_list(value: object) -> list[str]:
     return [str(v) for v in value] if isinstance(value, list) else []
 
@@ -236,11 +240,14 @@ def _pinned_split(episode: dict, extra: dict) -> str | None:
 def _labels(episodes: list[dict], extras: list[dict]) -> pa.FixedSizeListArray:
     """Each episode's label vector (metadata extra.label; kitchen: its completed tasks, multi-hot),
     all of one length: what a label-conditioned policy is conditioned on."""
-    sizes = {len(x["label"]) if isinstance(x.get("label"), list) else -1 for x in extras}
     for episode, x in zip(episodes, extras):
         label = x.get("label")
-        ok = isinstance(label, list) and label and all(isinstance(v, (int, float)) and np.isfinite(v) for v in label)
-        if not ok or len(sizes) != 1:
-            raise RecordingError(episode["path"], f"metadata extra.label must be a list of finite numbers of one "
-                                                  f"length in every episode, got {label!r}")  # fmt: skip
+        if not (isinstance(label, list) and label and all(_is_finite_number(v) for v in label)):
+            raise RecordingError(episode["path"], f"metadata extra.label must be a non-empty list of finite numbers "
+                                                  f"(every episode's, once one has it), got {label!r}")  # fmt: skip
+    reference, votes = Counter(len(x["label"]) for x in extras).most_common(1)[0]
+    for episode, x in zip(episodes, extras):
+        if len(x["label"]) != reference:
+            raise RecordingError(episode["path"], f"metadata extra.label has {len(x['label'])} values, "
+                                                  f"{votes} of {len(extras)} episodes have {reference}")  # fmt: skip
     return fixed_size_list(np.array([x["label"] for x in extras], dtype=np.float32))

@@ -56,7 +56,10 @@ class Simulator:
     `make_env(camera_size, cameras, max_steps)` builds one environment (picklable
     arguments only: rollout workers build their own). `goal_video(env, path, goal_state,
     size, fps)` films a rollout with the goal drawn in. `collect(out_dir, params)` records
-    the scripted play dataset from the `collect` parameters.
+    the scripted play dataset from the `collect` parameters. `scripted_play(metadata, seed,
+    max_steps) -> states [T, D]`, where a simulator has it, plays a recorded episode's plan
+    again with the scripted agent (a picklable module-level function): the agent's own score
+    on the evaluation's goals, the ceiling a policy is measured against.
     """
 
     env_id: str
@@ -64,6 +67,7 @@ class Simulator:
     make_env: Callable[[int, tuple[str, ...], int], SimulatorEnv]
     goal_video: Callable[[Any, str | Path, np.ndarray | None, int, float], GoalVideo]
     collect: Callable[[Path, dict[str, Any]], CollectResult]
+    scripted_play: Callable[[dict[str, Any], int, int], np.ndarray] | None = None
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,10 @@ metrics, tables and figures. Kedro's node only unpacks parameters and saves the 
 
 from __future__ import annotations
 
+import json
 import logging
+import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,10 +21,11 @@ from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
 from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts
+from cbet_pipeline.processes import die_with_parent, spawn_context
 
 log = logging.getLogger(__name__)
 
-HELDOUT, TRAIN, UNCONDITIONAL = "heldout", "train", "unconditional"
+HELDOUT, TRAIN, UNCONDITIONAL, SCRIPTED = "heldout", "train", "unconditional", "scripted"
 GOAL_SET_SPLITS = {HELDOUT: VALIDATION, TRAIN: TRAIN_SPLIT}  # goal set -> the split its episodes come from
 
 
@@ -35,6 +39,7 @@ class EvaluateConfig:
     camera_size: int = 96
     seed: int = 0
     unconditional_reference: bool = True  # also run the same model with the goal removed
+    scripted_reference: bool = True  # and the scripted agent on the held-out goals (where the simulator has one)
     num_threads: int = 2  # torch threads of the policy (in this process): fixed, so runs repeat bit for bit
 
 
@@ -137,7 +142,41 @@ def evaluate_goal_conditioned(
     total_steps = sum(r.total_env_steps for r in results.values())
     total_wall = sum(r.wall_s for r in results.values())
     metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")
+    if config.scripted_reference and task.require_simulator().scripted_play is not None:
+        scripted = scripted_reference(task, goal_sets[HELDOUT], episodes, config)
+        metrics.update(summarize(scripted, task.num_modes, prefix=SCRIPTED, outcome_metrics=task.outcome_metrics))
     return EvaluationReport(task, metrics, goal_sets, results)
+
+
+def scripted_reference(task: DatasetDescription, goal_set: GoalSet, episodes: pa.Table,
+                       config: EvaluateConfig) -> RolloutResult:  # fmt: skip
+    """The simulator's scripted agent playing each goal episode's plan again, `rollouts_per_goal`
+    times, scored like the policy: the ceiling the policy's score is read against."""
+    play = task.require_simulator().scripted_play
+    assert play is not None
+    view = Episodes.of(episodes)
+    positions = view.positions_of(goal_set.episode_index)
+    metadata = episodes.column("metadata_json").to_pylist()
+    goal_index = np.repeat(np.arange(len(goal_set)), config.rollouts_per_goal)
+    seeds = [int(np.random.SeedSequence([config.seed, 11, int(g), r]).generate_state(1)[0] & 0x7FFFFFFF)
+             for g, r in zip(goal_index, np.tile(np.arange(config.rollouts_per_goal), len(goal_set)))]  # fmt: skip
+    jobs = [json.loads(metadata[positions[g]]) for g in goal_index]
+    start = time.perf_counter()
+    with ProcessPoolExecutor(config.workers, mp_context=spawn_context(), initializer=die_with_parent) as pool:
+        played = list(pool.map(play, jobs, seeds, [config.max_steps] * len(jobs)))
+    wall = time.perf_counter() - start
+    steps = np.array([len(p) - 1 for p in played])
+    t_max = max(len(p) for p in played)
+    trajectory = np.stack([np.concatenate([p, np.repeat(p[-1:], t_max - len(p), axis=0)]) for p in played])
+    outcome, first_reached = task.trajectory_outcomes(trajectory)
+    goal_outcome = goal_set.outcome[goal_index]
+    return RolloutResult(
+        goal_index=goal_index, goal_mode=goal_set.mode[goal_index], goal_outcome=goal_outcome, outcome=outcome,
+        score=task.goal_scores(outcome, goal_outcome), steps=steps, achieved_mode=task.modes_of(trajectory),
+        wall_s=wall, outcome_names=task.outcome_names, max_score=task.max_score, split=goal_set.split,
+        first_reached=first_reached,
+        goal_first_reached=None if goal_set.first_reached is None else goal_set.first_reached[goal_index],
+    )  # fmt: skip
 
 
 def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray) -> np.ndarray:

@@ -236,3 +236,26 @@ def summarize(results: list[dict], wall_s: float) -> CollectSummary:
         heldout_episodes=sum(r["plan"].heldout for r in results),
         mean_episode_length=steps / max(len(results), 1),
     )
+
+
+_replay_env: KitchenEnv | None = None
+
+
+def scripted_play(metadata: dict, seed: int, max_steps: int) -> np.ndarray:
+    """States [T, 89] of the scripted agent playing a recorded episode's plan again from the
+    env's reset (with its own `seed`): the agent's score on a goal is the policy's ceiling."""
+    global _replay_env
+    if _replay_env is None:
+        _replay_env = KitchenEnv(KitchenConfig(max_episode_steps=max_steps))
+    env = _replay_env
+    plan = tuple(metadata.get("extra", {}).get("plan", ()))
+    agent = KitchenPlayAgent(env, np.random.default_rng([seed, 3]), plan)
+    state, _ = env.reset(seed=seed)
+    agent.reset()
+    states = [state]
+    for _ in range(max_steps):
+        if agent.done:
+            break
+        state, *_ = env.step(agent.act(state[:9]))
+        states.append(state)
+    return np.stack(states)

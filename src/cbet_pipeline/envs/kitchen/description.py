@@ -6,7 +6,12 @@ from pathlib import Path
 from typing import Any
 
 from cbet_pipeline.configs import config_from_params
-from cbet_pipeline.envs.kitchen.collect import CollectConfig, CollectSummary, collect_play_dataset
+from cbet_pipeline.envs.kitchen.collect import (
+    CollectConfig,
+    CollectSummary,
+    collect_play_dataset,
+    scripted_play,
+)
 from cbet_pipeline.envs.kitchen.env import (
     ACTION_NAMES,
     ENV_ID,
@@ -50,5 +55,6 @@ KITCHEN = DatasetDescription(
     goal_rule="random_future",
     evaluation=EvaluationProtocol(num_goals=20, rollouts_per_goal=5, max_steps=600),
     plot_play=plot_play,
-    simulator=Simulator(env_id=ENV_ID, control_hz=12.5, make_env=make_env, goal_video=goal_video, collect=collect),
+    simulator=Simulator(env_id=ENV_ID, control_hz=12.5, make_env=make_env, goal_video=goal_video, collect=collect,
+                        scripted_play=scripted_play),
 )

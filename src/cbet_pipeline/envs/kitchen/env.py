@@ -111,6 +111,7 @@ class KitchenEnv:
             max_episode_steps=self.config.max_episode_steps,
             robot_noise_ratio=self.config.robot_noise_ratio,
             object_noise_ratio=self.config.object_noise_ratio,
+            disable_env_checker=True,  # it warns that the env reuses its goal dict, which this wrapper copies
         )
         self.kitchen = self.env.unwrapped
         self.model: mujoco.MjModel = self.kitchen.model

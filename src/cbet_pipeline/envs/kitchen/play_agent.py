@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,14 +24,8 @@ from cbet_pipeline.envs.kitchen.control import (
     rotation_about,
     rotation_error,
 )
-from cbet_pipeline.envs.kitchen.env import TASK_GOALS, TASK_QPOS, TASKS, KitchenEnv, task_completion
+from cbet_pipeline.envs.kitchen.env import TASK_GOALS, TASKS, KitchenEnv, task_completion
 from cbet_pipeline.envs.rendering import mujoco
-
-# The end effector at the env's (fixed) reset pose: gripper pointing +y, fingers closing along x.
-HOME_POSITION = np.array([-0.432, 0.119, 2.025])
-HOME_ROTATION = np.array([[-0.036, 0.997, 0.073], [-0.049, -0.075, 0.996], [0.998, 0.032, 0.052]])
-HOME_JOINTS = np.array([0.148, -1.768, 1.844, -2.477, 0.26, 0.713, 1.595])  # the env's init_qpos of the arm
-HOME_ROTATION = np.linalg.qr(HOME_ROTATION)[0] * np.sign(np.diag(np.linalg.qr(HOME_ROTATION)[1]))  # orthonormal
 
 
 @dataclass(frozen=True)
@@ -53,7 +47,6 @@ Y = np.array([0.0, 1.0, 0.0])
 
 @dataclass(frozen=True)
 class PlayAgentConfig:
-    tasks_per_episode: int = 4
     jitter: float = 0.008  # metres of uniform waypoint jitter, per axis
     speed_range: tuple[float, float] = (0.7, 1.0)  # of the controller's speeds, drawn per episode
     hesitation_prob: float = 0.01  # per step: pause for a few steps
@@ -74,13 +67,20 @@ class TaskAttempt:
 
 
 class Scene:
-    """What primitives read and command: the arm's pose, sites, task joints, the episode's randomness."""
+    """What primitives read and command: the arm's pose, sites, task joints, the episode's randomness.
+
+    `home_*` are the arm at the env's (fixed) reset posture, wherever the episode started:
+    the gripper pointing +y into the kitchen, its fingers closing along x."""
 
     def __init__(self, env: KitchenEnv, controller: ArmController, rng: np.random.Generator,
                  config: PlayAgentConfig, speed: float):  # fmt: skip
         self.env, self.controller, self.rng, self.config, self.speed = env, controller, rng, config, speed
-        self.home_rotation = HOME_ROTATION.copy()
-        self.home_position = HOME_POSITION.copy()
+        reset = mujoco.MjData(env.model)
+        reset.qpos[:] = env.kitchen.robot_env.init_qpos
+        mujoco.mj_forward(env.model, reset)
+        self.home_joints = reset.qpos[:7].copy()
+        self.home_position = reset.site_xpos[controller.site].copy()
+        self.home_rotation = reset.site_xmat[controller.site].reshape(3, 3).copy()
 
     def site(self, name: str) -> np.ndarray:
         return self.env.data.site(name).xpos.copy()
@@ -91,10 +91,6 @@ class Scene:
     def done(self, task: str) -> bool:
         state = np.concatenate([np.zeros(30), self.env.data.qpos, self.env.data.qvel])
         return bool(task_completion(state)[TASKS.index(task)])
-
-    def distance(self, task: str) -> float:
-        q = self.env.data.qpos[list(TASK_QPOS[task])]
-        return float(np.linalg.norm(q - np.asarray(TASK_GOALS[task])))
 
     def jitter(self, scale: float = 1.0) -> np.ndarray:
         return self.rng.uniform(-1, 1, 3) * self.config.jitter * scale
@@ -116,7 +112,8 @@ class Scene:
             turn = float(np.linalg.norm(rotation_error(self.controller.rotation, rotation)))
             if distance < tolerance and turn < turn_tolerance:
                 return
-            best, since_best = (distance + turn * 0.1, 0) if distance + turn * 0.1 < best - 0.002 else (best, since_best + 1)
+            progress = distance + 0.1 * turn
+            best, since_best = (progress, 0) if progress < best - 0.002 else (best, since_best + 1)
             if since_best >= 6:  # blocked (a handle, a panel): stop pushing into it
                 return
 
@@ -304,6 +301,7 @@ class KitchenPlayAgent:
         self.controller.reset()
         low, high = self.config.speed_range
         self.scene = Scene(self.env, self.controller, self.rng, self.config, float(self.rng.uniform(low, high)))
+        self.controller.rest = self.scene.home_joints  # the null-space pull: toward the reset posture, from any start
         self.attempts, self.done, self._pause = [], False, 0
         self._commands = self._play()
 
@@ -363,7 +361,7 @@ class KitchenPlayAgent:
 def _go_home(scene: Scene) -> Iterator[Command]:
     """Back to the reset posture between tasks (jittered), fingers open, in joint space: it
     unwinds whatever arm configuration the last task left, so every primitive starts alike."""
-    posture = HOME_JOINTS + scene.rng.uniform(-0.05, 0.05, 7)
+    posture = scene.home_joints + scene.rng.uniform(-0.05, 0.05, 7)
     for _ in range(40):
         yield Command(scene.position, scene.home_rotation, FINGER_OPEN, scene.speed, joints=posture)
         if np.abs(scene.env.data.qpos[:7] - posture).max() < 0.05:

@@ -1,0 +1,160 @@
+"""Franka Kitchen on the real gymnasium-robotics env (MuJoCo): the scripted primitives, replay
+of a recording, the score, and kitchen recordings through ingest."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cbet_pipeline.data.episodes import Episodes
+from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
+from cbet_pipeline.data.tables import column_to_numpy
+from cbet_pipeline.envs.kitchen.collect import COMBINATIONS, CollectConfig, Plan, play_plans, record_episode
+from cbet_pipeline.envs.kitchen.env import (
+    NQ,
+    NV,
+    QPOS_DIMS,
+    QVEL_DIMS,
+    TASKS,
+    KitchenConfig,
+    KitchenEnv,
+    task_completion,
+)
+from cbet_pipeline.envs.kitchen.metrics import goal_score, is_goal, outcome_metrics
+from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.recording import RecordingError, read_episode
+from cbet_pipeline.studies.kitchen_primitives import all_primitives
+
+
+def test_every_primitive_completes_its_task_from_reset_and_after_other_tasks():
+    results = all_primitives(tries=20)
+    failing = [r for r in results if min(r.from_reset, r.after_others) < 0.9 * r.tries]
+    assert not failing, f"primitives below 18 of 20 (from reset, after two other tasks): {failing}"
+    assert all(len(r.strategies) >= 2 for r in results if r.task in ("slide cabinet", "light switch", "kettle"))
+
+
+@pytest.fixture(scope="module")
+def kitchen_recording(tmp_path_factory) -> Path:
+    """Two recorded kitchen episodes (a short plan each); the second's combination is held out."""
+    root = tmp_path_factory.mktemp("kitchen") / "raw"
+    config = CollectConfig(max_steps=260)
+    env = KitchenEnv()
+    try:
+        record_episode(env, root / "episode_000000", 7, Plan(("microwave", "light switch"), heldout=False), config)
+        record_episode(env, root / "episode_000001", 8, Plan(("slide cabinet",), heldout=True), config)
+    finally:
+        env.close()
+    return root
+
+
+def test_a_recorded_episode_replays_to_the_same_final_object_state(kitchen_recording):
+    episode = read_episode(kitchen_recording / "episode_000000", load_frames=False)
+    assert episode.state.shape[1] == 89 and episode.action.shape[1] == 9
+    extra = episode.metadata["extra"]
+    assert extra["tasks_completed"] == ["microwave", "light switch"] and extra["label"][TASKS.index("microwave")] == 1
+    env = KitchenEnv()
+    try:
+        state, _ = env.reset(seed=episode.metadata["seed"])  # the env's noise stream, restored from its seed
+        np.testing.assert_array_equal(state, episode.state[0])
+        for action in episode.action[:-1]:
+            state, *_ = env.step(action)
+        np.testing.assert_array_equal(state, episode.state[-1])  # bit for bit: noisy obs, qpos and qvel
+        # and from the recorded start state alone, with the noise off for the replay
+        quiet = KitchenEnv(KitchenConfig(robot_noise_ratio=0.0, object_noise_ratio=0.0))
+        quiet.reset(seed=0, options={"qpos": episode.state[0, list(QPOS_DIMS)], "qvel": episode.state[0, list(QVEL_DIMS)]})
+        for t, action in enumerate(episode.action[:-1]):
+            # the env steps relative to the observed joints: feed it the ones the recording saw
+            quiet.kitchen.robot_env._last_robot_qpos = episode.state[t, :9].astype(np.float64)
+            quiet.step(action)
+        objects = slice(9, NQ)
+        np.testing.assert_allclose(quiet.data.qpos[objects], episode.state[-1, QPOS_DIMS[0]:QPOS_DIMS[0] + NQ][objects],
+                                   atol=2e-3)  # fmt: skip
+        quiet.close()
+    finally:
+        env.close()
+    assert NV == len(QVEL_DIMS)
+
+
+def test_score_counts_the_goals_tasks_in_any_order_and_ignores_extra_ones():
+    goal = np.zeros((4, 7), int)
+    goal[:, [0, 2, 5, 6]] = 1  # bottom burner, light switch, microwave, kettle
+    done = np.zeros((4, 7), int)
+    done[0, [6, 5, 2, 0]] = 1  # all four (the order is not part of the outcome)
+    done[1, [0, 1, 3, 4]] = 1  # one of the goal's, three extra
+    done[2, :] = 1  # everything: four, the extras are free
+    np.testing.assert_array_equal(goal_score(done, goal), [4, 1, 4, 0])
+    np.testing.assert_array_equal(is_goal(np.stack([goal[0], done[1], done[2]])), [True, True, False])
+    first = np.tile(np.arange(7), (4, 1))
+    goal_first = first.copy()
+    goal_first[:, 0] = 99  # the goal did its bottom burner last
+    m = outcome_metrics(done, goal, first, goal_first)
+    assert m["kettle_rate"] == 0.5 and m["extra_tasks"] == (0 + 3 + 3 + 0) / 4
+    assert m["order_match_rate"] == 0.0 and m["first_task_match_rate"] == 0.0  # both did bottom burner first
+    kitchen = dataset_description("kitchen")
+    states = np.zeros((1, 3, 89), np.float32)
+    states[0, 1, QPOS_DIMS[0] + 22] = -0.75  # the microwave open at step 1, closed again at step 2
+    outcome, first_reached = kitchen.trajectory_outcomes(states)
+    assert outcome[0, TASKS.index("microwave")] == 1 and first_reached[0, TASKS.index("microwave")] == 1
+    assert task_completion(states[0, 2])[TASKS.index("microwave")] == 0
+
+
+def test_plans_hold_their_combinations_out_of_training_and_cover_every_task():
+    plans = play_plans(CollectConfig(num_plans=24, heldout_combinations=3))
+    train = [p for p in plans if not p.heldout]
+    heldout = [p for p in plans if p.heldout]
+    assert len(train) == 24 and len(heldout) == 3 and set(TASKS) <= {t for p in train for t in p.tasks}
+    assert not {frozenset(p.tasks) for p in heldout} & {frozenset(p.tasks) for p in train}
+    assert all(tuple(sorted(p.tasks, key=TASKS.index)) in COMBINATIONS for p in plans)
+
+
+def test_kitchen_recordings_ingest_with_tasks_labels_and_pinned_splits(kitchen_recording):
+    result = ingest_recordings(kitchen_recording, IngestConfig(validation_fraction=0.0, workers=1))
+    kitchen = dataset_description("kitchen")
+    kitchen.check_recorded(column_to_numpy(result.steps, "state").shape[1], 9, "kitchen test")
+    episodes = Episodes.of(result.episodes)
+    assert list(episodes.split) == ["train", "validation"]  # the held-out combination, whatever the hash says
+    assert result.episodes.column("tasks_completed").to_pylist()[0] == ["microwave", "light switch"]
+    labels = episodes.labels(7)
+    assert labels[1].tolist() == [float(t == "slide cabinet") for t in TASKS]
+    with pytest.raises(ValueError, match="labels have 7 dims"):
+        episodes.labels(4)
+    with pytest.raises(ValueError, match="dataset 'blockpush' has 16"):
+        dataset_description("blockpush").check_recorded(89, 9, str(kitchen_recording))
+
+
+@pytest.mark.parametrize("damage, problem", [
+    (lambda s: s["state"].__setitem__((5, 40), np.nan), "state holds 1 non-finite values \\(NaN\\), first at step 5"),
+    (lambda s: s.__setitem__("action", s["action"][:, :7]), "different|action size"),
+])  # fmt: skip
+def test_bad_kitchen_recordings_get_the_named_errors(kitchen_recording, tmp_path, damage, problem):
+    root = tmp_path / "raw"
+    shutil.copytree(kitchen_recording, root)
+    victim = root / "episode_000001" / "streams.npz"
+    with np.load(victim) as z:
+        streams = {k: z[k] for k in z.files}
+    damage(streams)
+    victim.unlink()
+    np.savez(victim, **streams)
+    with pytest.raises(RecordingError, match=problem) as err:
+        ingest_recordings(root, IngestConfig(workers=1))
+    assert "episode_000001" in str(err.value)
+
+
+def test_a_bad_label_or_split_in_the_metadata_is_refused(kitchen_recording, tmp_path):
+    root = tmp_path / "raw"
+    shutil.copytree(kitchen_recording, root)
+    meta_path = root / "episode_000001" / "metadata.json"
+    meta = json.loads(meta_path.read_text())
+    meta["extra"]["split"] = "test"
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(RecordingError, match="episode_000001.*extra.split is 'test'"):
+        ingest_recordings(root, IngestConfig(workers=1))
+    meta["extra"]["split"] = "validation"
+    meta["extra"]["label"] = [1.0, float("nan")]
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(RecordingError, match="episode_000001.*extra.label"):
+        ingest_recordings(root, IngestConfig(workers=1))
