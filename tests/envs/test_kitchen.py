@@ -34,7 +34,7 @@ def test_every_primitive_completes_its_task_from_reset_and_after_other_tasks():
     results = all_primitives(tries=20)
     failing = [r for r in results if min(r.from_reset, r.after_others) < 0.9 * r.tries]
     assert not failing, f"primitives below 18 of 20 (from reset, after two other tasks): {failing}"
-    assert all(len(r.strategies) >= 2 for r in results if r.task in ("slide cabinet", "light switch", "kettle"))
+    assert all(len(r.strategies) >= 2 for r in results if "burner" not in r.task)  # two ways of doing each but the knobs
 
 
 @pytest.fixture(scope="module")

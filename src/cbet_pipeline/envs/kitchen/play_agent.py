@@ -219,16 +219,20 @@ def top_burner(scene: Scene, strategy: str) -> Iterator[Command]:
 
 def _door(scene: Scene, handle_site: str, joint: int, opening: float, goal: float, strategy: str, rate: float,
           follow: float = 0.0, steps: int = 90) -> Iterator[Command]:  # fmt: skip
-    """Grasp a door's handle and carry it around the hinge until the door is open to `goal`."""
+    """Grasp a door's vertical handle bar (at its middle, or `GRIP_HEIGHT` above or below it: the
+    strategy) and carry it around the hinge until the door is open to `goal`."""
     model, data = scene.env.model, scene.env.data
     anchor = data.xanchor[model.jnt_qposadr.tolist().index(joint)].copy()
     rot = scene.home_rotation
-    handle = scene.site(handle_site)
+    handle = scene.site(handle_site) + GRIP_HEIGHT[strategy] * Z
     yield from _approach(scene, handle + scene.jitter(0.5), rot, FINGER_OPEN)
     yield from scene.hold(5, FINGER_CLOSED)
     yield from scene.arc(anchor, Z, rot, FINGER_CLOSED, lambda: scene.joint(joint),
                          lambda: opening * (scene.joint(joint) - goal) >= 0, opening * rate, steps, follow)
     yield from _release(scene, back=-0.06 * Y)
+
+
+GRIP_HEIGHT = {"middle": 0.0, "upper": 0.06, "lower": -0.06}  # metres along a door's handle bar
 
 
 def microwave(scene: Scene, strategy: str) -> Iterator[Command]:
@@ -267,8 +271,8 @@ PRIMITIVES: dict[str, tuple[Callable[[Scene, str], Iterator[Command]], tuple[str
     "top burner": (top_burner, ("front",)),
     "light switch": (light_switch, ("tip", "near")),
     "slide cabinet": (slide_cabinet, ("push", "grasp")),
-    "hinge cabinet": (hinge_cabinet, ("grasp",)),
-    "microwave": (microwave, ("grasp",)),
+    "hinge cabinet": (hinge_cabinet, ("middle", "lower")),
+    "microwave": (microwave, ("middle", "upper")),
     "kettle": (kettle, ("tilted", "level")),
 }
 
