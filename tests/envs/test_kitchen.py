@@ -13,7 +13,14 @@ import pytest
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
 from cbet_pipeline.data.tables import column_to_numpy
-from cbet_pipeline.envs.kitchen.collect import COMBINATIONS, CollectConfig, Plan, play_plans, record_episode
+from cbet_pipeline.envs.kitchen.collect import (
+    COMBINATIONS,
+    CollectConfig,
+    Plan,
+    feasible,
+    play_plans,
+    record_episode,
+)
 from cbet_pipeline.envs.kitchen.env import (
     NQ,
     NV,
@@ -108,7 +115,8 @@ def test_plans_hold_their_combinations_out_of_training_and_cover_every_task():
     heldout = [p for p in plans if p.heldout]
     assert len(train) == 24 and len(heldout) == 3 and set(TASKS) <= {t for p in train for t in p.tasks}
     assert not {frozenset(p.tasks) for p in heldout} & {frozenset(p.tasks) for p in train}
-    assert all(tuple(sorted(p.tasks, key=TASKS.index)) in COMBINATIONS for p in plans)
+    assert all(tuple(sorted(p.tasks, key=TASKS.index)) in COMBINATIONS and feasible(p.tasks) for p in plans)
+    assert not feasible(("hinge cabinet", "kettle", "slide cabinet")) and feasible(("slide cabinet", "hinge cabinet"))
 
 
 def test_kitchen_recordings_ingest_with_tasks_labels_and_pinned_splits(kitchen_recording):

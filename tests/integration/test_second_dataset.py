@@ -121,6 +121,6 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     assert {"heldout_kettle_rate", "heldout_extra_tasks", "train_order_match_rate", "scripted_goal_score"} <= set(metrics)
     goals = json.loads((root / "data/08_reporting/kitchen/goal_set_heldout.json").read_text())
     assert all(sum(g["outcome"]) == 4 and len(g["first_reached"]) == 7 for g in goals["goals"])
-    labels = json.loads((root / "data/07_model_output/kitchen/compare/cbet_labels/seed_0/evaluation_metrics.json")
-                        .read_text())  # fmt: skip
-    assert 0.0 <= labels["heldout_goal_score"] <= 4.0
+    results = json.loads((root / "data/07_model_output/kitchen/compare/cbet_labels/results.json").read_text())
+    (seed,) = results["seeds"]
+    assert 0.0 <= seed["metrics"]["heldout_goal_score"] <= 4.0

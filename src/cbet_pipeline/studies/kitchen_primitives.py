@@ -20,10 +20,11 @@ from cbet_pipeline.envs.kitchen.env import TASKS, KitchenEnv
 from cbet_pipeline.envs.kitchen.play_agent import KitchenPlayAgent, PlayAgentConfig
 from cbet_pipeline.processes import spawn_context
 
-# Where a primitive is tried from besides the reset pose: the state left after two other tasks.
+# Where a primitive is tried from besides the reset pose: the state left after two other tasks
+# (never a blocked order of `collect.BLOCKED_ORDERS`: the plans avoid those).
 BEFORE = {
     "bottom burner": ("microwave", "slide cabinet"), "top burner": ("kettle", "hinge cabinet"),
-    "light switch": ("top burner", "microwave"), "slide cabinet": ("hinge cabinet", "light switch"),
+    "light switch": ("top burner", "microwave"), "slide cabinet": ("microwave", "light switch"),
     "hinge cabinet": ("kettle", "bottom burner"), "microwave": ("light switch", "top burner"),
     "kettle": ("slide cabinet", "bottom burner"),
 }  # fmt: skip

@@ -33,6 +33,20 @@ from cbet_pipeline.recording import CameraSpec, EpisodeWriter
 
 SOURCE = "sim:kitchen-scripted-play"
 COMBINATIONS = tuple(itertools.combinations(TASKS, 4))  # 35, each in TASKS order
+# Orders a player avoids: the open hinge door stands in front of the sliding door's handle.
+BLOCKED_ORDERS = (("hinge cabinet", "slide cabinet"),)
+
+
+def feasible(tasks: tuple[str, ...]) -> bool:
+    """No task comes after one that blocks it (`BLOCKED_ORDERS`)."""
+    return not any(a in tasks and b in tasks and tasks.index(a) < tasks.index(b) for a, b in BLOCKED_ORDERS)
+
+
+def _order(combination: tuple[str, ...], rng: np.random.Generator) -> tuple[str, ...]:
+    while True:
+        tasks = tuple(combination[i] for i in rng.permutation(len(combination)))
+        if feasible(tasks):
+            return tasks
 
 
 @dataclass(frozen=True)
@@ -66,20 +80,20 @@ class Plan:
 
 def play_plans(config: CollectConfig) -> tuple[Plan, ...]:
     """The collection's plans, from its seed: training plans cover every task; each held-out
-    combination gets one order of its own and never appears in a training plan."""
+    combination gets one order of its own and never appears in a training plan; no plan has
+    a blocked order."""
     rng = np.random.default_rng([config.seed, 7])
     order = rng.permutation(len(COMBINATIONS))
     heldout = [COMBINATIONS[i] for i in order[: config.heldout_combinations]]
     allowed = [COMBINATIONS[i] for i in order[config.heldout_combinations :]]
     plans: list[Plan] = []
     while len(plans) < config.num_plans:
-        combination = allowed[int(rng.integers(len(allowed)))]
-        tasks = tuple(combination[i] for i in rng.permutation(4))
+        tasks = _order(allowed[int(rng.integers(len(allowed)))], rng)
         if all(p.tasks != tasks for p in plans):
             plans.append(Plan(tasks, heldout=False))
         if len(plans) == config.num_plans and not set(TASKS) <= {t for p in plans for t in p.tasks}:
             plans.pop(int(rng.integers(len(plans))))  # some task is missing: draw again
-    plans += [Plan(tuple(c[i] for i in rng.permutation(4)), heldout=True) for c in heldout]
+    plans += [Plan(_order(c, rng), heldout=True) for c in heldout]
     return tuple(plans)
 
 
