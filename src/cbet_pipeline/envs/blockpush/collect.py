@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,8 +15,7 @@ from cbet_pipeline.envs.blockpush.play_agent import (
     ScriptedPlayAgent,
     mode_plan,
 )
-from cbet_pipeline.processes import guarded_initializer, spawn_context
-from cbet_pipeline.progress import progress as progress_bar
+from cbet_pipeline.envs.collection import collect_episodes, episode_seed
 from cbet_pipeline.recording import CameraSpec, EpisodeWriter
 
 SOURCE = "sim:blockpush-scripted-play"
@@ -64,10 +62,6 @@ class CollectSummary:
             out[f"mode{i}_success"] = float(self.success_per_mode.get(name, float("nan")))
         return out
 
-
-def episode_seed(base_seed: int, index: int) -> int:
-    """A well-mixed 31-bit seed per episode, stable under changes of the episode count."""
-    return int(np.random.SeedSequence([base_seed, index]).generate_state(1)[0] & 0x7FFFFFFF)
 
 
 def record_episode(
@@ -144,30 +138,8 @@ def _close_worker() -> None:
 
 def collect_play_dataset(out_dir: str | Path, config: CollectConfig) -> CollectSummary:
     """Write `config.num_episodes` episodes into `out_dir` using `config.workers` processes."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    jobs = [(out_dir, i) for i in range(config.num_episodes)]
-    start = time.perf_counter()
-    results: list[dict] = []
-    progress = progress_bar(total=len(jobs), desc="collect", unit="ep")
-    if config.workers <= 1:
-        _init_worker(config)
-        try:
-            for job in jobs:
-                results.append(_collect_one(job))
-                progress.update()
-        finally:
-            _close_worker()
-    else:
-        # spawn: each worker opens its own EGL context; forking one is unsafe. The workers
-        # end with this process, even when it is killed.
-        pool = spawn_context().Pool(config.workers, initializer=guarded_initializer, initargs=(_init_worker, (config,)))
-        with pool:
-            for result in pool.imap_unordered(_collect_one, jobs, chunksize=1):
-                results.append(result)
-                progress.update()
-    progress.close()
-    wall = time.perf_counter() - start
+    results, wall = collect_episodes(out_dir, config.num_episodes, config.workers, config, _init_worker, _collect_one,
+                                     _close_worker, desc="collect")  # fmt: skip
     return summarize(results, wall)
 
 

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
-from typing import Any
+import functools
 
 import numpy as np
 
-from cbet_pipeline.configs import config_from_params
-from cbet_pipeline.envs.blockpush.collect import CollectConfig, CollectSummary, collect_play_dataset
+from cbet_pipeline.envs.blockpush.collect import CollectConfig, collect_play_dataset
 from cbet_pipeline.envs.blockpush.env import (
     CAMERA_NAMES,
     ENV_ID,
@@ -24,6 +22,7 @@ from cbet_pipeline.envs.blockpush.env import (
 from cbet_pipeline.envs.blockpush.play_agent import MODE_NAMES, PlayAgentConfig, mode_of
 from cbet_pipeline.envs.blockpush.plots import draw_rollout, plot_play
 from cbet_pipeline.envs.blockpush.render import goal_video
+from cbet_pipeline.envs.collection import collect_from_params
 from cbet_pipeline.envs.task import DatasetDescription, EvaluationProtocol, Simulator
 
 
@@ -66,11 +65,9 @@ def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> Bloc
     return BlockPushMultimodalEnv(camera_size=camera_size, cameras=cameras or ("overhead",), config=config)
 
 
-def collect(out_dir: Path, params: dict[str, Any]) -> CollectSummary:
-    """Scripted play from the `collect` parameters (the agent's in their `agent` block)."""
-    agent = config_from_params(PlayAgentConfig, params.get("agent", {}))
-    config = config_from_params(CollectConfig, {k: v for k, v in params.items() if k != "agent"}, agent=agent)
-    return collect_play_dataset(out_dir, config)
+# scripted play from the `collect` parameters (the agent's in their `agent` block)
+collect = functools.partial(collect_from_params, config_cls=CollectConfig, agent_cls=PlayAgentConfig,
+                            run=collect_play_dataset)
 
 
 BLOCKPUSH = DatasetDescription(

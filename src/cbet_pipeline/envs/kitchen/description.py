@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
+import functools
 
-from cbet_pipeline.configs import config_from_params
+from cbet_pipeline.envs.collection import collect_from_params
 from cbet_pipeline.envs.kitchen.collect import (
     CollectConfig,
-    CollectSummary,
     collect_play_dataset,
     scripted_play,
 )
@@ -32,11 +30,9 @@ def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> Kitc
     return KitchenEnv(KitchenConfig(max_episode_steps=max_steps), camera_size=camera_size, cameras=cameras)
 
 
-def collect(out_dir: Path, params: dict[str, Any]) -> CollectSummary:
-    """Scripted play from the `collect` parameters (the agent's in their `agent` block)."""
-    agent = config_from_params(PlayAgentConfig, params.get("agent", {}))
-    config = config_from_params(CollectConfig, {k: v for k, v in params.items() if k != "agent"}, agent=agent)
-    return collect_play_dataset(out_dir, config)
+# scripted play from the `collect` parameters (the agent's in their `agent` block)
+collect = functools.partial(collect_from_params, config_cls=CollectConfig, agent_cls=PlayAgentConfig,
+                            run=collect_play_dataset)
 
 
 KITCHEN = DatasetDescription(
