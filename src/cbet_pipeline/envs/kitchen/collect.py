@@ -58,6 +58,10 @@ class CollectConfig:
     cameras: tuple[str, ...] = ()  # state-only by default; "left_cap", "right_cap" render (slowly)
     camera_size: int = 96
     video_crf: int = 0
+    # DART-style corrective labels: the env executes the agent's action plus Gaussian noise of
+    # this std (action units), the recording keeps the agent's own action; the agent, closed
+    # loop, corrects the drift, so the data shows recoveries. 0 records plain play.
+    executed_action_noise: float = 0.0
     robot_noise_ratio: float = 0.01  # the env's observation noise (its defaults)
     object_noise_ratio: float = 0.0005
     agent: PlayAgentConfig = field(default_factory=PlayAgentConfig)
@@ -142,6 +146,7 @@ def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, co
         extra={
             "plan": list(plan.tasks),
             "heldout_combination": plan.heldout,
+            "executed_action_noise": config.executed_action_noise,
             "state_layout": {"policy_observation": [0, 30], "qpos": [QPOS_DIMS[0], QPOS_DIMS[-1] + 1],
                              "qvel": [QVEL_DIMS[0], QVEL_DIMS[-1] + 1]},
             "env_kwargs": {"max_episode_steps": config.max_steps, "robot_noise_ratio": config.robot_noise_ratio,
@@ -149,6 +154,7 @@ def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, co
             **({"split": "validation"} if plan.heldout else {}),
         },
     )  # fmt: skip
+    noise, noisy = np.random.default_rng([seed, 4]), config.executed_action_noise > 0
     with writer:
         step = 0
         while True:
@@ -157,7 +163,8 @@ def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, co
             writer.add_step(step / fps, state, action, frames)
             if agent.done or step >= config.max_steps - 1:
                 break
-            state, _, _, _, info = env.step(action)
+            executed = action + noise.normal(0.0, config.executed_action_noise, action.shape) if noisy else action
+            state, _, _, _, info = env.step(np.clip(executed, -1.0, 1.0))
             step += 1
         completed = list(info["completed"])
         outcome = {
