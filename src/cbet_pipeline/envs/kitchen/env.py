@@ -93,9 +93,9 @@ class KitchenEnv:
     """`FrankaKitchen-v1` with flat 89-D states, all seven tasks tracked, and resets to recorded states.
 
     `step` returns `(state, reward, terminated, truncated, info)`; `info["completed"]` is the
-    list of tasks completed so far in order (a copy: the env reuses its own), and
-    `info["completion"]` the [7] 0/1 flags of this step. Episodes never terminate on
-    completion (play goes on); they are truncated at `max_episode_steps`.
+    list of tasks completed so far in order (a copy: the env reuses its own;
+    `task_completion(state)` gives this step's flags). Episodes never terminate on completion
+    (play goes on); they are truncated at `max_episode_steps`.
     """
 
     def __init__(self, config: KitchenConfig | None = None, camera_size: int = 96, cameras: tuple[str, ...] = ()):
@@ -136,8 +136,7 @@ class KitchenEnv:
         return np.concatenate([self._observation, self.data.qpos, self.data.qvel]).astype(np.float32)
 
     def _info(self) -> dict:
-        state = self._state()
-        return {"completed": list(self._completed), "completion": task_completion(state)}
+        return {"completed": list(self._completed)}
 
     def _remember(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float64)
