@@ -34,7 +34,7 @@ kitchen:
     cameras: []                 # [left_cap, right_cap] to record the env's cameras
     camera_size: 96
     video_crf: 0
-    executed_action_noise: 0.0  # DART: std of noise added to the executed action (the agent's own is recorded)
+    executed_action_noise: 0.1  # DART: std of noise added to the executed action (the agent's own is recorded); 0.63 -> 2.49 held out
     robot_noise_ratio: 0.01     # the env's observation noise (its defaults)
     object_noise_ratio: 0.0005
     agent:
