@@ -9,3 +9,4 @@ kitchen:
     max_steps: 500
     num_plans: 3
     heldout_combinations: 1
+    executed_action_noise: 0.0  # plain play: four episodes must still give goals
