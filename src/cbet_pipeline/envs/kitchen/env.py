@@ -160,12 +160,9 @@ class KitchenEnv:
         robot = self.kitchen.robot_env
         robot.set_state(qpos, qvel)
         robot_obs = robot._get_obs()  # refreshes the noisy joint positions the next action is relative to
-        self._completed = [t for t, done in zip(TASKS, task_completion(self._state_with(qpos, qvel))) if done]
+        self._completed = [t for t, done in zip(TASKS, task_completion(self._state())) if done]
         self.kitchen.tasks_to_complete = set(TASKS) - set(self._completed)
         return self._remember(self.kitchen._get_obs(robot_obs)["observation"])
-
-    def _state_with(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        return np.concatenate([self._observation, qpos, qvel]).astype(np.float32)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         action = np.asarray(action, dtype=np.float64).reshape(9)
