@@ -40,19 +40,25 @@ class PrimitiveReliability:
     steps: float  # mean steps per try
 
 
-def play(env: KitchenEnv, plan: tuple[str, ...], seed: int, max_steps: int = 600) -> KitchenPlayAgent:
-    """The play agent (default configuration: noise on) playing `plan` from the env's current state."""
+def play(env: KitchenEnv, plan: tuple[str, ...], seed: int, max_steps: int = 600,
+         executed_action_noise: float = 0.0) -> KitchenPlayAgent:  # fmt: skip
+    """The play agent (default configuration: noise on) playing `plan` from the env's current
+    state; the env executes its action + N(0, `executed_action_noise`), as `collect` does."""
     agent = KitchenPlayAgent(env, np.random.default_rng([seed, 1]), plan, PlayAgentConfig())
     agent.reset()
+    noise = np.random.default_rng([seed, 4])
     state = env._state()
     for _ in range(max_steps):
         if agent.done:
             break
-        state, *_ = env.step(agent.act(state[:9]))
+        action = agent.act(state[:9])
+        if executed_action_noise > 0:
+            action = np.clip(action + noise.normal(0.0, executed_action_noise, action.shape), -1.0, 1.0)
+        state, *_ = env.step(action)
     return agent
 
 
-def primitive_reliability(task: str, tries: int = 20) -> PrimitiveReliability:
+def primitive_reliability(task: str, tries: int = 20, executed_action_noise: float = 0.0) -> PrimitiveReliability:
     env = KitchenEnv()
     try:
         env.reset(seed=12345)
@@ -67,7 +73,7 @@ def primitive_reliability(task: str, tries: int = 20) -> PrimitiveReliability:
             for start in ("reset", "after"):
                 options = {"qpos": after[0], "qvel": after[1]} if start == "after" else None
                 env.reset(seed=seed, options=options)
-                agent = play(env, (task,), seed)
+                agent = play(env, (task,), seed, executed_action_noise=executed_action_noise)
                 done = task in env.completed
                 from_reset += done and start == "reset"
                 after_others += done and start == "after"
@@ -78,19 +84,22 @@ def primitive_reliability(task: str, tries: int = 20) -> PrimitiveReliability:
         env.close()
 
 
-def all_primitives(tries: int = 20, workers: int = 2) -> list[PrimitiveReliability]:
+def all_primitives(tries: int = 20, workers: int = 2, executed_action_noise: float = 0.0) -> list[PrimitiveReliability]:
     with ProcessPoolExecutor(workers, mp_context=spawn_context()) as pool:
-        return list(pool.map(primitive_reliability, TASKS, [tries] * len(TASKS)))
+        n = len(TASKS)
+        return list(pool.map(primitive_reliability, TASKS, [tries] * n, [executed_action_noise] * n))
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tries", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--executed-action-noise", type=float, default=0.0,
+                        help="the env executes the agent's action + N(0, this), as collect's DART-style noise")
     args = parser.parse_args(argv)
     print("| task | from reset | after two other tasks | strategies drawn (attempts) | mean steps |")
     print("|---|---|---|---|---|")
-    for r in all_primitives(args.tries, args.workers):
+    for r in all_primitives(args.tries, args.workers, args.executed_action_noise):
         drawn = ", ".join(f"{k} {v}" for k, v in sorted(r.strategies.items()))
         print(f"| {r.task} | {r.from_reset}/{r.tries} | {r.after_others}/{r.tries} | {drawn} | {r.steps:.0f} |")
     return 0

@@ -120,8 +120,7 @@ class ArmController:
             free &= ~pinned
         self.q_cmd[ARM] = np.clip(self.q_cmd[ARM] + dq, self.lower[ARM], self.upper[ARM])
         self.q_cmd[ARM] = np.clip(self.q_cmd[ARM], q - c.max_lead, q + c.max_lead)
-        self.q_cmd[FINGERS] = finger
-        return np.clip((self.q_cmd - np.asarray(observed_qpos)[:9]) / (2 * self.dt), -1.0, 1.0)
+        return self._action(observed_qpos, finger)
 
     def joint_action(self, observed_qpos: np.ndarray, joints: np.ndarray, finger: float, speed: float = 1.0) -> np.ndarray:
         """The [9] action that moves the arm's joint target toward `joints` [7] (a posture), at
@@ -130,5 +129,17 @@ class ArmController:
         step = self.dt * self.config.max_joint_speed * speed
         q = self.data.qpos[ARM]
         self.q_cmd[ARM] = q + np.clip(np.asarray(joints) - q, -step, step)
+        return self._action(observed_qpos, finger)
+
+    def _action(self, observed_qpos: np.ndarray, finger: float) -> np.ndarray:
+        """The action that puts the actuators on `q_cmd`. Fully closed or open fingers are driven
+        at full speed into their limit instead: the env clips the target there, so the grip force
+        stays the same whatever noise is added to the action (a proportional squeeze of a bar
+        would lose most of its force to an N(0, 0.1) action noise, and the handle slips)."""
         self.q_cmd[FINGERS] = finger
-        return np.clip((self.q_cmd - np.asarray(observed_qpos)[:9]) / (2 * self.dt), -1.0, 1.0)
+        action = np.clip((self.q_cmd - np.asarray(observed_qpos)[:9]) / (2 * self.dt), -1.0, 1.0)
+        if finger <= FINGER_CLOSED:
+            action[FINGERS] = -1.0
+        elif finger >= FINGER_OPEN:
+            action[FINGERS] = 1.0
+        return action

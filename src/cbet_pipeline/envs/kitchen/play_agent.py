@@ -134,15 +134,17 @@ class Scene:
 
     def arc(self, anchor: np.ndarray, axis: np.ndarray, rotation: np.ndarray, finger: float,
             angle_now: Callable[[], float], reached: Callable[[], bool], rate: float, steps: int,
-            follow: float = 0.0, max_lead: float = 0.15) -> Iterator[Command]:  # fmt: skip
+            follow: float = 0.0, max_lead: float = 0.15, slipped: Callable[[], bool] | None = None,
+            ) -> Iterator[Command]:  # fmt: skip
         """Carry a gripped handle around a hinge: the grip point turns by `rate` per step about
         `axis` through `anchor`, never more than `max_lead` ahead of the door's measured angle.
-        The hand turns `follow` x as much (0: it keeps its orientation, which holds a bar best)."""
+        The hand turns `follow` x as much (0: it keeps its orientation, which holds a bar best).
+        Stops early once `slipped()`: the handle has left the fingers, and the attempt is retried."""
         radius = self.position - anchor
         start = angle_now()
         turned = 0.0
         for _ in range(steps):
-            if reached():
+            if reached() or (slipped is not None and slipped()):
                 return
             door = angle_now() - start
             turned = door + float(np.clip(turned + rate - door, -max_lead, max_lead))
@@ -218,7 +220,7 @@ def top_burner(scene: Scene, strategy: str) -> Iterator[Command]:
 
 
 def _door(scene: Scene, handle_site: str, joint: int, opening: float, goal: float, strategy: str, rate: float,
-          follow: float = 0.0, steps: int = 90) -> Iterator[Command]:  # fmt: skip
+          follow: float = 0.0, steps: int = 90, max_lead: float = 0.15) -> Iterator[Command]:  # fmt: skip
     """Grasp a door's vertical handle bar (at its middle, or `GRIP_HEIGHT` above or below it: the
     strategy) and carry it around the hinge until the door is open to `goal`."""
     model, data = scene.env.model, scene.env.data
@@ -227,12 +229,15 @@ def _door(scene: Scene, handle_site: str, joint: int, opening: float, goal: floa
     handle = scene.site(handle_site) + GRIP_HEIGHT[strategy] * Z
     yield from _approach(scene, handle + scene.jitter(0.5), rot, FINGER_OPEN)
     yield from scene.hold(5, FINGER_CLOSED)
+    grip = scene.position - scene.site(handle_site)  # the hand, from the handle, once grasped
     yield from scene.arc(anchor, Z, rot, FINGER_CLOSED, lambda: scene.joint(joint),
-                         lambda: opening * (scene.joint(joint) - goal) >= 0, opening * rate, steps, follow)
+                         lambda: opening * (scene.joint(joint) - goal) >= 0, opening * rate, steps, follow, max_lead,
+                         lambda: bool(np.linalg.norm(scene.position - scene.site(handle_site) - grip) > SLIP))
     yield from _release(scene, back=-0.06 * Y)
 
 
 GRIP_HEIGHT = {"middle": 0.0, "upper": 0.06, "lower": -0.06}  # metres along a door's handle bar
+SLIP = 0.05  # metres the hand may drift from where it grasped a handle before the grip counts as lost
 
 
 def microwave(scene: Scene, strategy: str) -> Iterator[Command]:
