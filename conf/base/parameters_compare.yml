@@ -71,6 +71,8 @@ blockpush:
 
 # The paper's kitchen row (Table 3): the same five methods x 3 seeds on the kitchen tables,
 # evaluated on the same saved goal sets (the evaluate stage's protocol, fewer rollouts).
+# Sized to run within 2 hours on 2 cores (each transformer method about 20 minutes of training
+# for its 3 seeds, each method about 6 minutes of rollouts), so it fits a working session.
 kitchen:
   compare:
     common:
@@ -80,13 +82,15 @@ kitchen:
       num_goals: 20
       goal_seed: 0
       evaluate:
-        rollouts_per_goal: 3
+        rollouts_per_goal: 2    # 20 goals x 2 per goal set and seed: 120 rollouts per method and goal set
         max_steps: 600
         workers: 2
         videos: 1
         camera_size: 128
+      # The train recipe with 5 epochs instead of 12 (the same cosine schedule, compressed), the
+      # same for every transformer method.
       optimization:
-        epochs: 8
+        epochs: 5
         validation_batches: 20
     methods:
       cbet:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
@@ -42,6 +43,17 @@ def test_every_primitive_completes_its_task_from_reset_and_after_other_tasks():
     failing = [r for r in results if min(r.from_reset, r.after_others) < 0.9 * r.tries]
     assert not failing, f"primitives below 18 of 20 (from reset, after two other tasks): {failing}"
     assert all(len(r.strategies) >= 2 for r in results if "burner" not in r.task)  # two ways of doing each but the knobs
+
+
+def test_the_door_primitives_hold_their_grip_under_the_collect_action_noise():
+    """`collect` executes the agent's action + N(0, 0.1) (DART): a door handle held by friction
+    alone slipped out of the fingers under it (the microwave: 3 of 20)."""
+    params = yaml.safe_load((Path(__file__).parents[2] / "conf/base/parameters_collect.yml").read_text())
+    noise = params["kitchen"]["collect"]["executed_action_noise"]
+    assert noise > 0
+    results = all_primitives(tries=20, executed_action_noise=noise, tasks=("microwave", "hinge cabinet"))
+    failing = [r for r in results if min(r.from_reset, r.after_others) < 0.9 * r.tries]
+    assert not failing, f"door primitives below 18 of 20 under executed-action noise {noise}: {failing}"
 
 
 @pytest.fixture(scope="module")

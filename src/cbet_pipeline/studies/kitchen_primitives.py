@@ -84,10 +84,11 @@ def primitive_reliability(task: str, tries: int = 20, executed_action_noise: flo
         env.close()
 
 
-def all_primitives(tries: int = 20, workers: int = 2, executed_action_noise: float = 0.0) -> list[PrimitiveReliability]:
+def all_primitives(tries: int = 20, workers: int = 2, executed_action_noise: float = 0.0,
+                   tasks: tuple[str, ...] = TASKS) -> list[PrimitiveReliability]:  # fmt: skip
     with ProcessPoolExecutor(workers, mp_context=spawn_context()) as pool:
-        n = len(TASKS)
-        return list(pool.map(primitive_reliability, TASKS, [tries] * n, [executed_action_noise] * n))
+        n = len(tasks)
+        return list(pool.map(primitive_reliability, tasks, [tries] * n, [executed_action_noise] * n))
 
 
 def main(argv: list[str] | None = None) -> int:
