@@ -26,19 +26,23 @@ blockpush:
         validation_batches: 20
     methods:
       cbet:
+        paper_score: 0.90       # Table 3 (shown beside, never used)
         description: "C-BeT: goal tokens + k-means bins and offsets (multimodal)"
       cbet_unimodal:
+        paper_score: 0.35
         # The paper's Decision-Transformer-like variant: the same trunk, goals and schedule;
         # one continuous action per token, MSE scaled like C-BeT's offset loss (actions ~1e-2).
         description: "unimodal C-BeT: same trunk and goals, continuous head, MSE, no bins"
         model:
           action_head: continuous
       bet:
+        paper_score: 0.34
         # Unconditional: no goal tokens, so it sees the same windows with nothing to steer it.
         description: "BeT: C-BeT without goal tokens (unconditional)"
         model:
           conditioning: none
       gcbc:
+        paper_score: 0.06
         # Lynch et al.'s baseline: an MLP on [observation, goal], goals relabelled uniformly
         # from the same episode's future (hindsight relabelling), MSE. An MLP trains far
         # faster per step than the transformer, so it gets more epochs, a bigger batch and
@@ -62,6 +66,7 @@ blockpush:
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
+        paper_score: 0.89        # the labels table
         # The paper's "labels" column: the play agent's mode (one of 4) as a one-hot label on
         # every token instead of goal tokens; at evaluation the goal episode's mode.
         description: "C-BeT conditioned on one-hot mode labels instead of goals"
@@ -94,16 +99,20 @@ kitchen:
         validation_batches: 20
     methods:
       cbet:
+        paper_score: 2.80       # Table 3 (shown beside, never used)
         description: "C-BeT: goal tokens + k-means bins and offsets (multimodal)"
       cbet_unimodal:
+        paper_score: 2.74
         description: "unimodal C-BeT: same trunk and goals, continuous head, MSE, no bins"
         model:
           action_head: continuous
       bet:
+        paper_score: 1.77
         description: "BeT: C-BeT without goal tokens (unconditional)"
         model:
           conditioning: none
       gcbc:
+        paper_score: 0.74
         # The same MLP baseline as on block push, on the 30-D observation and one future goal
         # frame relabelled from the episode's future; actions are joint velocities in [-1, 1],
         # so the MSE is scaled like C-BeT's kitchen offsets (1000).
@@ -124,6 +133,7 @@ kitchen:
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
+        paper_score: 2.75        # the labels table (binary task labels)
         # The authors' one-hot goals: the goal episode's completed tasks as a 7-D multi-hot
         # label on every token (the recorder's label, BeT's task order) instead of goal tokens.
         description: "C-BeT conditioned on the goal's completed tasks (7-D multi-hot) instead of goals"

@@ -126,5 +126,6 @@ def test_table_is_rebuilt_from_the_child_runs(tmp_path):
     assert table.loc["gcbc", "train_goal_score"] == pytest.approx(0.35)
     child = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")[0]
     assert child.data.params["method"] in ("cbet", "gcbc") and "optimization.epochs" in child.data.params
-    markdown = table_markdown(summary_table(records, ["cbet", "gcbc"]))
+    markdown = table_markdown(summary_table(records, ["cbet", "gcbc"], {"cbet": 0.90, "gcbc": None}))
     assert "| cbet | 3 | 0.900 |" in markdown
+    assert markdown.splitlines()[2].endswith("| 0.90 |") and markdown.splitlines()[3].endswith("| n/a |")

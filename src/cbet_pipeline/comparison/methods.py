@@ -21,6 +21,10 @@ from cbet_pipeline.processes import die_with_parent, spawn_context
 
 log = logging.getLogger(__name__)
 
+# Keys of a method block that describe it rather than train it: its description and the
+# paper's figure for it (shown beside the measured one in the comparison table).
+NOT_RECIPE_KEYS = ("description", "paper_score")
+
 @dataclass(frozen=True)
 class MethodSpec:
     """One method of the comparison: its name and its training recipe (the train recipe with
@@ -34,7 +38,7 @@ class MethodSpec:
     def from_params(cls, name: str, method: dict[str, Any], base: TrainingRecipe, common: dict[str, Any]) -> MethodSpec:
         """A method block of parameters_compare.yml: `base` with `common.optimization`, then the
         method's own recipe keys, applied."""
-        overrides = {k: v for k, v in method.items() if k != "description"}
+        overrides = {k: v for k, v in method.items() if k not in NOT_RECIPE_KEYS}
         recipe = base.overridden({"optimization": common.get("optimization", {})}).overridden(overrides)
         return cls(name=name, recipe=recipe, description=method.get("description", ""))
 

@@ -30,8 +30,11 @@ def mean_ci95(values) -> tuple[float, float, float]:
     return mean, mean - half, mean + half
 
 
-def summary_table(records: list[SeedRecord], method_order: list[str] | None = None) -> pd.DataFrame:
-    """One row per method: mean held-out score with its 95% CI, train-goal score, mode entropy."""
+def summary_table(records: list[SeedRecord], method_order: list[str] | None = None,
+                  paper_scores: dict[str, float | None] | None = None) -> pd.DataFrame:  # fmt: skip
+    """One row per method: mean held-out score with its 95% CI, train-goal score, mode entropy,
+    and the paper's figure for the method where `paper_scores` has one."""
+    paper_scores = paper_scores or {}
     methods = method_order or sorted({r.method for r in records})
     rows = []
     for method in methods:
@@ -49,6 +52,7 @@ def summary_table(records: list[SeedRecord], method_order: list[str] | None = No
             "train_goal_score": mean_ci95([r.metrics.get("train_goal_score") for r in mine])[0],
             "heldout_mode_entropy": mean_ci95([r.metrics.get("heldout_mode_entropy") for r in mine])[0],
             "heldout_success_rate": mean_ci95([r.metrics.get("heldout_success_rate") for r in mine])[0],
+            "paper": float("nan") if paper_scores.get(method) is None else float(paper_scores[method]),
             "per_seed_heldout": " ".join(f"{r.metrics.get('heldout_goal_score', float('nan')):.3f}"
                                          for r in sorted(mine, key=lambda r: r.seed)),
         })  # fmt: skip
@@ -56,12 +60,14 @@ def summary_table(records: list[SeedRecord], method_order: list[str] | None = No
 
 
 def table_markdown(table: pd.DataFrame) -> str:
-    header = "| method | seeds | held-out score (mean) | 95% CI | train-goal score | mode entropy (bits) | per seed |"
-    lines = [header, "|---|---|---|---|---|---|---|"]
+    header = ("| method | seeds | held-out score (mean) | 95% CI | train-goal score | mode entropy (bits) | per seed "
+              "| paper |")  # fmt: skip
+    lines = [header, "|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples(index=False):
         ci = "n/a" if math.isnan(r.ci95_low) else f"[{r.ci95_low:.3f}, {r.ci95_high:.3f}]"
+        paper = "n/a" if math.isnan(getattr(r, "paper", float("nan"))) else f"{r.paper:.2f}"
         lines.append(f"| {r.method} | {r.seeds} | {r.heldout_goal_score:.3f} | {ci} | {r.train_goal_score:.3f} | "
-                     f"{r.heldout_mode_entropy:.2f} | {r.per_seed_heldout} |")  # fmt: skip
+                     f"{r.heldout_mode_entropy:.2f} | {r.per_seed_heldout} | {paper} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 

@@ -97,7 +97,7 @@ def summarize_comparison(task: DatasetDescription, params: dict[str, Any], *meth
     if missing:
         raise ValueError(f"MLflow has no child runs for {missing} under comparison run {parent}")
     records = [r for r in records if r.seed in seeds]
-    table = summary_table(records, methods)
+    table = summary_table(records, methods, {m: params["methods"].get(m, {}).get("paper_score") for m in methods})
     markdown = table_markdown(table)
     log.info("comparison (MLflow parent run %s):\n%s", parent, markdown)
     figure = plot_comparison(table, f"{task.name}: goal-conditioned score per method", task.max_score)
