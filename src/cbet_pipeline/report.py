@@ -28,7 +28,7 @@ SECTIONS = [
     ("evaluation_metrics", "evaluate: goal-conditioned rollouts of C-BeT in the simulator", [
         ("heldout_goal_score", "{:.3f}"), ("heldout_goal_fraction", "{:.3f}"), ("train_goal_score", "{:.3f}"),
         ("unconditional_goal_score", "{:.3f}"), ("scripted_goal_score", "{:.3f}"), ("heldout_success_rate", "{:.3f}"),
-        ("heldout_extra_tasks", "{:.2f}"), ("heldout_order_match_rate", "{:.3f}"),
+        ("heldout_extra_tasks", "{:.2f}"), ("heldout_goal_selectivity", "{:.3f}"), ("heldout_order_match_rate", "{:.3f}"),
         ("heldout_mode_match_rate", "{:.3f}"), ("heldout_mode_entropy", "{:.3f}"),
         ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
     ]),

@@ -32,7 +32,7 @@ from cbet_pipeline.envs.kitchen.env import (
     KitchenEnv,
     task_completion,
 )
-from cbet_pipeline.envs.kitchen.metrics import goal_score, is_goal, outcome_metrics
+from cbet_pipeline.envs.kitchen.metrics import goal_score, goal_selectivity, is_goal, outcome_metrics
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.recording import RecordingError, read_episode
 from cbet_pipeline.studies.kitchen_primitives import all_primitives
@@ -113,6 +113,11 @@ def test_score_counts_the_goals_tasks_in_any_order_and_ignores_extra_ones():
     m = outcome_metrics(done, goal, first, goal_first)
     assert m["kettle_rate"] == 0.5 and m["extra_tasks"] == (0 + 3 + 3 + 0) / 4
     assert m["order_match_rate"] == 0.0 and m["first_task_match_rate"] == 0.0  # both did bottom burner first
+    two_goals = np.zeros((4, 7), int)
+    two_goals[:2, 0], two_goals[2:, 1] = 1, 1  # half the goals want the bottom burner, half the top one
+    follows, ignores = two_goals.copy(), np.zeros((4, 7), int)
+    ignores[:, [0, 1]] = 1  # both burners whatever the goal
+    assert goal_selectivity(follows, two_goals) == 1.0 and goal_selectivity(ignores, two_goals) == 0.0
     kitchen = dataset_description("kitchen")
     states = np.zeros((1, 3, 89), np.float32)
     states[0, 1, QPOS_DIMS[0] + 22] = -0.75  # the microwave open at step 1, closed again at step 2

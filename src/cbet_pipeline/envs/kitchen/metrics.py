@@ -21,6 +21,17 @@ def is_goal(completed: np.ndarray) -> np.ndarray:
     return (np.asarray(completed) > 0).sum(axis=-1) == 4
 
 
+def goal_selectivity(completed: np.ndarray, goal_completed: np.ndarray) -> float:
+    """How much more often a rollout completes a task when its goal has the task than when it
+    does not, per task, averaged over the tasks seen both ways: 0 for a policy that ignores the
+    goal (since extra tasks are free, the score alone cannot tell), 1 for one that does exactly
+    the goal's tasks."""
+    completed, goal_completed = np.asarray(completed) > 0, np.asarray(goal_completed) > 0
+    gaps = [completed[goal_completed[:, t], t].mean() - completed[~goal_completed[:, t], t].mean()
+            for t in range(goal_completed.shape[1]) if goal_completed[:, t].any() and (~goal_completed[:, t]).any()]
+    return float(np.mean(gaps)) if gaps else float("nan")
+
+
 def _order(first_reached: np.ndarray, tasks: np.ndarray) -> list[int]:
     return [int(t) for t in sorted(np.flatnonzero(tasks), key=lambda t: first_reached[t])]
 
@@ -35,6 +46,7 @@ def outcome_metrics(completed: np.ndarray, goal_completed: np.ndarray, first_rea
         wanted = goal_completed[:, t]
         out[f"{name}_rate"] = float(completed[wanted, t].mean()) if wanted.any() else float("nan")
     out["extra_tasks"] = float((completed & ~goal_completed).sum(axis=1).mean()) if len(completed) else float("nan")
+    out["goal_selectivity"] = goal_selectivity(completed, goal_completed)
     if first_reached is None or goal_first_reached is None:
         return out
     same_order, first_same, comparable = 0, 0, 0
