@@ -27,6 +27,7 @@ ceiling).
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 
 import numpy as np
@@ -194,9 +195,10 @@ class _HoldPolicy:
 
 
 def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, threads: int = 2,
-                       shape: str = "kitchen-default") -> tuple[float, float]:  # fmt: skip
+                       shape: str = "kitchen-default", videos: int = 0) -> tuple[float, float]:  # fmt: skip
     """(env steps/s with a C-BeT policy of `shape` in the loop, env steps/s with no policy) of
-    kitchen rollouts in the evaluate stage's env pool (state-based, no cameras)."""
+    kitchen rollouts in the evaluate stage's env pool (state-based), `videos` of them filmed at
+    128 px as the evaluate stage films them."""
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     task = dataset_description("kitchen")
@@ -209,10 +211,12 @@ def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, 
                     np.zeros((k, cfg.goal_length, cfg.obs_dim), np.float32), np.zeros((k, 7), np.int64),
                     np.full(k, -1), np.zeros((k, cfg.obs_dim), np.float32))  # fmt: skip
     rates = []
-    for actor in (policy, _HoldPolicy()):
-        result = run_rollouts(actor, goals, task, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
-                              progress=False)  # fmt: skip
-        rates.append(result.env_steps_per_s)
+    with tempfile.TemporaryDirectory() as video_dir:
+        for actor in (policy, _HoldPolicy()):
+            result = run_rollouts(actor, goals, task, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
+                                  record_video_for=videos, camera_size=128, video_dir=video_dir,
+                                  progress=False)  # fmt: skip
+            rates.append(result.env_steps_per_s)
     return rates[0], rates[1]
 
 
@@ -253,10 +257,13 @@ def main(argv: list[str] | None = None) -> int:
     ke.add_argument("--workers", type=int, default=2)
     ke.add_argument("--threads", type=int, default=2)
     ke.add_argument("--shape", choices=["kitchen", "kitchen-default"], default="kitchen-default")
+    ke.add_argument("--videos", type=int, default=0, help="rollouts filmed at 128 px (the evaluate stage films 2)")
     args = parser.parse_args(argv)
     if args.bench == "kitchen-eval":
-        with_policy, physics = bench_kitchen_eval(args.envs, args.max_steps, args.workers, args.threads, args.shape)
-        print(f"envs={args.envs} max_steps={args.max_steps} workers={args.workers} policy={args.shape}")
+        with_policy, physics = bench_kitchen_eval(args.envs, args.max_steps, args.workers, args.threads, args.shape,
+                                                  args.videos)  # fmt: skip
+        print(f"envs={args.envs} max_steps={args.max_steps} workers={args.workers} policy={args.shape} "
+              f"videos={args.videos}")  # fmt: skip
         print(f"kitchen_eval_env_steps_per_s={with_policy:.0f}")
         print(f"physics_only_env_steps_per_s={physics:.0f}")
         print(f"fraction_of_physics_only={with_policy / physics:.2f}")

@@ -11,6 +11,7 @@ from cbet_pipeline.evaluation import (
     build_goal_set,
     run_rollouts,
 )
+from cbet_pipeline.evaluation.rollout import filmed_rollouts
 from cbet_pipeline.recording import read_video
 
 from .policies import GoalSteeringPolicy, RandomModePolicy
@@ -134,3 +135,13 @@ def test_a_failing_worker_reports_its_traceback(tiny_dataset, tmp_path):
     ):
         run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, max_steps=5, workers=2, record_video_for=1,
                      camera_size=32, video_dir=not_a_dir / "videos", progress=False)  # fmt: skip
+
+
+def test_filmed_rollouts_are_spread_over_the_pool_workers():
+    for n, count, workers in ((100, 2, 2), (100, 3, 2), (7, 2, 2), (40, 4, 4)):
+        filmed = filmed_rollouts(n, count)
+        assert len(set(filmed.tolist())) == count and filmed.max() < n
+        slices = np.array_split(np.arange(n), workers)
+        per_worker = [len(set(filmed.tolist()) & set(s.tolist())) for s in slices]
+        assert max(per_worker) - min(per_worker) <= 1, (n, count, per_worker)  # no worker films two more
+    assert filmed_rollouts(5, 9).tolist() == [0, 1, 2, 3, 4] and filmed_rollouts(5, 0).size == 0

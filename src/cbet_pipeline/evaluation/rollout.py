@@ -170,6 +170,15 @@ class RolloutResult:
 
 
 # ------------------------------------------------------------------------- driver
+def filmed_rollouts(n: int, count: int) -> np.ndarray:
+    """Which of `n` rollouts to film: `count` spread evenly. The pool cuts its envs into
+    contiguous slices, one per worker, and rendering a frame costs far more than a physics step
+    (kitchen: about 32 ms against 2.2 ms), so filmed envs side by side would hold one worker
+    back at every lockstep while the others wait."""
+    count = int(np.clip(count, 0, n))
+    return ((2 * np.arange(count) + 1) * n) // (2 * max(count, 1))  # the middle of each of count equal parts
+
+
 def run_rollouts(
     policy: RolloutPolicy,
     goal_set: GoalSet,
@@ -190,8 +199,9 @@ def run_rollouts(
     and score the outcomes with `task`'s rules.
 
     `conditioned=False` passes goals=None (the unconditional baseline); the outcomes are still
-    scored against the goal whose layout each env started from. The first `record_video_for`
-    rollouts are filmed (the simulator's goal video) with the goal drawn in, into `video_dir`.
+    scored against the goal whose layout each env started from. `record_video_for` rollouts,
+    spread evenly over the run (`filmed_rollouts`), are filmed (the simulator's goal video)
+    with the goal drawn in, into `video_dir`.
 
     A policy with a non-empty `cameras` attribute (a visual policy) gets this step's frames
     of those cameras as `act_batch(..., images={camera: [N, H, W, 3]})`, and its goals from
@@ -226,10 +236,11 @@ def run_rollouts(
     goals = goal_source[goal_index] if conditioned else None  # [N, G, D]
     labels = None if goal_labels is None or not conditioned else np.asarray(goal_labels, np.float32)[goal_index]
     specs = []
+    filmed = set(filmed_rollouts(n, record_video_for).tolist())
     for i in range(n):
         g = int(goal_index[i])
         path = None
-        if i < record_video_for:
+        if i in filmed:
             assert video_dir is not None
             name = f"rollout_{i:04d}_goal{g:03d}_{goal_set.episode_name[g]}.mp4"
             path = str(Path(video_dir) / name)
