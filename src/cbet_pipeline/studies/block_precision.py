@@ -42,6 +42,7 @@ from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.policy import VisualPolicy
 from cbet_pipeline.studies.parameters import stage_parameters
+from cbet_pipeline.studies.records import report_record
 
 TASK = dataset_description("blockpush")
 BLOCKS_XY = list(TASK.probe_dims)  # the blocks' xy
@@ -161,12 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.mode == "noise" and args.sigma <= 0:
         parser.error("--mode noise needs --sigma > 0")
     result = run_study(args.mode, args.sigma, args.epochs, args.goals, args.threads, args.seed, args.root)
-    line = json.dumps(result)
-    print(line)
-    out = Path(args.root) / args.out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("a") as f:
-        f.write(line + "\n")
+    report_record(result, Path(args.root) / args.out)
     return 0
 
 

@@ -47,6 +47,7 @@ from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import batch_losses
 from cbet_pipeline.studies.parameters import stage_parameters
+from cbet_pipeline.studies.records import report_record
 
 DATASET = "kitchen"
 TASK = dataset_description(DATASET)
@@ -124,12 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=f"data/08_reporting/{DATASET}/conditioning.jsonl")
     args = parser.parse_args(argv)
     result = run_variant(args.variant, args.epochs, args.rollouts, args.threads, args.seed, args.root)
-    line = json.dumps(result)
-    print(line)
-    out = Path(args.root) / args.out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("a") as f:
-        f.write(line + "\n")
+    report_record(result, Path(args.root) / args.out)
     return 0
 
 
