@@ -23,6 +23,7 @@ Variants:
 Run from a project whose kitchen main job has run (`dvc repro evaluate@kitchen`):
 
     python -m cbet_pipeline.studies.kitchen_conditioning --variant goal_objects
+    python -m cbet_pipeline.studies.kitchen_conditioning --policy data/06_models/kitchen/cbet  # offline gap only
 
 It prints one JSON line and appends it to `--out`.
 """
@@ -45,7 +46,8 @@ from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
-from cbet_pipeline.models.training import batch_losses
+from cbet_pipeline.models.training import batch_losses, build_training_data
+from cbet_pipeline.policy import Policy
 from cbet_pipeline.studies.parameters import stage_parameters
 from cbet_pipeline.studies.records import report_record
 
@@ -74,6 +76,20 @@ def goal_shuffle_gap(model: torch.nn.Module, sampler: WindowSampler, bin_centers
         other = dataclasses.replace(batch, goal=batch.goal.roll(1, dims=0))
         shuffled.append(float(batch_losses(model, other, centers)["class_loss"]))
     return float(np.mean(own)), float(np.mean(shuffled))
+
+
+def saved_policy_gap(policy_dir: str | Path, root: str | Path = ".", goal_rule: str = "random_future") -> dict:
+    """The shuffled-goal loss gap of an already trained policy (the train stage's), on the
+    validation windows of the project's kitchen tables, goals drawn by `goal_rule`."""
+    root = Path(root)
+    policy = Policy.load(policy_dir)
+    tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
+    c = policy.config
+    data = build_training_data(tables.steps, tables.episodes, policy.bin_centers, c.window, c.goal_length, goal_rule,
+                               c.obs_keep, c.goal_keep)  # fmt: skip
+    own, shuffled = goal_shuffle_gap(policy.model, data.validation, policy.bin_centers)
+    return {"policy": str(policy_dir), "goal_rule": goal_rule, "validation_class_loss": own,
+            "validation_class_loss_shuffled_goals": shuffled, "goal_shuffle_class_loss_gap": shuffled - own}  # fmt: skip
 
 
 def run_variant(variant: str, epochs: int | None = None, rollouts: int = 3, threads: int = 2, seed: int = 0,
@@ -116,7 +132,8 @@ def run_variant(variant: str, epochs: int | None = None, rollouts: int = 3, thre
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--variant", choices=sorted(VARIANTS), required=True)
+    parser.add_argument("--variant", choices=sorted(VARIANTS))
+    parser.add_argument("--policy", help="instead: the offline gap of this saved policy (e.g. data/06_models/kitchen/cbet)")
     parser.add_argument("--epochs", type=int, default=None, help="default: the train recipe's")
     parser.add_argument("--rollouts", type=int, default=3, help="per goal, on each saved goal set")
     parser.add_argument("--threads", type=int, default=2)
@@ -124,6 +141,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--root", default=".", help="the project folder (conf/ and data/)")
     parser.add_argument("--out", default=f"data/08_reporting/{DATASET}/conditioning.jsonl")
     args = parser.parse_args(argv)
+    if (args.variant is None) == (args.policy is None):
+        parser.error("give --variant or --policy")
+    if args.policy:
+        report_record(saved_policy_gap(args.policy, args.root), Path(args.root) / args.out)
+        return 0
     result = run_variant(args.variant, args.epochs, args.rollouts, args.threads, args.seed, args.root)
     report_record(result, Path(args.root) / args.out)
     return 0
