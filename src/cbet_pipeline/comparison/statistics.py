@@ -66,8 +66,9 @@ def table_markdown(table: pd.DataFrame) -> str:
     for r in table.itertuples(index=False):
         ci = "n/a" if math.isnan(r.ci95_low) else f"[{r.ci95_low:.3f}, {r.ci95_high:.3f}]"
         paper = "n/a" if math.isnan(getattr(r, "paper", float("nan"))) else f"{r.paper:.2f}"
+        entropy = "n/a" if math.isnan(r.heldout_mode_entropy) else f"{r.heldout_mode_entropy:.2f}"  # no play modes
         lines.append(f"| {r.method} | {r.seeds} | {r.heldout_goal_score:.3f} | {ci} | {r.train_goal_score:.3f} | "
-                     f"{r.heldout_mode_entropy:.2f} | {r.per_seed_heldout} | {paper} |")  # fmt: skip
+                     f"{entropy} | {r.per_seed_heldout} | {paper} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
