@@ -77,7 +77,7 @@ blockpush:
 # The paper's kitchen row (Table 3): the same five methods x 3 seeds on the kitchen tables,
 # evaluated on the same saved goal sets (the evaluate stage's protocol, fewer rollouts).
 # Sized to fit a working session: measured 75 minutes on 2 cores (C-BeT's stage 21 minutes,
-# GCBC's 6; docs/results.md). The paper's 12 epochs and 3 rollouts would take about 2.5 hours.
+# GCBC's 6; docs/results.md). The train recipe's 12 epochs and 3 rollouts: about 2.5 hours.
 kitchen:
   compare:
     common:
