@@ -99,12 +99,11 @@ def test_layouts_come_from_goal_seeds_and_workers_agree(tiny_dataset, tmp_path):
     np.testing.assert_array_equal(one.initial_obs[0::2], one.initial_obs[1::2])
     assert not np.array_equal(one.trace[0], one.trace[1])  # ...and differ through the policy only
 
-    # videos: the first 3 rollouts, written by the worker that owns each env, one frame per state
+    # videos: 3 rollouts spread over the run, written by the worker that owns each env, one frame per state
+    filmed = filmed_rollouts(len(one.steps), 3)
     for result in (one, two):
-        assert [p.name.split("_goal")[0] for p in result.video_paths] == [
-            f"rollout_{i:04d}" for i in range(3)
-        ]
-        for i, path in enumerate(result.video_paths):
+        assert [p.name.split("_goal")[0] for p in result.video_paths] == [f"rollout_{i:04d}" for i in filmed]
+        for i, path in zip(filmed, result.video_paths):
             frames = read_video(path, expected_frames=int(result.steps[i]) + 1)
             assert frames.shape[1:] == (32, 32, 3)
 
@@ -131,7 +130,7 @@ def test_a_failing_worker_reports_its_traceback(tiny_dataset, tmp_path):
     not_a_dir = tmp_path / "file"
     not_a_dir.write_text("")  # the worker cannot create its video folder here
     with pytest.raises(
-        RolloutWorkerError, match=r"(?s)rollout worker 0 failed.*(FileExistsError|NotADirectoryError)"
+        RolloutWorkerError, match=r"(?s)rollout worker \d failed.*(FileExistsError|NotADirectoryError)"
     ):
         run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, max_steps=5, workers=2, record_video_for=1,
                      camera_size=32, video_dir=not_a_dir / "videos", progress=False)  # fmt: skip
