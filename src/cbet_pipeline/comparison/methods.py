@@ -25,6 +25,7 @@ log = logging.getLogger(__name__)
 # paper's figure for it (shown beside the measured one in the comparison table).
 NOT_RECIPE_KEYS = ("description", "paper_score")
 
+
 @dataclass(frozen=True)
 class MethodSpec:
     """One method of the comparison: its name and its training recipe (the train recipe with

@@ -65,7 +65,7 @@ def table_markdown(table: pd.DataFrame) -> str:
     lines = [header, "|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples(index=False):
         ci = "n/a" if math.isnan(r.ci95_low) else f"[{r.ci95_low:.3f}, {r.ci95_high:.3f}]"
-        paper = "n/a" if math.isnan(getattr(r, "paper", float("nan"))) else f"{r.paper:.2f}"
+        paper = "n/a" if math.isnan(r.paper) else f"{r.paper:.2f}"
         entropy = "n/a" if math.isnan(r.heldout_mode_entropy) else f"{r.heldout_mode_entropy:.2f}"  # no play modes
         lines.append(f"| {r.method} | {r.seeds} | {r.heldout_goal_score:.3f} | {ci} | {r.train_goal_score:.3f} | "
                      f"{entropy} | {r.per_seed_heldout} | {paper} |")  # fmt: skip

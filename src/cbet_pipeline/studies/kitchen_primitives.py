@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cbet_pipeline.envs.kitchen.collect import ExecutedActionNoise
 from cbet_pipeline.envs.kitchen.env import TASKS, KitchenEnv
 from cbet_pipeline.envs.kitchen.play_agent import KitchenPlayAgent, PlayAgentConfig
 from cbet_pipeline.processes import spawn_context
@@ -46,15 +47,12 @@ def play(env: KitchenEnv, plan: tuple[str, ...], seed: int, max_steps: int = 600
     state; the env executes its action + N(0, `executed_action_noise`), as `collect` does."""
     agent = KitchenPlayAgent(env, np.random.default_rng([seed, 1]), plan, PlayAgentConfig())
     agent.reset()
-    noise = np.random.default_rng([seed, 4])
+    executed = ExecutedActionNoise(executed_action_noise, seed)
     state = env._state()
     for _ in range(max_steps):
         if agent.done:
             break
-        action = agent.act(state[:9])
-        if executed_action_noise > 0:
-            action = np.clip(action + noise.normal(0.0, executed_action_noise, action.shape), -1.0, 1.0)
-        state, *_ = env.step(action)
+        state, *_ = env.step(executed(agent.act(state[:9])))
     return agent
 
 

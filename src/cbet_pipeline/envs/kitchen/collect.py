@@ -74,6 +74,21 @@ class CollectConfig:
             raise ValueError(f"need 0 <= heldout_combinations < {len(COMBINATIONS)} and num_plans >= 1")
 
 
+class ExecutedActionNoise:
+    """What the env executes under DART-style noise: the agent's action + N(0, `std`), clipped
+    to the action range (the action itself when `std` is 0). The generator is the episode's own
+    (`[seed, 4]`), so a noisy episode repeats from its seed."""
+
+    def __init__(self, std: float, seed: int):
+        self.std = float(std)
+        self.rng = np.random.default_rng([seed, 4])
+
+    def __call__(self, action: np.ndarray) -> np.ndarray:
+        if self.std <= 0:
+            return action
+        return np.clip(action + self.rng.normal(0.0, self.std, action.shape), -1.0, 1.0)
+
+
 @dataclass(frozen=True)
 class Plan:
     tasks: tuple[str, ...]
@@ -132,7 +147,6 @@ class CollectSummary:
         return out
 
 
-
 def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, config: CollectConfig) -> dict:
     """Play one plan with the scripted agent and write it; returns its outcome."""
     agent = KitchenPlayAgent(env, np.random.default_rng([seed, 1]), plan.tasks, config.agent)
@@ -154,7 +168,7 @@ def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, co
             **({"split": "validation"} if plan.heldout else {}),
         },
     )  # fmt: skip
-    noise, noisy = np.random.default_rng([seed, 4]), config.executed_action_noise > 0
+    executed = ExecutedActionNoise(config.executed_action_noise, seed)
     with writer:
         step = 0
         while True:
@@ -163,8 +177,7 @@ def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, co
             writer.add_step(step / fps, state, action, frames)
             if agent.done or step >= config.max_steps - 1:
                 break
-            executed = action + noise.normal(0.0, config.executed_action_noise, action.shape) if noisy else action
-            state, _, _, _, info = env.step(np.clip(executed, -1.0, 1.0))
+            state, _, _, _, info = env.step(executed(action))
             step += 1
         completed = list(info["completed"])
         outcome = {
