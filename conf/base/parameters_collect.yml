@@ -29,8 +29,9 @@ kitchen:
     seed: 0
     workers: 2
     max_steps: 700              # an episode ends when its plan is over (about 410 steps), or here
-    num_plans: 24               # plans the training split is played from
+    num_plans: 300              # orders of 4 tasks the training split is played from (24 -> 300: selectivity 0.07 -> 0.28)
     heldout_combinations: 3     # 4-task combinations recorded only into validation (one plan each)
+    heldout_episode_fraction: 0.11  # episodes that play a held-out combination (~44 of 400)
     cameras: []                 # [left_cap, right_cap] to record the env's cameras
     camera_size: 96
     video_crf: 0

@@ -18,6 +18,7 @@ from cbet_pipeline.envs.kitchen.collect import (
     COMBINATIONS,
     CollectConfig,
     Plan,
+    draw_plan,
     feasible,
     play_plans,
     record_episode,
@@ -134,6 +135,9 @@ def test_plans_hold_their_combinations_out_of_training_and_cover_every_task():
     assert not {frozenset(p.tasks) for p in heldout} & {frozenset(p.tasks) for p in train}
     assert all(tuple(sorted(p.tasks, key=TASKS.index)) in COMBINATIONS and feasible(p.tasks) for p in plans)
     assert not feasible(("hinge cabinet", "kettle", "slide cabinet")) and feasible(("slide cabinet", "hinge cabinet"))
+    many = play_plans(CollectConfig(num_plans=300, heldout_combinations=3))  # the share holds however many plans
+    drawn = [draw_plan(many, 0.11, seed) for seed in range(2000)]
+    assert 0.09 < np.mean([p.heldout for p in drawn]) < 0.13 and len({p.tasks for p in drawn}) > 250
 
 
 def test_kitchen_recordings_ingest_with_tasks_labels_and_pinned_splits(kitchen_recording):

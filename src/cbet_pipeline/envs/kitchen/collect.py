@@ -53,8 +53,11 @@ class CollectConfig:
     seed: int = 0
     workers: int = 2
     max_steps: int = 700  # an episode ends when its plan is over, or here
-    num_plans: int = 24  # plans the training split is played from
+    num_plans: int = 300  # orders of four tasks the training split is played from
     heldout_combinations: int = 3  # combinations played only into the validation split (one plan each)
+    # Share of episodes that play a held-out plan, so the held-out goal set keeps its size
+    # however many training plans there are (a uniform draw over plans would dilute it).
+    heldout_episode_fraction: float = 0.11
     cameras: tuple[str, ...] = ()  # state-only by default; "left_cap", "right_cap" render (slowly)
     camera_size: int = 96
     video_crf: int = 0
@@ -72,6 +75,8 @@ class CollectConfig:
             raise ValueError(f"unknown kitchen cameras {sorted(unknown)}; available: {CAMERA_NAMES}")
         if not 0 <= self.heldout_combinations < len(COMBINATIONS) or self.num_plans < 1:
             raise ValueError(f"need 0 <= heldout_combinations < {len(COMBINATIONS)} and num_plans >= 1")
+        if not 0.0 <= self.heldout_episode_fraction < 1.0:
+            raise ValueError(f"heldout_episode_fraction must be in [0, 1), got {self.heldout_episode_fraction}")
 
 
 class ExecutedActionNoise:
@@ -112,6 +117,15 @@ def play_plans(config: CollectConfig) -> tuple[Plan, ...]:
             plans.pop(int(rng.integers(len(plans))))  # some task is missing: draw again
     plans += [Plan(_order(c, rng), heldout=True) for c in heldout]
     return tuple(plans)
+
+
+def draw_plan(plans: tuple[Plan, ...], heldout_episode_fraction: float, seed: int) -> Plan:
+    """An episode's plan, from its seed: a held-out plan with probability
+    `heldout_episode_fraction` (when there are any), else one of the training plans."""
+    rng = np.random.default_rng([seed, 2])
+    heldout = [p for p in plans if p.heldout]
+    pool = heldout if heldout and rng.random() < heldout_episode_fraction else [p for p in plans if not p.heldout]
+    return pool[int(rng.integers(len(pool)))]
 
 
 def multi_hot(tasks: list[str] | tuple[str, ...]) -> list[float]:
@@ -213,7 +227,7 @@ def _collect_one(args: tuple[Path, int]) -> dict:
     out_dir, index = args
     assert _worker_env is not None and _worker_cfg is not None
     seed = episode_seed(_worker_cfg.seed, index)
-    plan = _worker_plans[int(np.random.default_rng([seed, 2]).integers(len(_worker_plans)))]
+    plan = draw_plan(_worker_plans, _worker_cfg.heldout_episode_fraction, seed)
     return record_episode(_worker_env, out_dir / f"episode_{index:06d}", seed, plan, _worker_cfg)
 
 
