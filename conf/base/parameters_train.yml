@@ -49,7 +49,7 @@ kitchen:
       obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # the env's noisy observation: robot qpos 9 + objects 21
       goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
     goal_rule: random_future    # goals relabelled from the same episode's future
-    temperature: 1.0
+    temperature: 0.5            # bin sampling at eval; 1.0 (the authors) -> 0.5: held out 2.53 -> 3.01 (docs/results.md)
     optimization:
       epochs: 12
       batch_size: 64

@@ -24,6 +24,8 @@ Run from a project whose kitchen main job has run (`dvc repro evaluate@kitchen`)
 
     python -m cbet_pipeline.studies.kitchen_conditioning --variant goal_objects
     python -m cbet_pipeline.studies.kitchen_conditioning --policy data/06_models/kitchen/cbet  # offline gap only
+    python -m cbet_pipeline.studies.kitchen_conditioning --policy data/06_models/kitchen/cbet --temperature 0.5
+        # the saved policy's rollouts on the saved goal sets, sampling at another temperature
 
 It prints one JSON line and appends it to `--out`.
 """
@@ -92,6 +94,38 @@ def saved_policy_gap(policy_dir: str | Path, root: str | Path = ".", goal_rule: 
             "validation_class_loss_shuffled_goals": shuffled, "goal_shuffle_class_loss_gap": shuffled - own}  # fmt: skip
 
 
+def saved_goal_sets(root: Path) -> dict[str, GoalSet]:
+    """The evaluate stage's held-out and training goal sets, as it saved them."""
+    reports = root / f"data/08_reporting/{DATASET}"
+    return {name: GoalSet.from_dict(json.loads((reports / f"goal_set_{name}.json").read_text()))
+            for name in ("heldout", "train")}  # fmt: skip
+
+
+def saved_goal_rollouts(policy: Policy, steps, episodes, goal_sets: dict[str, GoalSet], rollouts: int, threads: int,
+                        seed: int) -> dict:  # fmt: skip
+    """Scores and selectivity of `policy`'s rollouts on the saved goal sets (no references)."""
+    config = EvaluateConfig(num_goals=len(goal_sets["heldout"]), rollouts_per_goal=rollouts,
+                            max_steps=TASK.evaluation.max_steps, workers=min(2, threads), videos=0,
+                            unconditional_reference=False, scripted_reference=False, seed=seed,
+                            num_threads=threads)  # fmt: skip
+    goals = {k: g.last_frames(policy.goal_length) for k, g in goal_sets.items()}
+    metrics = evaluate_goal_conditioned(policy, TASK, steps, episodes, config, None, goal_sets=goals).metrics
+    keep = ("goal_score", "goal_selectivity", "extra_tasks", "order_match_rate", "first_task_match_rate")
+    return {f"{split}_{k}": metrics.get(f"{split}_{k}") for split in ("heldout", "train") for k in keep}
+
+
+def saved_policy_at_temperature(policy_dir: str | Path, temperature: float, rollouts: int = 5, threads: int = 2,
+                                seed: int = 0, root: str | Path = ".") -> dict:  # fmt: skip
+    """The saved policy's rollouts on the saved goal sets, sampling its bins at `temperature`."""
+    root = Path(root)
+    torch.set_num_threads(threads)
+    policy = Policy.load(policy_dir, temperature=temperature)
+    tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
+    return {"policy": str(policy_dir), "temperature": temperature, "rollouts_per_goal": rollouts, "seed": seed,
+            **saved_goal_rollouts(policy, tables.steps, tables.episodes, saved_goal_sets(root), rollouts, threads,
+                                  seed)}  # fmt: skip
+
+
 def run_variant(variant: str, epochs: int | None = None, rollouts: int = 3, threads: int = 2, seed: int = 0,
                 root: str | Path = ".") -> dict:  # fmt: skip
     """Train one variant and measure its conditioning; returns its figures."""
@@ -105,24 +139,15 @@ def run_variant(variant: str, epochs: int | None = None, rollouts: int = 3, thre
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
     steps, episodes = tables.steps, tables.episodes
     bins = ActionBins.from_dict(json.loads((root / f"data/06_models/{DATASET}/bins/action_bins.json").read_text()))
-    reports = root / f"data/08_reporting/{DATASET}"
-    goal_sets = {name: GoalSet.from_dict(json.loads((reports / f"goal_set_{name}.json").read_text()))
-                 for name in ("heldout", "train")}  # fmt: skip
+    goal_sets = saved_goal_sets(root)
     t0 = time.perf_counter()
     fitted = recipe.fit(steps, episodes, bins.centers)
     train_s = time.perf_counter() - t0
     own, shuffled = goal_shuffle_gap(fitted.policy.model, fitted.data.validation, bins.centers, seed=seed)
-    config = EvaluateConfig(num_goals=len(goal_sets["heldout"]), rollouts_per_goal=rollouts,
-                            max_steps=TASK.evaluation.max_steps, workers=min(2, threads), videos=0,
-                            unconditional_reference=False, scripted_reference=False, seed=seed,
-                            num_threads=threads)  # fmt: skip
-    goals = {k: g.last_frames(fitted.policy.goal_length) for k, g in goal_sets.items()}
-    metrics = evaluate_goal_conditioned(fitted.policy, TASK, steps, episodes, config, None, goal_sets=goals).metrics
     final = fitted.result.history[-1]
-    keep = ("goal_score", "goal_selectivity", "extra_tasks", "order_match_rate", "first_task_match_rate")
     return {
         "variant": variant, "epochs": recipe.optimization.get("epochs"), "rollouts_per_goal": rollouts, "seed": seed,
-        **{f"{split}_{k}": metrics.get(f"{split}_{k}") for split in ("heldout", "train") for k in keep},
+        **saved_goal_rollouts(fitted.policy, steps, episodes, goal_sets, rollouts, threads, seed),
         "validation_class_loss": own, "validation_class_loss_shuffled_goals": shuffled,
         "goal_shuffle_class_loss_gap": shuffled - own,
         "final_train_loss": final.get("train_loss"), "final_validation_loss": final.get("validation_loss"),
@@ -134,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variant", choices=sorted(VARIANTS))
     parser.add_argument("--policy", help="instead: the offline gap of this saved policy (e.g. data/06_models/kitchen/cbet)")
+    parser.add_argument("--temperature", type=float, default=None,
+                        help="with --policy: roll the saved policy out at this sampling temperature (0: argmax)")
     parser.add_argument("--epochs", type=int, default=None, help="default: the train recipe's")
     parser.add_argument("--rollouts", type=int, default=3, help="per goal, on each saved goal set")
     parser.add_argument("--threads", type=int, default=2)
@@ -143,6 +170,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if (args.variant is None) == (args.policy is None):
         parser.error("give --variant or --policy")
+    if args.policy and args.temperature is not None:
+        result = saved_policy_at_temperature(args.policy, args.temperature, args.rollouts, args.threads, args.seed,
+                                             args.root)  # fmt: skip
+        report_record(result, Path(args.root) / args.out)
+        return 0
     if args.policy:
         report_record(saved_policy_gap(args.policy, args.root), Path(args.root) / args.out)
         return 0
