@@ -9,4 +9,5 @@ kitchen:
     max_steps: 500
     num_plans: 3
     heldout_combinations: 1
+    heldout_episode_fraction: 0.25  # with these seeds: episode 3 plays the held-out combination
     executed_action_noise: 0.0  # plain play: four episodes must still give goals

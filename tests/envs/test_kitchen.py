@@ -17,11 +17,9 @@ from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.envs.kitchen.collect import (
     COMBINATIONS,
     CollectConfig,
-    Plan,
     draw_plan,
     feasible,
     play_plans,
-    record_episode,
 )
 from cbet_pipeline.envs.kitchen.env import (
     NQ,
@@ -55,20 +53,6 @@ def test_the_door_primitives_hold_their_grip_under_the_collect_action_noise():
     results = all_primitives(tries=20, executed_action_noise=noise, tasks=("microwave", "hinge cabinet"))
     failing = [r for r in results if min(r.from_reset, r.after_others) < 0.9 * r.tries]
     assert not failing, f"door primitives below 18 of 20 under executed-action noise {noise}: {failing}"
-
-
-@pytest.fixture(scope="module")
-def kitchen_recording(tmp_path_factory) -> Path:
-    """Two recorded kitchen episodes (a short plan each); the second's combination is held out."""
-    root = tmp_path_factory.mktemp("kitchen") / "raw"
-    config = CollectConfig(max_steps=260)
-    env = KitchenEnv()
-    try:
-        record_episode(env, root / "episode_000000", 7, Plan(("microwave", "light switch"), heldout=False), config)
-        record_episode(env, root / "episode_000001", 8, Plan(("slide cabinet",), heldout=True), config)
-    finally:
-        env.close()
-    return root
 
 
 def test_a_recorded_episode_replays_to_the_same_final_object_state(kitchen_recording):

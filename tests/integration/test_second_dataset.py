@@ -14,6 +14,7 @@ from pathlib import Path
 import mlflow
 import numpy as np
 import pytest
+import yaml
 from kedro.framework.project import pipelines
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
@@ -23,7 +24,9 @@ from cbet_pipeline.envs.registry import DATASETS, register_dataset
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipeline_registry import stage_pipeline
 from cbet_pipeline.policy import Policy
+from cbet_pipeline.recording import read_episode
 from tests.conftest import PROJECT_ROOT
+from tests.kitchen_minari import write_franka_kitchen_minari
 from tests.toy_dataset import TOY, TOY_OFFLINE, toy_parameters
 
 pytestmark = pytest.mark.integration
@@ -58,6 +61,8 @@ def _run(root: Path, name: str, stages: list[str], params: dict | None = None) -
     params = toy_parameters(name) if params is None else params
     with KedroSession.create(project_path=root, env="tiny", runtime_params={name: params} if params else {}) as session:
         session.run(pipeline_names=stages, namespaces=[name])
+    while mlflow.active_run() is not None:  # the next run logs its own parameters, not into this one
+        mlflow.end_run()
 
 
 def test_toy_dataset_runs_the_tiny_chain_through_the_same_stages(toy_project):
@@ -106,7 +111,8 @@ def test_toy_dataset_runs_the_tiny_chain_through_the_same_stages(toy_project):
 def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     """The kitchen (registered like block push) through the same stages, on its own tiny parameters:
     89-D recorded states, 30-D policy input, scores out of 4 with its own task metrics, and the
-    label baseline conditioned on the goal's completed tasks (7-D multi-hot)."""
+    label baseline conditioned on the goal's completed tasks (7-D multi-hot); then the same play
+    imported from a Minari dataset."""
     root = toy_project
     _run(root, "kitchen", ["collect", "ingest", "bins", "train", "evaluate", "compare_goals", "compare_cbet_labels"],
          params={})  # fmt: skip
@@ -124,3 +130,19 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     results = json.loads((root / "data/07_model_output/kitchen/compare/cbet_labels/results.json").read_text())
     (seed,) = results["seeds"]
     assert 0.0 <= seed["metrics"]["heldout_goal_score"] <= 4.0
+
+    # the same play as a Minari dataset in FrankaKitchen-v1's own layout (the paper's
+    # D4RL/kitchen datasets), picked in the catalog: ingest -> bins -> train -> evaluate from it
+    raw = [read_episode(d, load_frames=False) for d in sorted((root / "data/01_raw/kitchen").glob("episode_*"))]
+    write_franka_kitchen_minari(raw, root / "data/01_raw/kitchen_minari", "D4RL/kitchen/tiny-v2")
+    source = {"type": "cbet_pipeline.datasets.foreign.MinariSourceDataset", "dataset_id": "D4RL/kitchen/tiny-v2",
+              "datasets_path": "data/01_raw/kitchen_minari"}  # fmt: skip
+    (root / "conf/tiny/catalog.yml").write_text(yaml.safe_dump({"kitchen.raw_recordings": source}))
+    # Minari carries no splits: by name hash, episode 3 (the held-out combination's) is validation
+    _run(root, "kitchen", ["ingest", "bins", "train", "evaluate"], params={"ingest": {"validation_fraction": 0.6}})
+    episodes = read_table(root / "data/02_intermediate/kitchen/episodes.parquet")
+    assert set(episodes.column("source").to_pylist()) == {"minari:D4RL/kitchen/tiny-v2"}
+    assert episodes.column("split").to_pylist() == ["train", "train", "train", "validation"]
+    assert episodes.column("tasks_completed").to_pylist() == [e.metadata["extra"]["tasks_completed"] for e in raw]
+    metrics = json.loads((root / "data/08_reporting/kitchen/evaluation_metrics.json").read_text())
+    assert 0.0 <= metrics["heldout_goal_score"] <= 4.0 and metrics["heldout_rollouts"] > 0

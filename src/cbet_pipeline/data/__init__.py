@@ -1,7 +1,13 @@
 """Parquet tables of play data: ingest, schemas, splits and frame references."""
 
 from cbet_pipeline.data.frames import camera_columns, load_camera_frames
-from cbet_pipeline.data.ingest import IngestConfig, IngestResult, build_tables, ingest_recordings
+from cbet_pipeline.data.ingest import (
+    IngestConfig,
+    IngestResult,
+    build_tables,
+    ingest_imported,
+    ingest_recordings,
+)
 from cbet_pipeline.data.tables import (
     TRAIN,
     VALIDATION,
@@ -22,6 +28,7 @@ __all__ = [
     "camera_columns",
     "column_to_numpy",
     "fixed_size_list",
+    "ingest_imported",
     "ingest_recordings",
     "load_camera_frames",
     "read_table",

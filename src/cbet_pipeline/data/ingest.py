@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from cbet_pipeline.data.foreign.base import ImportedEpisodes
 from cbet_pipeline.data.tables import TRAIN, VALIDATION, assign_split, fixed_size_list
 from cbet_pipeline.processes import die_with_parent, spawn_context
 from cbet_pipeline.progress import progress as progress_bar
@@ -117,14 +118,33 @@ def ingest_recordings(raw_root: str | Path, config: IngestConfig) -> IngestResul
     good = [r for r in results if "error" not in r]
     if not good:
         raise RecordingError(raw_root, f"all {len(results)} episodes are bad: {bad[:3]} ...")
+    return _tables_of_valid(good, bad, [str(d) for d in dirs], config, start)
+
+
+def ingest_imported(imported: ImportedEpisodes, config: IngestConfig) -> IngestResult:
+    """The tables of episodes an importer read and validated (`data.foreign`); the same checks
+    across episodes as for raw recordings, and nothing written here either."""
+    start = time.perf_counter()
+    if not imported.episodes:
+        raise RecordingError(imported.source, f"no episodes in this {imported.format} source")
+    names = [Path(e["path"]).name for e in imported.episodes]
+    if len(set(names)) != len(names):
+        twice = next(n for n in names if names.count(n) > 1)
+        raise RecordingError(imported.source, f"episode name {twice!r} appears twice")
+    return _tables_of_valid(list(imported.episodes), [], [e["path"] for e in imported.episodes], config, start)
+
+
+def _tables_of_valid(good: list[dict], bad: list[dict], order_of: list[str], config: IngestConfig,
+                     start: float) -> IngestResult:  # fmt: skip
+    """Drop (or refuse) the episodes that disagree with the others, then build the tables."""
     odd = find_odd_episodes(good)
     if odd and not config.skip_bad_episodes:
         path, problem = next(iter(odd.items()))
         raise RecordingError(path, problem)
-    bad += [{"episode": Path(path).name, "problem": problem} for path, problem in odd.items()]
+    bad = bad + [{"episode": Path(path).name, "problem": problem} for path, problem in odd.items()]
     good = [r for r in good if r["path"] not in odd]
-    order = {str(d): i for i, d in enumerate(dirs)}
-    bad.sort(key=lambda b: order[str(raw_root / b["episode"])])
+    order = {Path(p).name: i for i, p in enumerate(order_of)}
+    bad.sort(key=lambda b: order[b["episode"]])
     steps, episodes = build_tables(good, config)
     return IngestResult(steps, episodes, bad, time.perf_counter() - start)
 

@@ -121,6 +121,10 @@ class DatasetDescription:
     draw_rollout: Callable[..., None] | None = None
     plot_play: Callable[..., Any] | None = None
     simulator: Simulator | None = None
+    # `import_episode(format, episode) -> episode`: an episode read from another format
+    # (`data.foreign`: "bet", "minari", "lerobot") in this dataset's state layout, with the
+    # extras our recordings carry; None: imported states must already have this layout.
+    import_episode: Callable[[str, dict[str, Any]], dict[str, Any]] | None = None
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():

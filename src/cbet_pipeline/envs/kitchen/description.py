@@ -19,6 +19,7 @@ from cbet_pipeline.envs.kitchen.env import (
     KitchenEnv,
     task_completion,
 )
+from cbet_pipeline.envs.kitchen.formats import import_episode
 from cbet_pipeline.envs.kitchen.metrics import TASK_NAMES, goal_score, is_goal, outcome_metrics
 from cbet_pipeline.envs.kitchen.play_agent import PlayAgentConfig
 from cbet_pipeline.envs.kitchen.plots import plot_play
@@ -53,4 +54,5 @@ KITCHEN = DatasetDescription(
     plot_play=plot_play,
     simulator=Simulator(env_id=ENV_ID, control_hz=12.5, make_env=make_env, goal_video=goal_video, collect=collect,
                         scripted_play=scripted_play),
+    import_episode=import_episode,
 )

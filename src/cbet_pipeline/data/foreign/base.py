@@ -1,0 +1,58 @@
+"""What every importer returns: episodes in the table builder's form, and where they came from."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cbet_pipeline.recording import RecordingError
+
+
+@dataclass
+class ImportedEpisodes:
+    """Episodes read from another format (`format`) at `source`, every one validated.
+
+    Each episode is a dict of `path` (a name under the source that errors can point to),
+    `metadata` (as a raw recording's metadata.json would hold it), `camera_files`,
+    `timestamp` [T] float64, `state` [T, S] float32 and `action` [T, A] float32.
+    """
+
+    source: Path
+    format: str
+    episodes: list[dict[str, Any]] = field(default_factory=list)
+
+    def mapped(self, convert: Callable[[str, dict[str, Any]], dict[str, Any]] | None) -> ImportedEpisodes:
+        """The episodes passed through a dataset's `convert(format, episode)` (None: as they are)."""
+        if convert is None:
+            return self
+        return ImportedEpisodes(self.source, self.format, [convert(self.format, e) for e in self.episodes])
+
+
+def imported_episode(path: str | Path, state: np.ndarray, action: np.ndarray, *, env_id: str, fps: float,
+                     source: str, seed: int | None = None, extra: dict[str, Any] | None = None,
+                     timestamp: np.ndarray | None = None, what: str = "episode") -> dict[str, Any]:  # fmt: skip
+    """One imported episode, checked: equal lengths, at least one step, finite numbers.
+
+    `what` names the episode in errors (e.g. "observations_seq.npy, episode 12")."""
+    state = np.asarray(state, dtype=np.float32)
+    action = np.asarray(action, dtype=np.float32)
+    if state.ndim != 2 or action.ndim != 2:
+        raise RecordingError(path, f"{what}: state and action must be 2-D [T, D], got {state.shape} and {action.shape}")
+    if len(state) == 0 or len(state) != len(action):
+        raise RecordingError(path, f"{what}: {len(state)} states and {len(action)} actions (need as many, at least 1)")
+    for name, values in (("state", state), ("action", action)):
+        bad = ~np.isfinite(values)
+        if bad.any():
+            step, dim = np.argwhere(bad)[0]
+            raise RecordingError(path, f"{what}: {name} has {int(bad.sum())} non-finite values (first at step {step}, "
+                                       f"dim {dim}: {values[step, dim]})")  # fmt: skip
+    if timestamp is None:
+        timestamp = np.arange(len(state), dtype=np.float64) / float(fps)
+    metadata = {"schema_version": "1.0", "env_id": env_id, "fps": float(fps), "seed": seed, "num_steps": len(state),
+                "cameras": [], "source": source, "extra": dict(extra or {})}  # fmt: skip
+    return {"path": str(path), "metadata": metadata, "camera_files": {}, "timestamp": np.asarray(timestamp, np.float64),
+            "state": state, "action": action}  # fmt: skip

@@ -1,0 +1,68 @@
+"""Play data in another format as the `raw_recordings` of a dataset: each class reads one
+format, read-only (the project never writes into someone else's dataset).
+
+Select one in the catalog, e.g. in conf/local/catalog.yml:
+
+    kitchen.raw_recordings:
+      type: cbet_pipeline.datasets.foreign.BetArraysDataset
+      path: data/01_raw/kitchen_bet
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from kedro.io import DatasetError
+
+from cbet_pipeline.data.foreign import BetArraysConfig, ImportedEpisodes, read_bet_arrays
+from cbet_pipeline.data.foreign.minari import MinariConfig, dataset_folder, read_minari
+from cbet_pipeline.datasets.base import PathDataset
+
+
+class ForeignDataset(PathDataset):
+    """A read-only folder in another format; `_read` turns it into validated episodes."""
+
+    format_name = ""
+
+    def load(self) -> ImportedEpisodes:
+        if not self._path.exists():
+            raise DatasetError(f"{self._path}: no {self.format_name} dataset here")
+        return self._read()
+
+    def _read(self) -> ImportedEpisodes:
+        raise NotImplementedError
+
+    def save(self, data: Any) -> None:
+        raise DatasetError(f"{self._path}: a {self.format_name} source is read-only (export writes to its own path)")
+
+    def _exists(self) -> bool:
+        return self._path.exists()
+
+
+class BetArraysDataset(ForeignDataset):
+    """BeT's relay-kitchen arrays (`data.foreign.bet`)."""
+
+    format_name = "BeT relay-kitchen"
+
+    def __init__(self, path: str, env_id: str = "FrankaKitchen-v1", fps: float = 12.5, time_axis: int | None = None,
+                 metadata: dict[str, Any] | None = None):  # fmt: skip
+        super().__init__(path, metadata)
+        self._config = BetArraysConfig(env_id=env_id, fps=fps, time_axis=time_axis)
+
+    def _read(self) -> ImportedEpisodes:
+        return read_bet_arrays(self._path, self._config)
+
+
+class MinariSourceDataset(ForeignDataset):
+    """A local Minari dataset (`data.foreign.minari`), by id under `datasets_path`
+    ($MINARI_DATASETS_PATH when null). Its folder is what the DVC stage depends on."""
+
+    format_name = "Minari"
+
+    def __init__(self, dataset_id: str, datasets_path: str | None = None, fps: float = 12.5,
+                 env_id: str | None = None, metadata: dict[str, Any] | None = None):  # fmt: skip
+        self._config = MinariConfig(dataset_id=dataset_id, datasets_path=datasets_path, fps=fps, env_id=env_id)
+        super().__init__(str(dataset_folder(self._config)), metadata)
+
+    def _read(self) -> ImportedEpisodes:
+        return read_minari(self._config)

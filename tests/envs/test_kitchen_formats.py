@@ -1,0 +1,194 @@
+"""Kitchen play in BeT's relay-kitchen arrays, imported into the kitchen tables (real MuJoCo
+recordings from the shared fixture, written out as the authors' folder lays them out)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import h5py
+import minari
+import numpy as np
+import pytest
+import torch
+
+from cbet_pipeline.data.foreign import BetArraysConfig, read_bet_arrays
+from cbet_pipeline.data.foreign.minari import MinariConfig, read_minari, write_minari
+from cbet_pipeline.data.ingest import IngestConfig, ingest_imported, ingest_recordings
+from cbet_pipeline.data.tables import column_to_numpy
+from cbet_pipeline.envs.kitchen.env import TASKS
+from cbet_pipeline.envs.kitchen.formats import velocities_from_positions
+from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.recording import RecordingError, read_episode
+from tests.kitchen_minari import TASKS_TO_COMPLETE, write_franka_kitchen_minari
+
+KITCHEN = dataset_description("kitchen")
+NO_SPLIT = IngestConfig(validation_fraction=0.0, workers=1)
+
+
+def write_bet_folder(folder: Path, episodes: list, time_first: bool, goals: np.ndarray | None = None) -> Path:
+    """The episodes as BeT's arrays: the 30 observed joints + a 30-D zero goal, zero-padded."""
+    folder.mkdir(parents=True)
+    longest = max(len(e.state) for e in episodes)
+    obs = np.zeros((len(episodes), longest, 60), np.float32)
+    act = np.zeros((len(episodes), longest, 9), np.float32)
+    mask = np.zeros((len(episodes), longest), np.float32)
+    for i, e in enumerate(episodes):
+        obs[i, : len(e.state), :30], act[i, : len(e.state)], mask[i, : len(e.state)] = e.state[:, :30], e.action, 1
+    arrange = (lambda a: np.swapaxes(a, 0, 1)) if time_first else (lambda a: a)
+    np.save(folder / "observations_seq.npy", arrange(obs))
+    np.save(folder / "actions_seq.npy", arrange(act))
+    np.save(folder / "existence_mask.npy", arrange(mask))
+    if goals is not None:
+        torch.save(torch.from_numpy(goals), folder / "onehot_goals.pth")
+    return folder
+
+
+@pytest.fixture(scope="module")
+def recorded(kitchen_recording):
+    return [read_episode(kitchen_recording / f"episode_00000{i}", load_frames=False) for i in (0, 1)]
+
+
+def test_bet_arrays_import_into_the_kitchen_tables_whichever_axis_is_time(recorded, tmp_path):
+    goals = np.array([[float(t in ("microwave", "light switch")) for t in TASKS], [0, 0, 0, 1, 0, 0, 0]], np.float32)
+    tables = []
+    for time_first in (True, False):
+        folder = write_bet_folder(tmp_path / f"bet_{time_first}", recorded, time_first, goals)
+        imported = read_bet_arrays(folder, BetArraysConfig())
+        result = ingest_imported(imported.mapped(KITCHEN.import_episode), NO_SPLIT)
+        KITCHEN.check_recorded(column_to_numpy(result.steps, "state").shape[1], 9, str(folder))
+        tables.append(result)
+    a, b = tables
+    assert a.steps.equals(b.steps) and a.episodes.column("length").to_pylist() == [len(e.state) for e in recorded]
+    state = column_to_numpy(a.steps, "state")
+    np.testing.assert_array_equal(state[:, :30], np.concatenate([e.state[:, :30] for e in recorded]))
+    np.testing.assert_array_equal(column_to_numpy(a.steps, "action"), np.concatenate([e.action for e in recorded]))
+    # the tasks each episode completed, in order, read back from its joints, and the file's labels
+    completed = a.episodes.column("tasks_completed").to_pylist()
+    assert completed == [e.metadata["extra"]["tasks_completed"] for e in recorded] == [["microwave", "light switch"],
+                                                                                      ["slide cabinet"]]  # fmt: skip
+    np.testing.assert_array_equal(column_to_numpy(a.episodes, "label"), goals)
+    assert a.episodes.column("source").to_pylist() == ["bet:bet_True"] * 2
+    # a mask with no padding reads 1...1 along both axes: the observations' smoothness decides
+    shortest = min(len(e.state) for e in recorded)
+    cut = write_bet_folder(tmp_path / "bet_cut", [_cut(e, shortest) for e in recorded], time_first=True)
+    assert np.load(cut / "existence_mask.npy").all()
+    assert [len(e["state"]) for e in read_bet_arrays(cut).episodes] == [shortest, shortest]
+
+
+def _cut(episode, steps: int):
+    return type(episode)(episode.path, episode.metadata, episode.timestamp[:steps], episode.state[:steps],
+                         episode.action[:steps])  # fmt: skip
+
+
+def test_velocities_are_estimated_from_positions_for_the_kettle_too():
+    dt, rate = 0.08, np.array([0.3, -0.2, 0.5])  # a steady turn, in rad/s about the body axes
+    angle = np.linalg.norm(rate) * dt * np.arange(12)
+    axis = rate / np.linalg.norm(rate)
+    qpos = np.zeros((12, 30))
+    qpos[:, 0] = 0.1 * np.arange(12) * dt  # a joint moving at 0.1 per second
+    qpos[:, 26], qpos[:, 27:30] = np.cos(angle / 2), np.sin(angle / 2)[:, None] * axis
+    qvel = velocities_from_positions(qpos, dt)
+    assert qvel.shape == (12, 29)
+    np.testing.assert_allclose(qvel[:, 0], 0.1, atol=1e-6)
+    np.testing.assert_allclose(qvel[:, 26:29], np.tile(rate, (12, 1)), atol=1e-5)
+
+
+def _pickled_observations(folder: Path) -> None:
+    np.save(folder / "observations_seq.npy", np.array([{"not": "numbers"}], dtype=object), allow_pickle=True)
+
+
+def _gap_in_the_mask(folder: Path) -> None:
+    mask = np.load(folder / "existence_mask.npy")
+    mask[0, 0] = 0  # time first: episode 0, the longest, has no first step
+    np.save(folder / "existence_mask.npy", mask)
+
+
+def _nan_in_an_episode(folder: Path) -> None:
+    obs = np.load(folder / "observations_seq.npy")
+    obs[3, 1, 12] = np.nan  # time first: step 3 of episode 1
+    np.save(folder / "observations_seq.npy", obs)
+
+
+class NotATensor:
+    pass
+
+
+@pytest.mark.parametrize(
+    "damage, where, problem",
+    [
+        (lambda f: (f / "existence_mask.npy").unlink(), "existence_mask.npy", "missing"),
+        (_pickled_observations, "observations_seq.npy", "not a plain numeric"),
+        (_gap_in_the_mask, "existence_mask.npy", "along neither axis"),
+        (lambda f: np.save(f / "actions_seq.npy", np.load(f / "actions_seq.npy")[:-2]), "actions_seq.npy",
+         "does not match the mask"),
+        (_nan_in_an_episode, "episode_000001", "non-finite values (first at step 3, dim 12"),
+        (lambda f: torch.save({"goals": NotATensor()}, f / "onehot_goals.pth"), "onehot_goals.pth", "without pickles"),
+        (lambda f: torch.save(torch.zeros(5, 7), f / "onehot_goals.pth"), "onehot_goals.pth", "fits neither"),
+    ],
+    ids=["missing-file", "pickled-array", "mask-with-a-gap", "length-mismatch", "nan", "pickled-goals",
+         "goals-shape"],
+)
+def test_bad_bet_arrays_get_an_error_naming_the_file(recorded, tmp_path, damage, where, problem):
+    folder = write_bet_folder(tmp_path / "bet", recorded, time_first=True)
+    damage(folder)
+    with pytest.raises(RecordingError) as err:
+        read_bet_arrays(folder, BetArraysConfig())
+    assert where in str(err.value) and problem in str(err.value)
+
+
+# ---------------------------------------------------------------- Minari (the real package)
+def _kitchen_tables(kitchen_recording):
+    return ingest_recordings(kitchen_recording, IngestConfig(validation_fraction=0.0, workers=1))
+
+
+@pytest.mark.parametrize("data_format", ["hdf5", "arrow"])
+def test_ours_to_minari_and_back_gives_the_same_episodes(kitchen_recording, tmp_path, data_format):
+    ours = _kitchen_tables(kitchen_recording)
+    config = MinariConfig(dataset_id="cbet/kitchen/play-v0", datasets_path=str(tmp_path / "minari"))
+    folder = write_minari(ours.steps, ours.episodes, config, data_format=data_format)
+    assert folder == tmp_path / "minari/cbet/kitchen/play-v0" and not list(folder.parent.glob(".*"))  # no stage left
+    dataset = minari.MinariDataset(folder / "data")  # minari itself reads it
+    state, action = column_to_numpy(ours.steps, "state"), column_to_numpy(ours.steps, "action")
+    lengths = ours.episodes.column("length").to_pylist()
+    assert dataset.total_episodes == 2 and dataset.total_steps == sum(lengths) - 2
+    for episode, start, n in zip(dataset.iterate_episodes(), ours.episodes.column("first_row").to_pylist(), lengths):
+        np.testing.assert_array_equal(episode.observations, state[start : start + n])
+        np.testing.assert_array_equal(episode.actions, action[start : start + n - 1])
+    back = ingest_imported(read_minari(config).mapped(KITCHEN.import_episode), NO_SPLIT)
+    for column in ("state", "action", "timestamp", "episode_index", "frame_index"):
+        assert back.steps.column(column).equals(ours.steps.column(column)), column
+    for column in ("episode_name", "first_row", "length", "seed", "split", "fps", "env_id", "tasks_completed", "label"):
+        assert back.episodes.column(column).equals(ours.episodes.column(column)), column
+
+
+def test_a_minari_franka_kitchen_dataset_imports_in_the_kitchen_layout(recorded, tmp_path):
+    """FrankaKitchen-v1's own observation (59-D + per-task achieved and desired goals), as the
+    paper's D4RL/kitchen datasets hold it, written with minari from real recorded episodes."""
+    write_franka_kitchen_minari(recorded, tmp_path / "minari", "D4RL/kitchen/tiny-v2")
+    config = MinariConfig(dataset_id="D4RL/kitchen/tiny-v2", datasets_path=str(tmp_path / "minari"))
+    result = ingest_imported(read_minari(config).mapped(KITCHEN.import_episode), NO_SPLIT)
+    state = column_to_numpy(result.steps, "state")
+    np.testing.assert_array_equal(state[:, :30], np.concatenate([e.state[:, :30] for e in recorded]))
+    np.testing.assert_array_equal(state[:, 60:], np.concatenate([e.state[:, 60:] for e in recorded]))
+    assert result.episodes.column("seed").to_pylist() == [e.metadata["seed"] for e in recorded]
+    assert result.episodes.column("tasks_completed").to_pylist() == [["microwave", "light switch"], ["slide cabinet"]]
+    assert json.loads(result.episodes.column("metadata_json")[0].as_py())["extra"]["tasks_to_complete"] == sorted(TASKS_TO_COMPLETE)
+    np.testing.assert_array_equal(column_to_numpy(result.steps, "action")[len(recorded[0].state) - 1], 0.0)
+
+
+def test_bad_minari_datasets_get_an_error_naming_the_file(kitchen_recording, tmp_path):
+    ours = _kitchen_tables(kitchen_recording)
+    config = MinariConfig(dataset_id="cbet/kitchen/play-v0", datasets_path=str(tmp_path / "minari"))
+    with pytest.raises(RecordingError, match=r"metadata.json: missing: no Minari dataset 'cbet/kitchen/play-v0'"):
+        read_minari(config)
+    folder = write_minari(ours.steps, ours.episodes, config)
+    metadata = json.loads((folder / "data/metadata.json").read_text())
+    (folder / "data/metadata.json").write_text(json.dumps({**metadata, "minari_version": "0.1.0"}))
+    with pytest.raises(RecordingError, match=r"play-v0/data: Minari cannot open it .*0\.1\.0"):
+        read_minari(config)
+    (folder / "data/metadata.json").write_text(json.dumps(metadata))
+    with h5py.File(folder / "data/main_data.hdf5", "a") as file:  # a NaN in episode 1's observations
+        file["episode_1/observations"][5, 40] = np.nan
+    with pytest.raises(RecordingError, match=r"episode_000001: episode 1: state has 1 non-finite values \(first at step 5"):
+        read_minari(config)
