@@ -9,13 +9,19 @@ from pathlib import Path
 import h5py
 import minari
 import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 import torch
+from kedro.io import DatasetError
 
 from cbet_pipeline.data.foreign import BetArraysConfig, read_bet_arrays
+from cbet_pipeline.data.foreign.lerobot import LeRobotConfig, read_lerobot, write_lerobot
 from cbet_pipeline.data.foreign.minari import MinariConfig, read_minari, write_minari
 from cbet_pipeline.data.ingest import IngestConfig, ingest_imported, ingest_recordings
 from cbet_pipeline.data.tables import column_to_numpy
+from cbet_pipeline.datasets.foreign import BetArraysDataset, LeRobotSourceDataset, MinariSourceDataset
 from cbet_pipeline.envs.kitchen.env import TASKS
 from cbet_pipeline.envs.kitchen.formats import velocities_from_positions
 from cbet_pipeline.envs.registry import dataset_description
@@ -192,3 +198,138 @@ def test_bad_minari_datasets_get_an_error_naming_the_file(kitchen_recording, tmp
         file["episode_1/observations"][5, 40] = np.nan
     with pytest.raises(RecordingError, match=r"episode_000001: episode 1: state has 1 non-finite values \(first at step 5"):
         read_minari(config)
+
+
+# ---------------------------------------------------------------- LeRobot v3 (pyarrow; lerobot does not install here)
+def write_lerobot_reference(folder: Path, states: list[np.ndarray], actions: list[np.ndarray], fps: float) -> None:
+    """Two episodes laid out as lerobot 0.5's own writer lays them out (read from its source:
+    datasets/utils.py, lerobot_dataset.py, compute_stats.py): one data file and one episodes file
+    in chunk-000, vectors as fixed-size lists, the default features last, tasks indexed by name."""
+    lengths = [len(s) for s in states]
+    n = sum(lengths)
+    frame_index = np.concatenate([np.arange(k) for k in lengths])
+    data = pa.table({
+        "observation.state": pa.FixedSizeListArray.from_arrays(pa.array(np.concatenate(states).ravel()), 89),
+        "action": pa.FixedSizeListArray.from_arrays(pa.array(np.concatenate(actions).ravel()), 9),
+        "timestamp": pa.array((frame_index / fps).astype(np.float32)),
+        "frame_index": pa.array(frame_index.astype(np.int64)),
+        "episode_index": pa.array(np.repeat(np.arange(2), lengths).astype(np.int64)),
+        "index": pa.array(np.arange(n, dtype=np.int64)),
+        "task_index": pa.array(np.zeros(n, np.int64)),
+    })  # fmt: skip
+    (folder / "data/chunk-000").mkdir(parents=True)
+    (folder / "meta/episodes/chunk-000").mkdir(parents=True)
+    pq.write_table(data, folder / "data/chunk-000/file-000.parquet", compression="snappy", use_dictionary=True)
+    ends = np.cumsum(lengths)
+    episodes = pa.Table.from_pydict({
+        "episode_index": [0, 1], "tasks": [["play"], ["play"]], "length": lengths,
+        "data/chunk_index": [0, 0], "data/file_index": [0, 0],
+        "dataset_from_index": (ends - lengths).tolist(), "dataset_to_index": ends.tolist(),
+        "stats/action/mean": [a.mean(0).tolist() for a in actions], "stats/action/count": [[k] for k in lengths],
+        "meta/episodes/chunk_index": [0, 0], "meta/episodes/file_index": [0, 0],
+    })  # fmt: skip
+    pq.write_table(episodes, folder / "meta/episodes/chunk-000/file-000.parquet")
+    pd.DataFrame({"task_index": [0]}, index=pd.Index(["play"], name="task")).to_parquet(folder / "meta/tasks.parquet")
+    vector = {"dtype": "float32", "names": None}
+    info = {"codebase_version": "v3.0", "robot_type": "franka", "total_episodes": 2, "total_frames": n,
+            "total_tasks": 1, "chunks_size": 1000, "data_files_size_in_mb": 100, "video_files_size_in_mb": 200,
+            "fps": fps, "splits": {"train": "0:2"},
+            "data_path": "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet",
+            "video_path": "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4",
+            "features": {"observation.state": {**vector, "shape": [89]}, "action": {**vector, "shape": [9]},
+                         "timestamp": {"dtype": "float32", "shape": [1], "names": None},
+                         **{k: {"dtype": "int64", "shape": [1], "names": None}
+                            for k in ("frame_index", "episode_index", "index", "task_index")}}}  # fmt: skip
+    (folder / "meta/info.json").write_text(json.dumps(info, indent=4))
+
+
+def test_a_lerobot_v3_folder_as_lerobot_writes_it_imports_and_ours_exports_to_the_same_layout(recorded, tmp_path,
+                                                                                            kitchen_recording):  # fmt: skip
+    reference = tmp_path / "reference"
+    write_lerobot_reference(reference, [e.state for e in recorded], [e.action for e in recorded], 12.5)
+    imported = read_lerobot(reference)
+    assert [len(e["state"]) for e in imported.episodes] == [len(e.state) for e in recorded]
+    np.testing.assert_array_equal(imported.episodes[1]["action"], recorded[1].action)
+
+    ours = _kitchen_tables(kitchen_recording)
+    exported = write_lerobot(ours.steps, ours.episodes, tmp_path / "ours", list(KITCHEN.state_names),
+                             list(KITCHEN.action_names))  # fmt: skip
+    info, ref_info = (json.loads((f / "meta/info.json").read_text()) for f in (exported, reference))
+    assert set(info) == set(ref_info) and info["codebase_version"] == "v3.0"
+    assert {k: {f: v[f] for f in ("dtype", "shape")} for k, v in info["features"].items()} == \
+        {k: {f: v[f] for f in ("dtype", "shape")} for k, v in ref_info["features"].items()}  # fmt: skip
+    for part in ("data/chunk-000/file-000.parquet", "meta/tasks.parquet"):
+        assert pq.read_schema(exported / part).remove_metadata() == pq.read_schema(reference / part).remove_metadata()
+    ref_episodes = pq.read_schema(reference / "meta/episodes/chunk-000/file-000.parquet")
+    our_episodes = pq.read_schema(exported / "meta/episodes/chunk-000/file-000.parquet")
+    assert all(our_episodes.field(f.name).type == f.type for f in ref_episodes)
+    stats = json.loads((exported / "meta/stats.json").read_text())
+    assert set(stats["action"]) == {"min", "max", "mean", "std", "count", "q01", "q10", "q50", "q90", "q99"}
+    # and back: the same states, actions, boundaries, seeds and splits
+    back = ingest_imported(read_lerobot(exported).mapped(KITCHEN.import_episode), NO_SPLIT)
+    for column in ("state", "action", "episode_index", "frame_index"):
+        assert back.steps.column(column).equals(ours.steps.column(column)), column
+    for column in ("episode_name", "first_row", "length", "seed", "split", "tasks_completed"):
+        assert back.episodes.column(column).equals(ours.episodes.column(column)), column
+
+
+def _rewrite_info(folder: Path, **changes) -> None:
+    info = json.loads((folder / "meta/info.json").read_text())
+    (folder / "meta/info.json").write_text(json.dumps({**info, **changes}))
+
+
+def _resampled(folder: Path) -> None:
+    path = folder / "data/chunk-000/file-000.parquet"
+    table = pq.read_table(path)
+    timestamp = table.column("timestamp").to_numpy().copy()
+    timestamp[10] += 0.02
+    pq.write_table(table.set_column(table.schema.get_field_index("timestamp"), "timestamp", pa.array(timestamp)), path)
+
+
+def _nan_state(folder: Path) -> None:
+    path = folder / "data/chunk-000/file-000.parquet"
+    table = pq.read_table(path)
+    state = column_to_numpy(table, "observation.state").copy()
+    state[3, 5] = np.nan
+    column = pa.FixedSizeListArray.from_arrays(pa.array(state.ravel()), state.shape[1])
+    pq.write_table(table.set_column(0, "observation.state", column), path)
+
+
+@pytest.mark.parametrize(
+    "damage, where, problem",
+    [
+        (lambda f: _rewrite_info(f, codebase_version="v2.1"), "info.json", "convert_dataset_v21_to_v30"),
+        (lambda f: _rewrite_info(f, codebase_version=None), "info.json", "has no codebase_version"),
+        (lambda f: (f / "meta/info.json").unlink(), "info.json", "missing"),
+        (lambda f: _rewrite_info(f, total_frames=7), "info.json", "the files hold 2 and"),
+        (lambda f: (f / "data/chunk-000/file-000.parquet").unlink(), "data", "no data files"),
+        (_resampled, "file-000.parquet", "frame 10 has timestamp"),
+        (_nan_state, "file-000.parquet episode 0", "state has 1 non-finite values (first at step 3, dim 5"),
+    ],
+    ids=["v2", "no-version", "no-info", "frame-count", "no-data", "resampled", "nan"],
+)
+def test_bad_lerobot_folders_get_an_error_naming_the_file(recorded, tmp_path, damage, where, problem):
+    folder = tmp_path / "lerobot"
+    write_lerobot_reference(folder, [e.state for e in recorded], [e.action for e in recorded], 12.5)
+    damage(folder)
+    with pytest.raises(RecordingError) as err:
+        read_lerobot(folder)
+    assert where in str(err.value) and problem in str(err.value)
+
+
+def test_a_mapping_that_names_a_feature_the_dataset_lacks_is_refused(recorded, tmp_path):
+    folder = tmp_path / "lerobot"
+    write_lerobot_reference(folder, [e.state for e in recorded], [e.action for e in recorded], 12.5)
+    with pytest.raises(RecordingError, match=r"info.json: the mapping names feature 'observation.joints'"):
+        read_lerobot(folder, LeRobotConfig(state_key="observation.joints"))
+
+
+def test_each_format_is_a_read_only_catalog_source(recorded, tmp_path):
+    write_bet_folder(tmp_path / "bet", recorded, time_first=False)
+    write_lerobot_reference(tmp_path / "lerobot", [e.state for e in recorded], [e.action for e in recorded], 12.5)
+    for source in (BetArraysDataset(path=str(tmp_path / "bet")), LeRobotSourceDataset(path=str(tmp_path / "lerobot"))):
+        assert source.exists() and len(source.load().episodes) == 2
+        with pytest.raises(DatasetError, match="read-only"):
+            source.save({})
+    with pytest.raises(DatasetError, match="no Minari dataset here"):
+        MinariSourceDataset(dataset_id="D4RL/kitchen/none-v0", datasets_path=str(tmp_path)).load()

@@ -15,6 +15,7 @@ from typing import Any
 from kedro.io import DatasetError
 
 from cbet_pipeline.data.foreign import BetArraysConfig, ImportedEpisodes, read_bet_arrays
+from cbet_pipeline.data.foreign.lerobot import LeRobotConfig, read_lerobot
 from cbet_pipeline.data.foreign.minari import MinariConfig, dataset_folder, read_minari
 from cbet_pipeline.datasets.base import PathDataset
 
@@ -66,3 +67,18 @@ class MinariSourceDataset(ForeignDataset):
 
     def _read(self) -> ImportedEpisodes:
         return read_minari(self._config)
+
+
+class LeRobotSourceDataset(ForeignDataset):
+    """A LeRobot v3 dataset folder (`data.foreign.lerobot`), its state and action features
+    named by `state_key` and `action_key`."""
+
+    format_name = "LeRobot v3"
+
+    def __init__(self, path: str, state_key: str = "observation.state", action_key: str = "action",
+                 env_id: str | None = None, metadata: dict[str, Any] | None = None):  # fmt: skip
+        super().__init__(path, metadata)
+        self._config = LeRobotConfig(state_key=state_key, action_key=action_key, env_id=env_id)
+
+    def _read(self) -> ImportedEpisodes:
+        return read_lerobot(self._path, self._config)
