@@ -66,6 +66,30 @@ stages:
       - data/08_reporting/${item.dataset}/ingest_metrics.json:
           cache: false
 
+  export:   # the tables in the field's formats (Minari, LeRobot v3): `dvc repro export@kitchen`
+    matrix:
+      dataset: ${datasets}
+    cmd: kedro run --pipelines export --namespaces ${item.dataset}
+    deps:
+      - data/02_intermediate/${item.dataset}
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/pipelines/export
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/foreign.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+    outs:
+      - data/09_export/${item.dataset}
+
   bins:
     matrix:
       dataset: ${datasets}

@@ -47,6 +47,18 @@
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
   prefix: ingest
 
+# ---------------------------------------------------------------- export (`kedro run --pipelines export`)
+# The ingested tables in the field's formats (README, "Bring your own data").
+"{dataset}.minari_export":
+  type: cbet_pipeline.datasets.foreign.MinariExportDataset
+  dataset_id: cbet/{dataset}/play-v0
+  datasets_path: data/09_export/{dataset}/minari   # a Minari root: MINARI_DATASETS_PATH=... minari.load_dataset(id)
+  data_format: hdf5
+
+"{dataset}.lerobot_export":
+  type: cbet_pipeline.datasets.foreign.LeRobotExportDataset
+  path: data/09_export/{dataset}/lerobot
+
 "{dataset}.play_data_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
   metadata:

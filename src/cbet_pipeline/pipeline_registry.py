@@ -16,7 +16,7 @@ from kedro.pipeline import Pipeline
 
 from cbet_pipeline.envs.registry import DATASETS
 from cbet_pipeline.envs.task import DatasetDescription
-from cbet_pipeline.pipelines import bins, collect, compare, encode, evaluate, ingest, train
+from cbet_pipeline.pipelines import bins, collect, compare, encode, evaluate, export, ingest, train
 from cbet_pipeline.pipelines.compare.pipeline import (
     create_goals_pipeline,
     create_method_pipeline,
@@ -46,6 +46,7 @@ def _always(d: DatasetDescription) -> bool:
 STAGES: dict[str, tuple[Callable[[], Pipeline], Callable[[DatasetDescription], bool]]] = {
     "collect": (collect.create_pipeline, _rollouts),
     "ingest": (ingest.create_pipeline, _always),
+    "export": (export.create_pipeline, _always),
     "bins": (bins.create_pipeline, _always),
     "train": (train.create_pipeline, _always),
     "evaluate": (evaluate.create_pipeline, _rollouts),

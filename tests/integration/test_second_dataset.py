@@ -11,6 +11,7 @@ import json
 import shutil
 from pathlib import Path
 
+import minari
 import mlflow
 import numpy as np
 import pytest
@@ -114,8 +115,8 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     label baseline conditioned on the goal's completed tasks (7-D multi-hot); then the same play
     imported from a Minari dataset."""
     root = toy_project
-    _run(root, "kitchen", ["collect", "ingest", "bins", "train", "evaluate", "compare_goals", "compare_cbet_labels"],
-         params={})  # fmt: skip
+    _run(root, "kitchen", ["collect", "ingest", "export", "bins", "train", "evaluate", "compare_goals",
+                           "compare_cbet_labels"], params={})  # fmt: skip
     episodes = read_table(root / "data/02_intermediate/kitchen/episodes.parquet")
     assert "validation" in episodes.column("split").to_pylist()  # the held-out combination's episodes
     assert all(len(t) == 4 for t in episodes.column("tasks_completed").to_pylist())
@@ -130,6 +131,11 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     results = json.loads((root / "data/07_model_output/kitchen/compare/cbet_labels/results.json").read_text())
     (seed,) = results["seeds"]
     assert 0.0 <= seed["metrics"]["heldout_goal_score"] <= 4.0
+    # the export stage wrote the tables as Minari (minari reads it) and as a LeRobot v3 folder
+    exported = minari.MinariDataset(root / "data/09_export/kitchen/minari/cbet/kitchen/play-v0/data")
+    assert exported.total_episodes == episodes.num_rows == 4
+    info = json.loads((root / "data/09_export/kitchen/lerobot/meta/info.json").read_text())
+    assert info["codebase_version"] == "v3.0" and info["total_frames"] == sum(episodes.column("length").to_pylist())
 
     # the same play as a Minari dataset in FrankaKitchen-v1's own layout (the paper's
     # D4RL/kitchen datasets), picked in the catalog: ingest -> bins -> train -> evaluate from it

@@ -14,9 +14,9 @@ from typing import Any
 
 from kedro.io import DatasetError
 
-from cbet_pipeline.data.foreign import BetArraysConfig, ImportedEpisodes, read_bet_arrays
-from cbet_pipeline.data.foreign.lerobot import LeRobotConfig, read_lerobot
-from cbet_pipeline.data.foreign.minari import MinariConfig, dataset_folder, read_minari
+from cbet_pipeline.data.foreign import BetArraysConfig, ImportedEpisodes, TablesExport, read_bet_arrays
+from cbet_pipeline.data.foreign.lerobot import LeRobotConfig, read_lerobot, write_lerobot
+from cbet_pipeline.data.foreign.minari import MinariConfig, dataset_folder, read_minari, write_minari
 from cbet_pipeline.datasets.base import PathDataset
 
 
@@ -82,3 +82,43 @@ class LeRobotSourceDataset(ForeignDataset):
 
     def _read(self) -> ImportedEpisodes:
         return read_lerobot(self._path, self._config)
+
+
+class ExportDataset(PathDataset):
+    """Where the `export` pipeline writes a dataset in another format; `load` gives the folder."""
+
+    def load(self) -> str:
+        if not self._path.exists():
+            raise DatasetError(f"{self._path}: not exported yet (run the export pipeline)")
+        return str(self._path)
+
+    def save(self, data: TablesExport) -> None:
+        if not isinstance(data, TablesExport):
+            raise DatasetError(f"{self._path}: expected TablesExport, got {type(data).__name__}")
+        self._write(data)
+
+    def _write(self, data: TablesExport) -> None:
+        raise NotImplementedError
+
+    def _exists(self) -> bool:
+        return self._path.exists()
+
+
+class MinariExportDataset(ExportDataset):
+    """A Minari dataset `dataset_id` under `datasets_path` (HDF5 or Arrow), written whole."""
+
+    def __init__(self, dataset_id: str, datasets_path: str, data_format: str = "hdf5",
+                 metadata: dict[str, Any] | None = None):  # fmt: skip
+        self._config = MinariConfig(dataset_id=dataset_id, datasets_path=datasets_path)
+        self._data_format = data_format
+        super().__init__(str(dataset_folder(self._config)), metadata)
+
+    def _write(self, data: TablesExport) -> None:
+        write_minari(data.steps, data.episodes, self._config, data_format=self._data_format)
+
+
+class LeRobotExportDataset(ExportDataset):
+    """A LeRobot v3 folder, written whole."""
+
+    def _write(self, data: TablesExport) -> None:
+        write_lerobot(data.steps, data.episodes, self._path, data.state_names, data.action_names)

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 
 from cbet_pipeline.recording import RecordingError
 
@@ -56,3 +57,13 @@ def imported_episode(path: str | Path, state: np.ndarray, action: np.ndarray, *,
                 "cameras": [], "source": source, "extra": dict(extra or {})}  # fmt: skip
     return {"path": str(path), "metadata": metadata, "camera_files": {}, "timestamp": np.asarray(timestamp, np.float64),
             "state": state, "action": action}  # fmt: skip
+
+
+@dataclass
+class TablesExport:
+    """A dataset's tables on their way to another format, with the names of their columns."""
+
+    steps: pa.Table
+    episodes: pa.Table
+    state_names: list[str] | None = None
+    action_names: list[str] | None = None

@@ -45,9 +45,10 @@ class MinariConfig:
 
 
 def datasets_root(datasets_path: str | Path | None) -> Path:
+    """Absolute: minari joins a relative root onto paths it has already joined."""
     if datasets_path is not None:
-        return Path(datasets_path)
-    return Path(os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets"))
+        return Path(datasets_path).absolute()
+    return Path(os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets")).absolute()
 
 
 def dataset_folder(config: MinariConfig) -> Path:
