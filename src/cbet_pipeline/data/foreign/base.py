@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,3 +68,16 @@ class TablesExport:
     episodes: pa.Table
     state_names: list[str] | None = None
     action_names: list[str] | None = None
+
+
+def exported_metadata(episodes: pa.Table) -> list[dict[str, Any]]:
+    """Each episode's metadata as an export carries it: the split as ingested pinned in
+    `extra.split`, its name, and cameras dropped (exports hold states and actions)."""
+    metas = [json.loads(m) for m in episodes.column("metadata_json").to_pylist()]
+    for meta, split, name in zip(metas, episodes.column("split").to_pylist(), episodes.column("episode_name").to_pylist()):
+        meta.setdefault("extra", {})["split"] = split
+        meta["episode_name"] = name
+        if meta.get("cameras"):
+            meta["extra"]["cameras_not_exported"] = [c["name"] for c in meta["cameras"]]
+            meta["cameras"] = []
+    return metas

@@ -29,7 +29,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from cbet_pipeline.data.foreign.base import ImportedEpisodes, imported_episode
+from cbet_pipeline.data.foreign.base import ImportedEpisodes, exported_metadata, imported_episode
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.files import new_stage, publish_directory
 from cbet_pipeline.recording import RecordingError
@@ -82,14 +82,7 @@ def write_lerobot(steps: pa.Table, episodes: pa.Table, folder: str | Path, state
     state, action = column_to_numpy(steps, "state"), column_to_numpy(steps, "action")
     lengths = episodes.column("length").to_numpy().astype(np.int64)
     first = episodes.column("first_row").to_numpy().astype(np.int64)
-    metas = [json.loads(m) for m in episodes.column("metadata_json").to_pylist()]
-    names = episodes.column("episode_name").to_pylist()
-    for meta, split, name in zip(metas, episodes.column("split").to_pylist(), names):
-        meta.setdefault("extra", {})["split"] = split
-        meta["episode_name"] = name
-        if meta.get("cameras"):
-            meta["extra"]["cameras_not_exported"] = [c["name"] for c in meta["cameras"]]
-            meta["cameras"] = []
+    metas = exported_metadata(episodes)
     fps = float(metas[0]["fps"])
     if any(float(m["fps"]) != fps for m in metas):
         raise ValueError("LeRobot has one fps per dataset; these episodes have several")

@@ -25,7 +25,7 @@ import numpy as np
 import pyarrow as pa
 from minari.data_collector import EpisodeBuffer
 
-from cbet_pipeline.data.foreign.base import ImportedEpisodes, imported_episode
+from cbet_pipeline.data.foreign.base import ImportedEpisodes, exported_metadata, imported_episode
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.files import new_stage, publish_directory
 from cbet_pipeline.recording import RecordingError
@@ -146,13 +146,7 @@ def write_minari(steps: pa.Table, episodes: pa.Table, config: MinariConfig, data
     if (length < 2).any():
         raise ValueError(f"Minari needs at least one transition per episode; episode "
                          f"{int(np.flatnonzero(length < 2)[0])} has {int(length.min())} step")  # fmt: skip
-    metas = [json.loads(m) for m in episodes.column("metadata_json").to_pylist()]
-    for meta, split, name in zip(metas, episodes.column("split").to_pylist(), episodes.column("episode_name").to_pylist()):
-        meta.setdefault("extra", {})["split"] = split  # the split as ingested, pinned on the way back
-        meta["episode_name"] = name
-        if meta.get("cameras"):  # frames stay behind: the export holds states and actions
-            meta["extra"]["cameras_not_exported"] = [c["name"] for c in meta["cameras"]]
-            meta["cameras"] = []
+    metas = exported_metadata(episodes)
     buffers = []
     for i, (start, n) in enumerate(zip(first, length)):
         s, a = state[start : start + n], action[start : start + n]
