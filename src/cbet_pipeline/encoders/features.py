@@ -25,6 +25,7 @@ import pyarrow as pa
 import torch
 import torch.nn as nn
 
+from cbet_pipeline.data.frames import iter_episode_frames
 from cbet_pipeline.data.tables import column_to_numpy, fixed_size_list
 from cbet_pipeline.encoders.byol import (
     EMBEDDING_DIM,
@@ -39,7 +40,6 @@ from cbet_pipeline.encoders.byol import (
 )
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.progress import progress
-from cbet_pipeline.recording import read_video
 
 VISUAL_CONFIG_FILE = "visual_observation.json"
 
@@ -211,34 +211,6 @@ class VisualEncoder:
         for camera in config.cameras:
             backbones[camera], configs[camera], _ = load_encoder(directory / camera)
         return cls(backbones, configs, config, payload.get("metadata", {}))
-
-
-def iter_episode_frames(steps: pa.Table, raw_root: str | Path, camera: str):
-    """(row slice, uint8 frames) per video referenced by `steps`, in row order, one video decoded at a time."""
-    column = f"{camera}_video"
-    if column not in steps.column_names:
-        cams = [c[: -len("_video")] for c in steps.column_names if c.endswith("_video")]
-        raise KeyError(
-            f"the steps table has no camera {camera!r} (it has {cams}); re-ingest with that camera"
-        )
-    refs = steps.column(column).to_pylist()
-    frame_index = steps.column("frame_index").to_numpy()
-    start = 0
-    while start < len(refs):
-        stop = start
-        while stop < len(refs) and refs[stop] == refs[start]:
-            stop += 1
-        path = Path(raw_root) / refs[start]
-        if not path.is_file():
-            raise FileNotFoundError(
-                f"{path}: video of camera {camera!r} is missing (rows {start}..{stop - 1})"
-            )
-        video = read_video(path)
-        idx = frame_index[start:stop]
-        if idx.max() >= len(video):
-            raise ValueError(f"{path}: has {len(video)} frames, the steps table needs frame {int(idx.max())}")
-        yield slice(start, stop), video[idx]
-        start = stop
 
 
 def embed_steps(steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder) -> tuple[pa.Table, FeatureMaps]:

@@ -21,7 +21,6 @@ from cbet_pipeline.encoders.features import (
     VisualEncoder,
     VisualObservationConfig,
     embedding_column,
-    iter_episode_frames,
 )
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.seeding import seed_everything
@@ -43,13 +42,7 @@ def training_frames(
         raise ValueError("the episodes table has no training episodes to fine-tune encoders on")
     if len(rows) > max_frames:
         rows = np.sort(np.random.default_rng(seed).choice(rows, size=max_frames, replace=False))
-    wanted = np.zeros(steps.num_rows, dtype=bool)
-    wanted[rows] = True
-    episode = steps.column("episode_index").to_numpy()
-    sub = steps.filter(pa.array(np.isin(episode, np.unique(episode[rows]))))
-    keep = wanted[np.isin(episode, np.unique(episode[rows]))]
-    parts = [frames[keep[s]] for s, frames in iter_episode_frames(sub, raw_root, camera)]
-    return np.concatenate(parts)
+    return load_camera_frames(steps.take(rows), raw_root, camera)  # decodes only the frames drawn
 
 
 def fit_visual_encoder(

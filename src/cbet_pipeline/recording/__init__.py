@@ -14,7 +14,7 @@ from cbet_pipeline.recording.episode import (
     read_streams,
     validate_metadata,
 )
-from cbet_pipeline.recording.video import VideoError, VideoWriter, check_video, read_video
+from cbet_pipeline.recording.video import VideoCursor, VideoError, VideoWriter, check_video, read_video
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -25,6 +25,7 @@ __all__ = [
     "RecordingSet",
     "VideoError",
     "VideoWriter",
+    "VideoCursor",
     "check_video",
     "link_roots",
     "list_episode_dirs",

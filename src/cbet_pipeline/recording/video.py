@@ -131,3 +131,51 @@ def read_video(
     """All frames of an MP4 as uint8 [N, H, W, 3]; raises VideoError naming the file."""
     frames = [f.to_ndarray(format="rgb24") for f in _checked_frames(Path(path), expected_frames, size)]
     return np.stack(frames)
+
+
+class VideoCursor:
+    """Frames of one MP4 by number, decoded forward: rows ask for frames in increasing order
+    (a file shared by several episodes, as in LeRobot v3, is then decoded once), and a
+    request behind the current position reopens the file. Only the frames asked for are kept."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self._frames: Iterator[av.VideoFrame] | None = None
+        self._next = 0  # the number of the frame `_frames` yields next
+
+    def frames(self, numbers: np.ndarray) -> np.ndarray:
+        """uint8 [len(numbers), H, W, 3]: frame `numbers[i]` of the file; numbers must not decrease."""
+        numbers = np.asarray(numbers, dtype=np.int64)
+        if len(numbers) == 0:
+            raise ValueError(f"{self.path}: no frame numbers asked for")
+        if (np.diff(numbers) < 0).any():
+            raise ValueError(f"{self.path}: frame numbers must not decrease")
+        if self._frames is None or numbers[0] < self._next:
+            self.close()
+            self._frames, self._next = _checked_frames(self.path, None, None), 0
+        out: np.ndarray | None = None
+        last: np.ndarray | None = None
+        for i, number in enumerate(numbers):
+            while self._next <= number:
+                frame = next(self._frames, None)
+                if frame is None:
+                    self.close()
+                    raise VideoError(f"{self.path}: has {self._next} frames; frame {int(number)} is asked for")
+                self._next += 1
+                if self._next > number:
+                    last = frame.to_ndarray(format="rgb24")
+            if out is None:
+                out = np.empty((len(numbers), *last.shape), dtype=np.uint8)
+            out[i] = last
+        return out
+
+    def close(self) -> None:
+        if self._frames is not None:
+            self._frames.close()  # leaves the generator's `with av.open(...)`
+            self._frames = None
+
+    def __enter__(self) -> VideoCursor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
