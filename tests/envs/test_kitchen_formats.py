@@ -328,7 +328,7 @@ def test_each_format_is_a_read_only_catalog_source(recorded, tmp_path):
     write_bet_folder(tmp_path / "bet", recorded, time_first=False)
     write_lerobot_reference(tmp_path / "lerobot", [e.state for e in recorded], [e.action for e in recorded], 12.5)
     for source in (BetArraysDataset(path=str(tmp_path / "bet")), LeRobotSourceDataset(path=str(tmp_path / "lerobot"))):
-        assert source.exists() and len(source.load().episodes) == 2
+        assert source.exists() and len(source.load().read().episodes) == 2
         with pytest.raises(DatasetError, match="read-only"):
             source.save({})
     with pytest.raises(DatasetError, match="no Minari dataset here"):

@@ -206,8 +206,12 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
             raise RecordingError(
                 episodes[files.index(None)]["path"], f"camera {camera!r} was not decoded, so it cannot be referenced"
             )
-        refs = np.repeat(np.array([f"{n}/{f}" for n, f in zip(names, files)], dtype=object), lengths)
-        columns[f"{camera}_video"] = pa.array(refs, pa.string()).dictionary_encode()
+        # an import says where its videos are (LeRobot: files shared by episodes, at an offset)
+        refs = [e["camera_refs"][camera] if "camera_refs" in e else f"{n}/{f}" for e, n, f in zip(episodes, names, files)]
+        columns[f"{camera}_video"] = pa.array(np.repeat(np.array(refs, dtype=object), lengths), pa.string()).dictionary_encode()
+        if any("camera_offsets" in e for e in episodes):
+            offsets = np.repeat([e.get("camera_offsets", {}).get(camera, 0) for e in episodes], lengths)
+            columns[f"{camera}_frame"] = pa.array((offsets + frame_index).astype(np.int32))
     steps = pa.table(columns)
 
     metas = [e["metadata"] for e in episodes]

@@ -7,7 +7,8 @@ steps.parquet     one row per recorded step, in episode order
     episode_index int32, frame_index int32, timestamp float64,
     state  fixed_size_list<float32>[S], action fixed_size_list<float32>[A],
     <camera>_video string: the step's frame is frame `frame_index` of this MP4,
-    relative to the raw dataset root
+    relative to the raw dataset root; <camera>_frame int32, where one MP4 holds several
+    episodes (LeRobot v3 imports): the frame's number in the file instead
 episodes.parquet  one row per episode
     episode_index, episode_name, first_row (into steps), length, split, source,
     env_id, seed, fps, mode, mode_name, score, tasks_attempted, tasks_completed

@@ -14,7 +14,13 @@ from typing import Any
 
 from kedro.io import DatasetError
 
-from cbet_pipeline.data.foreign import BetArraysConfig, ImportedEpisodes, TablesExport, read_bet_arrays
+from cbet_pipeline.data.foreign import (
+    BetArraysConfig,
+    ForeignSource,
+    ImportedEpisodes,
+    TablesExport,
+    read_bet_arrays,
+)
 from cbet_pipeline.data.foreign.lerobot import LeRobotConfig, read_lerobot, write_lerobot
 from cbet_pipeline.data.foreign.minari import MinariConfig, dataset_folder, read_minari, write_minari
 from cbet_pipeline.datasets.base import PathDataset
@@ -25,10 +31,10 @@ class ForeignDataset(PathDataset):
 
     format_name = ""
 
-    def load(self) -> ImportedEpisodes:
+    def load(self) -> ForeignSource:
         if not self._path.exists():
             raise DatasetError(f"{self._path}: no {self.format_name} dataset here")
-        return self._read()
+        return ForeignSource(self._path, self.format_name, self._read)
 
     def _read(self) -> ImportedEpisodes:
         raise NotImplementedError

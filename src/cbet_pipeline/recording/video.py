@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import stat
 from collections.abc import Iterator
+from fractions import Fraction
 from pathlib import Path
 
 import av
@@ -17,6 +18,14 @@ import numpy as np
 
 class VideoError(ValueError):
     """A video file that cannot be decoded or does not hold what its metadata claims."""
+
+
+def _frame_rate(fps: float) -> Fraction:
+    """The stream's exact rate: 12.5 fps is 25/2, not 12 or 13."""
+    rate = Fraction(fps).limit_denominator(1001)
+    if abs(float(rate) - fps) > 1e-9 or rate <= 0:
+        raise ValueError(f"fps {fps} is not a positive rational rate")
+    return rate
 
 
 class VideoWriter:
@@ -30,16 +39,23 @@ class VideoWriter:
         fps: float,
         codec: str = "libx264rgb",
         crf: int = 0,
-        preset: str = "ultrafast",
+        preset: str | None = "ultrafast",
+        pix_fmt: str | None = None,
+        gop: int | None = None,
     ):
+        """`pix_fmt` None: rgb24 for libx264rgb, yuv420p otherwise; `gop` None: the codec's
+        keyframe interval (LeRobot writes 2, so that a frame seeks fast)."""
         self.path = Path(path)
         self.width, self.height = int(width), int(height)
+        options = {"crf": str(crf)}
+        if preset is not None:
+            options["preset"] = str(preset)
+        if gop is not None:
+            options["g"] = str(gop)
         self._container = av.open(str(self.path), mode="w")
-        self._stream = self._container.add_stream(
-            codec, rate=int(round(fps)), options={"crf": str(crf), "preset": preset}
-        )
+        self._stream = self._container.add_stream(codec, rate=_frame_rate(fps), options=options)
         self._stream.width, self._stream.height = self.width, self.height
-        self._stream.pix_fmt = "rgb24" if codec == "libx264rgb" else "yuv420p"
+        self._stream.pix_fmt = pix_fmt or ("rgb24" if codec == "libx264rgb" else "yuv420p")
         self.frames_written = 0
 
     def write(self, frame: np.ndarray) -> None:
@@ -68,12 +84,17 @@ class VideoWriter:
         self.close()
 
 
+TIMESTAMP_TOLERANCE_S = 1e-4  # how far a frame's time may sit from k / fps (LeRobot's own tolerance)
+
+
 def _checked_frames(
-    path: Path, expected_frames: int | None, size: tuple[int, int] | None
+    path: Path, expected_frames: int | None, size: tuple[int, int] | None, fps: float | None = None
 ) -> Iterator[av.VideoFrame]:
     """Decode one frame at a time, checking each as it comes: its size against `size`
-    (width, height) and the running count against `expected_frames`, stopping at the first
-    frame too many. A video never has to fit in memory to be validated."""
+    (width, height), the running count against `expected_frames`, stopping at the first
+    frame too many, and (with `fps`) its time against k / fps, so that a video at another
+    rate is refused rather than silently resampled. A video never has to fit in memory to be
+    validated."""
     try:
         info = path.stat()
     except FileNotFoundError:
@@ -82,7 +103,7 @@ def _checked_frames(
         raise VideoError(f"{path}: video file cannot be opened ({err.strerror})") from err
     if not stat.S_ISREG(info.st_mode):  # a folder, or a device such as /dev/zero that never ends
         raise VideoError(f"{path}: not a regular file")
-    count = 0
+    count, start = 0, 0.0
     try:
         with av.open(str(path)) as container:
             if not container.streams.video:
@@ -99,6 +120,17 @@ def _checked_frames(
                         f"{path}: frames are {frame.width}x{frame.height} (frame {count - 1}), "
                         f"metadata says {size[0]}x{size[1]}"
                     )
+                if fps is not None:
+                    if frame.time is None:
+                        raise VideoError(f"{path}: frame {count - 1} has no timestamp")
+                    if count == 1:
+                        start = frame.time
+                    at = frame.time - start
+                    if abs(at - (count - 1) / fps) > TIMESTAMP_TOLERANCE_S:
+                        raise VideoError(
+                            f"{path}: frame {count - 1} is at {at:.6f} s, not {(count - 1) / fps:.6f} s at {fps:g} fps "
+                            "(the video's rate differs from the dataset's; frames are not resampled)"
+                        )
                 yield frame
     except VideoError:
         raise
@@ -113,14 +145,16 @@ def _checked_frames(
         )
 
 
-def check_video(path: str | Path, expected_frames: int, size: tuple[int, int] | None = None) -> int:
+def check_video(
+    path: str | Path, expected_frames: int, size: tuple[int, int] | None = None, fps: float | None = None
+) -> int:
     """Decode a whole MP4 without keeping its pixels (constant memory); returns the frame count.
 
     Raises VideoError naming the file unless it decodes cleanly into `expected_frames`
-    frames of `size` (width, height).
+    frames of `size` (width, height), frame k at k / `fps` when given.
     """
     count = 0
-    for _ in _checked_frames(Path(path), expected_frames, size):
+    for _ in _checked_frames(Path(path), expected_frames, size, fps):
         count += 1
     return count
 

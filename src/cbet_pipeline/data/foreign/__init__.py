@@ -6,7 +6,21 @@ for a dataset (kitchen: BeT's 60-D arrays, Minari's 59-D) is the dataset descrip
 business (`DatasetDescription.import_episode`), not the reader's.
 """
 
-from cbet_pipeline.data.foreign.base import ImportedEpisodes, TablesExport, imported_episode
+from cbet_pipeline.data.foreign.base import (
+    ForeignSource,
+    ImportedEpisodes,
+    ImportedVideo,
+    TablesExport,
+    imported_episode,
+)
 from cbet_pipeline.data.foreign.bet import BetArraysConfig, read_bet_arrays
 
-__all__ = ["BetArraysConfig", "ImportedEpisodes", "TablesExport", "imported_episode", "read_bet_arrays"]
+__all__ = [
+    "BetArraysConfig",
+    "ForeignSource",
+    "ImportedEpisodes",
+    "ImportedVideo",
+    "TablesExport",
+    "imported_episode",
+    "read_bet_arrays",
+]

@@ -14,13 +14,29 @@ import pyarrow as pa
 from cbet_pipeline.recording import RecordingError
 
 
+@dataclass(frozen=True)
+class ImportedVideo:
+    """Where one camera's frames of an imported episode are: frames `first_frame` to
+    `first_frame + T - 1` of `file` (relative to the source's root)."""
+
+    camera: str
+    file: str
+    first_frame: int
+    width: int
+    height: int
+    codec: str = ""
+    lossless: bool = False
+
+
 @dataclass
 class ImportedEpisodes:
     """Episodes read from another format (`format`) at `source`, every one validated.
 
     Each episode is a dict of `path` (a name under the source that errors can point to),
     `metadata` (as a raw recording's metadata.json would hold it), `camera_files`,
-    `timestamp` [T] float64, `state` [T, S] float32 and `action` [T, A] float32.
+    `timestamp` [T] float64, `state` [T, S] float32 and `action` [T, A] float32; with cameras,
+    also `camera_refs` (camera -> its video file, relative to `source`) and `camera_offsets`
+    (camera -> the number of the episode's first frame in that file).
     """
 
     source: Path
@@ -36,10 +52,12 @@ class ImportedEpisodes:
 
 def imported_episode(path: str | Path, state: np.ndarray, action: np.ndarray, *, env_id: str, fps: float,
                      source: str, seed: int | None = None, extra: dict[str, Any] | None = None,
-                     timestamp: np.ndarray | None = None, what: str = "episode") -> dict[str, Any]:  # fmt: skip
+                     timestamp: np.ndarray | None = None, what: str = "episode",
+                     videos: list[ImportedVideo] = ()) -> dict[str, Any]:  # fmt: skip
     """One imported episode, checked: equal lengths, at least one step, finite numbers.
 
-    `what` names the episode in errors (e.g. "observations_seq.npy, episode 12")."""
+    `what` names the episode in errors (e.g. "observations_seq.npy, episode 12"); `videos`
+    are its cameras' frames (already checked against the episode by the reader)."""
     state = np.asarray(state, dtype=np.float32)
     action = np.asarray(action, dtype=np.float32)
     if state.ndim != 2 or action.ndim != 2:
@@ -54,30 +72,51 @@ def imported_episode(path: str | Path, state: np.ndarray, action: np.ndarray, *,
                                        f"dim {dim}: {values[step, dim]})")  # fmt: skip
     if timestamp is None:
         timestamp = np.arange(len(state), dtype=np.float64) / float(fps)
+    cameras = [{"name": v.camera, "width": v.width, "height": v.height, "file": Path(v.file).name, "codec": v.codec,
+                "lossless": v.lossless} for v in videos]  # fmt: skip
     metadata = {"schema_version": "1.0", "env_id": env_id, "fps": float(fps), "seed": seed, "num_steps": len(state),
-                "cameras": [], "source": source, "extra": dict(extra or {})}  # fmt: skip
-    return {"path": str(path), "metadata": metadata, "camera_files": {}, "timestamp": np.asarray(timestamp, np.float64),
-            "state": state, "action": action}  # fmt: skip
+                "cameras": cameras, "source": source, "extra": dict(extra or {})}  # fmt: skip
+    episode = {"path": str(path), "metadata": metadata, "camera_files": {v.camera: v.file for v in videos},
+               "timestamp": np.asarray(timestamp, np.float64), "state": state, "action": action}  # fmt: skip
+    if videos:
+        episode["camera_refs"] = {v.camera: v.file for v in videos}
+        episode["camera_offsets"] = {v.camera: v.first_frame for v in videos}
+    return episode
+
+
+@dataclass(frozen=True)
+class ForeignSource:
+    """A dataset in another format, not read yet: what the catalog hands a stage. Ingest calls
+    `read()` (every episode read and validated); the stages after it need only `root`, which
+    the steps table's video references are relative to."""
+
+    root: Path
+    format: str
+    read: Callable[[], ImportedEpisodes]
 
 
 @dataclass
 class TablesExport:
-    """A dataset's tables on their way to another format, with the names of their columns."""
+    """A dataset's tables on their way to another format, with the names of their columns and
+    the folder the steps table's video references are relative to (None: no cameras)."""
 
     steps: pa.Table
     episodes: pa.Table
     state_names: list[str] | None = None
     action_names: list[str] | None = None
+    raw_root: Path | None = None
 
 
-def exported_metadata(episodes: pa.Table) -> list[dict[str, Any]]:
+def exported_metadata(episodes: pa.Table, exported_cameras: tuple[str, ...] = ()) -> list[dict[str, Any]]:
     """Each episode's metadata as an export carries it: the split as ingested pinned in
-    `extra.split`, its name, and cameras dropped (exports hold states and actions)."""
+    `extra.split`, its name, and the cameras dropped (a format that carries frames describes
+    them itself; those it does not carry are listed in `extra.cameras_not_exported`)."""
     metas = [json.loads(m) for m in episodes.column("metadata_json").to_pylist()]
     for meta, split, name in zip(metas, episodes.column("split").to_pylist(), episodes.column("episode_name").to_pylist()):
         meta.setdefault("extra", {})["split"] = split
         meta["episode_name"] = name
-        if meta.get("cameras"):
-            meta["extra"]["cameras_not_exported"] = [c["name"] for c in meta["cameras"]]
-            meta["cameras"] = []
+        left_out = [c["name"] for c in meta.get("cameras") or [] if c["name"] not in exported_cameras]
+        if left_out:
+            meta["extra"]["cameras_not_exported"] = left_out
+        meta["cameras"] = []
     return metas

@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from cbet_pipeline.data.foreign import ImportedEpisodes
+from cbet_pipeline.data.foreign import ForeignSource
 from cbet_pipeline.data.ingest import IngestConfig, ingest_imported, ingest_recordings
 from cbet_pipeline.data.tables import PlayTables, column_width
 from cbet_pipeline.envs.task import DatasetDescription
@@ -21,7 +21,7 @@ log = logging.getLogger(__name__)
 
 
 def ingest_play_data(
-    task: DatasetDescription, recordings: RecordingSet | ImportedEpisodes, params: dict[str, Any]
+    task: DatasetDescription, recordings: RecordingSet | ForeignSource, params: dict[str, Any]
 ) -> tuple[PlayTables, dict, dict]:
     """Everything is validated before anything is returned, so a bad episode writes nothing.
     `recordings` are our raw recordings, or episodes imported from another format (the
@@ -29,13 +29,11 @@ def ingest_play_data(
     if params.get("required_cameras") is None:  # unset: every camera the dataset has
         params = {**params, "required_cameras": list(task.cameras)}
     config = config_from_params(IngestConfig, params)
-    if isinstance(recordings, ImportedEpisodes):
-        source = recordings.source
-        result = ingest_imported(recordings.mapped(task.import_episode), config)
+    if isinstance(recordings, ForeignSource):
+        result = ingest_imported(recordings.read().mapped(task.import_episode), config)
     else:
-        source = recordings.root
         result = ingest_recordings(recordings.root, config)
-    task.check_recorded(column_width(result.steps, "state"), column_width(result.steps, "action"), str(source))
+    task.check_recorded(column_width(result.steps, "state"), column_width(result.steps, "action"), str(recordings.root))
     for bad in result.bad_episodes:
         log.warning("skipped bad episode %s: %s", bad["episode"], bad["problem"])
     metrics = result.metrics()

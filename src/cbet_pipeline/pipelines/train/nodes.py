@@ -14,6 +14,7 @@ from typing import Any
 import pyarrow as pa
 import torch
 
+from cbet_pipeline.data.foreign import ForeignSource
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
 from cbet_pipeline.encoders.fit import reconstruction_targets
@@ -41,7 +42,7 @@ def train_policy(
 def train_visual_policy(
     task: DatasetDescription,
     tables: PlayTables,
-    recordings: RecordingSet,
+    recordings: RecordingSet | ForeignSource,
     features: pa.Table,
     feature_maps: FeatureMaps,
     encoder: VisualEncoder,
