@@ -57,7 +57,11 @@
 
 "{dataset}.lerobot_export":
   type: cbet_pipeline.datasets.foreign.LeRobotExportDataset
-  path: data/09_export/{dataset}/lerobot
+  path: data/09_export/{dataset}/lerobot   # cameras as observation.images.<camera>
+  video:
+    codec: libsvtav1   # lerobot's own: AV1, yuv420p, crf 30, a keyframe every 2 frames (34.1 dB on block push);
+    crf: 30            # codec libx264rgb with crf 0 (and preset ultrafast) is lossless
+    gop: 2
 
 "{dataset}.play_data_plot":
   type: kedro_mlflow.io.artifacts.MlflowArtifactDataset

@@ -9,7 +9,6 @@ from pathlib import Path
 import h5py
 import minari
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
@@ -27,6 +26,7 @@ from cbet_pipeline.envs.kitchen.formats import velocities_from_positions
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.recording import RecordingError, read_episode
 from tests.kitchen_minari import TASKS_TO_COMPLETE, write_franka_kitchen_minari
+from tests.lerobot_reference import write_lerobot_reference
 
 KITCHEN = dataset_description("kitchen")
 NO_SPLIT = IngestConfig(validation_fraction=0.0, workers=1)
@@ -201,48 +201,6 @@ def test_bad_minari_datasets_get_an_error_naming_the_file(kitchen_recording, tmp
 
 
 # ---------------------------------------------------------------- LeRobot v3 (pyarrow; lerobot does not install here)
-def write_lerobot_reference(folder: Path, states: list[np.ndarray], actions: list[np.ndarray], fps: float) -> None:
-    """Two episodes laid out as lerobot 0.5's own writer lays them out (read from its source:
-    datasets/utils.py, lerobot_dataset.py, compute_stats.py): one data file and one episodes file
-    in chunk-000, vectors as fixed-size lists, the default features last, tasks indexed by name."""
-    lengths = [len(s) for s in states]
-    n = sum(lengths)
-    frame_index = np.concatenate([np.arange(k) for k in lengths])
-    data = pa.table({
-        "observation.state": pa.FixedSizeListArray.from_arrays(pa.array(np.concatenate(states).ravel()), 89),
-        "action": pa.FixedSizeListArray.from_arrays(pa.array(np.concatenate(actions).ravel()), 9),
-        "timestamp": pa.array((frame_index / fps).astype(np.float32)),
-        "frame_index": pa.array(frame_index.astype(np.int64)),
-        "episode_index": pa.array(np.repeat(np.arange(2), lengths).astype(np.int64)),
-        "index": pa.array(np.arange(n, dtype=np.int64)),
-        "task_index": pa.array(np.zeros(n, np.int64)),
-    })  # fmt: skip
-    (folder / "data/chunk-000").mkdir(parents=True)
-    (folder / "meta/episodes/chunk-000").mkdir(parents=True)
-    pq.write_table(data, folder / "data/chunk-000/file-000.parquet", compression="snappy", use_dictionary=True)
-    ends = np.cumsum(lengths)
-    episodes = pa.Table.from_pydict({
-        "episode_index": [0, 1], "tasks": [["play"], ["play"]], "length": lengths,
-        "data/chunk_index": [0, 0], "data/file_index": [0, 0],
-        "dataset_from_index": (ends - lengths).tolist(), "dataset_to_index": ends.tolist(),
-        "stats/action/mean": [a.mean(0).tolist() for a in actions], "stats/action/count": [[k] for k in lengths],
-        "meta/episodes/chunk_index": [0, 0], "meta/episodes/file_index": [0, 0],
-    })  # fmt: skip
-    pq.write_table(episodes, folder / "meta/episodes/chunk-000/file-000.parquet")
-    pd.DataFrame({"task_index": [0]}, index=pd.Index(["play"], name="task")).to_parquet(folder / "meta/tasks.parquet")
-    vector = {"dtype": "float32", "names": None}
-    info = {"codebase_version": "v3.0", "robot_type": "franka", "total_episodes": 2, "total_frames": n,
-            "total_tasks": 1, "chunks_size": 1000, "data_files_size_in_mb": 100, "video_files_size_in_mb": 200,
-            "fps": fps, "splits": {"train": "0:2"},
-            "data_path": "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet",
-            "video_path": "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4",
-            "features": {"observation.state": {**vector, "shape": [89]}, "action": {**vector, "shape": [9]},
-                         "timestamp": {"dtype": "float32", "shape": [1], "names": None},
-                         **{k: {"dtype": "int64", "shape": [1], "names": None}
-                            for k in ("frame_index", "episode_index", "index", "task_index")}}}  # fmt: skip
-    (folder / "meta/info.json").write_text(json.dumps(info, indent=4))
-
-
 def test_a_lerobot_v3_folder_as_lerobot_writes_it_imports_and_ours_exports_to_the_same_layout(recorded, tmp_path,
                                                                                             kitchen_recording):  # fmt: skip
     reference = tmp_path / "reference"

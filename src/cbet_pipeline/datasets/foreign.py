@@ -21,7 +21,7 @@ from cbet_pipeline.data.foreign import (
     TablesExport,
     read_bet_arrays,
 )
-from cbet_pipeline.data.foreign.lerobot import LeRobotConfig, read_lerobot, write_lerobot
+from cbet_pipeline.data.foreign.lerobot import LeRobotConfig, LeRobotVideoConfig, read_lerobot, write_lerobot
 from cbet_pipeline.data.foreign.minari import MinariConfig, dataset_folder, read_minari, write_minari
 from cbet_pipeline.datasets.base import PathDataset
 
@@ -82,9 +82,11 @@ class LeRobotSourceDataset(ForeignDataset):
     format_name = "LeRobot v3"
 
     def __init__(self, path: str, state_key: str = "observation.state", action_key: str = "action",
-                 env_id: str | None = None, metadata: dict[str, Any] | None = None):  # fmt: skip
+                 camera_keys: dict[str, str] | None = None, env_id: str | None = None,
+                 metadata: dict[str, Any] | None = None):  # fmt: skip
         super().__init__(path, metadata)
-        self._config = LeRobotConfig(state_key=state_key, action_key=action_key, env_id=env_id)
+        self._config = LeRobotConfig(state_key=state_key, action_key=action_key, camera_keys=dict(camera_keys or {}),
+                                     env_id=env_id)  # fmt: skip
 
     def _read(self) -> ImportedEpisodes:
         return read_lerobot(self._path, self._config)
@@ -124,7 +126,13 @@ class MinariExportDataset(ExportDataset):
 
 
 class LeRobotExportDataset(ExportDataset):
-    """A LeRobot v3 folder, written whole."""
+    """A LeRobot v3 folder, written whole, cameras encoded as `video` says (LeRobotVideoConfig's
+    fields; lerobot's own AV1 settings by default)."""
+
+    def __init__(self, path: str, video: dict[str, Any] | None = None, metadata: dict[str, Any] | None = None):
+        super().__init__(path, metadata)
+        self._video = LeRobotVideoConfig(**(video or {}))
 
     def _write(self, data: TablesExport) -> None:
-        write_lerobot(data.steps, data.episodes, self._path, data.state_names, data.action_names)
+        write_lerobot(data.steps, data.episodes, self._path, data.state_names, data.action_names,
+                      raw_root=data.raw_root, video=self._video)  # fmt: skip

@@ -7,6 +7,7 @@ simulated recording round-trips bit for bit. A real robot logger may use lossy H
 
 from __future__ import annotations
 
+import os
 import stat
 from collections.abc import Iterator
 from fractions import Fraction
@@ -14,6 +15,8 @@ from pathlib import Path
 
 import av
 import numpy as np
+
+os.environ.setdefault("SVT_LOG", "1")  # SVT-AV1 (LeRobot's codec) prints a banner per file at its default level
 
 
 class VideoError(ValueError):

@@ -8,7 +8,7 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 tables_for_export,
-                inputs=["dataset_description", "play_tables"],
+                inputs=["dataset_description", "play_tables", "raw_recordings"],
                 outputs=["minari_export", "lerobot_export"],
                 name="export_play_tables",
             )
