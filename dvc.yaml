@@ -4,6 +4,15 @@
 vars:
   - datasets: [blockpush, kitchen]   # the datasets of cbet_pipeline.envs.registry that have recordings here
   - visual_datasets: [blockpush]     # those recorded with cameras (the visual chain)
+  # Where each dataset's ingest and export read its play: our recordings, made by the collect
+  # stage, or a dataset in another format through an import env (conf/import_bet,
+  # import_minari, import_lerobot), e.g.
+  #   kitchen: {run_options: --env import_minari, source: data/01_raw/imported/kitchen}
+  # The source folder is then the ingest stage's dependency (a changed dataset reruns ingest
+  # and everything after it) and the collect stage is not needed.
+  - sources:
+      blockpush: {run_options: "", source: data/01_raw/blockpush}
+      kitchen: {run_options: "", source: data/01_raw/kitchen}
 
 stages:
   collect:
@@ -20,6 +29,7 @@ stages:
       - src/cbet_pipeline/datasets/__init__.py
       - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/foreign.py
       - src/cbet_pipeline/datasets/recordings.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/pipelines/__init__.py
@@ -35,60 +45,63 @@ stages:
           cache: false
 
   ingest:
-    matrix:
-      dataset: ${datasets}
-    cmd: kedro run --pipelines ingest --namespaces ${item.dataset}
-    deps:
-      - data/01_raw/${item.dataset}
-      - src/cbet_pipeline/data
-      - src/cbet_pipeline/envs
-      - src/cbet_pipeline/pipelines/ingest
-      - src/cbet_pipeline/recording
-      - src/cbet_pipeline/__init__.py
-      - src/cbet_pipeline/configs.py
-      - src/cbet_pipeline/datasets/__init__.py
-      - src/cbet_pipeline/datasets/base.py
-      - src/cbet_pipeline/datasets/description.py
-      - src/cbet_pipeline/datasets/recordings.py
-      - src/cbet_pipeline/datasets/tables.py
-      - src/cbet_pipeline/files.py
-      - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/processes.py
-      - src/cbet_pipeline/progress.py
-    params:
-      - conf/base/parameters_ingest.yml:
-          - ${item.dataset}.ingest
-    outs:
-      - data/02_intermediate/${item.dataset}   # steps + episodes tables and ingest_report.json, one unit
-      - data/08_reporting/${item.dataset}/play_data.png:
-          cache: false
-    metrics:
-      - data/08_reporting/${item.dataset}/ingest_metrics.json:
-          cache: false
+    foreach: ${sources}
+    do:
+      cmd: kedro run ${item.run_options} --pipelines ingest --namespaces ${key}
+      deps:
+        - ${item.source}
+        - src/cbet_pipeline/data
+        - src/cbet_pipeline/envs
+        - src/cbet_pipeline/pipelines/ingest
+        - src/cbet_pipeline/recording
+        - src/cbet_pipeline/__init__.py
+        - src/cbet_pipeline/configs.py
+        - src/cbet_pipeline/datasets/__init__.py
+        - src/cbet_pipeline/datasets/base.py
+        - src/cbet_pipeline/datasets/description.py
+        - src/cbet_pipeline/datasets/foreign.py
+        - src/cbet_pipeline/datasets/recordings.py
+        - src/cbet_pipeline/datasets/tables.py
+        - src/cbet_pipeline/files.py
+        - src/cbet_pipeline/pipelines/__init__.py
+        - src/cbet_pipeline/processes.py
+        - src/cbet_pipeline/progress.py
+      params:
+        - conf/base/parameters_ingest.yml:
+            - ${key}.ingest
+      outs:
+        - data/02_intermediate/${key}   # steps + episodes tables and ingest_report.json, one unit
+        - data/08_reporting/${key}/play_data.png:
+            cache: false
+      metrics:
+        - data/08_reporting/${key}/ingest_metrics.json:
+            cache: false
 
   export:   # the tables in the field's formats (Minari, LeRobot v3): `dvc repro export@kitchen`
-    matrix:
-      dataset: ${datasets}
-    cmd: kedro run --pipelines export --namespaces ${item.dataset}
-    deps:
-      - data/02_intermediate/${item.dataset}
-      - src/cbet_pipeline/data
-      - src/cbet_pipeline/envs
-      - src/cbet_pipeline/pipelines/export
-      - src/cbet_pipeline/recording
-      - src/cbet_pipeline/__init__.py
-      - src/cbet_pipeline/configs.py
-      - src/cbet_pipeline/datasets/__init__.py
-      - src/cbet_pipeline/datasets/base.py
-      - src/cbet_pipeline/datasets/description.py
-      - src/cbet_pipeline/datasets/foreign.py
-      - src/cbet_pipeline/datasets/tables.py
-      - src/cbet_pipeline/files.py
-      - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/processes.py
-      - src/cbet_pipeline/progress.py
-    outs:
-      - data/09_export/${item.dataset}
+    foreach: ${sources}
+    do:
+      cmd: kedro run ${item.run_options} --pipelines export --namespaces ${key}
+      deps:
+        - ${item.source}   # the camera videos
+        - data/02_intermediate/${key}
+        - src/cbet_pipeline/data
+        - src/cbet_pipeline/envs
+        - src/cbet_pipeline/pipelines/export
+        - src/cbet_pipeline/recording
+        - src/cbet_pipeline/__init__.py
+        - src/cbet_pipeline/configs.py
+        - src/cbet_pipeline/datasets/__init__.py
+        - src/cbet_pipeline/datasets/base.py
+        - src/cbet_pipeline/datasets/description.py
+        - src/cbet_pipeline/datasets/foreign.py
+        - src/cbet_pipeline/datasets/recordings.py
+        - src/cbet_pipeline/datasets/tables.py
+        - src/cbet_pipeline/files.py
+        - src/cbet_pipeline/pipelines/__init__.py
+        - src/cbet_pipeline/processes.py
+        - src/cbet_pipeline/progress.py
+      outs:
+        - data/09_export/${key}
 
   bins:
     matrix:
@@ -240,6 +253,7 @@ stages:
       - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/foreign.py
       - src/cbet_pipeline/datasets/recordings.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
@@ -288,6 +302,7 @@ stages:
       - src/cbet_pipeline/datasets/bins.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/foreign.py
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/recordings.py

@@ -36,12 +36,13 @@ def main() -> int:
     for name, stage in _stages():
         pipeline = stage["cmd"].split("--pipelines ")[1].split()[0]
         deps = stage_deps(sorted({_file_of(m) for m in modules_of(pipeline)}))
-        block = re.search(rf"^  {name}:\n(.*?)(?=^  \S|^  #|\Z)", text, re.S | re.M).group(0)
+        block = re.search(rf"^  {name}:[^\n]*\n(.*?)(?=^  \S|^  #|\Z)", text, re.S | re.M).group(0)
         lines, out, written = block.split("\n"), [], False
         for line in lines:
-            if line.startswith("      - src/cbet_pipeline"):
+            if line.lstrip().startswith("- src/cbet_pipeline"):
                 if not written:
-                    out += [f"      - {d}" for d in deps]
+                    indent = line[: len(line) - len(line.lstrip())]
+                    out += [f"{indent}- {d}" for d in deps]
                     written = True
                 continue
             out.append(line)

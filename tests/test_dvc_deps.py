@@ -23,14 +23,19 @@ WIRING = {"cbet_pipeline.settings", "cbet_pipeline.hooks", "cbet_pipeline.pipeli
 EXAMPLE = {"dataset": "blockpush", "method": "cbet"}  # the matrix values the check substitutes
 
 
+IMPORT_ENVS = ("import_bet", "import_minari", "import_lerobot")  # an ingest may read any of their sources
+
+
 def _stages() -> list[tuple[str, dict]]:
-    stages = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())["stages"]
+    """Each stage with one matrix (or `foreach: ${sources}`) item substituted."""
+    dvc = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())
+    source = next(v["sources"] for v in dvc["vars"] if "sources" in v)[EXAMPLE["dataset"]]
     out = []
-    for name, stage in stages.items():
-        text = yaml.safe_dump(stage)
-        for key, value in EXAMPLE.items():
+    for name, stage in dvc["stages"].items():
+        text = yaml.safe_dump(stage.get("do", stage))
+        for key, value in {**EXAMPLE, **source}.items():
             text = text.replace(f"${{item.{key}}}", value)
-        out.append((name, yaml.safe_load(text)))
+        out.append((name, yaml.safe_load(text.replace("${key}", EXAMPLE["dataset"]))))
     return out
 
 
@@ -46,9 +51,9 @@ def stage_modules():
     """A function from a registered pipeline's name to the project modules it runs."""
     graph = grimp.build_graph("cbet_pipeline")
     pipelines = register_pipelines()
-    catalog = CatalogConfigResolver(
-        OmegaConfigLoader(str(PROJECT_ROOT / "conf"), base_env="base", default_run_env="local")["catalog"]
-    )
+    catalogs = [CatalogConfigResolver(OmegaConfigLoader(str(PROJECT_ROOT / "conf"), base_env="base",
+                                                        default_run_env="local", env=env)["catalog"])
+                for env in (None, *IMPORT_ENVS)]  # fmt: skip
 
     def modules_of(pipeline_name: str) -> set[str]:
         pipeline = pipelines[pipeline_name]
@@ -56,10 +61,11 @@ def stage_modules():
         for name in pipeline.datasets():
             if name.startswith("params:") or name == "parameters":
                 continue
-            for cls in _dataset_types(catalog.resolve_pattern(name)):
-                module = cls.rsplit(".", 1)[0]
-                if module.startswith("cbet_pipeline"):
-                    roots.add(module)
+            for catalog in catalogs:
+                for cls in _dataset_types(catalog.resolve_pattern(name)):
+                    module = cls.rsplit(".", 1)[0]
+                    if module.startswith("cbet_pipeline"):
+                        roots.add(module)
         found = set()
         for root in roots:
             found |= {root} | graph.find_upstream_modules(root)

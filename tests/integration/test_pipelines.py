@@ -354,3 +354,31 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
 
 
 
+
+
+def test_an_import_source_through_dvc_is_the_ingest_stages_dependency(project):
+    """The LeRobot export of block push (cameras in lerobot's AV1), put back as an import
+    source in dvc.yaml: `dvc repro` ingests it, and a change to it makes ingest out of date."""
+    _run(["dvc", "repro", "export@blockpush"], project)
+    ours = read_table(project / "data/02_intermediate/blockpush/steps.parquet")
+    source = project / "data/01_raw/imported/blockpush"
+    shutil.copytree(project / "data/09_export/blockpush/lerobot", source)
+    dvc_yaml = project / "dvc.yaml"
+    text = dvc_yaml.read_text()
+    default = 'blockpush: {run_options: "", source: data/01_raw/blockpush}'
+    assert default in text
+    dvc_yaml.write_text(text.replace(default, "blockpush: {run_options: --env import_lerobot, source: "
+                                              "data/01_raw/imported/blockpush}"))  # fmt: skip
+    try:
+        _run(["dvc", "repro", "ingest@blockpush"], project)
+        steps = read_table(project / "data/02_intermediate/blockpush/steps.parquet")
+        assert steps.column("state").equals(ours.column("state"))
+        assert {"overhead_frame", "front_frame"} <= set(steps.column_names)  # frames inside shared MP4s
+        lock = yaml.safe_load((project / "dvc.lock").read_text())["stages"]["ingest@blockpush"]
+        assert "data/01_raw/imported/blockpush" in [d["path"] for d in lock["deps"]]
+        assert "up to date" in _run(["dvc", "status", "ingest@blockpush"], project).stdout
+        (source / "meta/info.json").write_text((source / "meta/info.json").read_text() + "\n")
+        status = _run(["dvc", "status", "ingest@blockpush"], project).stdout
+        assert "changed deps" in status and "data/01_raw/imported/blockpush" in status
+    finally:
+        dvc_yaml.write_text(text)
