@@ -37,7 +37,7 @@ blockpush:
       augmentation: shift
       shift_pixels: 4
       shift_brightness_contrast: [0.2, 0.2]
-      precision: bfloat16       # autocast on CPUs with AMX / AVX512-BF16; float32 elsewhere
+      precision: auto           # bfloat16 autocast on CPUs with AMX / AVX512-BF16 (30x slower elsewhere), else float32
     training:
       steps: 300                # per camera: about 5 minutes on 2 cores
       batch_size: 64

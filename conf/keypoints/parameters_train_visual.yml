@@ -9,7 +9,7 @@ blockpush:
     head_pretraining_steps: 0   # > 0: first pretrain each head as a spatial autoencoder of its camera's frames
     model:
       keypoints: 32
-      head_precision: bfloat16  # the heads' 1x1 convolutions; float32 on CPUs without AMX / AVX512-BF16
+      head_precision: auto      # the heads' 1x1 convolutions: bfloat16 on CPUs with AMX / AVX512-BF16, else float32
     optimization:
       epochs: 50                # 19 minutes on 2 cores (1,920 samples/s)
     registered_model_name: cbet-blockpush-visual-keypoints

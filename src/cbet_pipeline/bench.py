@@ -1,5 +1,5 @@
 """Benchmarks that print numbers: `python -m cbet_pipeline.bench train-step --shape blockpush`,
-`python -m cbet_pipeline.bench byol --precision bfloat16`.
+`python -m cbet_pipeline.bench byol --precision auto`.
 
 train-step times the full C-BeT training step: batch sampling from in-memory arrays with the
 project's window sampler (windows, future goals, bins), forward, backward, gradient clipping and
@@ -50,6 +50,7 @@ from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
 from cbet_pipeline.models.training import TrainConfig, keypoint_normalizer, make_optimizer, training_step
 from cbet_pipeline.policy import Policy, VisualPolicy
+from cbet_pipeline.precision import PRECISIONS, resolve_precision
 
 _KITCHEN = dict(obs_dim=89, action_dim=9, n_bins=64, window=10, goal_length=10, offset_loss_scale=1e3,
                 obs_keep=list(range(30)), goal_keep=list(range(30)))  # the recorded 89-D state, 30 of it seen
@@ -93,7 +94,7 @@ def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup:
     return steps * batch_size / (time.perf_counter() - t0)
 
 
-def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, precision: str = "bfloat16",
+def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, precision: str = "auto",
                threads: int = 2) -> tuple[float, float]:
     """(BYOL training images/s, embedding images/s) on random uint8 frames."""
     torch.set_num_threads(threads)
@@ -111,7 +112,7 @@ def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, prec
 
 
 VISUAL_TRUNK = dict(n_bins=24, window=5, goal_length=3, n_layer=4, n_head=4, n_embd=72, offset_loss_scale=1e5,
-                    head_precision="bfloat16")  # conf/base/parameters_train_visual.yml
+                    head_precision="auto")  # conf/keypoints/parameters_train_visual.yml
 CAMERAS = ("overhead", "front")
 
 
@@ -145,7 +146,7 @@ def bench_visual_train_step(batch_size: int = 64, steps: int = 100, warmup: int 
     return steps * batch_size / (time.perf_counter() - t0)
 
 
-def bench_layer4_finetune_step(batch_size: int = 64, steps: int = 5, precision: str = "bfloat16",
+def bench_layer4_finetune_step(batch_size: int = 64, steps: int = 5, precision: str = "auto",
                                threads: int = 2) -> float:  # fmt: skip
     """Seconds per training step of the keypoint C-BeT with a trainable layer4 per camera on
     cached layer3 maps (256 x 6 x 6 at 96 px), two cameras, every window and goal frame
@@ -233,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
     by.add_argument("--image-size", type=int, default=96)
     by.add_argument("--batch-size", type=int, default=64)
     by.add_argument("--steps", type=int, default=10)
-    by.add_argument("--precision", choices=["bfloat16", "float32"], default="bfloat16")
+    by.add_argument("--precision", choices=PRECISIONS, default="auto")
     by.add_argument("--threads", type=int, default=2)
     vt = sub.add_parser("visual-train-step", help="keypoint visual C-BeT training step on cached feature maps")
     vt.add_argument("--batch-size", type=int, default=64)
@@ -243,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     ft = sub.add_parser("layer4-finetune-step", help="seconds per step of fine-tuning layer4 on cached layer3 maps")
     ft.add_argument("--batch-size", type=int, default=64)
     ft.add_argument("--steps", type=int, default=5)
-    ft.add_argument("--precision", choices=["bfloat16", "float32"], default="bfloat16")
+    ft.add_argument("--precision", choices=PRECISIONS, default="auto")
     ft.add_argument("--threads", type=int, default=2)
     ve = sub.add_parser("visual-eval", help="visual rollouts: rendering + encoding + policy, env steps/s")
     ve.add_argument("--envs", type=int, default=20)
@@ -274,7 +275,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.bench == "layer4-finetune-step":
         seconds = bench_layer4_finetune_step(args.batch_size, steps=args.steps, precision=args.precision,
                                              threads=args.threads)  # fmt: skip
-        print(f"batch={args.batch_size} frames/sample=8 cameras=2 precision={args.precision} threads={args.threads}")
+        print(f"batch={args.batch_size} frames/sample=8 cameras=2 precision={resolve_precision(args.precision)} "
+              f"threads={args.threads}")
         print(f"layer4_finetune_s_per_step={seconds:.2f}")
     if args.bench == "visual-eval":
         eps = bench_visual_eval(args.envs, args.max_steps, args.image_size, workers=args.workers, threads=args.threads)
@@ -282,7 +284,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"visual_eval_env_steps_per_s={eps:.1f}")
     if args.bench == "byol":
         train_ips, embed_ips = bench_byol(args.image_size, args.batch_size, args.steps, args.precision, args.threads)
-        print(f"image_size={args.image_size} batch={args.batch_size} precision={args.precision} threads={args.threads}")
+        print(f"image_size={args.image_size} batch={args.batch_size} precision={resolve_precision(args.precision)} "
+              f"threads={args.threads}")
         print(f"byol_train_images_per_s={train_ips:.1f}")
         print(f"embed_images_per_s={embed_ips:.0f}")
     if args.bench == "train-step":

@@ -24,6 +24,7 @@ import torchvision
 from torchvision.transforms import v2
 
 from cbet_pipeline.files import staged_directory
+from cbet_pipeline.precision import resolve_precision
 from cbet_pipeline.progress import progress
 from cbet_pipeline.seeding import seed_everything
 
@@ -61,13 +62,13 @@ class BYOLConfig:
     augmentation: str = "byol"
     shift_pixels: int = 4
     shift_brightness_contrast: tuple[float, float] = (0.2, 0.2)
-    # "bfloat16": autocast + channels-last, 3-4x faster on CPUs with AMX/AVX512-BF16 (and GPUs);
-    # "float32" everywhere else. Embedding always uses the precision the encoder was trained with.
-    precision: str = "bfloat16"
+    # "bfloat16": autocast + channels-last, 3-4x faster on CPUs with AMX/AVX512-BF16 (and GPUs),
+    # 30x slower elsewhere; "float32"; "auto": bfloat16 where native (`cbet_pipeline.precision`).
+    # Saved resolved: embedding always uses the precision the encoder was trained with.
+    precision: str = "auto"
 
     def __post_init__(self) -> None:
-        if self.precision not in ("bfloat16", "float32"):
-            raise ValueError(f"precision must be 'bfloat16' or 'float32', got {self.precision!r}")
+        self.precision = resolve_precision(self.precision)
         if self.augmentation not in AUGMENTATIONS:
             raise ValueError(f"augmentation must be one of {AUGMENTATIONS}, got {self.augmentation!r}")
         if self.shift_pixels < 0:
@@ -84,8 +85,8 @@ class BYOLConfig:
 
 
 def autocast(precision: str):
-    """bf16 autocast on the CPU when asked for, else a no-op context."""
-    if precision == "bfloat16":
+    """bf16 autocast on the CPU when asked for (or `auto` on a CPU with native bf16), else a no-op context."""
+    if resolve_precision(precision) == "bfloat16":
         return torch.autocast("cpu", dtype=torch.bfloat16)
     return contextlib.nullcontext()
 

@@ -32,11 +32,11 @@ import torchvision
 
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.keypoints import SpatialSoftmax, pretrain_by_reconstruction
+from cbet_pipeline.precision import resolve_precision
 
 KEYPOINT_CENTER, KEYPOINT_SCALE = 0.5, 0.25
 # ResNet-18 stage: (the cached stage it reads, input channels, output channels); stride 2
 TRAINABLE_STAGES = {"layer4": ("layer3", 256, 512)}
-STAGE_PRECISIONS = ("float32", "bfloat16")
 
 
 @dataclass
@@ -67,8 +67,8 @@ class KeypointCBeTConfig(CBeTConfig):
             if self.map_shape[0] != channels:
                 raise ValueError(f"a trainable {self.trainable_stage} reads {channels}-channel maps, "
                                  f"got map_shape {self.map_shape}")  # fmt: skip
-        if self.stage_precision not in STAGE_PRECISIONS:
-            raise ValueError(f"stage_precision must be one of {STAGE_PRECISIONS}, got {self.stage_precision!r}")
+        self.stage_precision = resolve_precision(self.stage_precision, "stage_precision")  # saved resolved
+        self.head_precision = resolve_precision(self.head_precision, "head_precision")
         if not (self.stage_lr_scale > 0 and self.map_shift >= 0):
             raise ValueError(f"stage_lr_scale must be > 0 and map_shift >= 0, got {self.stage_lr_scale}, {self.map_shift}")
         expected = self.keypoint_dim + self.low_dim

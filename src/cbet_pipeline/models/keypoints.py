@@ -18,7 +18,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-PRECISIONS = ("float32", "bfloat16")
+from cbet_pipeline.precision import resolve_precision
 
 
 class SpatialSoftmax(nn.Module):
@@ -29,9 +29,7 @@ class SpatialSoftmax(nn.Module):
     def __init__(self, channels: int, height: int, width: int, keypoints: int = 32, temperature: float = 1.0,
                  precision: str = "float32"):  # fmt: skip
         super().__init__()
-        if precision not in PRECISIONS:
-            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-        self.dtype = torch.bfloat16 if precision == "bfloat16" else torch.float32
+        self.dtype = torch.bfloat16 if resolve_precision(precision) == "bfloat16" else torch.float32
         if min(channels, height, width, keypoints) <= 0:
             raise ValueError(f"channels, height, width and keypoints must be positive, got "
                              f"{(channels, height, width, keypoints)}")  # fmt: skip

@@ -160,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
     at_layer3 = dataclasses.replace(encoder, config=dataclasses.replace(encoder.config, map_stage="layer3"))
     maps = layer3_maps(tables, root / f"data/01_raw/{DATASET}", at_layer3, out / "layer3_maps")
     model_params = {**recipe.model, "trainable_stage": "layer4", "stage_lr_scale": args.stage_lr_scale,
-                    "stage_precision": "bfloat16", "map_shift": args.map_shift}  # fmt: skip
+                    "stage_precision": "auto", "map_shift": args.map_shift}  # fmt: skip
     optimization = {**recipe.optimization, "epochs": args.epochs, "lr": args.lr, "warmup_steps": args.warmup_steps}
     policy, tuned_metrics = fit(model_params, optimization, maps, warm_start(warm.policy.model, encoder))
     tuned = VisualPolicy(policy, at_layer3)
