@@ -156,6 +156,7 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/tracking.py
@@ -207,6 +208,7 @@ stages:
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
@@ -258,6 +260,7 @@ stages:
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
@@ -311,6 +314,7 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
@@ -366,6 +370,7 @@ stages:
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
@@ -417,6 +422,7 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
@@ -456,6 +462,7 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
@@ -495,6 +502,7 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py

@@ -146,16 +146,19 @@ def test_videos_that_disagree_with_the_episode_index_are_refused(recorded, tmp_p
     damage(folder)
     with pytest.raises(RecordingError) as err:
         read_lerobot(folder, MAPPING)
+    print(f"refused: {err.value}")
     assert where in str(err.value) and problem in str(err.value), str(err.value)
 
 
 def test_a_camera_mapped_to_a_feature_that_is_not_a_video_is_refused(recorded, tmp_path):
     raw, ours = recorded
     folder = write_lerobot(ours.steps, ours.episodes, tmp_path / "lerobot", raw_root=raw, video=LOSSLESS)
-    with pytest.raises(RecordingError, match=r"info.json: feature 'action' \(camera 'overhead'\) is 'float32'"):
+    with pytest.raises(RecordingError, match=r"info.json: feature 'action' \(camera 'overhead'\) is 'float32'") as err:
         read_lerobot(folder, LeRobotConfig(camera_keys={"overhead": "action"}))
-    with pytest.raises(RecordingError, match="the mapping names feature 'observation.images.wrist'"):
+    print(f"refused: {err.value}")
+    with pytest.raises(RecordingError, match="the mapping names feature 'observation.images.wrist'") as err:
         read_lerobot(folder, LeRobotConfig(camera_keys={"wrist": "observation.images.wrist"}))
+    print(f"refused: {err.value}")
 
 
 def test_a_failed_export_leaves_the_previous_one_whole(recorded, tmp_path):

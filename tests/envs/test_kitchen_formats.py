@@ -140,6 +140,7 @@ def test_bad_bet_arrays_get_an_error_naming_the_file(recorded, tmp_path, damage,
     damage(folder)
     with pytest.raises(RecordingError) as err:
         read_bet_arrays(folder, BetArraysConfig())
+    print(f"refused: {err.value}")  # `pytest -s` lists each case's message (docs/formats.md)
     assert where in str(err.value) and problem in str(err.value)
 
 
@@ -186,18 +187,21 @@ def test_a_minari_franka_kitchen_dataset_imports_in_the_kitchen_layout(recorded,
 def test_bad_minari_datasets_get_an_error_naming_the_file(kitchen_recording, tmp_path):
     ours = _kitchen_tables(kitchen_recording)
     config = MinariConfig(dataset_id="cbet/kitchen/play-v0", datasets_path=str(tmp_path / "minari"))
-    with pytest.raises(RecordingError, match=r"metadata.json: missing: no Minari dataset 'cbet/kitchen/play-v0'"):
+    with pytest.raises(RecordingError, match=r"metadata.json: missing: no Minari dataset 'cbet/kitchen/play-v0'") as err:
         read_minari(config)
+    print(f"refused: {err.value}")
     folder = write_minari(ours.steps, ours.episodes, config)
     metadata = json.loads((folder / "data/metadata.json").read_text())
     (folder / "data/metadata.json").write_text(json.dumps({**metadata, "minari_version": "0.1.0"}))
-    with pytest.raises(RecordingError, match=r"play-v0/data: Minari cannot open it .*0\.1\.0"):
+    with pytest.raises(RecordingError, match=r"play-v0/data: Minari cannot open it .*0\.1\.0") as err:
         read_minari(config)
+    print(f"refused: {err.value}")
     (folder / "data/metadata.json").write_text(json.dumps(metadata))
     with h5py.File(folder / "data/main_data.hdf5", "a") as file:  # a NaN in episode 1's observations
         file["episode_1/observations"][5, 40] = np.nan
-    with pytest.raises(RecordingError, match=r"episode_000001: episode 1: state has 1 non-finite values \(first at step 5"):
+    with pytest.raises(RecordingError, match=r"episode_000001: episode 1: state has 1 non-finite values \(first at step 5") as err:
         read_minari(config)
+    print(f"refused: {err.value}")
 
 
 # ---------------------------------------------------------------- LeRobot v3 (pyarrow; lerobot does not install here)
@@ -272,14 +276,16 @@ def test_bad_lerobot_folders_get_an_error_naming_the_file(recorded, tmp_path, da
     damage(folder)
     with pytest.raises(RecordingError) as err:
         read_lerobot(folder)
+    print(f"refused: {err.value}")
     assert where in str(err.value) and problem in str(err.value)
 
 
 def test_a_mapping_that_names_a_feature_the_dataset_lacks_is_refused(recorded, tmp_path):
     folder = tmp_path / "lerobot"
     write_lerobot_reference(folder, [e.state for e in recorded], [e.action for e in recorded], 12.5)
-    with pytest.raises(RecordingError, match=r"info.json: the mapping names feature 'observation.joints'"):
+    with pytest.raises(RecordingError, match=r"info.json: the mapping names feature 'observation.joints'") as err:
         read_lerobot(folder, LeRobotConfig(state_key="observation.joints"))
+    print(f"refused: {err.value}")
 
 
 def test_each_format_is_a_read_only_catalog_source(recorded, tmp_path):

@@ -17,7 +17,7 @@ from cbet_pipeline.data.foreign.base import ImportedEpisodes
 from cbet_pipeline.data.tables import TRAIN, VALIDATION, assign_split, fixed_size_list
 from cbet_pipeline.processes import die_with_parent, spawn_context
 from cbet_pipeline.progress import progress as progress_bar
-from cbet_pipeline.recording import RecordingError, list_episode_dirs, read_episode
+from cbet_pipeline.recording import DatasetFileError, RecordingError, list_episode_dirs, read_episode
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def ingest_recordings(raw_root: str | Path, config: IngestConfig) -> IngestResul
     raw_root = Path(raw_root)
     dirs = list_episode_dirs(raw_root)
     if not dirs:
-        raise RecordingError(raw_root, "no episode folders found")
+        raise DatasetFileError(raw_root, "no episode folders found")
     allowed = tuple(str(r) for r in config.allowed_roots)
     jobs = [(str(d), tuple(config.required_cameras), str(raw_root), allowed) for d in dirs]
     results: list[dict] = []
@@ -126,11 +126,11 @@ def ingest_imported(imported: ImportedEpisodes, config: IngestConfig) -> IngestR
     across episodes as for raw recordings, and nothing written here either."""
     start = time.perf_counter()
     if not imported.episodes:
-        raise RecordingError(imported.source, f"no episodes in this {imported.format} source")
+        raise DatasetFileError(imported.source, f"no episodes in this {imported.format} source")
     names = [Path(e["path"]).name for e in imported.episodes]
     if len(set(names)) != len(names):
         twice = next(n for n in names if names.count(n) > 1)
-        raise RecordingError(imported.source, f"episode name {twice!r} appears twice")
+        raise DatasetFileError(imported.source, f"episode name {twice!r} appears twice")
     return _tables_of_valid(list(imported.episodes), [], [e["path"] for e in imported.episodes], config, start)
 
 

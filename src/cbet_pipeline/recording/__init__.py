@@ -3,6 +3,7 @@
 from cbet_pipeline.recording.episode import (
     SCHEMA_VERSION,
     CameraSpec,
+    DatasetFileError,
     EpisodeWriter,
     RawEpisode,
     RecordingError,
@@ -19,6 +20,7 @@ from cbet_pipeline.recording.video import VideoCursor, VideoError, VideoWriter, 
 __all__ = [
     "SCHEMA_VERSION",
     "CameraSpec",
+    "DatasetFileError",
     "EpisodeWriter",
     "RawEpisode",
     "RecordingError",

@@ -45,6 +45,15 @@ class RecordingError(ValueError):
         super().__init__(f"episode {self.episode_dir}: {problem}")
 
 
+class DatasetFileError(RecordingError):
+    """A file or folder of a dataset (not one episode) that fails validation: the message
+    names the file and the problem."""
+
+    def __init__(self, path: str | Path, problem: str):
+        super().__init__(path, problem)
+        self.args = (f"{self.episode_dir}: {problem}",)
+
+
 @dataclass(frozen=True)
 class CameraSpec:
     name: str

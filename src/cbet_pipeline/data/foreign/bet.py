@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from cbet_pipeline.data.foreign.base import ImportedEpisodes, imported_episode
-from cbet_pipeline.recording import RecordingError
+from cbet_pipeline.recording import DatasetFileError
 
 FORMAT = "bet"
 OBSERVATIONS, ACTIONS, MASK, GOALS = "observations_seq.npy", "actions_seq.npy", "existence_mask.npy", "onehot_goals.pth"
@@ -35,13 +35,13 @@ class BetArraysConfig:
 def _load_array(folder: Path, name: str) -> np.ndarray:
     path = folder / name
     if not path.is_file():
-        raise RecordingError(path, f"missing: a BeT relay-kitchen folder holds {OBSERVATIONS}, {ACTIONS} and {MASK}")
+        raise DatasetFileError(path, f"missing: a BeT relay-kitchen folder holds {OBSERVATIONS}, {ACTIONS} and {MASK}")
     try:
         return np.load(path, allow_pickle=False)
     except ValueError as err:  # object arrays need pickles, which are refused
-        raise RecordingError(path, f"not a plain numeric .npy array ({err})") from err
+        raise DatasetFileError(path, f"not a plain numeric .npy array ({err})") from err
     except (OSError, EOFError) as err:
-        raise RecordingError(path, f"unreadable .npy file ({err})") from err
+        raise DatasetFileError(path, f"unreadable .npy file ({err})") from err
 
 
 def _runs_of_ones(mask: np.ndarray) -> bool:
@@ -64,24 +64,24 @@ def find_time_axis(mask: np.ndarray, where: Path, time_axis: int | None = None,
     the observations decide: they change far less from one step to the next than from one
     episode to the next."""
     if mask.ndim != 2:
-        raise RecordingError(where, f"the mask must be 2-D [episodes, time] or [time, episodes], got shape {mask.shape}")
+        raise DatasetFileError(where, f"the mask must be 2-D [episodes, time] or [time, episodes], got shape {mask.shape}")
     if not np.isin(mask, (0, 1)).all():
-        raise RecordingError(where, f"the mask must hold only 0 and 1, got values {np.unique(mask)[:5].tolist()}")
+        raise DatasetFileError(where, f"the mask must hold only 0 and 1, got values {np.unique(mask)[:5].tolist()}")
     fits = [axis for axis in (0, 1) if _runs_of_ones(mask.T if axis == 0 else mask)]
     if time_axis is not None:
         if time_axis not in fits:
-            raise RecordingError(where, f"time_axis={time_axis} given, but the mask does not read 1...1 0...0 "
+            raise DatasetFileError(where, f"time_axis={time_axis} given, but the mask does not read 1...1 0...0 "
                                         f"along axis {time_axis}")  # fmt: skip
         return time_axis
     if not fits:
-        raise RecordingError(where, f"the mask of shape {mask.shape} reads 1...1 0...0 along neither axis")
+        raise DatasetFileError(where, f"the mask of shape {mask.shape} reads 1...1 0...0 along neither axis")
     if len(fits) == 1:
         return fits[0]
     if observations is not None:
         steps = [_mean_step(observations, mask, axis) for axis in (0, 1)]
         if np.isfinite(steps).all() and max(steps) > 2 * min(steps):
             return int(np.argmin(steps))
-    raise RecordingError(where, f"the mask of shape {mask.shape} reads 1...1 0...0 along both axes and the "
+    raise DatasetFileError(where, f"the mask of shape {mask.shape} reads 1...1 0...0 along both axes and the "
                                 f"observations do not tell which is time; set time_axis (0 or 1)")  # fmt: skip
 
 
@@ -94,10 +94,11 @@ def _load_goals(path: Path, mask: np.ndarray, time_axis: int) -> np.ndarray:
     try:
         goals = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # noqa: BLE001 - weights_only refuses pickles with a bare UnpicklingError
-        raise RecordingError(path, f"not a plain tensor file loadable without pickles ({type(err).__name__}: {err})") \
+        reason = str(err).split(".")[0]  # torch's advice on unpickling untrusted files follows; it is not ours to give
+        raise DatasetFileError(path, f"not a plain tensor file loadable without pickles ({type(err).__name__}: {reason})") \
             from err  # fmt: skip
     if not isinstance(goals, torch.Tensor):
-        raise RecordingError(path, f"must hold one tensor, got {type(goals).__name__}")
+        raise DatasetFileError(path, f"must hold one tensor, got {type(goals).__name__}")
     goals = goals.detach().numpy().astype(np.float32)
     n = mask.shape[1 - time_axis]
     if goals.ndim == 2 and goals.shape[0] == n:
@@ -107,9 +108,9 @@ def _load_goals(path: Path, mask: np.ndarray, time_axis: int) -> np.ndarray:
         valid = _episodes_first(mask, time_axis).astype(bool)
         per_episode = np.where(valid[..., None], steps, 0.0).max(axis=1)
     else:
-        raise RecordingError(path, f"shape {goals.shape} fits neither [{n}, K] nor the mask's {mask.shape} + [K]")
+        raise DatasetFileError(path, f"shape {goals.shape} fits neither [{n}, K] nor the mask's {mask.shape} + [K]")
     if not np.isfinite(per_episode).all():
-        raise RecordingError(path, "has non-finite values")
+        raise DatasetFileError(path, "has non-finite values")
     return per_episode
 
 
@@ -117,7 +118,7 @@ def read_bet_arrays(folder: str | Path, config: BetArraysConfig = BetArraysConfi
     """Every episode of a BeT relay-kitchen folder, validated; raises RecordingError naming the file."""
     folder = Path(folder)
     if not folder.is_dir():
-        raise RecordingError(folder, "no such folder (a BeT relay-kitchen folder of .npy arrays)")
+        raise DatasetFileError(folder, "no such folder (a BeT relay-kitchen folder of .npy arrays)")
     observations = _load_array(folder, OBSERVATIONS)
     actions = _load_array(folder, ACTIONS)
     mask = _load_array(folder, MASK)
@@ -125,9 +126,9 @@ def read_bet_arrays(folder: str | Path, config: BetArraysConfig = BetArraysConfi
         mask = mask[..., 0]
     for name, values in ((OBSERVATIONS, observations), (ACTIONS, actions)):
         if values.ndim != 3 or values.shape[:2] != mask.shape:
-            raise RecordingError(folder / name, f"shape {values.shape} does not match the mask's {mask.shape} + [D]")
+            raise DatasetFileError(folder / name, f"shape {values.shape} does not match the mask's {mask.shape} + [D]")
         if not np.issubdtype(values.dtype, np.number):
-            raise RecordingError(folder / name, f"dtype {values.dtype} is not numeric")
+            raise DatasetFileError(folder / name, f"dtype {values.dtype} is not numeric")
     time_axis = find_time_axis(mask, folder / MASK, config.time_axis, observations)
     goals = _load_goals(folder / GOALS, mask, time_axis) if (folder / GOALS).is_file() else None
     observations, actions = _episodes_first(observations, time_axis), _episodes_first(actions, time_axis)

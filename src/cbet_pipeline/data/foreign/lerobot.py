@@ -44,7 +44,7 @@ from cbet_pipeline.data.foreign.base import (
 from cbet_pipeline.data.frames import camera_columns, iter_episode_frames
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.files import new_stage, publish_directory
-from cbet_pipeline.recording import RecordingError, VideoError, VideoWriter, check_video
+from cbet_pipeline.recording import DatasetFileError, VideoError, VideoWriter, check_video
 from cbet_pipeline.recording.video import TIMESTAMP_TOLERANCE_S
 
 FORMAT = "lerobot"
@@ -274,9 +274,9 @@ def _vectors(table: pa.Table, key: str, where: Path) -> np.ndarray:
     if pa.types.is_list(column.type) or pa.types.is_large_list(column.type):
         sizes = set(pc.list_value_length(column).to_pylist())
         if len(sizes) != 1:
-            raise RecordingError(where, f"column {key!r} has rows of different lengths {sorted(sizes)[:5]}")
+            raise DatasetFileError(where, f"column {key!r} has rows of different lengths {sorted(sizes)[:5]}")
         return column.flatten().to_numpy(zero_copy_only=False).reshape(len(column), sizes.pop())
-    raise RecordingError(where, f"column {key!r} is {column.type}, not a vector per frame")
+    raise DatasetFileError(where, f"column {key!r} is {column.type}, not a vector per frame")
 
 
 def _make(path: Path) -> Path:
@@ -288,35 +288,35 @@ def _read_info(folder: Path) -> dict:
     path = folder / INFO
     if not path.is_file():
         if (folder / "meta/episodes.jsonl").is_file():
-            raise RecordingError(path, f"missing; {V21_ADVICE}")
-        raise RecordingError(path, "missing: a LeRobot dataset folder has meta/info.json")
+            raise DatasetFileError(path, f"missing; {V21_ADVICE}")
+        raise DatasetFileError(path, "missing: a LeRobot dataset folder has meta/info.json")
     try:
         info = json.loads(path.read_text())
     except (ValueError, UnicodeDecodeError) as err:
-        raise RecordingError(path, f"not JSON ({err})") from err
+        raise DatasetFileError(path, f"not JSON ({err})") from err
     version = info.get("codebase_version") if isinstance(info, dict) else None
     if not isinstance(version, str):
-        raise RecordingError(path, "has no codebase_version (LeRobot v3.x datasets say \"v3.0\")")
+        raise DatasetFileError(path, "has no codebase_version (LeRobot v3.x datasets say \"v3.0\")")
     if version.startswith("v2"):
-        raise RecordingError(path, f"codebase_version {version!r}: {V21_ADVICE}")
+        raise DatasetFileError(path, f"codebase_version {version!r}: {V21_ADVICE}")
     if not version.startswith("v3."):
-        raise RecordingError(path, f"codebase_version {version!r} is not supported (this reader reads v3.x)")
+        raise DatasetFileError(path, f"codebase_version {version!r} is not supported (this reader reads v3.x)")
     for key in ("fps", "features", "total_episodes", "total_frames"):
         if key not in info:
-            raise RecordingError(path, f"has no {key!r}")
+            raise DatasetFileError(path, f"has no {key!r}")
     return info
 
 
 def _read_parquets(folder: Path, pattern: str, what: str) -> list[tuple[Path, pa.Table]]:
     files = sorted(folder.glob(pattern))
     if not files:
-        raise RecordingError(folder / pattern, f"no {what} files")
+        raise DatasetFileError(folder / pattern, f"no {what} files")
     out = []
     for path in files:
         try:
             out.append((path, pq.read_table(path)))
         except (pa.ArrowException, OSError) as err:
-            raise RecordingError(path, f"unreadable parquet ({err})") from err
+            raise DatasetFileError(path, f"unreadable parquet ({err})") from err
     return out
 
 
@@ -328,15 +328,15 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
     fps = float(info["fps"])
     for key in (config.state_key, config.action_key, *config.camera_keys.values()):
         if key not in info["features"]:
-            raise RecordingError(folder / INFO, f"the mapping names feature {key!r}, which this dataset lacks; it "
+            raise DatasetFileError(folder / INFO, f"the mapping names feature {key!r}, which this dataset lacks; it "
                                                 f"has {sorted(info['features'])}")  # fmt: skip
     for camera, key in config.camera_keys.items():
         if info["features"][key].get("dtype") != "video":
-            raise RecordingError(folder / INFO, f"feature {key!r} (camera {camera!r}) is "
+            raise DatasetFileError(folder / INFO, f"feature {key!r} (camera {camera!r}) is "
                                                 f"{info['features'][key].get('dtype')!r}, not 'video': images stored in "
                                                 "the parquet files are not read")  # fmt: skip
         if not info.get("video_path"):
-            raise RecordingError(folder / INFO, f"has no video_path, yet camera {camera!r} maps to video {key!r}")
+            raise DatasetFileError(folder / INFO, f"has no video_path, yet camera {camera!r} maps to video {key!r}")
     episode_tables = _read_parquets(folder, "meta/episodes/chunk-*/file-*.parquet", "episode index")
     index = pa.concat_tables([t for _, t in episode_tables], promote_options="permissive").to_pylist()
     index.sort(key=lambda e: e["episode_index"])
@@ -344,10 +344,10 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
     for path, table in _read_parquets(folder, "data/chunk-*/file-*.parquet", "data"):
         missing = {config.state_key, config.action_key, "episode_index", "frame_index", "timestamp"} - set(table.column_names)
         if missing:
-            raise RecordingError(path, f"has no column(s) {sorted(missing)}")
+            raise DatasetFileError(path, f"has no column(s) {sorted(missing)}")
         data[path.relative_to(folder).as_posix()] = table
     if info["total_episodes"] != len(index) or info["total_frames"] != sum(t.num_rows for t in data.values()):
-        raise RecordingError(folder / INFO, f"says {info['total_episodes']} episodes and {info['total_frames']} frames; "
+        raise DatasetFileError(folder / INFO, f"says {info['total_episodes']} episodes and {info['total_frames']} frames; "
                                             f"the files hold {len(index)} and "
                                             f"{sum(t.num_rows for t in data.values())}")  # fmt: skip
     episodes = []
@@ -356,24 +356,24 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
         key = info.get("data_path", DATA_PATH).format(chunk_index=int(row["data/chunk_index"]),
                                                       file_index=int(row["data/file_index"]))  # fmt: skip
         if key not in data:
-            raise RecordingError(folder / key, f"missing: episode {e}'s rows live there (meta/episodes)")
+            raise DatasetFileError(folder / key, f"missing: episode {e}'s rows live there (meta/episodes)")
         table = data[key]
         rows = table.filter(pc.equal(table.column("episode_index"), e))
         if rows.num_rows != int(row["length"]):
-            raise RecordingError(folder / key, f"episode {e} has {rows.num_rows} rows; meta/episodes says "
+            raise DatasetFileError(folder / key, f"episode {e} has {rows.num_rows} rows; meta/episodes says "
                                                f"{row['length']}")  # fmt: skip
         if "dataset_to_index" in row and int(row["dataset_to_index"]) - int(row["dataset_from_index"]) != rows.num_rows:
-            raise RecordingError(folder / key, f"episode {e}: dataset_from_index..dataset_to_index spans "
+            raise DatasetFileError(folder / key, f"episode {e}: dataset_from_index..dataset_to_index spans "
                                                f"{int(row['dataset_to_index']) - int(row['dataset_from_index'])} rows, "
                                                f"the file has {rows.num_rows}")  # fmt: skip
         frame_index = rows.column("frame_index").to_numpy()
         if not np.array_equal(frame_index, np.arange(len(frame_index))):
-            raise RecordingError(folder / key, f"episode {e}: frame_index is not 0..{len(frame_index) - 1} in order")
+            raise DatasetFileError(folder / key, f"episode {e}: frame_index is not 0..{len(frame_index) - 1} in order")
         timestamp = rows.column("timestamp").to_numpy().astype(np.float64)
         late = np.abs(timestamp - frame_index / fps)
         if (late > TIMESTAMP_TOLERANCE_S).any():
             t = int(np.argmax(late))
-            raise RecordingError(folder / key, f"episode {e}: frame {t} has timestamp {timestamp[t]:.6f} s, not "
+            raise DatasetFileError(folder / key, f"episode {e}: frame {t} has timestamp {timestamp[t]:.6f} s, not "
                                                f"{t / fps:.6f} s at {fps:g} fps (frames must not be resampled)")
         videos = [_episode_video(folder, info, row, camera, key, fps) for camera, key in config.camera_keys.items()]
         saved = json.loads(row[OUR_METADATA]) if row.get(OUR_METADATA) else {}
@@ -394,15 +394,15 @@ def _episode_video(folder: Path, info: dict, row: dict, camera: str, key: str, f
     e, length = int(row["episode_index"]), int(row["length"])
     columns = [f"videos/{key}/{c}" for c in ("chunk_index", "file_index", "from_timestamp", "to_timestamp")]
     if any(row.get(c) is None for c in columns):
-        raise RecordingError(folder / EPISODES_DIR, f"episode {e} has no {[c for c in columns if row.get(c) is None]}")
+        raise DatasetFileError(folder / EPISODES_DIR, f"episode {e} has no {[c for c in columns if row.get(c) is None]}")
     file = info["video_path"].format(video_key=key, chunk_index=int(row[columns[0]]), file_index=int(row[columns[1]]))
     start, stop = float(row[columns[2]]), float(row[columns[3]])
     first = int(round(start * fps))
     if abs(start - first / fps) > TIMESTAMP_TOLERANCE_S:
-        raise RecordingError(folder / file, f"episode {e}: from_timestamp {start:.6f} s falls between frames at {fps:g} "
+        raise DatasetFileError(folder / file, f"episode {e}: from_timestamp {start:.6f} s falls between frames at {fps:g} "
                                             "fps (frames are not resampled)")  # fmt: skip
     if abs((stop - start) - length / fps) > TIMESTAMP_TOLERANCE_S:
-        raise RecordingError(folder / file, f"episode {e}: {key} spans {stop - start:.6f} s "
+        raise DatasetFileError(folder / file, f"episode {e}: {key} spans {stop - start:.6f} s "
                                             f"({(stop - start) * fps:.2f} frames), the episode has {length} frames")
     shape = info["features"][key].get("shape") or [None, None]
     return ImportedVideo(camera, file, first, width=int(shape[1]), height=int(shape[0]),
@@ -422,9 +422,11 @@ def _check_video_files(folder: Path, episodes: list[dict], fps: float) -> None:
         taken.sort()
         for (_, end, before, _), (start, _, after, _) in zip(taken, taken[1:]):
             if start < end:
-                raise RecordingError(folder / file, f"episodes {Path(before).name} and {Path(after).name} share frames "
+                raise DatasetFileError(folder / file, f"episodes {Path(before).name} and {Path(after).name} share frames "
                                                     f"{start}..{end - 1}")  # fmt: skip
         try:
             check_video(folder / file, taken[-1][1], size=taken[0][3], fps=fps)
         except VideoError as err:
-            raise RecordingError(folder / file, f"{err} (meta/episodes: its episodes take {taken[-1][1]} frames)") from err
+            problem = str(err).removeprefix(f"{folder / file}: ")  # the error names the file already
+            raise DatasetFileError(folder / file, f"{problem} (meta/episodes: its episodes take {taken[-1][1]} frames)") \
+                from err

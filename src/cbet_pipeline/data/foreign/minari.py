@@ -28,7 +28,7 @@ from minari.data_collector import EpisodeBuffer
 from cbet_pipeline.data.foreign.base import ImportedEpisodes, exported_metadata, imported_episode
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.files import new_stage, publish_directory
-from cbet_pipeline.recording import RecordingError
+from cbet_pipeline.recording import DatasetFileError, RecordingError
 
 FORMAT = "minari"
 OBSERVATION_KEY = "observation"  # the state inside a Dict observation (gymnasium-robotics' convention)
@@ -82,12 +82,12 @@ def read_minari(config: MinariConfig) -> ImportedEpisodes:
     folder = dataset_folder(config)
     data = folder / "data"
     if not (data / "metadata.json").is_file():
-        raise RecordingError(data / "metadata.json", f"missing: no Minari dataset {config.dataset_id!r} under "
+        raise DatasetFileError(data / "metadata.json", f"missing: no Minari dataset {config.dataset_id!r} under "
                                                      f"{folder.parent}")  # fmt: skip
     try:
         dataset = minari.MinariDataset(data)
     except Exception as err:  # noqa: BLE001 - minari raises bare ValueError/KeyError/OSError on bad files
-        raise RecordingError(data, f"Minari cannot open it ({type(err).__name__}: {err})") from err
+        raise DatasetFileError(data, f"Minari cannot open it ({type(err).__name__}: {err})") from err
     env_id = config.env_id or (dataset.env_spec.id if dataset.env_spec is not None else "unknown")
     metas = list(dataset.storage.get_episode_metadata(dataset.episode_indices))
     episodes = []
@@ -114,7 +114,7 @@ def read_minari(config: MinariConfig) -> ImportedEpisodes:
         record["observation_parts"] = parts
         episodes.append(record)
     if len(episodes) != dataset.total_episodes:
-        raise RecordingError(data, f"metadata says {dataset.total_episodes} episodes, {len(episodes)} were read")
+        raise DatasetFileError(data, f"metadata says {dataset.total_episodes} episodes, {len(episodes)} were read")
     return ImportedEpisodes(folder, FORMAT, episodes)
 
 
