@@ -152,11 +152,13 @@ stages:
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
+      - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/tracking.py
@@ -310,6 +312,7 @@ stages:
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/recordings.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/pipelines/__init__.py

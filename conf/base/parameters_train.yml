@@ -30,7 +30,13 @@ blockpush:
       seed: 0
       num_threads: 2
       validation_batches: 50
+      device: auto              # a CUDA device when there is one (each rank its LOCAL_RANK's), else cpu
+      precision: auto           # bfloat16 autocast on CUDA, float32 on the CPU
     registered_model_name: cbet-blockpush
+    # Data-parallel workers on this machine (PyTorch DDP via its elastic launcher; gloo on the
+    # CPU, nccl on GPUs). Each takes 1/N of every batch; give each num_threads / N threads.
+    distributed:
+      nproc_per_node: 1
 
 # C-BeT on the kitchen. The paper's model (6 layers, 6 heads, 120 wide) is `--env paper`;
 # this default is sized so the kitchen main job fits about 45 minutes on 2 cores.
@@ -63,3 +69,5 @@ kitchen:
       num_threads: 2
       validation_batches: 50
     registered_model_name: cbet-kitchen
+    distributed:
+      nproc_per_node: 1

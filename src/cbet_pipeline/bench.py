@@ -27,13 +27,21 @@ ceiling).
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
+import sys
 import tempfile
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import torch
+import torch.distributed as dist
+from torch.nn.parallel import DistributedDataParallel
 
 from cbet_pipeline.data.windows import Normalizer, ObservationProcessor, WindowSampler
+from cbet_pipeline.distributed import DistributedConfig, run_data_parallel
 from cbet_pipeline.encoders.byol import (
     BYOL,
     BYOLConfig,
@@ -48,7 +56,14 @@ from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.rollout import run_rollouts
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
-from cbet_pipeline.models.training import TrainConfig, keypoint_normalizer, make_optimizer, training_step
+from cbet_pipeline.models.training import (
+    DataParallel,
+    TrainConfig,
+    TrainingObjective,
+    keypoint_normalizer,
+    make_optimizer,
+    training_step,
+)
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.precision import PRECISIONS, resolve_precision
 
@@ -67,9 +82,8 @@ SAMPLER_DATA = {"blockpush": (500, 120, "episode_end"), "kitchen": (400, 410, "r
                 "kitchen-default": (400, 410, "random_future")}
 
 
-def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup: int = 20,
-                     threads: int = 2) -> float:
-    torch.set_num_threads(threads)
+def _train_step_setup(shape: str) -> tuple[WindowSampler, CBeT, torch.Tensor]:
+    """The train-step bench's sampler (random play of the shape's size) and model."""
     cfg = CBeTConfig(**SHAPES[shape])
     episodes, episode_length, goal_rule = SAMPLER_DATA[shape]
     rng = np.random.default_rng(0)
@@ -82,16 +96,77 @@ def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup:
     processor = ObservationProcessor(Normalizer.fit(states), cfg.obs_keep, cfg.goal_keep)
     sampler = WindowSampler(states, actions, first_row, length, cfg.window, cfg.goal_length, processor, centers,
                             goal_rule)  # fmt: skip
-    model = CBeT(cfg)
+    torch.manual_seed(0)
+    return sampler, CBeT(cfg), torch.from_numpy(centers)
+
+
+def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup: int = 20,
+                     threads: int = 2) -> float:  # fmt: skip
+    """Samples/s of the full training step in this process; inside a process group, the global
+    batch's samples/s of data-parallel steps (each rank its slice, DDP all-reducing)."""
+    torch.set_num_threads(threads)
+    parallel = DataParallel.current()
+    sampler, model, centers = _train_step_setup(shape)
     optimizer = make_optimizer(model, TrainConfig())
-    centers_t = torch.from_numpy(centers)
-    g = torch.Generator().manual_seed(0)
+    objective = None if parallel.world_size == 1 else DistributedDataParallel(TrainingObjective(model))
+    g = torch.Generator().manual_seed(0)  # the same global batches on every rank
     for i in range(warmup + steps):
         if i == warmup:
+            if parallel.world_size > 1:
+                dist.barrier()
             t0 = time.perf_counter()
         idx = torch.randint(len(sampler), (batch_size,), generator=g)
-        training_step(model, optimizer, sampler, idx, centers_t, 1.0, g)
+        local = parallel.shard(idx)
+        training_step(model, optimizer, sampler, local, centers, 1.0, g, objective,
+                      len(local) * parallel.world_size / len(idx))  # fmt: skip
     return steps * batch_size / (time.perf_counter() - t0)
+
+
+def _data_parallel_rank(shape: str, batch_size: int, steps: int, threads: int) -> dict[str, float]:
+    """One rank of the ddp bench: data-parallel steps, then the all-reduce of one step's
+    gradients (all parameters, one flat tensor) on its own."""
+    samples_per_s = bench_train_step(shape, batch_size, steps, threads=threads)
+    flat = torch.zeros(sum(p.numel() for p in CBeT(CBeTConfig(**SHAPES[shape])).parameters()))
+    dist.barrier()
+    t0 = time.perf_counter()
+    for _ in range(50):
+        dist.all_reduce(flat)
+    return {"samples_per_s": samples_per_s, "allreduce_ms": (time.perf_counter() - t0) / 50 * 1000,
+            "parameters": float(flat.numel())}  # fmt: skip
+
+
+def bench_data_parallel(shape: str, nproc: int, batch_size: int = 64, steps: int = 200,
+                        threads: int = 1) -> dict[str, float]:  # fmt: skip
+    """Global samples/s of `nproc` gloo DDP workers (torch's elastic launcher) and the
+    all-reduce time per step; one process trains without a process group."""
+    if nproc == 1:
+        return {"samples_per_s": bench_train_step(shape, batch_size, steps, threads=threads), "allreduce_ms": 0.0}
+    return run_data_parallel(_data_parallel_rank, DistributedConfig(nproc_per_node=nproc, backend="gloo"), shape,
+                             batch_size, steps, threads)[0]  # fmt: skip
+
+
+BUSY_LOOP = "while True: pass"  # one ordinary busy process at normal priority
+
+
+@contextmanager
+def busy_processes(count: int = 1) -> Iterator[list[subprocess.Popen]]:
+    """Competing processes, each keeping one core busy, for as long as the block runs."""
+    competitors = [subprocess.Popen([sys.executable, "-c", BUSY_LOOP]) for _ in range(count)]
+    try:
+        time.sleep(0.5)  # running before the timed loop starts
+        yield competitors
+    finally:
+        for competitor in competitors:
+            competitor.kill()
+            competitor.wait()
+
+
+def alone_and_beside_busy(measure: Callable[[], float], competitors: int = 1) -> tuple[float, float]:
+    """`measure()` alone, then again beside `competitors` busy processes it starts and stops."""
+    alone = measure()
+    with busy_processes(competitors):
+        beside = measure()
+    return alone, beside
 
 
 def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, precision: str = "auto",
@@ -230,6 +305,15 @@ def main(argv: list[str] | None = None) -> int:
     ts.add_argument("--batch-size", type=int, default=64)
     ts.add_argument("--steps", type=int, default=200)
     ts.add_argument("--threads", type=int, default=2)
+    ts.add_argument("--beside-busy", action="store_true",
+                    help=f"also time it beside busy processes (python -c {BUSY_LOOP!r}) started by the bench")
+    ts.add_argument("--competitors", type=int, default=1, help="how many busy processes with --beside-busy")
+    dp = sub.add_parser("ddp", help="data-parallel train steps: global samples/s per process count, all-reduce cost")
+    dp.add_argument("--shape", choices=sorted(SHAPES), default="blockpush")
+    dp.add_argument("--nproc", type=int, nargs="+", default=[1, 2])
+    dp.add_argument("--batch-size", type=int, default=64)
+    dp.add_argument("--steps", type=int, default=200)
+    dp.add_argument("--threads", type=int, default=1, help="torch threads per process")
     by = sub.add_parser("byol", help="BYOL training and frame embedding throughput (ResNet-18)")
     by.add_argument("--image-size", type=int, default=96)
     by.add_argument("--batch-size", type=int, default=64)
@@ -260,6 +344,13 @@ def main(argv: list[str] | None = None) -> int:
     ke.add_argument("--shape", choices=["kitchen", "kitchen-default"], default="kitchen-default")
     ke.add_argument("--videos", type=int, default=0, help="rollouts filmed at 128 px (the evaluate stage films 2)")
     args = parser.parse_args(argv)
+    if args.bench == "ddp":
+        print(f"shape={args.shape} global_batch={args.batch_size} threads_per_process={args.threads} backend=gloo")
+        for nproc in args.nproc:
+            result = bench_data_parallel(args.shape, nproc, args.batch_size, args.steps, args.threads)
+            step_ms = 1000 * args.batch_size / result["samples_per_s"]
+            print(f"nproc={nproc} samples_per_s={result['samples_per_s']:.0f} step_ms={step_ms:.1f} "
+                  f"allreduce_ms={result['allreduce_ms']:.2f}")  # fmt: skip
     if args.bench == "kitchen-eval":
         with_policy, physics = bench_kitchen_eval(args.envs, args.max_steps, args.workers, args.threads, args.shape,
                                                   args.videos)  # fmt: skip
@@ -289,10 +380,20 @@ def main(argv: list[str] | None = None) -> int:
         print(f"byol_train_images_per_s={train_ips:.1f}")
         print(f"embed_images_per_s={embed_ips:.0f}")
     if args.bench == "train-step":
-        sps = bench_train_step(args.shape, args.batch_size, args.steps, threads=args.threads)
+        def measure() -> float:
+            return bench_train_step(args.shape, args.batch_size, args.steps, threads=args.threads)
+
+        alone, beside = alone_and_beside_busy(measure, args.competitors) if args.beside_busy else (measure(), None)
+        sps = alone
         ref = REFERENCE_SAMPLES_PER_S[args.shape]
-        print(f"shape={args.shape} batch={args.batch_size} threads={args.threads}")
+        print(f"shape={args.shape} batch={args.batch_size} threads={args.threads} "
+              f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '')} "
+              f"GOMP_SPINCOUNT={os.environ.get('GOMP_SPINCOUNT', '')}")  # fmt: skip
         print(f"samples_per_s={sps:.0f}")
+        if beside is not None:
+            print(f"competitors={args.competitors}")
+            print(f"beside_busy_samples_per_s={beside:.0f}")
+            print(f"slowdown_beside_busy={alone / beside:.2f}")
         print(f"reference_samples_per_s={ref:.0f} (authors' model alone, no data loading)")
         print(f"speedup_vs_reference={sps / ref:.2f}")
     return 0

@@ -40,7 +40,7 @@ from cbet_pipeline.seeding import seed_everything
 class FittedPolicy:
     policy: Policy
     result: TrainResult
-    data: TrainingData
+    data: TrainingData | None  # None when the fit ran in worker processes (the samplers stayed there)
 
 
 def fit_policy(
@@ -190,8 +190,8 @@ def split_stage_params(params: dict[str, Any], stage_keys: tuple[str, ...]) -> t
             {k: v for k, v in params.items() if k in stage_keys})  # fmt: skip
 
 
-TRAIN_KEYS = ("registered_model_name",)  # the train stage's own keys beside its recipe (parameters_train.yml)
-VISUAL_KEYS = ("registered_model_name", "proprio_repeat", "head_pretraining_steps")
+TRAIN_KEYS = ("registered_model_name", "distributed")  # the train stage's own keys beside its recipe
+VISUAL_KEYS = ("registered_model_name", "proprio_repeat", "head_pretraining_steps", "distributed")
 
 
 def training_recipe(params: dict[str, Any]) -> TrainingRecipe:

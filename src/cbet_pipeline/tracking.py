@@ -21,8 +21,10 @@ import signal
 import socket
 import subprocess
 import threading
+import time
 import warnings
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -33,7 +35,7 @@ from kedro.io import AbstractDataset
 from kedro.pipeline import Pipeline
 from mlflow.data.dataset_source_registry import resolve_dataset_source
 from mlflow.data.meta_dataset import MetaDataset
-from mlflow.entities import Run, RunStatus
+from mlflow.entities import Metric, Run, RunStatus
 from mlflow.tracking import MlflowClient
 
 log = logging.getLogger(__name__)
@@ -58,6 +60,29 @@ def log_epoch_metrics(epoch: int, record: dict, prefix: str = "") -> None:
         return
     metrics = {f"{prefix}{k}": float(v) for k, v in record.items() if k != "epoch" and math.isfinite(float(v))}
     mlflow.log_metrics(metrics, step=epoch)
+
+
+@dataclass(frozen=True)
+class EpochMetricsLogger:
+    """`log_epoch_metrics` into one run named by id: picklable, so rank 0 of a data-parallel
+    training, in a worker process, logs into the run of the `kedro run` that started it."""
+
+    run_id: str | None
+    tracking_uri: str
+    prefix: str = ""
+
+    @classmethod
+    def for_active_run(cls, prefix: str = "") -> EpochMetricsLogger:
+        run = mlflow.active_run()
+        return cls(run.info.run_id if run else None, mlflow.get_tracking_uri(), prefix)
+
+    def __call__(self, epoch: int, record: dict) -> None:
+        if self.run_id is None:
+            return
+        now = int(time.time() * 1000)
+        metrics = [Metric(f"{self.prefix}{k}", float(v), now, epoch) for k, v in record.items()
+                   if k != "epoch" and math.isfinite(float(v))]  # fmt: skip
+        MlflowClient(self.tracking_uri).log_batch(self.run_id, metrics=metrics)
 
 
 def log_policy_model(model_dir: str | Path, registered_model_name: str | None) -> str | None:

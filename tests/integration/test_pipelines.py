@@ -319,6 +319,38 @@ def test_training_again_from_scratch_gives_the_same_policy_bits(project):
     assert "up to date" in _run(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout  # the same bits: nothing to rerun
 
 
+def test_kedro_and_torchrun_train_data_parallel_with_rank_zero_logging(project):
+    """`train.distributed.nproc_per_node: 2` starts two DDP workers from `kedro run`; torchrun runs
+    the same training outside Kedro. Rank 0 logs each epoch into the run and writes the policy."""
+    from mlflow.tracking import MlflowClient
+
+    from cbet_pipeline.policy import Policy
+
+    kept = {p: p.read_bytes() for folder in ("data/06_models/blockpush", "data/08_reporting/blockpush")
+            for p in (project / folder).rglob("*") if p.is_file()}  # fmt: skip
+    client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("cbet_pipeline").experiment_id
+    two = "blockpush.train.distributed.nproc_per_node=2,blockpush.train.optimization.num_threads=1"
+    try:
+        _run(["kedro", "run", "--pipelines", "train", "--namespaces", "blockpush", "--params", two], project)
+        run = client.search_runs([experiment], order_by=["attributes.start_time DESC"], max_results=1)[0]
+        assert run.info.run_name == "train" and run.data.params["blockpush.train.distributed.nproc_per_node"] == "2"
+        assert [m.step for m in client.get_metric_history(run.info.run_id, "train.train_loss")] == [0, 1]
+        policy = Policy.load(project / "data/06_models/blockpush/cbet")
+        assert policy.metadata["epochs"] == 2
+        log = _run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2",
+                    "-m", "cbet_pipeline.torchrun", "--dataset", "blockpush", "--env", "tiny"], project)  # fmt: skip
+        run = client.search_runs([experiment], order_by=["attributes.start_time DESC"], max_results=1)[0]
+        assert run.info.run_name == "torchrun train blockpush", log.stderr[-2000:]
+        assert run.data.tags["world_size"] == "2"
+        assert [m.step for m in client.get_metric_history(run.info.run_id, "train.train_loss")] == [0, 1]
+        assert Policy.load(project / "data/06_models/blockpush/cbet").metadata["epochs"] == 2
+    finally:
+        for path, data in kept.items():
+            path.write_bytes(data)
+    assert "up to date" in _run(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout
+
+
 def test_dvc_exp_run_with_a_changed_parameter(project):
     _run(["dvc", "exp", "run", "evaluate@blockpush", "-S", "conf/base/parameters_evaluate.yml:blockpush.evaluate.seed=1"],
          project)  # fmt: skip

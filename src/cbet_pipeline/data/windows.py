@@ -8,6 +8,7 @@ whole arrays: one batch costs a handful of tensor gathers and no per-sample Pyth
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 from typing import Literal
@@ -114,6 +115,15 @@ class Batch:
     # Structured observations: per-camera feature maps beside `obs` (then the proprio part).
     obs_maps: dict[str, torch.Tensor] | None = None  # {camera: [B, T, C, H, W]}
     goal_maps: dict[str, torch.Tensor] | None = None  # {camera: [B, G, C, H, W]}
+
+    def to(self, device: torch.device) -> Batch:
+        """The batch on `device` (the sampler keeps its windows in host memory)."""
+        def move(value):
+            if isinstance(value, dict):
+                return {k: v.to(device, non_blocking=True) for k, v in value.items()}
+            return None if value is None else value.to(device, non_blocking=True)
+
+        return Batch(**{f.name: move(getattr(self, f.name)) for f in dataclasses.fields(self)})
 
 
 class WindowSampler:

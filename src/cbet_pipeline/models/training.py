@@ -1,18 +1,28 @@
 """The C-BeT training loop: AdamW, gradient clipping, per-epoch validation, and a checkpoint
-with optimizer state after every epoch so an interrupted run resumes where it stopped."""
+with optimizer state after every epoch so an interrupted run resumes where it stopped.
+
+Inside a `torch.distributed` process group (`cbet_pipeline.distributed` starts one) the same
+loop is data parallel: every rank draws the same shuffled order, takes slice `rank` of each
+global batch, and PyTorch's DistributedDataParallel all-reduces the gradients; its own
+random draws (future goals, dropout) come from a stream seeded by (seed, epoch, rank). Rank 0
+alone validates, writes the checkpoint and calls `on_epoch_end`."""
 
 from __future__ import annotations
 
 import hashlib
 import json
 import math
+import os
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 import torch
+import torch.distributed as dist
+from torch.nn.parallel import DistributedDataParallel
 
 from cbet_pipeline.data.windows import Batch, Normalizer, ObservationProcessor, WindowSampler, split_arrays
 from cbet_pipeline.files import staged_file
@@ -34,6 +44,68 @@ class TrainConfig:
     validation_batches: int = 50  # per epoch, fixed windows and goals
     lr_schedule: str = "constant"  # "constant" (paper) or "cosine" (linear warmup, then cosine to 10%)
     warmup_steps: int = 500
+    device: str = "auto"  # "auto": the process's CUDA device when there is one, else "cpu"
+    precision: str = "auto"  # "auto": bfloat16 autocast on CUDA, float32 on the CPU; or "bfloat16", "float32"
+
+
+TRAIN_PRECISIONS = ("auto", "bfloat16", "float32")
+
+
+def training_device(config: TrainConfig) -> torch.device:
+    """The device a run trains on: under torchrun each rank takes its LOCAL_RANK's GPU."""
+    if config.device != "auto":
+        return torch.device(config.device)
+    if not torch.cuda.is_available():
+        return torch.device("cpu")
+    return torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")) % torch.cuda.device_count())
+
+
+def autocast_dtype(config: TrainConfig, device: torch.device) -> torch.dtype | None:
+    """bfloat16 where it helps (CUDA); None means plain float32. bf16 on CPUs without native
+    support is emulated and far slower, so `auto` never picks it there."""
+    if config.precision not in TRAIN_PRECISIONS:
+        raise ValueError(f"precision must be one of {TRAIN_PRECISIONS}, got {config.precision!r}")
+    if config.precision == "bfloat16" or (config.precision == "auto" and device.type == "cuda"):
+        return torch.bfloat16
+    return None
+
+
+@dataclass(frozen=True)
+class DataParallel:
+    """Where this process sits in a data-parallel run (rank 0 of 1 outside a process group)."""
+
+    rank: int = 0
+    world_size: int = 1
+
+    @classmethod
+    def current(cls) -> DataParallel:
+        if dist.is_available() and dist.is_initialized():
+            return cls(dist.get_rank(), dist.get_world_size())
+        return cls()
+
+    @property
+    def is_main(self) -> bool:
+        return self.rank == 0
+
+    def shard(self, idx: torch.Tensor) -> torch.Tensor:
+        """This rank's slice of a global batch (slices differ in size by at most one)."""
+        return idx.tensor_split(self.world_size)[self.rank]
+
+    def stream_seed(self, seed: int, epoch: int) -> int:
+        """The seed of this rank's own draws in `epoch`: resumable without saved state."""
+        return int(np.random.SeedSequence([seed, epoch, self.rank]).generate_state(1)[0])
+
+
+class TrainingObjective(torch.nn.Module):
+    """A model's training losses as a forward pass: DistributedDataParallel synchronises the
+    gradients of what its wrapped module's forward computed, and `losses` is not `forward`."""
+
+    def __init__(self, model: torch.nn.Module):
+        super().__init__()
+        self.model = model
+
+    def forward(self, batch: Batch, bin_centers: torch.Tensor) -> dict[str, torch.Tensor]:
+        return self.model.losses(batch, bin_centers)
 
 
 def learning_rate(config: TrainConfig, step: int, total_steps: int) -> float:
@@ -52,7 +124,9 @@ class TrainResult:
     history: list[dict] = field(default_factory=list)
     resumed_from_epoch: int = 0
     wall_s: float = 0.0
-    samples_per_s: float = float("nan")
+    samples_per_s: float = float("nan")  # of this process (one rank of a data-parallel run)
+    training_windows: int = 0
+    world_size: int = 1
 
 
 def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.AdamW:
@@ -83,11 +157,22 @@ def training_step(
     bin_centers: torch.Tensor,
     grad_clip: float,
     generator: torch.Generator | None = None,
+    objective: Callable[[Batch, torch.Tensor], dict[str, torch.Tensor]] | None = None,
+    loss_scale: float = 1.0,
+    device: torch.device | None = None,
+    autocast: torch.dtype | None = None,
 ) -> dict[str, float]:
-    """One full step: gather the batch, forward, backward, clip, update."""
-    losses = batch_losses(model, sampler.batch(idx, generator), bin_centers)
+    """One full step: gather the batch, forward, backward, clip, update.
+
+    `objective` computes the losses instead of the model (a DDP-wrapped `TrainingObjective`);
+    `loss_scale` weights this rank's mean so that the ranks' average is the global batch's."""
+    batch = sampler.batch(idx, generator)
+    if device is not None and device.type != "cpu":
+        batch = batch.to(device)
+    with torch.autocast(device.type, dtype=autocast) if autocast is not None else nullcontext():
+        losses = (objective or model.losses)(batch, bin_centers)
     optimizer.zero_grad(set_to_none=True)
-    losses["loss"].backward()
+    (losses["loss"] * loss_scale if loss_scale != 1.0 else losses["loss"]).backward()
     torch.nn.utils.clip_grad_norm_(model.parameters(), grad_clip, foreach=True)
     optimizer.step()
     return {k: v.detach() for k, v in losses.items()}
@@ -101,6 +186,7 @@ def evaluate_loss(
     batch_size: int,
     batches: int,
     seed: int = 1234,
+    device: torch.device | None = None,
 ) -> dict[str, float]:
     """Mean losses over a fixed set of windows and goals (same every epoch)."""
     if len(sampler) == 0:
@@ -112,6 +198,8 @@ def evaluate_loss(
     for i, batch in enumerate(sampler.epoch(batch_size, g)):
         if i >= batches:
             break
+        if device is not None and device.type != "cpu":
+            batch = batch.to(device)
         losses = batch_losses(model, batch, bin_centers)
         for k, v in losses.items():
             totals[k] = totals.get(k, 0.0) + float(v) * len(batch.obs)
@@ -120,11 +208,11 @@ def evaluate_loss(
     return {k: v / n for k, v in totals.items()}
 
 
-def run_fingerprint(model: CBeT, config: TrainConfig, data_fingerprint: str) -> str:
-    """What a checkpoint must match to be resumed: model config, training config, data."""
-    blob = json.dumps(
-        {"model": model.config.to_json(), "train": asdict(config), "data": data_fingerprint}, sort_keys=True
-    )
+def run_fingerprint(model: CBeT, config: TrainConfig, data_fingerprint: str, world_size: int = 1) -> str:
+    """What a checkpoint must match to be resumed: model config, training config, data, and
+    the number of data-parallel ranks (another count gives other batches)."""
+    run = {"model": model.config.to_json(), "train": asdict(config), "data": data_fingerprint}
+    blob = json.dumps({**run, **({"world_size": world_size} if world_size > 1 else {})}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -145,21 +233,30 @@ def train(
     stop_after_epochs: int | None = None,
 ) -> TrainResult:
     """Train in place. With `checkpoint_path`, resume a matching checkpoint and write one
-    after every epoch. `stop_after_epochs` ends early (to test interruption)."""
+    after every epoch. `stop_after_epochs` ends early (to test interruption). Inside a process
+    group, train data parallel (the module docstring)."""
     generator = seed_everything(config.seed, config.num_threads)
-    centers = torch.from_numpy(np.asarray(bin_centers, np.float32))
+    parallel = DataParallel.current()
+    device = training_device(config)
+    autocast = autocast_dtype(config, device)
+    model.to(device)
+    centers = torch.from_numpy(np.asarray(bin_centers, np.float32)).to(device)
     optimizer = make_optimizer(model, config)
-    fingerprint = run_fingerprint(model, config, data_fingerprint)
-    result = TrainResult()
+    objective = None
+    if parallel.world_size > 1:
+        objective = DistributedDataParallel(TrainingObjective(model), broadcast_buffers=False,
+                                            device_ids=[device.index] if device.type == "cuda" else None)  # fmt: skip
+    fingerprint = run_fingerprint(model, config, data_fingerprint, parallel.world_size)
+    result = TrainResult(training_windows=len(train_sampler), world_size=parallel.world_size)
     start_epoch = 0
     ckpt_path = Path(checkpoint_path) if checkpoint_path else None
     if ckpt_path and ckpt_path.is_file():
-        ckpt = torch.load(ckpt_path, weights_only=True)
+        ckpt = torch.load(ckpt_path, weights_only=True, map_location=device)
         if ckpt.get("fingerprint") == fingerprint:
             model.load_state_dict(ckpt["model"])
             optimizer.load_state_dict(ckpt["optimizer"])
-            generator.set_state(ckpt["generator"])
-            torch.set_rng_state(ckpt["torch_rng"])
+            generator.set_state(ckpt["generator"].cpu())
+            torch.set_rng_state(ckpt["torch_rng"].cpu())
             start_epoch = int(ckpt["epoch"]) + 1
             result.history = json.loads(ckpt["history"])
             result.resumed_from_epoch = start_epoch
@@ -170,10 +267,15 @@ def train(
     t0 = time.perf_counter()
     samples = 0
     steps_per_epoch = (len(train_sampler) + config.batch_size - 1) // config.batch_size
-    bar = progress(total=(config.epochs - start_epoch) * steps_per_epoch, desc="train", unit="step")
+    bar = progress(total=(config.epochs - start_epoch) * steps_per_epoch, desc="train", unit="step",
+                   disable=not parallel.is_main)  # fmt: skip
     for epoch in range(start_epoch, config.epochs):
         sums: dict[str, float] = {}
-        order = torch.randperm(len(train_sampler), generator=generator)
+        order = torch.randperm(len(train_sampler), generator=generator)  # the same on every rank
+        draws = generator
+        if parallel.world_size > 1:  # this rank's own goals and dropout
+            draws = torch.Generator().manual_seed(parallel.stream_seed(config.seed, epoch))
+            torch.manual_seed(parallel.stream_seed(config.seed, epoch))
         for i in range(0, len(order), config.batch_size):
             idx = order[i : i + config.batch_size]
             lr = learning_rate(
@@ -181,22 +283,30 @@ def train(
             )
             for group in optimizer.param_groups:
                 group["lr"] = lr * group.get("lr_scale", 1.0)
-            losses = training_step(model, optimizer, train_sampler, idx, centers, config.grad_clip, generator)
-            for k, v in losses.items():
-                sums[k] = sums.get(k, 0.0) + float(v) * len(idx)
-            samples += len(idx)
             bar.update()
+            if len(idx) < parallel.world_size:  # a last batch too small to give every rank a window
+                continue
+            local = parallel.shard(idx)
+            losses = training_step(model, optimizer, train_sampler, local, centers, config.grad_clip, draws,
+                                   objective, len(local) * parallel.world_size / len(idx), device, autocast)  # fmt: skip
+            for k, v in losses.items():
+                sums[k] = sums.get(k, 0.0) + float(v) * len(local)
+            samples += len(local)
+        if parallel.world_size > 1:  # the global batch means, as one process would log them
+            totals = torch.tensor([sums[k] for k in sorted(sums)], dtype=torch.float64, device=device)
+            dist.all_reduce(totals)
+            sums = dict(zip(sorted(sums), totals.tolist()))
         record = {"epoch": epoch, "lr": lr, **{f"train_{k}": v / len(order) for k, v in sums.items()}}
-        if validation_sampler is not None:
+        if validation_sampler is not None and parallel.is_main:
             val = evaluate_loss(
-                model, validation_sampler, centers, config.batch_size, config.validation_batches
+                model, validation_sampler, centers, config.batch_size, config.validation_batches, device=device
             )
             record.update({f"validation_{k}": v for k, v in val.items()})
         result.history.append(record)
         bar.set_postfix(
             loss=f"{record['train_loss']:.3f}", val=f"{record.get('validation_loss', float('nan')):.3f}"
         )
-        if ckpt_path:
+        if ckpt_path and parallel.is_main:
             _save_atomic(
                 {
                     "fingerprint": fingerprint,
@@ -209,7 +319,7 @@ def train(
                 },
                 ckpt_path,
             )
-        if on_epoch_end:
+        if on_epoch_end and parallel.is_main:
             on_epoch_end(epoch, record)
         if stop_after_epochs is not None and epoch + 1 - start_epoch >= stop_after_epochs:
             break
@@ -217,6 +327,7 @@ def train(
     result.wall_s = time.perf_counter() - t0
     result.samples_per_s = samples / result.wall_s if result.wall_s > 0 else float("nan")
     model.eval()
+    model.to("cpu")  # the policy acts on the CPU, beside the simulator
     return result
 
 

@@ -16,6 +16,7 @@ import torch
 
 from cbet_pipeline.data.foreign import ForeignSource
 from cbet_pipeline.data.tables import PlayTables
+from cbet_pipeline.distributed import DistributedConfig, fit_recipe
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
 from cbet_pipeline.encoders.fit import reconstruction_targets
 from cbet_pipeline.envs.task import DatasetDescription
@@ -26,7 +27,7 @@ from cbet_pipeline.models.training import plot_history
 from cbet_pipeline.pipelines import mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.recording import RecordingSet
-from cbet_pipeline.tracking import log_epoch_metrics, log_policy_model
+from cbet_pipeline.tracking import EpochMetricsLogger, log_policy_model
 
 log = logging.getLogger(__name__)
 
@@ -36,7 +37,8 @@ def train_policy(
     tables: PlayTables, action_bins: ActionBins, checkpoint: Path, params: dict[str, Any]
 ):
     """C-BeT on the state observations."""
-    return _train(tables.steps, tables.episodes, action_bins, checkpoint, training_recipe(params))
+    return _train(tables.steps, tables.episodes, action_bins, checkpoint, training_recipe(params),
+                  DistributedConfig.from_params(params.get("distributed")))  # fmt: skip
 
 
 def train_visual_policy(
@@ -73,9 +75,11 @@ def train_visual_policy(
             before_training = _pretrain_heads(tables, recordings, feature_maps, encoder, params, seed)
     else:
         observations = observation_matrix(features, tables.steps, encoder.config)
+    distributed = DistributedConfig.from_params(params.get("distributed", train_params.get("distributed")))
     policy, history, plot, _, metrics = _train(
-        tables.steps, tables.episodes, action_bins, checkpoint, recipe, observations, maps, before_training
-    )
+        tables.steps, tables.episodes, action_bins, checkpoint, recipe, distributed, observations, maps,
+        before_training,
+    )  # fmt: skip
     visual = VisualPolicy(policy, encoder)
     if visual.reads_maps:  # how precisely the trained heads' keypoints place the blocks
         errors = trained_keypoint_readout(task, visual, features, feature_maps, tables.steps, tables.episodes)
@@ -100,20 +104,20 @@ def _pretrain_heads(tables, recordings, feature_maps, encoder, params, seed: int
     return pretrain
 
 
-def _train(steps, episodes, bins, checkpoint, recipe: TrainingRecipe, observations=None, maps=None,
-           before_training=None):  # fmt: skip
-    fitted = recipe.fit(
-        steps, episodes, bins.centers, checkpoint_path=checkpoint, observations=observations, maps=maps,
-        before_training=before_training, on_epoch_end=lambda epoch, record: log_epoch_metrics(epoch, record, "train."),
+def _train(steps, episodes, bins, checkpoint, recipe: TrainingRecipe, distributed: DistributedConfig,
+           observations=None, maps=None, before_training=None):  # fmt: skip
+    fitted = fit_recipe(
+        recipe, distributed, steps, episodes, bins.centers, checkpoint_path=checkpoint, observations=observations,
+        maps=maps, before_training=before_training, on_epoch_end=EpochMetricsLogger.for_active_run("train."),
     )  # fmt: skip
     policy, result = fitted.policy, fitted.result
-    log.info("%s with %d parameters; %d training windows", fitted.policy.architecture,
-             sum(p.numel() for p in policy.model.parameters()), len(fitted.data.train))  # fmt: skip
+    log.info("%s with %d parameters; %d training windows over %d data-parallel process(es)", policy.architecture,
+             sum(p.numel() for p in policy.model.parameters()), result.training_windows, result.world_size)  # fmt: skip
     if result.resumed_from_epoch:
         log.info("resumed from the checkpoint at epoch %d", result.resumed_from_epoch)
     final = result.history[-1] if result.history else {}
     metrics = {
-        "samples_per_s": result.samples_per_s,
+        "samples_per_s": result.samples_per_s * result.world_size,  # all ranks together
         "wall_s": result.wall_s,
         "resumed_from_epoch": float(result.resumed_from_epoch),
         **{k: v for k, v in final.items() if k != "epoch"},
