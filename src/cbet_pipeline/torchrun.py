@@ -26,6 +26,7 @@ from kedro.framework.startup import bootstrap_project
 
 from cbet_pipeline.distributed import process_group_backend
 from cbet_pipeline.pipelines.train.nodes import train_policy
+from cbet_pipeline.pipelines.train.pipeline import TRAIN_OUTPUTS
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,10 +49,10 @@ def main(argv: list[str] | None = None) -> int:
             main_rank = dist.get_rank() == 0
             run = mlflow.start_run(run_name=f"torchrun train {args.dataset}") if main_rank else nullcontext()
             with run:
-                policy, history, _, _, metrics = train_policy(tables, bins, checkpoint, params)
-                if main_rank:
-                    catalog.save(f"{args.dataset}.cbet_policy", policy)
-                    mlflow.log_metrics({f"train.{k}": float(v) for k, v in metrics.items()})
+                outputs = train_policy(tables, bins, checkpoint, params)
+                if main_rank:  # what the train node's outputs are, saved where the catalog keeps them
+                    for name, value in zip(TRAIN_OUTPUTS, outputs, strict=True):
+                        catalog.save(f"{args.dataset}.{name}", value)
                     mlflow.set_tags({"world_size": str(dist.get_world_size()), "launcher": "torchrun"})
     finally:
         dist.destroy_process_group()

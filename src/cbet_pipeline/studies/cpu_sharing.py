@@ -57,21 +57,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("data/08_reporting/cpu_sharing.jsonl"))
     args = parser.parse_args(argv)
     args.out.parent.mkdir(parents=True, exist_ok=True)
+    runs: dict[tuple[str, str], list[dict[str, float]]] = {(sh, st): [] for sh in args.shapes for st in args.settings}
+    for repeat in range(args.repeats):  # settings interleaved, so a drift of the machine's speed hits them all
+        for shape, setting in runs:
+            runs[shape, setting].append(run_bench(shape, setting, args.competitors, args.steps))
+            record = {"shape": shape, "setting": setting, "competitors": args.competitors, "repeat": repeat,
+                      **runs[shape, setting][-1]}  # fmt: skip
+            print(json.dumps(record), flush=True)
+            with args.out.open("a") as f:
+                f.write(json.dumps(record) + "\n")
     rows = []
-    for shape in args.shapes:
-        for setting in args.settings:
-            runs = []
-            for repeat in range(args.repeats):
-                runs.append(run_bench(shape, setting, args.competitors, args.steps))
-                record = {"shape": shape, "setting": setting, "competitors": args.competitors, "repeat": repeat,
-                          **runs[-1]}  # fmt: skip
-                with args.out.open("a") as f:
-                    f.write(json.dumps(record) + "\n")
-            alone = statistics.median(r["alone"] for r in runs)
-            beside = statistics.median(r["beside"] for r in runs)
-            slowdown = statistics.median(r["alone"] / r["beside"] for r in runs)
-            rows.append(f"| {shape} | {setting} | {alone:,.0f} | {beside:,.0f} | {slowdown:.2f}x |")
-            print(rows[-1], flush=True)
+    for (shape, setting), done in runs.items():
+        alone = statistics.median(r["alone"] for r in done)
+        beside = statistics.median(r["beside"] for r in done)
+        slowdown = statistics.median(r["alone"] / r["beside"] for r in done)
+        rows.append(f"| {shape} | {setting} | {alone:,.0f} | {beside:,.0f} | {slowdown:.2f}x |")
     print(f"\nmedians of {args.repeats} runs, beside {args.competitors} busy process(es)")
     print("| shape | setting | alone samples/s | beside busy samples/s | slowdown |\n|---|---|---|---|---|")
     print("\n".join(rows))

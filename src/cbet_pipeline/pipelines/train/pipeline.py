@@ -2,6 +2,8 @@ from kedro.pipeline import Node, Pipeline
 
 from cbet_pipeline.pipelines.train.nodes import register_policy, train_policy, train_visual_policy
 
+TRAIN_OUTPUTS = ["cbet_policy", "train_history", "train_loss_plot", "train_mlflow_metrics", "train_metrics"]
+
 
 def create_pipeline(**kwargs) -> Pipeline:
     return Pipeline(
@@ -9,7 +11,7 @@ def create_pipeline(**kwargs) -> Pipeline:
             Node(
                 train_policy,
                 inputs=["play_tables", "action_bins", "cbet_checkpoint", "params:train"],
-                outputs=["cbet_policy", "train_history", "train_loss_plot", "train_mlflow_metrics", "train_metrics"],
+                outputs=TRAIN_OUTPUTS,
                 name="train_cbet",
             ),
             Node(
