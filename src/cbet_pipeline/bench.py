@@ -118,7 +118,7 @@ def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup:
         idx = torch.randint(len(sampler), (batch_size,), generator=g)
         local = parallel.shard(idx)
         training_step(model, optimizer, sampler, local, centers, 1.0, g, objective,
-                      len(local) * parallel.world_size / len(idx))  # fmt: skip
+                      parallel.loss_scale(len(local), len(idx)))  # fmt: skip
     return steps * batch_size / (time.perf_counter() - t0)
 
 

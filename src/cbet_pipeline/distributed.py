@@ -10,7 +10,6 @@ The train stage calls `fit_recipe`: with `distributed.nproc_per_node: 1` it trai
 
 from __future__ import annotations
 
-import dataclasses
 import pickle
 import socket
 import uuid
@@ -22,6 +21,7 @@ import torch
 import torch.distributed as dist
 from torch.distributed.launcher.api import LaunchConfig, elastic_launch
 
+from cbet_pipeline.configs import config_from_params
 from cbet_pipeline.fitting import FittedPolicy, TrainingRecipe
 from cbet_pipeline.processes import die_with_parent
 
@@ -45,10 +45,8 @@ class DistributedConfig:
 
     @classmethod
     def from_params(cls, params: dict[str, Any] | None) -> DistributedConfig:
-        known = {f.name for f in dataclasses.fields(cls)}
-        if unknown := sorted(set(params or {}) - known):
-            raise ValueError(f"unknown distributed parameters {unknown}; known: {sorted(known)}")
-        return cls(**(params or {}))
+        """From the stage's `distributed` block (absent: one process); unknown keys are refused."""
+        return config_from_params(cls, params or {})
 
 
 def process_group_backend(backend: str = "auto") -> str:

@@ -58,8 +58,12 @@ def log_epoch_metrics(epoch: int, record: dict, prefix: str = "") -> None:
     """Per-epoch losses into the active run (kedro-mlflow opens one per `kedro run`)."""
     if mlflow.active_run() is None:
         return
-    metrics = {f"{prefix}{k}": float(v) for k, v in record.items() if k != "epoch" and math.isfinite(float(v))}
-    mlflow.log_metrics(metrics, step=epoch)
+    mlflow.log_metrics(_epoch_metrics(record, prefix), step=epoch)
+
+
+def _epoch_metrics(record: dict, prefix: str) -> dict[str, float]:
+    """An epoch record's finite values under `prefix` (the epoch itself is the step)."""
+    return {f"{prefix}{k}": float(v) for k, v in record.items() if k != "epoch" and math.isfinite(float(v))}
 
 
 @dataclass(frozen=True)
@@ -80,8 +84,7 @@ class EpochMetricsLogger:
         if self.run_id is None:
             return
         now = int(time.time() * 1000)
-        metrics = [Metric(f"{self.prefix}{k}", float(v), now, epoch) for k, v in record.items()
-                   if k != "epoch" and math.isfinite(float(v))]  # fmt: skip
+        metrics = [Metric(k, v, now, epoch) for k, v in _epoch_metrics(record, self.prefix).items()]
         MlflowClient(self.tracking_uri).log_batch(self.run_id, metrics=metrics)
 
 

@@ -91,6 +91,10 @@ class DataParallel:
         """This rank's slice of a global batch (slices differ in size by at most one)."""
         return idx.tensor_split(self.world_size)[self.rank]
 
+    def loss_scale(self, local_size: int, global_size: int) -> float:
+        """The weight of this rank's mean loss that makes DDP's average the global batch's mean."""
+        return local_size * self.world_size / global_size
+
     def stream_seed(self, seed: int, epoch: int) -> int:
         """The seed of this rank's own draws in `epoch`: resumable without saved state."""
         return int(np.random.SeedSequence([seed, epoch, self.rank]).generate_state(1)[0])
@@ -274,8 +278,9 @@ def train(
         order = torch.randperm(len(train_sampler), generator=generator)  # the same on every rank
         draws = generator
         if parallel.world_size > 1:  # this rank's own goals and dropout
-            draws = torch.Generator().manual_seed(parallel.stream_seed(config.seed, epoch))
-            torch.manual_seed(parallel.stream_seed(config.seed, epoch))
+            stream = parallel.stream_seed(config.seed, epoch)
+            draws = torch.Generator().manual_seed(stream)
+            torch.manual_seed(stream)
         for i in range(0, len(order), config.batch_size):
             idx = order[i : i + config.batch_size]
             lr = learning_rate(
@@ -288,7 +293,7 @@ def train(
                 continue
             local = parallel.shard(idx)
             losses = training_step(model, optimizer, train_sampler, local, centers, config.grad_clip, draws,
-                                   objective, len(local) * parallel.world_size / len(idx), device, autocast)  # fmt: skip
+                                   objective, parallel.loss_scale(len(local), len(idx)), device, autocast)  # fmt: skip
             for k, v in losses.items():
                 sums[k] = sums.get(k, 0.0) + float(v) * len(local)
             samples += len(local)
