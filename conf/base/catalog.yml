@@ -252,13 +252,14 @@
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/visual/byol_loss.png
 
+# one row per steps row: the cameras' pooled embeddings and proprio, as an uncompressed Arrow
+# file that training maps into memory (features larger than RAM train under a memory cap)
 "{dataset}.step_features":
-  type: cbet_pipeline.datasets.tables.ArrowParquetDataset
+  type: cbet_pipeline.datasets.tables.MappedArrowDataset
   metadata:
     kedro-viz:
       layer: feature
-  filepath: data/04_feature/{dataset}/step_features.parquet
-  row_group_size: 16384
+  filepath: data/04_feature/{dataset}/step_features.arrow
 
 "{dataset}.step_feature_maps":   # every frame's ResNet feature map per camera (encode.map_stage), float16 .npy
   type: cbet_pipeline.datasets.encoders.FeatureMapsDataset

@@ -8,6 +8,7 @@ import textwrap
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from cbet_pipeline.data.tables import (
@@ -16,6 +17,8 @@ from cbet_pipeline.data.tables import (
     PlayTablesError,
     fixed_size_list,
     read_play_tables,
+    read_table,
+    shard_name,
     write_play_tables,
 )
 from tests.conftest import PROJECT_ROOT
@@ -92,9 +95,23 @@ def test_a_writer_killed_after_each_operation_leaves_old_or_new(tmp_path, mode):
 def test_a_table_from_another_ingest_is_refused(tmp_path):
     write_play_tables(play_tables(OLD, "a"), tmp_path / "a")
     write_play_tables(play_tables(NEW, "b"), tmp_path / "b")
-    (tmp_path / "a" / STEPS_FILE).write_bytes((tmp_path / "b" / STEPS_FILE).read_bytes())
-    with pytest.raises(PlayTablesError, match=f"{STEPS_FILE}: does not match the manifest"):
+    shard = shard_name(0)
+    (tmp_path / "a" / shard).write_bytes((tmp_path / "b" / shard).read_bytes())
+    with pytest.raises(PlayTablesError, match=f"{shard}: does not match the manifest"):
         read_play_tables(tmp_path / "a")
+
+
+def test_the_steps_table_is_a_parquet_dataset_of_row_group_shards(tmp_path):
+    tables = play_tables([5, 2, 6, 4], "sharded")
+    write_play_tables(tables, tmp_path / "t", row_group_size=4)
+    shards = sorted((tmp_path / "t" / STEPS_FILE).iterdir())
+    assert [p.name for p in shards] == [f"part-{i:05d}.parquet" for i in range(5)]  # 17 rows in shards of 4
+    assert all(pq.ParquetFile(p).metadata.num_row_groups == 1 for p in shards)
+    assert read_play_tables(tmp_path / "t").steps.equals(tables.steps)
+    assert read_table(tmp_path / "t" / STEPS_FILE).equals(tables.steps)  # any Parquet reader opens the folder
+    shards[2].unlink()
+    with pytest.raises(PlayTablesError, match="part-00002.parquet"):
+        read_play_tables(tmp_path / "t")
 
 
 def test_tables_without_a_manifest_are_refused(tmp_path):

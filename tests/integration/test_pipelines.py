@@ -14,6 +14,7 @@ import pytest
 import yaml
 
 from cbet_pipeline.data import column_to_numpy, read_table
+from cbet_pipeline.data.tables import read_mapped_table
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.policy import VisualPolicy
 from tests.conftest import PROJECT_ROOT, project_files
@@ -148,7 +149,7 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
     from cbet_pipeline.policy import VisualPolicy
 
     steps = read_table(project / "data/02_intermediate/blockpush/steps.parquet")
-    features = read_table(project / "data/04_feature/blockpush/step_features.parquet")
+    features = read_mapped_table(project / "data/04_feature/blockpush/step_features.arrow")
     assert features.num_rows == steps.num_rows
     assert column_to_numpy(features, "front_embedding").shape == (steps.num_rows, 512)
     from cbet_pipeline.encoders.features import FeatureMaps

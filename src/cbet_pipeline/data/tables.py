@@ -3,7 +3,11 @@
 Ingest publishes steps.parquet, episodes.parquet and ingest_report.json as one unit (a
 folder with a manifest, swapped in at once: `write_play_tables` / `read_play_tables`).
 
-steps.parquet     one row per recorded step, in episode order
+steps.parquet/    a Parquet dataset (any Parquet reader opens the folder): shards
+    part-00000.parquet, ... of one row group each (`row_group_size` rows), so that a reader
+    can fetch a slice of rows or a few columns without the rest, and a table far larger
+    than memory is written and checked one shard at a time. One row per recorded step,
+    in episode order:
     episode_index int32, frame_index int32, timestamp float64,
     state  fixed_size_list<float32>[S], action fixed_size_list<float32>[A],
     <camera>_video string: the step's frame is frame `frame_index` of this MP4,
@@ -21,8 +25,11 @@ Fixed-size list columns load straight into [rows, dim] NumPy arrays without copy
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import os
+import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,7 +57,9 @@ def fixed_size_list(array: np.ndarray) -> pa.FixedSizeListArray:
 
 def column_to_numpy(table: pa.Table, name: str) -> np.ndarray:
     """A fixed-size list column back as a [rows, dim] NumPy array."""
-    column = table.column(name).combine_chunks()
+    column = table.column(name)
+    # one chunk (a memory-mapped Arrow file): a view of it, never a copy (combine_chunks copies)
+    column = column.chunk(0) if column.num_chunks == 1 else column.combine_chunks()
     dim = column.type.list_size
     return column.flatten().to_numpy(zero_copy_only=False).reshape(-1, dim)
 
@@ -80,8 +89,9 @@ def write_table_atomic(
 
 
 def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
+    """A Parquet file, or a folder of Parquet shards (a dataset) as one table."""
     path = Path(path)
-    if not path.is_file():
+    if not (path.is_file() or path.is_dir()):
         raise FileNotFoundError(f"{path}: Parquet table does not exist (run the ingest pipeline)")
     try:
         return pq.read_table(path, columns=columns)
@@ -89,9 +99,31 @@ def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
         raise ValueError(f"{path}: not a readable Parquet file ({err})") from err
 
 
+def write_mapped_table(table: pa.Table, path: str | Path) -> None:
+    """An uncompressed Arrow IPC file of one record batch, written atomically: the layout
+    `read_mapped_table` maps into memory as it is (Parquet pages must be decoded into RAM)."""
+    with staged_file(path) as tmp, pa.OSFile(str(tmp), "wb") as sink:
+        with pa.ipc.new_file(sink, table.schema) as writer:
+            writer.write_table(table.combine_chunks())
+
+
+def read_mapped_table(path: str | Path) -> pa.Table:
+    """An Arrow IPC file as a table whose columns are views of the memory-mapped file: rows
+    cost page cache when they are read, not heap when the table is opened, so a features
+    table larger than memory trains (the layout Hugging Face datasets keep their Arrow in)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: Arrow table does not exist (run the pipeline that writes it)")
+    try:
+        return pa.ipc.open_file(pa.memory_map(str(path), "r")).read_all()
+    except (pa.ArrowInvalid, OSError) as err:
+        raise ValueError(f"{path}: not a readable Arrow IPC file ({err})") from err
+
+
 # ------------------------------------------------------------------ the published pair
 PLAY_TABLES_FORMAT = "cbet-play-tables"
-PLAY_TABLES_VERSION = 1
+PLAY_TABLES_VERSION = 2  # 1: steps.parquet was one file
+DEFAULT_SHARD_ROWS = 65536
 STEPS_FILE, EPISODES_FILE, REPORT_FILE, MANIFEST_FILE = (
     "steps.parquet", "episodes.parquet", "ingest_report.json", "manifest.json",
 )  # fmt: skip
@@ -145,6 +177,21 @@ def _parquet_bytes(table: pa.Table, row_group_size: int | None, compression: str
     return sink.getvalue().to_pybytes()
 
 
+_SHARD = re.compile(re.escape(STEPS_FILE) + r"/part-\d{5}\.parquet")
+
+
+def shard_name(i: int) -> str:
+    return f"{STEPS_FILE}/part-{i:05d}.parquet"
+
+
+def steps_shards(steps: pa.Table, shard_rows: int, compression: str) -> Iterator[tuple[str, bytes]]:
+    """The steps table as Parquet shards of `shard_rows` rows (one row group each), encoded one at a time."""
+    if shard_rows < 1:
+        raise ValueError(f"row_group_size must be >= 1, got {shard_rows}")
+    for i, start in enumerate(range(0, max(steps.num_rows, 1), shard_rows)):
+        yield shard_name(i), _parquet_bytes(steps.slice(start, shard_rows), None, compression)
+
+
 def write_play_tables(
     tables: PlayTables,
     directory: str | Path,
@@ -152,31 +199,37 @@ def write_play_tables(
     compression: str = "zstd",
     on_operation: OperationHook | None = None,
 ) -> Path:
-    """Publish the three files as one unit: written into a staged folder, manifest last,
-    then swapped in, so a reader sees the old set or the new set, never a mix."""
+    """Publish the tables as one unit: the steps shards, the episodes table and the report
+    written into a staged folder, the manifest (size and SHA-256 of each) last, then the
+    folder swapped in, so a reader sees the old set or the new set, never a mix. Each shard
+    is encoded, hashed and written before the next, so memory holds one shard's bytes."""
     directory = Path(directory)
-    blobs = {
-        STEPS_FILE: _parquet_bytes(tables.steps, row_group_size, compression),
-        EPISODES_FILE: _parquet_bytes(tables.episodes, None, compression),
-        REPORT_FILE: (json.dumps(tables.report, indent=2, sort_keys=True) + "\n").encode(),
-    }
-    manifest = {
-        "format": PLAY_TABLES_FORMAT,
-        "version": PLAY_TABLES_VERSION,
-        "steps": tables.steps.num_rows,
-        "episodes": tables.episodes.num_rows,
-        "files": {name: {"bytes": len(b), "sha256": hashlib.sha256(b).hexdigest()} for name, b in blobs.items()},
-    }
-    blobs[MANIFEST_FILE] = (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode()
+    blobs = itertools.chain(
+        steps_shards(tables.steps, row_group_size or DEFAULT_SHARD_ROWS, compression),
+        [(EPISODES_FILE, _parquet_bytes(tables.episodes, None, compression)),
+         (REPORT_FILE, (json.dumps(tables.report, indent=2, sort_keys=True) + "\n").encode())],
+    )  # fmt: skip
+    files: dict[str, dict] = {}
     with staged_directory(directory, on_operation) as stage:
-        for name, blob in blobs.items():
-            with open(stage / name, "wb") as f:
-                f.write(blob)
-                f.flush()
-                os.fsync(f.fileno())
+        (stage / STEPS_FILE).mkdir()
+        for name, blob in blobs:
+            _write_synced(stage / name, blob)
+            files[name] = {"bytes": len(blob), "sha256": hashlib.sha256(blob).hexdigest()}
             if on_operation:
                 on_operation(f"write-{name}")
+        manifest = {"format": PLAY_TABLES_FORMAT, "version": PLAY_TABLES_VERSION, "steps": tables.steps.num_rows,
+                    "episodes": tables.episodes.num_rows, "files": files}  # fmt: skip
+        _write_synced(stage / MANIFEST_FILE, (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode())
+        if on_operation:
+            on_operation(f"write-{MANIFEST_FILE}")
     return directory
+
+
+def _write_synced(path: Path, blob: bytes) -> None:
+    with open(path, "wb") as f:
+        f.write(blob)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def _read_files(directory: Path) -> dict[str, bytes]:
@@ -197,15 +250,21 @@ def _read_files(directory: Path) -> dict[str, bytes]:
         if manifest.get("format") != PLAY_TABLES_FORMAT or manifest.get("version") != PLAY_TABLES_VERSION:
             raise PlayTablesError(
                 f"{directory / MANIFEST_FILE}: format {manifest.get('format')!r} version {manifest.get('version')!r}, "
-                f"this reader reads {PLAY_TABLES_FORMAT!r} version {PLAY_TABLES_VERSION}"
+                f"this reader reads {PLAY_TABLES_FORMAT!r} version {PLAY_TABLES_VERSION}; run the ingest pipeline again"
             )
-        blobs = {name: read(name) for name in (STEPS_FILE, EPISODES_FILE, REPORT_FILE)}
+        if not isinstance(files, dict) or not any(name.startswith(f"{STEPS_FILE}/") for name in files):
+            raise PlayTablesError(f"{directory / MANIFEST_FILE}: lists no {STEPS_FILE} shards")
+        for name in (EPISODES_FILE, REPORT_FILE):
+            if not isinstance(files.get(name), dict):
+                raise PlayTablesError(f"{directory / MANIFEST_FILE}: does not list {name}")
+        foreign = [n for n in files if n not in (EPISODES_FILE, REPORT_FILE) and not _SHARD.fullmatch(n)]
+        if foreign:
+            raise PlayTablesError(f"{directory / MANIFEST_FILE}: lists files that are not play tables: {foreign[:3]}")
+        blobs = {name: read(name) for name in sorted(files)}  # part-00000, part-00001, ... in order
     finally:
         os.close(fd)
     for name, blob in blobs.items():
-        entry = files.get(name) if isinstance(files, dict) else None
-        if not isinstance(entry, dict):
-            raise PlayTablesError(f"{directory / MANIFEST_FILE}: does not list {name}")
+        entry = files[name]
         if len(blob) != entry.get("bytes") or hashlib.sha256(blob).hexdigest() != entry.get("sha256"):
             raise PlayTablesError(
                 f"{directory / name}: does not match the manifest (changed or from another ingest); run ingest again"
@@ -218,7 +277,7 @@ def read_play_tables(directory: str | Path, attempts: int = 3) -> PlayTables:
     directory = Path(directory)
     recover_directory(directory)
     if not (directory / MANIFEST_FILE).is_file():
-        if (directory / STEPS_FILE).is_file():
+        if (directory / STEPS_FILE).exists():
             raise PlayTablesError(
                 f"{directory}: tables without {MANIFEST_FILE} (written by an older version, or an ingest "
                 "that did not finish); run the ingest pipeline again"
@@ -228,11 +287,13 @@ def read_play_tables(directory: str | Path, attempts: int = 3) -> PlayTables:
         try:
             blobs = _read_files(directory)
             break
-        except FileNotFoundError:
-            if attempt == attempts - 1:  # swapped and removed under us every time
-                raise
+        except FileNotFoundError as err:
+            if attempt == attempts - 1:  # not a swap under us: the manifest names a file that is gone
+                raise PlayTablesError(f"{directory / str(err.filename)}: listed in {MANIFEST_FILE} but missing; "
+                                      "run the ingest pipeline again") from err  # fmt: skip
     try:
-        steps = pq.read_table(pa.BufferReader(blobs[STEPS_FILE]))
+        shards = [pq.read_table(pa.BufferReader(b)) for n, b in blobs.items() if n.startswith(f"{STEPS_FILE}/")]
+        steps = pa.concat_tables(shards) if len(shards) > 1 else shards[0]
         episodes = pq.read_table(pa.BufferReader(blobs[EPISODES_FILE]))
         report = json.loads(blobs[REPORT_FILE])
     except (pa.ArrowInvalid, OSError, json.JSONDecodeError) as err:

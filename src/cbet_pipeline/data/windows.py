@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, Protocol
 
 import numpy as np
 import pyarrow as pa
@@ -31,8 +31,18 @@ class Normalizer:
     std: np.ndarray
 
     @classmethod
-    def fit(cls, x: np.ndarray, min_std: float = 1e-4) -> Normalizer:
-        return cls(x.mean(axis=0).astype(np.float32), np.maximum(x.std(axis=0), min_std).astype(np.float32))
+    def fit(cls, x: np.ndarray | RowSource, min_std: float = 1e-4, rows: np.ndarray | None = None) -> Normalizer:
+        """Mean and std over `rows` of `x` (all rows by default), in float64, read in chunks of
+        rows, so that observations that do not fit in memory give the same numbers as those that do."""
+        rows = np.arange(len(x)) if rows is None else np.asarray(rows, np.int64)
+        if len(rows) == 0:
+            raise ValueError("cannot fit a normaliser on no rows")
+        chunks = [rows[i : i + NORMALIZER_CHUNK_ROWS] for i in range(0, len(rows), NORMALIZER_CHUNK_ROWS)]
+        total = sum(take_rows(x, c).sum(axis=0, dtype=np.float64) for c in chunks)
+        mean = total / len(rows)
+        square = sum(np.square(take_rows(x, c) - mean).sum(axis=0) for c in chunks)  # two passes: no cancellation
+        std = np.sqrt(square / len(rows))
+        return cls(mean.astype(np.float32), np.maximum(std, min_std).astype(np.float32))
 
     def to_dict(self) -> dict:
         return {"mean": self.mean.tolist(), "std": self.std.tolist()}
@@ -40,6 +50,63 @@ class Normalizer:
     @classmethod
     def from_dict(cls, d: dict) -> Normalizer:
         return cls(np.asarray(d["mean"], np.float32), np.asarray(d["std"], np.float32))
+
+
+NORMALIZER_CHUNK_ROWS = 16384
+
+
+class RowSource(Protocol):
+    """Observations [rows, D] read a few rows at a time: what the sampler needs of data that
+    need not fit in memory (memory-mapped feature columns, composed per batch)."""
+
+    @property
+    def shape(self) -> tuple[int, int]: ...
+
+    def __len__(self) -> int: ...
+
+    def take(self, rows: np.ndarray) -> np.ndarray:
+        """float32 [len(rows), D]."""
+        ...
+
+
+@dataclass(frozen=True)
+class ConcatenatedRows:
+    """Column blocks [rows, d_i] side by side, block i tiled `repeats[i]` times, assembled only
+    for the rows asked for: the visual observation (each camera's embedding, proprio tiled)
+    without its [rows, D] matrix, which at 10x the default play data is 4.5 GB.
+
+    The blocks may be views of a memory-mapped file; `take` reads just those rows' pages."""
+
+    blocks: tuple[np.ndarray, ...]
+    repeats: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.blocks) != len(self.repeats) or not self.blocks:
+            raise ValueError(f"{len(self.blocks)} blocks with {len(self.repeats)} repeats")
+        rows = {b.shape[0] for b in self.blocks}
+        if len(rows) != 1 or any(b.ndim != 2 for b in self.blocks):
+            raise ValueError(f"blocks must be [rows, d] with one row count, got {[b.shape for b in self.blocks]}")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return len(self), sum(b.shape[1] * r for b, r in zip(self.blocks, self.repeats))
+
+    def __len__(self) -> int:
+        return self.blocks[0].shape[0]
+
+    def take(self, rows: np.ndarray) -> np.ndarray:
+        parts = [np.tile(b[rows], (1, r)) if r != 1 else b[rows] for b, r in zip(self.blocks, self.repeats) if r]
+        return np.concatenate(parts, axis=1).astype(np.float32, copy=False)
+
+    def chunks(self, rows: int = NORMALIZER_CHUNK_ROWS):
+        """Every row in order, `rows` at a time (float32 [<= rows, D])."""
+        for i in range(0, len(self), rows):
+            yield self.take(np.arange(i, min(i + rows, len(self))))
+
+
+def take_rows(x: np.ndarray | RowSource, rows: np.ndarray) -> np.ndarray:
+    """float32 rows of an array or of a `RowSource`."""
+    return np.asarray(x[rows], np.float32) if isinstance(x, np.ndarray) else x.take(rows)
 
 
 def keep_mask(dim: int, keep: list[int] | None) -> np.ndarray:
@@ -142,16 +209,31 @@ class WindowSampler:
         goal_rule: GoalRule = "random_future",
         labels: np.ndarray | None = None,
         maps: dict[str, np.ndarray] | None = None,
+        rows: np.ndarray | None = None,
     ):
-        """`maps` {camera: [rows, C, H, W]} (any float dtype, kept as it is: float16 halves the
-        memory) are gathered beside the states, as the structured part of each observation."""
+        """`states` [rows, D] in memory are normalised once, here; a `RowSource` (observations
+        that need not fit in memory) is read and normalised per batch: the same float32
+        operations on the same numbers, so the same batches. `rows` [split rows] names the
+        row of `states` (and of `maps`) behind each of the split's rows, for a source the
+        split is not copied out of; by default the split's rows are `states`' own.
+
+        `maps` {camera: [rows, C, H, W]} (any float dtype, kept as it is: float16 halves the
+        memory; a memory-mapped array stays on disk) are gathered beside the states."""
         if goal_rule not in ("random_future", "episode_end"):
             raise ValueError(f"unknown goal rule {goal_rule!r}")
         self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
-        norm = processor.normalise(states)
-        self.obs = torch.from_numpy(np.ascontiguousarray(processor.observations(norm, normalised=True), np.float32))
-        self.goal_obs = torch.from_numpy(np.ascontiguousarray(processor.goals(norm, normalised=True), np.float32))
+        self.processor, self.source, self.obs, self.goal_obs = processor, None, None, None
+        self.row_map = None if rows is None else torch.from_numpy(np.asarray(rows, np.int64))
+        if isinstance(states, np.ndarray) and rows is None:
+            norm = processor.normalise(states)
+            self.obs = torch.from_numpy(np.ascontiguousarray(processor.observations(norm, normalised=True), np.float32))
+            self.goal_obs = torch.from_numpy(np.ascontiguousarray(processor.goals(norm, normalised=True), np.float32))
+        else:
+            self.source = states
         self.actions = torch.from_numpy(np.ascontiguousarray(actions, np.float32))
+        split_rows = len(self.actions)
+        if self.row_map is not None and len(self.row_map) != split_rows:
+            raise ValueError(f"rows names {len(self.row_map)} rows, the actions have {split_rows}")
         centers = torch.from_numpy(np.asarray(bin_centers, np.float32))
         self.action_bins = nearest_bin(self.actions, centers)
         self.labels = None if labels is None else torch.from_numpy(np.asarray(labels, np.float32))
@@ -160,7 +242,8 @@ class WindowSampler:
             wrong = {c: m.shape for c, m in maps.items() if len(m) != len(states) or m.ndim != 4}
             if wrong:
                 raise ValueError(f"feature maps must be [{len(states)}, C, H, W] like the states; got {wrong}")
-            self.maps = {c: torch.from_numpy(np.ascontiguousarray(m)) for c, m in maps.items()}
+            self.maps = {c: m if isinstance(m, np.memmap) else torch.from_numpy(np.ascontiguousarray(m))
+                         for c, m in maps.items()}  # fmt: skip
 
         # A window may start at t (episode-relative) when a goal fits strictly after it:
         # t + T + 1 <= L - G  <=>  t <= L - G - T - 1.
@@ -193,19 +276,37 @@ class WindowSampler:
         labels = None if self.labels is None else self.labels[self.episode[idx]]
         obs_maps = goal_maps = None
         if self.maps is not None:
-            obs_maps = {c: m[rows] for c, m in self.maps.items()}
-            goal_maps = {c: m[goal_rows] for c, m in self.maps.items()}
+            obs_maps = {c: self._gather(m, rows) for c, m in self.maps.items()}
+            goal_maps = {c: self._gather(m, goal_rows) for c, m in self.maps.items()}
+        if self.source is None:
+            obs, goal = self.obs[rows], self.goal_obs[goal_rows]
+        else:
+            obs = self.processor.observations(torch.from_numpy(self._read(rows)))
+            goal = self.processor.goals(torch.from_numpy(self._read(goal_rows)))
         return Batch(
-            obs=self.obs[rows],
+            obs=obs,
             actions=self.actions[rows],
             action_bins=self.action_bins[rows],
-            goal=self.goal_obs[goal_rows],
+            goal=goal,
             labels=labels,
             start=start,
             goal_start=goal_start,
             obs_maps=obs_maps,
             goal_maps=goal_maps,
         )
+
+    def _source_rows(self, rows: torch.Tensor) -> np.ndarray:
+        return (rows if self.row_map is None else self.row_map[rows]).reshape(-1).numpy()
+
+    def _read(self, rows: torch.Tensor) -> np.ndarray:
+        """float32 [*rows.shape, D] observations of the source, before normalisation."""
+        return take_rows(self.source, self._source_rows(rows)).reshape(*rows.shape, -1)
+
+    def _gather(self, maps: torch.Tensor | np.ndarray, rows: torch.Tensor) -> torch.Tensor:
+        if isinstance(maps, torch.Tensor) and self.row_map is None:
+            return maps[rows]
+        taken = np.asarray(maps[self._source_rows(rows)])  # a memory-mapped array: these rows' pages only
+        return torch.from_numpy(taken).reshape(*rows.shape, *taken.shape[1:])
 
     def epoch(self, batch_size: int, generator: torch.Generator | None = None, shuffle: bool = True):
         """Every window once, in random order, in batches (the last one may be smaller)."""
@@ -218,13 +319,15 @@ def split_arrays(
     steps: pa.Table,
     episodes: pa.Table,
     split: str,
-    observations: np.ndarray | None = None,
+    observations: np.ndarray | RowSource | None = None,
     maps: dict[str, np.ndarray] | None = None,
 ) -> dict:
     """States, actions and episode offsets of one split, re-indexed to be contiguous.
 
     `observations` [rows, D] replaces the state column (e.g. encoded camera frames);
-    `maps` {camera: [rows, C, H, W]} are split the same way (under "maps")."""
+    `maps` {camera: [rows, C, H, W]} are split the same way (under "maps"). Observations
+    that are a `RowSource` and memory-mapped maps are not copied: "states" and "maps" stay
+    whole and "rows" names the split's rows in them (None where the split was copied out)."""
     states = column_to_numpy(steps, "state") if observations is None else observations
     if len(states) != steps.num_rows:
         raise ValueError(f"observations have {len(states)} rows, the steps table {steps.num_rows}")
@@ -236,12 +339,15 @@ def split_arrays(
     length = view.length[mask]
     rows = view.rows(mask)
     new_first = np.concatenate([[0], np.cumsum(length)[:-1]]) if len(length) else np.array([], np.int64)
+    in_place = not isinstance(states, np.ndarray) or any(isinstance(m, np.memmap) for m in (maps or {}).values())
     return {
-        "states": states[rows],
+        "states": states if in_place else states[rows],
+        "rows": rows if in_place else None,
+        "split_rows": len(rows),
         "actions": actions[rows],
         "first_row": new_first.astype(np.int64),
         "length": length.astype(np.int64),
         "episode_index": view.index[mask],
         "mode": view.mode[mask],
-        "maps": None if maps is None else {c: m[rows] for c, m in maps.items()},
+        "maps": None if maps is None else maps if in_place else {c: m[rows] for c, m in maps.items()},
     }

@@ -10,8 +10,10 @@ from kedro.io import DatasetError
 from cbet_pipeline.data.tables import (
     MANIFEST_FILE,
     PlayTables,
+    read_mapped_table,
     read_play_tables,
     read_table,
+    write_mapped_table,
     write_play_tables,
     write_table_atomic,
 )
@@ -70,6 +72,27 @@ class ArrowParquetDataset(ParquetDataset):
         if not isinstance(data, pa.Table):
             raise DatasetError(f"{self._path}: expected a pyarrow.Table, got {type(data).__name__}")
         write_table_atomic(data, self._path, self._row_group_size, self._compression)
+
+    def _exists(self) -> bool:
+        return self._path.is_file()
+
+
+class MappedArrowDataset(PathDataset):
+    """A table as an uncompressed Arrow IPC file, memory-mapped on load: the encode stage's
+    features, which may be far larger than memory, cost page cache only for the rows read."""
+
+    path_key = "filepath"
+
+    def __init__(self, filepath: str, metadata: dict[str, Any] | None = None):
+        super().__init__(filepath, metadata)
+
+    def load(self) -> pa.Table:
+        return read_mapped_table(self._path)
+
+    def save(self, data: pa.Table) -> None:
+        if not isinstance(data, pa.Table):
+            raise DatasetError(f"{self._path}: expected a pyarrow.Table, got {type(data).__name__}")
+        write_mapped_table(data, self._path)
 
     def _exists(self) -> bool:
         return self._path.is_file()

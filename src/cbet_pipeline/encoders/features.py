@@ -27,6 +27,7 @@ import torch.nn as nn
 
 from cbet_pipeline.data.frames import iter_episode_frames
 from cbet_pipeline.data.tables import column_to_numpy, fixed_size_list
+from cbet_pipeline.data.windows import NORMALIZER_CHUNK_ROWS, ConcatenatedRows
 from cbet_pipeline.encoders.byol import (
     EMBEDDING_DIM,
     STAGES,
@@ -280,7 +281,8 @@ class FeatureMaps:
     the (episode_index, frame_index) of each row so a reader can check it against the steps.
 
     On disk: one `<camera>.npy` per camera and `index.npy`, then `feature_maps.json` (stage,
-    shapes, size and SHA-256 of every file) written last; the folder is replaced atomically."""
+    shapes, size and SHA-256 of every file) written last; the folder is replaced atomically.
+    Loaded maps are read-only memory maps of those files."""
 
     stage: str | None
     maps: dict[str, np.ndarray]
@@ -342,7 +344,7 @@ class FeatureMaps:
                 got = None if m is None else f"{m.dtype} {m.shape}"
                 raise FeatureMapsError(f"{directory / (camera + '.npy')}: expected {np.dtype(MAP_DTYPE).name} "
                                        f"{(rows, *shape)}, got {got}")  # fmt: skip
-            if not np.isfinite(m).all():
+            if not all(np.isfinite(m[i : i + 4096]).all() for i in range(0, len(m), 4096)):
                 raise FeatureMapsError(f"{directory / (camera + '.npy')}: holds non-finite values")
             maps[camera] = m
         index = arrays.get("index.npy")
@@ -377,7 +379,7 @@ def _read_npy(path: Path, expected: dict) -> np.ndarray:
     if size != expected.get("bytes") or _sha256(path) != expected.get("sha256"):
         raise FeatureMapsError(f"{path}: does not match the manifest (changed or half-written); re-run encode")
     try:
-        return np.load(path, allow_pickle=False)
+        return np.load(path, allow_pickle=False, mmap_mode="r")  # gigabytes of maps stay on disk until read
     except (OSError, ValueError) as err:
         raise FeatureMapsError(f"{path}: not a readable .npy file ({err})") from err
 
@@ -392,32 +394,47 @@ def _check_features(features: pa.Table, steps: pa.Table) -> None:
             raise ValueError(f"features and steps tables disagree on {key!r}: re-run the encode pipeline")
 
 
-def _finite(obs: np.ndarray) -> np.ndarray:
-    if not np.isfinite(obs).all():
-        bad = np.flatnonzero(~np.isfinite(obs).all(axis=1))[:5]
-        raise ValueError(f"features table holds non-finite values (rows {bad.tolist()})")
+def _finite(obs: np.ndarray, chunk_rows: int = NORMALIZER_CHUNK_ROWS) -> np.ndarray:
+    """`obs` once checked to hold only finite numbers, a chunk of rows at a time (a
+    memory-mapped column is read through once, never copied whole)."""
+    for i in range(0, len(obs), chunk_rows):
+        chunk = obs[i : i + chunk_rows]
+        if not np.isfinite(chunk).all():
+            bad = i + np.flatnonzero(~np.isfinite(chunk).all(axis=1))[:5]
+            raise ValueError(f"features table holds non-finite values (rows {bad.tolist()})")
     return obs
 
 
-def proprio_matrix(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
-    """[rows, proprio_dim] proprio part of the visual observations, checked against the steps table."""
+def _proprio_columns(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
     _check_features(features, steps)
     proprio = column_to_numpy(features, "proprio")
     if proprio.shape[1] != 2 * len(config.proprio_indices):
         raise ValueError(
             f"features proprio has {proprio.shape[1]} columns, config expects {2 * len(config.proprio_indices)}"
         )
-    return _finite(np.tile(proprio, (1, config.proprio_repeat)).astype(np.float32))
+    return _finite(np.asarray(proprio, np.float32))
 
 
-def observation_matrix(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
-    """[rows, obs_dim] visual observations (pooled embeddings + proprio), checked row by row
-    against the steps table."""
-    proprio = proprio_matrix(features, steps, config)
-    parts = []
+def proprio_matrix(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
+    """[rows, proprio_dim] proprio part of the visual observations, checked against the steps table."""
+    return np.tile(_proprio_columns(features, steps, config), (1, config.proprio_repeat)).astype(np.float32)
+
+
+def observation_rows(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> ConcatenatedRows:
+    """The visual observations (pooled embeddings + proprio), checked row by row against the
+    steps table, as rows assembled on demand: the embeddings stay views of the features
+    table (of the memory-mapped file it was read from), so training reads only its batches."""
+    proprio = _proprio_columns(features, steps, config)
+    blocks = []
     for camera in config.cameras:
         column = embedding_column(camera)
         if column not in features.column_names:
             raise KeyError(f"features table has no {column!r} (it has {features.column_names})")
-        parts.append(column_to_numpy(features, column))
-    return _finite(np.concatenate([*parts, proprio], axis=1).astype(np.float32))
+        blocks.append(_finite(column_to_numpy(features, column)))
+    return ConcatenatedRows((*blocks, proprio), (*[1] * len(blocks), config.proprio_repeat))
+
+
+def observation_matrix(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
+    """[rows, obs_dim] visual observations in memory (`observation_rows`, every row)."""
+    rows = observation_rows(features, steps, config)
+    return rows.take(np.arange(len(rows)))

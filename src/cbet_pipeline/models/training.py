@@ -24,7 +24,16 @@ import torch
 import torch.distributed as dist
 from torch.nn.parallel import DistributedDataParallel
 
-from cbet_pipeline.data.windows import Batch, Normalizer, ObservationProcessor, WindowSampler, split_arrays
+from cbet_pipeline.data.windows import (
+    NORMALIZER_CHUNK_ROWS,
+    Batch,
+    Normalizer,
+    ObservationProcessor,
+    RowSource,
+    WindowSampler,
+    split_arrays,
+    take_rows,
+)
 from cbet_pipeline.files import staged_file
 from cbet_pipeline.models.cbet import CBeT
 from cbet_pipeline.progress import progress
@@ -355,18 +364,19 @@ def build_training_data(
     goal_keep: list[int] | None = None,
     train_labels: np.ndarray | None = None,
     validation_labels: np.ndarray | None = None,
-    observations: np.ndarray | None = None,
+    observations: np.ndarray | RowSource | None = None,
     maps: dict[str, np.ndarray] | None = None,
 ) -> TrainingData:
     """Samplers of the train and validation splits, normalised with train statistics only.
 
-    `observations` [steps rows, D] stand in for the state column (visual features);
-    `maps` {camera: [steps rows, C, H, W]} travel beside them (structured observations)."""
+    `observations` [steps rows, D] stand in for the state column (visual features); a
+    `RowSource` is read a chunk or a batch at a time, never whole. `maps` {camera: [steps
+    rows, C, H, W]} travel beside them (structured observations)."""
     tr = split_arrays(steps, episodes, "train", observations, maps)
     va = split_arrays(steps, episodes, "validation", observations, maps)
-    if len(tr["states"]) == 0:
+    if tr["split_rows"] == 0:
         raise ValueError("the episodes table has no training episodes")
-    normalizer = Normalizer.fit(tr["states"])
+    normalizer = Normalizer.fit(tr["states"], rows=tr["rows"])
     processor = ObservationProcessor(normalizer, obs_keep, goal_keep)
 
     def sampler(arrays, labels):
@@ -382,16 +392,28 @@ def build_training_data(
             goal_rule,
             labels,
             arrays["maps"],
+            arrays["rows"],
         )
 
-    validation = sampler(va, validation_labels) if len(va["states"]) else None
+    validation = sampler(va, validation_labels) if va["split_rows"] else None
+    return TrainingData(sampler(tr, train_labels), validation, normalizer, _data_fingerprint(tr, bin_centers))
+
+
+def _data_fingerprint(split: dict, bin_centers: np.ndarray) -> str:
+    """SHA-256 of the training split's observations, actions, maps and bin centres, read in
+    chunks of rows (the same digest whether the split was copied out or is read in place)."""
     digest = hashlib.sha256()
-    for a in (tr["states"], tr["actions"], np.asarray(bin_centers, np.float32)):
+    rows = np.arange(split["split_rows"]) if split["rows"] is None else split["rows"]
+    chunks = [rows[i : i + NORMALIZER_CHUNK_ROWS] for i in range(0, len(rows), NORMALIZER_CHUNK_ROWS)]
+    for chunk in chunks:
+        digest.update(np.ascontiguousarray(take_rows(split["states"], chunk)).tobytes())
+    for a in (split["actions"], np.asarray(bin_centers, np.float32)):
         digest.update(np.ascontiguousarray(a).tobytes())
-    for camera, m in sorted((tr["maps"] or {}).items()):
+    for camera, m in sorted((split["maps"] or {}).items()):
         digest.update(camera.encode())
-        digest.update(np.ascontiguousarray(m).tobytes())
-    return TrainingData(sampler(tr, train_labels), validation, normalizer, digest.hexdigest()[:16])
+        for chunk in chunks:
+            digest.update(np.ascontiguousarray(m[chunk]).tobytes())
+    return digest.hexdigest()[:16]
 
 
 def plot_history(history: list[dict]):

@@ -29,10 +29,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pyarrow.parquet as pq
 import torch
 
-from cbet_pipeline.data.tables import column_to_numpy, read_play_tables
+from cbet_pipeline.data.tables import column_to_numpy, read_mapped_table, read_play_tables
 from cbet_pipeline.encoders.diagnostic import BlockReadout
 from cbet_pipeline.encoders.features import EMBEDDING_DIM, VisualEncoder, observation_matrix
 from cbet_pipeline.encoders.fit import split_row_mask
@@ -106,7 +105,7 @@ def run_study(
     states = column_to_numpy(steps, "state").astype(np.float32)
     readout, readout_mae, embeddings = None, float("nan"), None
     if mode == "readout":
-        features = pq.read_table(root / "data/04_feature/blockpush/step_features.parquet")
+        features = read_mapped_table(root / "data/04_feature/blockpush/step_features.arrow")
         embeddings = observation_matrix(features, steps, encoder.config)[:, : EMBEDDING_DIM * len(encoder.cameras)]
         train_rows = split_row_mask(steps, episodes, "train")
         held_out = split_row_mask(steps, episodes, "validation")

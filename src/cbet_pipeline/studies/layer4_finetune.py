@@ -32,7 +32,7 @@ from pathlib import Path
 import mlflow
 import torch
 
-from cbet_pipeline.data.tables import PlayTables, read_play_tables, read_table
+from cbet_pipeline.data.tables import PlayTables, read_mapped_table, read_play_tables
 from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, embed_steps, proprio_matrix
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     recipe = visual_training_recipe(stage_parameters(root, "train", envs[1:]), params)
     evaluate_params = stage_parameters(root, "evaluate_visual", envs)
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
-    features = read_table(root / f"data/04_feature/{DATASET}/step_features.parquet")
+    features = read_mapped_table(root / f"data/04_feature/{DATASET}/step_features.arrow")
     encoder = VisualEncoder.load(root / f"data/06_models/{DATASET}/visual_encoder")
     encoder = dataclasses.replace(encoder, config=dataclasses.replace(encoder.config, proprio_repeat=int(params["proprio_repeat"])))
     bins = ActionBins.from_dict(json.loads((root / f"data/06_models/{DATASET}/bins/action_bins.json").read_text()))

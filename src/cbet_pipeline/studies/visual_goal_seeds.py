@@ -18,7 +18,7 @@ import json
 import time
 from pathlib import Path
 
-from cbet_pipeline.data.tables import read_play_tables, read_table
+from cbet_pipeline.data.tables import read_mapped_table, read_play_tables
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     params = stage_parameters(root, "evaluate_visual", [args.env] if args.env else [])
     policy = VisualPolicy.load(args.policy or root / f"data/06_models/{DATASET}/visual_cbet")
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
-    features = read_table(root / f"data/04_feature/{DATASET}/step_features.parquet")
+    features = read_mapped_table(root / f"data/04_feature/{DATASET}/step_features.arrow")
     maps = FeatureMaps.load(root / f"data/04_feature/{DATASET}/feature_maps") if policy.reads_maps else None
     observations = policy.observations_of(features, tables.steps, maps)
     lines = []

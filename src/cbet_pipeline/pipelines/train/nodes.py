@@ -17,7 +17,7 @@ import torch
 from cbet_pipeline.data.foreign import ForeignSource
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.distributed import DistributedConfig, fit_recipe
-from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
+from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_rows, proprio_matrix
 from cbet_pipeline.encoders.fit import reconstruction_targets
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
@@ -74,7 +74,7 @@ def train_visual_policy(
         if int(params.get("head_pretraining_steps", 0)) > 0:
             before_training = _pretrain_heads(tables, recordings, feature_maps, encoder, params, seed)
     else:
-        observations = observation_matrix(features, tables.steps, encoder.config)
+        observations = observation_rows(features, tables.steps, encoder.config)  # read a batch at a time
     distributed = DistributedConfig.from_params(params.get("distributed", train_params.get("distributed")))
     policy, history, plot, _, metrics = _train(
         tables.steps, tables.episodes, action_bins, checkpoint, recipe, distributed, observations, maps,
