@@ -1,0 +1,197 @@
+"""How the main job's cost grows with the play data: 1x, 4x and 10x the default block push
+(500, 2000, 5000 episodes), and `train_visual` on 10x under a memory cap.
+
+    python -m cbet_pipeline.studies.scaling --episodes 500 2000 5000 --visual-cap-gib 1.0
+
+For each size, a fresh copy of the project (`git archive HEAD`) runs, as DVC would, one
+`kedro run` per stage: collect, ingest, bins, then one training epoch. Each stage's wall
+time and the peak resident memory of its whole process tree (the collect workers included,
+sampled every 0.1 s) are measured, one stage at a time on an otherwise idle machine.
+
+The visual part (`--visual-cap-gib`) gives the largest copy the encode stage's outputs
+without rendering or embedding 1.1 M frames (ResNet-18 embeds about 140 frames/s on two
+cores, two hours for 10x): camera encoders with fresh ResNet-18 weights and a features table
+with the shape, dtype and layout `encode` writes, each camera's 512 numbers a fixed random
+projection of the step's state. It then runs `kedro run --pipelines train_visual` for one
+epoch inside a Linux memory cgroup whose limit lies well below the features' size.
+Rows go to `data/08_reporting/scaling.jsonl`; the table is printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pyarrow as pa
+
+from cbet_pipeline.data.tables import fixed_size_list, read_play_tables, write_mapped_table
+from cbet_pipeline.encoders.byol import EMBEDDING_DIM, BYOLConfig, resnet18_backbone
+from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, VisualObservationConfig, embedding_column
+from cbet_pipeline.studies.reproducibility import fresh_copy
+
+DATASET = "blockpush"
+PROJECT = Path(__file__).resolve().parents[3]
+CGROUP_ROOT = Path("/sys/fs/cgroup/memory")  # cgroup v1; v2 has memory.max under /sys/fs/cgroup
+
+
+def tree_rss(process: psutil.Process) -> int:
+    """Resident bytes of a process and all its descendants."""
+    total = 0
+    for p in [process, *process.children(recursive=True)]:
+        try:
+            total += p.memory_info().rss
+        except psutil.Error:
+            pass
+    return total
+
+
+def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None) -> dict:
+    """One `kedro run`: wall seconds and peak resident memory of its process tree."""
+    env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    command = ["kedro", "run", *args]
+    log.write(f"$ {' '.join(command)}\n")
+    log.flush()
+
+    def enter_cgroup():
+        if cgroup is not None:
+            (cgroup / "cgroup.procs").write_text(str(os.getpid()))
+
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(command, cwd=copy, env=env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=enter_cgroup)
+    watched, peak = psutil.Process(proc.pid), 0
+    while proc.poll() is None:
+        peak = max(peak, tree_rss(watched))
+        time.sleep(0.1)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed ({proc.returncode}); see {copy / 'scaling.log'}")
+    return {"wall_s": round(wall, 1), "peak_rss_mib": round(peak / 2**20)}
+
+
+def memory_cgroup(name: str, limit_bytes: int) -> Path:
+    """A fresh cgroup-v1 memory group with `limit_bytes` for memory and, where the kernel
+    accounts it, memory + swap (page cache counts, and is reclaimed, inside the limit)."""
+    group = CGROUP_ROOT / name
+    if group.exists():
+        group.rmdir()
+    group.mkdir()
+    (group / "memory.limit_in_bytes").write_text(str(limit_bytes))
+    swap = group / "memory.memsw.limit_in_bytes"
+    if swap.exists():
+        swap.write_text(str(limit_bytes))
+    return group
+
+
+def cgroup_peak(group: Path) -> dict:
+    read = lambda name: int((group / name).read_text())  # noqa: E731
+    return {"cgroup_limit_mib": round(read("memory.limit_in_bytes") / 2**20),
+            "cgroup_peak_mib": round(read("memory.max_usage_in_bytes") / 2**20),
+            "cgroup_oom_kills": int("oom_kill 1" in (group / "memory.oom_control").read_text())}  # fmt: skip
+
+
+def write_stand_in_features(copy: Path, seed: int = 0) -> dict:
+    """The encode stage's outputs for the copy's play data, made without rendering: fresh
+    ResNet-18 encoders per camera and per-step embeddings that are a fixed random
+    projection of the state (same columns, dtype, layout and size as `encode` writes)."""
+    tables = read_play_tables(copy / f"data/02_intermediate/{DATASET}")
+    states = np.asarray(tables.steps.column("state").combine_chunks().flatten().to_numpy(), np.float32)
+    states = states.reshape(tables.steps.num_rows, -1)
+    config = VisualObservationConfig(map_stage=None)
+    rng = np.random.default_rng(seed)
+    columns = {"episode_index": tables.steps.column("episode_index"), "frame_index": tables.steps.column("frame_index")}
+    for camera in config.cameras:
+        projection = rng.normal(size=(states.shape[1], EMBEDDING_DIM)).astype(np.float32)
+        columns[embedding_column(camera)] = fixed_size_list(np.maximum(states @ projection, 0.0))
+    q = states[:, list(config.proprio_indices)]
+    columns["proprio"] = fixed_size_list(np.concatenate([np.sin(q), np.cos(q)], axis=1))
+    features = copy / f"data/04_feature/{DATASET}"
+    write_mapped_table(pa.table(columns), features / "step_features.arrow")
+    index = np.stack([tables.steps.column(k).to_numpy() for k in ("episode_index", "frame_index")], 1).astype(np.int64)
+    FeatureMaps(None, {}, index).save(features / "feature_maps")
+    byol = BYOLConfig()
+    VisualEncoder({c: resnet18_backbone() for c in config.cameras}, {c: byol for c in config.cameras}, config,
+                  {"stand_in": "fresh weights; features are random projections of the state"},
+                  ).save(copy / f"data/06_models/{DATASET}/visual_encoder")  # fmt: skip
+    size = (features / "step_features.arrow").stat().st_size
+    return {"features_mib": round(size / 2**20), "observation_matrix_mib": round(len(states) * config.obs_dim * 4 / 2**20)}
+
+
+def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None) -> list[dict]:
+    copy = fresh_copy(PROJECT, workdir / f"episodes_{episodes}")
+    rows = []
+    ns = ["--namespaces", DATASET]
+    stages = [
+        ("collect", ["--pipelines", "collect", *ns, "--params", f"{DATASET}.collect.num_episodes={episodes}"]),
+        ("ingest", ["--pipelines", "ingest", *ns]),
+        ("bins", ["--pipelines", "bins", *ns]),
+        ("train, one epoch", ["--pipelines", "train", *ns, "--params", f"{DATASET}.train.optimization.epochs=1"]),
+    ]
+    with open(copy / "scaling.log", "a") as log:
+        for stage, args in stages:
+            row = {"episodes": episodes, "stage": stage, **run_stage(copy, args, log)}
+            if stage == "ingest":
+                tables = read_play_tables(copy / f"data/02_intermediate/{DATASET}")
+                row["steps"] = tables.steps.num_rows
+                row["steps_shards"] = len(list((copy / f"data/02_intermediate/{DATASET}/steps.parquet").iterdir()))
+            if stage.startswith("train"):
+                metrics = json.loads((copy / f"data/08_reporting/{DATASET}/train_metrics.json").read_text())
+                row["epoch_wall_s"] = round(metrics["wall_s"], 1)
+                row["samples_per_s"] = round(metrics["samples_per_s"])
+            rows.append(log_rows(row))
+        if visual_cap is not None:
+            sizes = write_stand_in_features(copy)
+            group = memory_cgroup(f"cbet-scaling-{episodes}", int(visual_cap * 2**30))
+            try:
+                args = ["--pipelines", "train_visual", *ns, "--params", f"{DATASET}.train_visual.optimization.epochs=1"]
+                row = {"episodes": episodes, "stage": "train_visual, one epoch, capped", **sizes,
+                       **run_stage(copy, args, log, group), **cgroup_peak(group)}  # fmt: skip
+                metrics = json.loads((copy / f"data/08_reporting/{DATASET}/visual/train_metrics.json").read_text())
+                row["epoch_wall_s"], row["samples_per_s"] = round(metrics["wall_s"], 1), round(metrics["samples_per_s"])
+                rows.append(log_rows(row))
+            finally:
+                group.rmdir()
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    lines = ["| episodes | stage | wall s | peak RSS MiB | notes |", "|---|---|---|---|---|"]
+    for r in rows:
+        notes = {k: v for k, v in r.items() if k not in ("episodes", "stage", "wall_s", "peak_rss_mib")}
+        lines.append(f"| {r['episodes']:,} | {r['stage']} | {r['wall_s']} | {r['peak_rss_mib']:,} | "
+                     + ", ".join(f"{k} {v}" for k, v in notes.items()) + " |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, nargs="+", default=[500, 2000, 5000])
+    parser.add_argument("--workdir", type=Path, default=Path("/tmp/cbet-scaling"))
+    parser.add_argument("--visual-cap-gib", type=float, default=None,
+                        help="run train_visual on the largest size inside a memory cgroup of this many GiB")
+    parser.add_argument("--output", type=Path, default=PROJECT / "data/08_reporting/scaling.jsonl")
+    args = parser.parse_args(argv)
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+
+    def log_rows(row: dict) -> dict:
+        print(json.dumps(row), flush=True)
+        with open(args.output, "a") as f:
+            f.write(json.dumps(row) + "\n")
+        return row
+
+    rows = []
+    for i, n in enumerate(sorted(args.episodes)):
+        last = i == len(args.episodes) - 1
+        rows += scale(n, args.workdir, log_rows, args.visual_cap_gib if last else None)
+    print(markdown(rows))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
