@@ -81,7 +81,7 @@ def fit_policy(
         maps=maps,
     )  # fmt: skip
     extra = {"n_bins": len(bin_centers)} if architecture in BINNED else {}
-    action_dim, low_dim = data.train.actions.shape[1], data.train.obs.shape[1]
+    action_dim, low_dim = data.train.actions.shape[1], data.train.obs_dim
     normalizer = data.normalizer
     if architecture == "keypoint_cbet":
         if not maps:

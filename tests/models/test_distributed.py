@@ -41,7 +41,7 @@ def _gradients(steps, episodes, centers, batch: list[int]) -> dict[str, torch.Te
     torch.manual_seed(0)
     data = build_training_data(steps, episodes, centers, window=3, goal_length=2, goal_rule="episode_end",
                                goal_keep=[0, 1])  # fmt: skip
-    model = CBeT(CBeTConfig(obs_dim=data.train.obs.shape[-1], action_dim=2, n_bins=len(centers), **RECIPE.model))
+    model = CBeT(CBeTConfig(obs_dim=data.train.obs_dim, action_dim=2, n_bins=len(centers), **RECIPE.model))
     parallel = DataParallel.current()
     objective = TrainingObjective(model)
     if parallel.world_size > 1:

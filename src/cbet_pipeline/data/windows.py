@@ -261,6 +261,10 @@ class WindowSampler:
     def __len__(self) -> int:
         return len(self.start)
 
+    @property
+    def obs_dim(self) -> int:
+        return self.processor.dim
+
     def batch(self, idx: torch.Tensor, generator: torch.Generator | None = None) -> Batch:
         start = self.start[idx]
         rows = start[:, None] + self._t_range

@@ -5,8 +5,8 @@
 
 For each size, a fresh copy of the project (`git archive HEAD`) runs, as DVC would, one
 `kedro run` per stage: collect, ingest, bins, then one training epoch. Each stage's wall
-time and the peak resident memory of its whole process tree (the collect workers included,
-sampled every 0.1 s) are measured, one stage at a time on an otherwise idle machine.
+time and the peak resident memory of its whole process tree (PSS, the collect workers
+included, sampled every 0.1 s) are measured, one stage at a time on an otherwise idle machine.
 
 The visual part (`--visual-cap-gib`) gives the largest copy the encode stage's outputs
 without rendering or embedding 1.1 M frames (ResNet-18 embeds about 140 frames/s on two
@@ -33,7 +33,12 @@ import pyarrow as pa
 
 from cbet_pipeline.data.tables import fixed_size_list, read_play_tables, write_mapped_table
 from cbet_pipeline.encoders.byol import EMBEDDING_DIM, BYOLConfig, resnet18_backbone
-from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, VisualObservationConfig, embedding_column
+from cbet_pipeline.encoders.features import (
+    FeatureMaps,
+    VisualEncoder,
+    VisualObservationConfig,
+    embedding_column,
+)
 from cbet_pipeline.studies.reproducibility import fresh_copy
 
 DATASET = "blockpush"
@@ -41,19 +46,21 @@ PROJECT = Path(__file__).resolve().parents[3]
 CGROUP_ROOT = Path("/sys/fs/cgroup/memory")  # cgroup v1; v2 has memory.max under /sys/fs/cgroup
 
 
-def tree_rss(process: psutil.Process) -> int:
-    """Resident bytes of a process and all its descendants."""
+def tree_pss(process: psutil.Process) -> int:
+    """Proportional set size (resident bytes, pages shared between processes split among
+    them) of a process and all its descendants: summing RSS would count the libraries the
+    collect workers share once per worker."""
     total = 0
     for p in [process, *process.children(recursive=True)]:
         try:
-            total += p.memory_info().rss
+            total += p.memory_full_info().pss
         except psutil.Error:
             pass
     return total
 
 
 def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None) -> dict:
-    """One `kedro run`: wall seconds and peak resident memory of its process tree."""
+    """One `kedro run`: wall seconds and the peak resident memory (PSS) of its process tree."""
     env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     command = ["kedro", "run", *args]
     log.write(f"$ {' '.join(command)}\n")
@@ -67,12 +74,12 @@ def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None) -> d
     proc = subprocess.Popen(command, cwd=copy, env=env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=enter_cgroup)
     watched, peak = psutil.Process(proc.pid), 0
     while proc.poll() is None:
-        peak = max(peak, tree_rss(watched))
+        peak = max(peak, tree_pss(watched))
         time.sleep(0.1)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed ({proc.returncode}); see {copy / 'scaling.log'}")
-    return {"wall_s": round(wall, 1), "peak_rss_mib": round(peak / 2**20)}
+    return {"wall_s": round(wall, 1), "peak_pss_mib": round(peak / 2**20)}
 
 
 def memory_cgroup(name: str, limit_bytes: int) -> Path:
@@ -161,10 +168,10 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None) -> l
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = ["| episodes | stage | wall s | peak RSS MiB | notes |", "|---|---|---|---|---|"]
+    lines = ["| episodes | stage | wall s | peak memory (PSS) MiB | notes |", "|---|---|---|---|---|"]
     for r in rows:
-        notes = {k: v for k, v in r.items() if k not in ("episodes", "stage", "wall_s", "peak_rss_mib")}
-        lines.append(f"| {r['episodes']:,} | {r['stage']} | {r['wall_s']} | {r['peak_rss_mib']:,} | "
+        notes = {k: v for k, v in r.items() if k not in ("episodes", "stage", "wall_s", "peak_pss_mib")}
+        lines.append(f"| {r['episodes']:,} | {r['stage']} | {r['wall_s']} | {r['peak_pss_mib']:,} | "
                      + ", ".join(f"{k} {v}" for k, v in notes.items()) + " |")  # fmt: skip
     return "\n".join(lines)
 
