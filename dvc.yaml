@@ -41,8 +41,7 @@ stages:
     outs:
       - data/01_raw/${item.dataset}
     metrics:
-      - data/08_reporting/${item.dataset}/collect_metrics.json:
-          cache: false
+      - data/08_reporting/${item.dataset}/collect_metrics.json
 
   ingest:
     foreach: ${sources}
@@ -71,11 +70,9 @@ stages:
             - ${key}.ingest
       outs:
         - data/02_intermediate/${key}   # steps + episodes tables and ingest_report.json, one unit
-        - data/08_reporting/${key}/play_data.png:
-            cache: false
+        - data/08_reporting/${key}/play_data.png
       metrics:
-        - data/08_reporting/${key}/ingest_metrics.json:
-            cache: false
+        - data/08_reporting/${key}/ingest_metrics.json
 
   export:   # the tables in the field's formats (Minari, LeRobot v3): `dvc repro export@kitchen`
     foreach: ${sources}
@@ -125,10 +122,8 @@ stages:
           - ${item.dataset}.bins
     outs:
       - data/06_models/${item.dataset}/bins
-      - data/08_reporting/${item.dataset}/action_bins.png:
-          cache: false
-      - data/08_reporting/${item.dataset}/action_bins.json:
-          cache: false
+      - data/08_reporting/${item.dataset}/action_bins.png
+      - data/08_reporting/${item.dataset}/action_bins.json
 
   train:
     matrix:
@@ -167,20 +162,16 @@ stages:
           - ${item.dataset}.train
     outs:
       - data/06_models/${item.dataset}/cbet
-      # the resumable checkpoint survives an interrupted `dvc repro` (DVC would delete a plain out)
-      - data/06_models/${item.dataset}/checkpoints:
-          persist: true
-          cache: false
-      - data/08_reporting/${item.dataset}/train_loss.png:
-          cache: false
-      - data/08_reporting/${item.dataset}/cbet_model_registration.json:
-          cache: false
+      # not an out: the resumable checkpoint in data/06_models/<dataset>/checkpoints, which must
+      # survive an interrupted `dvc repro` (DVC deletes a stage's outs before running it) and which
+      # a fresh clone lacks (a missing uncached out reads "deleted" to `dvc status` after `dvc pull`,
+      # and `dvc repro` would train again): docs/scaling.md#dvc-remotes
+      - data/08_reporting/${item.dataset}/train_loss.png
+      - data/08_reporting/${item.dataset}/cbet_model_registration.json
     metrics:
-      - data/08_reporting/${item.dataset}/train_metrics.json:
-          cache: false
+      - data/08_reporting/${item.dataset}/train_metrics.json
     plots:
       - data/08_reporting/${item.dataset}/train_history.json:
-          cache: false
           x: epoch
           y: validation_loss
 
@@ -219,23 +210,15 @@ stages:
       - conf/base/parameters_evaluate.yml:
           - ${item.dataset}.evaluate
     outs:
-      - data/08_reporting/${item.dataset}/videos:
-          cache: false
-      - data/08_reporting/${item.dataset}/goal_set_heldout.json:
-          cache: false
-      - data/08_reporting/${item.dataset}/goal_set_train.json:
-          cache: false
-      - data/08_reporting/${item.dataset}/evaluation_rollouts.csv:
-          cache: false
-      - data/08_reporting/${item.dataset}/evaluation_mode_confusion.md:
-          cache: false
-      - data/08_reporting/${item.dataset}/evaluation_trajectories.png:
-          cache: false
-      - data/08_reporting/${item.dataset}/evaluation_mode_confusion.png:
-          cache: false
+      - data/08_reporting/${item.dataset}/videos
+      - data/08_reporting/${item.dataset}/goal_set_heldout.json
+      - data/08_reporting/${item.dataset}/goal_set_train.json
+      - data/08_reporting/${item.dataset}/evaluation_rollouts.csv
+      - data/08_reporting/${item.dataset}/evaluation_mode_confusion.md
+      - data/08_reporting/${item.dataset}/evaluation_trajectories.png
+      - data/08_reporting/${item.dataset}/evaluation_mode_confusion.png
     metrics:
-      - data/08_reporting/${item.dataset}/evaluation_metrics.json:
-          cache: false
+      - data/08_reporting/${item.dataset}/evaluation_metrics.json
 
   # ------------------------------------------------ the visual chain (issue 4): `dvc repro evaluate_visual`
   encode:
@@ -273,15 +256,11 @@ stages:
     outs:
       - data/06_models/${item.dataset}/visual_encoder
       - data/04_feature/${item.dataset}
-      - data/08_reporting/${item.dataset}/visual/byol_history.json:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/byol_loss.png:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/representation_diagnostic.png:
-          cache: false
+      - data/08_reporting/${item.dataset}/visual/byol_history.json
+      - data/08_reporting/${item.dataset}/visual/byol_loss.png
+      - data/08_reporting/${item.dataset}/visual/representation_diagnostic.png
     metrics:
-      - data/08_reporting/${item.dataset}/visual/encode_metrics.json:
-          cache: false
+      - data/08_reporting/${item.dataset}/visual/encode_metrics.json
 
   train_visual:
     matrix:
@@ -329,19 +308,13 @@ stages:
           - ${item.dataset}.train_visual
     outs:
       - data/06_models/${item.dataset}/visual_cbet
-      - data/06_models/${item.dataset}/checkpoints_visual:
-          persist: true
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/train_loss.png:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/cbet_model_registration.json:
-          cache: false
+      # not an out, as in train: the resumable checkpoint in data/06_models/<dataset>/checkpoints_visual
+      - data/08_reporting/${item.dataset}/visual/train_loss.png
+      - data/08_reporting/${item.dataset}/visual/cbet_model_registration.json
     metrics:
-      - data/08_reporting/${item.dataset}/visual/train_metrics.json:
-          cache: false
+      - data/08_reporting/${item.dataset}/visual/train_metrics.json
     plots:
       - data/08_reporting/${item.dataset}/visual/train_history.json:
-          cache: false
           x: epoch
           y: validation_loss
 
@@ -382,23 +355,15 @@ stages:
       - conf/base/parameters_evaluate_visual.yml:
           - ${item.dataset}.evaluate_visual
     outs:
-      - data/08_reporting/${item.dataset}/visual/videos:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/goal_set_heldout.json:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/goal_set_train.json:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/evaluation_rollouts.csv:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/evaluation_mode_confusion.md:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/evaluation_trajectories.png:
-          cache: false
-      - data/08_reporting/${item.dataset}/visual/evaluation_mode_confusion.png:
-          cache: false
+      - data/08_reporting/${item.dataset}/visual/videos
+      - data/08_reporting/${item.dataset}/visual/goal_set_heldout.json
+      - data/08_reporting/${item.dataset}/visual/goal_set_train.json
+      - data/08_reporting/${item.dataset}/visual/evaluation_rollouts.csv
+      - data/08_reporting/${item.dataset}/visual/evaluation_mode_confusion.md
+      - data/08_reporting/${item.dataset}/visual/evaluation_trajectories.png
+      - data/08_reporting/${item.dataset}/visual/evaluation_mode_confusion.png
     metrics:
-      - data/08_reporting/${item.dataset}/visual/evaluation_metrics.json:
-          cache: false
+      - data/08_reporting/${item.dataset}/visual/evaluation_metrics.json
 
   # ------------------------------------------------ the comparison (issue 5): `dvc repro compare_summary`
   compare_goals:
@@ -511,12 +476,8 @@ stages:
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/tracking.py
     outs:
-      - data/08_reporting/${item.dataset}/compare/comparison.csv:
-          cache: false
-      - data/08_reporting/${item.dataset}/compare/comparison.md:
-          cache: false
-      - data/08_reporting/${item.dataset}/compare/comparison.png:
-          cache: false
+      - data/08_reporting/${item.dataset}/compare/comparison.csv
+      - data/08_reporting/${item.dataset}/compare/comparison.md
+      - data/08_reporting/${item.dataset}/compare/comparison.png
     metrics:
-      - data/08_reporting/${item.dataset}/compare/compare_metrics.json:
-          cache: false
+      - data/08_reporting/${item.dataset}/compare/compare_metrics.json
