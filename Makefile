@@ -8,7 +8,7 @@ export PATH := $(abspath $(BIN)):$(PATH)
 export KEDRO_DISABLE_TELEMETRY := true
 export MUJOCO_GL ?= egl
 
-.PHONY: setup system-deps demo test lint mlflow-ui viz clean
+.PHONY: setup system-deps demo test lint mlflow-ui mlflow-server mlflow-server-stop viz clean
 
 setup: system-deps $(VENV)/.installed
 
@@ -38,8 +38,14 @@ lint: setup  ## ruff, and the import-layer contract of pyproject.toml
 mlflow-ui: setup
 	$(BIN)/mlflow ui --backend-store-uri sqlite:///mlflow.db
 
+mlflow-server: setup  ## a shared MLflow server on http://127.0.0.1:5000 (PostgreSQL, proxied artifacts, all under data/mlflow-server; MLFLOW_HOST, MLFLOW_PORT); `kedro run --env server` logs to it
+	@scripts/mlflow_server.sh start
+
+mlflow-server-stop:  ## stops the server of `make mlflow-server` started from another shell (Ctrl-C there does the same)
+	@scripts/mlflow_server.sh stop
+
 viz: setup  ## the pipelines' graph in Kedro-Viz on http://127.0.0.1:4141 (VIZ_FLAGS, e.g. "--pipeline train")
 	$(BIN)/kedro viz run --host 127.0.0.1 --port 4141 --no-browser $(VIZ_FLAGS)
 
-clean:
-	find data -mindepth 2 -maxdepth 2 ! -name .gitkeep -exec rm -rf {} +
+clean:  ## the pipelines' data; not the MLflow server's database and artifacts (data/mlflow-server)
+	find data -mindepth 2 -maxdepth 2 ! -name .gitkeep ! -path data/mlflow-server/\* -exec rm -rf {} +
