@@ -1,7 +1,7 @@
 """How the main job's cost grows with the play data: 1x, 4x and 10x the default block push
 (500, 2000, 5000 episodes), and `train_visual` on 10x under a memory cap.
 
-    python -m cbet_pipeline.studies.scaling --episodes 500 2000 5000 --visual-cap-gib 1.0
+    python -m cbet_pipeline.studies.scaling --episodes 500 2000 5000 --visual-cap-gib 3.5
 
 For each size, a fresh copy of the project (`git archive HEAD`) runs, as DVC would, one
 `kedro run` per stage: collect, ingest, bins, then one training epoch. Each stage's wall
@@ -10,10 +10,11 @@ included, sampled every 0.1 s) are measured, one stage at a time on an otherwise
 
 The visual part (`--visual-cap-gib`) gives the largest copy the encode stage's outputs
 without rendering or embedding 1.1 M frames (ResNet-18 embeds about 140 frames/s on two
-cores, two hours for 10x): camera encoders with fresh ResNet-18 weights and a features table
-with the shape, dtype and layout `encode` writes, each camera's 512 numbers a fixed random
-projection of the step's state. It then runs `kedro run --pipelines train_visual` for one
-epoch inside a Linux memory cgroup whose limit lies well below the features' size.
+cores: over two hours for 10x): camera encoders with fresh ResNet-18 weights, and the
+features table and layer4 feature maps with the shapes, dtypes and layout `encode` writes,
+each a fixed random projection of the step's state. It then runs `kedro run --pipelines
+train_visual` for one epoch, on the pooled embeddings and (`--env keypoints`) on the maps,
+each inside a Linux memory cgroup whose limit lies well below the maps' size.
 Rows go to `data/08_reporting/scaling.jsonl`; the table is printed.
 """
 
@@ -31,9 +32,10 @@ import numpy as np
 import psutil
 import pyarrow as pa
 
-from cbet_pipeline.data.tables import fixed_size_list, read_play_tables, write_mapped_table
+from cbet_pipeline.data.tables import column_to_numpy, fixed_size_list, read_play_tables, write_mapped_table
 from cbet_pipeline.encoders.byol import EMBEDDING_DIM, BYOLConfig, resnet18_backbone
 from cbet_pipeline.encoders.features import (
+    MAP_DTYPE,
     FeatureMaps,
     VisualEncoder,
     VisualObservationConfig,
@@ -43,6 +45,7 @@ from cbet_pipeline.studies.reproducibility import fresh_copy
 
 DATASET = "blockpush"
 PROJECT = Path(__file__).resolve().parents[3]
+MAP_SHAPE = (512, 3, 3)  # ResNet-18 layer4 at 96 px
 CGROUP_ROOT = Path("/sys/fs/cgroup/memory")  # cgroup v1; v2 has memory.max under /sys/fs/cgroup
 
 
@@ -103,35 +106,50 @@ def cgroup_peak(group: Path) -> dict:
             "cgroup_oom_kills": int("oom_kill 1" in (group / "memory.oom_control").read_text())}  # fmt: skip
 
 
-def write_stand_in_features(copy: Path, seed: int = 0) -> dict:
+def write_stand_in_features(copy: Path, scratch: Path, seed: int = 0, chunk_rows: int = 16384) -> dict:
     """The encode stage's outputs for the copy's play data, made without rendering: fresh
-    ResNet-18 encoders per camera and per-step embeddings that are a fixed random
-    projection of the state (same columns, dtype, layout and size as `encode` writes)."""
+    ResNet-18 encoders per camera, and per step each camera's pooled embedding (512) and
+    layer4 map (512 x 3 x 3, float16) as fixed random projections of the state: the
+    columns, dtypes, layout and size `encode` writes. The maps are built a chunk of rows
+    at a time in memory-mapped files under `scratch`, then saved as `encode` saves them."""
     tables = read_play_tables(copy / f"data/02_intermediate/{DATASET}")
-    states = np.asarray(tables.steps.column("state").combine_chunks().flatten().to_numpy(), np.float32)
-    states = states.reshape(tables.steps.num_rows, -1)
-    config = VisualObservationConfig(map_stage=None)
+    states = column_to_numpy(tables.steps, "state").astype(np.float32)
+    rows = len(states)
+    config = VisualObservationConfig(map_stage="layer4")
     rng = np.random.default_rng(seed)
     columns = {"episode_index": tables.steps.column("episode_index"), "frame_index": tables.steps.column("frame_index")}
+    maps = {}
+    scratch.mkdir(parents=True, exist_ok=True)
     for camera in config.cameras:
-        projection = rng.normal(size=(states.shape[1], EMBEDDING_DIM)).astype(np.float32)
-        columns[embedding_column(camera)] = fixed_size_list(np.maximum(states @ projection, 0.0))
+        pooled = rng.normal(size=(states.shape[1], EMBEDDING_DIM)).astype(np.float32)
+        columns[embedding_column(camera)] = fixed_size_list(np.maximum(states @ pooled, 0.0))
+        spatial = rng.normal(size=(states.shape[1], MAP_SHAPE[0] * MAP_SHAPE[1] * MAP_SHAPE[2])).astype(np.float32)
+        maps[camera] = np.lib.format.open_memmap(scratch / f"{camera}.npy", "w+", MAP_DTYPE, (rows, *MAP_SHAPE))
+        for i in range(0, rows, chunk_rows):
+            chunk = np.maximum(states[i : i + chunk_rows] @ spatial, 0.0).astype(MAP_DTYPE)
+            maps[camera][i : i + chunk_rows] = chunk.reshape(-1, *MAP_SHAPE)
+        maps[camera].flush()
     q = states[:, list(config.proprio_indices)]
     columns["proprio"] = fixed_size_list(np.concatenate([np.sin(q), np.cos(q)], axis=1))
     features = copy / f"data/04_feature/{DATASET}"
     write_mapped_table(pa.table(columns), features / "step_features.arrow")
     index = np.stack([tables.steps.column(k).to_numpy() for k in ("episode_index", "frame_index")], 1).astype(np.int64)
-    FeatureMaps(None, {}, index).save(features / "feature_maps")
+    FeatureMaps(config.map_stage, maps, index).save(features / "feature_maps")
+    for camera in config.cameras:
+        (scratch / f"{camera}.npy").unlink()
     byol = BYOLConfig()
     VisualEncoder({c: resnet18_backbone() for c in config.cameras}, {c: byol for c in config.cameras}, config,
                   {"stand_in": "fresh weights; features are random projections of the state"},
                   ).save(copy / f"data/06_models/{DATASET}/visual_encoder")  # fmt: skip
-    size = (features / "step_features.arrow").stat().st_size
-    return {"features_mib": round(size / 2**20), "observation_matrix_mib": round(len(states) * config.obs_dim * 4 / 2**20)}
+    mib = lambda path: round(sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) / 2**20)  # noqa: E731
+    return {"pooled_features_mib": mib(features / "step_features.arrow"), "feature_maps_mib": mib(features / "feature_maps"),
+            "pooled_observation_matrix_mib": round(rows * config.obs_dim * 4 / 2**20)}  # fmt: skip
 
 
-def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None) -> list[dict]:
-    copy = fresh_copy(PROJECT, workdir / f"episodes_{episodes}")
+def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None, visual_only: bool = False) -> list[dict]:
+    copy = workdir / f"episodes_{episodes}"
+    if not visual_only:
+        fresh_copy(PROJECT, copy)
     rows = []
     ns = ["--namespaces", DATASET]
     stages = [
@@ -141,7 +159,7 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None) -> l
         ("train, one epoch", ["--pipelines", "train", *ns, "--params", f"{DATASET}.train.optimization.epochs=1"]),
     ]
     with open(copy / "scaling.log", "a") as log:
-        for stage, args in stages:
+        for stage, args in stages if not visual_only else []:
             row = {"episodes": episodes, "stage": stage, **run_stage(copy, args, log)}
             if stage == "ingest":
                 tables = read_play_tables(copy / f"data/02_intermediate/{DATASET}")
@@ -153,17 +171,21 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None) -> l
                 row["samples_per_s"] = round(metrics["samples_per_s"])
             rows.append(log_rows(row))
         if visual_cap is not None:
-            sizes = write_stand_in_features(copy)
-            group = memory_cgroup(f"cbet-scaling-{episodes}", int(visual_cap * 2**30))
-            try:
-                args = ["--pipelines", "train_visual", *ns, "--params", f"{DATASET}.train_visual.optimization.epochs=1"]
-                row = {"episodes": episodes, "stage": "train_visual, one epoch, capped", **sizes,
-                       **run_stage(copy, args, log, group), **cgroup_peak(group)}  # fmt: skip
-                metrics = json.loads((copy / f"data/08_reporting/{DATASET}/visual/train_metrics.json").read_text())
-                row["epoch_wall_s"], row["samples_per_s"] = round(metrics["wall_s"], 1), round(metrics["samples_per_s"])
-                rows.append(log_rows(row))
-            finally:
-                group.rmdir()
+            sizes = write_stand_in_features(copy, workdir / "maps_scratch")
+            rows.append(log_rows({"episodes": episodes, "stage": "stand-in encode outputs", **sizes}))
+            for env, what in (("base", "pooled embeddings"), ("keypoints", "keypoint heads on the maps")):
+                group = memory_cgroup(f"cbet-scaling-{episodes}-{env}", int(visual_cap * 2**30))
+                try:
+                    args = ["--env", env, "--pipelines", "train_visual", *ns,
+                            "--params", f"{DATASET}.train_visual.optimization.epochs=1"]  # fmt: skip
+                    row = {"episodes": episodes, "stage": f"train_visual ({what}), one epoch, capped",
+                           **run_stage(copy, args, log, group), **cgroup_peak(group)}  # fmt: skip
+                    metrics = json.loads((copy / f"data/08_reporting/{DATASET}/visual/train_metrics.json").read_text())
+                    row["epoch_wall_s"] = round(metrics["wall_s"], 1)
+                    row["samples_per_s"] = round(metrics["samples_per_s"])
+                    rows.append(log_rows(row))
+                finally:
+                    group.rmdir()
     return rows
 
 
@@ -182,6 +204,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/cbet-scaling"))
     parser.add_argument("--visual-cap-gib", type=float, default=None,
                         help="run train_visual on the largest size inside a memory cgroup of this many GiB")
+    parser.add_argument("--visual-only", action="store_true",
+                        help="only the capped train_visual runs, in the largest size's copy from an earlier run")
     parser.add_argument("--output", type=Path, default=PROJECT / "data/08_reporting/scaling.jsonl")
     args = parser.parse_args(argv)
     args.workdir.mkdir(parents=True, exist_ok=True)
@@ -194,9 +218,10 @@ def main(argv: list[str] | None = None) -> None:
         return row
 
     rows = []
-    for i, n in enumerate(sorted(args.episodes)):
-        last = i == len(args.episodes) - 1
-        rows += scale(n, args.workdir, log_rows, args.visual_cap_gib if last else None)
+    sizes = sorted(args.episodes)[-1:] if args.visual_only else sorted(args.episodes)
+    for i, n in enumerate(sizes):
+        last = i == len(sizes) - 1
+        rows += scale(n, args.workdir, log_rows, args.visual_cap_gib if last else None, args.visual_only)
     print(markdown(rows))
 
 
