@@ -75,14 +75,30 @@ def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None) -> d
 
     t0 = time.perf_counter()
     proc = subprocess.Popen(command, cwd=copy, env=env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=enter_cgroup)
-    watched, peak = psutil.Process(proc.pid), 0
+    watched, peak, anonymous = psutil.Process(proc.pid), 0, 0
     while proc.poll() is None:
-        peak = max(peak, tree_pss(watched))
+        if cgroup is None:
+            peak = max(peak, tree_pss(watched))
+        else:  # PSS would count mapped pages another cgroup's page cache holds; the group's own count does not
+            anonymous = max(anonymous, cgroup_stat(cgroup)["total_rss"])
         time.sleep(0.1)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed ({proc.returncode}); see {copy / 'scaling.log'}")
+    if cgroup is not None:
+        return {"wall_s": round(wall, 1), "peak_anonymous_mib": round(anonymous / 2**20)}
     return {"wall_s": round(wall, 1), "peak_pss_mib": round(peak / 2**20)}
+
+
+def cgroup_stat(group: Path) -> dict[str, int]:
+    return {k: int(v) for k, v in (line.split() for line in (group / "memory.stat").read_text().splitlines())}
+
+
+def drop_page_cache() -> None:
+    """Empty the page cache (root), so that every page a capped run maps is read, and charged,
+    inside its cgroup: pages cached by the writer stay charged to the writer's group."""
+    os.sync()
+    Path("/proc/sys/vm/drop_caches").write_text("3\n")
 
 
 def memory_cgroup(name: str, limit_bytes: int) -> Path:
@@ -100,9 +116,12 @@ def memory_cgroup(name: str, limit_bytes: int) -> Path:
 
 
 def cgroup_peak(group: Path) -> dict:
+    """The limit, the peak of what the group was charged (its anonymous memory and the page
+    cache it read; the cache is reclaimed at the limit) and whether the OOM killer struck."""
     read = lambda name: int((group / name).read_text())  # noqa: E731
     return {"cgroup_limit_mib": round(read("memory.limit_in_bytes") / 2**20),
             "cgroup_peak_mib": round(read("memory.max_usage_in_bytes") / 2**20),
+            "cgroup_failcnt": read("memory.failcnt"),
             "cgroup_oom_kills": int("oom_kill 1" in (group / "memory.oom_control").read_text())}  # fmt: skip
 
 
@@ -141,7 +160,10 @@ def write_stand_in_features(copy: Path, scratch: Path, seed: int = 0, chunk_rows
     VisualEncoder({c: resnet18_backbone() for c in config.cameras}, {c: byol for c in config.cameras}, config,
                   {"stand_in": "fresh weights; features are random projections of the state"},
                   ).save(copy / f"data/06_models/{DATASET}/visual_encoder")  # fmt: skip
-    mib = lambda path: round(sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) / 2**20)  # noqa: E731
+    def mib(path: Path) -> int:
+        files = [path] if path.is_file() else [p for p in path.rglob("*") if p.is_file()]
+        return round(sum(p.stat().st_size for p in files) / 2**20)
+
     return {"pooled_features_mib": mib(features / "step_features.arrow"), "feature_maps_mib": mib(features / "feature_maps"),
             "pooled_observation_matrix_mib": round(rows * config.obs_dim * 4 / 2**20)}  # fmt: skip
 
@@ -172,8 +194,10 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None, visu
             rows.append(log_rows(row))
         if visual_cap is not None:
             sizes = write_stand_in_features(copy, workdir / "maps_scratch")
-            rows.append(log_rows({"episodes": episodes, "stage": "stand-in encode outputs", **sizes}))
+            rows.append(log_rows({"episodes": episodes, "stage": "stand-in encode outputs", "wall_s": None,
+                                  "peak_pss_mib": None, **sizes}))  # fmt: skip
             for env, what in (("base", "pooled embeddings"), ("keypoints", "keypoint heads on the maps")):
+                drop_page_cache()
                 group = memory_cgroup(f"cbet-scaling-{episodes}-{env}", int(visual_cap * 2**30))
                 try:
                     args = ["--env", env, "--pipelines", "train_visual", *ns,
@@ -193,7 +217,8 @@ def markdown(rows: list[dict]) -> str:
     lines = ["| episodes | stage | wall s | peak memory (PSS) MiB | notes |", "|---|---|---|---|---|"]
     for r in rows:
         notes = {k: v for k, v in r.items() if k not in ("episodes", "stage", "wall_s", "peak_pss_mib")}
-        lines.append(f"| {r['episodes']:,} | {r['stage']} | {r['wall_s']} | {r['peak_pss_mib']:,} | "
+        peak = r.get("peak_pss_mib")
+        lines.append(f"| {r['episodes']:,} | {r['stage']} | {r['wall_s']} | {'' if peak is None else f'{peak:,}'} | "
                      + ", ".join(f"{k} {v}" for k, v in notes.items()) + " |")  # fmt: skip
     return "\n".join(lines)
 
