@@ -14,6 +14,7 @@ from cbet_pipeline.data.tables import (
     write_mapped_table,
     write_play_tables,
 )
+from cbet_pipeline.data.windows import gather_rows
 from cbet_pipeline.encoders.features import (
     FeatureMaps,
     VisualObservationConfig,
@@ -114,3 +115,12 @@ def test_a_damaged_mapped_table_is_refused_by_name(tmp_path):
         assert str(path) in str(err) and "not a readable Arrow IPC file" in str(err)
     else:
         raise AssertionError("a damaged Arrow file was read")
+
+
+def test_rows_gathered_sorted_by_threads_from_a_memory_map_are_the_rows_asked_for(tmp_path):
+    array = np.lib.format.open_memmap(tmp_path / "maps.npy", "w+", np.float16, (5000, 3, 2))
+    array[:] = np.random.default_rng(0).normal(size=array.shape)
+    array.flush()
+    mapped = np.load(tmp_path / "maps.npy", mmap_mode="r")
+    rows = np.random.default_rng(1).integers(0, 5000, 3000)  # unsorted, with repeats
+    np.testing.assert_array_equal(gather_rows(mapped, rows), np.asarray(array)[rows])

@@ -8,6 +8,7 @@ whole arrays: one batch costs a handful of tensor gathers and no per-sample Pyth
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import functools
 from dataclasses import dataclass
@@ -95,13 +96,32 @@ class ConcatenatedRows:
         return self.blocks[0].shape[0]
 
     def take(self, rows: np.ndarray) -> np.ndarray:
-        parts = [np.tile(b[rows], (1, r)) if r != 1 else b[rows] for b, r in zip(self.blocks, self.repeats) if r]
+        taken = [(gather_rows(b, rows), r) for b, r in zip(self.blocks, self.repeats) if r]
+        parts = [np.tile(t, (1, r)) if r != 1 else t for t, r in taken]
         return np.concatenate(parts, axis=1).astype(np.float32, copy=False)
 
     def chunks(self, rows: int = NORMALIZER_CHUNK_ROWS):
         """Every row in order, `rows` at a time (float32 [<= rows, D])."""
         for i in range(0, len(self), rows):
             yield self.take(np.arange(i, min(i + rows, len(self))))
+
+
+GATHER_THREADS = 8  # concurrent page faults: 7x faster than one reader on this machine's disk
+_GATHER_POOL = concurrent.futures.ThreadPoolExecutor(GATHER_THREADS, thread_name_prefix="gather")
+
+
+def gather_rows(array: np.ndarray, rows: np.ndarray, min_rows_per_thread: int = 64) -> np.ndarray:
+    """array[rows], read in ascending row order by several threads at once: for a memory-mapped
+    array larger than the page cache, a batch's rows are page faults on disk, which sorted
+    and concurrent come back several times faster (NumPy's copy releases the GIL). The
+    result is array[rows] exactly."""
+    rows = np.asarray(rows, np.int64)
+    if len(rows) < 2 * min_rows_per_thread:
+        return np.asarray(array[rows])
+    unique, inverse = np.unique(rows, return_inverse=True)
+    parts = np.array_split(unique, min(GATHER_THREADS, len(unique) // min_rows_per_thread))
+    taken = np.concatenate(list(_GATHER_POOL.map(lambda part: np.asarray(array[part]), parts)))
+    return taken[inverse]
 
 
 def take_rows(x: np.ndarray | RowSource, rows: np.ndarray) -> np.ndarray:
@@ -309,7 +329,7 @@ class WindowSampler:
     def _gather(self, maps: torch.Tensor | np.ndarray, rows: torch.Tensor) -> torch.Tensor:
         if isinstance(maps, torch.Tensor) and self.row_map is None:
             return maps[rows]
-        taken = np.asarray(maps[self._source_rows(rows)])  # a memory-mapped array: these rows' pages only
+        taken = gather_rows(maps, self._source_rows(rows))  # a memory-mapped array: these rows' pages only
         return torch.from_numpy(taken).reshape(*rows.shape, *taken.shape[1:])
 
     def epoch(self, batch_size: int, generator: torch.Generator | None = None, shuffle: bool = True):

@@ -1,7 +1,8 @@
 """How the main job's cost grows with the play data: 1x, 4x and 10x the default block push
 (500, 2000, 5000 episodes), and `train_visual` on 10x under a memory cap.
 
-    python -m cbet_pipeline.studies.scaling --episodes 500 2000 5000 --visual-cap-gib 3.5
+    python -m cbet_pipeline.studies.scaling --episodes 500 2000 5000 --visual-cap-gib 2.5 \
+        --keypoints-cap-gib 3.5 --stop-after-s 360
 
 For each size, a fresh copy of the project (`git archive HEAD`) runs, as DVC would, one
 `kedro run` per stage: collect, ingest, bins, then one training epoch. Each stage's wall
@@ -23,6 +24,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
+import shutil
 import subprocess
 import sys
 import time
@@ -62,7 +65,21 @@ def tree_pss(process: psutil.Process) -> int:
     return total
 
 
-def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None) -> dict:
+PROGRESS = re.compile(r"train:\s+\d+%\|[^|]*\|\s*(\d+)/(\d+) \[([\d:]+)<")
+
+
+def training_progress(log_path: Path) -> dict:
+    """Steps done, steps in the epoch and steps/s, from the last training progress bar in the log."""
+    found = PROGRESS.findall(log_path.read_text(errors="replace"))
+    if not found:
+        return {}
+    done, total, elapsed = found[-1]
+    seconds = sum(int(x) * 60**i for i, x in enumerate(reversed(elapsed.split(":"))))
+    return {"steps_done": int(done), "steps_in_epoch": int(total),
+            "steps_per_s": round(int(done) / seconds, 2) if seconds else None}  # fmt: skip
+
+
+def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None, stop_after_s: float | None = None) -> dict:
     """One `kedro run`: wall seconds and the peak resident memory (PSS) of its process tree."""
     env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     command = ["kedro", "run", *args]
@@ -77,6 +94,11 @@ def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None) -> d
     proc = subprocess.Popen(command, cwd=copy, env=env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=enter_cgroup)
     watched, peak, anonymous = psutil.Process(proc.pid), 0, 0
     while proc.poll() is None:
+        if stop_after_s is not None and time.perf_counter() - t0 > stop_after_s:
+            proc.terminate()  # Kedro ends its MLflow run on SIGTERM
+            proc.wait()
+            return {"wall_s": round(time.perf_counter() - t0, 1), "stopped_after_s": stop_after_s,
+                    "peak_anonymous_mib": round(anonymous / 2**20)}  # fmt: skip
         if cgroup is None:
             peak = max(peak, tree_pss(watched))
         else:  # PSS would count mapped pages another cgroup's page cache holds; the group's own count does not
@@ -168,8 +190,10 @@ def write_stand_in_features(copy: Path, scratch: Path, seed: int = 0, chunk_rows
             "pooled_observation_matrix_mib": round(rows * config.obs_dim * 4 / 2**20)}  # fmt: skip
 
 
-def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None, visual_only: bool = False) -> list[dict]:
+def scale(episodes: int, workdir: Path, log_rows, visual_cap: dict[str, float] | None, visual_only: bool = False,
+          stop_after: dict[str, float] | None = None) -> list[dict]:  # fmt: skip
     copy = workdir / f"episodes_{episodes}"
+    stop_after = stop_after or {}
     if not visual_only:
         fresh_copy(PROJECT, copy)
     rows = []
@@ -193,20 +217,25 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: float | None, visu
                 row["samples_per_s"] = round(metrics["samples_per_s"])
             rows.append(log_rows(row))
         if visual_cap is not None:
-            sizes = write_stand_in_features(copy, workdir / "maps_scratch")
-            rows.append(log_rows({"episodes": episodes, "stage": "stand-in encode outputs", "wall_s": None,
-                                  "peak_pss_mib": None, **sizes}))  # fmt: skip
+            if not (copy / f"data/04_feature/{DATASET}/feature_maps/feature_maps.json").is_file():
+                sizes = write_stand_in_features(copy, workdir / "maps_scratch")
+                rows.append(log_rows({"episodes": episodes, "stage": "stand-in encode outputs", "wall_s": None,
+                                      "peak_pss_mib": None, **sizes}))  # fmt: skip
             for env, what in (("base", "pooled embeddings"), ("keypoints", "keypoint heads on the maps")):
+                shutil.rmtree(copy / f"data/06_models/{DATASET}/checkpoints_visual", ignore_errors=True)  # no resume
                 drop_page_cache()
-                group = memory_cgroup(f"cbet-scaling-{episodes}-{env}", int(visual_cap * 2**30))
+                cap = visual_cap[env]
+                group = memory_cgroup(f"cbet-scaling-{episodes}-{env}", int(cap * 2**30))
                 try:
                     args = ["--env", env, "--pipelines", "train_visual", *ns,
                             "--params", f"{DATASET}.train_visual.optimization.epochs=1"]  # fmt: skip
-                    row = {"episodes": episodes, "stage": f"train_visual ({what}), one epoch, capped",
-                           **run_stage(copy, args, log, group), **cgroup_peak(group)}  # fmt: skip
-                    metrics = json.loads((copy / f"data/08_reporting/{DATASET}/visual/train_metrics.json").read_text())
-                    row["epoch_wall_s"] = round(metrics["wall_s"], 1)
-                    row["samples_per_s"] = round(metrics["samples_per_s"])
+                    row = {"episodes": episodes, "stage": f"train_visual ({what}), one epoch, capped", "cap_gib": cap,
+                           **run_stage(copy, args, log, group, stop_after.get(env)), **cgroup_peak(group),
+                           **training_progress(copy / "scaling.log")}  # fmt: skip
+                    if "stopped_after_s" not in row:
+                        metrics = json.loads((copy / f"data/08_reporting/{DATASET}/visual/train_metrics.json").read_text())
+                        row["epoch_wall_s"] = round(metrics["wall_s"], 1)
+                        row["samples_per_s"] = round(metrics["samples_per_s"])
                     rows.append(log_rows(row))
                 finally:
                     group.rmdir()
@@ -229,6 +258,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/cbet-scaling"))
     parser.add_argument("--visual-cap-gib", type=float, default=None,
                         help="run train_visual on the largest size inside a memory cgroup of this many GiB")
+    parser.add_argument("--keypoints-cap-gib", type=float, default=None, help="the keypoint run's cap (default: the same)")
+    parser.add_argument("--stop-after-s", type=float, default=None,
+                        help="stop each capped run after this long and report its progress (an epoch whose data "
+                             "exceed the page cache is disk-bound)")
     parser.add_argument("--visual-only", action="store_true",
                         help="only the capped train_visual runs, in the largest size's copy from an earlier run")
     parser.add_argument("--output", type=Path, default=PROJECT / "data/08_reporting/scaling.jsonl")
@@ -246,7 +279,9 @@ def main(argv: list[str] | None = None) -> None:
     sizes = sorted(args.episodes)[-1:] if args.visual_only else sorted(args.episodes)
     for i, n in enumerate(sizes):
         last = i == len(sizes) - 1
-        rows += scale(n, args.workdir, log_rows, args.visual_cap_gib if last else None, args.visual_only)
+        caps = {"base": args.visual_cap_gib, "keypoints": args.keypoints_cap_gib or args.visual_cap_gib}
+        stop = {"base": args.stop_after_s, "keypoints": args.stop_after_s} if args.stop_after_s else {}
+        rows += scale(n, args.workdir, log_rows, caps if last and args.visual_cap_gib else None, args.visual_only, stop)
     print(markdown(rows))
 
 
