@@ -24,8 +24,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cbet_pipeline.data.windows import Normalizer, ObservationProcessor
-from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_matrix, proprio_matrix
+from cbet_pipeline.data.windows import Normalizer, ObservationProcessor, RowSource
+from cbet_pipeline.encoders.features import (
+    FeatureMaps,
+    VisualEncoder,
+    observation_matrix,
+    observation_rows,
+    proprio_matrix,
+)
 from cbet_pipeline.files import staged_directory
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
@@ -449,6 +455,13 @@ class VisualPolicy:
             return self.encoder.encode(images, states)
         low = torch.as_tensor(self.encoder.proprio(states))
         return self.policy.model.observation_features(self.encoder.feature_maps(images), low).numpy()
+
+    def observation_rows_of(self, features, steps, feature_maps: FeatureMaps | None = None) -> np.ndarray | RowSource:
+        """`observations_of`, without the [rows, obs_dim] matrix where there is none to compute:
+        pooled-embedding observations are assembled per row asked for (`observation_rows`)."""
+        if not self.reads_maps:
+            return observation_rows(features, steps, self.encoder.config)
+        return self.observations_of(features, steps, feature_maps)
 
     @torch.no_grad()
     def observations_of(self, features, steps, feature_maps: FeatureMaps | None = None,

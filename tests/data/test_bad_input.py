@@ -451,6 +451,11 @@ def _expected_names(root: Path) -> list[str]:
     return sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
 
 
+def _files(folder: Path) -> dict[str, bytes]:
+    """Every file under `folder` (the steps table is a folder of shards) and its bytes."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
 def assert_tables_hold_the_files(steps, episodes, root: Path, names: list[str]) -> None:
     """The tables hold exactly the episodes `names`, with the streams and videos their files hold."""
     assert episodes.column("episode_name").to_pylist() == names
@@ -531,7 +536,7 @@ def test_bad_input_matrix(case: Case, site: Site, good_tables, tmp_path):
     blamed = names[case.episode]
     tables = tmp_path / "tables"
     write_play_tables(PlayTables(*good_tables), tables)
-    before = {p.name: p.read_bytes() for p in tables.iterdir()}
+    before = _files(tables)
     try:
         _ingest_and_write(site.root, _config(case, site), tables)
         outcome["accepted"] = True
@@ -540,7 +545,7 @@ def test_bad_input_matrix(case: Case, site: Site, good_tables, tmp_path):
         if not outcome["named"]:
             pytest.fail(f"expected {blamed!r} and {case.problem!r}, got: {err}")
     finally:
-        outcome["outputs_changed"] = {p.name: p.read_bytes() for p in tables.iterdir()} != before
+        outcome["outputs_changed"] = _files(tables) != before
     assert not outcome.get("accepted"), "a bad episode was accepted"
     assert not outcome["outputs_changed"]
 

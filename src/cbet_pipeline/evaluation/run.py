@@ -17,6 +17,7 @@ import torch
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import TRAIN as TRAIN_SPLIT
 from cbet_pipeline.data.tables import VALIDATION
+from cbet_pipeline.data.windows import RowSource, take_rows
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
@@ -91,7 +92,7 @@ def evaluate_goal_conditioned(
     episodes: pa.Table,
     config: EvaluateConfig,
     video_dir: str | Path | None = None,
-    observations: np.ndarray | None = None,
+    observations: np.ndarray | RowSource | None = None,
     goal_sets: dict[str, GoalSet] | None = None,
 ) -> EvaluationReport:
     """Roll the policy out on held-out (validation) and training goals, and once more on the
@@ -179,11 +180,11 @@ def scripted_reference(task: DatasetDescription, goal_set: GoalSet, episodes: pa
     )  # fmt: skip
 
 
-def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray) -> np.ndarray:
+def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray | RowSource) -> np.ndarray:
     """[goals, G, D]: the rows of `observations` for each goal's last G recorded steps."""
     view = Episodes.of(episodes)
-    rows = view.last_rows(view.positions_of(goal_set.episode_index), goal_set.goal_length)
-    return np.asarray(observations, np.float32)[rows]
+    rows = np.asarray(view.last_rows(view.positions_of(goal_set.episode_index), goal_set.goal_length))
+    return take_rows(observations, rows.reshape(-1)).reshape(*rows.shape, -1)
 
 
 def goal_labels_of(goal_set: GoalSet, episodes: pa.Table, label_dim: int) -> np.ndarray:

@@ -70,7 +70,7 @@ def evaluate_visual_policy(
         raise ValueError(
             f"evaluate camera_size {params['camera_size']} differs from the encoders' frames {sizes}"
         )
-    observations = policy.observations_of(features, tables.steps, feature_maps)
+    observations = policy.observation_rows_of(features, tables.steps, feature_maps)
     goal_sets = {HELDOUT: heldout_goals, TRAIN: train_goals}
     return _evaluate(task, policy, tables.steps, tables.episodes, goal_sets, video_dir, params, observations)
 
