@@ -122,5 +122,6 @@ def test_rows_gathered_sorted_by_threads_from_a_memory_map_are_the_rows_asked_fo
     array[:] = np.random.default_rng(0).normal(size=array.shape)
     array.flush()
     mapped = np.load(tmp_path / "maps.npy", mmap_mode="r")
-    rows = np.random.default_rng(1).integers(0, 5000, 3000)  # unsorted, with repeats
-    np.testing.assert_array_equal(gather_rows(mapped, rows), np.asarray(array)[rows])
+    for rows in (np.random.default_rng(1).integers(0, 5000, 3000),  # unsorted, with repeats, by 8 threads
+                 np.repeat(np.arange(40, 20, -1), 10)):  # many rows, few of them distinct: one reader
+        np.testing.assert_array_equal(gather_rows(mapped, rows), np.asarray(array)[rows])

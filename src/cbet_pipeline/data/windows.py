@@ -119,7 +119,10 @@ def gather_rows(array: np.ndarray, rows: np.ndarray, min_rows_per_thread: int = 
     if len(rows) < 2 * min_rows_per_thread:
         return np.asarray(array[rows])
     unique, inverse = np.unique(rows, return_inverse=True)
-    parts = np.array_split(unique, min(GATHER_THREADS, len(unique) // min_rows_per_thread))
+    threads = min(GATHER_THREADS, len(unique) // min_rows_per_thread)
+    if threads < 2:
+        return np.asarray(array[unique])[inverse]
+    parts = np.array_split(unique, threads)
     taken = np.concatenate(list(_GATHER_POOL.map(lambda part: np.asarray(array[part]), parts)))
     return taken[inverse]
 
