@@ -24,6 +24,11 @@ def project_files() -> list[str]:
     return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
 
 
+def files_under(folder: Path) -> dict[str, bytes]:
+    """Every file under `folder` (a steps table is a folder of shards) and its bytes."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
 def write_synthetic_episode(
     root: Path, name: str = "episode_000000", steps: int = 12, cameras=("overhead", "front"), seed: int = 0
 ) -> Path:

@@ -32,6 +32,7 @@ import pytest
 from cbet_pipeline.data import IngestConfig, column_to_numpy, ingest_recordings, load_camera_frames
 from cbet_pipeline.data.tables import PlayTables, read_play_tables, write_play_tables
 from cbet_pipeline.recording import RecordingError, VideoWriter, read_episode, read_video
+from tests.conftest import files_under
 
 REFUSED, ACCEPTED = "refused", "accepted"
 TARGET = 2  # the episode a case damages unless it says otherwise (10 steps, seed 2)
@@ -451,11 +452,6 @@ def _expected_names(root: Path) -> list[str]:
     return sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
 
 
-def _files(folder: Path) -> dict[str, bytes]:
-    """Every file under `folder` (the steps table is a folder of shards) and its bytes."""
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
-
-
 def assert_tables_hold_the_files(steps, episodes, root: Path, names: list[str]) -> None:
     """The tables hold exactly the episodes `names`, with the streams and videos their files hold."""
     assert episodes.column("episode_name").to_pylist() == names
@@ -536,7 +532,7 @@ def test_bad_input_matrix(case: Case, site: Site, good_tables, tmp_path):
     blamed = names[case.episode]
     tables = tmp_path / "tables"
     write_play_tables(PlayTables(*good_tables), tables)
-    before = _files(tables)
+    before = files_under(tables)
     try:
         _ingest_and_write(site.root, _config(case, site), tables)
         outcome["accepted"] = True
@@ -545,7 +541,7 @@ def test_bad_input_matrix(case: Case, site: Site, good_tables, tmp_path):
         if not outcome["named"]:
             pytest.fail(f"expected {blamed!r} and {case.problem!r}, got: {err}")
     finally:
-        outcome["outputs_changed"] = _files(tables) != before
+        outcome["outputs_changed"] = files_under(tables) != before
     assert not outcome.get("accepted"), "a bad episode was accepted"
     assert not outcome["outputs_changed"]
 

@@ -17,7 +17,7 @@ from cbet_pipeline.data import column_to_numpy, read_table
 from cbet_pipeline.data.tables import read_mapped_table
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.policy import VisualPolicy
-from tests.conftest import PROJECT_ROOT, project_files
+from tests.conftest import PROJECT_ROOT, files_under, project_files
 
 pytestmark = pytest.mark.integration
 # Every block-push stage (the kitchen's tiny chain runs in test_second_dataset.py): what a bare
@@ -362,7 +362,7 @@ def test_dvc_exp_run_with_a_changed_parameter(project):
 
 def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
     out_dir = project / "data/02_intermediate/blockpush"
-    before = {p.name: p.read_bytes() for p in out_dir.iterdir()}
+    before = files_under(out_dir)
     victim = project / "data/01_raw/blockpush/episode_000003/streams.npz"
     saved = victim.read_bytes()
     with np.load(victim) as z:
@@ -375,7 +375,7 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
         assert proc.returncode != 0
         log = proc.stdout + proc.stderr
         assert "episode_000003" in log and "NaN" in log
-        assert {p.name: p.read_bytes() for p in out_dir.iterdir()} == before
+        assert files_under(out_dir) == before
         proc = _run(["kedro", "run", "--pipelines", "ingest", "--namespaces", "blockpush", "--params",
                      "blockpush.ingest.skip_bad_episodes=true"], project)  # fmt: skip
         report = (project / "data/02_intermediate/blockpush/ingest_report.json").read_text()
