@@ -38,7 +38,7 @@ class Normalizer:
         rows = np.arange(len(x)) if rows is None else np.asarray(rows, np.int64)
         if len(rows) == 0:
             raise ValueError("cannot fit a normaliser on no rows")
-        chunks = [rows[i : i + NORMALIZER_CHUNK_ROWS] for i in range(0, len(rows), NORMALIZER_CHUNK_ROWS)]
+        chunks = row_chunks(rows)
         total = sum(take_rows(x, c).sum(axis=0, dtype=np.float64) for c in chunks)
         mean = total / len(rows)
         square = sum(np.square(take_rows(x, c) - mean).sum(axis=0) for c in chunks)  # two passes: no cancellation
@@ -96,14 +96,20 @@ class ConcatenatedRows:
         return self.blocks[0].shape[0]
 
     def take(self, rows: np.ndarray) -> np.ndarray:
-        taken = [(gather_rows(b, rows), r) for b, r in zip(self.blocks, self.repeats) if r]
-        parts = [np.tile(t, (1, r)) if r != 1 else t for t, r in taken]
+        return self._assemble([gather_rows(b, rows) for b in self.blocks])
+
+    def matrix(self) -> np.ndarray:
+        """Every row, [rows, D] in memory (the blocks read whole, not gathered row by row)."""
+        return self._assemble(list(self.blocks))
+
+    def _assemble(self, taken: list[np.ndarray]) -> np.ndarray:
+        parts = [np.tile(t, (1, r)) if r != 1 else t for t, r in zip(taken, self.repeats) if r]
         return np.concatenate(parts, axis=1).astype(np.float32, copy=False)
 
-    def chunks(self, rows: int = NORMALIZER_CHUNK_ROWS):
-        """Every row in order, `rows` at a time (float32 [<= rows, D])."""
-        for i in range(0, len(self), rows):
-            yield self.take(np.arange(i, min(i + rows, len(self))))
+
+def row_chunks(rows: np.ndarray, size: int = NORMALIZER_CHUNK_ROWS) -> list[np.ndarray]:
+    """`rows` in consecutive pieces of at most `size`: how data that need not fit in memory are read through."""
+    return [rows[i : i + size] for i in range(0, len(rows), size)]
 
 
 GATHER_THREADS = 8  # concurrent page faults: 7x faster than one reader on this machine's disk
@@ -254,9 +260,8 @@ class WindowSampler:
         else:
             self.source = states
         self.actions = torch.from_numpy(np.ascontiguousarray(actions, np.float32))
-        split_rows = len(self.actions)
-        if self.row_map is not None and len(self.row_map) != split_rows:
-            raise ValueError(f"rows names {len(self.row_map)} rows, the actions have {split_rows}")
+        if self.row_map is not None and len(self.row_map) != len(self.actions):
+            raise ValueError(f"rows names {len(self.row_map)} rows, the actions have {len(self.actions)}")
         centers = torch.from_numpy(np.asarray(bin_centers, np.float32))
         self.action_bins = nearest_bin(self.actions, centers)
         self.labels = None if labels is None else torch.from_numpy(np.asarray(labels, np.float32))
@@ -370,7 +375,6 @@ def split_arrays(
     return {
         "states": states if in_place else states[rows],
         "rows": rows if in_place else None,
-        "split_rows": len(rows),
         "actions": actions[rows],
         "first_row": new_first.astype(np.int64),
         "length": length.astype(np.int64),

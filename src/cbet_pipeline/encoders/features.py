@@ -436,5 +436,4 @@ def observation_rows(features: pa.Table, steps: pa.Table, config: VisualObservat
 
 def observation_matrix(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
     """[rows, obs_dim] visual observations in memory (`observation_rows`, every row)."""
-    rows = observation_rows(features, steps, config)
-    return rows.take(np.arange(len(rows)))
+    return observation_rows(features, steps, config).matrix()

@@ -25,12 +25,12 @@ import torch.distributed as dist
 from torch.nn.parallel import DistributedDataParallel
 
 from cbet_pipeline.data.windows import (
-    NORMALIZER_CHUNK_ROWS,
     Batch,
     Normalizer,
     ObservationProcessor,
     RowSource,
     WindowSampler,
+    row_chunks,
     split_arrays,
     take_rows,
 )
@@ -374,7 +374,7 @@ def build_training_data(
     rows, C, H, W]} travel beside them (structured observations)."""
     tr = split_arrays(steps, episodes, "train", observations, maps)
     va = split_arrays(steps, episodes, "validation", observations, maps)
-    if tr["split_rows"] == 0:
+    if len(tr["actions"]) == 0:
         raise ValueError("the episodes table has no training episodes")
     normalizer = Normalizer.fit(tr["states"], rows=tr["rows"])
     processor = ObservationProcessor(normalizer, obs_keep, goal_keep)
@@ -395,7 +395,7 @@ def build_training_data(
             arrays["rows"],
         )
 
-    validation = sampler(va, validation_labels) if va["split_rows"] else None
+    validation = sampler(va, validation_labels) if len(va["actions"]) else None
     return TrainingData(sampler(tr, train_labels), validation, normalizer, _data_fingerprint(tr, bin_centers))
 
 
@@ -403,8 +403,7 @@ def _data_fingerprint(split: dict, bin_centers: np.ndarray) -> str:
     """SHA-256 of the training split's observations, actions, maps and bin centres, read in
     chunks of rows (the same digest whether the split was copied out or is read in place)."""
     digest = hashlib.sha256()
-    rows = np.arange(split["split_rows"]) if split["rows"] is None else split["rows"]
-    chunks = [rows[i : i + NORMALIZER_CHUNK_ROWS] for i in range(0, len(rows), NORMALIZER_CHUNK_ROWS)]
+    chunks = row_chunks(np.arange(len(split["actions"])) if split["rows"] is None else split["rows"])
     for chunk in chunks:
         digest.update(np.ascontiguousarray(take_rows(split["states"], chunk)).tobytes())
     for a in (split["actions"], np.asarray(bin_centers, np.float32)):
