@@ -1,3 +1,4 @@
+import contextlib
 import os
 import shutil
 import subprocess
@@ -22,6 +23,27 @@ def project_files() -> list[str]:
         cwd=PROJECT_ROOT, check=True, capture_output=True, text=True,
     ).stdout.split("\n")
     return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
+
+
+@contextlib.contextmanager
+def mlflow_tracking_uri(uri: str):
+    """This process's MLflow pointed at `uri`, then put back exactly as it was: an explicit URI,
+    or none, so MLFLOW_TRACKING_URI decides again. (Restoring with
+    set_tracking_uri(get_tracking_uri()) pins the resolved default, and a later test's
+    MLFLOW_TRACKING_URI is then ignored in this process.)"""
+    import mlflow
+    from mlflow.tracking._tracking_service import utils as tracking_utils
+
+    previous, previous_env = tracking_utils._tracking_uri, os.environ.get("MLFLOW_TRACKING_URI")
+    mlflow.set_tracking_uri(uri)
+    try:
+        yield
+    finally:
+        mlflow.set_tracking_uri(previous)  # None unsets MLFLOW_TRACKING_URI too
+        if previous_env is None:
+            os.environ.pop("MLFLOW_TRACKING_URI", None)
+        else:
+            os.environ["MLFLOW_TRACKING_URI"] = previous_env
 
 
 def files_under(folder: Path) -> dict[str, bytes]:

@@ -19,11 +19,10 @@ import urllib.request
 from dataclasses import dataclass
 from pathlib import Path
 
-import mlflow
 import numpy as np
 import pytest
 
-from tests.conftest import PROJECT_ROOT
+from tests.conftest import PROJECT_ROOT, mlflow_tracking_uri
 
 SCRIPT = PROJECT_ROOT / "scripts/mlflow_server.sh"
 MODEL = "cbet-blockpush-tiny"  # conf/tiny/parameters_train.yml
@@ -169,16 +168,11 @@ def test_the_run_artifacts_and_model_live_in_the_server(server: Server, trained:
     db.close()
 
 
-def test_the_registered_policy_loads_through_the_server(server: Server, trained: Path, monkeypatch):
+def test_the_registered_policy_loads_through_the_server(server: Server, trained: Path):
     from cbet_pipeline.policy import Policy
 
-    previous = mlflow.get_tracking_uri()
-    monkeypatch.setenv("MLFLOW_TRACKING_URI", server.url)
-    mlflow.set_tracking_uri(server.url)  # another test of this process may have set one explicitly
-    try:
+    with mlflow_tracking_uri(server.url):  # another test of this process may have set one explicitly
         policy = Policy.load(f"models:/{MODEL}/1", seed=0)
-    finally:
-        mlflow.set_tracking_uri(previous)
     local = Policy.load(trained / "data/06_models/blockpush/cbet", seed=0)
     obs = np.zeros((2, 16), np.float32)
     policy.reset(2)

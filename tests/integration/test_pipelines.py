@@ -17,7 +17,7 @@ from cbet_pipeline.data import column_to_numpy, read_table
 from cbet_pipeline.data.tables import read_mapped_table
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.policy import VisualPolicy
-from tests.conftest import PROJECT_ROOT, files_under, project_files
+from tests.conftest import PROJECT_ROOT, files_under, mlflow_tracking_uri, project_files
 
 pytestmark = pytest.mark.integration
 # Every block-push stage (the kitchen's tiny chain runs in test_second_dataset.py): what a bare
@@ -129,13 +129,13 @@ def test_mlflow_has_a_run_per_stage_with_params_and_metrics(project):
     assert {"videos", "evaluation_trajectories.png", "goal_set_heldout.json"} <= eval_artifacts
 
 
-def test_policy_loads_from_the_mlflow_registry(project, monkeypatch):
+def test_policy_loads_from_the_mlflow_registry(project):
     import numpy as np
 
     from cbet_pipeline.policy import Policy
 
-    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{project / 'mlflow.db'}")
-    policy = Policy.load("models:/cbet-blockpush-tiny/1", seed=0)
+    with mlflow_tracking_uri(f"sqlite:///{project / 'mlflow.db'}"):
+        policy = Policy.load("models:/cbet-blockpush-tiny/1", seed=0)
     local = Policy.load(project / "data/06_models/blockpush/cbet", seed=0)
     obs = np.zeros((2, 16), np.float32)
     policy.reset(2)
@@ -143,7 +143,7 @@ def test_policy_loads_from_the_mlflow_registry(project, monkeypatch):
     np.testing.assert_array_equal(policy.act_batch(obs, obs), local.act_batch(obs, obs))
 
 
-def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(project, monkeypatch):
+def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(project):
     from mlflow.tracking import MlflowClient
 
     from cbet_pipeline.policy import VisualPolicy
@@ -178,8 +178,8 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
     assert "byol_loss.png" in {a.path for a in client.list_artifacts(runs["encode"].info.run_id)}
     assert "heldout_goal_score" in runs["evaluate_visual"].data.metrics
 
-    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{project / 'mlflow.db'}")
-    policy = VisualPolicy.load("models:/cbet-blockpush-visual-tiny/1", seed=0)
+    with mlflow_tracking_uri(f"sqlite:///{project / 'mlflow.db'}"):
+        policy = VisualPolicy.load("models:/cbet-blockpush-visual-tiny/1", seed=0)
     assert policy.reads_maps and policy.cameras == ("overhead", "front")
     assert policy.obs_dim == 2 * 2 * 4 + 16  # two cameras x 4 keypoints x (x, y) + proprio
     images = {c: np.zeros((1, 48, 48, 3), np.uint8) for c in policy.cameras}

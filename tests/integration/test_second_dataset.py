@@ -26,7 +26,7 @@ from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipeline_registry import stage_pipeline
 from cbet_pipeline.policy import Policy
 from cbet_pipeline.recording import read_episode
-from tests.conftest import PROJECT_ROOT
+from tests.conftest import PROJECT_ROOT, mlflow_tracking_uri
 from tests.kitchen_minari import write_franka_kitchen_minari
 from tests.toy_dataset import TOY, TOY_OFFLINE, toy_parameters
 
@@ -43,19 +43,17 @@ def toy_project(tmp_path, monkeypatch):
     shutil.copy2(PROJECT_ROOT / "pyproject.toml", root / "pyproject.toml")
     (root / "src").mkdir()  # Kedro wants a source folder; the package is the installed one
     monkeypatch.chdir(root)
-    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{root / 'mlflow.db'}")
     bootstrap_project(root)
     for description in (TOY, TOY_OFFLINE):
         register_dataset(description)
     pipelines.configure("cbet_pipeline.pipeline_registry")  # rebuilt with the toy namespaces
-    previous = mlflow.get_tracking_uri()
-    yield root
+    with mlflow_tracking_uri(f"sqlite:///{root / 'mlflow.db'}"):
+        yield root
+        while mlflow.active_run() is not None:  # kedro-mlflow's runs are this process's: leave none behind
+            mlflow.end_run()
     for description in (TOY, TOY_OFFLINE):
         DATASETS.pop(description.name, None)
     pipelines.configure("cbet_pipeline.pipeline_registry")
-    while mlflow.active_run() is not None:  # kedro-mlflow's runs are this process's: leave none behind
-        mlflow.end_run()
-    mlflow.set_tracking_uri(previous)
 
 
 def _run(root: Path, name: str, stages: list[str], params: dict | None = None) -> None:

@@ -16,6 +16,7 @@ from kedro.pipeline import Pipeline
 from kedro.runner import SequentialRunner
 
 from cbet_pipeline.pipelines import bins, collect, ingest, train
+from tests.conftest import mlflow_tracking_uri
 from tests.toy_dataset import TOY, toy_parameters
 
 
@@ -60,16 +61,10 @@ def mlflow_store(work):
     here; a run another test left active in this process, and its store, are set aside first."""
     while mlflow.active_run() is not None:
         mlflow.end_run()
-    previous = mlflow.get_tracking_uri()
-    mp = pytest.MonkeyPatch()
-    uri = f"sqlite:///{work / 'mlflow.db'}"
-    mp.setenv("MLFLOW_TRACKING_URI", uri)
-    mlflow.set_tracking_uri(uri)
-    yield
-    while mlflow.active_run() is not None:
-        mlflow.end_run()
-    mlflow.set_tracking_uri(previous)
-    mp.undo()
+    with mlflow_tracking_uri(f"sqlite:///{work / 'mlflow.db'}"):
+        yield
+        while mlflow.active_run() is not None:
+            mlflow.end_run()
 
 
 @pytest.fixture(scope="package")
