@@ -79,9 +79,12 @@ def training_progress(log_path: Path) -> dict:
             "steps_per_s": round(int(done) / seconds, 2) if seconds else None}  # fmt: skip
 
 
-def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None, stop_after_s: float | None = None) -> dict:
-    """One `kedro run`: wall seconds and the peak resident memory (PSS) of its process tree."""
-    env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None, stop_after_s: float | None = None,
+              env: dict[str, str] | None = None) -> dict:  # fmt: skip
+    """One `kedro run` (in `env`, default this process's): wall seconds and the peak resident
+    memory (PSS) of its process tree."""
+    env = {**(os.environ if env is None else env), "KEDRO_DISABLE_TELEMETRY": "true",
+           "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}  # fmt: skip
     command = ["kedro", "run", *args]
     log.write(f"$ {' '.join(command)}\n")
     log.flush()
