@@ -13,8 +13,9 @@ import pytest
 from tests.conftest import PROJECT_ROOT
 
 # Each script starts one of the project's real pools and keeps it busy for a long time; the
-# library each worker maps once it is past its start-up and at work.
-WORKING = {"generic": b"_posixsubprocess", "collect": b"mujoco", "ingest": b"libavformat", "rollout": b"mujoco"}
+# library each worker maps once it is past its start-up and at work (the generic pool's:
+# ctypes, which cbet_pipeline.processes loads; _posixsubprocess is built into Debian's Python).
+WORKING = {"generic": b"_ctypes", "collect": b"mujoco", "ingest": b"libavformat", "rollout": b"mujoco"}
 POOLS = {
     "generic": """
         from concurrent.futures import ProcessPoolExecutor
