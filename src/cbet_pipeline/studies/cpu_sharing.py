@@ -41,7 +41,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from cbet_pipeline.studies.reproducibility import fresh_copy
-from cbet_pipeline.studies.scaling import PROJECT, run_stage, training_progress
+from cbet_pipeline.studies.scaling import PROJECT, kedro_environment, run_stage, training_progress
 
 SETTINGS = {  # name: (threads, environment changes)
     "spin": (2, {"GOMP_SPINCOUNT": "300000"}),
@@ -75,7 +75,7 @@ def repeated_tiny_ingest(copy: Path, log, setting: str) -> Iterator[list[int]]:
     """`kedro run --env tiny --pipelines ingest` in `copy` under the same thread setting,
     started again as soon as it ends, for as long as the block runs (the issue's competitor);
     yields [runs finished so far]."""
-    env = {**_environment(setting), "KEDRO_DISABLE_TELEMETRY": "true"}
+    env = kedro_environment(_environment(setting))
     stop, finished = threading.Event(), [0]
 
     def loop() -> None:
@@ -100,9 +100,8 @@ def repeated_tiny_ingest(copy: Path, log, setting: str) -> Iterator[list[int]]:
 def tiny_competitor_copy(workdir: Path) -> Path:
     """A fresh copy of the project with the tiny block-push recordings its ingest reads."""
     copy = fresh_copy(PROJECT, workdir / "tiny_competitor")
-    env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     subprocess.run(["kedro", "run", "--env", "tiny", "--pipelines", "collect", "--namespaces", "blockpush"], cwd=copy,
-                   env=env, check=True, capture_output=True)  # fmt: skip
+                   env=kedro_environment(), check=True, capture_output=True)  # fmt: skip
     return copy
 
 
@@ -144,11 +143,11 @@ def stage_study(project: Path, settings: list[str], repeats: int, out: Path) -> 
     print("| setting | alone steps/s | beside tiny ingest steps/s | slowdown | samples/s alone / beside |")
     print("|---|---|---|---|---|")
     for setting in settings:
-        alone = [r["steps_per_s"] for r in runs[setting, "alone"]]
-        beside = [r["steps_per_s"] for r in runs[setting, "beside tiny ingest"]]
-        samples = [statistics.median(r["samples_per_s"] for r in runs[setting, b]) for b in ("alone", "beside tiny ingest")]
-        print(f"| {setting} | {statistics.median(alone):.1f} | {statistics.median(beside):.1f} | "
-              f"{statistics.median(alone) / statistics.median(beside):.2f}x | {samples[0]:,.0f} / {samples[1]:,.0f} |")
+        alone, beside = ({key: statistics.median(r[key] for r in runs[setting, b]) for key in ("steps_per_s", "samples_per_s")}
+                         for b in ("alone", "beside tiny ingest"))  # fmt: skip
+        print(f"| {setting} | {alone['steps_per_s']:.1f} | {beside['steps_per_s']:.1f} | "
+              f"{alone['steps_per_s'] / beside['steps_per_s']:.2f}x | "
+              f"{alone['samples_per_s']:,.0f} / {beside['samples_per_s']:,.0f} |")
 
 
 def main(argv: list[str] | None = None) -> int:

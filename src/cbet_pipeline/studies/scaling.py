@@ -79,12 +79,18 @@ def training_progress(log_path: Path) -> dict:
             "steps_per_s": round(int(done) / seconds, 2) if seconds else None}  # fmt: skip
 
 
+def kedro_environment(base: dict[str, str] | None = None) -> dict[str, str]:
+    """`base` (default this process's environment) as a study's `kedro run` needs it: no
+    telemetry, headless MuJoCo rendering unless the user chose a backend."""
+    base = dict(os.environ if base is None else base)
+    return {**base, "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": base.get("MUJOCO_GL", "egl")}
+
+
 def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None, stop_after_s: float | None = None,
               env: dict[str, str] | None = None) -> dict:  # fmt: skip
-    """One `kedro run` (in `env`, default this process's): wall seconds and the peak resident
-    memory (PSS) of its process tree."""
-    env = {**(os.environ if env is None else env), "KEDRO_DISABLE_TELEMETRY": "true",
-           "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}  # fmt: skip
+    """One `kedro run` (in `env`, default this process's): wall seconds and the peak memory of
+    its process tree (PSS; inside a cgroup, the group's anonymous memory)."""
+    env = kedro_environment(env)
     command = ["kedro", "run", *args]
     log.write(f"$ {' '.join(command)}\n")
     log.flush()
@@ -95,24 +101,21 @@ def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None, stop
 
     t0 = time.perf_counter()
     proc = subprocess.Popen(command, cwd=copy, env=env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=enter_cgroup)
-    watched, peak, anonymous = psutil.Process(proc.pid), 0, 0
+    watched, peak, stopped = psutil.Process(proc.pid), 0, False
     while proc.poll() is None:
         if stop_after_s is not None and time.perf_counter() - t0 > stop_after_s:
             proc.terminate()  # Kedro ends its MLflow run on SIGTERM
             proc.wait()
-            return {"wall_s": round(time.perf_counter() - t0, 1), "stopped_after_s": stop_after_s,
-                    "peak_anonymous_mib": round(anonymous / 2**20)}  # fmt: skip
-        if cgroup is None:
-            peak = max(peak, tree_pss(watched))
-        else:  # PSS would count mapped pages another cgroup's page cache holds; the group's own count does not
-            anonymous = max(anonymous, cgroup_stat(cgroup)["total_rss"])
+            stopped = True
+            break
+        # in a cgroup, PSS would count mapped pages another cgroup's page cache holds; the group's own count does not
+        peak = max(peak, tree_pss(watched) if cgroup is None else cgroup_stat(cgroup)["total_rss"])
         time.sleep(0.1)
     wall = time.perf_counter() - t0
-    if proc.returncode != 0:
+    if not stopped and proc.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed ({proc.returncode}); see {copy / 'scaling.log'}")
-    if cgroup is not None:
-        return {"wall_s": round(wall, 1), "peak_anonymous_mib": round(anonymous / 2**20)}
-    return {"wall_s": round(wall, 1), "peak_pss_mib": round(peak / 2**20)}
+    return {"wall_s": round(wall, 1), **({"stopped_after_s": stop_after_s} if stopped else {}),
+            "peak_pss_mib" if cgroup is None else "peak_anonymous_mib": round(peak / 2**20)}
 
 
 def cgroup_stat(group: Path) -> dict[str, int]:
