@@ -11,3 +11,10 @@ kitchen:
     k: 64
     seed: 0
     n_init: 4
+
+# [acceleration, steering]: K = 32
+fork:
+  bins:
+    k: 32
+    seed: 0
+    n_init: 4

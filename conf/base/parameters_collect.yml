@@ -47,3 +47,22 @@ kitchen:
       give_up_prob: 0.03        # per task: abandoned attempts stay in the data
       reach_tolerance: 0.012
       waypoint_steps: 45
+
+# Scripted driving on the fork road (highway-env): each episode drives one route, chosen at
+# random, from the start to the shared goal area; 200 episodes, the paper's CARLA size.
+fork:
+  collect:
+    num_episodes: 200
+    seed: 0
+    workers: 2
+    camera_size: 96       # the ego-centred top-down camera (conf/paper: 224, the paper's size)
+    cameras: [topdown]
+    max_steps: 350        # an episode reaches the goal area in about 220 steps
+    video_crf: 0
+    agent:
+      speed_range: [9.0, 13.0]    # m/s, each episode's mean target speed
+      speed_drift_std: 1.0        # m/s
+      lateral_offset_std: 0.5     # m from the lane centre, drifting
+      lateral_offset_limit: 1.0
+      drift_time: 3.0             # s
+      action_noise_std: 0.03

@@ -54,3 +54,50 @@ blockpush:
       seed: 0
       keypoint_steps: 3000      # the keypoint read-out of each camera's feature map (about 15 s per camera)
       keypoints: 32
+
+# The fork road's one camera, ego-centred and top-down. What the policy needs from it is
+# coarse (which branch's markers are around, where the road runs), so BYOL's own
+# augmentations are kept except those that would erase it: no flips (left and right are the
+# routes), no grayscale and little hue (the branches differ by colour).
+fork:
+  encode:
+    cameras: null               # the dataset's: topdown
+    proprio_indices: []         # camera only, as in the paper's CARLA runs; (sin, cos) does not suit a speed
+    proprio_repeat: 0
+    embed_batch_size: 256
+    map_stage: null             # the pooled embeddings are the observation
+    max_frames: 20000
+    weights_path: null
+    byol:
+      projector_hidden: 1024
+      projection_dim: 256
+      predictor_hidden: 1024
+      base_momentum: 0.99
+      crop_scale: [0.6, 1.0]
+      hflip_prob: 0.0
+      color_jitter: [0.4, 0.4, 0.2, 0.02]
+      color_jitter_prob: 0.8
+      grayscale_prob: 0.0
+      blur_prob: 0.5
+      blur_kernel: 9
+      blur_sigma: [0.1, 2.0]
+      augmentation: shift
+      shift_pixels: 4
+      shift_brightness_contrast: [0.2, 0.2]
+      precision: auto
+    training:
+      steps: 300
+      batch_size: 64
+      lr: 0.0003
+      weight_decay: 0.000001
+      seed: 0
+      num_threads: 2
+      log_every: 10
+    diagnostic:
+      queries: 1000
+      database: 20000
+      neighbours: 5
+      position_tolerance: 2.0   # metres, for the car's x and y
+      seed: 0
+      keypoint_steps: 0
+      keypoints: 32

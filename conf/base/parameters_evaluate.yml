@@ -26,3 +26,18 @@ kitchen:
     seed: 0
     num_threads: 2
     unconditional_reference: true
+
+# The authors' CARLA protocol: goals of two kinds in turn, a frame on one route (twice) and
+# the shared goal area (once), from held-out and training drives; every rollout starts where
+# its goal's drive started.
+fork:
+  evaluate:
+    num_goals: 60              # per goal set: 40 route frames + 20 goal areas
+    rollouts_per_goal: 2
+    max_steps: 350
+    workers: 2
+    videos: 4
+    camera_size: 96
+    seed: 0
+    num_threads: 2
+    unconditional_reference: true

@@ -10,3 +10,14 @@ blockpush:
     camera_size: 96            # must be the recorded frame size the encoders were trained on
     seed: 0
     unconditional_reference: true
+
+fork:
+  evaluate_visual:
+    num_goals: 60
+    rollouts_per_goal: 2
+    max_steps: 350
+    workers: 2
+    videos: 4
+    camera_size: 96            # the recorded frame size the encoders were trained on
+    seed: 0
+    unconditional_reference: true

@@ -18,3 +18,13 @@ kitchen:
     workers: 2
     steps_row_group_size: 65536
     allowed_roots: []
+
+fork:
+  ingest:
+    validation_fraction: 0.25    # 200 episodes -> ~50 held out, each a route goal and a goal-area goal
+    split_seed: 0
+    skip_bad_episodes: false
+    required_cameras: null
+    workers: 2
+    steps_row_group_size: 65536
+    allowed_roots: []

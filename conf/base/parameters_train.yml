@@ -71,3 +71,39 @@ kitchen:
     registered_model_name: cbet-kitchen
     distributed:
       nproc_per_node: 1
+
+# C-BeT on the fork road's states (x, y, heading, speed; goals: x, y), the reference for the
+# visual chain, which is the paper's experiment (parameters_train_visual.yml).
+fork:
+  train:
+    model:
+      conditioning: goal
+      window: 5                 # T, current frames (0.5 s at 10 Hz)
+      goal_length: 3            # G, future conditional frames
+      n_layer: 4
+      n_head: 4
+      n_embd: 72
+      dropout: 0.1
+      focal_gamma: 2.0
+      offset_loss_scale: 100.0  # actions in [-1, 1]
+      obs_keep: [0, 1, 2, 3]    # x, y, heading, speed: never the route flags
+      goal_keep: [0, 1]         # where the goal frame is
+    goal_rule: random_future    # goals relabelled from the same drive's future: route frames and the goal area
+    temperature: 1.0
+    optimization:
+      epochs: 20
+      batch_size: 64
+      lr: 0.001
+      lr_schedule: cosine
+      warmup_steps: 500
+      weight_decay: 0.1
+      betas: [0.9, 0.95]
+      grad_clip: 1.0
+      seed: 0
+      num_threads: 2
+      validation_batches: 50
+      device: auto
+      precision: auto
+    registered_model_name: cbet-fork
+    distributed:
+      nproc_per_node: 1

@@ -20,3 +20,18 @@ blockpush:
     optimization:
       epochs: 80                # about 13 minutes on 2 cores, inside the visual chain's 45
     registered_model_name: cbet-blockpush-visual
+
+# C-BeT on the fork road's BYOL embeddings (512-D per frame), goals the encoded frames of a
+# future window of the same drive.
+fork:
+  train_visual:
+    architecture: cbet
+    proprio_repeat: null
+    head_pretraining_steps: 0
+    model:
+      obs_keep: null
+      goal_keep: null
+      input_noise: 0.0
+    optimization:
+      epochs: 20
+    registered_model_name: cbet-fork-visual

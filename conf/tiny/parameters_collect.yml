@@ -11,3 +11,7 @@ kitchen:
     heldout_combinations: 1
     heldout_episode_fraction: 0.25  # with these seeds: episode 3 plays the held-out combination
     executed_action_noise: 0.0  # plain play: four episodes must still give goals
+fork:
+  collect:
+    num_episodes: 6
+    camera_size: 48

@@ -12,3 +12,10 @@ kitchen:
     max_steps: 20
     videos: 1
     camera_size: 48
+fork:
+  evaluate:
+    num_goals: 3
+    rollouts_per_goal: 1
+    max_steps: 20
+    videos: 1
+    camera_size: 48

@@ -5,3 +5,10 @@ blockpush:
     max_steps: 20
     videos: 1
     camera_size: 48
+fork:
+  evaluate_visual:
+    num_goals: 3
+    rollouts_per_goal: 1
+    max_steps: 20
+    videos: 1
+    camera_size: 48

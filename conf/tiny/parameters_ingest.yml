@@ -5,3 +5,7 @@ blockpush:
 kitchen:
   ingest:
     validation_fraction: 0.0    # the held-out combination's episodes are the validation split
+fork:
+  ingest:
+    validation_fraction: 0.34
+    split_seed: 4               # episodes 0 and 3 (one per route) are held out

@@ -10,3 +10,13 @@ blockpush:
       epochs: 1
       validation_batches: 2
     registered_model_name: cbet-blockpush-visual-tiny
+fork:
+  train_visual:
+    model:
+      n_layer: 1
+      n_head: 2
+      n_embd: 16
+    optimization:
+      epochs: 1
+      validation_batches: 2
+    registered_model_name: cbet-fork-visual-tiny

@@ -71,6 +71,26 @@ class Simulator:
 
 
 @dataclass(frozen=True)
+class GoalKind:
+    """One kind of evaluation goal a dataset asks for (fork road: a frame on a route, or the goal area).
+
+    `window_end(states [T, D]) -> step`: where in a recorded episode this kind's goal window ends
+    (-1: the episode has none); such a goal's outcome and mode are its window's own, what its
+    frames show. Kinds take turns in a goal set, `share` goals each per turn."""
+
+    name: str
+    share: int = 1
+    window_end: Callable[[np.ndarray], int] | None = None  # None: the episode's last frames, scored by the episode's outcome
+
+    def __post_init__(self) -> None:
+        if self.share < 1 or not self.name.isidentifier():
+            raise ValueError(f"goal kind {self.name!r}: share must be >= 1 and the name an identifier")
+
+
+EPISODE_END = GoalKind("episode_end")
+
+
+@dataclass(frozen=True)
 class EvaluationProtocol:
     """The dataset's default goal-conditioned evaluation (the evaluate parameters override it)."""
 
@@ -125,6 +145,8 @@ class DatasetDescription:
     # (`data.foreign`: "bet", "minari", "lerobot") in this dataset's state layout, with the
     # extras our recordings carry; None: imported states must already have this layout.
     import_episode: Callable[[str, dict[str, Any]], dict[str, Any]] | None = None
+    # The kinds of evaluation goal, in turn; the default, the last frames of episodes that ended in a goal.
+    goal_kinds: tuple[GoalKind, ...] = (EPISODE_END,)
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
@@ -135,6 +157,8 @@ class DatasetDescription:
                 raise ValueError(f"{self.name}: {field_name} {dims} lie outside the {self.state_dim} state dims")
         if self.probe_point_size < 1 or len(self.probe_dims) % self.probe_point_size:
             raise ValueError(f"{self.name}: probe_dims {self.probe_dims} are not points of {self.probe_point_size}")
+        if not self.goal_kinds or len({k.name for k in self.goal_kinds}) != len(self.goal_kinds):
+            raise ValueError(f"{self.name}: goal_kinds must be distinct and at least one")
         if self.max_score <= 0:
             raise ValueError(f"{self.name}: max_score must be > 0, got {self.max_score}")
 

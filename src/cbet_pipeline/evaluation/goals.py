@@ -4,7 +4,9 @@ A goal is the last `goal_length` states of an episode whose final outcome the da
 description accepts as a goal (block push: both blocks in distinct targets). It keeps the
 episode's env seed, so a rollout can start from the very layout the goal was recorded in,
 and everything is saved to JSON so every metric can be traced back to the episodes it came
-from.
+from. A dataset may ask for goals of several kinds instead (`DatasetDescription.goal_kinds`;
+the fork road: a frame on one route, or the shared goal area): each kind says where in an
+episode its window ends, and such a goal is scored by what its window shows.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import pyarrow as pa
 
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import column_to_numpy
-from cbet_pipeline.envs.task import DatasetDescription
+from cbet_pipeline.envs.task import EPISODE_END, DatasetDescription
 from cbet_pipeline.files import write_text_atomic
 
 log = logging.getLogger(__name__)
@@ -43,6 +45,8 @@ class GoalSet:
     initial_state: np.ndarray  # [K, D] float32: the episode's first recorded state
     selection_seed: int = 0
     first_reached: np.ndarray | None = None  # [K, A] int64: step of the episode at which each outcome column was reached
+    kind: list[str] | None = None  # [K] the description's goal kind of each goal; None: all episode ends
+    window_end: np.ndarray | None = None  # [K] int64: the episode step of each goal's last frame; None: its last step
 
     def __post_init__(self) -> None:
         self.episode_index = np.asarray(self.episode_index, dtype=np.int64).reshape(-1)
@@ -57,8 +61,13 @@ class GoalSet:
         self.episode_name = [str(n) for n in self.episode_name]
         if self.first_reached is not None:
             self.first_reached = np.asarray(self.first_reached, dtype=np.int64).reshape(self.outcome.shape)
+        if self.kind is not None:
+            self.kind = [str(x) for x in self.kind]
+        if self.window_end is not None:
+            self.window_end = np.asarray(self.window_end, dtype=np.int64).reshape(-1)
         sizes = {len(self.episode_name), len(self.seed), len(self.outcome), len(self.mode),
-                 len(self.initial_state)}  # fmt: skip
+                 len(self.initial_state), *(() if self.kind is None else (len(self.kind),)),
+                 *(() if self.window_end is None else (len(self.window_end),))}  # fmt: skip
         if sizes != {k}:
             raise ValueError(f"goal set fields disagree on the number of goals: {sizes | {k}}")
 
@@ -72,6 +81,19 @@ class GoalSet:
     @property
     def goal_length(self) -> int:
         return int(self.states.shape[1])
+
+    @property
+    def kinds(self) -> list[str]:
+        """[K] each goal's kind ("episode_end" for a goal set without kinds)."""
+        return list(self.kind) if self.kind is not None else ["episode_end"] * len(self)
+
+    def window_rows(self, episodes: pa.Table) -> np.ndarray:
+        """[K, G]: the steps-table rows of each goal's frames (for the encoded frames of a visual policy)."""
+        view = Episodes.of(episodes)
+        positions = view.positions_of(self.episode_index)
+        if self.window_end is None:
+            return view.last_rows(positions, self.goal_length)
+        return view.first_row[positions, None] + self.window_end[:, None] + np.arange(1 - self.goal_length, 1)[None, :]
 
     def last_frames(self, goal_length: int) -> GoalSet:
         """The same goals with only their last `goal_length` frames (for a policy that takes fewer)."""
@@ -102,6 +124,8 @@ class GoalSet:
                     "initial_state": self.initial_state[k].tolist(),
                     "states": self.states[k].tolist(),
                     **({} if self.first_reached is None else {"first_reached": self.first_reached[k].tolist()}),
+                    **({} if self.kind is None else {"kind": self.kind[k]}),
+                    **({} if self.window_end is None else {"window_end": int(self.window_end[k])}),
                 }
                 for k in range(len(self))
             ],
@@ -127,6 +151,9 @@ class GoalSet:
             selection_seed=int(d.get("selection_seed", 0)),
             first_reached=(np.array([x["first_reached"] for x in goals], dtype=np.int64)
                            if goals and all("first_reached" in x for x in goals) else None),  # fmt: skip
+            kind=[x["kind"] for x in goals] if goals and all("kind" in x for x in goals) else None,
+            window_end=(np.array([x["window_end"] for x in goals], dtype=np.int64)
+                        if goals and all("window_end" in x for x in goals) else None),  # fmt: skip
         )
 
     def save(self, path: str | Path) -> Path:
@@ -187,22 +214,86 @@ def build_goal_set(
         raise ValueError(f"no {split} episode of {task.name!r} ends in a goal outcome: no goals")
     if len(candidates) < num_goals:
         log.warning("only %d %s goal candidates for %d goals requested", len(candidates), split, num_goals)
-    chosen = np.random.default_rng(seed).permutation(candidates)[:num_goals]
+    order = np.random.default_rng(seed).permutation(candidates)
+    if task.goal_kinds == (EPISODE_END,):
+        chosen = order[:num_goals]
+        goal_states = state[view.last_rows(chosen, goal_length)]
+        # The mode needs the whole episode: pad to a common length by repeating the last state.
+        t_max = int(length[chosen].max())
+        rows = first[chosen, None] + np.minimum(np.arange(t_max)[None, :], length[chosen, None] - 1)
+        first_reached = task.trajectory_outcomes(state[rows])[1] if task.outcome_metrics is not None else None
+        return GoalSet(
+            split=split,
+            episode_index=episode_index[chosen],
+            episode_name=[view.name[e] for e in chosen],
+            seed=env_seed[chosen].astype(np.int64),
+            states=goal_states,
+            outcome=final_outcome[chosen],
+            mode=task.modes_of(state[rows]),
+            initial_state=state[first[chosen]],
+            selection_seed=seed,
+            first_reached=first_reached,
+        )
+    return _goal_set_of_kinds(task, split, state, view, order, final_outcome, env_seed, num_goals, goal_length, seed)
 
-    goal_states = state[view.last_rows(chosen, goal_length)]
-    # The mode needs the whole episode: pad to a common length by repeating the last state.
-    t_max = int(length[chosen].max())
-    rows = first[chosen, None] + np.minimum(np.arange(t_max)[None, :], length[chosen, None] - 1)
-    first_reached = task.trajectory_outcomes(state[rows])[1] if task.outcome_metrics is not None else None
+
+def _goal_set_of_kinds(task: DatasetDescription, split: str, state: np.ndarray, view: Episodes, order: np.ndarray,
+                       final_outcome: np.ndarray, env_seed: np.ndarray, num_goals: int, goal_length: int,
+                       seed: int) -> GoalSet:  # fmt: skip
+    """Goals of the description's kinds in turn (`share` of each per turn), from the candidate
+    episodes in `order`: a kind with `window_end` takes its window there, scored by what the
+    window shows. Each kind walks `order` on its own, so an episode gives at most one goal of
+    each kind (a route frame and the goal area from one drive), and one without a window of
+    a kind is passed over by that kind only."""
+    turn = [kind for kind in task.goal_kinds for _ in range(kind.share)]
+    position = {kind.name: 0 for kind in task.goal_kinds}
+    chosen: list[int] = []
+    ends, kinds, outcome, mode = [], [], [], []
+    while len(chosen) < num_goals:
+        kind = turn[len(chosen) % len(turn)]
+        found = None
+        while position[kind.name] < len(order) and found is None:
+            e = int(order[position[kind.name]])
+            position[kind.name] += 1
+            episode = state[view.first_row[e] : view.first_row[e] + view.length[e]]
+            end = len(episode) - 1 if kind.window_end is None else int(kind.window_end(episode))
+            if end >= goal_length - 1:
+                found = e, episode, end
+        if found is None:
+            log.warning("no %s episode left has a %r goal", split, kind.name)
+            break
+        e, episode, end = found
+        if kind.window_end is None:  # the episode's end, scored by all the episode achieved
+            outcome.append(final_outcome[e])
+            mode.append(task.modes_of(episode[None])[0])
+        else:  # what the window's frames show
+            window = episode[None, end + 1 - goal_length : end + 1]
+            outcome.append(task.trajectory_outcomes(window)[0][0])
+            mode.append(task.modes_of(window)[0])
+        chosen.append(e)
+        ends.append(end)
+        kinds.append(kind.name)
+    if len(chosen) < num_goals:
+        log.warning("only %d %s goals for %d requested", len(chosen), split, num_goals)
+    picked = np.asarray(chosen, dtype=np.int64)
+    ends_arr = np.asarray(ends, dtype=np.int64)
+    rows = view.first_row[picked, None] + ends_arr[:, None] + np.arange(1 - goal_length, 1)[None, :]
+    first_reached = None
+    if task.outcome_metrics is not None:  # over each episode up to its goal's last frame
+        t_max = int(ends_arr.max()) + 1
+        prefix = view.first_row[picked, None] + np.minimum(np.arange(t_max)[None, :], ends_arr[:, None])
+        first_reached = task.trajectory_outcomes(state[prefix])[1]
     return GoalSet(
         split=split,
-        episode_index=episode_index[chosen],
-        episode_name=[view.name[e] for e in chosen],
-        seed=env_seed[chosen].astype(np.int64),
-        states=goal_states,
-        outcome=final_outcome[chosen],
-        mode=task.modes_of(state[rows]),
-        initial_state=state[first[chosen]],
+        episode_index=view.index[picked],
+        episode_name=[view.name[e] for e in picked],
+        seed=env_seed[picked].astype(np.int64),
+        states=state[rows],
+        outcome=np.asarray(outcome, dtype=np.int64).reshape(len(picked), -1),
+        mode=np.asarray(mode, dtype=np.int64),
+        initial_state=state[view.first_row[picked]],
         selection_seed=seed,
         first_reached=first_reached,
+        kind=kinds,
+        window_end=ends_arr,
     )

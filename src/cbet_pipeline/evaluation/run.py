@@ -182,8 +182,7 @@ def scripted_reference(task: DatasetDescription, goal_set: GoalSet, episodes: pa
 
 def goal_rows_of(goal_set: GoalSet, episodes: pa.Table, observations: np.ndarray | RowSource) -> np.ndarray:
     """[goals, G, D]: the rows of `observations` for each goal's last G recorded steps."""
-    view = Episodes.of(episodes)
-    rows = np.asarray(view.last_rows(view.positions_of(goal_set.episode_index), goal_set.goal_length))
+    rows = np.asarray(goal_set.window_rows(episodes))
     return take_rows(observations, rows.reshape(-1)).reshape(*rows.shape, -1)
 
 
