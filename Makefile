@@ -23,9 +23,11 @@ $(VENV)/.installed: pyproject.toml
 	@touch $@
 
 DATASET ?= blockpush
+# the stage the main job ends with: the fork road's main job is the visual chain (the paper's CARLA experiment)
+DEMO_STAGE = $(if $(filter fork,$(DATASET)),evaluate_visual,evaluate)
 
-demo: setup  ## the main job through DVC (collect, ingest, bins, train, evaluate), then print the results; DATASET=kitchen for the kitchen
-	$(BIN)/dvc repro evaluate@$(DATASET)
+demo: setup  ## the main job through DVC, then print the results; DATASET=kitchen for the kitchen, DATASET=fork for the fork road's visual chain
+	$(BIN)/dvc repro $(DEMO_STAGE)@$(DATASET)
 	$(BIN)/python -m cbet_pipeline.report --dataset $(DATASET)
 
 test: setup

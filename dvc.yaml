@@ -2,8 +2,9 @@
 # Parameters come from conf/base (what DVC tracks); `dvc exp run -S` edits those files.
 # Every stage runs once per dataset (a Kedro namespace): `dvc repro evaluate@blockpush`.
 vars:
-  - datasets: [blockpush, kitchen]   # the datasets of cbet_pipeline.envs.registry that have recordings here
-  - visual_datasets: [blockpush]     # those recorded with cameras (the visual chain)
+  - datasets: [blockpush, kitchen, fork]   # the datasets of cbet_pipeline.envs.registry that have recordings here
+  - visual_datasets: [blockpush, fork]     # those recorded with cameras (the visual chain)
+  - visual_compare_datasets: [fork]        # those whose comparison also runs on camera features (compare_visual)
   # Where each dataset's ingest and export read its play: our recordings, made by the collect
   # stage, or a dataset in another format through an import env (conf/import_bet,
   # import_minari, import_lerobot), e.g.
@@ -13,6 +14,7 @@ vars:
   - sources:
       blockpush: {run_options: "", source: data/01_raw/blockpush}
       kitchen: {run_options: "", source: data/01_raw/kitchen}
+      fork: {run_options: "", source: data/01_raw/fork}
 
 stages:
   collect:
@@ -481,3 +483,131 @@ stages:
       - data/08_reporting/${item.dataset}/compare/comparison.png
     metrics:
       - data/08_reporting/${item.dataset}/compare/compare_metrics.json
+
+  # ------------------------------------------------ the comparison on camera features: `dvc repro compare_visual_summary@fork`
+  compare_visual_goals:
+    matrix:
+      dataset: ${visual_compare_datasets}
+    cmd: kedro run --pipelines compare_visual_goals --namespaces ${item.dataset}
+    deps:
+      - data/02_intermediate/${item.dataset}
+      - src/cbet_pipeline/comparison
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/models
+      - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
+    params:
+      - conf/base/parameters_compare_visual.yml:
+          - ${item.dataset}.compare_visual.common
+    outs:
+      - data/07_model_output/${item.dataset}/compare_visual/goal_sets.json
+
+  compare_visual_method:
+    matrix:
+      dataset: ${visual_compare_datasets}
+      method: [cbet, cbet_unimodal, bet, gcbc, cbet_labels]
+    cmd: kedro run --pipelines compare_visual_${item.method} --namespaces ${item.dataset}
+    deps:
+      - data/02_intermediate/${item.dataset}
+      - data/04_feature/${item.dataset}
+      - data/06_models/${item.dataset}/visual_encoder
+      - data/06_models/${item.dataset}/bins
+      - data/07_model_output/${item.dataset}/compare_visual/goal_sets.json
+      - src/cbet_pipeline/comparison
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/models
+      - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
+      - src/cbet_pipeline/datasets/bins.py
+    params:
+      - conf/base/parameters_train.yml:
+          - ${item.dataset}.train
+      - conf/base/parameters_train_visual.yml:
+          - ${item.dataset}.train_visual
+      - conf/base/parameters_compare_visual.yml:
+          - ${item.dataset}.compare_visual.common
+          - ${item.dataset}.compare_visual.methods.${item.method}
+    outs:
+      - data/07_model_output/${item.dataset}/compare_visual/${item.method}
+
+  compare_visual_summary:
+    matrix:
+      dataset: ${visual_compare_datasets}
+    cmd: kedro run --pipelines compare_visual_summary --namespaces ${item.dataset}
+    deps:
+      - data/07_model_output/${item.dataset}/compare_visual/cbet
+      - data/07_model_output/${item.dataset}/compare_visual/cbet_unimodal
+      - data/07_model_output/${item.dataset}/compare_visual/bet
+      - data/07_model_output/${item.dataset}/compare_visual/gcbc
+      - data/07_model_output/${item.dataset}/compare_visual/cbet_labels
+      - src/cbet_pipeline/comparison
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/models
+      - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
+      - src/cbet_pipeline/precision.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+      - src/cbet_pipeline/tracking.py
+    outs:
+      - data/08_reporting/${item.dataset}/compare_visual/comparison.csv
+      - data/08_reporting/${item.dataset}/compare_visual/comparison.md
+      - data/08_reporting/${item.dataset}/compare_visual/comparison.png
+    metrics:
+      - data/08_reporting/${item.dataset}/compare_visual/compare_metrics.json

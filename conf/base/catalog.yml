@@ -477,3 +477,67 @@
 "{dataset}.compare_mlflow_metrics":
   type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
   prefix: compare
+
+# ---------------------------------------------------------------- compare_visual: the methods on camera features
+"{dataset}.compare_visual_goal_sets":
+  type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: model_output
+  filepath: data/07_model_output/{dataset}/compare_visual/goal_sets.json
+
+"{dataset}.compare_visual_{method}_dir":
+  type: cbet_pipeline.datasets.paths.LocalPathDataset
+  metadata:
+    kedro-viz:
+      layer: model_output
+  filepath: data/07_model_output/{dataset}/compare_visual/{method}/runs
+
+"{dataset}.compare_visual_{method}_results":
+  type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: model_output
+  filepath: data/07_model_output/{dataset}/compare_visual/{method}/results.json
+
+"{dataset}.compare_visual_table":
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  dataset:
+    type: pandas.CSVDataset
+    filepath: data/08_reporting/{dataset}/compare_visual/comparison.csv
+    save_args:
+      index: false
+
+"{dataset}.compare_visual_table_markdown":
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  dataset:
+    type: text.TextDataset
+    filepath: data/08_reporting/{dataset}/compare_visual/comparison.md
+
+"{dataset}.compare_visual_chart":
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  dataset:
+    type: matplotlib.MatplotlibDataset
+    filepath: data/08_reporting/{dataset}/compare_visual/comparison.png
+    save_args:
+      dpi: 110
+
+"{dataset}.compare_visual_metrics":
+  type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  filepath: data/08_reporting/{dataset}/compare_visual/compare_metrics.json
+
+"{dataset}.compare_visual_mlflow_metrics":
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: compare_visual

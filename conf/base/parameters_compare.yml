@@ -140,3 +140,62 @@ kitchen:
         model:
           conditioning: label
           label_dim: 7
+
+# The fork road on its states (x, y, heading, speed): the five methods x 3 seeds, on the same
+# route and goal-area goals as `evaluate`. The paper's CARLA row is on camera frames (the visual
+# chain); these are the same methods with the simulator's state, for reference.
+fork:
+  compare:
+    common:
+      seeds: [0, 1, 2]
+      parallel_seeds: 3
+      goal_length: 3
+      num_goals: 60
+      goal_seed: 0
+      evaluate:
+        rollouts_per_goal: 2
+        max_steps: 350
+        workers: 2
+        videos: 1
+        camera_size: 96
+      optimization:
+        epochs: 10
+        validation_batches: 20
+    methods:
+      cbet:
+        paper_score: 0.98       # Table 3, CARLA (shown beside, never used)
+        description: "C-BeT: goal tokens + k-means bins and offsets (multimodal)"
+      cbet_unimodal:
+        paper_score: 0.62
+        description: "unimodal C-BeT: same trunk and goals, continuous head, MSE, no bins"
+        model:
+          action_head: continuous
+      bet:
+        paper_score: 0.31
+        description: "BeT: C-BeT without goal tokens (unconditional)"
+        model:
+          conditioning: none
+      gcbc:
+        paper_score: 0.04
+        description: "GCBC: MLP on [observation, future goal], MSE"
+        architecture: gcbc
+        goal_rule: random_future
+        model:
+          window: 1
+          goal_length: 1
+          hidden: 256
+          n_layer: 3
+          dropout: 0.1
+          action_loss_scale: 100.0
+          obs_keep: [0, 1, 2, 3]
+          goal_keep: [0, 1]
+        optimization:
+          epochs: 40
+          batch_size: 256
+          warmup_steps: 200
+      cbet_labels:
+        paper_score: 1.0         # the labels table (one-hot route)
+        description: "C-BeT conditioned on the route driven (one-hot) instead of goals"
+        model:
+          conditioning: label
+          label_dim: 2

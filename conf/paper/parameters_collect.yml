@@ -2,3 +2,8 @@
 blockpush:
   collect:
     num_episodes: 1000
+
+# The paper's CARLA frames are 224 x 224.
+fork:
+  collect:
+    camera_size: 224

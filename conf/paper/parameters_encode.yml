@@ -10,3 +10,14 @@ blockpush:
       steps: 20000
       batch_size: 256
       log_every: 100
+
+fork:
+  encode:
+    max_frames: 1000000
+    byol:
+      projector_hidden: 4096
+      predictor_hidden: 4096
+    training:
+      steps: 20000
+      batch_size: 256
+      log_every: 100

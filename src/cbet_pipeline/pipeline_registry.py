@@ -21,6 +21,9 @@ from cbet_pipeline.pipelines.compare.pipeline import (
     create_goals_pipeline,
     create_method_pipeline,
     create_summary_pipeline,
+    create_visual_goals_pipeline,
+    create_visual_method_pipeline,
+    create_visual_summary_pipeline,
 )
 from cbet_pipeline.pipelines.evaluate.pipeline import create_visual_pipeline as create_evaluate_visual
 from cbet_pipeline.pipelines.train.pipeline import create_visual_pipeline as create_train_visual
@@ -56,6 +59,9 @@ STAGES: dict[str, tuple[Callable[[], Pipeline], Callable[[DatasetDescription], b
     "compare_goals": (create_goals_pipeline, _rollouts),
     **{f"compare_{m}": ((lambda m=m: create_method_pipeline(m)), _rollouts) for m in compare.METHODS},
     "compare_summary": (create_summary_pipeline, _rollouts),
+    "compare_visual_goals": (create_visual_goals_pipeline, _visual_rollouts),
+    **{f"compare_visual_{m}": ((lambda m=m: create_visual_method_pipeline(m)), _visual_rollouts) for m in compare.METHODS},
+    "compare_visual_summary": (create_visual_summary_pipeline, _visual_rollouts),
 }
 
 
@@ -73,6 +79,11 @@ def register_pipelines() -> dict[str, Pipeline]:
         (pipelines[s] for s in ("compare_goals", *(f"compare_{m}" for m in compare.METHODS), "compare_summary")),
         Pipeline([]),
     )
+    pipelines["compare_visual"] = sum(
+        (pipelines[s] for s in ("compare_visual_goals", *(f"compare_visual_{m}" for m in compare.METHODS),
+                                "compare_visual_summary")),
+        Pipeline([]),
+    )  # fmt: skip
     pipelines["data"] = pipelines["collect"] + pipelines["ingest"]
     pipelines["visual"] = pipelines["encode"] + pipelines["train_visual"] + pipelines["evaluate_visual"]
     pipelines["__default__"] = pipelines["data"] + pipelines["bins"] + pipelines["train"] + pipelines["evaluate"]

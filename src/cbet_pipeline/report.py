@@ -17,6 +17,7 @@ SECTIONS = [
     ("collect_metrics", "collect: scripted play in the simulator", [
         ("episodes", "{:.0f}"), ("steps", "{:.0f}"), ("steps_per_s", "{:.0f}"),
         ("push_completion", "{:.3f}"), ("plan_completion", "{:.3f}"), ("all_tasks_rate", "{:.3f}"),
+        ("success_rate", "{:.3f}"), ("left_episodes", "{:.0f}"), ("right_episodes", "{:.0f}"),
         ("mean_episode_length", "{:.1f}"),
         ("mode0_success", "{:.2f}"), ("mode1_success", "{:.2f}"),
         ("mode2_success", "{:.2f}"), ("mode3_success", "{:.2f}"),
@@ -30,12 +31,20 @@ SECTIONS = [
         ("unconditional_goal_score", "{:.3f}"), ("scripted_goal_score", "{:.3f}"), ("heldout_success_rate", "{:.3f}"),
         ("heldout_extra_tasks", "{:.2f}"), ("heldout_goal_selectivity", "{:.3f}"), ("heldout_order_match_rate", "{:.3f}"),
         ("heldout_mode_match_rate", "{:.3f}"), ("heldout_mode_entropy", "{:.3f}"),
+        ("heldout_route_goal_score", "{:.3f}"), ("heldout_goal_area_goal_score", "{:.3f}"),
+        ("unconditional_route_goal_score", "{:.3f}"),
+        ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
+    ]),
+    ("visual_evaluation_metrics", "evaluate_visual: rollouts of the camera policy (frames rendered and encoded live)", [
+        ("heldout_goal_score", "{:.3f}"), ("train_goal_score", "{:.3f}"), ("unconditional_goal_score", "{:.3f}"),
+        ("heldout_route_goal_score", "{:.3f}"), ("heldout_goal_area_goal_score", "{:.3f}"),
+        ("unconditional_route_goal_score", "{:.3f}"), ("heldout_mode_match_rate", "{:.3f}"),
         ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
     ]),
 ]
 OUTPUTS = ["raw_recordings", "play_tables", "play_data_plot", "action_bins", "cbet_policy",
            "train_loss_plot", "evaluation_metrics", "heldout_goal_set", "evaluation_trajectory_plot",
-           "evaluation_video_dir"]
+           "evaluation_video_dir", "visual_cbet_policy", "visual_evaluation_metrics", "visual_evaluation_video_dir"]
 
 
 def _where(catalog, name: str) -> str:

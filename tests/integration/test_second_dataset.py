@@ -24,7 +24,7 @@ from cbet_pipeline.data import column_to_numpy, read_table
 from cbet_pipeline.envs.registry import DATASETS, register_dataset
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipeline_registry import stage_pipeline
-from cbet_pipeline.policy import Policy
+from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.recording import read_episode
 from tests.conftest import PROJECT_ROOT, mlflow_tracking_uri
 from tests.kitchen_minari import write_franka_kitchen_minari
@@ -150,3 +150,29 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     assert episodes.column("tasks_completed").to_pylist() == [e.metadata["extra"]["tasks_completed"] for e in raw]
     metrics = json.loads((root / "data/08_reporting/kitchen/evaluation_metrics.json").read_text())
     assert 0.0 <= metrics["heldout_goal_score"] <= 4.0 and metrics["heldout_rollouts"] > 0
+
+
+def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_project):
+    """The fork road (highway-env, registered like the others) through collect -> ingest -> bins ->
+    encode -> train_visual -> evaluate_visual on its tiny parameters, then one method of the
+    comparison on camera features: goals of two kinds, scored per kind."""
+    root = toy_project
+    _run(root, "fork", ["collect", "ingest", "bins", "encode", "train_visual", "evaluate_visual",
+                        "compare_visual_goals", "compare_visual_cbet"], params={})  # fmt: skip
+    episodes = read_table(root / "data/02_intermediate/fork/episodes.parquet")
+    assert episodes.num_rows == 6 and sorted(set(episodes.column("mode").to_pylist())) == [0, 1]
+    assert "topdown_video" in read_table(root / "data/02_intermediate/fork/steps.parquet").column_names
+    collect = json.loads((root / "data/08_reporting/fork/collect_metrics.json").read_text())
+    assert collect["success_rate"] == 1.0
+    policy = VisualPolicy.load(root / "data/06_models/fork/visual_cbet")
+    assert policy.cameras == ("topdown",)
+    metrics = json.loads((root / "data/08_reporting/fork/visual/evaluation_metrics.json").read_text())
+    assert {"heldout_route_goal_score", "heldout_goal_area_goal_score", "unconditional_route_goal_score"} <= set(metrics)
+    goals = json.loads((root / "data/08_reporting/fork/visual/goal_set_heldout.json").read_text())
+    assert [g["kind"] for g in goals["goals"]] == ["route", "route", "goal_area"]
+    confusion = (root / "data/08_reporting/fork/visual/evaluation_mode_confusion.md").read_text()
+    assert "route:left" in confusion and "route:right" in confusion and "goal_area" in confusion
+    results = json.loads((root / "data/07_model_output/fork/compare_visual/cbet/results.json").read_text())
+    (seed,) = results["seeds"]
+    assert results["comparison_id"].startswith("visual-") and 0.0 <= seed["metrics"]["heldout_goal_score"] <= 1.0
+    assert (root / "data/07_model_output/fork/compare_visual/cbet/runs/seed0/policy/config.json").is_file()

@@ -12,11 +12,13 @@ from typing import Any
 
 import numpy as np
 
+from cbet_pipeline.encoders.features import VisualEncoder
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.fitting import TrainingRecipe
 from cbet_pipeline.models.training import TrainConfig
+from cbet_pipeline.policy import VisualPolicy
 from cbet_pipeline.processes import die_with_parent, spawn_context
 
 log = logging.getLogger(__name__)
@@ -90,16 +92,23 @@ def run_method_seed(
     evaluate_config: EvaluateConfig,
     policy_dir: str | Path | None = None,
     video_dir: str | Path | None = None,
+    observations: Any = None,
+    encoder: VisualEncoder | None = None,
 ) -> SeedRecord:
-    """Train one method with one seed, save its policy, and evaluate it on the saved goal sets."""
-    log.info("compare: %s, seed %d", spec.name, seed)
-    fitted = spec.recipe.fit(steps, episodes, bin_centers, seed=seed)
-    policy = fitted.policy
+    """Train one method with one seed, save its policy, and evaluate it on the saved goal sets.
+
+    With `observations` (the encoded camera frames of every step) and their `encoder`, the
+    method learns from those instead of the states and is rolled out as a visual policy, its
+    goals the encoded goal frames."""
+    log.info("compare: %s, seed %d%s", spec.name, seed, " (camera features)" if encoder is not None else "")
+    fitted = spec.recipe.fit(steps, episodes, bin_centers, seed=seed, observations=observations)
+    policy = fitted.policy if encoder is None else VisualPolicy(fitted.policy, encoder)
     if policy_dir is not None:
         policy.save(policy_dir)
     config = dataclasses.replace(evaluate_config, seed=int(seed), unconditional_reference=False, scripted_reference=False)
     goals = {k: g.last_frames(policy.goal_length) for k, g in goal_sets.items()}
-    report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, goal_sets=goals)
+    report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, goal_sets=goals,
+                                       observations=observations)  # fmt: skip
     final = fitted.result.history[-1] if fitted.result.history else {}
     metrics = {
         **report.metrics,
@@ -124,6 +133,8 @@ def run_seeds(
     run_dir: str | Path,
     parallel: int = 1,
     videos_for_first_seed: bool = True,
+    observations: Any = None,
+    encoder: VisualEncoder | None = None,
 ) -> list[SeedRecord]:
     """Every seed of one method; with `parallel` > 1, that many seeds at once in spawned
     processes, each with one thread and its simulators in-process. (Two single-thread
@@ -134,15 +145,15 @@ def run_seeds(
         videos = seed_dir / "videos" if i == 0 and videos_for_first_seed and evaluate_config.videos else None
         jobs.append((spec, int(seed), seed_dir / "policy", videos))
     if parallel <= 1 or len(jobs) == 1:
-        return [run_method_seed(task, s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v)
-                for s, seed, p, v in jobs]  # fmt: skip
+        return [run_method_seed(task, s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v,
+                                observations, encoder) for s, seed, p, v in jobs]  # fmt: skip
     config = dataclasses.replace(evaluate_config, workers=1, num_threads=1)
     with ProcessPoolExecutor(
         min(parallel, len(jobs)), mp_context=spawn_context(), initializer=die_with_parent
     ) as pool:
         futures = [
             pool.submit(run_method_seed, task, s.with_threads(1), seed, steps, episodes,
-                        bin_centers, goal_sets, config, p, v)
+                        bin_centers, goal_sets, config, p, v, observations, encoder)
             for s, seed, p, v in jobs
         ]  # fmt: skip
         return [f.result() for f in futures]

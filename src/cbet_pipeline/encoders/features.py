@@ -231,7 +231,8 @@ def embed_steps(steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder) -
             maps[camera] = camera_maps
     bar.close()
     states = column_to_numpy(steps, "state")
-    columns["proprio"] = fixed_size_list(proprio_features(states, encoder.config.proprio_indices, 1))
+    if encoder.config.proprio_indices:  # a camera-only observation (fork road) stores no proprio column
+        columns["proprio"] = fixed_size_list(proprio_features(states, encoder.config.proprio_indices, 1))
     index = np.stack([steps.column("episode_index").to_numpy(), steps.column("frame_index").to_numpy()], axis=1)
     return pa.table(columns), FeatureMaps(encoder.config.map_stage, maps, index)
 
@@ -407,6 +408,8 @@ def _finite(obs: np.ndarray, chunk_rows: int = NORMALIZER_CHUNK_ROWS) -> np.ndar
 
 def _proprio_columns(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> np.ndarray:
     _check_features(features, steps)
+    if not config.proprio_indices:
+        return np.zeros((features.num_rows, 0), np.float32)
     proprio = column_to_numpy(features, "proprio")
     if proprio.shape[1] != 2 * len(config.proprio_indices):
         raise ValueError(
@@ -431,6 +434,8 @@ def observation_rows(features: pa.Table, steps: pa.Table, config: VisualObservat
         if column not in features.column_names:
             raise KeyError(f"features table has no {column!r} (it has {features.column_names})")
         blocks.append(_finite(column_to_numpy(features, column)))
+    if not config.proprio_dim:
+        return ConcatenatedRows(tuple(blocks), tuple([1] * len(blocks)))
     return ConcatenatedRows((*blocks, proprio), (*[1] * len(blocks), config.proprio_repeat))
 
 

@@ -66,6 +66,33 @@ def summarize(result: RolloutResult, num_modes: int, prefix: str = "heldout",
     return out
 
 
+def condition_names(kinds: list[str], modes: np.ndarray, mode_names: tuple[str, ...]) -> list[str]:
+    """Each goal's condition: its kind, and the mode its frames show where they show one ("route:left")."""
+    return [kind if m < 0 or m >= len(mode_names) else f"{kind}:{mode_names[m]}" for kind, m in zip(kinds, modes)]
+
+
+def kind_metrics(result: RolloutResult, goal_kinds: list[str], prefix: str = "heldout") -> dict[str, float]:
+    """`<prefix>_<kind>_goal_score` per goal kind (fork road: route, goal_area)."""
+    p = f"{prefix}_" if prefix else ""
+    kind = np.asarray(goal_kinds, dtype=object)[result.goal_index]
+    return {f"{p}{k}_goal_score": float(result.score[kind == k].mean()) for k in dict.fromkeys(goal_kinds)}
+
+
+def condition_confusion(result: RolloutResult, conditions: list[str], mode_names: tuple[str, ...]) -> pd.DataFrame:
+    """Rollouts per goal condition (rows) and the mode achieved (columns, and "none"), with the mean score."""
+    per_rollout = np.asarray(conditions, dtype=object)[result.goal_index]
+    names = (*mode_names, "none")
+    achieved = np.where((result.achieved_mode >= 0) & (result.achieved_mode < len(mode_names)),
+                        result.achieved_mode, len(mode_names))  # fmt: skip
+    rows = []
+    for condition in dict.fromkeys(conditions):
+        sel = per_rollout == condition
+        counts = np.bincount(achieved[sel], minlength=len(names))
+        rows.append({"condition": condition, **dict(zip(names, counts.tolist())), "total": int(sel.sum()),
+                     "score": float(result.score[sel].mean())})  # fmt: skip
+    return pd.DataFrame(rows).set_index("condition")
+
+
 def mode_confusion(result: RolloutResult, num_modes: int) -> np.ndarray:
     """Counts [M, M + 1]: rows the goal's (conditioned) mode, columns the achieved mode and "none"."""
     rows = np.asarray(result.goal_mode)

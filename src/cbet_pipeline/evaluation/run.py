@@ -20,7 +20,14 @@ from cbet_pipeline.data.tables import VALIDATION
 from cbet_pipeline.data.windows import RowSource, take_rows
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
-from cbet_pipeline.evaluation.metrics import confusion_frame, mode_confusion, summarize
+from cbet_pipeline.evaluation.metrics import (
+    condition_confusion,
+    condition_names,
+    confusion_frame,
+    kind_metrics,
+    mode_confusion,
+    summarize,
+)
 from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts
 from cbet_pipeline.processes import die_with_parent, spawn_context
 
@@ -68,6 +75,13 @@ class EvaluationReport:
         if not self.task.num_modes:
             return f"{self.task.name} has no play modes: no mode confusion.\n"
         for name, result in self.results.items():
+            goal_set = self.goal_sets[HELDOUT if name == UNCONDITIONAL else name]
+            if goal_set.kind is not None:  # goals of several kinds: one row per condition
+                conditions = condition_names(goal_set.kinds, goal_set.mode, self.task.mode_names)
+                table = condition_confusion(result, conditions, self.task.mode_names)
+                parts.append(f"## {name}: goal condition (rows) vs {self.task.name} mode achieved (columns)\n\n"
+                             f"{markdown_table(table)}\n")  # fmt: skip
+                continue
             table = confusion_frame(mode_confusion(result, self.task.num_modes), self.task.mode_names)
             parts.append(
                 f"## {name}: conditioned mode (rows) vs achieved mode (columns)\n\n{markdown_table(table)}\n"
@@ -140,12 +154,16 @@ def evaluate_goal_conditioned(
             goal_labels=labels,
         )
         metrics.update(summarize(results[name], task.num_modes, prefix=name, outcome_metrics=task.outcome_metrics))
+        if goal_sets[goal_name].kind is not None:
+            metrics.update(kind_metrics(results[name], goal_sets[goal_name].kinds, prefix=name))
     total_steps = sum(r.total_env_steps for r in results.values())
     total_wall = sum(r.wall_s for r in results.values())
     metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")
     if config.scripted_reference and task.require_simulator().scripted_play is not None:
         scripted = scripted_reference(task, goal_sets[HELDOUT], episodes, config)
         metrics.update(summarize(scripted, task.num_modes, prefix=SCRIPTED, outcome_metrics=task.outcome_metrics))
+        if goal_sets[HELDOUT].kind is not None:
+            metrics.update(kind_metrics(scripted, goal_sets[HELDOUT].kinds, prefix=SCRIPTED))
     return EvaluationReport(task, metrics, goal_sets, results)
 
 

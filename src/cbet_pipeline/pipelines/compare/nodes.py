@@ -23,15 +23,17 @@ from cbet_pipeline.comparison import (
     table_markdown,
 )
 from cbet_pipeline.data.tables import PlayTables
+from cbet_pipeline.encoders.features import VisualEncoder, observation_rows
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.run import GOAL_SET_SPLITS, EvaluateConfig
-from cbet_pipeline.fitting import training_recipe
+from cbet_pipeline.fitting import TrainingRecipe, training_recipe, visual_training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.tracking import active_experiment_id, annotate_run
 
 log = logging.getLogger(__name__)
+VISUAL_PREFIX = "visual-"  # comparison ids (and parent run names) of comparisons on camera features
 
 
 def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params: dict[str, Any]) -> dict:
@@ -45,9 +47,38 @@ def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params:
     return {k: g.to_dict() for k, g in sets.items()}
 
 
-def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict) -> str:
+def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict, prefix: str = "") -> str:
     names = "\n".join(episodes.column("episode_name").to_pylist()).encode()
-    return comparison_id(common, hashlib.sha256(names).hexdigest()[:16], goal_sets)
+    return prefix + comparison_id(common, hashlib.sha256(names).hexdigest()[:16], goal_sets)
+
+
+def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins: ActionBins, goal_sets: dict,
+                run_dir: Path, recipe: TrainingRecipe, params: dict[str, Any], observations=None,
+                encoder: VisualEncoder | None = None) -> dict:  # fmt: skip
+    """Every seed of `method`, logged as child runs of the comparison's parent run."""
+    steps, episodes = tables.steps, tables.episodes
+    common = params["common"]
+    if method not in params["methods"]:
+        raise KeyError(f"the comparison parameters have no method {method!r} (they have {sorted(params['methods'])})")
+    spec = MethodSpec.from_params(method, params["methods"][method], recipe, common)
+    sets = {k: GoalSet.from_dict(v) for k, v in goal_sets.items()}
+    evaluate = config_from_params(EvaluateConfig, common["evaluate"])
+    client = MlflowClient()
+    experiment = active_experiment_id(client)
+    cid = _comparison(episodes, sets, common, prefix="" if encoder is None else VISUAL_PREFIX)
+    parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
+    if run_dir.exists():
+        shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
+    records = run_seeds(task, spec, list(common["seeds"]), steps, episodes, bins.centers, sets, evaluate, run_dir,
+                        parallel=int(common.get("parallel_seeds", 1)), observations=observations,
+                        encoder=encoder)  # fmt: skip
+    seeds = []
+    for record in records:
+        run_id = log_child_run(client, experiment, parent, spec, record)
+        log.info("%s seed %d: heldout_goal_score %.3f (MLflow run %s)", method, record.seed,
+                 record.metrics["heldout_goal_score"], run_id)  # fmt: skip
+        seeds.append({"seed": record.seed, "run_id": run_id, "metrics": record.metrics})
+    return {"method": method, "comparison_id": cid, "parent_run_id": parent, "seeds": seeds}
 
 
 def method_node(method: str):
@@ -55,35 +86,38 @@ def method_node(method: str):
 
     def run_method(task: DatasetDescription, tables: PlayTables, bins: ActionBins, goal_sets: dict, run_dir: Path,
                    train_params: dict[str, Any], params: dict[str, Any]) -> dict:  # fmt: skip
-        steps, episodes = tables.steps, tables.episodes
-        common = params["common"]
-        if method not in params["methods"]:
-            raise KeyError(f"parameters_compare.yml has no method {method!r} (it has {sorted(params['methods'])})")
-        spec = MethodSpec.from_params(method, params["methods"][method], training_recipe(train_params), common)
-        sets = {k: GoalSet.from_dict(v) for k, v in goal_sets.items()}
-        evaluate = config_from_params(EvaluateConfig, common["evaluate"])
-        client = MlflowClient()
-        experiment = active_experiment_id(client)
-        cid = _comparison(episodes, sets, common)
-        parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
-        if run_dir.exists():
-            shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
-        records = run_seeds(task, spec, list(common["seeds"]), steps, episodes, bins.centers, sets, evaluate, run_dir,
-                            parallel=int(common.get("parallel_seeds", 1)))  # fmt: skip
-        seeds = []
-        for record in records:
-            run_id = log_child_run(client, experiment, parent, spec, record)
-            log.info("%s seed %d: heldout_goal_score %.3f (MLflow run %s)", method, record.seed,
-                     record.metrics["heldout_goal_score"], run_id)  # fmt: skip
-            seeds.append({"seed": record.seed, "run_id": run_id, "metrics": record.metrics})
-        return {"method": method, "comparison_id": cid, "parent_run_id": parent, "seeds": seeds}
+        return _run_method(method, task, tables, bins, goal_sets, run_dir, training_recipe(train_params), params)
 
     run_method.__name__ = f"run_{method}"
     return run_method
 
 
+def visual_method_node(method: str):
+    """The same on the encode stage's camera features: `method` learns from the encoded frames and
+    is rolled out as a visual policy (the recipe: the train_visual one, then the method's keys)."""
+
+    def run_visual_method(task: DatasetDescription, tables: PlayTables, bins: ActionBins, features: pa.Table,
+                          encoder: VisualEncoder, goal_sets: dict, run_dir: Path, train_params: dict[str, Any],
+                          visual_params: dict[str, Any], params: dict[str, Any]) -> dict:  # fmt: skip
+        observations = observation_rows(features, tables.steps, encoder.config)
+        recipe = visual_training_recipe(train_params, visual_params)
+        return _run_method(method, task, tables, bins, goal_sets, run_dir, recipe, params, observations, encoder)
+
+    run_visual_method.__name__ = f"run_visual_{method}"
+    return run_visual_method
+
+
 def summarize_comparison(task: DatasetDescription, params: dict[str, Any], *method_results: dict):
     """The table, rebuilt from the parent run's child runs in MLflow (not from the JSON files)."""
+    return _summarize(task, params, method_results, f"{task.name}: goal-conditioned score per method")
+
+
+def summarize_visual_comparison(task: DatasetDescription, params: dict[str, Any], *method_results: dict):
+    """The same for the comparison on camera features."""
+    return _summarize(task, params, method_results, f"{task.name} from the camera: goal-conditioned score per method")
+
+
+def _summarize(task: DatasetDescription, params: dict[str, Any], method_results: tuple[dict, ...], title: str):
     parents = {r["parent_run_id"] for r in method_results}
     if len(parents) != 1:
         raise ValueError(f"method results belong to different comparisons {sorted(parents)}: re-run the methods")
@@ -100,7 +134,7 @@ def summarize_comparison(task: DatasetDescription, params: dict[str, Any], *meth
     table = summary_table(records, methods, {m: params["methods"].get(m, {}).get("paper_score") for m in methods})
     markdown = table_markdown(table)
     log.info("comparison (MLflow parent run %s):\n%s", parent, markdown)
-    figure = plot_comparison(table, f"{task.name}: goal-conditioned score per method", task.max_score)
+    figure = plot_comparison(table, title, task.max_score)
     metrics = {f"{r.method}.{k}": getattr(r, k) for r in table.itertuples(index=False)
                for k in ("heldout_goal_score", "ci95_low", "ci95_high", "train_goal_score", "heldout_mode_entropy")}  # fmt: skip
     annotate_run(client, parent, metrics, note=markdown)

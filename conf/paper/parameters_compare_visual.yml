@@ -1,0 +1,5 @@
+fork:
+  compare_visual:
+    common:
+      evaluate:
+        camera_size: 224
