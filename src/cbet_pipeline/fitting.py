@@ -23,6 +23,7 @@ import torch
 
 from cbet_pipeline.configs import config_from_params
 from cbet_pipeline.data.episodes import Episodes
+from cbet_pipeline.data.windows import GOAL_RULES
 from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
 from cbet_pipeline.models.training import (
     TrainConfig,
@@ -108,7 +109,6 @@ def fit_policy(
 
 
 RECIPE_KEYS = ("architecture", "model", "optimization", "goal_rule", "temperature")
-GOAL_RULES = ("episode_end", "random_future")
 # config fields the data sets (sizes, cameras), never a recipe
 DATA_FIELDS = ("obs_dim", "action_dim", "n_bins", "cameras", "map_shape", "low_dim")
 

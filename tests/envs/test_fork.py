@@ -70,7 +70,7 @@ def test_frames_are_drawn_and_the_two_branches_look_different():
     for frame in (left, right, start):
         assert frame.shape == (96, 96, 3) and frame.dtype == np.uint8
         assert frame.std() > 10  # not a blank (grey) surface: SDL's dummy driver would draw nothing
-    assert np.abs(left.astype(int) - right.astype(int)).mean() > 2
+    assert (left != right).any(axis=-1).mean() > 0.005  # the markers and the borders
     yellow = lambda f: ((f[..., 0] > 150) & (f[..., 1] > 150) & (f[..., 2] < 80)).sum()  # noqa: E731
     blue = lambda f: ((f[..., 2] > 200) & (f[..., 0] < 150)).sum()  # noqa: E731
     assert yellow(left) > 20 and blue(left) == 0  # the left branch's obstacles
@@ -81,7 +81,7 @@ def test_frames_are_drawn_and_the_two_branches_look_different():
 
 def test_a_recorded_drive_replays_to_the_same_states(fork_recording):
     episode = read_episode(fork_recording / "episode_000001", load_frames=True)
-    states, actions = episode.streams["state"], episode.streams["action"]
+    states, actions = episode.state, episode.action
     assert states.shape[1] == len(STATE_NAMES) and episode.frames["topdown"].shape[1:] == (48, 48, 3)
     env = ForkRoadEnv(render_mode=None, cameras=())
     replayed = [env.reset(seed=episode.metadata["seed"])[0]]

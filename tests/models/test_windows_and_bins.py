@@ -61,6 +61,20 @@ def test_goal_windows_lie_strictly_in_the_same_episodes_future(rule):
         assert len(seen_goal_starts) > 20  # goals are resampled, not fixed
 
 
+def test_random_episode_goals_come_from_anywhere_in_the_same_episode():
+    steps, episodes = make_tables()
+    arrays = split_arrays(steps, episodes, "train")
+    sampler = raw_sampler(arrays, rule="random_episode")
+    b = sampler.batch(torch.arange(len(sampler)).repeat(20), torch.Generator().manual_seed(0))
+    ep_obs, t_obs, ep_goal, t_goal = b.obs[..., 0], b.obs[..., 1], b.goal[..., 0], b.goal[..., 1]
+    assert (ep_goal == ep_obs[:, :1]).all()
+    length = torch.as_tensor(arrays["length"])[_episode_pos(arrays, ep_obs[:, 0])]
+    assert (t_goal[:, 0] >= 0).all() and (t_goal[:, -1] <= length - 1).all()
+    assert (t_goal[:, 0] <= t_obs[:, 0]).any() and (t_goal[:, 0] > t_obs[:, -1]).any()  # before and after
+    with pytest.raises(ValueError, match="unknown goal rule"):
+        raw_sampler(arrays, rule="random_past")
+
+
 def _episode_pos(arrays, episode_values):
     ids = torch.as_tensor(arrays["episode_index"]).long()
     return torch.stack([(ids == int(e)).nonzero()[0, 0] for e in episode_values])

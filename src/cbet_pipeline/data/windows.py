@@ -21,7 +21,12 @@ import torch
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import column_to_numpy
 
-GoalRule = Literal["random_future", "episode_end"]
+# How a training window's goal is drawn from its episode: "episode_end", its last frames;
+# "random_future", uniformly after the window (hindsight relabelling); "random_episode",
+# uniformly anywhere in the episode, before the window too: for goals that say which way to go
+# (the fork road's route frames) rather than where to stop, which a rollout passes and keeps.
+GoalRule = Literal["random_future", "episode_end", "random_episode"]
+GOAL_RULES = ("random_future", "episode_end", "random_episode")
 
 
 @dataclass
@@ -248,8 +253,8 @@ class WindowSampler:
 
         `maps` {camera: [rows, C, H, W]} (any float dtype, kept as it is: float16 halves the
         memory; a memory-mapped array stays on disk) are gathered beside the states."""
-        if goal_rule not in ("random_future", "episode_end"):
-            raise ValueError(f"unknown goal rule {goal_rule!r}")
+        if goal_rule not in GOAL_RULES:
+            raise ValueError(f"unknown goal rule {goal_rule!r}; known: {GOAL_RULES}")
         self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
         self.processor, self.source, self.obs, self.goal_obs = processor, None, None, None
         self.row_map = None if rows is None else torch.from_numpy(np.asarray(rows, np.int64))
@@ -283,6 +288,7 @@ class WindowSampler:
         self.start = torch.from_numpy(first_row[episode] + offset)
         self.episode = torch.from_numpy(episode)
         self.last_goal_start = torch.from_numpy(first_row[episode] + length[episode] - goal_length)
+        self.first_goal_start = torch.from_numpy(first_row[episode])  # "random_episode": from the episode's start
         self._t_range = torch.arange(window)
         self._g_range = torch.arange(goal_length)
 
@@ -296,7 +302,7 @@ class WindowSampler:
     def batch(self, idx: torch.Tensor, generator: torch.Generator | None = None) -> Batch:
         start = self.start[idx]
         rows = start[:, None] + self._t_range
-        earliest = start + self.window + 1
+        earliest = self.first_goal_start[idx] if self.goal_rule == "random_episode" else start + self.window + 1
         latest = self.last_goal_start[idx]
         if self.goal_rule == "episode_end":
             goal_start = latest

@@ -27,6 +27,11 @@ class DriverConfig:
     lateral_offset_limit: float = 1.0  # m
     drift_time: float = 3.0  # s, correlation time of both drifts
     action_noise_std: float = 0.03  # in action units
+    # As a driver keeps to the side of the exit it will take: over the last `approach_length`
+    # metres before the fork the car moves `approach_offset` towards its branch's side, and
+    # back over the first `approach_length` / 2 metres after it.
+    approach_offset: float = 1.2  # m
+    approach_length: float = 25.0  # m
 
 
 class _Drift:
@@ -58,8 +63,12 @@ class ScriptedDriver:
         self.offset_drift = _Drift(rng, c.lateral_offset_std, c.drift_time, dt)
         v = env.vehicle
         self._shadow = ControlledVehicle(env.road, v.position.copy(), v.heading, v.speed)  # never on the road
+        self._fork_x = env.fork.geometry.fork_x
         self._acceleration_range = env.fork.acceleration_range
         self._steering_range = env.fork.steering_range
+
+    def _approach_bias(self, x: float) -> float:
+        return _approach_bias_of(x, self._fork_x, self.route, self.config)
 
     def act(self, env: ForkRoadEnv) -> np.ndarray:
         c, v = self.config, env.vehicle
@@ -69,6 +78,7 @@ class ScriptedDriver:
             self.segment += 1
         lane = self.lanes[self.segment]
         offset = float(np.clip(self.offset_drift.step(), -c.lateral_offset_limit, c.lateral_offset_limit))
+        offset += self._approach_bias(float(v.position[0]))
         s, _ = lane.local_coordinates(v.position)
         normal = lane.position(s, 1.0) - lane.position(s, 0.0)
         # the controller steers the shadow to the lane centre; shifting the shadow by -offset
@@ -83,6 +93,16 @@ class ScriptedDriver:
         return np.clip(action, -1.0, 1.0).astype(np.float32)
 
 
+
+
+def _approach_bias_of(x: float, fork_x: float, route: int, config: DriverConfig) -> float:
+    """The lateral offset towards the route's side around the fork (lateral is positive to the right)."""
+    if config.approach_length <= 0:
+        return 0.0
+    ramp_in = np.clip((x - (fork_x - config.approach_length)) / config.approach_length, 0.0, 1.0)
+    ramp_out = np.clip(1.0 - (x - fork_x) / (config.approach_length / 2), 0.0, 1.0)
+    side = -1.0 if route == 0 else 1.0
+    return float(side * config.approach_offset * (ramp_in if x < fork_x else ramp_out))
 
 
 def _to_unit(value: float, value_range: tuple[float, float]) -> float:

@@ -24,7 +24,9 @@ import numpy as np  # noqa: E402
 from gymnasium import spaces  # noqa: E402
 from highway_env.envs.common.abstract import AbstractEnv  # noqa: E402
 from highway_env.envs.common.action import action_factory  # noqa: E402
+from highway_env.envs.common.graphics import EnvViewer  # noqa: E402
 from highway_env.envs.common.observation import ObservationType  # noqa: E402
+from highway_env.road.graphics import LaneGraphics, RoadGraphics  # noqa: E402
 from highway_env.road.road import Road  # noqa: E402
 
 from cbet_pipeline.envs.fork.road import (  # noqa: E402
@@ -45,7 +47,8 @@ STATE_NAMES = (
 )  # fmt: skip
 X, Y, HEADING, SPEED, ON_LEFT, ON_RIGHT, IN_GOAL, OFF_ROAD, PROGRESS, LATERAL = range(len(STATE_NAMES))
 ACTION_NAMES = ("acceleration", "steering")
-EGO_COLOR = (50, 200, 0)  # green, unlike both branches' markers (highway-env draws an uncontrolled car yellow)
+EGO_COLOR = (230, 60, 60)  # red, unlike both branches' markers (highway-env draws an uncontrolled car yellow)
+GRASS, ASPHALT = (80, 130, 70), (70, 70, 70)
 
 
 @dataclass(frozen=True)
@@ -63,6 +66,35 @@ class ForkRoadConfig:
     steering_range: tuple[float, float] = (-np.pi / 4, np.pi / 4)
     view_metres: float = 40.0  # the camera's field of view, at any pixel size
     centering: tuple[float, float] = (0.3, 0.5)  # the car sits at 30% of the width: the view looks ahead
+
+
+class _GroundGraphics(LaneGraphics):
+    STRIPE_SPACING = 2  # metres between the road outline's points (highway-env's 5 cuts the curves' corners)
+
+
+class ForkViewer(EnvViewer):
+    """highway-env's offscreen viewer with the road's surface filled in: asphalt on grass.
+
+    highway-env draws a road as lane lines on a uniform grey; a filled road gives a camera a
+    large-area cue to where the road runs relative to the car, which lane keeping from a
+    pooled image embedding needs. The rest is highway-env's own drawing, in its order."""
+
+    def display(self) -> None:
+        if not self.enabled:
+            return
+        surface, road = self.sim_surface, self.env.road
+        surface.move_display_window_to(self.window_position())
+        surface.fill(GRASS)
+        lanes = [lane for to in road.network.graph.values() for ls in to.values() for lane in ls]
+        centre, reach = self.window_position(), self.env.fork.view_metres  # lanes out of view are not drawn
+        lanes = [lane for lane in lanes if lane.distance(centre) < reach]
+        for lane in lanes:
+            _GroundGraphics.draw_ground(lane, surface, ASPHALT, lane.width_at(0) / 2)
+        for lane in lanes:
+            LaneGraphics.display(lane, surface)
+        RoadGraphics.display_road_objects(road, surface, offscreen=self.offscreen)
+        RoadGraphics.display_traffic(road, surface, simulation_frequency=self.env.config["simulation_frequency"],
+                                     offscreen=self.offscreen)  # fmt: skip
 
 
 class ForkStateObservation(ObservationType):
@@ -196,6 +228,8 @@ class ForkRoadEnv(AbstractEnv):
         """The ego-centred top-down frame, uint8 [H, W, 3]."""
         if camera not in CAMERA_NAMES:
             raise ValueError(f"unknown camera {camera!r}; available: {CAMERA_NAMES}")
+        if self.viewer is None:
+            self.viewer = ForkViewer(self)
         frame = self.render()
         assert frame is not None
         return np.ascontiguousarray(frame)
