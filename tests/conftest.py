@@ -51,6 +51,18 @@ def files_under(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
+def damaged_copy(recording: Path, into: Path, episode: str, damage) -> Path:
+    """A copy of a recorded dataset with `damage(streams)` applied to one episode's streams.npz."""
+    shutil.copytree(recording, into)
+    victim = into / episode / "streams.npz"
+    with np.load(victim) as z:
+        streams = {k: z[k] for k in z.files}
+    damage(streams)
+    victim.unlink()
+    np.savez(victim, **streams)
+    return into
+
+
 def write_synthetic_episode(
     root: Path, name: str = "episode_000000", steps: int = 12, cameras=("overhead", "front"), seed: int = 0
 ) -> Path:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
-
 import numpy as np
 import pytest
 
@@ -27,6 +25,7 @@ from cbet_pipeline.envs.fork.road import ForkGeometry
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.recording import RecordingError, read_episode
+from tests.conftest import damaged_copy
 
 FORK = dataset_description("fork")
 
@@ -129,14 +128,7 @@ def test_goal_sets_hold_route_frames_and_the_goal_area_in_turn(fork_recording, t
     (lambda s: s.__setitem__("state", s["state"][:, :8]), "different|state size"),
 ])  # fmt: skip
 def test_bad_fork_recordings_are_refused_by_name(fork_recording, tmp_path, damage, problem):
-    root = tmp_path / "raw"
-    shutil.copytree(fork_recording, root)
-    victim = root / "episode_000002" / "streams.npz"
-    with np.load(victim) as z:
-        streams = {k: z[k] for k in z.files}
-    damage(streams)
-    victim.unlink()
-    np.savez(victim, **streams)
+    root = damaged_copy(fork_recording, tmp_path / "raw", "episode_000002", damage)
     with pytest.raises(RecordingError, match=problem) as err:
         ingest_recordings(root, IngestConfig(workers=1))
     assert "episode_000002" in str(err.value)

@@ -35,6 +35,7 @@ from cbet_pipeline.envs.kitchen.metrics import goal_score, goal_selectivity, is_
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.recording import RecordingError, read_episode
 from cbet_pipeline.studies.kitchen_primitives import all_primitives
+from tests.conftest import damaged_copy
 
 
 def test_every_primitive_completes_its_task_from_reset_and_after_other_tasks():
@@ -144,14 +145,7 @@ def test_kitchen_recordings_ingest_with_tasks_labels_and_pinned_splits(kitchen_r
     (lambda s: s.__setitem__("action", s["action"][:, :7]), "different|action size"),
 ])  # fmt: skip
 def test_bad_kitchen_recordings_get_the_named_errors(kitchen_recording, tmp_path, damage, problem):
-    root = tmp_path / "raw"
-    shutil.copytree(kitchen_recording, root)
-    victim = root / "episode_000001" / "streams.npz"
-    with np.load(victim) as z:
-        streams = {k: z[k] for k in z.files}
-    damage(streams)
-    victim.unlink()
-    np.savez(victim, **streams)
+    root = damaged_copy(kitchen_recording, tmp_path / "raw", "episode_000001", damage)
     with pytest.raises(RecordingError, match=problem) as err:
         ingest_recordings(root, IngestConfig(workers=1))
     assert "episode_000001" in str(err.value)

@@ -24,7 +24,7 @@ from cbet_pipeline.data import column_to_numpy, read_table
 from cbet_pipeline.envs.registry import DATASETS, register_dataset
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipeline_registry import stage_pipeline
-from cbet_pipeline.policy import Policy, VisualPolicy
+from cbet_pipeline.policy import Policy, VisualPolicy, load_policy
 from cbet_pipeline.recording import read_episode
 from tests.conftest import PROJECT_ROOT, mlflow_tracking_uri
 from tests.kitchen_minari import write_franka_kitchen_minari
@@ -175,4 +175,4 @@ def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_pr
     results = json.loads((root / "data/07_model_output/fork/compare_visual/cbet/results.json").read_text())
     (seed,) = results["seeds"]
     assert results["comparison_id"].startswith("visual-") and 0.0 <= seed["metrics"]["heldout_goal_score"] <= 1.0
-    assert (root / "data/07_model_output/fork/compare_visual/cbet/runs/seed0/policy/config.json").is_file()
+    assert isinstance(load_policy(root / "data/07_model_output/fork/compare_visual/cbet/runs/seed0/policy"), VisualPolicy)
