@@ -60,13 +60,18 @@ class CollectSummary:
         return out
 
 
+def route_of_seed(seed: int) -> int:
+    """The route (0 left, 1 right) a drive with this seed takes: `drive_episode`'s first draw."""
+    return int(np.random.default_rng([seed, 1]).integers(2))
+
+
 def drive_episode(env: ForkRoadEnv, seed: int, max_steps: int, agent: DriverConfig, on_step=None,
                   route: int | None = None, reset_seed: int | None = None) -> dict:  # fmt: skip
     """One scripted episode: the driver's route (unless given) and noise drawn from `seed`, the start
     from `reset_seed` (default `seed`); `on_step(t, state, action)` sees every recorded step (the final
     state with a zero action last). Returns its outcome."""
     rng = np.random.default_rng([seed, 1])
-    drawn = int(rng.integers(2))
+    drawn = int(rng.integers(2))  # route_of_seed's draw, always made, so the noise after it is the same
     route = drawn if route is None else int(route)
     state, info = env.reset(seed=seed if reset_seed is None else reset_seed)
     driver = ScriptedDriver(env, route, rng, agent)
@@ -106,7 +111,7 @@ def record_episode(env: ForkRoadEnv, episode_dir: Path, seed: int, config: Colle
     cameras = [CameraSpec(c, config.camera_size, config.camera_size, crf=config.video_crf,
                           metres_per_pixel=env.metres_per_pixel(c)) for c in config.cameras]  # fmt: skip
     fps = env.fork.control_hz
-    route = int(np.random.default_rng([seed, 1]).integers(2))  # drive_episode draws the same route first
+    route = route_of_seed(seed)
     writer = EpisodeWriter(episode_dir, env_id=ENV_ID, fps=fps, seed=seed, cameras=cameras,
                            state_names=list(STATE_NAMES), action_names=list(ACTION_NAMES), source=SOURCE,
                            extra={"mode": route, "mode_name": ROUTE_NAMES[route]})  # fmt: skip
@@ -114,7 +119,7 @@ def record_episode(env: ForkRoadEnv, episode_dir: Path, seed: int, config: Colle
         def write(step: int, state: np.ndarray, action: np.ndarray) -> None:
             writer.add_step(step / fps, state, action, env.render_cameras() if cameras else {})
 
-        outcome = drive_episode(env, seed, config.max_steps, config.agent, on_step=write)
+        outcome = drive_episode(env, seed, config.max_steps, config.agent, on_step=write, route=route)
         writer.close(extra={"outcome": outcome})
     return outcome
 

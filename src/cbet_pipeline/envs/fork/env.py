@@ -104,7 +104,8 @@ class ForkStateObservation(ObservationType):
         return spaces.Box(-np.inf, np.inf, shape=(len(STATE_NAMES),), dtype=np.float32)
 
     def observe(self) -> np.ndarray:
-        return self.env.state()
+        self.env.last_state = self.env.state()  # reward, termination and info read it: computed once a step
+        return self.env.last_state
 
 
 class ForkRoadEnv(AbstractEnv):
@@ -131,6 +132,7 @@ class ForkRoadEnv(AbstractEnv):
         self._all_lanes = [lane for _, lanes in self._lanes() for lane in lanes]
         self._end_lane = self._network.get_lane(("rejoin", "end", 0))
         self._start_options: dict | None = None
+        self.last_state = np.zeros(len(STATE_NAMES), np.float32)  # the state the last observation returned
         hz = int(self.fork.control_hz)
         super().__init__(
             config={
@@ -181,7 +183,6 @@ class ForkRoadEnv(AbstractEnv):
         vehicle.color = EGO_COLOR
         self.road.vehicles.append(vehicle)
         self.vehicle = vehicle
-        self._reached = {LEFT: False, RIGHT: False}
 
     # ------------------------------------------------------------------- state
     def state(self) -> np.ndarray:
@@ -200,21 +201,17 @@ class ForkRoadEnv(AbstractEnv):
         )  # fmt: skip
 
     def _reward(self, action) -> float:
-        return float(self._is_terminated() and self._in_goal())
-
-    def _in_goal(self) -> bool:
-        p = self.vehicle.position
-        return bool(self._end_lane.on_lane(p) and p[0] >= self._geometry.goal_x)
+        return float(self.last_state[IN_GOAL])
 
     def _is_terminated(self) -> bool:
-        s = self.state()
+        s = self.last_state
         return bool(s[IN_GOAL] or s[OFF_ROAD] or self.vehicle.crashed)
 
     def _is_truncated(self) -> bool:
         return self.time * self.fork.control_hz >= self.fork.max_episode_steps - 1e-6
 
     def _info(self, obs, action=None) -> dict:
-        s = obs if isinstance(obs, np.ndarray) else self.state()
+        s = self.last_state
         return {"speed": float(s[SPEED]), "crashed": bool(self.vehicle.crashed), "success": bool(s[IN_GOAL])}
 
     def step(self, action):
