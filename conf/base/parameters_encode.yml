@@ -86,7 +86,7 @@ fork:
       shift_brightness_contrast: [0.2, 0.2]
       precision: auto
     training:
-      steps: 300
+      steps: 200                # 9.7 min at 2.9 s a step on 2 cores; the chain has 30 minutes
       batch_size: 64
       lr: 0.0003
       weight_decay: 0.000001

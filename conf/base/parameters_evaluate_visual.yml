@@ -20,4 +20,5 @@ fork:
     videos: 4
     camera_size: 96            # the recorded frame size the encoders were trained on
     seed: 0
+    train_reference: false     # the training-goal run would add 5 of the chain's 30 minutes
     unconditional_reference: true

@@ -168,6 +168,7 @@ def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_pr
     assert policy.cameras == ("topdown",)
     metrics = json.loads((root / "data/08_reporting/fork/visual/evaluation_metrics.json").read_text())
     assert {"heldout_route_goal_score", "heldout_goal_area_goal_score", "unconditional_route_goal_score"} <= set(metrics)
+    assert "train_goal_score" not in metrics  # the fork's evaluate_visual skips the training goals (train_reference)
     goals = json.loads((root / "data/08_reporting/fork/visual/goal_set_heldout.json").read_text())
     assert [g["kind"] for g in goals["goals"]] == ["route", "route", "goal_area"]
     confusion = (root / "data/08_reporting/fork/visual/evaluation_mode_confusion.md").read_text()

@@ -127,3 +127,24 @@ def test_input_noise_perturbs_kept_dims_only_while_training():
     assert not torch.equal(model(obs, goal)[0], model(obs, goal)[0])
     with pytest.raises(ValueError, match="input_noise"):
         tiny_config(input_noise=-1.0)
+
+
+def test_goal_dropout_trains_some_batches_without_their_goal():
+    from cbet_pipeline.data.windows import Batch
+
+    torch.manual_seed(0)
+    model = CBeT(tiny_config(goal_dropout=0.5))
+    obs, goal, actions = torch.randn(2, 4, 6), torch.randn(2, 2, 6), torch.rand(2, 4, 2)
+    batch = Batch(obs=obs, actions=actions, action_bins=torch.zeros(2, 4, dtype=torch.long), goal=goal, labels=None,
+                  start=torch.zeros(2), goal_start=torch.zeros(2))  # fmt: skip
+    centers = torch.rand(4, 2)
+    model.eval()  # no dropout of any kind while the losses below are compared
+    with_goal, without = (bet_loss(*model(obs, g), actions, centers, batch.action_bins, 2.0, 10.0)["loss"]
+                          for g in (goal, None))  # fmt: skip
+    model.train()  # goal dropout applies only in training; the net itself has dropout 0
+    seen = {round(float(model.losses(batch, centers)["loss"]), 5) for _ in range(40)}
+    assert seen == {round(float(with_goal), 5), round(float(without), 5)}  # both kinds of batch happen
+    model.eval()
+    assert all(float(model.losses(batch, centers)["loss"]) == pytest.approx(float(with_goal)) for _ in range(5))
+    with pytest.raises(ValueError, match="goal_dropout"):
+        tiny_config(goal_dropout=1.0)

@@ -46,6 +46,7 @@ class EvaluateConfig:
     videos: int = 4  # rollouts filmed per goal set (overhead camera, goal drawn in)
     camera_size: int = 96
     seed: int = 0
+    train_reference: bool = True  # also roll out on training goals (how well the fit holds; costs a run)
     unconditional_reference: bool = True  # also run the same model with the goal removed
     scripted_reference: bool = True  # and the scripted agent on the held-out goals (where the simulator has one)
     num_threads: int = 2  # torch threads of the policy (in this process): fixed, so runs repeat bit for bit
@@ -110,7 +111,8 @@ def evaluate_goal_conditioned(
     goal_sets: dict[str, GoalSet] | None = None,
 ) -> EvaluationReport:
     """Roll the policy out on held-out (validation) and training goals, and once more on the
-    held-out goals with the goal removed, as a reference for what conditioning adds.
+    held-out goals with the goal removed, as a reference for what conditioning adds (the last
+    two as `config` asks).
 
     `goal_sets` {"heldout": ..., "train": ...} replaces the goal sets built from the tables.
     `observations` [steps rows, D]: what the policy observes for each recorded step when it
@@ -118,7 +120,9 @@ def evaluate_goal_conditioned(
     torch.set_num_threads(config.num_threads)
     if goal_sets is None:  # saved goal sets (the evaluate stage's, a comparison's) are used as they are
         goal_sets = select_goal_sets(task, steps, episodes, config, policy.goal_length)
-    runs = [(HELDOUT, HELDOUT, True), (TRAIN, TRAIN, True)]
+    runs = [(HELDOUT, HELDOUT, True)]
+    if config.train_reference:
+        runs.append((TRAIN, TRAIN, True))
     if config.unconditional_reference:
         runs.append((UNCONDITIONAL, HELDOUT, False))
     results: dict[str, RolloutResult] = {}

@@ -55,6 +55,10 @@ class CBeTConfig:
     # units). High-dimensional inputs such as camera embeddings let the trunk memorise each
     # training frame's action; noise makes near-identical frames indistinguishable again.
     input_noise: float = 0.0
+    # Fraction of training batches shown without their goal tokens. Then the "goal removed"
+    # reference is a trained unconditional policy (BeT within the same weights), not an input
+    # the model never saw: it shows what the goal adds, not how a model fails off its inputs.
+    goal_dropout: float = 0.0
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -68,6 +72,8 @@ class CBeTConfig:
             raise ValueError(f"unknown action_head {self.action_head!r}")
         if not self.input_noise >= 0.0:
             raise ValueError(f"input_noise must be >= 0, got {self.input_noise}")
+        if not 0.0 <= self.goal_dropout < 1.0:
+            raise ValueError(f"goal_dropout must be in [0, 1), got {self.goal_dropout}")
 
     @property
     def goal_tokens(self) -> int:
@@ -221,6 +227,8 @@ class CBeT(nn.Module):
         """The training objective on a `Batch`, conditioned the way the model was configured."""
         c = self.config
         goal = batch.goal if c.conditioning == "goal" else None
+        if goal is not None and self.training and c.goal_dropout > 0 and torch.rand(()) < c.goal_dropout:
+            goal = None  # this batch trains the goal-removed policy
         logits, out = self(batch.obs, goal, batch.labels)
         if c.action_head == "continuous":
             action_loss = F.mse_loss(out, batch.actions)

@@ -8,7 +8,7 @@ so its score there is optimistic; this rolls the same policy out on goal sets dr
 other seeds (50 held-out goals x 2 rollouts by default, as `evaluate_visual`), without
 touching the catalog's outputs. Settings come from conf/base/parameters_evaluate_visual.yml;
 `--env` overlays another Kedro environment's; the unconditional reference and videos are
-left out. Prints one JSON line per goal seed.
+left out, and so are the training goals. Prints one JSON line per goal seed.
 """
 
 from __future__ import annotations
@@ -46,14 +46,15 @@ def main(argv: list[str] | None = None) -> int:
     observations = policy.observations_of(features, tables.steps, maps)
     lines = []
     for seed in args.goal_seeds:
-        config = dataclasses.replace(EvaluateConfig(**params), seed=seed, videos=0, unconditional_reference=False)
+        config = dataclasses.replace(EvaluateConfig(**params), seed=seed, videos=0, train_reference=False,
+                                     unconditional_reference=False)
         t0 = time.perf_counter()
         report = evaluate_goal_conditioned(policy, dataset_description(dataset), tables.steps, tables.episodes, config,
                                            None, observations)  # fmt: skip
         m = report.metrics
         lines.append(json.dumps({
             "goal_seed": seed, "policy_seed": policy.metadata.get("seed"),
-            "heldout_goal_score": m["heldout_goal_score"], "train_goal_score": m["train_goal_score"],
+            "heldout_goal_score": m["heldout_goal_score"],
             "heldout_goals": int(len(report.goal_sets["heldout"])), "rollouts_per_goal": config.rollouts_per_goal,
             "wall_s": time.perf_counter() - t0,
             **{k: v for k, v in m.items() if k.startswith("heldout_") and k.endswith("_goal_score")},  # per goal kind

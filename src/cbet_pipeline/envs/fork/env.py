@@ -21,12 +21,14 @@ os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
 from dataclasses import dataclass, field  # noqa: E402
 
 import numpy as np  # noqa: E402
+import pygame  # noqa: E402
 from gymnasium import spaces  # noqa: E402
 from highway_env.envs.common.abstract import AbstractEnv  # noqa: E402
 from highway_env.envs.common.action import action_factory  # noqa: E402
 from highway_env.envs.common.graphics import EnvViewer  # noqa: E402
 from highway_env.envs.common.observation import ObservationType  # noqa: E402
-from highway_env.road.graphics import LaneGraphics, RoadGraphics  # noqa: E402
+from highway_env.road.graphics import LaneGraphics, RoadGraphics, RoadObjectGraphics  # noqa: E402
+from highway_env.road.lane import AbstractLane  # noqa: E402
 from highway_env.road.road import Road  # noqa: E402
 
 from cbet_pipeline.envs.fork.road import (  # noqa: E402
@@ -68,8 +70,16 @@ class ForkRoadConfig:
     centering: tuple[float, float] = (0.3, 0.5)  # the car sits at 30% of the width: the view looks ahead
 
 
-class _GroundGraphics(LaneGraphics):
-    STRIPE_SPACING = 2  # metres between the road outline's points (highway-env's 5 cuts the curves' corners)
+GROUND_SPACING = 2.0  # metres between the road outline's points (highway-env's 5 cuts the curves' corners)
+
+
+def lane_outline(lane: AbstractLane, spacing: float = GROUND_SPACING) -> np.ndarray:
+    """The lane's surface as a closed polygon in world coordinates [N, 2]: one edge out, the other back."""
+    s = np.append(np.arange(0.0, lane.length, spacing), lane.length)
+    half = lane.width_at(0) / 2
+    left = [lane.position(si, -half) for si in s]
+    right = [lane.position(si, half) for si in reversed(s)]
+    return np.asarray(left + right, dtype=np.float64)
 
 
 class ForkViewer(EnvViewer):
@@ -77,7 +87,12 @@ class ForkViewer(EnvViewer):
 
     highway-env draws a road as lane lines on a uniform grey; a filled road gives a camera a
     large-area cue to where the road runs relative to the car, which lane keeping from a
-    pooled image embedding needs. The rest is highway-env's own drawing, in its order."""
+    pooled image embedding needs. The rest is highway-env's own drawing, in its order.
+
+    Two things are done here rather than by highway-env's `LaneGraphics.draw_ground` and
+    `RoadGraphics.display_road_objects`, for speed (they took 77% of a frame): the road's outline
+    is computed once per lane, not re-walked along the lane every frame, and markers out of view
+    are not drawn."""
 
     def display(self) -> None:
         if not self.enabled:
@@ -85,14 +100,18 @@ class ForkViewer(EnvViewer):
         surface, road = self.sim_surface, self.env.road
         surface.move_display_window_to(self.window_position())
         surface.fill(GRASS)
-        lanes = [lane for to in road.network.graph.values() for ls in to.values() for lane in ls]
         centre, reach = self.window_position(), self.env.fork.view_metres  # lanes out of view are not drawn
-        lanes = [lane for lane in lanes if lane.distance(centre) < reach]
-        for lane in lanes:
-            _GroundGraphics.draw_ground(lane, surface, ASPHALT, lane.width_at(0) / 2)
-        for lane in lanes:
+        visible = [(lane, outline) for lane, outline in self.env.ground_outlines if lane.distance(centre) < reach]
+        origin = np.asarray(surface.origin, dtype=np.float64)
+        for _, outline in visible:
+            # the truncation of highway-env's WorldSurface.pos2pix, for the whole outline at once
+            pixels = ((outline - origin) * surface.scaling).astype(int)
+            pygame.draw.polygon(surface, ASPHALT, pixels.tolist(), 0)
+        for lane, _ in visible:
             LaneGraphics.display(lane, surface)
-        RoadGraphics.display_road_objects(road, surface, offscreen=self.offscreen)
+        for obj in road.objects:
+            if abs(obj.position[0] - centre[0]) < reach and abs(obj.position[1] - centre[1]) < reach:
+                RoadObjectGraphics.display(obj, surface, offscreen=self.offscreen)
         RoadGraphics.display_traffic(road, surface, simulation_frequency=self.env.config["simulation_frequency"],
                                      offscreen=self.offscreen)  # fmt: skip
 
@@ -130,6 +149,7 @@ class ForkRoadEnv(AbstractEnv):
             for nodes in BRANCH_NODES
         )
         self._all_lanes = [lane for _, lanes in self._lanes() for lane in lanes]
+        self.ground_outlines = [(lane, lane_outline(lane)) for lane in self._all_lanes]  # the camera's road surface
         self._end_lane = self._network.get_lane(("rejoin", "end", 0))
         self._start_options: dict | None = None
         self.last_state = np.zeros(len(STATE_NAMES), np.float32)  # the state the last observation returned

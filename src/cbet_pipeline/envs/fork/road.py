@@ -25,14 +25,18 @@ LEFT, RIGHT = 0, 1
 
 @dataclass(frozen=True)
 class ForkGeometry:
-    """Lengths along x and the branches' lateral offset; defaults give a 250 m drive (about 230 steps at 11 m/s)."""
+    """Lengths along x and the branches' lateral offset; defaults give a 275 m road (about 230 steps at 11 m/s).
 
-    start_length: float = 60.0
-    taper_length: float = 45.0  # each branch's S-curve away from and back to the centre line
-    branch_length: float = 50.0  # the straight part of each branch
+    The S-curves are gentle (tightest radius 54 m, 2.2 m/s^2 sideways at 11 m/s), like a road's
+    fork: with 45 m tapers out to 26 m (radius 16 m, 7.7 m/s^2) the scripted driver still made it,
+    but a learned policy left the road in half of its curves (docs/results.md)."""
+
+    start_length: float = 50.0
+    taper_length: float = 75.0  # each branch's S-curve away from and back to the centre line
+    branch_length: float = 30.0  # the straight part of each branch
     end_length: float = 45.0
     goal_area_length: float = 15.0  # the last metres of the end segment
-    branch_offset: float = 26.0  # lateral distance of each branch from the centre line
+    branch_offset: float = 20.0  # lateral distance of each branch from the centre line
     lane_width: float = 5.0
     off_road_margin: float = 1.0  # beyond half the lane width plus this, the car has left the road
     marker_spacing: float = 7.0  # along each branch, one marker per side this often

@@ -85,7 +85,7 @@ def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, params, obser
         "%s: heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
         task.name,
         m["heldout_goal_score"],
-        m["train_goal_score"],
+        m.get("train_goal_score", float("nan")),
         m.get("unconditional_goal_score", float("nan")),
         m["env_steps_per_s"],
     )
