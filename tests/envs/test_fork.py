@@ -11,6 +11,8 @@ from cbet_pipeline.envs.collection import episode_seed
 from cbet_pipeline.envs.fork.collect import CollectConfig, drive_episode, record_episode
 from cbet_pipeline.envs.fork.driver import DriverConfig
 from cbet_pipeline.envs.fork.env import (
+    ASPHALT,
+    GRASS,
     HEADING,
     IN_GOAL,
     SPEED,
@@ -76,6 +78,24 @@ def test_frames_are_drawn_and_the_two_branches_look_different():
     assert blue(right) > 20 and yellow(right) == 0  # the right branch's landmarks
     with pytest.raises(ValueError, match="unknown camera"):
         ForkRoadEnv(cameras=("front",))
+
+
+def test_the_camera_fills_every_lane_in_view_with_asphalt():
+    """Both branches' surfaces are drawn wherever they are in view (highway-env's own ground
+    drawing left stretches of the branches unfilled at the fork)."""
+    g = ForkGeometry()
+    env = ForkRoadEnv(camera_size=96)
+    for x in (g.fork_x + 5.0, g.rejoin_x - 10.0):
+        env.reset(options={"state": np.array([x, 0, 0, 10, 0, 0, 0, 0, 0, 0])})
+        frame = env.render_camera("topdown")
+        surface = env.viewer.sim_surface
+        centres = [lane.position(s, 0.0) for lane, _ in env.ground_outlines for s in np.arange(0, lane.length, 1.0)]
+        pixels = [surface.vec2pix(p) for p in centres]
+        inside = [(px, py) for px, py in pixels if 2 <= px < 94 and 2 <= py < 94]
+        colours = [tuple(int(v) for v in frame[py, px]) for px, py in inside]
+        assert len(inside) > 50 and GRASS not in colours, x  # asphalt, or the car and lines drawn over it
+        assert colours.count(ASPHALT) > 0.75 * len(colours)
+    env.close()
 
 
 def test_a_recorded_drive_replays_to_the_same_states(fork_recording):

@@ -78,7 +78,8 @@ def _taper(x0: float, x1: float, y0: float, y1: float, width: float, lines: list
 
 def make_network(g: ForkGeometry) -> RoadNetwork:
     net = RoadNetwork()
-    c, s = LineType.CONTINUOUS_LINE, LineType.STRIPED
+    # CONTINUOUS follows a curve in short strokes; CONTINUOUS_LINE is one straight stroke per lane, a chord across the S-curves
+    c, s = LineType.CONTINUOUS, LineType.STRIPED
     w = g.lane_width
     net.add_lane("start", "fork", StraightLane([0.0, 0.0], [g.fork_x, 0.0], width=w, line_types=[c, c]))
     for route, sign, lines in ((LEFT, -1.0, [c, c]), (RIGHT, 1.0, [s, s])):
