@@ -88,6 +88,7 @@ fork:
       offset_loss_scale: 100.0  # actions in [-1, 1]
       obs_keep: [0, 1, 2, 3]    # x, y, heading, speed: never the route flags
       goal_keep: [0, 1]         # where the goal frame is
+      goal_dropout: 0.1         # 1 batch in 10 without its goal: held out 0.875 -> 0.892, and the goal-removed reference a trained BeT
     goal_rule: random_episode   # goals from anywhere in the same drive: a route goal is passed and must still hold
     temperature: 0.05           # steady steering: held out 0.53 at 1.0 (the authors'), 0.68 at 0.3, 0.79 at 0.05 (docs/results.md)
     optimization:
