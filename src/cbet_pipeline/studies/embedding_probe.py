@@ -1,0 +1,77 @@
+"""What the encode stage's embeddings say about the recorded state: a ridge probe per state column.
+
+    python -m cbet_pipeline.studies.embedding_probe --dataset fork
+    python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns heading lateral y
+
+A visual policy can only act on what its embeddings carry. This fits a ridge regression from
+each camera's embedding of a frame to each named state column on the training drives, and
+reports the held-out (validation drives) mean absolute error beside the error of predicting the
+training mean, and R^2. Nothing in the catalog changes; prints one JSON line per camera.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from cbet_pipeline.data import column_to_numpy
+from cbet_pipeline.data.tables import read_mapped_table, read_play_tables
+from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.studies.parameters import DATASET
+
+
+def ridge_probe(x_train: np.ndarray, y_train: np.ndarray, x_test: np.ndarray, y_test: np.ndarray,
+                alpha: float = 1.0) -> dict[str, float]:  # fmt: skip
+    """Held-out MAE, the mean predictor's MAE and R^2 of a ridge regression on standardised inputs."""
+    mean, std = x_train.mean(0), x_train.std(0) + 1e-6
+    a, b = (x_train - mean) / std, (x_test - mean) / std
+    a1, b1 = np.hstack([a, np.ones((len(a), 1))]), np.hstack([b, np.ones((len(b), 1))])
+    weights = np.linalg.solve(a1.T @ a1 + alpha * np.eye(a1.shape[1]), a1.T @ y_train)
+    error = b1 @ weights - y_test
+    baseline = y_test - y_train.mean()
+    return {"mae": float(np.abs(error).mean()), "mean_predictor_mae": float(np.abs(baseline).mean()),
+            "r2": float(1 - (error**2).sum() / (baseline**2).sum())}  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run the encode stage")
+    parser.add_argument("--dataset", default=DATASET)
+    parser.add_argument("--columns", nargs="+", default=None, help="state columns (default: all of the dataset's)")
+    parser.add_argument("--alpha", type=float, default=1.0)
+    parser.add_argument("--max-train", type=int, default=20000, help="training frames used (a random subset)")
+    args = parser.parse_args(argv)
+    task = dataset_description(args.dataset)
+    tables = read_play_tables(args.root / f"data/02_intermediate/{args.dataset}")
+    features = read_mapped_table(args.root / f"data/04_feature/{args.dataset}/step_features.arrow")
+    steps = tables.steps
+    if features.num_rows != steps.num_rows:
+        raise ValueError(f"{args.dataset}: step_features has {features.num_rows} rows, the steps table {steps.num_rows}")
+    state = column_to_numpy(steps, "state").astype(np.float64)
+    names = list(task.state_names)
+    columns = args.columns or names
+    unknown = set(columns) - set(names)
+    if unknown:
+        raise ValueError(f"unknown state columns {sorted(unknown)}; {args.dataset} has {names}")
+    episode = np.asarray(steps.column("episode_index"))
+    split = dict(zip(tables.episodes.column("episode_index").to_pylist(), tables.episodes.column("split").to_pylist(),
+                     strict=True))  # fmt: skip
+    validation = np.array([split[int(e)] == "validation" for e in episode])
+    train_rows = np.flatnonzero(~validation)
+    train_rows = np.random.default_rng(0).permutation(train_rows)[: args.max_train]
+    for camera in task.cameras:
+        x = column_to_numpy(features, f"{camera}_embedding").astype(np.float64)
+        result = {"dataset": args.dataset, "camera": camera, "train_frames": int(len(train_rows)),
+                  "validation_frames": int(validation.sum())}  # fmt: skip
+        for name in columns:
+            y = state[:, names.index(name)]
+            result[name] = ridge_probe(x[train_rows], y[train_rows], x[validation], y[validation], args.alpha)
+        print(json.dumps(result), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
