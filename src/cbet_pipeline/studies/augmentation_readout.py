@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import time
 from pathlib import Path
 
@@ -35,6 +34,7 @@ from cbet_pipeline.encoders.fit import split_row_mask, training_frames
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.seeding import seed_everything
 from cbet_pipeline.studies.parameters import stage_parameters
+from cbet_pipeline.studies.records import RecordLines
 
 PRESETS = ("none", "byol", "shift")
 
@@ -86,13 +86,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
-    lines = []
+    lines = RecordLines()
     for preset in args.presets:
-        result = readout_error(args.root, args.camera, preset, args.steps, args.max_frames, args.threads)
-        lines.append(json.dumps(result))
-        print(lines[-1], flush=True)
-    if args.out:
-        args.out.write_text("\n".join(lines) + "\n")
+        lines.add(readout_error(args.root, args.camera, preset, args.steps, args.max_frames, args.threads))
+    lines.write(args.out)
     return 0
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from cbet_pipeline.data import column_to_numpy
+from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import read_mapped_table, read_play_tables
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.studies.parameters import DATASET
@@ -56,10 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(columns) - set(names)
     if unknown:
         raise ValueError(f"unknown state columns {sorted(unknown)}; {args.dataset} has {names}")
-    episode = np.asarray(steps.column("episode_index"))
-    split = dict(zip(tables.episodes.column("episode_index").to_pylist(), tables.episodes.column("split").to_pylist(),
-                     strict=True))  # fmt: skip
-    validation = np.array([split[int(e)] == "validation" for e in episode])
+    validation = Episodes.of(tables.episodes).row_mask("validation", steps.num_rows)
     train_rows = np.flatnonzero(~validation)
     train_rows = np.random.default_rng(0).permutation(train_rows)[: args.max_train]
     for camera in task.cameras:

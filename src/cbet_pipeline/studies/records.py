@@ -16,3 +16,19 @@ def report_record(record: dict, out: str | Path) -> str:
     with out.open("a") as f:
         f.write(line + "\n")
     return line
+
+
+class RecordLines:
+    """A study's JSON lines, one per run: each printed as it comes, all written to `--out` at
+    the end (the lines of one invocation, unlike `report_record`'s running log)."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+
+    def add(self, record: dict) -> None:
+        self.lines.append(json.dumps(record))
+        print(self.lines[-1], flush=True)
+
+    def write(self, out: str | Path | None) -> None:
+        if out:
+            Path(out).write_text("\n".join(self.lines) + "\n")

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import time
 from pathlib import Path
 
@@ -25,6 +24,7 @@ from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.policy import VisualPolicy, load_policy
 from cbet_pipeline.studies.parameters import DATASET, stage_parameters
+from cbet_pipeline.studies.records import RecordLines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,26 +37,25 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     root, dataset = args.root, args.dataset
     tables = read_play_tables(root / f"data/02_intermediate/{dataset}")
-    lines = []
+    # what the policy observes is the same at every temperature: read it once
+    first = load_policy(args.policy)
+    stage, observations = "evaluate", None
+    if isinstance(first, VisualPolicy):
+        stage = "evaluate_visual"
+        features = read_mapped_table(root / f"data/04_feature/{dataset}/step_features.arrow")
+        maps = FeatureMaps.load(root / f"data/04_feature/{dataset}/feature_maps") if first.reads_maps else None
+        observations = first.observations_of(features, tables.steps, maps)
+    config = dataclasses.replace(EvaluateConfig(**stage_parameters(root, stage, dataset=dataset)), videos=0,
+                                 scripted_reference=False)  # fmt: skip
+    lines = RecordLines()
     for temperature in args.temperatures:
         policy = load_policy(args.policy, temperature=temperature)
-        observations = None
-        stage = "evaluate"
-        if isinstance(policy, VisualPolicy):
-            stage = "evaluate_visual"
-            features = read_mapped_table(root / f"data/04_feature/{dataset}/step_features.arrow")
-            maps = FeatureMaps.load(root / f"data/04_feature/{dataset}/feature_maps") if policy.reads_maps else None
-            observations = policy.observations_of(features, tables.steps, maps)
-        config = dataclasses.replace(EvaluateConfig(**stage_parameters(root, stage, dataset=dataset)), videos=0,
-                                     scripted_reference=False)  # fmt: skip
         t0 = time.perf_counter()
         report = evaluate_goal_conditioned(policy, dataset_description(dataset), tables.steps, tables.episodes, config,
                                            None, observations)  # fmt: skip
         scores = {k: v for k, v in report.metrics.items() if k.endswith("goal_score")}
-        lines.append(json.dumps({"temperature": temperature, **scores, "wall_s": time.perf_counter() - t0}))
-        print(lines[-1], flush=True)
-    if args.out:
-        args.out.write_text("\n".join(lines) + "\n")
+        lines.add({"temperature": temperature, **scores, "wall_s": time.perf_counter() - t0})
+    lines.write(args.out)
     return 0
 
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import time
 from pathlib import Path
 
@@ -25,6 +24,7 @@ from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.policy import VisualPolicy
 from cbet_pipeline.studies.parameters import DATASET, stage_parameters
+from cbet_pipeline.studies.records import RecordLines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     features = read_mapped_table(root / f"data/04_feature/{dataset}/step_features.arrow")
     maps = FeatureMaps.load(root / f"data/04_feature/{dataset}/feature_maps") if policy.reads_maps else None
     observations = policy.observations_of(features, tables.steps, maps)
-    lines = []
+    lines = RecordLines()
     for seed in args.goal_seeds:
         config = dataclasses.replace(EvaluateConfig(**params), seed=seed, videos=0, train_reference=False,
                                      unconditional_reference=False)
@@ -52,16 +52,14 @@ def main(argv: list[str] | None = None) -> int:
         report = evaluate_goal_conditioned(policy, dataset_description(dataset), tables.steps, tables.episodes, config,
                                            None, observations)  # fmt: skip
         m = report.metrics
-        lines.append(json.dumps({
+        lines.add({
             "goal_seed": seed, "policy_seed": policy.metadata.get("seed"),
             "heldout_goal_score": m["heldout_goal_score"],
             "heldout_goals": int(len(report.goal_sets["heldout"])), "rollouts_per_goal": config.rollouts_per_goal,
             "wall_s": time.perf_counter() - t0,
             **{k: v for k, v in m.items() if k.startswith("heldout_") and k.endswith("_goal_score")},  # per goal kind
-        }))  # fmt: skip
-        print(lines[-1], flush=True)
-    if args.out:
-        args.out.write_text("\n".join(lines) + "\n")
+        })  # fmt: skip
+    lines.write(args.out)
     return 0
 
 

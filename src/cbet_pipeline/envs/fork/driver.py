@@ -67,9 +67,6 @@ class ScriptedDriver:
         self._acceleration_range = env.fork.acceleration_range
         self._steering_range = env.fork.steering_range
 
-    def _approach_bias(self, x: float) -> float:
-        return _approach_bias_of(x, self._fork_x, self.route, self.config)
-
     def act(self, env: ForkRoadEnv) -> np.ndarray:
         c, v = self.config, env.vehicle
         # move on to the route's next lane once past the end of this one
@@ -78,7 +75,7 @@ class ScriptedDriver:
             self.segment += 1
         lane = self.lanes[self.segment]
         offset = float(np.clip(self.offset_drift.step(), -c.lateral_offset_limit, c.lateral_offset_limit))
-        offset += self._approach_bias(float(v.position[0]))
+        offset += _approach_bias_of(float(v.position[0]), self._fork_x, self.route, c)
         s, _ = lane.local_coordinates(v.position)
         normal = lane.position(s, 1.0) - lane.position(s, 0.0)
         # the controller steers the shadow to the lane centre; shifting the shadow by -offset
