@@ -6,6 +6,7 @@ blockpush:
   encode:
     cameras: null               # null: the dataset's cameras (block push: overhead, front)
     proprio_indices: null       # null: the dataset's proprioception (block push: the effector's x, y)
+    proprio_encoding: null      # null: the dataset's (block push: angle, i.e. (sin, cos))
     proprio_repeat: 256         # 2 x 2 x 256 = 1024 numbers, as much as the two embeddings (paper: 1036)
     embed_batch_size: 256
     # The ResNet stage whose spatial map is stored per frame for the policy's keypoint heads:
@@ -62,8 +63,9 @@ blockpush:
 fork:
   encode:
     cameras: null               # the dataset's: topdown
-    proprio_indices: []         # camera only, as in the paper's CARLA runs; (sin, cos) does not suit a speed
-    proprio_repeat: 0
+    proprio_indices: []         # camera only, as the paper's CARLA policy: the speed beside it ([3]) did worse (docs/results.md)
+    proprio_encoding: linear    # a speed is read as it is, not as (sin, cos)
+    proprio_repeat: 32          # with proprio_indices [3]: 32 numbers beside the camera's 512
     embed_batch_size: 256
     map_stage: null             # the pooled embeddings are the observation
     max_frames: 20000

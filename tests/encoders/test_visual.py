@@ -70,6 +70,22 @@ def test_proprio_is_sin_cos_repeated():
     assert VisualObservationConfig(proprio_repeat=256).obs_dim == 2 * 512 + 1024
 
 
+def test_a_linear_proprio_reading_is_taken_as_it_is():
+    """A speed is no angle: (sin, cos) of 9-13 m/s would wrap around; `linear` keeps the value."""
+    states = np.zeros((3, 10), np.float32)
+    states[:, 3] = [9.0, 11.5, 13.0]
+    p = proprio_features(states, (3,), repeat=4, encoding="linear")
+    np.testing.assert_array_equal(p, np.tile(states[:, [3]], (1, 4)))
+    config = VisualObservationConfig(cameras=("topdown",), proprio_indices=(3,), proprio_repeat=32,
+                                     proprio_encoding="linear", map_stage=None)  # fmt: skip
+    assert (config.proprio_width, config.obs_dim) == (1, 512 + 32)
+    assert VisualObservationConfig.from_dict(config.to_dict()) == config
+    legacy = {k: v for k, v in config.to_dict().items() if k != "proprio_encoding"}  # saved before the field
+    assert VisualObservationConfig.from_dict(legacy).proprio_encoding == "angle"
+    with pytest.raises(ValueError, match="proprio_encoding must be one of"):
+        VisualObservationConfig(proprio_encoding="log")
+
+
 def test_features_table_matches_the_steps_and_is_deterministic(recordings, encoder, embedded, tmp_path):
     raw, steps, episodes = recordings
     features, maps = embedded

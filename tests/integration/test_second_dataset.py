@@ -166,6 +166,7 @@ def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_pr
     assert collect["success_rate"] == 1.0
     policy = VisualPolicy.load(root / "data/06_models/fork/visual_cbet")
     assert policy.cameras == ("topdown",)
+    assert policy.encoder.config.proprio_dim == 0  # camera only (the speed beside it did worse)
     metrics = json.loads((root / "data/08_reporting/fork/visual/evaluation_metrics.json").read_text())
     assert {"heldout_route_goal_score", "heldout_goal_area_goal_score", "unconditional_route_goal_score"} <= set(metrics)
     assert "train_goal_score" not in metrics  # the fork's evaluate_visual skips the training goals (train_reference)

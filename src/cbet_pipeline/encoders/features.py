@@ -7,6 +7,8 @@ is (sin, cos) of the robot's joint positions, repeated R times so that it weighs
 much as the images in the first linear layer (the paper: 7 joints x 2 x 74 = 1036 numbers
 beside 2 x 512). Block push has no joints: its proprio part is the effector's (x, y)
 position in metres, state dimensions 6 and 7, as the nearest thing to a joint reading.
+A reading that is not an angle (the fork road's speed) is taken as it is
+(`proprio_encoding: linear`); the policy's normaliser standardises it like any column.
 
 The features table (one row per steps-table row, same order) stores the embeddings and the
 proprio part; `observation_matrix` concatenates them in the configured order.
@@ -43,6 +45,7 @@ from cbet_pipeline.files import staged_directory
 from cbet_pipeline.progress import progress
 
 VISUAL_CONFIG_FILE = "visual_observation.json"
+PROPRIO_ENCODINGS = ("angle", "linear")  # (sin, cos) of a joint angle; a reading as it is (a speed)
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,7 @@ class VisualObservationConfig:
     # The ResNet stage whose spatial map `encode` also stores per frame, for keypoint heads
     # (layer2: 128 x 12 x 12 at 96 px, layer3: 256 x 6 x 6); None stores pooled embeddings only.
     map_stage: str | None = "layer4"
+    proprio_encoding: str = "angle"  # one of PROPRIO_ENCODINGS
 
     def __post_init__(self) -> None:
         if not self.cameras:
@@ -64,10 +68,17 @@ class VisualObservationConfig:
             raise ValueError(f"proprio_repeat must be >= 0, got {self.proprio_repeat}")
         if self.map_stage is not None and self.map_stage not in STAGES:
             raise ValueError(f"map_stage must be one of {STAGES} or null, got {self.map_stage!r}")
+        if self.proprio_encoding not in PROPRIO_ENCODINGS:
+            raise ValueError(f"proprio_encoding must be one of {PROPRIO_ENCODINGS}, got {self.proprio_encoding!r}")
+
+    @property
+    def proprio_width(self) -> int:
+        """Numbers per proprio reading before the repeat: the features table's proprio column."""
+        return (2 if self.proprio_encoding == "angle" else 1) * len(self.proprio_indices)
 
     @property
     def proprio_dim(self) -> int:
-        return 2 * len(self.proprio_indices) * self.proprio_repeat
+        return self.proprio_width * self.proprio_repeat
 
     @property
     def obs_dim(self) -> int:
@@ -84,6 +95,7 @@ class VisualObservationConfig:
             proprio_repeat=int(d["proprio_repeat"]),
             embed_batch_size=int(d.get("embed_batch_size", 256)),
             map_stage=d.get("map_stage"),
+            proprio_encoding=str(d.get("proprio_encoding", "angle")),  # encoders saved before the field: angles
         )
 
 
@@ -91,13 +103,17 @@ def embedding_column(camera: str) -> str:
     return f"{camera}_embedding"
 
 
-def proprio_features(states: np.ndarray, indices: tuple[int, ...], repeat: int) -> np.ndarray:
-    """(sin, cos) of the chosen state dimensions, tiled `repeat` times: [N, 2 * len(indices) * repeat]."""
+def proprio_features(states: np.ndarray, indices: tuple[int, ...], repeat: int, encoding: str = "angle") -> np.ndarray:
+    """The chosen state dimensions, as (sin, cos) (`encoding="angle"`) or as they are
+    ("linear"), tiled `repeat` times: [N, width * repeat]."""
     states = np.asarray(states, np.float32)
     if states.ndim != 2 or (len(indices) and max(indices) >= states.shape[1]):
         raise ValueError(f"states of shape {states.shape} have no dimensions {list(indices)}")
+    if encoding not in PROPRIO_ENCODINGS:
+        raise ValueError(f"proprio encoding must be one of {PROPRIO_ENCODINGS}, got {encoding!r}")
     q = states[:, list(indices)]
-    return np.tile(np.concatenate([np.sin(q), np.cos(q)], axis=1), (1, repeat)).astype(np.float32)
+    readings = np.concatenate([np.sin(q), np.cos(q)], axis=1) if encoding == "angle" else q
+    return np.tile(readings, (1, repeat)).astype(np.float32)
 
 
 @dataclass
@@ -177,7 +193,8 @@ class VisualEncoder:
 
     def proprio(self, states: np.ndarray) -> np.ndarray:
         """The proprio part of an observation: [N, proprio_dim]."""
-        return proprio_features(states, self.config.proprio_indices, self.config.proprio_repeat)
+        c = self.config
+        return proprio_features(states, c.proprio_indices, c.proprio_repeat, c.proprio_encoding)
 
     def encode(self, images: dict[str, np.ndarray], states: np.ndarray) -> np.ndarray:
         """images {camera: uint8 [N, H, W, 3]}, states [N, S] -> observations [N, obs_dim]."""
@@ -232,7 +249,8 @@ def embed_steps(steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder) -
     bar.close()
     states = column_to_numpy(steps, "state")
     if encoder.config.proprio_indices:  # a camera-only observation (fork road) stores no proprio column
-        columns["proprio"] = fixed_size_list(proprio_features(states, encoder.config.proprio_indices, 1))
+        c = encoder.config
+        columns["proprio"] = fixed_size_list(proprio_features(states, c.proprio_indices, 1, c.proprio_encoding))
     index = np.stack([steps.column("episode_index").to_numpy(), steps.column("frame_index").to_numpy()], axis=1)
     return pa.table(columns), FeatureMaps(encoder.config.map_stage, maps, index)
 
@@ -411,10 +429,9 @@ def _proprio_columns(features: pa.Table, steps: pa.Table, config: VisualObservat
     if not config.proprio_indices:
         return np.zeros((features.num_rows, 0), np.float32)
     proprio = column_to_numpy(features, "proprio")
-    if proprio.shape[1] != 2 * len(config.proprio_indices):
-        raise ValueError(
-            f"features proprio has {proprio.shape[1]} columns, config expects {2 * len(config.proprio_indices)}"
-        )
+    if proprio.shape[1] != config.proprio_width:
+        raise ValueError(f"features proprio has {proprio.shape[1]} columns, config expects {config.proprio_width} "
+                         f"({config.proprio_encoding} readings of dimensions {list(config.proprio_indices)})")  # fmt: skip
     return _finite(np.asarray(proprio, np.float32))
 
 

@@ -128,6 +128,7 @@ class DatasetDescription:
     is_goal: Callable[[np.ndarray], np.ndarray]
     cameras: tuple[str, ...] = ()
     proprio_dims: tuple[int, ...] = ()
+    proprio_encoding: str = "angle"  # how a visual observation reads proprio_dims: "angle" (sin, cos) or "linear"
     policy_state_dims: tuple[int, ...] | None = None  # None: the policy sees every state dimension
     goal_dims: tuple[int, ...] | None = None  # None: goals keep every state dimension
     mode_names: tuple[str, ...] = ()

@@ -43,6 +43,7 @@ from cbet_pipeline.encoders.features import (
     VisualEncoder,
     VisualObservationConfig,
     embedding_column,
+    proprio_features,
 )
 from cbet_pipeline.studies.reproducibility import fresh_copy
 
@@ -176,8 +177,7 @@ def write_stand_in_features(copy: Path, scratch: Path, seed: int = 0, chunk_rows
             chunk = np.maximum(states[i : i + chunk_rows] @ spatial, 0.0).astype(MAP_DTYPE)
             maps[camera][i : i + chunk_rows] = chunk.reshape(-1, *MAP_SHAPE)
         maps[camera].flush()
-    q = states[:, list(config.proprio_indices)]
-    columns["proprio"] = fixed_size_list(np.concatenate([np.sin(q), np.cos(q)], axis=1))
+    columns["proprio"] = fixed_size_list(proprio_features(states, config.proprio_indices, 1, config.proprio_encoding))
     features = copy / f"data/04_feature/{DATASET}"
     write_mapped_table(pa.table(columns), features / "step_features.arrow")
     index = np.stack([tables.steps.column(k).to_numpy() for k in ("episode_index", "frame_index")], 1).astype(np.int64)

@@ -55,7 +55,10 @@ FORK = DatasetDescription(
     is_goal=is_goal,
     outcome_once_reached=True,  # a route driven stays driven; leaving the road once ends the episode
     cameras=CAMERA_NAMES,
-    proprio_dims=(),  # camera only, as the paper's CARLA policy (a speed suits no (sin, cos) proprio rule)
+    # Camera only, as the paper's CARLA policy. A frame does not show the speed (ridge probe R2
+    # -0.04), but the speed beside it (encode `proprio_indices: [3]`, linear) made the policy
+    # ignore its goal (docs/results.md).
+    proprio_dims=(),
     policy_state_dims=(X, Y, HEADING, SPEED),  # a state policy sees the car's pose, never the route flags
     goal_dims=(X, Y),
     mode_names=ROUTE_NAMES,

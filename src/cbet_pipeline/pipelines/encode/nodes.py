@@ -24,13 +24,13 @@ log = logging.getLogger(__name__)
 
 def observation_config(task: DatasetDescription, params: dict[str, Any]) -> VisualObservationConfig:
     """The encoders' view of an observation: the dataset's cameras and proprioception unless
-    the parameters name others (`cameras`, `proprio_indices`)."""
+    the parameters name others (`cameras`, `proprio_indices`, `proprio_encoding`)."""
     cameras = params.get("cameras") or task.cameras
     proprio = params.get("proprio_indices") or task.proprio_dims
     return VisualObservationConfig(
         cameras=tuple(cameras), proprio_indices=tuple(proprio),
         proprio_repeat=int(params["proprio_repeat"]), embed_batch_size=int(params.get("embed_batch_size", 256)),
-        map_stage=params.get("map_stage"),
+        map_stage=params.get("map_stage"), proprio_encoding=params.get("proprio_encoding") or task.proprio_encoding,
     )  # fmt: skip
 
 
