@@ -32,6 +32,7 @@ fork:
       obs_keep: null
       goal_keep: null
       input_noise: 0.0
+      goal_dropout: 0.0         # from the camera the route follows the goal at 0 (1 wrong in 80 route rollouts), not at the train recipe's 0.1 (10 of 48 right goals went left)
     optimization:
       epochs: 20
     registered_model_name: cbet-fork-visual

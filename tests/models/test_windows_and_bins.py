@@ -111,6 +111,18 @@ def test_kmeans_sees_training_actions_only():
     assert bins.n_actions == 20 + 30 + 12
 
 
+def test_mirrored_bins_cover_both_turns_alike():
+    # all the turns one way: plain bins only cover that side, mirrored ones both, at the same places
+    rng = np.random.default_rng(0)
+    actions = np.stack([rng.normal(0.0, 0.02, size=400), rng.choice([0.2, 0.6], size=400)], axis=1)
+    actions[:, 1] += rng.normal(0.0, 0.02, size=400)
+    assert (fit_action_bins(actions, k=4).centers[:, 1] > 0).all()
+    mirrored = np.sort(fit_action_bins(actions, k=4, mirror_dims=(1,)).centers[:, 1])
+    np.testing.assert_allclose(mirrored, [-0.6, -0.2, 0.2, 0.6], atol=0.01)
+    with pytest.raises(ValueError, match="mirror_dims"):
+        fit_action_bins(actions, k=4, mirror_dims=(2,))
+
+
 def test_bins_round_trip_and_reject_bad_files(tmp_path):
     bins = fit_action_bins(np.random.default_rng(0).normal(size=(100, 2)), k=5)
     bins.save(tmp_path / "bins.json")

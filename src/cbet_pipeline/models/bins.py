@@ -53,14 +53,28 @@ class ActionBins:
             raise ValueError(f"{path}: not a valid action-bins file ({err})") from err
 
 
-def fit_action_bins(actions: np.ndarray, k: int, seed: int = 0, n_init: int = 4) -> ActionBins:
-    """k-means on `actions` [N, A]; give it the training split only."""
+def fit_action_bins(actions: np.ndarray, k: int, seed: int = 0, n_init: int = 4,
+                    mirror_dims: tuple[int, ...] = ()) -> ActionBins:  # fmt: skip
+    """k-means on `actions` [N, A]; give it the training split only.
+
+    `mirror_dims`: for a task that is its own mirror image (a left and a right route), the
+    k-means is fitted on the actions and on their copy with these dimensions negated, so that
+    left and right turns get bins of the same resolution; k-means on one sample of each puts
+    its centres where that sample happened to fall, finer on one side than on the other."""
     actions = np.asarray(actions, dtype=np.float32)
     if actions.ndim != 2 or len(actions) < k:
         raise ValueError(f"need at least k={k} actions of shape [N, A], got {actions.shape}")
     if not np.isfinite(actions).all():
         raise ValueError("actions hold non-finite values")
-    km = KMeans(n_clusters=k, n_init=n_init, random_state=seed).fit(actions.astype(np.float64))
+    bad = [d for d in mirror_dims if not 0 <= int(d) < actions.shape[1]]
+    if bad:
+        raise ValueError(f"mirror_dims {bad} out of range for {actions.shape[1]}-D actions")
+    fitted = actions.astype(np.float64)
+    if mirror_dims:
+        mirrored = fitted.copy()
+        mirrored[:, list(mirror_dims)] *= -1.0
+        fitted = np.concatenate([fitted, mirrored])
+    km = KMeans(n_clusters=k, n_init=n_init, random_state=seed).fit(fitted)
     return ActionBins(km.cluster_centers_.astype(np.float32), float(km.inertia_), len(actions), seed)
 
 
