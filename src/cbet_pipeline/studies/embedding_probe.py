@@ -2,6 +2,8 @@
 
     python -m cbet_pipeline.studies.embedding_probe --dataset fork
     python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns heading lateral y
+    python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns heading lateral \
+        --where x 50 125 --where on_left 1 1       # the left branch's first S-curve only
 
 A visual policy can only act on what its embeddings carry. This fits a ridge regression from
 each camera's embedding of a frame to each named state column on the training drives, and
@@ -44,6 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--columns", nargs="+", default=None, help="state columns (default: all of the dataset's)")
     parser.add_argument("--alpha", type=float, default=1.0)
     parser.add_argument("--max-train", type=int, default=20000, help="training frames used (a random subset)")
+    parser.add_argument("--where", nargs=3, action="append", default=[], metavar=("COLUMN", "LOW", "HIGH"),
+                        help="only frames whose state COLUMN lies in [LOW, HIGH] (repeatable)")  # fmt: skip
     args = parser.parse_args(argv)
     task = dataset_description(args.dataset)
     tables = read_play_tables(args.root / f"data/02_intermediate/{args.dataset}")
@@ -54,16 +58,21 @@ def main(argv: list[str] | None = None) -> int:
     state = column_to_numpy(steps, "state").astype(np.float64)
     names = list(task.state_names)
     columns = args.columns or names
-    unknown = set(columns) - set(names)
+    unknown = (set(columns) | {column for column, _, _ in args.where}) - set(names)
     if unknown:
         raise ValueError(f"unknown state columns {sorted(unknown)}; {args.dataset} has {names}")
+    selected = np.ones(steps.num_rows, dtype=bool)
+    for column, low, high in args.where:
+        value = state[:, names.index(column)]
+        selected &= (value >= float(low)) & (value <= float(high))
     validation = Episodes.of(tables.episodes).row_mask("validation", steps.num_rows)
-    train_rows = np.flatnonzero(~validation)
+    train_rows = np.flatnonzero(~validation & selected)
+    validation &= selected
     train_rows = np.random.default_rng(0).permutation(train_rows)[: args.max_train]
     for camera in task.cameras:
         x = column_to_numpy(features, f"{camera}_embedding").astype(np.float64)
-        result = {"dataset": args.dataset, "camera": camera, "train_frames": int(len(train_rows)),
-                  "validation_frames": int(validation.sum())}  # fmt: skip
+        result = {"dataset": args.dataset, "camera": camera, "where": args.where,
+                  "train_frames": int(len(train_rows)), "validation_frames": int(validation.sum())}  # fmt: skip
         for name in columns:
             y = state[:, names.index(name)]
             result[name] = ridge_probe(x[train_rows], y[train_rows], x[validation], y[validation], args.alpha)
