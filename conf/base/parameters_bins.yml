@@ -20,5 +20,6 @@ fork:
     n_init: 4
     # steering is a mirror image between the routes: fit the bins to the actions and their
     # left-right mirror, so both turns get bins alike (state-based held out 0.892 -> 0.967, the
-    # left branch 0.719 -> 1.000; camera 0.658 / 0.633 -> 0.725 / 0.625 for seeds 0 / 1; docs/results.md)
+    # left branch 0.719 -> 1.000; camera 0.658 / 0.633 -> 0.725 / 0.625 for seeds 0 / 1, but its route
+    # follows the goal less often, 79 / 72 -> 67 / 54 of 80; docs/results.md)
     mirror_dims: [1]

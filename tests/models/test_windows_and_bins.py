@@ -117,8 +117,11 @@ def test_mirrored_bins_cover_both_turns_alike():
     actions = np.stack([rng.normal(0.0, 0.02, size=400), rng.choice([0.2, 0.6], size=400)], axis=1)
     actions[:, 1] += rng.normal(0.0, 0.02, size=400)
     assert (fit_action_bins(actions, k=4).centers[:, 1] > 0).all()
-    mirrored = np.sort(fit_action_bins(actions, k=4, mirror_dims=(1,)).centers[:, 1])
-    np.testing.assert_allclose(mirrored, [-0.6, -0.2, 0.2, 0.6], atol=0.01)
+    mirrored = fit_action_bins(actions, k=4, mirror_dims=(1,))
+    np.testing.assert_allclose(np.sort(mirrored.centers[:, 1]), [-0.6, -0.2, 0.2, 0.6], atol=0.01)
+    # the inertia is the actions' own, not that of the actions and their mirror together
+    own = ((actions - mirrored.centers[mirrored.assign(actions)]) ** 2).sum()
+    assert mirrored.inertia == pytest.approx(own, rel=1e-3)
     with pytest.raises(ValueError, match="mirror_dims"):
         fit_action_bins(actions, k=4, mirror_dims=(2,))
 

@@ -75,7 +75,9 @@ def fit_action_bins(actions: np.ndarray, k: int, seed: int = 0, n_init: int = 4,
         mirrored[:, list(mirror_dims)] *= -1.0
         fitted = np.concatenate([fitted, mirrored])
     km = KMeans(n_clusters=k, n_init=n_init, random_state=seed).fit(fitted)
-    return ActionBins(km.cluster_centers_.astype(np.float32), float(km.inertia_), len(actions), seed)
+    # the inertia of the actions themselves, so that it compares with bins fitted without a mirror
+    inertia = float(-km.score(actions.astype(np.float64))) if mirror_dims else float(km.inertia_)
+    return ActionBins(km.cluster_centers_.astype(np.float32), inertia, len(actions), seed)
 
 
 def plot_action_bins(actions: np.ndarray, bins: ActionBins, max_points: int = 20000, seed: int = 0):
