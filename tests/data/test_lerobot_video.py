@@ -124,9 +124,26 @@ def _short_video(folder: Path) -> None:
             writer.write(frame)
 
 
+def _video_path(folder: Path, video_path: str) -> None:
+    info = json.loads((folder / "meta/info.json").read_text())
+    (folder / "meta/info.json").write_text(json.dumps({**info, "video_path": video_path}))
+
+
+def _video_linked_out(folder: Path) -> None:
+    path = folder / "videos/observation.images.front/chunk-000/file-000.mp4"
+    outside = folder.parent / "outside.mp4"
+    path.rename(outside)
+    path.symlink_to(outside)
+
+
 @pytest.mark.parametrize(
     "damage, where, problem",
     [
+        (lambda f: _video_path(f, "../../{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"),
+         "file-000.mp4", "is not a path inside the dataset"),
+        (lambda f: _video_path(f, str(f.parent / "{video_key}-{chunk_index:03d}-{file_index:03d}.mp4")),
+         "-000-000.mp4", "is not a path inside the dataset"),
+        (_video_linked_out, "front/chunk-000/file-000.mp4", "outside the dataset"),
         (_short_video, "front/chunk-000/file-000.mp4", "frames but the streams have"),
         (_slow_video, "overhead/chunk-000/file-000.mp4", "the video's rate differs from the dataset's"),
         (lambda f: (f / "videos/observation.images.front/chunk-000/file-000.mp4").unlink(), "file-000.mp4",
@@ -138,7 +155,8 @@ def _short_video(folder: Path) -> None:
                                     lambda v: [v[0] + 0.5, *v[1:]]), "front/chunk-000/file-000.mp4",
          "episode 0: observation.images.front spans"),
     ],
-    ids=["too-few-frames", "other-fps", "missing-video", "between-frames", "wrong-span"],
+    ids=["video-path-climbs-out", "absolute-video-path", "video-symlink-out", "too-few-frames", "other-fps",
+         "missing-video", "between-frames", "wrong-span"],
 )
 def test_videos_that_disagree_with_the_episode_index_are_refused(recorded, tmp_path, damage, where, problem):
     raw, ours = recorded

@@ -120,6 +120,21 @@ class NotATensor:
     pass
 
 
+def _moved_out_and_linked(relative: str):
+    """`relative` moved to a folder beside the dataset and left as a symlink to it."""
+    def damage(folder: Path) -> None:
+        outside = folder.parent / "outside" / Path(relative).name
+        outside.parent.mkdir(exist_ok=True)
+        (folder / relative).rename(outside)
+        (folder / relative).symlink_to(outside)
+    return damage
+
+
+def _header_claiming_ten_trillion_elements(folder: Path) -> None:
+    with (folder / "observations_seq.npy").open("wb") as f:
+        np.lib.format.write_array_header_1_0(f, {"descr": "<f4", "fortran_order": False, "shape": (10**7, 10**6)})
+
+
 @pytest.mark.parametrize(
     "damage, where, problem",
     [
@@ -131,9 +146,16 @@ class NotATensor:
         (_nan_in_an_episode, "episode_000001", "non-finite values (first at step 3, dim 12"),
         (lambda f: torch.save({"goals": NotATensor()}, f / "onehot_goals.pth"), "onehot_goals.pth", "without pickles"),
         (lambda f: torch.save(torch.zeros(5, 7), f / "onehot_goals.pth"), "onehot_goals.pth", "fits neither"),
+        (_moved_out_and_linked("actions_seq.npy"), "actions_seq.npy", "outside the dataset"),
+        (_header_claiming_ten_trillion_elements, "observations_seq.npy", "the header declares shape (10000000, 1000000)"),
+        (lambda f: np.save(f / "observations_seq.npy", np.load(f / "observations_seq.npy").astype(np.complex64)),
+         "observations_seq.npy", "dtype complex64 is not real numbers"),
+        (lambda f: [np.save(f / n, np.load(f / n)[:, :0]) for n in ("observations_seq.npy", "actions_seq.npy",
+                                                                    "existence_mask.npy")],
+         "existence_mask.npy", "no episodes or no steps"),
     ],
     ids=["missing-file", "pickled-array", "mask-with-a-gap", "length-mismatch", "nan", "pickled-goals",
-         "goals-shape"],
+         "goals-shape", "symlink-out", "huge-header", "complex", "no-episodes"],
 )
 def test_bad_bet_arrays_get_an_error_naming_the_file(recorded, tmp_path, damage, where, problem):
     folder = write_bet_folder(tmp_path / "bet", recorded, time_first=True)
@@ -142,6 +164,14 @@ def test_bad_bet_arrays_get_an_error_naming_the_file(recorded, tmp_path, damage,
         read_bet_arrays(folder, BetArraysConfig())
     print(f"refused: {err.value}")  # `pytest -s` lists each case's message (docs/formats.md)
     assert where in str(err.value) and problem in str(err.value)
+
+
+def test_a_boolean_existence_mask_reads_like_a_numeric_one(recorded, tmp_path):
+    folder = write_bet_folder(tmp_path / "bet", recorded, time_first=True)
+    numeric = read_bet_arrays(folder, BetArraysConfig())
+    np.save(folder / "existence_mask.npy", np.load(folder / "existence_mask.npy").astype(bool))
+    boolean = read_bet_arrays(folder, BetArraysConfig())
+    assert [len(e["state"]) for e in boolean.episodes] == [len(e["state"]) for e in numeric.episodes]
 
 
 # ---------------------------------------------------------------- Minari (the real package)
@@ -200,6 +230,10 @@ def test_bad_minari_datasets_get_an_error_naming_the_file(kitchen_recording, tmp
     with h5py.File(folder / "data/main_data.hdf5", "a") as file:  # a NaN in episode 1's observations
         file["episode_1/observations"][5, 40] = np.nan
     with pytest.raises(RecordingError, match=r"episode_000001: episode 1: state has 1 non-finite values \(first at step 5") as err:
+        read_minari(config)
+    print(f"refused: {err.value}")
+    _moved_out_and_linked("data/main_data.hdf5")(folder)  # minari would follow the link: refused before it opens it
+    with pytest.raises(RecordingError, match=r"main_data.hdf5: file resolves to .*outside the dataset") as err:
         read_minari(config)
     print(f"refused: {err.value}")
 
@@ -267,8 +301,16 @@ def _nan_state(folder: Path) -> None:
         (lambda f: (f / "data/chunk-000/file-000.parquet").unlink(), "data", "no data files"),
         (_resampled, "file-000.parquet", "frame 10 has timestamp"),
         (_nan_state, "file-000.parquet episode 0", "state has 1 non-finite values (first at step 3, dim 5"),
+        (_moved_out_and_linked("data/chunk-000/file-000.parquet"), "data/chunk-000/file-000.parquet",
+         "data file resolves to"),
+        (_moved_out_and_linked("meta/episodes/chunk-000/file-000.parquet"), "meta/episodes/chunk-000/file-000.parquet",
+         "outside the dataset"),
+        (_moved_out_and_linked("meta/info.json"), "meta/info.json", "outside the dataset"),
+        (lambda f: _rewrite_info(f, data_path="../elsewhere/data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"),
+         "file-000.parquet", "is not a path inside the dataset"),
     ],
-    ids=["v2", "no-version", "no-info", "frame-count", "no-data", "resampled", "nan"],
+    ids=["v2", "no-version", "no-info", "frame-count", "no-data", "resampled", "nan", "data-symlink-out",
+         "episodes-symlink-out", "info-symlink-out", "data-path-climbs-out"],
 )
 def test_bad_lerobot_folders_get_an_error_naming_the_file(recorded, tmp_path, damage, where, problem):
     folder = tmp_path / "lerobot"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,7 +12,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from cbet_pipeline.recording import RecordingError
+from cbet_pipeline.recording import DatasetFileError, RecordingError, link_roots
 
 
 @dataclass(frozen=True)
@@ -120,3 +121,30 @@ def exported_metadata(episodes: pa.Table, exported_cameras: tuple[str, ...] = ()
             meta["extra"]["cameras_not_exported"] = left_out
         meta["cameras"] = []
     return metas
+
+
+def inside_source(root: str | Path, relative: str | Path, what: str = "file") -> Path:
+    """`root / relative`, refused unless it stays in the source folder: a path a foreign index
+    names (absolute, or climbing out with ..) or a symlink that leads out of the folder would
+    have the import read, and the steps table point at, files that are not the dataset's. As
+    for our own recordings, the folder's DVC cache is allowed (DVC's link cache types)."""
+    root = Path(root)
+    if Path(relative).is_absolute() or ".." in Path(relative).parts:
+        raise DatasetFileError(root / Path(relative).name, f"{what} {str(relative)!r} is not a path inside the "
+                                                          f"dataset {root}")  # fmt: skip
+    path = root / relative
+    resolved = Path(os.path.realpath(path))  # realpath, unlike Path.resolve, does not raise on a loop
+    roots = link_roots(root)
+    if not any(resolved.is_relative_to(r) for r in roots):
+        raise DatasetFileError(path, f"{what} resolves to {resolved}, outside the dataset {roots[0]} (allowed: the "
+                                     "dataset and its DVC cache)")  # fmt: skip
+    return path
+
+
+def files_inside_source(root: str | Path, folder: str | Path, what: str = "file") -> None:
+    """Every file and folder under `root / folder` (a library reads them, not us) stays in the
+    source folder; see `inside_source`."""
+    root = Path(root)
+    for dirpath, dirnames, filenames in os.walk(root / folder):  # os.walk does not follow folder links
+        for name in (*dirnames, *filenames):
+            inside_source(root, (Path(dirpath) / name).relative_to(root), what)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cbet_pipeline.data.foreign.base import ImportedEpisodes, imported_episode
+from cbet_pipeline.data.foreign.base import ImportedEpisodes, imported_episode, inside_source
 from cbet_pipeline.recording import DatasetFileError
 
 FORMAT = "bet"
@@ -33,15 +33,36 @@ class BetArraysConfig:
 
 
 def _load_array(folder: Path, name: str) -> np.ndarray:
-    path = folder / name
+    path = inside_source(folder, name)
     if not path.is_file():
         raise DatasetFileError(path, f"missing: a BeT relay-kitchen folder holds {OBSERVATIONS}, {ACTIONS} and {MASK}")
+    _check_npy_size(path)
     try:
         return np.load(path, allow_pickle=False)
     except ValueError as err:  # object arrays need pickles, which are refused
         raise DatasetFileError(path, f"not a plain numeric .npy array ({err})") from err
     except (OSError, EOFError) as err:
         raise DatasetFileError(path, f"unreadable .npy file ({err})") from err
+
+
+def _check_npy_size(path: Path) -> None:
+    """Refuse a .npy whose header declares more data than the file holds, before np.load
+    allocates it (a 100-byte file can claim 10^13 elements and exhaust memory)."""
+    try:
+        with path.open("rb") as f:
+            version = np.lib.format.read_magic(f)
+            read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            shape, _, dtype = read_header(f)
+            offset = f.tell()
+    except (ValueError, OSError, EOFError) as err:
+        raise DatasetFileError(path, f"not a .npy file ({err})") from err
+    if dtype.hasobject:
+        raise DatasetFileError(path, f"not a plain numeric .npy array: dtype {dtype} holds Python objects (pickles), which are refused")
+    declared = int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+    held = path.stat().st_size - offset
+    if declared != held:
+        raise DatasetFileError(path, f"the header declares shape {tuple(shape)} of {dtype} ({declared:,} bytes); the "
+                                     f"file holds {held:,}")  # fmt: skip
 
 
 def _runs_of_ones(mask: np.ndarray) -> bool:
@@ -124,13 +145,19 @@ def read_bet_arrays(folder: str | Path, config: BetArraysConfig = BetArraysConfi
     mask = _load_array(folder, MASK)
     if mask.ndim == 3 and mask.shape[-1] == 1:
         mask = mask[..., 0]
+    if mask.dtype == np.bool_:  # a boolean mask is valid; its differences must be signed
+        mask = mask.astype(np.int8)
+    if mask.size == 0:
+        raise DatasetFileError(folder / MASK, f"shape {mask.shape}: no episodes or no steps")
     for name, values in ((OBSERVATIONS, observations), (ACTIONS, actions)):
         if values.ndim != 3 or values.shape[:2] != mask.shape:
             raise DatasetFileError(folder / name, f"shape {values.shape} does not match the mask's {mask.shape} + [D]")
-        if not np.issubdtype(values.dtype, np.number):
-            raise DatasetFileError(folder / name, f"dtype {values.dtype} is not numeric")
+        if not (np.issubdtype(values.dtype, np.floating) or np.issubdtype(values.dtype, np.integer)):
+            raise DatasetFileError(folder / name, f"dtype {values.dtype} is not real numbers (integers or floats)")
+        if values.shape[2] == 0:
+            raise DatasetFileError(folder / name, f"shape {values.shape}: no dimensions per step")
     time_axis = find_time_axis(mask, folder / MASK, config.time_axis, observations)
-    goals = _load_goals(folder / GOALS, mask, time_axis) if (folder / GOALS).is_file() else None
+    goals = _load_goals(inside_source(folder, GOALS), mask, time_axis) if (folder / GOALS).exists() else None
     observations, actions = _episodes_first(observations, time_axis), _episodes_first(actions, time_axis)
     lengths = _episodes_first(mask, time_axis).sum(axis=1).astype(int)
     episodes = []

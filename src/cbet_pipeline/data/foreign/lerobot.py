@@ -40,6 +40,7 @@ from cbet_pipeline.data.foreign.base import (
     ImportedVideo,
     exported_metadata,
     imported_episode,
+    inside_source,
 )
 from cbet_pipeline.data.frames import camera_columns, iter_episode_frames
 from cbet_pipeline.data.tables import column_to_numpy
@@ -285,7 +286,7 @@ def _make(path: Path) -> Path:
 
 
 def _read_info(folder: Path) -> dict:
-    path = folder / INFO
+    path = inside_source(folder, INFO)
     if not path.is_file():
         if (folder / "meta/episodes.jsonl").is_file():
             raise DatasetFileError(path, f"missing; {V21_ADVICE}")
@@ -313,6 +314,7 @@ def _read_parquets(folder: Path, pattern: str, what: str) -> list[tuple[Path, pa
         raise DatasetFileError(folder / pattern, f"no {what} files")
     out = []
     for path in files:
+        inside_source(folder, path.relative_to(folder), f"{what} file")
         try:
             out.append((path, pq.read_table(path)))
         except (pa.ArrowException, OSError) as err:
@@ -355,6 +357,7 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
         e = int(row["episode_index"])
         key = info.get("data_path", DATA_PATH).format(chunk_index=int(row["data/chunk_index"]),
                                                       file_index=int(row["data/file_index"]))  # fmt: skip
+        inside_source(folder, key, f"episode {e}'s data file (info.json data_path)")
         if key not in data:
             raise DatasetFileError(folder / key, f"missing: episode {e}'s rows live there (meta/episodes)")
         table = data[key]
@@ -396,6 +399,7 @@ def _episode_video(folder: Path, info: dict, row: dict, camera: str, key: str, f
     if any(row.get(c) is None for c in columns):
         raise DatasetFileError(folder / EPISODES_DIR, f"episode {e} has no {[c for c in columns if row.get(c) is None]}")
     file = info["video_path"].format(video_key=key, chunk_index=int(row[columns[0]]), file_index=int(row[columns[1]]))
+    inside_source(folder, file, f"episode {e}'s {key} video (info.json video_path)")
     start, stop = float(row[columns[2]]), float(row[columns[3]])
     first = int(round(start * fps))
     if abs(start - first / fps) > TIMESTAMP_TOLERANCE_S:

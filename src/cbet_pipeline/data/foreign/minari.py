@@ -25,7 +25,12 @@ import numpy as np
 import pyarrow as pa
 from minari.data_collector import EpisodeBuffer
 
-from cbet_pipeline.data.foreign.base import ImportedEpisodes, exported_metadata, imported_episode
+from cbet_pipeline.data.foreign.base import (
+    ImportedEpisodes,
+    exported_metadata,
+    files_inside_source,
+    imported_episode,
+)
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.files import new_stage, publish_directory
 from cbet_pipeline.recording import DatasetFileError, RecordingError
@@ -84,6 +89,7 @@ def read_minari(config: MinariConfig) -> ImportedEpisodes:
     if not (data / "metadata.json").is_file():
         raise DatasetFileError(data / "metadata.json", f"missing: no Minari dataset {config.dataset_id!r} under "
                                                      f"{folder.parent}")  # fmt: skip
+    files_inside_source(folder, "data")  # minari opens them: check first that none leads out of the dataset
     try:
         dataset = minari.MinariDataset(data)
     except Exception as err:  # noqa: BLE001 - minari raises bare ValueError/KeyError/OSError on bad files
