@@ -5,7 +5,6 @@ blockpush:
     skip_bad_episodes: false     # true: leave bad episodes out and report them
     required_cameras: null       # null: every camera of the dataset description; [] requires none
     workers: 2
-    steps_row_group_size: 65536
     allowed_roots: []            # extra folders the raw dataset's symlinks may point into; the dataset
                                  # and its DVC cache (.dvc/cache) are always allowed, anything else refused
 
@@ -16,7 +15,6 @@ kitchen:
     skip_bad_episodes: false
     required_cameras: null
     workers: 2
-    steps_row_group_size: 65536
     allowed_roots: []
 
 fork:
@@ -26,5 +24,4 @@ fork:
     skip_bad_episodes: false
     required_cameras: null
     workers: 2
-    steps_row_group_size: 65536
     allowed_roots: []

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from cbet_pipeline.configs import config_from_params
+from cbet_pipeline.configs import check_field_types, config_from_params
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.windows import GOAL_RULES
 from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
@@ -137,6 +137,8 @@ class TrainingRecipe:
                              f"{sorted(f.name for f in dataclasses.fields(TrainConfig))}")  # fmt: skip
         if self.goal_rule not in GOAL_RULES:
             raise ValueError(f"goal_rule must be one of {GOAL_RULES}, got {self.goal_rule!r}")
+        check_field_types(config_cls, self.model)
+        self.train_config()  # the optimisation's types and ranges, before any work
 
     @classmethod
     def from_params(cls, params: dict[str, Any]) -> TrainingRecipe:

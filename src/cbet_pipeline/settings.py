@@ -3,9 +3,11 @@
 from kedro.config import OmegaConfigLoader
 
 from cbet_pipeline.hooks import MlflowRunHooks
+from cbet_pipeline.pipelines.parameter_checks import ParameterCheckHooks
 
-# kedro-mlflow's own hook registers itself through its entry point; ours run after it
-HOOKS = (MlflowRunHooks(),)
+# kedro-mlflow's own hook registers itself through its entry point; ours run after it, except
+# the parameter check, which runs before any of them
+HOOKS = (ParameterCheckHooks(), MlflowRunHooks())
 # kedro-viz's own hooks collect dataset statistics into .viz/ on every `kedro run`
 DISABLE_HOOKS_FOR_PLUGINS = ("kedro-viz",)
 

@@ -360,6 +360,17 @@ def test_dvc_exp_run_with_a_changed_parameter(project):
     assert len([line for line in shown.splitlines() if line.strip()]) >= 3  # header, workspace/main, the experiment
 
 
+def test_a_nonsense_parameter_fails_the_run_before_its_first_node_and_keeps_every_output(project):
+    outputs = [project / f"data/{d}/blockpush" for d in ("02_intermediate", "06_models")]
+    before = [files_under(d) for d in outputs]
+    proc = _run(["kedro", "run", "--pipelines", "bins,train", "--namespaces", "blockpush", "--params",
+                 "blockpush.train.optimization.epochs=-1"], project, check=False)  # fmt: skip
+    log = proc.stdout + proc.stderr
+    assert proc.returncode != 0 and "parameters blockpush.train: TrainConfig.epochs must be at least 1" in log, log[-3000:]
+    assert "Running node" not in log
+    assert [files_under(d) for d in outputs] == before
+
+
 def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
     out_dir = project / "data/02_intermediate/blockpush"
     before = files_under(out_dir)

@@ -5,6 +5,8 @@ import yaml
 
 from cbet_pipeline.comparison import MethodSpec
 from cbet_pipeline.fitting import TrainingRecipe, training_recipe, visual_training_recipe
+from cbet_pipeline.pipeline_registry import register_pipelines
+from cbet_pipeline.pipelines.parameter_checks import ParameterError, check_pipeline_parameters
 from tests.conftest import PROJECT_ROOT
 
 
@@ -45,3 +47,40 @@ def test_visual_chain_and_methods_are_the_train_recipe_with_their_overrides():
     assert specs["bet"].model == {**recipe.model, "conditioning": "none"}
     assert specs["gcbc"].train_config(0).batch_size == 256 and specs["gcbc"].goal_rule == "random_future"
     assert "optimization.seed" not in specs["cbet"].params()  # each run's seed is its own param
+
+
+@pytest.mark.parametrize(
+    "block, changes, problem",
+    [
+        ("train", {"optimization": {"epochs": -1}}, "TrainConfig.epochs must be at least 1, got -1"),
+        ("train", {"optimization": {"epochs": "abc"}}, "TrainConfig.epochs = 'abc': expected an integer"),
+        ("train", {"optimization": {"epochs": 1.5}}, "TrainConfig.epochs = 1.5: expected an integer"),
+        ("train", {"optimization": {"lr": float("nan")}}, "TrainConfig.lr = nan: expected a finite number"),
+        ("train", {"optimization": {"batch_size": 0}}, "TrainConfig.batch_size must be at least 1"),
+        ("train", {"optimization": {"num_threads": 0}}, "TrainConfig.num_threads must be at least 1"),
+        ("train", {"model": {"window": "5"}}, "CBeTConfig.window = '5': expected an integer"),
+        ("bins", {"k": -1}, "BinsConfig.k must be at least 1, got -1"),
+        ("ingest", {"validation_fraction": 1.5}, "IngestConfig.validation_fraction must lie in [0, 1), got 1.5"),
+        ("ingest", {"validation_fraction": -0.5}, "IngestConfig.validation_fraction must lie in [0, 1)"),
+        ("ingest", {"steps_row_group_size": 1024}, "unknown IngestConfig parameters ['steps_row_group_size']"),
+    ],
+    ids=["epochs-negative", "epochs-text", "epochs-fraction", "lr-nan", "batch-0", "threads-0", "window-text", "k-negative",
+         "validation-above-1", "validation-negative", "ignored-key"],
+)
+def test_nonsense_parameters_fail_the_pipeline_before_its_first_node(block, changes, problem):
+    """What `kedro run` checks before any node (ParameterCheckHooks): the block is named, and
+    nothing is loaded from the catalog but parameters."""
+    params = {s: _params(s) for s in ("ingest", "bins", "train", "train_visual", "evaluate")}
+    pipelines = register_pipelines()
+    chain = (pipelines["ingest"] + pipelines["bins"] + pipelines["train"]).only_nodes_with_namespaces(["blockpush"])
+
+    def load(name: str):
+        assert name.startswith("params:blockpush."), name
+        return params[name.removeprefix("params:blockpush.")]
+
+    check_pipeline_parameters(chain, load)  # the project's own parameters pass
+    params[block] = {**params[block], **{k: {**params[block].get(k, {}), **v} if isinstance(v, dict) else v
+                                         for k, v in changes.items()}}  # fmt: skip
+    with pytest.raises(ParameterError) as err:
+        check_pipeline_parameters(chain, load)
+    assert f"parameters blockpush.{block}:" in str(err.value) and problem in str(err.value), str(err.value)

@@ -27,10 +27,15 @@ class IngestConfig:
     skip_bad_episodes: bool = False  # False: the first bad episode stops the ingest
     required_cameras: tuple[str, ...] = ()
     workers: int = 2
-    steps_row_group_size: int = 65536
     # Folders outside the dataset that its symlinks may point into (the dataset itself and
     # its DVC cache are always allowed): for a dataset that really spans folders.
     allowed_roots: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.validation_fraction < 1:
+            raise ValueError(f"IngestConfig.validation_fraction must lie in [0, 1), got {self.validation_fraction}")
+        if self.workers < 1:
+            raise ValueError(f"IngestConfig.workers must be at least 1, got {self.workers}")
 
 
 @dataclass

@@ -14,6 +14,22 @@ from cbet_pipeline.data.windows import nearest_bin
 from cbet_pipeline.files import write_text_atomic
 
 
+@dataclass(frozen=True)
+class BinsConfig:
+    """The `bins` parameters: `k` centres, k-means++ restarts `n_init`, `mirror_dims` (see
+    `fit_action_bins`)."""
+
+    k: int = 24
+    seed: int = 0
+    n_init: int = 4
+    mirror_dims: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in ("k", "n_init"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"BinsConfig.{name} must be at least 1, got {getattr(self, name)}")
+
+
 @dataclass
 class ActionBins:
     centers: np.ndarray  # [K, A] float32

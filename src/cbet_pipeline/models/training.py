@@ -56,6 +56,23 @@ class TrainConfig:
     device: str = "auto"  # "auto": the process's CUDA device when there is one, else "cpu"
     precision: str = "auto"  # "auto": bfloat16 autocast on CUDA, float32 on the CPU; or "bfloat16", "float32"
 
+    def __post_init__(self) -> None:
+        """Refuse a recipe that would train nothing or nonsense (epochs -1 once saved an untrained
+        policy over the trained one) before any work."""
+        for name in ("epochs", "batch_size", "num_threads"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"TrainConfig.{name} must be at least 1, got {getattr(self, name)}")
+        for name in ("validation_batches", "warmup_steps", "weight_decay"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"TrainConfig.{name} must not be negative, got {getattr(self, name)}")
+        for name in ("lr", "grad_clip"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"TrainConfig.{name} must be positive, got {getattr(self, name)}")
+        if not all(0 <= b < 1 for b in self.betas):
+            raise ValueError(f"TrainConfig.betas must lie in [0, 1), got {self.betas}")
+        if self.lr_schedule not in ("constant", "cosine"):
+            raise ValueError(f"TrainConfig.lr_schedule must be 'constant' or 'cosine', got {self.lr_schedule!r}")
+
 
 TRAIN_PRECISIONS = ("auto", "bfloat16", "float32")
 

@@ -20,15 +20,20 @@ from cbet_pipeline.recording import RecordingSet
 log = logging.getLogger(__name__)
 
 
+def ingest_config(params: dict[str, Any], cameras: tuple[str, ...]) -> IngestConfig:
+    """The ingest parameters; `required_cameras` unset (null) requires every camera the dataset has."""
+    if params.get("required_cameras") is None:
+        params = {**params, "required_cameras": list(cameras)}
+    return config_from_params(IngestConfig, params)
+
+
 def ingest_play_data(
     task: DatasetDescription, recordings: RecordingSet | ForeignSource, params: dict[str, Any]
 ) -> tuple[PlayTables, dict, dict]:
     """Everything is validated before anything is returned, so a bad episode writes nothing.
     `recordings` are our raw recordings, or episodes imported from another format (the
     catalog picks which), brought into the dataset's layout by its `import_episode`."""
-    if params.get("required_cameras") is None:  # unset: every camera the dataset has
-        params = {**params, "required_cameras": list(task.cameras)}
-    config = config_from_params(IngestConfig, params)
+    config = ingest_config(params, task.cameras)
     if isinstance(recordings, ForeignSource):
         result = ingest_imported(recordings.read().mapped(task.import_episode), config)
     else:
