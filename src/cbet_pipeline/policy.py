@@ -19,6 +19,7 @@ import dataclasses
 import json
 import math
 import pickle
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +42,8 @@ from cbet_pipeline.models.registry import ARCHITECTURES, architecture_of
 FORMAT_VERSION = 1
 CONFIG_FILE = "config.json"
 WEIGHTS_FILE = "model.pt"
+SIZE_SLACK_BYTES = 2**20  # weights and config.json's model may differ by this much before the sizes are refused
+MAX_CONFIG_BYTES = 64 * 2**20  # a config.json is kilobytes (the bin centres and normaliser); refuse before parsing more
 
 
 class Policy:
@@ -191,8 +194,13 @@ class Policy:
         model_dir = _policy_folder(source, CONFIG_FILE, beside=WEIGHTS_FILE)
         config_path = model_dir / CONFIG_FILE
         try:
-            payload = json.loads(config_path.read_text())
-        except (OSError, json.JSONDecodeError) as err:
+            if config_path.stat().st_size > MAX_CONFIG_BYTES:
+                raise ValueError(f"{config_path.stat().st_size:,} bytes, more than a policy config holds "
+                                 f"({MAX_CONFIG_BYTES:,})")  # fmt: skip
+            payload = json.loads(config_path.read_bytes().decode("utf-8"))
+        except RecursionError:
+            raise ValueError(f"{config_path}: cannot read the policy config (JSON nested too deep)") from None
+        except (OSError, ValueError) as err:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
             raise ValueError(f"{config_path}: cannot read the policy config ({err})") from err
         try:
             architecture, config, normalizer, bin_centers, saved_temperature = _checked_config(payload)
@@ -201,9 +209,11 @@ class Policy:
         if temperature is not None:
             temperature = _checked_temperature(temperature, "temperature")
         try:
-            model = ARCHITECTURES[architecture][1](config)
+            expected = _model_size(architecture, config)  # config.json may describe a giant: nothing allocated yet
         except (TypeError, ValueError, RuntimeError) as err:  # a value the network refuses, e.g. dropout
             raise ValueError(f"{config_path}: model: {err}") from err
+        _check_weights_size(model_dir / WEIGHTS_FILE, expected, config_path)
+        model = ARCHITECTURES[architecture][1](config)
         _load_weights(model, model_dir / WEIGHTS_FILE)
         return cls(
             model,
@@ -324,6 +334,42 @@ def _checked_temperature(value: object, field: str) -> float:
 
 def _few(names: list[str], n: int = 4) -> str:
     return ", ".join(names[:n]) + (f" and {len(names) - n} more" if len(names) > n else "")
+
+
+def _model_size(architecture: str, config: CBeTConfig | GCBCConfig) -> tuple[int, int]:
+    """(parameters, bytes) of the model `config` describes, built on the meta device, which
+    allocates nothing. Both are affine in n_layer, so a deep model is sized from one and two
+    layers: building 10^6 blocks, even on the meta device, takes minutes."""
+    build = ARCHITECTURES[architecture][1]
+
+    def size(c: CBeTConfig | GCBCConfig) -> tuple[int, int]:
+        with torch.device("meta"):
+            tensors = build(c).state_dict().values()
+        return sum(t.numel() for t in tensors), sum(t.numel() * t.element_size() for t in tensors)
+
+    layers = getattr(config, "n_layer", 1)
+    if layers <= 2:
+        return size(config)
+    one, two = size(dataclasses.replace(config, n_layer=1)), size(dataclasses.replace(config, n_layer=2))
+    return tuple(a + (layers - 1) * (b - a) for a, b in zip(one, two))  # type: ignore[return-value]
+
+
+def _check_weights_size(weights_path: Path, expected: tuple[int, int], config_path: Path) -> None:
+    """Refuse weights whose declared size is far from the model's, before anything is
+    allocated or decompressed: torch.save writes a zip with one entry per tensor storage, and
+    its central directory states each entry's size uncompressed (a 4 MB file can hold 3 GiB of
+    zeros). A small difference is left to `_load_weights`, which names the tensors."""
+    if not weights_path.is_file():
+        raise FileNotFoundError(f"{weights_path}: no weights beside {CONFIG_FILE}")
+    parameters, want = expected
+    try:
+        with zipfile.ZipFile(weights_path) as archive:
+            held = sum(i.file_size for i in archive.infolist() if "/data/" in i.filename)
+    except (zipfile.BadZipFile, OSError) as err:
+        raise ValueError(f"{weights_path}: not a torch.save file (a zip archive) ({err})") from None
+    if held > 2 * want + SIZE_SLACK_BYTES or want > 2 * held + SIZE_SLACK_BYTES:
+        raise ValueError(f"{weights_path}: holds {held:,} bytes of tensors (uncompressed); the model of "
+                         f"{config_path.name} has {want:,} ({parameters:,} parameters)")  # fmt: skip
 
 
 def _load_weights(model: CBeT | GCBC, weights_path: Path) -> None:

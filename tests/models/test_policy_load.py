@@ -155,3 +155,61 @@ def test_a_valid_folder_loads_and_acts_identically(architecture: str, tmp_path: 
         p.reset(5)
     for t in range(4):
         np.testing.assert_array_equal(loaded.act_batch(obs[t], goals), policy.act_batch(obs[t], goals))
+
+
+def _peak_rss_mb_of(code: str) -> tuple[float, str]:
+    """Run `code` in a fresh interpreter; its peak resident memory (MB) and its last line."""
+    import subprocess
+    import sys
+
+    script = f"import resource\n{code}\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)"
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True).stdout
+    *lines, peak = out.strip().splitlines()
+    return float(peak), lines[-1] if lines else ""
+
+
+def _zeros_bomb(policy_dir: Path) -> None:
+    """model.pt with one tensor of 3 GiB of zeros, deflated to a few MB."""
+    import zipfile
+
+    path = policy_dir / "model.pt"
+    with zipfile.ZipFile(path) as source:
+        entries = {i.filename: source.read(i) for i in source.infolist()}
+    data = next(n for n in entries if "/data/" in n)
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as bomb:
+        for name, payload in entries.items():
+            if name != data:
+                bomb.writestr(name, payload)
+        with bomb.open(data, "w", force_zip64=True) as f:
+            block = bytes(2**24)
+            for _ in range(3 * 2**30 // len(block)):
+                f.write(block)
+
+
+HOSTILE_SIZES = {
+    # name: (damage, what the message says)
+    "n_layer_1e6": (lambda d: edit_config(d, set_in("model", "n_layer", 10**6)), "parameters"),
+    "window_2e6": (lambda d: edit_config(d, set_in("model", "window", 2 * 10**6)), "parameters"),
+    "compressed_zeros": (_zeros_bomb, "bytes of tensors (uncompressed)"),
+    "nested_200000_deep": (lambda d: (d / "config.json").write_text("[" * 200_000 + "]" * 200_000), "nested too deep"),
+    "not_utf8": (lambda d: (d / "config.json").write_bytes(b'{"model": "\xff\xfe"}'), "cannot read the policy config"),
+}
+
+
+@pytest.fixture(scope="module")
+def import_peak_mb() -> float:
+    """The peak memory of an interpreter that imports the policy module and loads nothing."""
+    return _peak_rss_mb_of("from cbet_pipeline.policy import Policy")[0]
+
+
+@pytest.mark.parametrize("case", sorted(HOSTILE_SIZES))
+def test_hostile_sizes_are_refused_before_memory_is_spent(policy_dir: Path, case: str, import_peak_mb: float):
+    damage, problem = HOSTILE_SIZES[case]
+    damage(policy_dir)
+    code = (f"from cbet_pipeline.policy import Policy\ntry:\n    Policy.load({str(policy_dir)!r})\n"
+            "except ValueError as err:\n    print('refused:', str(err)[:300])")  # fmt: skip
+    peak_mb, message = _peak_rss_mb_of(code)
+    print(f"{case}: {peak_mb - import_peak_mb:+.0f} MB over the import's {import_peak_mb:.0f} MB; {message}")
+    assert message.startswith("refused:") and problem in message, message
+    assert str(policy_dir) in message
+    assert peak_mb - import_peak_mb < 200, f"peak {peak_mb:.0f} MB, the import alone {import_peak_mb:.0f} MB"
