@@ -232,6 +232,22 @@ def test_bad_minari_datasets_get_an_error_naming_the_file(kitchen_recording, tmp
     with pytest.raises(RecordingError, match=r"episode_000001: episode 1: state has 1 non-finite values \(first at step 5") as err:
         read_minari(config)
     print(f"refused: {err.value}")
+    with h5py.File(folder / "data/main_data.hdf5", "a") as file:  # mend the NaN; edit Minari's own actions
+        file["episode_1/observations"][5, 40] = 0.0
+        file["episode_1/actions"][3, 2] += 0.5
+    with pytest.raises(RecordingError, match=r"episode 1: actions and infos/.* disagree from step 3") as err:
+        read_minari(config)
+    print(f"refused: {err.value}")
+    with h5py.File(folder / "data/main_data.hdf5", "a") as file:
+        file["episode_1/actions"][3, 2] -= 0.5
+    with pytest.raises(ValueError, match=r"MinariConfig.fps must be a positive number, got 0") as err:
+        MinariConfig(dataset_id=config.dataset_id, datasets_path=config.datasets_path, fps=0)
+    print(f"refused: {err.value}")
+    with h5py.File(folder / "data/main_data.hdf5", "a") as file:
+        del file["episode_1"]
+    with pytest.raises(RecordingError, match=r"play-v0/data: Minari cannot read an episode") as err:
+        read_minari(config)
+    print(f"refused: {err.value}")
     _moved_out_and_linked("data/main_data.hdf5")(folder)  # minari would follow the link: refused before it opens it
     with pytest.raises(RecordingError, match=r"main_data.hdf5: file resolves to .*outside the dataset") as err:
         read_minari(config)
@@ -291,6 +307,20 @@ def _nan_state(folder: Path) -> None:
     pq.write_table(table.set_column(0, "observation.state", column), path)
 
 
+def _drop_episodes_column(folder: Path, column: str) -> None:
+    path = folder / "meta/episodes/chunk-000/file-000.parquet"
+    pq.write_table(pq.read_table(path).drop_columns([column]), path)
+
+
+def _null_state_row(folder: Path) -> None:
+    path = folder / "data/chunk-000/file-000.parquet"
+    table = pq.read_table(path)
+    state = table.column("observation.state").to_pylist()
+    state[4] = None
+    column = pa.array(state, table.schema.field("observation.state").type)
+    pq.write_table(table.set_column(table.schema.get_field_index("observation.state"), "observation.state", column), path)
+
+
 @pytest.mark.parametrize(
     "damage, where, problem",
     [
@@ -308,9 +338,17 @@ def _nan_state(folder: Path) -> None:
         (_moved_out_and_linked("meta/info.json"), "meta/info.json", "outside the dataset"),
         (lambda f: _rewrite_info(f, data_path="../elsewhere/data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"),
          "file-000.parquet", "is not a path inside the dataset"),
+        (lambda f: _rewrite_info(f, fps=0), "info.json", "fps must be a positive number, got 0"),
+        (lambda f: _rewrite_info(f, fps="ten"), "info.json", "fps must be a positive number, got 'ten'"),
+        (lambda f: _rewrite_info(f, fps=float("nan")), "info.json", "fps must be a positive number, got nan"),
+        (lambda f: _rewrite_info(f, total_frames="7"), "info.json", "total_frames must be a count"),
+        (lambda f: _drop_episodes_column(f, "length"), "meta/episodes/chunk-000/file-000.parquet",
+         "has no column(s) ['length']"),
+        (_null_state_row, "file-000.parquet", "column 'observation.state' has 1 null rows (first at row 4)"),
     ],
     ids=["v2", "no-version", "no-info", "frame-count", "no-data", "resampled", "nan", "data-symlink-out",
-         "episodes-symlink-out", "info-symlink-out", "data-path-climbs-out"],
+         "episodes-symlink-out", "info-symlink-out", "data-path-climbs-out", "fps-0", "fps-text", "fps-nan",
+         "total-frames-text", "episodes-without-length", "null-state-row"],
 )
 def test_bad_lerobot_folders_get_an_error_naming_the_file(recorded, tmp_path, damage, where, problem):
     folder = tmp_path / "lerobot"
@@ -339,3 +377,37 @@ def test_each_format_is_a_read_only_catalog_source(recorded, tmp_path):
             source.save({})
     with pytest.raises(DatasetError, match="no Minari dataset here"):
         MinariSourceDataset(dataset_id="D4RL/kitchen/none-v0", datasets_path=str(tmp_path)).load()
+
+
+def _our_metadata(folder: Path, edit) -> None:
+    path = folder / "meta/episodes/chunk-000/file-000.parquet"
+    table = pq.read_table(path)
+    values = table.column("cbet_metadata").to_pylist()
+    values[1] = edit(json.loads(values[1]))
+    pq.write_table(table.set_column(table.schema.get_field_index("cbet_metadata"), "cbet_metadata",
+                                    pa.array(values, pa.string())), path)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "edit, problem",
+    [
+        (lambda m: "{not json", "episode 1: cbet_metadata is not JSON"),
+        (lambda m: json.dumps([m]), "episode 1: cbet_metadata must be a JSON object, got list"),
+        (lambda m: json.dumps({**m, "episode_name": ""}), "cbet_metadata.episode_name '' is not a file name"),
+        (lambda m: json.dumps({**m, "episode_name": "../x"}), "cbet_metadata.episode_name '../x' is not a file name"),
+        (lambda m: json.dumps({**m, "env_id": 7}), "cbet_metadata.env_id has the wrong type (7)"),
+        (lambda m: json.dumps({**m, "extra": "x"}), "cbet_metadata.extra has the wrong type ('x')"),
+        (lambda m: json.dumps({**m, "seed": 2**64 - 1}), "seed must be an integer in [0, 9223372036854775807]"),
+    ],
+    ids=["not-json", "not-an-object", "empty-episode-name", "episode-name-climbs-out", "numeric-env-id", "extra-text",
+         "seed-too-large"],
+)
+def test_our_metadata_in_a_lerobot_export_is_checked(kitchen_recording, tmp_path, edit, problem):
+    ours = _kitchen_tables(kitchen_recording)
+    folder = write_lerobot(ours.steps, ours.episodes, tmp_path / "ours", list(KITCHEN.state_names),
+                           list(KITCHEN.action_names))  # fmt: skip
+    _our_metadata(folder, lambda m: edit(m))
+    with pytest.raises(RecordingError) as err:
+        read_lerobot(folder)
+    print(f"refused: {err.value}")
+    assert problem in str(err.value), str(err.value)

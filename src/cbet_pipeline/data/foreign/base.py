@@ -14,6 +14,30 @@ import pyarrow as pa
 
 from cbet_pipeline.recording import DatasetFileError, RecordingError, link_roots
 
+SEED_RANGE = (0, 2**63 - 1)  # the episodes table stores seeds as int64
+SAVED_FIELDS = {"episode_name": str, "env_id": str, "source": str, "extra": dict, "fps": (int, float)}
+
+
+def saved_metadata(text: object, where: str | Path, what: str) -> dict[str, Any]:
+    """Our metadata that an export left beside a foreign format's own (`cbet_metadata`, JSON),
+    checked: a JSON object whose known fields have their types, and an episode name that is a
+    plain non-empty file name. None or "" is no saved metadata."""
+    if text is None or text == "":
+        return {}
+    try:
+        saved = json.loads(text) if isinstance(text, str | bytes) else None
+    except (ValueError, RecursionError) as err:
+        raise RecordingError(where, f"{what}: cbet_metadata is not JSON ({str(err)[:200]})") from None
+    if not isinstance(saved, dict):
+        raise RecordingError(where, f"{what}: cbet_metadata must be a JSON object, got {type(saved if text else text).__name__}")
+    for name, kind in SAVED_FIELDS.items():
+        if name in saved and (not isinstance(saved[name], kind) or isinstance(saved[name], bool)):
+            raise RecordingError(where, f"{what}: cbet_metadata.{name} has the wrong type ({saved[name]!r})")
+    name = saved.get("episode_name")
+    if name is not None and (not name or name in (".", "..") or "/" in name or "\\" in name):
+        raise RecordingError(where, f"{what}: cbet_metadata.episode_name {name!r} is not a file name")
+    return saved
+
 
 @dataclass(frozen=True)
 class ImportedVideo:
@@ -59,6 +83,16 @@ def imported_episode(path: str | Path, state: np.ndarray, action: np.ndarray, *,
 
     `what` names the episode in errors (e.g. "observations_seq.npy, episode 12"); `videos`
     are its cameras' frames (already checked against the episode by the reader)."""
+    if not isinstance(fps, int | float) or isinstance(fps, bool) or not (np.isfinite(fps) and fps > 0):
+        raise RecordingError(path, f"{what}: fps must be a positive number, got {fps!r}")
+    if not isinstance(env_id, str) or not env_id:
+        raise RecordingError(path, f"{what}: env_id must be a non-empty string, got {env_id!r}")
+    if seed is not None and not (isinstance(seed, int) and not isinstance(seed, bool) and SEED_RANGE[0] <= seed <= SEED_RANGE[1]):
+        raise RecordingError(path, f"{what}: seed must be an integer in [{SEED_RANGE[0]}, {SEED_RANGE[1]}] or null, "
+                                   f"got {seed!r}")  # fmt: skip
+    for name, values in (("state", state), ("action", action)):
+        if np.iscomplexobj(values):
+            raise RecordingError(path, f"{what}: {name} is complex ({np.asarray(values).dtype}); a state or action is real")
     state = np.asarray(state, dtype=np.float32)
     action = np.asarray(action, dtype=np.float32)
     if state.ndim != 2 or action.ndim != 2:

@@ -41,6 +41,7 @@ from cbet_pipeline.data.foreign.base import (
     exported_metadata,
     imported_episode,
     inside_source,
+    saved_metadata,
 )
 from cbet_pipeline.data.frames import camera_columns, iter_episode_frames
 from cbet_pipeline.data.tables import column_to_numpy
@@ -60,6 +61,7 @@ DEFAULT_FEATURES = {
 }
 QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)
 OUR_METADATA = "cbet_metadata"
+EPISODE_COLUMNS = ("episode_index", "length", "data/chunk_index", "data/file_index")  # what the reader needs of meta/episodes
 V21_ADVICE = ("this is the older v2.x layout (one parquet per episode, meta/episodes.jsonl); convert it with lerobot "
               "first: python -m lerobot.datasets.v30.convert_dataset_v21_to_v30 --repo-id=<id> (lerobot 0.4 to 0.5.0; "
               "lerobot.scripts.convert_dataset_v21_to_v30 from 0.5.1)")  # fmt: skip
@@ -270,6 +272,9 @@ def write_lerobot(steps: pa.Table, episodes: pa.Table, folder: str | Path, state
 def _vectors(table: pa.Table, key: str, where: Path) -> np.ndarray:
     """A vector feature [rows, n], stored as a fixed-size list (lerobot's writer) or a list."""
     column = table.column(key).combine_chunks()
+    if column.null_count:
+        row = int(np.flatnonzero(column.is_null().to_numpy(zero_copy_only=False))[0])
+        raise DatasetFileError(where, f"column {key!r} has {column.null_count} null rows (first at row {row})")
     if pa.types.is_fixed_size_list(column.type):
         return column_to_numpy(table, key)
     if pa.types.is_list(column.type) or pa.types.is_large_list(column.type):
@@ -305,6 +310,14 @@ def _read_info(folder: Path) -> dict:
     for key in ("fps", "features", "total_episodes", "total_frames"):
         if key not in info:
             raise DatasetFileError(path, f"has no {key!r}")
+    fps = info["fps"]
+    if not isinstance(fps, int | float) or isinstance(fps, bool) or not (np.isfinite(fps) and fps > 0):
+        raise DatasetFileError(path, f"fps must be a positive number, got {fps!r}")
+    for key in ("total_episodes", "total_frames"):
+        if not isinstance(info[key], int) or isinstance(info[key], bool) or info[key] < 0:
+            raise DatasetFileError(path, f"{key} must be a count (an integer >= 0), got {info[key]!r}")
+    if not isinstance(info["features"], dict):
+        raise DatasetFileError(path, f"features must be a JSON object, got {type(info['features']).__name__}")
     return info
 
 
@@ -340,7 +353,16 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
         if not info.get("video_path"):
             raise DatasetFileError(folder / INFO, f"has no video_path, yet camera {camera!r} maps to video {key!r}")
     episode_tables = _read_parquets(folder, "meta/episodes/chunk-*/file-*.parquet", "episode index")
-    index = pa.concat_tables([t for _, t in episode_tables], promote_options="permissive").to_pylist()
+    for path, table in episode_tables:
+        if missing := sorted(set(EPISODE_COLUMNS) - set(table.column_names)):
+            raise DatasetFileError(path, f"has no column(s) {missing}")
+    try:
+        index = pa.concat_tables([t for _, t in episode_tables], promote_options="permissive").to_pylist()
+    except pa.ArrowException as err:
+        raise DatasetFileError(folder / EPISODES_DIR, f"its files' columns do not agree ({err})") from err
+    for row in index:
+        if nulls := [c for c in EPISODE_COLUMNS if row[c] is None]:
+            raise DatasetFileError(folder / EPISODES_DIR, f"episode {row['episode_index']} has null {nulls}")
     index.sort(key=lambda e: e["episode_index"])
     data = {}
     for path, table in _read_parquets(folder, "data/chunk-*/file-*.parquet", "data"):
@@ -379,7 +401,7 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
             raise DatasetFileError(folder / key, f"episode {e}: frame {t} has timestamp {timestamp[t]:.6f} s, not "
                                                f"{t / fps:.6f} s at {fps:g} fps (frames must not be resampled)")
         videos = [_episode_video(folder, info, row, camera, key, fps) for camera, key in config.camera_keys.items()]
-        saved = json.loads(row[OUR_METADATA]) if row.get(OUR_METADATA) else {}
+        saved = saved_metadata(row.get(OUR_METADATA), folder / EPISODES_DIR, f"episode {e}")
         name = saved.get("episode_name", f"episode_{e:06d}")
         extra = {**(saved.get("extra") or {}), "lerobot_episode_index": e, "lerobot_tasks": list(row.get("tasks") or [])}
         episodes.append(imported_episode(
@@ -401,6 +423,9 @@ def _episode_video(folder: Path, info: dict, row: dict, camera: str, key: str, f
     file = info["video_path"].format(video_key=key, chunk_index=int(row[columns[0]]), file_index=int(row[columns[1]]))
     inside_source(folder, file, f"episode {e}'s {key} video (info.json video_path)")
     start, stop = float(row[columns[2]]), float(row[columns[3]])
+    if not (np.isfinite(start) and np.isfinite(stop) and start >= 0):
+        raise DatasetFileError(folder / file, f"episode {e}: from_timestamp {start} s / to_timestamp {stop} s (must be "
+                                            "finite, from 0 s on)")  # fmt: skip
     first = int(round(start * fps))
     if abs(start - first / fps) > TIMESTAMP_TOLERANCE_S:
         raise DatasetFileError(folder / file, f"episode {e}: from_timestamp {start:.6f} s falls between frames at {fps:g} "

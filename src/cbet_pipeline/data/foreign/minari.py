@@ -30,6 +30,7 @@ from cbet_pipeline.data.foreign.base import (
     exported_metadata,
     files_inside_source,
     imported_episode,
+    saved_metadata,
 )
 from cbet_pipeline.data.tables import column_to_numpy
 from cbet_pipeline.files import new_stage, publish_directory
@@ -47,6 +48,10 @@ class MinariConfig:
     datasets_path: str | None = None  # None: $MINARI_DATASETS_PATH, else ~/.minari/datasets
     fps: float = 12.5  # Minari does not store a rate
     env_id: str | None = None  # None: the dataset's env_spec id
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.fps, int | float) and np.isfinite(self.fps) and self.fps > 0):
+            raise ValueError(f"MinariConfig.fps must be a positive number, got {self.fps!r}")
 
 
 def datasets_root(datasets_path: str | Path | None) -> Path:
@@ -95,11 +100,10 @@ def read_minari(config: MinariConfig) -> ImportedEpisodes:
     except Exception as err:  # noqa: BLE001 - minari raises bare ValueError/KeyError/OSError on bad files
         raise DatasetFileError(data, f"Minari cannot open it ({type(err).__name__}: {err})") from err
     env_id = config.env_id or (dataset.env_spec.id if dataset.env_spec is not None else "unknown")
-    metas = list(dataset.storage.get_episode_metadata(dataset.episode_indices))
     episodes = []
-    for episode, meta in zip(dataset.iterate_episodes(), metas):
+    for episode, meta in _episodes_of(dataset, data):
         what = f"episode {episode.id}"
-        saved = json.loads(meta[OUR_METADATA]) if OUR_METADATA in meta else {}
+        saved = saved_metadata(meta.get(OUR_METADATA), data, what)
         where = data / saved.get("episode_name", f"episode_{int(episode.id):06d}")
         observations, parts = _flat(episode.observations, where, what)
         actions = np.asarray(episode.actions)
@@ -109,12 +113,17 @@ def read_minari(config: MinariConfig) -> ImportedEpisodes:
         infos = episode.infos or {}
         ours = np.asarray(infos[OUR_ACTIONS]) if OUR_ACTIONS in infos else None
         if ours is not None and ours.shape == (len(observations), actions.shape[1]):
-            actions = ours  # our own export: every state's action, the last one included
+            # our own export: every state's action, the last one included; Minari's actions must be the same
+            if not np.array_equal(ours[:-1].astype(actions.dtype), actions):
+                step = int(np.flatnonzero((ours[:-1].astype(actions.dtype) != actions).any(axis=1))[0])
+                raise RecordingError(where, f"{what}: actions and infos/{OUR_ACTIONS} (our export's copy) disagree from "
+                                            f"step {step}; one of them was edited, and neither is taken")  # fmt: skip
+            actions = ours
         else:
             actions = np.concatenate([actions, np.zeros((1, actions.shape[1]), actions.dtype)])
         extra = {**(saved.get("extra") or {}), "minari_id": int(episode.id)}
         record = imported_episode(where, observations, actions, env_id=saved.get("env_id", env_id),
-                                  fps=saved.get("fps", config.fps), seed=meta.get("seed"),
+                                  fps=saved.get("fps", config.fps), seed=_plain_int(meta.get("seed")),
                                   source=saved.get("source", f"{FORMAT}:{config.dataset_id}"), extra=extra,
                                   what=what)  # fmt: skip
         record["observation_parts"] = parts
@@ -122,6 +131,21 @@ def read_minari(config: MinariConfig) -> ImportedEpisodes:
     if len(episodes) != dataset.total_episodes:
         raise DatasetFileError(data, f"metadata says {dataset.total_episodes} episodes, {len(episodes)} were read")
     return ImportedEpisodes(folder, FORMAT, episodes)
+
+
+def _plain_int(value: object) -> object:
+    """A NumPy integer (as HDF5 metadata reads back) as a Python int; anything else as it is."""
+    return int(value) if isinstance(value, np.integer) else value
+
+
+def _episodes_of(dataset: minari.MinariDataset, data: Path):
+    """(episode, its metadata) of every episode; an episode minari cannot read is a
+    DatasetFileError naming the dataset, not minari's bare KeyError."""
+    try:
+        metas = list(dataset.storage.get_episode_metadata(dataset.episode_indices))
+        yield from zip(dataset.iterate_episodes(), metas, strict=True)
+    except (KeyError, ValueError, OSError) as err:
+        raise DatasetFileError(data, f"Minari cannot read an episode ({type(err).__name__}: {err})") from err
 
 
 @contextmanager
