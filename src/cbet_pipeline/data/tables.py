@@ -272,6 +272,16 @@ def _read_files(directory: Path) -> dict[str, bytes]:
     return blobs
 
 
+def _arrow_reader(data: bytes) -> pa.BufferReader:
+    """A reader over a copy of `data` in Arrow's own memory. Over the Python bytes themselves,
+    an Arrow pool thread can drop the last reference after read_table returns; if that is at
+    interpreter exit, taking the GIL to free the bytes aborts the process ("terminate called
+    without an active exception", 1 run in 10; apache/arrow#34314)."""
+    stream = pa.BufferOutputStream()
+    stream.write(data)
+    return pa.BufferReader(stream.getvalue())
+
+
 def read_play_tables(directory: str | Path, attempts: int = 3) -> PlayTables:
     """The tables of the last complete publish in `directory`, checked against its manifest."""
     directory = Path(directory)
@@ -292,9 +302,9 @@ def read_play_tables(directory: str | Path, attempts: int = 3) -> PlayTables:
                 raise PlayTablesError(f"{directory / str(err.filename)}: listed in {MANIFEST_FILE} but missing; "
                                       "run the ingest pipeline again") from err  # fmt: skip
     try:
-        shards = [pq.read_table(pa.BufferReader(b)) for n, b in blobs.items() if n.startswith(f"{STEPS_FILE}/")]
+        shards = [pq.read_table(_arrow_reader(b)) for n, b in blobs.items() if n.startswith(f"{STEPS_FILE}/")]
         steps = pa.concat_tables(shards) if len(shards) > 1 else shards[0]
-        episodes = pq.read_table(pa.BufferReader(blobs[EPISODES_FILE]))
+        episodes = pq.read_table(_arrow_reader(blobs[EPISODES_FILE]))
         report = json.loads(blobs[REPORT_FILE])
     except (pa.ArrowInvalid, OSError, json.JSONDecodeError) as err:
         raise PlayTablesError(f"{directory}: cannot parse the play tables ({err})") from err
