@@ -66,3 +66,5 @@ fork:
       lateral_offset_limit: 1.0
       drift_time: 3.0             # s
       action_noise_std: 0.03
+      approach_offset: 0.0        # m towards the exit's side before the fork: 0, so that only the goal tells the
+                                  # route (at 1.2 m a 1 s window read the route off the car's own drift, docs/results.md)

@@ -9,7 +9,7 @@ fork:
     common:
       seeds: [0, 1, 2]
       parallel_seeds: 3         # seeds trained at once, one thread each
-      goal_length: 3
+      goal_length: 10           # the visual recipe's (parameters_train_visual.yml)
       num_goals: 60             # per goal set, as `evaluate_visual`: 40 route frames + 20 goal areas
       goal_seed: 0
       evaluate:

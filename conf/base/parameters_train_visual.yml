@@ -33,6 +33,8 @@ fork:
       goal_keep: null
       input_noise: 0.0
       goal_dropout: 0.0         # from the camera the route follows the goal at 0 (1 wrong in 80 route rollouts), not at the train recipe's 0.1 (10 of 48 right goals went left)
+      window: 10                # 1 s of frames, the paper's: the camera shows speed only as frame-to-frame motion
+      goal_length: 10           # (held out 0.817 against 0.658 at 5 / 3, on drives without the approach offset)
     optimization:
       epochs: 20
     registered_model_name: cbet-fork-visual

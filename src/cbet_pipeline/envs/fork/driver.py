@@ -27,10 +27,11 @@ class DriverConfig:
     lateral_offset_limit: float = 1.0  # m
     drift_time: float = 3.0  # s, correlation time of both drifts
     action_noise_std: float = 0.03  # in action units
-    # As a driver keeps to the side of the exit it will take: over the last `approach_length`
+    # As a driver may keep to the side of the exit it will take: over the last `approach_length`
     # metres before the fork the car moves `approach_offset` towards its branch's side, and
-    # back over the first `approach_length` / 2 metres after it.
-    approach_offset: float = 1.2  # m
+    # back over the first `approach_length` / 2 metres after it. Off by default: with it, a
+    # policy that sees 1 s of its own drift reads the route off that instead of off its goal.
+    approach_offset: float = 0.0  # m
     approach_length: float = 25.0  # m
 
 
