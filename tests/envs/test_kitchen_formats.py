@@ -4,6 +4,7 @@ recordings from the shared fixture, written out as the authors' folder lays them
 from __future__ import annotations
 
 import json
+import tracemalloc
 from pathlib import Path
 
 import h5py
@@ -160,10 +161,16 @@ def _header_claiming_ten_trillion_elements(folder: Path) -> None:
 def test_bad_bet_arrays_get_an_error_naming_the_file(recorded, tmp_path, damage, where, problem):
     folder = write_bet_folder(tmp_path / "bet", recorded, time_first=True)
     damage(folder)
-    with pytest.raises(RecordingError) as err:
-        read_bet_arrays(folder, BetArraysConfig())
-    print(f"refused: {err.value}")  # `pytest -s` lists each case's message (docs/formats.md)
+    tracemalloc.start()  # NumPy reports its allocations to tracemalloc: the peak bounds what a hostile file costs
+    try:
+        with pytest.raises(RecordingError) as err:
+            read_bet_arrays(folder, BetArraysConfig())
+        peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
+    finally:
+        tracemalloc.stop()
+    print(f"refused: {err.value} (peak {peak_mb:.1f} MB)")  # `pytest -s` lists each case's message (docs/formats.md)
     assert where in str(err.value) and problem in str(err.value)
+    assert peak_mb < 200
 
 
 def test_a_boolean_existence_mask_reads_like_a_numeric_one(recorded, tmp_path):
