@@ -78,11 +78,14 @@ def _taper(x0: float, x1: float, y0: float, y1: float, width: float, lines: list
 
 def make_network(g: ForkGeometry) -> RoadNetwork:
     net = RoadNetwork()
-    # CONTINUOUS follows a curve in short strokes; CONTINUOUS_LINE is one straight stroke per lane, a chord across the S-curves
-    c, s = LineType.CONTINUOUS, LineType.STRIPED
+    # Dashed borders everywhere: a frame does not show the speed, and dashes moving from frame to
+    # frame do, where solid borders do not (with solid borders on the start and the left branch,
+    # the camera policy left the road in the left branch's first curve twice as often as on the
+    # dashed right one). The branches differ by their markers' colours (make_markers).
+    s = LineType.STRIPED
     w = g.lane_width
-    net.add_lane("start", "fork", StraightLane([0.0, 0.0], [g.fork_x, 0.0], width=w, line_types=[c, c]))
-    for route, sign, lines in ((LEFT, -1.0, [c, c]), (RIGHT, 1.0, [s, s])):
+    net.add_lane("start", "fork", StraightLane([0.0, 0.0], [g.fork_x, 0.0], width=w, line_types=[s, s]))
+    for route, sign, lines in ((LEFT, -1.0, [s, s]), (RIGHT, 1.0, [s, s])):
         name = ROUTE_NAMES[route]
         y = sign * g.branch_offset
         xa = g.fork_x + g.taper_length
@@ -90,7 +93,7 @@ def make_network(g: ForkGeometry) -> RoadNetwork:
         net.add_lane("fork", f"{name}_a", _taper(g.fork_x, xa, 0.0, y, w, lines))
         net.add_lane(f"{name}_a", f"{name}_b", StraightLane([xa, y], [xb, y], width=w, line_types=lines))
         net.add_lane(f"{name}_b", "rejoin", _taper(xb, g.rejoin_x, y, 0.0, w, lines))
-    net.add_lane("rejoin", "end", StraightLane([g.rejoin_x, 0.0], [g.end_x, 0.0], width=w, line_types=[c, c]))
+    net.add_lane("rejoin", "end", StraightLane([g.rejoin_x, 0.0], [g.end_x, 0.0], width=w, line_types=[s, s]))
     return net
 
 
