@@ -176,7 +176,7 @@ def _zeros_bomb(policy_dir: Path) -> None:
     with zipfile.ZipFile(path) as source:
         entries = {i.filename: source.read(i) for i in source.infolist()}
     data = next(n for n in entries if "/data/" in n)
-    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as bomb:
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as bomb:
         for name, payload in entries.items():
             if name != data:
                 bomb.writestr(name, payload)
