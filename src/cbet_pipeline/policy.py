@@ -373,9 +373,8 @@ def _check_weights_size(weights_path: Path, expected: tuple[int, int], config_pa
 
 
 def _load_weights(model: CBeT | GCBC, weights_path: Path) -> None:
-    """Load `weights_path` into `model`, refusing weights of another shape or non-finite ones."""
-    if not weights_path.is_file():
-        raise FileNotFoundError(f"{weights_path}: no weights beside {CONFIG_FILE}")
+    """Load `weights_path` (found and sized by `_check_weights_size`) into `model`, refusing
+    weights of another shape or non-finite ones."""
     try:
         state = torch.load(weights_path, weights_only=True, map_location="cpu")
     except (RuntimeError, EOFError, ValueError, pickle.UnpicklingError) as err:

@@ -13,28 +13,17 @@ from typing import Any
 from kedro.framework.hooks import hook_impl
 from kedro.pipeline import Pipeline
 
-from cbet_pipeline.distributed import DistributedConfig
 from cbet_pipeline.encoders.byol import BYOLConfig, BYOLTrainConfig
 from cbet_pipeline.encoders.diagnostic import DiagnosticConfig
 from cbet_pipeline.evaluation.run import EvaluateConfig
-from cbet_pipeline.fitting import training_recipe, visual_training_recipe
 from cbet_pipeline.models.bins import BinsConfig
 from cbet_pipeline.pipelines import config_from_params
 from cbet_pipeline.pipelines.ingest.nodes import ingest_config
+from cbet_pipeline.pipelines.train.nodes import train_configs, visual_train_configs
 
 
 class ParameterError(ValueError):
     """A parameter block that its stage would refuse; the message names the block."""
-
-
-def _train(params: dict[str, Any], _: Callable[[str], Any]) -> None:
-    training_recipe(params)
-    DistributedConfig.from_params(params.get("distributed"))
-
-
-def _train_visual(params: dict[str, Any], block: Callable[[str], Any]) -> None:
-    visual_training_recipe(block("train"), params)
-    DistributedConfig.from_params(params.get("distributed", block("train").get("distributed")))
 
 
 def _encode(params: dict[str, Any], _: Callable[[str], Any]) -> None:
@@ -49,8 +38,8 @@ BLOCK_CHECKS: dict[str, Callable[[dict[str, Any], Callable[[str], Any]], None]] 
     "ingest": lambda params, _: ingest_config(params, ()),
     "bins": lambda params, _: config_from_params(BinsConfig, params),
     "encode": _encode,
-    "train": _train,
-    "train_visual": _train_visual,
+    "train": lambda params, _: train_configs(params),
+    "train_visual": lambda params, block: visual_train_configs(block("train"), params),
     "evaluate": lambda params, _: config_from_params(EvaluateConfig, params),
     "evaluate_visual": lambda params, _: config_from_params(EvaluateConfig, params),
 }

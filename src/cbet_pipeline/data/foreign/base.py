@@ -18,6 +18,11 @@ SEED_RANGE = (0, 2**63 - 1)  # the episodes table stores seeds as int64
 SAVED_FIELDS = {"episode_name": str, "env_id": str, "source": str, "extra": dict, "fps": (int, float)}
 
 
+def is_positive_number(value: object) -> bool:
+    """A finite real number above 0, not a bool or a string: what an fps must be."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and bool(np.isfinite(value)) and value > 0
+
+
 def saved_metadata(text: object, where: str | Path, what: str) -> dict[str, Any]:
     """Our metadata that an export left beside a foreign format's own (`cbet_metadata`, JSON),
     checked: a JSON object whose known fields have their types, and an episode name that is a
@@ -83,7 +88,7 @@ def imported_episode(path: str | Path, state: np.ndarray, action: np.ndarray, *,
 
     `what` names the episode in errors (e.g. "observations_seq.npy, episode 12"); `videos`
     are its cameras' frames (already checked against the episode by the reader)."""
-    if not isinstance(fps, int | float) or isinstance(fps, bool) or not (np.isfinite(fps) and fps > 0):
+    if not is_positive_number(fps):
         raise RecordingError(path, f"{what}: fps must be a positive number, got {fps!r}")
     if not isinstance(env_id, str) or not env_id:
         raise RecordingError(path, f"{what}: env_id must be a non-empty string, got {env_id!r}")

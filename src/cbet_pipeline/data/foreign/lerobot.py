@@ -41,6 +41,7 @@ from cbet_pipeline.data.foreign.base import (
     exported_metadata,
     imported_episode,
     inside_source,
+    is_positive_number,
     saved_metadata,
 )
 from cbet_pipeline.data.frames import camera_columns, iter_episode_frames
@@ -311,7 +312,7 @@ def _read_info(folder: Path) -> dict:
         if key not in info:
             raise DatasetFileError(path, f"has no {key!r}")
     fps = info["fps"]
-    if not isinstance(fps, int | float) or isinstance(fps, bool) or not (np.isfinite(fps) and fps > 0):
+    if not is_positive_number(fps):
         raise DatasetFileError(path, f"fps must be a positive number, got {fps!r}")
     for key in ("total_episodes", "total_frames"):
         if not isinstance(info[key], int) or isinstance(info[key], bool) or info[key] < 0:

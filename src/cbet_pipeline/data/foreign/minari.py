@@ -30,6 +30,7 @@ from cbet_pipeline.data.foreign.base import (
     exported_metadata,
     files_inside_source,
     imported_episode,
+    is_positive_number,
     saved_metadata,
 )
 from cbet_pipeline.data.tables import column_to_numpy
@@ -50,7 +51,7 @@ class MinariConfig:
     env_id: str | None = None  # None: the dataset's env_spec id
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.fps, int | float) and np.isfinite(self.fps) and self.fps > 0):
+        if not is_positive_number(self.fps):
             raise ValueError(f"MinariConfig.fps must be a positive number, got {self.fps!r}")
 
 

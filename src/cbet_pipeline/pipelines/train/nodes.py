@@ -33,12 +33,23 @@ log = logging.getLogger(__name__)
 
 
 
+def train_configs(params: dict[str, Any]) -> tuple[TrainingRecipe, DistributedConfig]:
+    """The train stage's recipe and data-parallel config."""
+    return training_recipe(params), DistributedConfig.from_params(params.get("distributed"))
+
+
+def visual_train_configs(train_params: dict[str, Any], params: dict[str, Any]) -> tuple[TrainingRecipe, DistributedConfig]:
+    """The visual chain's recipe (the train recipe with its overrides) and data-parallel config
+    (its own `distributed` block, else the train stage's)."""
+    distributed = DistributedConfig.from_params(params.get("distributed", train_params.get("distributed")))
+    return visual_training_recipe(train_params, params), distributed
+
+
 def train_policy(
     tables: PlayTables, action_bins: ActionBins, checkpoint: Path, params: dict[str, Any]
 ):
     """C-BeT on the state observations."""
-    return _train(tables.steps, tables.episodes, action_bins, checkpoint, training_recipe(params),
-                  DistributedConfig.from_params(params.get("distributed")))  # fmt: skip
+    return _train(tables.steps, tables.episodes, action_bins, checkpoint, *train_configs(params))
 
 
 def train_visual_policy(
@@ -57,7 +68,7 @@ def train_visual_policy(
 
     `architecture: keypoint_cbet` reads each camera's feature map through keypoint heads
     trained with the policy; `cbet` reads the pooled embeddings."""
-    recipe = visual_training_recipe(train_params, params)
+    recipe, distributed = visual_train_configs(train_params, params)
     seed = int(recipe.train_config().seed)
     if params.get("proprio_repeat") is not None:  # the policy's own weighting of proprio
         encoder = dataclasses.replace(
@@ -75,7 +86,6 @@ def train_visual_policy(
             before_training = _pretrain_heads(tables, recordings, feature_maps, encoder, params, seed)
     else:
         observations = observation_rows(features, tables.steps, encoder.config)  # read a batch at a time
-    distributed = DistributedConfig.from_params(params.get("distributed", train_params.get("distributed")))
     policy, history, plot, _, metrics = _train(
         tables.steps, tables.episodes, action_bins, checkpoint, recipe, distributed, observations, maps,
         before_training,
