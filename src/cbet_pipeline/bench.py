@@ -266,7 +266,7 @@ class _HoldPolicy:
 
     def reset(self, num_envs: int = 1) -> None: ...
 
-    def act_batch(self, observations, goals=None, labels=None, images=None):
+    def act_batch(self, observations, goals=None, labels=None, images=None, active=None):
         return np.zeros((len(observations), 9), np.float32)
 
 

@@ -129,9 +129,12 @@ class Policy:
         goals: np.ndarray | None = None,
         labels: np.ndarray | None = None,
         images: dict[str, np.ndarray] | None = None,
+        active: np.ndarray | None = None,
     ) -> np.ndarray:
         """observations [N, obs_dim], goals [N, G, obs_dim] or [N, obs_dim] -> actions [N, A].
-        `images` is not read: a state-based policy has no cameras."""
+        `images` is not read: a state-based policy has no cameras. `active` [N] bool: the rows
+        whose actions are wanted; the others (envs whose episode ended) get zeros and cost nothing
+        but their history update."""
         obs = torch.as_tensor(np.asarray(observations, np.float32))
         if obs.ndim != 2 or obs.shape[1] != self.obs_dim:
             raise ValueError(f"observations must be [N, {self.obs_dim}], got {tuple(obs.shape)}")
@@ -150,7 +153,15 @@ class Policy:
         label = None if labels is None else torch.as_tensor(np.asarray(labels, np.float32))
         if self.conditioning == "label" and label is None:
             raise ValueError(f"this policy is label-conditioned: pass labels [N, {self.label_dim}]")
-        actions = self.model.act(self._history, goal, label, self.bin_centers, self.temperature, self.generator)
+        if active is None:
+            actions = self.model.act(self._history, goal, label, self.bin_centers, self.temperature, self.generator)
+            return actions.numpy()
+        rows = torch.as_tensor(np.flatnonzero(np.asarray(active, bool)))
+        actions = torch.zeros(n, self.bin_centers.shape[1])
+        if len(rows):
+            actions[rows] = self.model.act(self._history[rows], None if goal is None else goal[rows],
+                                           None if label is None else label[rows], self.bin_centers,
+                                           self.temperature, self.generator)  # fmt: skip
         return actions.numpy()
 
     def act(
@@ -531,11 +542,19 @@ class VisualPolicy:
         goals: np.ndarray | None = None,
         labels: np.ndarray | None = None,
         images: dict[str, np.ndarray] | None = None,
+        active: np.ndarray | None = None,
     ) -> np.ndarray:
-        """observations: robot states [N, S] (for proprioception); images: this step's frames."""
+        """observations: robot states [N, S] (for proprioception); images: this step's frames.
+        Only `active` rows' frames are encoded (the encoder is most of a step's cost)."""
         if images is None:
             raise ValueError(f"a visual policy needs this step's camera frames ({list(self.cameras)})")
-        return self.policy.act_batch(self.encode(images, observations), goals, labels)
+        if active is None:
+            return self.policy.act_batch(self.encode(images, observations), goals, labels)
+        rows = np.flatnonzero(np.asarray(active, bool))
+        encoded = np.zeros((len(observations), self.obs_dim), np.float32)
+        if len(rows):
+            encoded[rows] = self.encode({c: frames[rows] for c, frames in images.items()}, np.asarray(observations)[rows])
+        return self.policy.act_batch(encoded, goals, labels, active=active)
 
     def save(self, model_dir: str | Path) -> Path:
         model_dir = Path(model_dir)

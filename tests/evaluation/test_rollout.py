@@ -31,7 +31,7 @@ class RecordingPolicy(RandomModePolicy):
         super().reset(num_envs)
         self.num_envs = num_envs
 
-    def act_batch(self, observations, goals=None, labels=None, images=None):
+    def act_batch(self, observations, goals=None, labels=None, images=None, active=None):
         self.goal_args.append(goals)
         return super().act_batch(observations, goals)
 
@@ -112,7 +112,7 @@ def test_bad_policy_output_stops_the_run_and_frees_the_workers(tiny_dataset):
     goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, BLOCKPUSH, "train", num_goals=2)
 
     class NaNPolicy(GoalSteeringPolicy):
-        def act_batch(self, observations, goals=None, labels=None, images=None):
+        def act_batch(self, observations, goals=None, labels=None, images=None, active=None):
             actions = super().act_batch(observations, goals)
             actions[1] = np.nan
             return actions

@@ -108,3 +108,20 @@ def test_weights_file_holds_only_tensors(tmp_path):
     (tmp_path / "p" / "config.json").write_text("{broken")
     with pytest.raises(ValueError, match="config.json"):
         Policy.load(tmp_path / "p")
+
+
+def test_rows_of_ended_episodes_are_not_computed_and_the_others_act_as_before():
+    data, bins, cfg, _ = setup(action_head="continuous")  # deterministic: the same actions with or without the mask
+    policy = Policy(CBeT(cfg), data.normalizer, bins.centers, seed=0)
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(3, 5, 4)).astype(np.float32)
+    goals = rng.normal(size=(5, 2, 4)).astype(np.float32)
+    active = np.array([True, False, True, False, True])
+    policy.reset(5)
+    full = [policy.act_batch(obs[t], goals) for t in range(3)]
+    policy.reset(5)
+    masked = [policy.act_batch(obs[t], goals, active=active) for t in range(3)]
+    for a, b in zip(full, masked):
+        np.testing.assert_allclose(b[active], a[active], rtol=1e-6, atol=1e-6)
+        assert not b[~active].any()
+    assert not policy.act_batch(obs[0], goals, active=np.zeros(5, bool)).any()

@@ -69,9 +69,10 @@ class RolloutPolicy(Protocol):
         ...
 
     def act_batch(self, observations: np.ndarray, goals: np.ndarray | None = None, labels: np.ndarray | None = None,
-                  images: dict[str, np.ndarray] | None = None) -> np.ndarray:  # fmt: skip
+                  images: dict[str, np.ndarray] | None = None, active: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
         """observations [N, D], goals [N, G, D] or None, labels [N, L] or None, images
-        {camera: uint8 [N, H, W, 3]} when it has cameras -> actions [N, A]."""
+        {camera: uint8 [N, H, W, 3]} when it has cameras -> actions [N, A]. `active` [N] bool:
+        the envs still running; the others' actions are not used, and may be left uncomputed."""
         ...
 
 
@@ -253,7 +254,7 @@ def run_rollouts(
 
         def act(obs: np.ndarray) -> np.ndarray:
             images = {camera: frames[:, c] for c, camera in enumerate(cameras)} if cameras else None
-            return policy.act_batch(obs, goals, labels=labels, images=images)
+            return policy.act_batch(obs, goals, labels=labels, images=images, active=active)
 
         policy.seed(seed)
         policy.reset(num_envs=n)

@@ -143,8 +143,8 @@ class StateObservationPolicy:
     def __getattr__(self, name):
         return getattr(self.policy, name)
 
-    def act_batch(self, observations, goals=None, labels=None):
-        return self.policy.act_batch(self.observation.replace_blocks(observations, None), goals, labels)
+    def act_batch(self, observations, goals=None, labels=None, active=None):
+        return self.policy.act_batch(self.observation.replace_blocks(observations, None), goals, labels, active=active)
 
 
 def main(argv: list[str] | None = None) -> int:
