@@ -22,3 +22,4 @@ fork:
     seed: 0
     train_reference: false     # the training-goal run would add 5 of the chain's 30 minutes
     unconditional_reference: true
+    unconditional_rollouts_per_goal: 1   # the goal-removed reference once per goal: 60 rollouts, 1.5 of the chain's minutes saved

@@ -10,7 +10,8 @@ BLOCKPUSH = dataset_description("blockpush")
 
 
 def test_evaluation_reports_both_goal_sets_and_the_reference(tiny_dataset, tmp_path):
-    config = EvaluateConfig(num_goals=3, rollouts_per_goal=2, max_steps=200, workers=1, videos=1, camera_size=32)
+    config = EvaluateConfig(num_goals=3, rollouts_per_goal=2, max_steps=200, workers=1, videos=1, camera_size=32,
+                            unconditional_rollouts_per_goal=1)
     report = evaluate_goal_conditioned(GoalSteeringPolicy(), BLOCKPUSH, tiny_dataset.steps, tiny_dataset.episodes, config,
                                        tmp_path / "videos")
     m = report.metrics
@@ -19,6 +20,7 @@ def test_evaluation_reports_both_goal_sets_and_the_reference(tiny_dataset, tmp_p
     assert m["heldout_goal_score"] >= 0.8 and m["train_goal_score"] >= 0.8  # a goal-following policy
     assert "unconditional_goal_score" in m and m["env_steps_per_s"] > 0
     assert m["heldout_rollouts"] == 2 * len(report.goal_sets["heldout"])
+    assert m["unconditional_rollouts"] == len(report.goal_sets["heldout"])  # the reference's own count
     frame = report.rollouts_frame()
     assert set(frame["run"]) == {"heldout", "train", "unconditional"}
     assert frame["goal_episode"].str.startswith("episode_").all()

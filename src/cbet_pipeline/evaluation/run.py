@@ -48,6 +48,7 @@ class EvaluateConfig:
     seed: int = 0
     train_reference: bool = True  # also roll out on training goals (how well the fit holds; costs a run)
     unconditional_reference: bool = True  # also run the same model with the goal removed
+    unconditional_rollouts_per_goal: int | None = None  # the goal-removed reference's (None: rollouts_per_goal)
     scripted_reference: bool = True  # and the scripted agent on the held-out goals (where the simulator has one)
     num_threads: int = 2  # torch threads of the policy (in this process): fixed, so runs repeat bit for bit
 
@@ -129,11 +130,14 @@ def evaluate_goal_conditioned(
     metrics: dict[str, float] = {}
     for name, goal_name, conditioned in runs:
         videos = Path(video_dir) / name if video_dir and config.videos else None
+        rollouts_per_goal = config.rollouts_per_goal
+        if not conditioned and config.unconditional_rollouts_per_goal is not None:
+            rollouts_per_goal = config.unconditional_rollouts_per_goal
         log.info(
             "evaluate %s: %d goals x %d rollouts%s",
             name,
             len(goal_sets[goal_name]),
-            config.rollouts_per_goal,
+            rollouts_per_goal,
             "" if conditioned else " (goal removed)",
         )
         goal_obs = (
@@ -146,7 +150,7 @@ def evaluate_goal_conditioned(
             policy,
             goal_sets[goal_name],
             task,
-            rollouts_per_goal=config.rollouts_per_goal,
+            rollouts_per_goal=rollouts_per_goal,
             max_steps=config.max_steps,
             workers=config.workers,
             conditioned=conditioned,
