@@ -19,7 +19,7 @@ fork:
         videos: 1
         camera_size: 96         # the recorded frame size the encoders were trained on
       optimization:
-        epochs: 20
+        epochs: 12              # the visual recipe's (parameters_train_visual.yml)
         validation_batches: 20
     methods:
       cbet:

@@ -36,5 +36,5 @@ fork:
       window: 10                # 1 s of frames, the paper's: the camera shows speed only as frame-to-frame motion
       goal_length: 10           # (held out 0.817 against 0.658 at 5 / 3, on drives without the approach offset)
     optimization:
-      epochs: 20
+      epochs: 12                # the validation loss is lowest at epochs 3-6 of 20 and climbs after: training seeds 0 / 1 held out 0.950 / 0.858 at 20 epochs, 0.975 / 0.925 at 12, 0.875 / 0.958 at 8 (docs/results.md)
     registered_model_name: cbet-fork-visual
