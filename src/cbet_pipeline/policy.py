@@ -153,16 +153,17 @@ class Policy:
         label = None if labels is None else torch.as_tensor(np.asarray(labels, np.float32))
         if self.conditioning == "label" and label is None:
             raise ValueError(f"this policy is label-conditioned: pass labels [N, {self.label_dim}]")
-        if active is None:
-            actions = self.model.act(self._history, goal, label, self.bin_centers, self.temperature, self.generator)
+        if active is not None:  # only the rows still wanted; the others' actions stay zero
+            rows = torch.as_tensor(np.flatnonzero(np.asarray(active, bool)))
+            actions = torch.zeros(n, self.config.action_dim)
+            if len(rows):
+                actions[rows] = self._act(self._history[rows], None if goal is None else goal[rows],
+                                          None if label is None else label[rows])  # fmt: skip
             return actions.numpy()
-        rows = torch.as_tensor(np.flatnonzero(np.asarray(active, bool)))
-        actions = torch.zeros(n, self.bin_centers.shape[1])
-        if len(rows):
-            actions[rows] = self.model.act(self._history[rows], None if goal is None else goal[rows],
-                                           None if label is None else label[rows], self.bin_centers,
-                                           self.temperature, self.generator)  # fmt: skip
-        return actions.numpy()
+        return self._act(self._history, goal, label).numpy()
+
+    def _act(self, history: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None) -> torch.Tensor:
+        return self.model.act(history, goal, label, self.bin_centers, self.temperature, self.generator)
 
     def act(
         self, observation: np.ndarray, goal: np.ndarray | None = None, label: np.ndarray | None = None
@@ -549,11 +550,13 @@ class VisualPolicy:
         if images is None:
             raise ValueError(f"a visual policy needs this step's camera frames ({list(self.cameras)})")
         if active is None:
-            return self.policy.act_batch(self.encode(images, observations), goals, labels)
-        rows = np.flatnonzero(np.asarray(active, bool))
-        encoded = np.zeros((len(observations), self.obs_dim), np.float32)
-        if len(rows):
-            encoded[rows] = self.encode({c: frames[rows] for c, frames in images.items()}, np.asarray(observations)[rows])
+            encoded = self.encode(images, observations)
+        else:  # rows not wanted are zeros: their actions are not computed either
+            rows = np.flatnonzero(np.asarray(active, bool))
+            encoded = np.zeros((len(observations), self.obs_dim), np.float32)
+            if len(rows):
+                encoded[rows] = self.encode({c: frames[rows] for c, frames in images.items()},
+                                            np.asarray(observations)[rows])  # fmt: skip
         return self.policy.act_batch(encoded, goals, labels, active=active)
 
     def save(self, model_dir: str | Path) -> Path:
