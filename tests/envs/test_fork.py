@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import textwrap
+
 import numpy as np
 import pytest
 
@@ -78,6 +83,22 @@ def test_frames_are_drawn_and_the_two_branches_look_different():
     assert blue(right) > 20 and yellow(right) == 0  # the right branch's landmarks
     with pytest.raises(ValueError, match="unknown camera"):
         ForkRoadEnv(cameras=("front",))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_process_drawing_the_camera_still_dies_on_sigterm():
+    """SDL's signal handlers would swallow SIGTERM (a pool worker then never ends): they stay off."""
+    script = textwrap.dedent("""
+        from cbet_pipeline.envs.fork.env import ForkRoadEnv
+        env = ForkRoadEnv(camera_size=32)
+        env.reset(seed=0)
+        env.render_camera("topdown")
+        caught = int(next(l for l in open("/proc/self/status") if l.startswith("SigCgt")).split()[1], 16)
+        print("caught" if caught >> 14 & 1 else "default")  # bit 14: SIGTERM (15)
+    """)
+    env = {k: v for k, v in os.environ.items() if k != "SDL_NO_SIGNAL_HANDLERS"}
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.split()[-1] == "default", out.stdout + out.stderr
 
 
 def test_the_camera_fills_every_lane_in_view_with_asphalt():

@@ -45,10 +45,18 @@ def collect_episodes(out_dir: str | Path, num_episodes: int, workers: int, confi
             close()
     else:
         pool = spawn_context().Pool(workers, initializer=guarded_initializer, initargs=(init, (config,)))
-        with pool:
+        try:
             for result in pool.imap_unordered(record, jobs, chunksize=1):
                 results.append(result)
                 progress.update()
+            # workers leave on their end-of-work sentinel; `with pool` would SIGTERM them, which
+            # a simulator's own signal handler (SDL's) can swallow, hanging the join for ever
+            pool.close()
+        except BaseException:
+            pool.terminate()
+            raise
+        finally:
+            pool.join()
     progress.close()
     return results, time.perf_counter() - start
 

@@ -17,6 +17,9 @@ import os
 os.environ.setdefault("SDL_VIDEODRIVER", "offscreen")
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
+# SDL's own SIGINT/SIGTERM handlers turn the signal into a quit event nobody reads: a pool
+# worker holding a camera then ignores its pool's SIGTERM and the collect stage hangs at exit.
+os.environ.setdefault("SDL_NO_SIGNAL_HANDLERS", "1")
 
 from dataclasses import dataclass, field  # noqa: E402
 
