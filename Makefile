@@ -8,7 +8,7 @@ export PATH := $(abspath $(BIN)):$(PATH)
 export KEDRO_DISABLE_TELEMETRY := true
 export MUJOCO_GL ?= egl
 
-.PHONY: setup system-deps demo test lint mlflow-ui mlflow-server mlflow-server-stop viz clean
+.PHONY: setup system-deps demo test test-fast lint mlflow-ui mlflow-server mlflow-server-stop viz clean
 
 setup: system-deps $(VENV)/.installed
 
@@ -32,6 +32,9 @@ demo: setup  ## the main job through DVC, then print the results; DATASET=kitche
 
 test: setup
 	$(BIN)/python -m pytest
+
+test-fast: setup  ## the edit loop: unit tests only, without the integration and slow ones (make test runs all)
+	$(BIN)/python -m pytest -m "not integration and not slow"
 
 lint: setup  ## ruff, and the import-layer contract of pyproject.toml
 	$(BIN)/ruff check src tests

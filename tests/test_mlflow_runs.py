@@ -125,6 +125,7 @@ def kedro_project(root: Path, tracking_uri: str) -> Path:
     return root
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_a_signalled_kedro_run_ends_its_runs_killed(store, tmp_path: Path, signum: int):
     uri, client = store
@@ -165,8 +166,12 @@ def test_a_signalled_kedro_run_ends_its_runs_killed(store, tmp_path: Path, signu
 
 
 def test_handlers_are_put_back_and_an_ignored_signal_stays_ignored():
+    outer = {signum: signal.getsignal(signum) for signum in EndRunsOnSignal.SIGNALS}
+    # a known start whatever started pytest (a background job of a script has SIGINT ignored)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     before = {signum: signal.getsignal(signum) for signum in EndRunsOnSignal.SIGNALS}
-    hangup = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
     try:
         with EndRunsOnSignal() as on_signal:
             assert signal.getsignal(signal.SIGTERM) == on_signal._on_signal
@@ -175,7 +180,8 @@ def test_handlers_are_put_back_and_an_ignored_signal_stays_ignored():
         after = {signum: signal.getsignal(signum) for signum in EndRunsOnSignal.SIGNALS}
         assert after == {**before, signal.SIGHUP: signal.SIG_IGN}
     finally:
-        signal.signal(signal.SIGHUP, hangup)
+        for signum, handler in outer.items():
+            signal.signal(signum, handler)
 
 
 def test_data_version_is_dvcs_md5_only_while_the_lock_still_describes_the_data(tmp_path):

@@ -87,6 +87,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"  # a zombie has ended; only its exit status is left
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 @pytest.mark.parametrize("pool", list(POOLS))
 def test_workers_end_when_the_parent_is_killed(pool, tmp_path):

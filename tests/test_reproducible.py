@@ -8,6 +8,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 from tests.conftest import PROJECT_ROOT
 
 RUN = """
@@ -70,6 +72,7 @@ RUN = """
 """
 
 
+@pytest.mark.slow
 def test_two_fresh_runs_give_the_same_bits(tmp_path):
     script = textwrap.dedent(RUN)
     env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}

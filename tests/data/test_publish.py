@@ -68,6 +68,7 @@ KILLED_WRITER = """
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["exchange", "rename"])
 def test_a_writer_killed_after_each_operation_leaves_old_or_new(tmp_path, mode):
     directory = tmp_path / "tables"

@@ -51,6 +51,7 @@ def fork_recording(tmp_path_factory):
     return root
 
 
+@pytest.mark.slow
 def test_the_scripted_driver_reaches_the_goal_on_its_route_in_100_seeds():
     env = ForkRoadEnv(render_mode=None, cameras=())
     results = [drive_episode(env, seed, 350, DriverConfig()) for seed in range(100)]
@@ -85,6 +86,7 @@ def test_frames_are_drawn_and_the_two_branches_look_different():
         ForkRoadEnv(cameras=("front",))
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_a_process_drawing_the_camera_still_dies_on_sigterm():
     """SDL's signal handlers would swallow SIGTERM (a pool worker then never ends): they stay off."""

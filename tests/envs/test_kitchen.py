@@ -38,6 +38,7 @@ from cbet_pipeline.studies.kitchen_primitives import all_primitives
 from tests.conftest import damaged_copy
 
 
+@pytest.mark.slow
 def test_every_primitive_completes_its_task_from_reset_and_after_other_tasks():
     results = all_primitives(tries=20)
     failing = [r for r in results if min(r.from_reset, r.after_others) < 0.9 * r.tries]
@@ -45,6 +46,7 @@ def test_every_primitive_completes_its_task_from_reset_and_after_other_tasks():
     assert all(len(r.strategies) >= 2 for r in results if "burner" not in r.task)  # two ways of doing each but the knobs
 
 
+@pytest.mark.slow
 def test_the_door_primitives_hold_their_grip_under_the_collect_action_noise():
     """`collect` executes the agent's action + N(0, 0.1) (DART): a door handle held by friction
     alone slipped out of the fingers under it (the microwave: 3 of 20)."""

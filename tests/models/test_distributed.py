@@ -53,6 +53,7 @@ def _gradients(steps, episodes, centers, batch: list[int]) -> dict[str, torch.Te
     return {name: p.grad.clone() for name, p in model.named_parameters()}
 
 
+@pytest.mark.slow
 def test_two_ranks_give_the_gradients_of_one_process(play):
     batch = [0, 5, 9, 14, 20, 33, 41]  # 7 windows: slices of 4 and 3, weighted to the global mean
     alone = _gradients(*play, batch)
@@ -73,6 +74,7 @@ class KillRankZeroAfterEpoch:
             os.kill(os.getpid(), signal.SIGKILL)
 
 
+@pytest.mark.slow
 def test_two_ranks_train_the_weights_of_one_process_and_resume_after_a_kill(play, tmp_path):
     steps, episodes, centers = play
     alone = fit_recipe(RECIPE, ONE, steps, episodes, centers)

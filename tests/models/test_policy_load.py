@@ -202,6 +202,7 @@ def import_peak_mb() -> float:
     return _peak_rss_mb_of("from cbet_pipeline.policy import Policy")[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(HOSTILE_SIZES))
 def test_hostile_sizes_are_refused_before_memory_is_spent(policy_dir: Path, case: str, import_peak_mb: float):
     damage, problem = HOSTILE_SIZES[case]
