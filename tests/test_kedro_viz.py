@@ -6,14 +6,13 @@ prefix (`blockpush.play_tables`) without breaking the test."""
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from tests.conftest import PROJECT_ROOT, project_files
+from tests.integration.project import fresh_copy
 
 pytestmark = pytest.mark.integration  # one `kedro viz build`: about 10 s on 2 cores
 
@@ -25,14 +24,7 @@ def _leaf(name: str) -> str:
 @pytest.fixture(scope="module")
 def project(tmp_path_factory) -> Path:
     """A fresh copy of the project's files (as in tests/integration), without data or a DVC lock."""
-    root = tmp_path_factory.mktemp("viz") / "cbet-pipeline"
-    for rel in project_files():
-        if rel.startswith("data/") or rel == "dvc.lock":
-            continue
-        dst = root / rel
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(PROJECT_ROOT / rel, dst)
-    return root
+    return fresh_copy(tmp_path_factory.mktemp("viz") / "cbet-pipeline", git=False)
 
 
 def test_kedro_viz_build_shows_the_pipelines_and_datasets(project):

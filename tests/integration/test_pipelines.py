@@ -2,52 +2,51 @@
 MLflow registry, in a fresh copy of the project, on the tiny configuration.
 The tests share one copy and run in file order (the last one damages the raw data)."""
 
+import importlib
 import json
 import os
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 import yaml
 
 from cbet_pipeline.data import column_to_numpy, read_table
 from cbet_pipeline.data.tables import read_mapped_table
 from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.policy import VisualPolicy
-from tests.conftest import PROJECT_ROOT, files_under, mlflow_tracking_uri, project_files
+from tests.conftest import files_under, mlflow_tracking_uri
+from tests.integration.project import BLOCKPUSH_STAGES, run_in
 
 pytestmark = pytest.mark.integration
-# Every block-push stage (the kitchen's tiny chain runs in test_second_dataset.py): what a bare
-# `dvc repro` runs for one dataset.
-BLOCKPUSH_STAGES = ["evaluate@blockpush", "evaluate_visual@blockpush", "compare_summary@blockpush"]
-
-
-def _run(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
-    env = {**os.environ, "KEDRO_ENV": "tiny", "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl", "COLUMNS": "250"}
-    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
-    if check and proc.returncode != 0:
-        raise AssertionError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
-    return proc
 
 
 @pytest.fixture(scope="module")
-def project(tmp_path_factory) -> Path:
-    """A fresh copy of the project as a new git repository, with `dvc repro` already run."""
-    root = tmp_path_factory.mktemp("clone") / "cbet-pipeline"
-    for rel in project_files():
-        if rel.startswith("data/") or rel == "dvc.lock":
-            continue  # a clone has no data and no lock from another machine's run
-        dst = root / rel
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(PROJECT_ROOT / rel, dst)
-    _run(["git", "init", "-q"], root)
-    _run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A"], root)
-    _run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "clone"], root)
-    _run(["dvc", "repro", *BLOCKPUSH_STAGES], root)
-    return root
+def project(tiny_project: Path) -> Path:
+    return tiny_project
+
+
+@pytest.fixture
+def study(project, capsys):
+    """`python -m cbet_pipeline.studies.<name> --root <project> ...` called in this process (no
+    new interpreter to start): returns its stdout. What a study sets for its process (torch's
+    threads, MLflow's tracking URI) is put back afterwards."""
+
+    def run(name: str, *args: str) -> str:
+        module = importlib.import_module(f"cbet_pipeline.studies.{name}")
+        threads = torch.get_num_threads()
+        capsys.readouterr()
+        try:
+            with mlflow_tracking_uri(f"sqlite:///{project / 'mlflow.db'}"):
+                assert module.main(["--root", str(project), *args]) in (0, None)
+        finally:
+            torch.set_num_threads(threads)
+        return capsys.readouterr().out
+
+    return run
 
 
 def test_dvc_repro_runs_the_whole_chain(project):
@@ -84,10 +83,10 @@ def test_dvc_repro_runs_the_whole_chain(project):
 
 def test_second_dvc_repro_does_nothing(project):
     before = (project / "data/02_intermediate/blockpush/steps.parquet").stat().st_mtime_ns
-    out = _run(["dvc", "repro", *BLOCKPUSH_STAGES], project).stdout
+    out = run_in(["dvc", "repro", *BLOCKPUSH_STAGES], project).stdout
     assert "didn't change, skipping" in out and "Running stage" not in out
     assert (project / "data/02_intermediate/blockpush/steps.parquet").stat().st_mtime_ns == before
-    status = _run(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout
+    status = run_in(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout
     assert "up to date" in status
 
 
@@ -188,48 +187,46 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
     assert action.shape == (1, 2) and np.isfinite(action).all()
 
 
-def test_block_precision_study_runs_on_the_encoded_project(project):
+def test_block_precision_study_runs_on_the_encoded_project(project, study):
     """The study behind the visual chain's diagnosis: block xy read out of the embeddings."""
     out = "data/08_reporting/blockpush/visual/block_precision.jsonl"
-    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.block_precision", "--mode", "readout",
-                 "--epochs", "1", "--goals", "2", "--threads", "1"], project)  # fmt: skip
-    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    stdout = study("block_precision", "--mode", "readout", "--epochs", "1", "--goals", "2", "--threads", "1")
+    result = json.loads(stdout.strip().splitlines()[-1])
     assert result["mode"] == "readout" and 0 < result["readout_block_xy_mae_m"] < 1
     assert 0 <= result["heldout_goal_score"] <= 1 and 0 <= result["train_goal_score"] <= 1
     assert json.loads((project / out).read_text().splitlines()[-1]) == result
 
 
-def test_augmentation_readout_study_runs_on_the_project(project):
-    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.augmentation_readout", "--presets", "none", "shift",
-                 "--steps", "2", "--max-frames", "32", "--threads", "1"], project)  # fmt: skip
-    results = [json.loads(line) for line in proc.stdout.strip().splitlines()[-2:]]
+def test_augmentation_readout_study_runs_on_the_project(study):
+    stdout = study("augmentation_readout", "--presets", "none", "shift", "--steps", "2", "--max-frames", "32",
+                   "--threads", "1")  # fmt: skip
+    results = [json.loads(line) for line in stdout.strip().splitlines()[-2:]]
     assert [r["preset"] for r in results] == ["none", "shift"] and results[0]["byol_steps"] == 0
     assert all(0 < r["readout_block_xy_mae_mm"] < 1000 and r["held_out_frames"] > 0 for r in results)
 
 
-def test_spatial_readout_and_goal_seed_studies_run_on_the_project(project):
-    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.spatial_readout", "--encoder",
-                 "data/06_models/blockpush/visual_encoder", "--cameras", "overhead", "--stages", "layer4", "pooled",
-                 "--steps", "3", "--autoencoder-steps", "3", "--threads", "1"], project)  # fmt: skip
-    results = [json.loads(line) for line in proc.stdout.strip().splitlines() if line.startswith("{")]
+def test_spatial_readout_and_goal_seed_studies_run_on_the_project(project, study):
+    stdout = study("spatial_readout", "--encoder", str(project / "data/06_models/blockpush/visual_encoder"),
+                   "--cameras", "overhead", "--stages", "layer4", "pooled", "--steps", "3", "--autoencoder-steps", "3",
+                   "--threads", "1")  # fmt: skip
+    results = [json.loads(line) for line in stdout.strip().splitlines() if line.startswith("{")]
     assert [(r["stage"], r["readout"]) for r in results] == [
         ("layer4", "ridge"), ("layer4", "keypoints"), ("layer4", "autoencoder"), ("pooled", "ridge")]
     assert all(0 < r["block_xy_mae_mm"] < 1000 for r in results)
-    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.visual_goal_seeds", "--env", "tiny",
-                 "--goal-seeds", "1"], project)  # fmt: skip
-    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    stdout = study("visual_goal_seeds", "--env", "tiny", "--goal-seeds", "1")
+    result = json.loads(stdout.strip().splitlines()[-1])
     assert result["goal_seed"] == 1 and 0 <= result["heldout_goal_score"] <= 1 and result["heldout_goals"] >= 1
 
 
-def test_layer4_finetune_study_trains_through_layer4_and_logs_its_run(project, tmp_path):
+def test_layer4_finetune_study_trains_through_layer4_and_logs_its_run(project, study, tmp_path):
     """Item 4 on the tiny project: layer3 maps cached, layer4 fine-tuned from the tiny keypoint
     policy, the reloaded policy scored, one MLflow run with the study's tag."""
     from mlflow.tracking import MlflowClient
 
-    proc = _run([sys.executable, "-m", "cbet_pipeline.studies.layer4_finetune", "--env", "tiny", "--out",
-                 str(tmp_path), "--warm-start", "data/06_models/blockpush/visual_cbet", "--epochs", "1",
-                 "--skip-warm-evaluation", "--goal-seeds", "1"], project)  # fmt: skip
-    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    stdout = study("layer4_finetune", "--env", "tiny", "--out", str(tmp_path), "--warm-start",
+                   str(project / "data/06_models/blockpush/visual_cbet"), "--epochs", "1", "--skip-warm-evaluation",
+                   "--goal-seeds", "1")  # fmt: skip
+    result = json.loads(stdout.strip().splitlines()[-1])
     assert result["variant"] == "layer4_finetuned" and 0 <= result["heldout_goal_score"] <= 1
     assert result["s_per_step"] > 0 and 0 < result["keypoints.all_cameras.probe_block_xy_mae_m"] < 1
     assert FeatureMaps.load(tmp_path / "layer3_maps").shape("overhead")[0] == 256
@@ -260,12 +257,12 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     experiment = client.get_experiment_by_name("cbet_pipeline")
     # the UI opens on the runs table, and each kedro run names the commit of its code
     assert experiment.tags["mlflow.experimentKind"] == "custom_model_development"
-    commit = _run(["git", "rev-parse", "HEAD"], project).stdout.strip()
+    commit = run_in(["git", "rev-parse", "HEAD"], project).stdout.strip()
     kedro_runs = client.search_runs([experiment.experiment_id], filter_string="tags.`cbet.pid` != ''")
     assert kedro_runs and all(r.data.tags["cbet.git_commit"].startswith(commit) for r in kedro_runs)
     experiment = experiment.experiment_id
     parent = summary["parent_run_id"]
-    assert "cbet.comparison" in client.get_run(parent).data.tags
+    assert "cbet.comparison" in client.getrun_in(parent).data.tags
     children = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")
     assert sorted((c.data.tags["cbet.method"], c.data.tags["cbet.seed"]) for c in children) == sorted(
         (m, s) for m in METHODS for s in ("0", "1"))
@@ -273,7 +270,7 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
         mine = [c.data.metrics["heldout_goal_score"] for c in children if c.data.tags["cbet.method"] == method]
         row = table.set_index("method").loc[method]
         assert row["heldout_goal_score"] == pytest.approx(np.mean(mine))
-        assert client.get_run(parent).data.metrics[f"{method}.heldout_goal_score"] == pytest.approx(np.mean(mine))
+        assert client.getrun_in(parent).data.metrics[f"{method}.heldout_goal_score"] == pytest.approx(np.mean(mine))
     first = next(c for c in children if c.data.tags["cbet.method"] == "gcbc" and c.data.tags["cbet.seed"] == "0")
     assert [a.path for a in client.list_artifacts(first.info.run_id, "videos/heldout")]
     assert {"policy", "videos"} <= {a.path for a in client.list_artifacts(first.info.run_id)}
@@ -309,7 +306,7 @@ def test_training_again_from_scratch_gives_the_same_policy_bits(project):
                                         reports / "train_loss.png")}  # fmt: skip
     shutil.rmtree(project / "data/06_models/blockpush/checkpoints")  # from scratch, not resumed
     try:
-        _run(["kedro", "run", "--pipelines", "train", "--namespaces", "blockpush"], project)
+        run_in(["kedro", "run", "--pipelines", "train", "--namespaces", "blockpush"], project)
         assert {p.name: p.read_bytes() for p in policy_dir.iterdir()} == policy
         assert (reports / "train_history.json").read_bytes() == history
         assert "samples_per_s" in json.loads((reports / "train_metrics.json").read_text())
@@ -317,7 +314,7 @@ def test_training_again_from_scratch_gives_the_same_policy_bits(project):
         for path, data in kept.items():
             path.unlink()
             path.write_bytes(data)
-    assert "up to date" in _run(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout  # the same bits: nothing to rerun
+    assert "up to date" in run_in(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout  # the same bits: nothing to rerun
 
 
 def test_kedro_and_torchrun_train_data_parallel_with_rank_zero_logging(project):
@@ -333,13 +330,13 @@ def test_kedro_and_torchrun_train_data_parallel_with_rank_zero_logging(project):
     experiment = client.get_experiment_by_name("cbet_pipeline").experiment_id
     two = "blockpush.train.distributed.nproc_per_node=2,blockpush.train.optimization.num_threads=1"
     try:
-        _run(["kedro", "run", "--pipelines", "train", "--namespaces", "blockpush", "--params", two], project)
+        run_in(["kedro", "run", "--pipelines", "train", "--namespaces", "blockpush", "--params", two], project)
         run = client.search_runs([experiment], order_by=["attributes.start_time DESC"], max_results=1)[0]
         assert run.info.run_name == "train" and run.data.params["blockpush.train.distributed.nproc_per_node"] == "2"
         assert [m.step for m in client.get_metric_history(run.info.run_id, "train.train_loss")] == [0, 1]
         policy = Policy.load(project / "data/06_models/blockpush/cbet")
         assert policy.metadata["epochs"] == 2
-        log = _run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2",
+        log = run_in([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2",
                     "-m", "cbet_pipeline.torchrun", "--dataset", "blockpush", "--env", "tiny"], project)  # fmt: skip
         run = client.search_runs([experiment], order_by=["attributes.start_time DESC"], max_results=1)[0]
         assert run.info.run_name == "torchrun train blockpush", log.stderr[-2000:]
@@ -349,13 +346,13 @@ def test_kedro_and_torchrun_train_data_parallel_with_rank_zero_logging(project):
     finally:
         for path, data in kept.items():
             path.write_bytes(data)
-    assert "up to date" in _run(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout
+    assert "up to date" in run_in(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout
 
 
 def test_dvc_exp_run_with_a_changed_parameter(project):
-    _run(["dvc", "exp", "run", "evaluate@blockpush", "-S", "conf/base/parameters_evaluate.yml:blockpush.evaluate.seed=1"],
+    run_in(["dvc", "exp", "run", "evaluate@blockpush", "-S", "conf/base/parameters_evaluate.yml:blockpush.evaluate.seed=1"],
          project)  # fmt: skip
-    shown = _run(["dvc", "exp", "show", "--csv"], project).stdout
+    shown = run_in(["dvc", "exp", "show", "--csv"], project).stdout
     assert "heldout_goal_score" in shown and "blockpush.evaluate.seed" in shown
     assert len([line for line in shown.splitlines() if line.strip()]) >= 3  # header, workspace/main, the experiment
 
@@ -363,7 +360,7 @@ def test_dvc_exp_run_with_a_changed_parameter(project):
 def test_a_nonsense_parameter_fails_the_run_before_its_first_node_and_keeps_every_output(project):
     outputs = [project / f"data/{d}/blockpush" for d in ("02_intermediate", "06_models")]
     before = [files_under(d) for d in outputs]
-    proc = _run(["kedro", "run", "--pipelines", "bins,train", "--namespaces", "blockpush", "--params",
+    proc = run_in(["kedro", "run", "--pipelines", "bins,train", "--namespaces", "blockpush", "--params",
                  "blockpush.train.optimization.epochs=-1"], project, check=False)  # fmt: skip
     log = proc.stdout + proc.stderr
     assert proc.returncode != 0 and "parameters blockpush.train: TrainConfig.epochs must be at least 1" in log, log[-3000:]
@@ -382,12 +379,12 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
     victim.unlink()  # DVC links outs from its cache: replace the file, never write through it
     np.savez(victim, **streams)
     try:
-        proc = _run(["kedro", "run", "--pipeline", "ingest", "--namespaces", "blockpush"], project, check=False)  # singular form too
+        proc = run_in(["kedro", "run", "--pipeline", "ingest", "--namespaces", "blockpush"], project, check=False)  # singular form too
         assert proc.returncode != 0
         log = proc.stdout + proc.stderr
         assert "episode_000003" in log and "NaN" in log
         assert files_under(out_dir) == before
-        proc = _run(["kedro", "run", "--pipelines", "ingest", "--namespaces", "blockpush", "--params",
+        proc = run_in(["kedro", "run", "--pipelines", "ingest", "--namespaces", "blockpush", "--params",
                      "blockpush.ingest.skip_bad_episodes=true"], project)  # fmt: skip
         report = (project / "data/02_intermediate/blockpush/ingest_report.json").read_text()
         assert "episode_000003" in report
@@ -403,7 +400,7 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
 def test_an_import_source_through_dvc_is_the_ingest_stages_dependency(project):
     """The LeRobot export of block push (cameras in lerobot's AV1), put back as an import
     source in dvc.yaml: `dvc repro` ingests it, and a change to it makes ingest out of date."""
-    _run(["dvc", "repro", "export@blockpush"], project)
+    run_in(["dvc", "repro", "export@blockpush"], project)
     ours = read_table(project / "data/02_intermediate/blockpush/steps.parquet")
     source = project / "data/01_raw/imported/blockpush"
     shutil.copytree(project / "data/09_export/blockpush/lerobot", source)
@@ -414,15 +411,15 @@ def test_an_import_source_through_dvc_is_the_ingest_stages_dependency(project):
     dvc_yaml.write_text(text.replace(default, "blockpush: {run_options: --env import_lerobot, source: "
                                               "data/01_raw/imported/blockpush}"))  # fmt: skip
     try:
-        _run(["dvc", "repro", "ingest@blockpush"], project)
+        run_in(["dvc", "repro", "ingest@blockpush"], project)
         steps = read_table(project / "data/02_intermediate/blockpush/steps.parquet")
         assert steps.column("state").equals(ours.column("state"))
         assert {"overhead_frame", "front_frame"} <= set(steps.column_names)  # frames inside shared MP4s
         lock = yaml.safe_load((project / "dvc.lock").read_text())["stages"]["ingest@blockpush"]
         assert "data/01_raw/imported/blockpush" in [d["path"] for d in lock["deps"]]
-        assert "up to date" in _run(["dvc", "status", "ingest@blockpush"], project).stdout
+        assert "up to date" in run_in(["dvc", "status", "ingest@blockpush"], project).stdout
         (source / "meta/info.json").write_text((source / "meta/info.json").read_text() + "\n")
-        status = _run(["dvc", "status", "ingest@blockpush"], project).stdout
+        status = run_in(["dvc", "status", "ingest@blockpush"], project).stdout
         assert "changed deps" in status and "data/01_raw/imported/blockpush" in status
     finally:
         dvc_yaml.write_text(text)
