@@ -18,6 +18,7 @@ fork:
         workers: 2
         videos: 1
         camera_size: 96         # the recorded frame size the encoders were trained on
+        train_reference: false  # held-out goals only, as evaluate_visual: the training goals doubled each method's rollouts (11-12 min of 3 seeds)
       optimization:
         epochs: 12              # the visual recipe's (parameters_train_visual.yml)
         validation_batches: 20

@@ -177,4 +177,5 @@ def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_pr
     results = json.loads((root / "data/07_model_output/fork/compare_visual/cbet/results.json").read_text())
     (seed,) = results["seeds"]
     assert results["comparison_id"].startswith("visual-") and 0.0 <= seed["metrics"]["heldout_goal_score"] <= 1.0
+    assert "train_goal_score" not in seed["metrics"]  # and so does its comparison
     assert isinstance(load_policy(root / "data/07_model_output/fork/compare_visual/cbet/runs/seed0/policy"), VisualPolicy)
