@@ -262,7 +262,7 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     assert kedro_runs and all(r.data.tags["cbet.git_commit"].startswith(commit) for r in kedro_runs)
     experiment = experiment.experiment_id
     parent = summary["parent_run_id"]
-    assert "cbet.comparison" in client.getrun_in(parent).data.tags
+    assert "cbet.comparison" in client.get_run(parent).data.tags
     children = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")
     assert sorted((c.data.tags["cbet.method"], c.data.tags["cbet.seed"]) for c in children) == sorted(
         (m, s) for m in METHODS for s in ("0", "1"))
@@ -270,7 +270,7 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
         mine = [c.data.metrics["heldout_goal_score"] for c in children if c.data.tags["cbet.method"] == method]
         row = table.set_index("method").loc[method]
         assert row["heldout_goal_score"] == pytest.approx(np.mean(mine))
-        assert client.getrun_in(parent).data.metrics[f"{method}.heldout_goal_score"] == pytest.approx(np.mean(mine))
+        assert client.get_run(parent).data.metrics[f"{method}.heldout_goal_score"] == pytest.approx(np.mean(mine))
     first = next(c for c in children if c.data.tags["cbet.method"] == "gcbc" and c.data.tags["cbet.seed"] == "0")
     assert [a.path for a in client.list_artifacts(first.info.run_id, "videos/heldout")]
     assert {"policy", "videos"} <= {a.path for a in client.list_artifacts(first.info.run_id)}
