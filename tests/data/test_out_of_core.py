@@ -2,6 +2,8 @@
 read through a memory map and feature maps read in place give the sampler the same batches
 as the same data held in memory."""
 
+import dataclasses
+
 import numpy as np
 import pyarrow as pa
 import torch
@@ -86,6 +88,15 @@ def test_the_sampler_reads_sharded_mapped_and_in_place_data_as_it_reads_memory(t
     assert pa.total_allocated_bytes() == heap  # the columns are views of the mapped file: no decoding, no copy
     matrix = observation_matrix(features_table(steps), steps, CONFIG)
     assert rows.shape == matrix.shape == (steps.num_rows, 2 * 6 + 4 * 3)
+    # a comparison's id covers its observations: the same rows the same digest, however chunked;
+    # another weighting of proprio, or other values, another digest
+    assert rows.digest() == observation_rows(features_table(steps), steps, CONFIG).digest() == rows.digest(chunk_rows=7)
+    assert rows.digest() != observation_rows(mapped, steps, dataclasses.replace(CONFIG, proprio_repeat=1)).digest()
+    other = features_table(steps)
+    proprio = np.asarray(other.column("proprio").combine_chunks().flatten()).reshape(-1, 4).copy()
+    proprio[5, 0] += 1e-3  # one number of one row
+    other = other.set_column(other.column_names.index("proprio"), "proprio", fixed_size_list(proprio))
+    assert rows.digest() != observation_rows(other, steps, CONFIG).digest()
 
     # feature maps: read-only memory maps gathered in place, against the same maps in memory
     maps = {c: np.random.default_rng(2).normal(size=(steps.num_rows, 2, 3, 3)).astype(np.float16) for c in CAMERAS}

@@ -60,6 +60,15 @@ def test_summarize_on_a_hand_made_result():
     assert m["heldout_goal_fraction"] == m["heldout_goal_score"]  # block push scores out of 1
 
 
+def test_probe_motion_reads_how_fast_each_rollout_moved_early_and_late():
+    result = _result()
+    # rollout 1 (300 steps): 0.2 per step along one probe dim for 100 steps, then 0.05; frozen after its end
+    result.trace[1, 1:, 0] = np.cumsum(np.r_[np.full(100, 0.2), np.full(200, 0.05)])
+    table = result.to_frame()
+    assert table["probe_motion_start"][1] == pytest.approx(0.2) and table["probe_motion_end"][1] == pytest.approx(0.05)
+    assert table["probe_motion_start"][0] == 0.0  # a rollout that did not move
+
+
 def test_entropy_of_known_distributions():
     assert entropy_bits(np.array([0, 1, 2, 3] * 5), 4) == pytest.approx(2.0)
     assert entropy_bits(np.array([2, 2, 2, -1]), 4) == 0.0

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 import yaml
@@ -205,7 +206,7 @@ def test_augmentation_readout_study_runs_on_the_project(study):
     assert all(0 < r["readout_block_xy_mae_mm"] < 1000 and r["held_out_frames"] > 0 for r in results)
 
 
-def test_spatial_readout_and_goal_seed_studies_run_on_the_project(project, study):
+def test_spatial_readout_and_goal_seed_studies_run_on_the_project(project, study, tmp_path):
     stdout = study("spatial_readout", "--encoder", str(project / "data/06_models/blockpush/visual_encoder"),
                    "--cameras", "overhead", "--stages", "layer4", "pooled", "--steps", "3", "--autoencoder-steps", "3",
                    "--threads", "1")  # fmt: skip
@@ -213,9 +214,12 @@ def test_spatial_readout_and_goal_seed_studies_run_on_the_project(project, study
     assert [(r["stage"], r["readout"]) for r in results] == [
         ("layer4", "ridge"), ("layer4", "keypoints"), ("layer4", "autoencoder"), ("pooled", "ridge")]
     assert all(0 < r["block_xy_mae_mm"] < 1000 for r in results)
-    stdout = study("visual_goal_seeds", "--env", "tiny", "--goal-seeds", "1")
+    stdout = study("visual_goal_seeds", "--env", "tiny", "--goal-seeds", "1", "--rollouts", str(tmp_path / "r.csv"))
     result = json.loads(stdout.strip().splitlines()[-1])
     assert result["goal_seed"] == 1 and 0 <= result["heldout_goal_score"] <= 1 and result["heldout_goals"] >= 1
+    rollouts = pd.read_csv(tmp_path / "r_seed1.csv")  # one row per rollout, its score and steps
+    assert len(rollouts) == result["heldout_goals"] * result["rollouts_per_goal"]
+    assert rollouts["score"].mean() == pytest.approx(result["heldout_goal_score"]) and (rollouts["steps"] > 0).all()
 
 
 def test_layer4_finetune_study_trains_through_layer4_and_logs_its_run(project, study, tmp_path):

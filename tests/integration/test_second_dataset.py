@@ -26,6 +26,7 @@ from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipeline_registry import stage_pipeline
 from cbet_pipeline.policy import Policy, VisualPolicy, load_policy
 from cbet_pipeline.recording import read_episode
+from cbet_pipeline.studies import embedding_probe
 from tests.conftest import PROJECT_ROOT, mlflow_tracking_uri
 from tests.kitchen_minari import write_franka_kitchen_minari
 from tests.toy_dataset import TOY, TOY_OFFLINE, toy_parameters
@@ -152,7 +153,7 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     assert 0.0 <= metrics["heldout_goal_score"] <= 4.0 and metrics["heldout_rollouts"] > 0
 
 
-def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_project):
+def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_project, capsys):
     """The fork road (highway-env, registered like the others) through collect -> ingest -> bins ->
     encode -> train_visual -> evaluate_visual on its tiny parameters, then one method of the
     comparison on camera features: goals of two kinds, scored per kind."""
@@ -179,3 +180,8 @@ def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_pr
     assert results["comparison_id"].startswith("visual-") and 0.0 <= seed["metrics"]["heldout_goal_score"] <= 1.0
     assert "train_goal_score" not in seed["metrics"]  # and so does its comparison
     assert isinstance(load_policy(root / "data/07_model_output/fork/compare_visual/cbet/runs/seed0/policy"), VisualPolicy)
+    # what the embeddings say about the speed, from one frame and from its change over a frame
+    capsys.readouterr()
+    assert embedding_probe.main(["--root", str(root), "--dataset", "fork", "--columns", "speed", "--motion", "1"]) == 0
+    (probe,) = [json.loads(line) for line in capsys.readouterr().out.splitlines() if line.startswith("{")]
+    assert probe["motion_lag"] == 1 and probe["validation_frames"] > 0 and probe["speed"]["mae"] > 0

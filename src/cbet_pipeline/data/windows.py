@@ -11,6 +11,7 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import functools
+import hashlib
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -106,6 +107,15 @@ class ConcatenatedRows:
     def matrix(self) -> np.ndarray:
         """Every row, [rows, D] in memory (the blocks read whole, not gathered row by row)."""
         return self._assemble(list(self.blocks))
+
+    def digest(self, chunk_rows: int = NORMALIZER_CHUNK_ROWS) -> str:
+        """SHA-256 of the observations these rows make (each block's values and its repeat
+        count), read a chunk of rows at a time: what a comparison's methods all learnt from."""
+        h = hashlib.sha256(repr([(b.shape[1], str(b.dtype), r) for b, r in zip(self.blocks, self.repeats)]).encode())
+        for block in self.blocks:
+            for i in range(0, len(block), chunk_rows):
+                h.update(np.ascontiguousarray(block[i : i + chunk_rows]).tobytes())
+        return h.hexdigest()
 
     def _assemble(self, taken: list[np.ndarray]) -> np.ndarray:
         parts = [np.tile(t, (1, r)) if r != 1 else t for t, r in zip(taken, self.repeats) if r]

@@ -19,7 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -135,6 +135,13 @@ class VisualEncoder:
     @property
     def cameras(self) -> tuple[str, ...]:
         return self.config.cameras
+
+    def with_proprio_repeat(self, repeat: int | None) -> VisualEncoder:
+        """The same encoder with the policy's own weighting of proprio (`train_visual.proprio_repeat`:
+        copies of each proprio number beside the embeddings; 0 leaves proprio out); None keeps it."""
+        if repeat is None:
+            return self
+        return replace(self, config=replace(self.config, proprio_repeat=int(repeat)))
 
     @property
     def obs_dim(self) -> int:

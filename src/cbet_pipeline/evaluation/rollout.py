@@ -77,6 +77,9 @@ class RolloutPolicy(Protocol):
 
 
 # ------------------------------------------------------------------------- results
+PROBE_MOTION_SPAN = 50  # steps at each end of a rollout over which `probe_motion` averages
+
+
 @dataclass
 class RolloutResult:
     """Per-rollout outcomes as parallel arrays over N rollouts (row i is env i).
@@ -167,7 +170,19 @@ class RolloutResult:
         columns.update({f"goal_{name}": self.goal_outcome[:, a] for a, name in enumerate(self.outcome_names)})
         columns.update({name: self.outcome[:, a] for a, name in enumerate(self.outcome_names)})
         columns.update({"score": self.score, "steps": self.steps})
+        if self.trace is not None:  # how fast the probes moved early and late (the fork's: the car's speed, m per step)
+            columns.update(zip(("probe_motion_start", "probe_motion_end"), self.probe_motion()))
         return pd.DataFrame(columns)
+
+    def probe_motion(self, span: int = PROBE_MOTION_SPAN) -> tuple[np.ndarray, np.ndarray]:
+        """[N] mean distance the probe dims moved per step over a rollout's first `span` steps,
+        and over its last `span`: a policy that slows down over its drive shows it here."""
+        moved = np.linalg.norm(np.diff(self.trace, axis=1), axis=2)  # [N, T]
+        start, end = np.empty(len(moved)), np.empty(len(moved))
+        for i, n in enumerate(self.steps):
+            start[i] = moved[i, : min(span, n)].mean() if n else np.nan
+            end[i] = moved[i, max(n - span, 0) : n].mean() if n else np.nan
+        return start, end
 
 
 # ------------------------------------------------------------------------- driver

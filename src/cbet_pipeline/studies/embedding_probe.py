@@ -4,11 +4,14 @@
     python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns heading lateral y
     python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns heading lateral \
         --where x 50 125 --where on_left 1 1       # the left branch's first S-curve only
+    python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns speed --motion 1 3 9
 
 A visual policy can only act on what its embeddings carry. This fits a ridge regression from
 each camera's embedding of a frame to each named state column on the training drives, and
 reports the held-out (validation drives) mean absolute error beside the error of predicting the
-training mean, and R^2. Nothing in the catalog changes; prints one JSON line per camera.
+training mean, and R^2. `--motion LAG` probes the embedding beside its change over the last LAG
+frames of the same drive instead (what a policy's window of frames could read motion from).
+Nothing in the catalog changes; prints one JSON line per camera (and lag).
 """
 
 from __future__ import annotations
@@ -48,6 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-train", type=int, default=20000, help="training frames used (a random subset)")
     parser.add_argument("--where", nargs=3, action="append", default=[], metavar=("COLUMN", "LOW", "HIGH"),
                         help="only frames whose state COLUMN lies in [LOW, HIGH] (repeatable)")  # fmt: skip
+    parser.add_argument("--motion", type=int, nargs="+", default=[], metavar="LAG",
+                        help="probe [embedding, embedding - embedding LAG frames earlier] (frames LAG or more into a drive)")
     args = parser.parse_args(argv)
     task = dataset_description(args.dataset)
     tables = read_play_tables(args.root / f"data/02_intermediate/{args.dataset}")
@@ -65,18 +70,23 @@ def main(argv: list[str] | None = None) -> int:
     for column, low, high in args.where:
         value = state[:, names.index(column)]
         selected &= (value >= float(low)) & (value <= float(high))
-    validation = Episodes.of(tables.episodes).row_mask("validation", steps.num_rows)
-    train_rows = np.flatnonzero(~validation & selected)
-    validation &= selected
-    train_rows = np.random.default_rng(0).permutation(train_rows)[: args.max_train]
-    for camera in task.cameras:
-        x = column_to_numpy(features, f"{camera}_embedding").astype(np.float64)
-        result = {"dataset": args.dataset, "camera": camera, "where": args.where,
-                  "train_frames": int(len(train_rows)), "validation_frames": int(validation.sum())}  # fmt: skip
-        for name in columns:
-            y = state[:, names.index(name)]
-            result[name] = ridge_probe(x[train_rows], y[train_rows], x[validation], y[validation], args.alpha)
-        print(json.dumps(result), flush=True)
+    frame_index = steps.column("frame_index").to_numpy()
+    for lag in args.motion or [0]:
+        rows = selected & (frame_index >= lag)  # the frame LAG earlier is of the same drive
+        validation = Episodes.of(tables.episodes).row_mask("validation", steps.num_rows)
+        train_rows = np.flatnonzero(~validation & rows)
+        validation &= rows
+        train_rows = np.random.default_rng(0).permutation(train_rows)[: args.max_train]
+        for camera in task.cameras:
+            x = column_to_numpy(features, f"{camera}_embedding").astype(np.float64)
+            if lag:
+                x = np.hstack([x, x - np.roll(x, lag, axis=0)])
+            result = {"dataset": args.dataset, "camera": camera, "where": args.where, **({"motion_lag": lag} if lag else {}),
+                      "train_frames": int(len(train_rows)), "validation_frames": int(validation.sum())}  # fmt: skip
+            for name in columns:
+                y = state[:, names.index(name)]
+                result[name] = ridge_probe(x[train_rows], y[train_rows], x[validation], y[validation], args.alpha)
+            print(json.dumps(result), flush=True)
     return 0
 
 

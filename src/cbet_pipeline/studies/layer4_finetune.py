@@ -125,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
     features = read_mapped_table(root / f"data/04_feature/{DATASET}/step_features.arrow")
     encoder = VisualEncoder.load(root / f"data/06_models/{DATASET}/visual_encoder")
-    encoder = dataclasses.replace(encoder, config=dataclasses.replace(encoder.config, proprio_repeat=int(params["proprio_repeat"])))
+    encoder = encoder.with_proprio_repeat(int(params["proprio_repeat"]))
     bins = ActionBins.from_dict(json.loads((root / f"data/06_models/{DATASET}/bins/action_bins.json").read_text()))
     low = proprio_matrix(features, tables.steps, encoder.config)
     lines = []

@@ -35,6 +35,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--goal-seeds", type=int, nargs="+", default=[1])
     parser.add_argument("--env", default=None, help="a Kedro environment whose evaluate_visual settings override base")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
+    parser.add_argument("--rollouts", type=Path, default=None,
+                        help="also write one CSV row per rollout here (outcome columns, steps), "
+                             "<stem>_seed<goal seed>.csv, to read how the failures end")
     args = parser.parse_args(argv)
     root = args.root
     dataset = args.dataset
@@ -52,6 +55,9 @@ def main(argv: list[str] | None = None) -> int:
         report = evaluate_goal_conditioned(policy, dataset_description(dataset), tables.steps, tables.episodes, config,
                                            None, observations)  # fmt: skip
         m = report.metrics
+        if args.rollouts is not None:
+            args.rollouts.parent.mkdir(parents=True, exist_ok=True)
+            report.rollouts_frame().to_csv(args.rollouts.with_name(f"{args.rollouts.stem}_seed{seed}.csv"), index=False)
         lines.add({
             "goal_seed": seed, "policy_seed": policy.metadata.get("seed"),
             "heldout_goal_score": m["heldout_goal_score"],

@@ -47,9 +47,14 @@ def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params:
     return {k: g.to_dict() for k, g in sets.items()}
 
 
-def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict, prefix: str = "") -> str:
-    names = "\n".join(episodes.column("episode_name").to_pylist()).encode()
-    return prefix + comparison_id(common, hashlib.sha256(names).hexdigest()[:16], goal_sets)
+def _comparison(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict, prefix: str = "",
+                observations=None) -> str:  # fmt: skip
+    """The comparison's id: its settings, episodes and goal sets, and on camera features the
+    observations themselves (another encode, or the speed beside the camera, is another comparison)."""
+    data = "\n".join(episodes.column("episode_name").to_pylist())
+    if observations is not None:
+        data += "\n" + observations.digest()
+    return prefix + comparison_id(common, hashlib.sha256(data.encode()).hexdigest()[:16], goal_sets)
 
 
 def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins: ActionBins, goal_sets: dict,
@@ -65,7 +70,7 @@ def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins:
     evaluate = config_from_params(EvaluateConfig, common["evaluate"])
     client = MlflowClient()
     experiment = active_experiment_id(client)
-    cid = _comparison(episodes, sets, common, prefix="" if encoder is None else VISUAL_PREFIX)
+    cid = _comparison(episodes, sets, common, *(() if encoder is None else (VISUAL_PREFIX, observations)))
     parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
     if run_dir.exists():
         shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
@@ -99,6 +104,7 @@ def visual_method_node(method: str):
     def run_visual_method(task: DatasetDescription, tables: PlayTables, bins: ActionBins, features: pa.Table,
                           encoder: VisualEncoder, goal_sets: dict, run_dir: Path, train_params: dict[str, Any],
                           visual_params: dict[str, Any], params: dict[str, Any]) -> dict:  # fmt: skip
+        encoder = encoder.with_proprio_repeat(visual_params.get("proprio_repeat"))  # as train_visual weighs it
         observations = observation_rows(features, tables.steps, encoder.config)
         recipe = visual_training_recipe(train_params, visual_params)
         return _run_method(method, task, tables, bins, goal_sets, run_dir, recipe, params, observations, encoder)

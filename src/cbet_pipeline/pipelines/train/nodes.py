@@ -5,7 +5,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import tempfile
 from pathlib import Path
@@ -70,10 +69,7 @@ def train_visual_policy(
     trained with the policy; `cbet` reads the pooled embeddings."""
     recipe, distributed = visual_train_configs(train_params, params)
     seed = int(recipe.train_config().seed)
-    if params.get("proprio_repeat") is not None:  # the policy's own weighting of proprio
-        encoder = dataclasses.replace(
-            encoder, config=dataclasses.replace(encoder.config, proprio_repeat=int(params["proprio_repeat"]))
-        )
+    encoder = encoder.with_proprio_repeat(params.get("proprio_repeat"))  # the policy's own weighting of proprio
     maps, before_training = None, None
     if recipe.architecture == "keypoint_cbet":
         feature_maps.check_rows(tables.steps)
