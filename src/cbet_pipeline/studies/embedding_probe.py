@@ -71,14 +71,14 @@ def main(argv: list[str] | None = None) -> int:
         value = state[:, names.index(column)]
         selected &= (value >= float(low)) & (value <= float(high))
     frame_index = steps.column("frame_index").to_numpy()
+    validation_drives = Episodes.of(tables.episodes).row_mask("validation", steps.num_rows)
+    embeddings = {camera: column_to_numpy(features, f"{camera}_embedding").astype(np.float64) for camera in task.cameras}
     for lag in args.motion or [0]:
         rows = selected & (frame_index >= lag)  # the frame LAG earlier is of the same drive
-        validation = Episodes.of(tables.episodes).row_mask("validation", steps.num_rows)
-        train_rows = np.flatnonzero(~validation & rows)
-        validation &= rows
+        train_rows = np.flatnonzero(~validation_drives & rows)
+        validation = validation_drives & rows
         train_rows = np.random.default_rng(0).permutation(train_rows)[: args.max_train]
-        for camera in task.cameras:
-            x = column_to_numpy(features, f"{camera}_embedding").astype(np.float64)
+        for camera, x in embeddings.items():
             if lag:
                 x = np.hstack([x, x - np.roll(x, lag, axis=0)])
             result = {"dataset": args.dataset, "camera": camera, "where": args.where, **({"motion_lag": lag} if lag else {}),

@@ -70,7 +70,8 @@ def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins:
     evaluate = config_from_params(EvaluateConfig, common["evaluate"])
     client = MlflowClient()
     experiment = active_experiment_id(client)
-    cid = _comparison(episodes, sets, common, *(() if encoder is None else (VISUAL_PREFIX, observations)))
+    visual = encoder is not None
+    cid = _comparison(episodes, sets, common, VISUAL_PREFIX if visual else "", observations if visual else None)
     parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
     if run_dir.exists():
         shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
