@@ -31,10 +31,10 @@ demo: setup  ## the main job through DVC, then print the results; DATASET=kitche
 	$(BIN)/python -m cbet_pipeline.report --dataset $(DATASET)
 
 test: setup
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadgroup  # two workers (the cores); tests/conftest.py builds the tiny project beside them
 
 test-fast: setup  ## the edit loop: unit tests only, without the integration and slow ones (make test runs all)
-	$(BIN)/python -m pytest -m "not integration and not slow"
+	$(BIN)/python -m pytest -n 2 -m "not integration and not slow"
 
 lint: setup  ## ruff, and the import-layer contract of pyproject.toml
 	$(BIN)/ruff check src tests

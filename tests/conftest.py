@@ -1,7 +1,6 @@
 import contextlib
 import os
 import shutil
-import subprocess
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("KEDRO_DISABLE_TELEMETRY", "true")
@@ -12,17 +11,26 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from cbet_pipeline.recording import CameraSpec, EpisodeWriter  # noqa: E402
+from tests.integration.project import PROJECT_ROOT, TinyProjectBuild, project_files, shared_folder  # noqa: E402
 
-PROJECT_ROOT = Path(__file__).resolve().parents[1]
+__all__ = ["PROJECT_ROOT", "project_files"]  # imported from here by the test modules
 
 
-def project_files() -> list[str]:
-    """The project's files as a fresh clone has them (tracked, plus untracked ones git does not ignore)."""
-    out = subprocess.run(
-        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
-        cwd=PROJECT_ROOT, check=True, capture_output=True, text=True,
-    ).stdout.split("\n")
-    return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
+def _needs_tiny_project(item: pytest.Item) -> bool:
+    return "tiny_project" in getattr(item, "fixturenames", ())
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The tests on the shared tiny project last, so that it builds while the others run."""
+    items.sort(key=_needs_tiny_project)  # stable: file order within each part
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _tiny_project_build(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> None:
+    """Starts the tiny project's build (tests/integration/conftest.py) with the run's first test
+    when any collected test needs it; under xdist the first worker starts it, once."""
+    if any(_needs_tiny_project(item) for item in request.session.items):
+        TinyProjectBuild(shared_folder(tmp_path_factory.getbasetemp()) / "tiny-project").start()
 
 
 @contextlib.contextmanager

@@ -6,8 +6,8 @@ project's window sampler (windows, future goals, bins), forward, backward, gradi
 the AdamW update (batch 64), at the paper's block-push model, the paper's kitchen model
 (`kitchen`: 89-D recorded states of which 30 are seen, goals relabelled from the future of
 400 episodes of 410 steps) or the default kitchen model (`kitchen-default`). Reference on this
-2-core machine: the authors' model alone, without data loading, about 3000 samples/s (block
-push) and 590 (kitchen).
+2-core machine: the authors' model, timed in the same process by scripts/bench_authors_cbet.py
+(their code from a checkout of theirs, never copied here), never a constant.
 
 byol times the encode stage's two hot loops on random frames: BYOL training steps (two fresh
 augmented views per image through the online and target ResNet-18s, AdamW, EMA) and
@@ -76,7 +76,6 @@ SHAPES = {
     "kitchen": dict(**_KITCHEN, n_layer=6, n_head=6, n_embd=120),  # the paper's kitchen model
     "kitchen-default": dict(**_KITCHEN, n_layer=4, n_head=4, n_embd=96),  # parameters_train.yml's
 }
-REFERENCE_SAMPLES_PER_S = {"blockpush": 3000.0, "kitchen": 590.0, "kitchen-default": 590.0}
 # the sampler's data: episodes x steps, and how goals are drawn (kitchen: relabelled from the future)
 SAMPLER_DATA = {"blockpush": (500, 120, "episode_end"), "kitchen": (400, 410, "random_future"),
                 "kitchen-default": (400, 410, "random_future")}
@@ -120,6 +119,27 @@ def bench_train_step(shape: str, batch_size: int = 64, steps: int = 200, warmup:
         training_step(model, optimizer, sampler, local, centers, 1.0, g, objective,
                       parallel.loss_scale(len(local), len(idx)))  # fmt: skip
     return steps * batch_size / (time.perf_counter() - t0)
+
+
+def profile_train_step(shape: str, batch_size: int = 64, steps: int = 20, warmup: int = 20, threads: int = 2,
+                       rows: int = 15) -> str:  # fmt: skip
+    """The PyTorch profiler's table (ops by self CPU time) of `steps` training steps of the bench:
+    where the step's time goes, op by op (the sampler's gathers, the matmuls, attention, ...)."""
+    torch.set_num_threads(threads)
+    sampler, model, centers = _train_step_setup(shape)
+    optimizer = make_optimizer(model, TrainConfig())
+    g = torch.Generator().manual_seed(0)
+
+    def step() -> None:
+        training_step(model, optimizer, sampler, torch.randint(len(sampler), (batch_size,), generator=g), centers,
+                      1.0, g)  # fmt: skip
+
+    for _ in range(warmup):
+        step()
+    with torch.profiler.profile(activities=[torch.profiler.ProfilerActivity.CPU]) as prof:
+        for _ in range(steps):
+            step()
+    return prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=rows)
 
 
 def _data_parallel_rank(shape: str, batch_size: int, steps: int, threads: int) -> dict[str, float]:
@@ -308,6 +328,7 @@ def main(argv: list[str] | None = None) -> int:
     ts.add_argument("--beside-busy", action="store_true",
                     help=f"also time it beside busy processes (python -c {BUSY_LOOP!r}) started by the bench")
     ts.add_argument("--competitors", type=int, default=1, help="how many busy processes with --beside-busy")
+    ts.add_argument("--profile", action="store_true", help="also print the PyTorch profiler's table of 20 steps")
     dp = sub.add_parser("ddp", help="data-parallel train steps: global samples/s per process count, all-reduce cost")
     dp.add_argument("--shape", choices=sorted(SHAPES), default="blockpush")
     dp.add_argument("--nproc", type=int, nargs="+", default=[1, 2])
@@ -385,7 +406,6 @@ def main(argv: list[str] | None = None) -> int:
 
         alone, beside = alone_and_beside_busy(measure, args.competitors) if args.beside_busy else (measure(), None)
         sps = alone
-        ref = REFERENCE_SAMPLES_PER_S[args.shape]
         print(f"shape={args.shape} batch={args.batch_size} threads={args.threads} "
               f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '')} "
               f"GOMP_SPINCOUNT={os.environ.get('GOMP_SPINCOUNT', '')}")  # fmt: skip
@@ -394,8 +414,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"competitors={args.competitors}")
             print(f"beside_busy_samples_per_s={beside:.0f}")
             print(f"slowdown_beside_busy={alone / beside:.2f}")
-        print(f"reference_samples_per_s={ref:.0f} (authors' model alone, no data loading)")
-        print(f"speedup_vs_reference={sps / ref:.2f}")
+        print("the authors' model, timed beside this one: scripts/bench_authors_cbet.py --authors-repo <checkout>")
+        if args.profile:
+            print(profile_train_step(args.shape, args.batch_size, threads=args.threads))
     return 0
 
 

@@ -3,6 +3,7 @@ read through a memory map and feature maps read in place give the sampler the sa
 as the same data held in memory."""
 
 import dataclasses
+import gc
 
 import numpy as np
 import pyarrow as pa
@@ -82,10 +83,15 @@ def test_the_sampler_reads_sharded_mapped_and_in_place_data_as_it_reads_memory(t
 
     # visual features: a memory-mapped Arrow file, observations assembled per batch
     write_mapped_table(features_table(steps), tmp_path / "features.arrow")
-    heap = pa.total_allocated_bytes()
-    mapped = read_mapped_table(tmp_path / "features.arrow")
-    rows = observation_rows(mapped, steps, CONFIG)
-    assert pa.total_allocated_bytes() == heap  # the columns are views of the mapped file: no decoding, no copy
+    gc.collect()  # Arrow's allocation counter is the process's: no earlier test's garbage freed in between
+    gc.disable()
+    try:
+        heap = pa.total_allocated_bytes()
+        mapped = read_mapped_table(tmp_path / "features.arrow")
+        rows = observation_rows(mapped, steps, CONFIG)
+        assert pa.total_allocated_bytes() == heap  # the columns are views of the mapped file: no decoding, no copy
+    finally:
+        gc.enable()
     matrix = observation_matrix(features_table(steps), steps, CONFIG)
     assert rows.shape == matrix.shape == (steps.num_rows, 2 * 6 + 4 * 3)
     # a comparison's id covers its observations: the same rows the same digest, however chunked;

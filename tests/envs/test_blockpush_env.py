@@ -120,6 +120,7 @@ def test_render_size_is_configurable():
         BlockPushMultimodalEnv(cameras=("side",))
 
 
+@pytest.mark.slow
 def test_torch_optimizers_work_after_rendering_in_the_same_process():
     """Mesa's LLVM and Triton's clash unless Triton loads first (envs/rendering.py)."""
     import subprocess

@@ -79,6 +79,7 @@ def test_goal_steering_beats_unconditional_play(tiny_dataset):
     assert free.env_steps_per_s > 0 and free.total_env_steps == free.steps.sum()
 
 
+@pytest.mark.slow
 def test_layouts_come_from_goal_seeds_and_workers_agree(tiny_dataset, tmp_path):
     steps, episodes = tiny_dataset.steps, tiny_dataset.episodes
     goals = build_goal_set(steps, episodes, BLOCKPUSH, "train", num_goals=3, seed=2)

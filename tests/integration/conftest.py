@@ -1,5 +1,10 @@
 """One tiny project for the integration modules: `dvc repro` of every block-push stage runs
-once per session (about 5 minutes of the suite), and each module reads it or copies it."""
+once per test run (about 5 minutes of the suite), in the background from the start of the run
+(tests/conftest.py starts it), and each module reads a copy of it.
+
+Under pytest-xdist (`make test` runs two workers) every worker finds the same build; nobody
+changes the built project itself, so a copy can be taken while another test runs commands in
+its own copy."""
 
 from __future__ import annotations
 
@@ -7,13 +12,17 @@ from pathlib import Path
 
 import pytest
 
-from tests.integration.project import BLOCKPUSH_STAGES, fresh_copy, run_in
+from tests.integration.project import TinyProjectBuild, copy_project, shared_folder
 
 
 @pytest.fixture(scope="session")
 def tiny_project(tmp_path_factory) -> Path:
-    """A fresh copy of the project as a new git repository, with `dvc repro` already run.
-    test_pipelines.py changes it and puts it back test by test; others take a copy."""
-    root = fresh_copy(tmp_path_factory.mktemp("clone") / "cbet-pipeline")
-    run_in(["dvc", "repro", *BLOCKPUSH_STAGES], root)
-    return root
+    """The project as a new git repository with `dvc repro` already run. Read it or copy it
+    (`copy_project`); never change it: other tests copy it at any time."""
+    return TinyProjectBuild(shared_folder(tmp_path_factory.getbasetemp()) / "tiny-project").wait()
+
+
+@pytest.fixture
+def project_copy(tiny_project: Path, tmp_path: Path) -> Path:
+    """A private copy of the tiny project for a test that runs commands in it."""
+    return copy_project(tiny_project, tmp_path / "cbet-pipeline")

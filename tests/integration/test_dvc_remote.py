@@ -4,13 +4,12 @@ its dvc.lock committed and pushed, and a `git clone` elsewhere gets every output
 `dvc pull`, to the byte, with nothing left to reproduce."""
 
 import json
-import shutil
 from pathlib import Path
 
 import pytest
 import yaml
 
-from tests.integration.project import BLOCKPUSH_STAGES, GIT, run_in
+from tests.integration.project import BLOCKPUSH_STAGES, GIT, copy_project, run_in
 
 pytestmark = pytest.mark.integration
 
@@ -31,7 +30,7 @@ def _status(root: Path) -> dict:
 
 def test_a_git_clone_gets_the_outputs_back_with_dvc_pull(tiny_project: Path, tmp_path):
     root = tmp_path / "first" / "cbet-pipeline"
-    shutil.copytree(tiny_project, root, symlinks=True)  # its git history, DVC cache and outputs
+    copy_project(tiny_project, root)  # its git history, DVC cache and outputs
     run_in([*GIT, "add", "-A"], root)  # dvc.lock (the outs themselves are git-ignored)
     run_in([*GIT, "commit", "-qm", "repro"], root)
     run_in(["dvc", "push"], root)

@@ -90,6 +90,7 @@ def test_a_config_whose_sizes_disagree_is_refused():
         KeypointCBeTConfig(obs_dim=8, action_dim=2, cameras=["overhead"], map_shape=[4, 3], keypoints=3, low_dim=2)
 
 
+@pytest.mark.slow
 def test_reconstruction_pretraining_trains_the_head_through_its_keypoints():
     """A bright cell at a random place in each map and a thumbnail showing the same place: the
     autoencoder's loss falls, and only the keypoints reach the decoder, so the head is what moved."""

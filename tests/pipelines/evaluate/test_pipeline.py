@@ -5,6 +5,8 @@ from cbet_pipeline.pipelines import evaluate
 from tests.pipelines.conftest import run_in_memory
 from tests.toy_dataset import TOY
 
+pytestmark = pytest.mark.slow  # its fixture trains, then rolls out (about 9 s alone)
+
 
 def test_evaluate_selects_goal_sets_then_rolls_out_on_them(ingested, trained, params, work):
     inputs = {"dataset_description": TOY, "cbet_policy": trained["cbet_policy"], "play_tables": ingested["play_tables"],

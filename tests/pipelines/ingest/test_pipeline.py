@@ -15,6 +15,7 @@ def test_ingest_turns_recordings_into_tables_and_a_figure(ingested):
     assert ingested["play_data_plot"].get_axes() is not None
 
 
+@pytest.mark.slow
 def test_ingest_refuses_recordings_of_another_dataset(collected, params):
     """As block push, the toy's recordings lack its cameras, and, cameras aside, its sizes."""
     blockpush = dataset_description("blockpush")

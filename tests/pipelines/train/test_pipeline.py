@@ -1,7 +1,10 @@
 import numpy as np
+import pytest
 from mlflow.tracking import MlflowClient
 
 from cbet_pipeline.policy import Policy
+
+pytestmark = pytest.mark.slow  # its fixture trains a policy in-process (about 12 s alone)
 
 
 def test_train_fits_a_policy_and_registers_it(trained, params):

@@ -14,6 +14,8 @@ from cbet_pipeline.policy import VisualPolicy
 from tests.pipelines.conftest import run_in_memory
 from tests.toy_dataset import TOY_CAMERA, toy_parameters
 
+pytestmark = pytest.mark.slow  # its module fixture runs collect, ingest and encode in-process (about 15 s alone)
+
 
 @pytest.fixture(scope="module")
 def chain(work):
