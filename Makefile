@@ -31,7 +31,7 @@ demo: setup  ## the main job through DVC, then print the results; DATASET=kitche
 	$(BIN)/python -m cbet_pipeline.report --dataset $(DATASET)
 
 test: setup
-	$(BIN)/python -m pytest -n 2 --dist loadgroup  # two workers (the cores); tests/conftest.py builds the tiny project beside them
+	$(BIN)/python -m pytest -n 2 --dist loadgroup --no-loadscope-reorder  # two workers (the cores), in collection order: tests/conftest.py puts the tiny project's readers last, and it builds beside the others
 
 test-fast: setup  ## the edit loop: unit tests only, without the integration and slow ones (make test runs all)
 	$(BIN)/python -m pytest -n 2 -m "not integration and not slow"

@@ -1,6 +1,7 @@
 import contextlib
 import os
 import shutil
+import tempfile
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("KEDRO_DISABLE_TELEMETRY", "true")
@@ -11,7 +12,12 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from cbet_pipeline.recording import CameraSpec, EpisodeWriter  # noqa: E402
-from tests.integration.project import PROJECT_ROOT, TinyProjectBuild, project_files, shared_folder  # noqa: E402
+from tests.integration.project import (  # noqa: E402
+    PROJECT_ROOT,
+    TINY_PROJECT_DIR,
+    project_files,
+    tiny_project_build,
+)
 
 __all__ = ["PROJECT_ROOT", "project_files"]  # imported from here by the test modules
 
@@ -20,17 +26,44 @@ def _needs_tiny_project(item: pytest.Item) -> bool:
     return "tiny_project" in getattr(item, "fixturenames", ())
 
 
+def _controls_the_run(config: pytest.Config) -> bool:
+    return not hasattr(config, "workerinput")  # not an xdist worker: the run's own process
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The run's folder for the tiny project, chosen before xdist starts its workers (they
+    inherit it from the environment)."""
+    if _controls_the_run(config):
+        os.environ[TINY_PROJECT_DIR] = tempfile.mkdtemp(prefix="cbet-tiny-project-")
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """When the run ends: a build still running is stopped, and the folder removed."""
+    if _controls_the_run(config) and TINY_PROJECT_DIR in os.environ:
+        tiny_project_build().stop()
+        shutil.rmtree(os.environ.pop(TINY_PROJECT_DIR), ignore_errors=True)
+
+
+# tests whose fixtures are shared beyond one test (package or module scope): one xdist worker
+# runs each group, so those fixtures are built once (`make test` runs `--dist loadgroup`)
+FIXTURE_GROUPS = {"tests/pipelines/": "pipelines", "tests/integration/test_mlflow_server.py": "mlflow_server"}
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """The tests on the shared tiny project last, so that it builds while the others run."""
+    for item in items:
+        for prefix, group in FIXTURE_GROUPS.items():
+            if item.nodeid.startswith(prefix):
+                item.add_marker(pytest.mark.xdist_group(group))
     items.sort(key=_needs_tiny_project)  # stable: file order within each part
 
 
 @pytest.fixture(scope="session", autouse=True)
-def _tiny_project_build(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> None:
+def _tiny_project_build(request: pytest.FixtureRequest) -> None:
     """Starts the tiny project's build (tests/integration/conftest.py) with the run's first test
     when any collected test needs it; under xdist the first worker starts it, once."""
     if any(_needs_tiny_project(item) for item in request.session.items):
-        TinyProjectBuild(shared_folder(tmp_path_factory.getbasetemp()) / "tiny-project").start()
+        tiny_project_build().start()
 
 
 @contextlib.contextmanager

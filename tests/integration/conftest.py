@@ -12,14 +12,14 @@ from pathlib import Path
 
 import pytest
 
-from tests.integration.project import TinyProjectBuild, copy_project, shared_folder
+from tests.integration.project import copy_project, tiny_project_build
 
 
 @pytest.fixture(scope="session")
-def tiny_project(tmp_path_factory) -> Path:
+def tiny_project() -> Path:
     """The project as a new git repository with `dvc repro` already run. Read it or copy it
     (`copy_project`); never change it: other tests copy it at any time."""
-    return TinyProjectBuild(shared_folder(tmp_path_factory.getbasetemp()) / "tiny-project").wait()
+    return tiny_project_build().wait()
 
 
 @pytest.fixture

@@ -3,12 +3,17 @@ commands run in it the way a user runs them (with the tiny Kedro environment).""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shlex
 import shutil
+import signal
+import sqlite3
 import subprocess
 import time
 from pathlib import Path
 
+import psutil
 from filelock import FileLock
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
@@ -54,51 +59,89 @@ def fresh_copy(root: Path, git: bool = True) -> Path:
 
 
 def copy_project(project: Path, root: Path) -> Path:
-    """A copy of a built project in `root`: its git history, DVC cache, outputs and MLflow store
-    (whose artifact folders stay the original's: MLflow records them as absolute paths)."""
+    """A copy of a built project in `root`: its git history, DVC cache, outputs and MLflow store,
+    whose artifact locations (absolute paths) are pointed at the copy's own folders, so that
+    runs in the copy never write into the original."""
     shutil.copytree(project, root, symlinks=True)
+    db = root / "mlflow.db"
+    if db.exists():
+        old, new = str(project.resolve()), str(root.resolve())
+        with contextlib.closing(sqlite3.connect(db)) as conn, conn:
+            for table, column in MLFLOW_PATH_COLUMNS:
+                conn.execute(f"UPDATE {table} SET {column} = replace({column}, ?, ?)", (old, new))
     return root
+
+
+# where MLflow's sqlite store keeps absolute paths
+MLFLOW_PATH_COLUMNS = (("experiments", "artifact_location"), ("runs", "artifact_uri"), ("model_versions", "source"),
+                       ("model_versions", "storage_location"), ("logged_models", "artifact_location"))  # fmt: skip
 
 
 class TinyProjectBuild:
     """The session's tiny project, built once per test run by `dvc repro` in a background
     process, so that the suite's other tests run while it builds (it is 5 minutes of the
-    suite). Under pytest-xdist every worker sees the same `folder`; the first one to call
-    `start` starts the build, and `wait` blocks until it has finished."""
+    suite). Every xdist worker gets the same `folder` (from the controller, `TINY_PROJECT_DIR`
+    in the environment); the first one to call `start` starts the build, `wait` blocks until it
+    has ended, and the controller's `stop` ends a build still running when the run ends."""
 
     def __init__(self, folder: Path):
         self.folder = folder
         self.root = folder / "cbet-pipeline"
         self.log = folder / "build.log"
-        self.status = folder / "build.status"  # the build's exit code, once it has ended
+        self.pid = folder / "build.pid"
+        self.status = folder / "build.status"  # the build's exit code (or why it never ran), once it has ended
 
     def start(self) -> None:
-        with FileLock(str(self.folder) + ".lock"):
-            if self.folder.exists():
+        self.folder.mkdir(parents=True, exist_ok=True)
+        with FileLock(str(self.folder / "build.lock")):
+            if self.pid.exists() or self.status.exists():
                 return
-            self.folder.mkdir(parents=True)
-            fresh_copy(self.root)
+            try:
+                fresh_copy(self.root)
+            except BaseException as err:
+                self.status.write_text(f"the fresh copy failed: {err!r}")
+                raise
             env = {**os.environ, "KEDRO_ENV": "tiny", "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl",
                    "COLUMNS": "250"}  # fmt: skip
-            script = (f"{' '.join(['dvc', 'repro', *BLOCKPUSH_STAGES])} > {self.log} 2>&1; "
-                      f"echo $? > {self.status}.part && mv {self.status}.part {self.status}")  # fmt: skip
-            # in this process's group: a Ctrl-C of the suite stops the build too
-            subprocess.Popen(["bash", "-c", script], cwd=self.root, env=env, stdin=subprocess.DEVNULL)
+            status = shlex.quote(str(self.status))
+            script = (f"{shlex.join(['dvc', 'repro', *BLOCKPUSH_STAGES])} > {shlex.quote(str(self.log))} 2>&1; "
+                      f"echo $? > {status}.part && mv {status}.part {status}")  # fmt: skip
+            # a session of its own, so that `stop` ends all of it (dvc and its kedro runs)
+            proc = subprocess.Popen(["bash", "-c", script], cwd=self.root, env=env, stdin=subprocess.DEVNULL,
+                                    start_new_session=True)  # fmt: skip
+            self.pid.write_text(str(proc.pid))
+
+    def _running(self) -> bool:
+        try:
+            return psutil.Process(int(self.pid.read_text())).status() != psutil.STATUS_ZOMBIE
+        except (psutil.NoSuchProcess, FileNotFoundError, ValueError):
+            return False
 
     def wait(self, timeout: float = 1800.0) -> Path:
         self.start()  # a no-op once started
         deadline = time.monotonic() + timeout
         while not self.status.exists():
+            if not self._running() and not self.status.exists():
+                raise AssertionError(f"the tiny project's build ended without an exit code (killed?); see {self.log}")
             if time.monotonic() > deadline:
                 raise TimeoutError(f"the tiny project's dvc repro did not end in {timeout:.0f} s; see {self.log}")
             time.sleep(1.0)
         code = self.status.read_text().strip()
         if code != "0":
-            raise AssertionError(f"dvc repro of the tiny project failed ({code}):\n{self.log.read_text()[-5000:]}")
+            log = self.log.read_text()[-5000:] if self.log.exists() else ""
+            raise AssertionError(f"dvc repro of the tiny project failed ({code}):\n{log}")
         return self.root
 
+    def stop(self) -> None:
+        """End a build still running (the run was interrupted or failed before it was needed)."""
+        if self._running() and not self.status.exists():
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(int(self.pid.read_text()), signal.SIGTERM)
 
-def shared_folder(base: Path) -> Path:
-    """The run's temporary folder that every xdist worker shares (`base`: a worker's basetemp)."""
-    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
 
+TINY_PROJECT_DIR = "CBET_TINY_PROJECT_DIR"  # set by the run's controlling process, inherited by its workers
+
+
+def tiny_project_build() -> TinyProjectBuild:
+    """This run's build (tests/conftest.py sets the folder before any worker starts)."""
+    return TinyProjectBuild(Path(os.environ[TINY_PROJECT_DIR]))
