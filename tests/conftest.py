@@ -44,9 +44,11 @@ def pytest_unconfigure(config: pytest.Config) -> None:
         shutil.rmtree(os.environ.pop(TINY_PROJECT_DIR), ignore_errors=True)
 
 
-# tests whose fixtures are shared beyond one test (package or module scope): one xdist worker
-# runs each group, so those fixtures are built once (`make test` runs `--dist loadgroup`)
-FIXTURE_GROUPS = {"tests/pipelines/": "pipelines", "tests/integration/test_mlflow_server.py": "mlflow_server"}
+# tests that share something beyond one test: package- or module-scoped fixtures, or the bad-input
+# matrix whose summary counts every case of the module; one xdist worker runs each group, in file
+# order, so those fixtures are built once and the summary sees its cases (`--dist loadgroup`)
+FIXTURE_GROUPS = {"tests/pipelines/": "pipelines", "tests/integration/test_mlflow_server.py": "mlflow_server",
+                  "tests/data/test_bad_input.py": "bad_input_matrix"}  # fmt: skip
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

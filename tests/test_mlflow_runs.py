@@ -125,6 +125,10 @@ def kedro_project(root: Path, tracking_uri: str) -> Path:
     return root
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_a_signalled_kedro_run_ends_its_runs_killed(store, tmp_path: Path, signum: int):
@@ -136,8 +140,10 @@ def test_a_signalled_kedro_run_ends_its_runs_killed(store, tmp_path: Path, signu
     env = {**os.environ, "SLEEPY_READY": str(ready), "KEDRO_DISABLE_TELEMETRY": "true", "COLUMNS": "200",
            "PYTHONPATH": os.pathsep.join([str(project / "src"), os.environ.get("PYTHONPATH", "")])}  # fmt: skip
     with open(tmp_path / "kedro.log", "w") as log:
+        # a terminal's run, whatever started the suite: a background job inherits SIGINT ignored,
+        # and the hooks rightly leave an ignored signal ignored (the next test)
         proc = subprocess.Popen([sys.executable, "-m", "kedro", "run"], cwd=project, env=env, stdout=log,
-                                stderr=subprocess.STDOUT)  # fmt: skip
+                                stderr=subprocess.STDOUT, preexec_fn=_default_sigint)  # fmt: skip
     try:
         deadline = time.monotonic() + 60
         while not ready.is_file() or not ready.read_text():
