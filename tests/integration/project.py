@@ -33,10 +33,14 @@ def project_files() -> list[str]:
     return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
 
 
+def tiny_env() -> dict[str, str]:
+    """This process's environment with the tiny Kedro configuration, as every command here runs."""
+    return {**os.environ, "KEDRO_ENV": "tiny", "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl", "COLUMNS": "250"}
+
+
 def run_in(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
     """`cmd` in `cwd` with the tiny configuration; a failure shows the ends of its output."""
-    env = {**os.environ, "KEDRO_ENV": "tiny", "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl", "COLUMNS": "250"}
-    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(cmd, cwd=cwd, env=tiny_env(), capture_output=True, text=True, timeout=600)
     if check and proc.returncode != 0:
         raise AssertionError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
     return proc
@@ -101,13 +105,11 @@ class TinyProjectBuild:
             except BaseException as err:
                 self.status.write_text(f"the fresh copy failed: {err!r}")
                 raise
-            env = {**os.environ, "KEDRO_ENV": "tiny", "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl",
-                   "COLUMNS": "250"}  # fmt: skip
             status = shlex.quote(str(self.status))
             script = (f"{shlex.join(['dvc', 'repro', *BLOCKPUSH_STAGES])} > {shlex.quote(str(self.log))} 2>&1; "
                       f"echo $? > {status}.part && mv {status}.part {status}")  # fmt: skip
             # a session of its own, so that `stop` ends all of it (dvc and its kedro runs)
-            proc = subprocess.Popen(["bash", "-c", script], cwd=self.root, env=env, stdin=subprocess.DEVNULL,
+            proc = subprocess.Popen(["bash", "-c", script], cwd=self.root, env=tiny_env(), stdin=subprocess.DEVNULL,
                                     start_new_session=True)  # fmt: skip
             self.pid.write_text(str(proc.pid))
 
