@@ -15,11 +15,13 @@ blockpush:
       goal_keep: [0, 1, 3, 4]                    # condition on the blocks' xy only
     goal_rule: episode_end      # block push: the episode's last G frames; or random_future
     temperature: 1.0            # sampling temperature of the policy (1 = the authors' sampling)
-    # Optimisation sized for the main job on 2 CPU cores (about 15 minutes of training): the
+    # Optimisation sized for the main job on 2 CPU cores (about 8 minutes of training): the
     # paper's 350 epochs at a constant 1e-4 take hours here, so this warms up to 1e-3 and
     # decays it on a cosine. `kedro run --env paper` restores the paper's schedule.
+    # Held out against the cosine's length (studies/training_schedule.py, docs/performance.md):
+    # 10 epochs 0.08, 15 0.295, 20 0.825, 25 0.945; 100 epochs (2 threads) 0.91.
     optimization:
-      epochs: 100
+      epochs: 25
       batch_size: 64
       lr: 0.001
       lr_schedule: cosine
@@ -28,7 +30,7 @@ blockpush:
       betas: [0.9, 0.95]
       grad_clip: 1.0
       seed: 0
-      num_threads: 2
+      num_threads: 1            # at this width a second thread slows the step (2,345 against 1,620 samples/s, docs/performance.md)
       validation_batches: 50
       device: auto              # a CUDA device when there is one (each rank its LOCAL_RANK's), else cpu
       precision: auto           # bfloat16 autocast on CUDA, float32 on the CPU

@@ -291,10 +291,10 @@ class _HoldPolicy:
 
 
 def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, threads: int = 2,
-                       shape: str = "kitchen-default", videos: int = 0) -> tuple[float, float]:  # fmt: skip
-    """(env steps/s with a C-BeT policy of `shape` in the loop, env steps/s with no policy) of
-    kitchen rollouts in the evaluate stage's env pool (state-based), `videos` of them filmed at
-    128 px as the evaluate stage films them."""
+                       shape: str = "kitchen-default", videos: int = 0) -> tuple[float, float, float]:  # fmt: skip
+    """(env steps/s with a C-BeT policy of `shape` in the loop, env steps/s with no policy, the
+    share of the policy run's wall time spent in the policy) of kitchen rollouts in the evaluate
+    stage's env pool (state-based), `videos` of them filmed at 128 px as the evaluate stage films them."""
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     task = dataset_description("kitchen")
@@ -306,14 +306,13 @@ def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, 
     goals = GoalSet("bench", np.arange(k), [f"bench_{i}" for i in range(k)], np.arange(k),
                     np.zeros((k, cfg.goal_length, cfg.obs_dim), np.float32), np.zeros((k, 7), np.int64),
                     np.full(k, -1), np.zeros((k, cfg.obs_dim), np.float32))  # fmt: skip
-    rates = []
+    results = []
     with tempfile.TemporaryDirectory() as video_dir:
         for actor in (policy, _HoldPolicy()):
-            result = run_rollouts(actor, goals, task, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
-                                  record_video_for=videos, camera_size=128, video_dir=video_dir,
-                                  progress=False)  # fmt: skip
-            rates.append(result.env_steps_per_s)
-    return rates[0], rates[1]
+            results.append(run_rollouts(actor, goals, task, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
+                                        record_video_for=videos, camera_size=128, video_dir=video_dir,
+                                        progress=False))  # fmt: skip
+    return results[0].env_steps_per_s, results[1].env_steps_per_s, results[0].policy_s / results[0].wall_s
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -373,13 +372,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"nproc={nproc} samples_per_s={result['samples_per_s']:.0f} step_ms={step_ms:.1f} "
                   f"allreduce_ms={result['allreduce_ms']:.2f}")  # fmt: skip
     if args.bench == "kitchen-eval":
-        with_policy, physics = bench_kitchen_eval(args.envs, args.max_steps, args.workers, args.threads, args.shape,
-                                                  args.videos)  # fmt: skip
+        with_policy, physics, policy_share = bench_kitchen_eval(args.envs, args.max_steps, args.workers, args.threads,
+                                                                args.shape, args.videos)  # fmt: skip
         print(f"envs={args.envs} max_steps={args.max_steps} workers={args.workers} policy={args.shape} "
               f"videos={args.videos}")  # fmt: skip
         print(f"kitchen_eval_env_steps_per_s={with_policy:.0f}")
         print(f"physics_only_env_steps_per_s={physics:.0f}")
         print(f"fraction_of_physics_only={with_policy / physics:.2f}")
+        print(f"policy_share_of_wall_time={policy_share:.2f}")
     if args.bench == "visual-train-step":
         sps = bench_visual_train_step(args.batch_size, args.steps, threads=args.threads, keypoints=args.keypoints)
         print(f"batch={args.batch_size} keypoints={args.keypoints} maps=2 x 512x3x3 float16 threads={args.threads}")

@@ -46,6 +46,22 @@ def test_shapes_of_the_head():
     assert logits.shape == (3, 4, 4) and offsets.shape == (3, 4, 4, 2)
 
 
+@pytest.mark.parametrize("kw", [{}, {"conditioning": "none"}, {"conditioning": "label", "label_dim": 3},
+                                {"action_head": "continuous"}])  # fmt: skip
+def test_acting_on_the_last_token_alone_gives_the_full_forward_last_output(kw):
+    torch.manual_seed(0)
+    model = CBeT(tiny_config(**kw)).eval()
+    obs, goal, label = torch.randn(5, 4, 6), torch.randn(5, 2, 6), torch.randn(5, 3)
+    label = label if kw.get("conditioning") == "label" else None
+    logits, out = model(obs, goal, label)
+    last_logits, last_out = model.forward_last(obs, goal, label)
+    torch.testing.assert_close(last_out, out[:, -1], rtol=1e-5, atol=1e-6)
+    if logits is None:
+        assert last_logits is None
+    else:
+        torch.testing.assert_close(last_logits, logits[:, -1], rtol=1e-5, atol=1e-6)
+
+
 def test_causality_later_observations_do_not_change_earlier_outputs():
     torch.manual_seed(0)
     model = CBeT(tiny_config()).eval()

@@ -124,13 +124,17 @@ class CausalSelfAttention(nn.Module):
         self.attn_dropout = config.attn_dropout
         self.resid_dropout = Dropout(config.dropout)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, last_only: bool = False) -> torch.Tensor:
+        """[B, L, C] -> [B, L, C]; `last_only`: only the last position's output [B, 1, C]
+        (its query attends to every key, which is what the causal mask gives the last row)."""
         B, L, C = x.shape
         q, k, v = self.qkv(x).view(B, L, 3, self.n_head, C // self.n_head).permute(2, 0, 3, 1, 4)
+        if last_only:
+            q = q[:, :, -1:]
         y = F.scaled_dot_product_attention(
-            q, k, v, is_causal=True, dropout_p=self.attn_dropout if self.training else 0.0
+            q, k, v, is_causal=not last_only, dropout_p=self.attn_dropout if self.training else 0.0
         )
-        y = y.transpose(1, 2).reshape(B, L, C)
+        y = y.transpose(1, 2).reshape(B, q.shape[2], C)
         return self.resid_dropout(self.proj(y))
 
 
@@ -147,8 +151,8 @@ class Block(nn.Module):
             Dropout(config.dropout),
         )
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = x + self.attn(self.ln_1(x))
+    def forward(self, x: torch.Tensor, last_only: bool = False) -> torch.Tensor:
+        x = (x[:, -1:] if last_only else x) + self.attn(self.ln_1(x), last_only)
         return x + self.mlp(self.ln_2(x))
 
 
@@ -201,6 +205,14 @@ class CBeT(nn.Module):
         Without a goal (a "goal removed" run of a goal-conditioned model) the observation
         tokens keep the positions they have when a goal is present.
         """
+        B, T, _ = obs.shape
+        x = self._tokens(obs, goal, label)
+        for block in self.blocks:
+            x = block(x)
+        return self._head(x[:, -T:])  # the goal positions' outputs are dropped
+
+    def _tokens(self, obs: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None) -> torch.Tensor:
+        """The trunk's input: [goal tokens | observation tokens] embedded, positions added."""
         c = self.config
         B, T, _ = obs.shape
         obs = self._noisy(obs, self.obs_keep)
@@ -213,15 +225,27 @@ class CBeT(nn.Module):
         if c.conditioning == "goal" and goal is not None:
             tokens = torch.cat([self.embed(self._noisy(goal, self.goal_keep)), tokens], dim=1)
             pos = self.pos[:, : goal.shape[1] + T]
-        x = self.drop(tokens + pos)
-        for block in self.blocks:
-            x = block(x)
-        out = self.head(self.ln_f(x[:, -T:]))  # the goal positions' outputs are dropped
+        return self.drop(tokens + pos)
+
+    def _head(self, x: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor]:
+        """Trunk outputs [B, T, C] -> (logits [B, T, K], offsets [B, T, K, A]) or (None, actions [B, T, A])."""
+        c = self.config
+        out = self.head(self.ln_f(x))
         if c.action_head == "continuous":
             return None, out
-        logits = out[..., : c.n_bins]
-        offsets = out[..., c.n_bins :].reshape(B, T, c.n_bins, c.action_dim)
-        return logits, offsets
+        B, T, _ = out.shape
+        return out[..., : c.n_bins], out[..., c.n_bins :].reshape(B, T, c.n_bins, c.action_dim)
+
+    def forward_last(
+        self, obs: torch.Tensor, goal: torch.Tensor | None = None, label: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor | None, torch.Tensor]:
+        """`forward` for the last observation token only (what acting reads): the last block
+        and the head run on one position instead of T, the same outputs to rounding."""
+        x = self._tokens(obs, goal, label)
+        for block in self.blocks[:-1]:
+            x = block(x)
+        logits, out = self._head(self.blocks[-1](x, last_only=True))
+        return (None if logits is None else logits[:, -1]), out[:, -1]
 
     def losses(self, batch, bin_centers: torch.Tensor) -> dict[str, torch.Tensor]:
         """The training objective on a `Batch`, conditioned the way the model was configured."""
@@ -251,10 +275,10 @@ class CBeT(nn.Module):
     ) -> torch.Tensor:
         """The action for the last token of each window: sampled from the bins, or the
         continuous head's output (deterministic)."""
-        logits, out = self(obs, goal, label)
+        logits, out = self.forward_last(obs, goal, label)
         if logits is None:
-            return out[:, -1]
-        return sample_actions(logits[:, -1], out[:, -1], bin_centers, temperature, generator)
+            return out
+        return sample_actions(logits, out, bin_centers, temperature, generator)
 
 
 # ---------------------------------------------------------------------------- loss
