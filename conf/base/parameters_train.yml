@@ -15,15 +15,15 @@ blockpush:
       goal_keep: [0, 1, 3, 4]                    # condition on the blocks' xy only
     goal_rule: episode_end      # block push: the episode's last G frames; or random_future
     temperature: 1.0            # sampling temperature of the policy (1 = the authors' sampling)
-    # Optimisation sized for the main job on 2 CPU cores (about 8 minutes of training): the
-    # paper's 350 epochs at a constant 1e-4 take hours here, so this warms up to 1e-3 and
+    # Optimisation sized for the main job on 2 CPU cores (about 7 minutes of training): the
+    # paper's 350 epochs at a constant 1e-4 take hours here, so this warms up to 2e-3 and
     # decays it on a cosine. `kedro run --env paper` restores the paper's schedule.
-    # Held out against the cosine's length (studies/training_schedule.py, docs/performance.md):
-    # 10 epochs 0.08, 15 0.295, 20 0.825, 25 0.945; 100 epochs (2 threads) 0.91.
+    # Held out against the schedule (studies/training_schedule.py, docs/performance.md): at
+    # 1e-3, 10 epochs 0.08, 15 0.295, 20 0.825, 25 0.945, 100 (2 threads) 0.91; 20 at 2e-3 0.935.
     optimization:
-      epochs: 25
+      epochs: 20
       batch_size: 64
-      lr: 0.001
+      lr: 0.002
       lr_schedule: cosine
       warmup_steps: 1000
       weight_decay: 0.1

@@ -19,13 +19,15 @@ import hashlib
 import json
 import os
 import shutil
+import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 from cbet_pipeline.studies.parameters import DATASET
 from cbet_pipeline.studies.records import RecordLines
 from cbet_pipeline.studies.reproducibility import fresh_copy
-from cbet_pipeline.studies.scaling import run_stage
+from cbet_pipeline.studies.scaling import kedro_environment
 
 # What train and evaluate read that the stages before them wrote.
 INPUTS = ("data/01_raw/{d}", "data/02_intermediate/{d}", "data/06_models/{d}/bins")
@@ -69,7 +71,12 @@ def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict
         if not (root / rel).exists():
             raise FileNotFoundError(f"{root / rel} is missing: run `dvc repro bins@{dataset}` in {root} first")
         link_tree(root / rel, copy / rel)
-    stage = run_stage(copy, ["--pipelines", "train,evaluate", "--namespaces", dataset, "--params", params], log)
+    command = ["kedro", "run", "--pipelines", "train,evaluate", "--namespaces", dataset, "--params", params]
+    log.write(f"$ {' '.join(command)}\n")
+    log.flush()
+    t0 = time.perf_counter()  # nothing sampled beside it (scaling.run_stage's memory poller takes a core's quarter)
+    subprocess.run(command, cwd=copy, env=kedro_environment(), stdout=log, stderr=subprocess.STDOUT, check=True)
+    wall_s = time.perf_counter() - t0
     reporting = copy / "data/08_reporting" / dataset
     train = json.loads((reporting / "train_metrics.json").read_text())
     history = json.loads((reporting / "train_history.json").read_text())
@@ -85,7 +92,7 @@ def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict
         "final_validation_class_loss": round(history[-1]["validation_class_loss"], 4),
         "lowest_validation_class_loss": round(best["validation_class_loss"], 4),
         "lowest_at_epoch": best["epoch"],
-        "train_and_evaluate_wall_s": stage["wall_s"],
+        "train_and_evaluate_wall_s": round(wall_s, 1),
         "policy_sha256": folder_digest(copy / "data/06_models" / dataset / "cbet"),
     }
 
