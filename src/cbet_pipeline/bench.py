@@ -19,6 +19,7 @@ heads, the C-BeT trunk, backward and AdamW. visual-eval times goal-conditioned r
 keypoint visual policy in the block-push simulator, in env steps per second: both cameras
 rendered every step, each frame through its ResNet-18 to the map stage and its keypoint head.
 layer4-finetune-step times fine-tuning ResNet-18's last stage on cached layer3 maps.
+policy-act times the kitchen policy's batched act_batch alone (no simulator), in ms per step.
 kitchen-eval times kitchen rollouts in the evaluate stage's env pool, in env steps per second,
 with a C-BeT policy batched over all envs in the loop and with no policy at all (the physics
 ceiling).
@@ -290,18 +291,46 @@ class _HoldPolicy:
         return np.zeros((len(observations), 9), np.float32)
 
 
+def _kitchen_policy(shape: str) -> Policy:
+    """A C-BeT policy of `shape` with fresh weights, unit normaliser and random bins (9-D actions)."""
+    torch.manual_seed(0)
+    cfg = CBeTConfig(**SHAPES[shape])
+    rng = np.random.default_rng(0)
+    normalizer = Normalizer(np.zeros(cfg.obs_dim, np.float32), np.ones(cfg.obs_dim, np.float32))
+    return Policy(CBeT(cfg), normalizer, rng.uniform(-0.2, 0.2, (cfg.n_bins, 9)).astype(np.float32), seed=0)
+
+
+def bench_policy_act(shape: str = "kitchen-default", envs: int = 100, steps: int = 100, rounds: int = 5,
+                     threads: int = 2) -> list[float]:  # fmt: skip
+    """Milliseconds per batched `act_batch` over `envs` envs, per round of `steps` calls: the
+    policy's part of a rollout step without the simulator beside it."""
+    torch.set_num_threads(threads)
+    policy = _kitchen_policy(shape)
+    rng = np.random.default_rng(1)
+    cfg = policy.config
+    obs = rng.normal(size=(envs, cfg.obs_dim)).astype(np.float32)
+    goals = rng.normal(size=(envs, cfg.goal_length, cfg.obs_dim)).astype(np.float32)
+    active = np.ones(envs, bool)
+    for _ in range(20):
+        policy.act_batch(obs, goals, active=active)
+    times = []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            policy.act_batch(obs, goals, active=active)
+        times.append(1000 * (time.perf_counter() - t0) / steps)
+    return times
+
+
 def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, threads: int = 2,
                        shape: str = "kitchen-default", videos: int = 0) -> tuple[float, float, float]:  # fmt: skip
     """(env steps/s with a C-BeT policy of `shape` in the loop, env steps/s with no policy, the
     share of the policy run's wall time spent in the policy) of kitchen rollouts in the evaluate
     stage's env pool (state-based), `videos` of them filmed at 128 px as the evaluate stage films them."""
     torch.set_num_threads(threads)
-    torch.manual_seed(0)
     task = dataset_description("kitchen")
-    cfg = CBeTConfig(**SHAPES[shape])
-    rng = np.random.default_rng(0)
-    normalizer = Normalizer(np.zeros(cfg.obs_dim, np.float32), np.ones(cfg.obs_dim, np.float32))
-    policy = Policy(CBeT(cfg), normalizer, rng.uniform(-0.2, 0.2, (cfg.n_bins, 9)).astype(np.float32), seed=0)
+    policy = _kitchen_policy(shape)
+    cfg = policy.config
     k = envs // 2
     goals = GoalSet("bench", np.arange(k), [f"bench_{i}" for i in range(k)], np.arange(k),
                     np.zeros((k, cfg.goal_length, cfg.obs_dim), np.float32), np.zeros((k, 7), np.int64),
@@ -363,6 +392,12 @@ def main(argv: list[str] | None = None) -> int:
     ke.add_argument("--threads", type=int, default=2)
     ke.add_argument("--shape", choices=["kitchen", "kitchen-default"], default="kitchen-default")
     ke.add_argument("--videos", type=int, default=0, help="rollouts filmed at 128 px (the evaluate stage films 2)")
+    pa = sub.add_parser("policy-act", help="ms per batched act_batch of a kitchen-sized C-BeT policy, no simulator")
+    pa.add_argument("--envs", type=int, default=100)
+    pa.add_argument("--steps", type=int, default=100)
+    pa.add_argument("--rounds", type=int, default=5)
+    pa.add_argument("--threads", type=int, default=2)
+    pa.add_argument("--shape", choices=["kitchen", "kitchen-default"], default="kitchen-default")
     args = parser.parse_args(argv)
     if args.bench == "ddp":
         print(f"shape={args.shape} global_batch={args.batch_size} threads_per_process={args.threads} backend=gloo")
@@ -380,6 +415,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"physics_only_env_steps_per_s={physics:.0f}")
         print(f"fraction_of_physics_only={with_policy / physics:.2f}")
         print(f"policy_share_of_wall_time={policy_share:.2f}")
+    if args.bench == "policy-act":
+        times = bench_policy_act(args.shape, args.envs, args.steps, args.rounds, args.threads)
+        print(f"envs={args.envs} policy={args.shape} threads={args.threads} rounds of {args.steps} calls")
+        print("act_batch_ms_per_step=" + " ".join(f"{t:.2f}" for t in times))
     if args.bench == "visual-train-step":
         sps = bench_visual_train_step(args.batch_size, args.steps, threads=args.threads, keypoints=args.keypoints)
         print(f"batch={args.batch_size} keypoints={args.keypoints} maps=2 x 512x3x3 float16 threads={args.threads}")

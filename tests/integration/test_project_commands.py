@@ -64,6 +64,9 @@ def test_kedro_and_torchrun_train_data_parallel_with_rank_zero_logging(project):
         assert [m.step for m in client.get_metric_history(run.info.run_id, "train.train_loss")] == [0, 1]
         policy = Policy.load(project / "data/06_models/blockpush/cbet")
         assert policy.metadata["epochs"] == 2
+        # that run's recipe is the tiny one's (one thread), so its finished checkpoint would make
+        # torchrun resume at its end, with no epoch left to log: start torchrun from scratch
+        (project / "data/06_models/blockpush/checkpoints/cbet_last.pt").unlink()
         log = run_in([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2",
                     "-m", "cbet_pipeline.torchrun", "--dataset", "blockpush", "--env", "tiny"], project)  # fmt: skip
         run = client.search_runs([experiment], order_by=["attributes.start_time DESC"], max_results=1)[0]

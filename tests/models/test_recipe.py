@@ -16,7 +16,7 @@ def _params(stage: str) -> dict:
 
 def test_unknown_keys_are_refused_wherever_they_are():
     recipe = training_recipe(_params("train"))
-    assert recipe.model["window"] == 5 and recipe.train_config().epochs == 100
+    assert recipe.model["window"] == 5 and recipe.train_config().epochs == 20
     with pytest.raises(ValueError, match=r"unknown training recipe parameters \['epochs'\]"):
         TrainingRecipe.from_params({"epochs": 3})
     with pytest.raises(ValueError, match=r"unknown cbet model parameters \['windw'\]"):
@@ -40,7 +40,9 @@ def test_visual_chain_and_methods_are_the_train_recipe_with_their_overrides():
     recipe = training_recipe(_params("train"))
     visual = visual_training_recipe(_params("train"), _params("train_visual"))
     assert visual.model == {**recipe.model, "obs_keep": None, "goal_keep": None, "input_noise": 0.0}
-    assert visual.train_config().epochs == 80 and visual.train_config().lr == recipe.train_config().lr
+    # the visual recipe keeps its own learning rate; what it does not set comes from the train recipe
+    assert visual.train_config().epochs == 80 and visual.train_config().lr == 0.001 != recipe.train_config().lr
+    assert visual.train_config().batch_size == recipe.train_config().batch_size
     compare = _params("compare")
     specs = {m: MethodSpec.from_params(m, block, recipe, compare["common"]) for m, block in compare["methods"].items()}
     assert specs["cbet"].model == recipe.model and specs["cbet"].train_config(2).epochs == 35
