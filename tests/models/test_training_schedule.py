@@ -1,6 +1,8 @@
 """The convergence-curve study's pieces that need no training: its parameters and digests."""
 
-from cbet_pipeline.studies.training_schedule import folder_digest, link_tree, schedule_params
+import pytest
+
+from cbet_pipeline.studies.training_schedule import folder_digest, link_tree, main, schedule_params
 
 
 def test_a_schedule_overrides_only_what_it_names():
@@ -21,3 +23,9 @@ def test_linked_inputs_have_the_sources_bytes_and_the_digest_sees_a_changed_file
     (tmp_path / "copy" / "steps.parquet").unlink()  # a new file, not a write through the shared link
     (tmp_path / "copy" / "steps.parquet").write_bytes(b"\x00\x02")
     assert folder_digest(tmp_path / "copy") != folder_digest(source)
+
+
+def test_a_project_without_its_play_data_is_refused_before_any_copy(tmp_path):
+    with pytest.raises(FileNotFoundError, match="data/01_raw/blockpush is missing"):
+        main(["--root", str(tmp_path), "--epochs", "1", "--workdir", str(tmp_path / "work")])
+    assert not (tmp_path / "work" / "epochs-1").exists()

@@ -24,6 +24,9 @@ import tempfile
 import time
 from pathlib import Path
 
+import pandas as pd
+
+from cbet_pipeline.evaluation.run import markdown_table
 from cbet_pipeline.studies.parameters import DATASET
 from cbet_pipeline.studies.records import RecordLines
 from cbet_pipeline.studies.reproducibility import fresh_copy
@@ -63,13 +66,20 @@ def schedule_params(dataset: str, epochs: int, threads: int | None, batch_size: 
     return ",".join(f"{prefix}{key}={value}" for key, value in chosen.items() if value is not None)
 
 
-def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict:
-    """Train and evaluate once in `copy` (made fresh from `root`); the row of its figures."""
-    fresh_copy(root, copy)
-    for pattern in INPUTS:
-        rel = pattern.format(d=dataset)
+def input_folders(root: Path, dataset: str) -> list[str]:
+    """The folders of `root` that train and evaluate read, checked before any copy is made."""
+    folders = [pattern.format(d=dataset) for pattern in INPUTS]
+    for rel in folders:
         if not (root / rel).exists():
             raise FileNotFoundError(f"{root / rel} is missing: run `dvc repro bins@{dataset}` in {root} first")
+    return folders
+
+
+def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict:
+    """Train and evaluate once in `copy` (made fresh from `root`); the row of its figures."""
+    folders = input_folders(root, dataset)
+    fresh_copy(root, copy)
+    for rel in folders:
         link_tree(root / rel, copy / rel)
     command = ["kedro", "run", "--pipelines", "train,evaluate", "--namespaces", dataset, "--params", params]
     log.write(f"$ {' '.join(command)}\n")
@@ -98,10 +108,8 @@ def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict
 
 
 def markdown(rows: list[dict]) -> str:
-    keys = ("params", *SCORES, "train_samples", "train_wall_s", "train_samples_per_s", "final_validation_class_loss")
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    lines += ["| " + " | ".join(str(row.get(k)) for k in keys) + " |" for row in rows]
-    return "\n".join(lines)
+    columns = [*SCORES, "train_samples", "train_wall_s", "train_samples_per_s", "final_validation_class_loss"]
+    return markdown_table(pd.DataFrame(rows).set_index("params")[columns])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,6 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     root = args.root.resolve()
     workdir = args.workdir or Path(tempfile.mkdtemp(prefix="training-schedule-"))
     workdir.mkdir(parents=True, exist_ok=True)
+    input_folders(root, args.dataset)  # a missing input fails before the first copy, not after a training
     lines, rows = RecordLines(), []
     with open(workdir / "training_schedule.log", "a") as log:
         for epochs in args.epochs:
