@@ -7,8 +7,8 @@
 fork:
   compare_visual:
     common:
-      seeds: [0, 1, 2]
-      parallel_seeds: 3         # seeds trained at once, one thread each
+      seeds: [0, 1, 2, 3, 4]    # 5, not 3: the t-interval's half-width is 2.48 seed deviations at 3 seeds, 1.24 at 5
+      parallel_seeds: 3         # seeds trained at once, one thread each (seeds already run with these settings are reused)
       goal_length: 10           # the visual recipe's (parameters_train_visual.yml)
       num_goals: 60             # per goal set, as `evaluate_visual`: 40 route frames + 20 goal areas
       goal_seed: 0

@@ -13,10 +13,12 @@ import yaml
 from cbet_pipeline.comparison import (
     MethodSpec,
     SeedRecord,
+    comparison_id,
     log_child_run,
     mean_ci95,
     parent_run,
     records_from_child_runs,
+    reusable_records,
     summary_table,
     table_markdown,
 )
@@ -129,3 +131,29 @@ def test_table_is_rebuilt_from_the_child_runs(tmp_path):
     markdown = table_markdown(summary_table(records, ["cbet", "gcbc"], {"cbet": 0.90, "gcbc": None}))
     assert "| cbet | 3 | 0.900 |" in markdown
     assert markdown.splitlines()[2].endswith("| 0.90 |") and markdown.splitlines()[3].endswith("| n/a |")
+
+
+def test_a_resumed_comparison_reuses_only_seeds_run_with_the_same_settings(tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    assert comparison_id({"seeds": [0, 1, 2], "parallel_seeds": 3, "num_goals": 6}, "data", {}) == comparison_id(
+        {"seeds": [0, 1, 2, 3, 4], "parallel_seeds": 2, "num_goals": 6}, "data", {})  # more seeds: the same comparison
+    assert comparison_id({"num_goals": 6}, "data", {}) != comparison_id({"num_goals": 7}, "data", {})
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    experiment = client.create_experiment("resume-test", artifact_location=str(tmp_path / "artifacts"))
+    parent = parent_run(client, experiment, "abc123")
+    spec = MethodSpec.from_params("cbet", COMPARE["methods"]["cbet"], RECIPE, COMPARE["common"])
+    warmer = MethodSpec.from_params("cbet", {**COMPARE["methods"]["cbet"], "temperature": 0.5}, RECIPE, COMPARE["common"])
+    policy = tmp_path / "policy0"
+    policy.mkdir()
+    (policy / "config.json").write_text("{}")
+    run0 = log_child_run(client, experiment, parent, spec, SeedRecord("cbet", 0, {"heldout_goal_score": 0.7}, str(policy)))
+    log_child_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.8}))
+    log_child_run(client, experiment, parent, warmer, SeedRecord("cbet", 1, {"heldout_goal_score": 0.9}))  # latest
+    dirs = {s: tmp_path / "out" / f"seed{s}" for s in (0, 1, 2)}
+    found = reusable_records(client, experiment, parent, spec, [0, 1, 2], dirs)
+    assert sorted(found) == [0]  # seed 1's latest run is another temperature; seed 2 never ran
+    run_id, record = found[0]
+    assert run_id == run0 and record.metrics == {"heldout_goal_score": 0.7}
+    assert (dirs[0] / "policy" / "config.json").read_text() == "{}"  # the policy is back where the stage writes it
+    assert sorted(reusable_records(client, experiment, parent, warmer, [0, 1], dirs)) == [1]

@@ -20,6 +20,7 @@ from cbet_pipeline.comparison.runs import (
     log_child_run,
     parent_run,
     records_from_child_runs,
+    reusable_records,
 )
 from cbet_pipeline.comparison.statistics import (
     SUMMARY_METRICS,
@@ -42,6 +43,7 @@ __all__ = [
     "parent_run",
     "plot_comparison",
     "records_from_child_runs",
+    "reusable_records",
     "run_method_seed",
     "run_seeds",
     "summary_table",

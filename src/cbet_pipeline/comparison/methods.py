@@ -58,6 +58,10 @@ class MethodSpec:
     def train_config(self, seed: int) -> TrainConfig:
         return self.recipe.train_config(seed=int(seed))
 
+    def as_run(self, parallel: int) -> MethodSpec:
+        """The spec as `run_seeds` trains it: one thread per seed when seeds run side by side."""
+        return self.with_threads(1) if parallel > 1 else self
+
     def with_threads(self, threads: int) -> MethodSpec:
         """The same method trained with `threads` torch threads (seeds run side by side)."""
         recipe = dataclasses.replace(self.recipe, optimization={**self.recipe.optimization, "num_threads": threads})
@@ -65,7 +69,8 @@ class MethodSpec:
 
     def params(self) -> dict[str, str]:
         """Flat MLflow params of the child run."""
-        flat = {"method": self.name, "architecture": self.architecture, "goal_rule": self.goal_rule}
+        flat = {"method": self.name, "architecture": self.architecture, "goal_rule": self.goal_rule,
+                "temperature": str(self.temperature)}
         flat.update({f"model.{k}": json.dumps(v) if isinstance(v, list) else str(v) for k, v in self.model.items()})
         flat.update({f"optimization.{k}": str(v) for k, v in self.optimization.items()})
         return flat
@@ -137,14 +142,15 @@ def run_seeds(
     encoder: VisualEncoder | None = None,
 ) -> list[SeedRecord]:
     """Every seed of one method; with `parallel` > 1, that many seeds at once in spawned
-    processes, each with one thread and its simulators in-process. (Two single-thread
-    trainings on 2 cores train about 1.4x faster than one two-thread training.)"""
+    processes, each with one thread and its simulators in-process, even when one seed is left
+    (so a resumed comparison trains its seeds as the first run did). Two single-thread
+    trainings on 2 cores train about 1.4x faster than one two-thread training."""
     jobs = []
     for i, seed in enumerate(seeds):
         seed_dir = Path(run_dir) / f"seed{seed}"
         videos = seed_dir / "videos" if i == 0 and videos_for_first_seed and evaluate_config.videos else None
         jobs.append((spec, int(seed), seed_dir / "policy", videos))
-    if parallel <= 1 or len(jobs) == 1:
+    if parallel <= 1:
         return [run_method_seed(task, s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v,
                                 observations, encoder) for s, seed, p, v in jobs]  # fmt: skip
     config = dataclasses.replace(evaluate_config, workers=1, num_threads=1)
@@ -152,7 +158,7 @@ def run_seeds(
         min(parallel, len(jobs)), mp_context=spawn_context(), initializer=die_with_parent
     ) as pool:
         futures = [
-            pool.submit(run_method_seed, task, s.with_threads(1), seed, steps, episodes,
+            pool.submit(run_method_seed, task, s.as_run(parallel), seed, steps, episodes,
                         bin_centers, goal_sets, config, p, v, observations, encoder)
             for s, seed, p, v in jobs
         ]  # fmt: skip

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from mlflow.artifacts import download_artifacts
 from mlflow.tracking import MlflowClient
 
 from cbet_pipeline.comparison.methods import MethodSpec, SeedRecord
@@ -42,3 +43,28 @@ def records_from_child_runs(client: MlflowClient, experiment_id: str, parent_id:
         if key not in latest:
             latest[key] = SeedRecord(key[0], key[1], dict(run.data.metrics))
     return sorted(latest.values(), key=lambda r: (r.method, r.seed))
+
+
+def reusable_records(client: MlflowClient, experiment_id: str, parent_id: str, spec: MethodSpec, seeds: list[int],
+                     seed_dirs: dict[int, Path]) -> dict[int, tuple[str, SeedRecord]]:  # fmt: skip
+    """The seeds of `spec` whose latest child run of this comparison ran with exactly `spec`'s
+    settings, as (run id, record), their artifacts (policy, videos) downloaded into `seed_dirs`: a
+    comparison given more seeds, or stopped part-way, trains only what it lacks. (The id covers
+    the shared settings and the data; the method's own are matched here, param by param.)"""
+    latest: dict[int, Any] = {}
+    for run in child_runs(client, experiment_id, parent_id):  # newest first
+        if run.data.tags.get(METHOD_TAG) == spec.name:
+            latest.setdefault(int(run.data.tags.get(SEED_TAG, -1)), run)
+    found = {}
+    for seed in seeds:
+        run = latest.get(int(seed))
+        wanted = {**spec.params(), "seed": str(seed)}
+        if run is None or any(run.data.params.get(k) != str(v)[:500] for k, v in wanted.items()):
+            continue
+        seed_dirs[seed].mkdir(parents=True, exist_ok=True)
+        download_artifacts(run_id=run.info.run_id, dst_path=str(seed_dirs[seed]), tracking_uri=client.tracking_uri)
+        policy = seed_dirs[seed] / "policy"
+        record = SeedRecord(spec.name, int(seed), dict(run.data.metrics), str(policy) if policy.is_dir() else None,
+                            params=dict(run.data.params))  # fmt: skip
+        found[seed] = (run.info.run_id, record)
+    return found

@@ -72,8 +72,13 @@ def table_markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+NOT_IDENTIFYING = ("seeds", "parallel_seeds")  # keys of `common` that say what to run, not what is compared
+
+
 def comparison_id(common: dict[str, Any], data_fingerprint: str, goal_sets: dict[str, GoalSet]) -> str:
-    """Identifies one comparison: its shared settings, its data and its goal sets."""
+    """Identifies one comparison: its shared settings, its data and its goal sets. Which seeds
+    run, and how many at once, are not part of it: more seeds extend the same comparison."""
+    common = {k: v for k, v in common.items() if k not in NOT_IDENTIFYING}
     blob = json.dumps({"common": common, "data": data_fingerprint,
                        "goals": {k: g.episode_name for k, g in goal_sets.items()}}, sort_keys=True, default=str)  # fmt: skip
     return hashlib.sha256(blob.encode()).hexdigest()[:12]

@@ -18,6 +18,7 @@ from cbet_pipeline.comparison import (
     parent_run,
     plot_comparison,
     records_from_child_runs,
+    reusable_records,
     run_seeds,
     summary_table,
     table_markdown,
@@ -72,18 +73,25 @@ def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins:
     experiment = active_experiment_id(client)
     visual = encoder is not None
     cid = _comparison(episodes, sets, common, VISUAL_PREFIX if visual else "", observations if visual else None)
-    parent = parent_run(client, experiment, cid, {"seeds": common["seeds"], "methods": list(params["methods"])})
+    parent = parent_run(client, experiment, cid, {"methods": list(params["methods"])})
     if run_dir.exists():
         shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
-    records = run_seeds(task, spec, list(common["seeds"]), steps, episodes, bins.centers, sets, evaluate, run_dir,
-                        parallel=int(common.get("parallel_seeds", 1)), observations=observations,
-                        encoder=encoder)  # fmt: skip
-    seeds = []
+    all_seeds, parallel = [int(s) for s in common["seeds"]], int(common.get("parallel_seeds", 1))
+    done = reusable_records(client, experiment, parent, spec.as_run(parallel), all_seeds,
+                            {s: run_dir / f"seed{s}" for s in all_seeds})  # fmt: skip
+    if done:
+        log.info("%s: seeds %s already in comparison %s with these settings, not trained again", method,
+                 sorted(done), cid)  # fmt: skip
+    todo = [s for s in all_seeds if s not in done]
+    records = run_seeds(task, spec, todo, steps, episodes, bins.centers, sets, evaluate, run_dir, parallel=parallel,
+                        videos_for_first_seed=all_seeds[0] not in done, observations=observations,
+                        encoder=encoder) if todo else []  # fmt: skip
     for record in records:
         run_id = log_child_run(client, experiment, parent, spec, record)
         log.info("%s seed %d: heldout_goal_score %.3f (MLflow run %s)", method, record.seed,
                  record.metrics["heldout_goal_score"], run_id)  # fmt: skip
-        seeds.append({"seed": record.seed, "run_id": run_id, "metrics": record.metrics})
+        done[record.seed] = (run_id, record)
+    seeds = [{"seed": s, "run_id": done[s][0], "metrics": done[s][1].metrics} for s in all_seeds]
     return {"method": method, "comparison_id": cid, "parent_run_id": parent, "seeds": seeds}
 
 
