@@ -5,7 +5,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -140,19 +141,27 @@ def run_seeds(
     videos_for_first_seed: bool = True,
     observations: Any = None,
     encoder: VisualEncoder | None = None,
+    on_record: Callable[[SeedRecord], None] | None = None,
 ) -> list[SeedRecord]:
-    """Every seed of one method; with `parallel` > 1, that many seeds at once in spawned
-    processes, each with one thread and its simulators in-process, even when one seed is left
-    (so a resumed comparison trains its seeds as the first run did). Two single-thread
-    trainings on 2 cores train about 1.4x faster than one two-thread training."""
+    """Every seed of one method, in `seeds`' order; with `parallel` > 1, that many seeds at once
+    in spawned processes, each with one thread and its simulators in-process, even when one seed
+    is left (so a resumed comparison trains its seeds as the first run did). Two single-thread
+    trainings on 2 cores train about 1.4x faster than one two-thread training. `on_record` gets
+    each seed's record as soon as it is done (where the comparison logs it, so a run stopped
+    part-way keeps its finished seeds)."""
+    on_record = on_record or (lambda record: None)
     jobs = []
     for i, seed in enumerate(seeds):
         seed_dir = Path(run_dir) / f"seed{seed}"
         videos = seed_dir / "videos" if i == 0 and videos_for_first_seed and evaluate_config.videos else None
         jobs.append((spec, int(seed), seed_dir / "policy", videos))
     if parallel <= 1:
-        return [run_method_seed(task, s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config, p, v,
-                                observations, encoder) for s, seed, p, v in jobs]  # fmt: skip
+        records = []
+        for s, seed, p, v in jobs:
+            records.append(run_method_seed(task, s, seed, steps, episodes, bin_centers, goal_sets, evaluate_config,
+                                           p, v, observations, encoder))  # fmt: skip
+            on_record(records[-1])
+        return records
     config = dataclasses.replace(evaluate_config, workers=1, num_threads=1)
     with ProcessPoolExecutor(
         min(parallel, len(jobs)), mp_context=spawn_context(), initializer=die_with_parent
@@ -162,6 +171,8 @@ def run_seeds(
                         bin_centers, goal_sets, config, p, v, observations, encoder)
             for s, seed, p, v in jobs
         ]  # fmt: skip
+        for future in as_completed(futures):
+            on_record(future.result())
         return [f.result() for f in futures]
 
 

@@ -82,15 +82,17 @@ def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins:
     if done:
         log.info("%s: seeds %s already in comparison %s with these settings, not trained again", method,
                  sorted(done), cid)  # fmt: skip
-    todo = [s for s in all_seeds if s not in done]
-    records = run_seeds(task, spec, todo, steps, episodes, bins.centers, sets, evaluate, run_dir, parallel=parallel,
-                        videos_for_first_seed=all_seeds[0] not in done, observations=observations,
-                        encoder=encoder) if todo else []  # fmt: skip
-    for record in records:
+
+    def log_seed(record) -> None:
         run_id = log_child_run(client, experiment, parent, spec, record)
         log.info("%s seed %d: heldout_goal_score %.3f (MLflow run %s)", method, record.seed,
                  record.metrics["heldout_goal_score"], run_id)  # fmt: skip
         done[record.seed] = (run_id, record)
+
+    if todo := [s for s in all_seeds if s not in done]:
+        run_seeds(task, spec, todo, steps, episodes, bins.centers, sets, evaluate, run_dir, parallel=parallel,
+                  videos_for_first_seed=all_seeds[0] not in done, observations=observations, encoder=encoder,
+                  on_record=log_seed)  # fmt: skip
     seeds = [{"seed": s, "run_id": done[s][0], "metrics": done[s][1].metrics} for s in all_seeds]
     return {"method": method, "comparison_id": cid, "parent_run_id": parent, "seeds": seeds}
 
