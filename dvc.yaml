@@ -34,9 +34,11 @@ stages:
       - src/cbet_pipeline/datasets/foreign.py
       - src/cbet_pipeline/datasets/recordings.py
       - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
     params:
       - conf/base/parameters_collect.yml:
           - ${item.dataset}.collect
@@ -64,9 +66,11 @@ stages:
         - src/cbet_pipeline/datasets/recordings.py
         - src/cbet_pipeline/datasets/tables.py
         - src/cbet_pipeline/files.py
+        - src/cbet_pipeline/metrics.py
         - src/cbet_pipeline/pipelines/__init__.py
         - src/cbet_pipeline/processes.py
         - src/cbet_pipeline/progress.py
+        - src/cbet_pipeline/seeding.py
       params:
         - conf/base/parameters_ingest.yml:
             - ${key}.ingest
@@ -99,6 +103,7 @@ stages:
         - src/cbet_pipeline/pipelines/__init__.py
         - src/cbet_pipeline/processes.py
         - src/cbet_pipeline/progress.py
+        - src/cbet_pipeline/seeding.py
       outs:
         - data/09_export/${key}
 
@@ -118,6 +123,7 @@ stages:
       - src/cbet_pipeline/datasets/bins.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
     params:
       - conf/base/parameters_bins.yml:
@@ -152,6 +158,7 @@ stages:
       - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -201,6 +208,7 @@ stages:
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -246,6 +254,7 @@ stages:
       - src/cbet_pipeline/datasets/recordings.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
@@ -296,6 +305,7 @@ stages:
       - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -346,6 +356,7 @@ stages:
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -390,6 +401,7 @@ stages:
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -430,6 +442,7 @@ stages:
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -470,6 +483,7 @@ stages:
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -504,11 +518,10 @@ stages:
       - src/cbet_pipeline/datasets/__init__.py
       - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
-      - src/cbet_pipeline/datasets/encoders.py
-      - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -545,12 +558,14 @@ stages:
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
       - src/cbet_pipeline/datasets/base.py
+      - src/cbet_pipeline/datasets/bins.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/encoders.py
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
@@ -558,7 +573,6 @@ stages:
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
       - src/cbet_pipeline/tracking.py
-      - src/cbet_pipeline/datasets/bins.py
     params:
       - conf/base/parameters_train.yml:
           - ${item.dataset}.train
@@ -591,13 +605,10 @@ stages:
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
-      - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
-      - src/cbet_pipeline/datasets/encoders.py
-      - src/cbet_pipeline/datasets/paths.py
-      - src/cbet_pipeline/datasets/tables.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
+      - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
       - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py

@@ -11,6 +11,20 @@ from typing import Any, TypeVar
 T = TypeVar("T")
 
 
+def is_int(value: object) -> bool:
+    """An integer as JSON and YAML give one: 12.0 and true are not."""
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def is_number(value: object) -> bool:
+    """A real number, not a bool (which Python counts as an int)."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def is_finite_number(value: object) -> bool:
+    return is_number(value) and math.isfinite(value)
+
+
 def config_from_params(cls: type[T], params: dict[str, Any], **extra: Any) -> T:
     """A config dataclass from a parameters block; YAML lists become tuples.
 
@@ -54,9 +68,9 @@ def _mismatch(hint: Any, value: Any) -> str | None:
     if hint is bool:
         return None if isinstance(value, bool) else "expected true or false"
     if hint is int:
-        return None if isinstance(value, int) and not isinstance(value, bool) else "expected an integer"
+        return None if is_int(value) else "expected an integer"
     if hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if not is_number(value):
             return "expected a number"
         return None if math.isfinite(value) else "expected a finite number"
     if hint is str:

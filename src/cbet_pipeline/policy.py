@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cbet_pipeline.configs import is_int
 from cbet_pipeline.data.windows import Normalizer, ObservationProcessor, RowSource
 from cbet_pipeline.encoders.features import (
     FeatureMaps,
@@ -269,10 +270,6 @@ def _checked_config(payload: object) -> tuple[str, CBeTConfig | GCBCConfig, Norm
     return architecture, config, normalizer, bin_centers, temperature
 
 
-def _is_int(value: object) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
 def _checked_model_config(config_cls: type[CBeTConfig] | type[GCBCConfig], data: object) -> CBeTConfig | GCBCConfig:
     if not isinstance(data, dict):
         raise ValueError(f"model: expected a JSON object of {config_cls.__name__} fields")
@@ -281,7 +278,7 @@ def _checked_model_config(config_cls: type[CBeTConfig] | type[GCBCConfig], data:
     if unknown:
         raise ValueError(f"model: unknown field(s) {unknown} for {config_cls.__name__}; known: {sorted(known)}")
     for name in POSITIVE_INT_FIELDS:
-        if name in data and not (_is_int(data[name]) and data[name] > 0):
+        if name in data and not (is_int(data[name]) and data[name] > 0):
             raise ValueError(f"model.{name}: expected a positive integer, got {data[name]!r}")
     try:
         config = config_cls.from_dict(data)
@@ -296,7 +293,7 @@ def _check_kept_dims(field: str, keep: object, obs_dim: int) -> None:
     """`keep` is None (every dimension) or distinct indices into the observation."""
     if keep is None:
         return
-    if not isinstance(keep, list) or not all(_is_int(i) for i in keep):
+    if not isinstance(keep, list) or not all(is_int(i) for i in keep):
         raise ValueError(f"{field}: expected a list of dimension indices or null, got {keep!r}")
     outside = [i for i in keep if not 0 <= i < obs_dim]
     if outside:

@@ -23,3 +23,10 @@ def seed_everything(seed: int, num_threads: int | None = None) -> torch.Generato
     np.random.seed(seed % 2**32)
     torch.manual_seed(seed)
     return torch.Generator().manual_seed(seed)
+
+
+def derived_seed(*entropy: int, bits: int = 32) -> int:
+    """A well-mixed `bits`-bit seed from integers (a base seed and indices): a stream of its own
+    for each episode, rollout or epoch, stable when the number of them changes."""
+    word = int(np.random.SeedSequence([int(e) for e in entropy]).generate_state(1)[0])
+    return word & ((1 << bits) - 1)

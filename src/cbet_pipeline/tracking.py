@@ -38,6 +38,8 @@ from mlflow.data.meta_dataset import MetaDataset
 from mlflow.entities import Metric, Run, RunStatus
 from mlflow.tracking import MlflowClient
 
+from cbet_pipeline.metrics import finite_metrics
+
 log = logging.getLogger(__name__)
 
 HOST_TAG = "cbet.host"
@@ -288,9 +290,8 @@ def log_child_run(client: MlflowClient, experiment_id: str, parent_id: str, run_
     run_id = run.info.run_id
     for k, v in params.items():
         client.log_param(run_id, k, str(v)[:500])
-    for k, v in metrics.items():
-        if v is not None and not math.isnan(float(v)):
-            client.log_metric(run_id, k, float(v))
+    for k, v in finite_metrics(metrics).items():
+        client.log_metric(run_id, k, v)
     for path, artifact_path in files:
         client.log_artifact(run_id, str(path), artifact_path=artifact_path)
     for path, artifact_path in folders:
@@ -307,9 +308,8 @@ def child_runs(client: MlflowClient, experiment_id: str, parent_id: str) -> list
 
 def annotate_run(client: MlflowClient, run_id: str, metrics: dict[str, float | None], note: str | None = None) -> None:
     """Add finite metrics and a markdown note (the UI's Description) to a finished run."""
-    for k, v in metrics.items():
-        if v is not None and not math.isnan(float(v)):
-            client.log_metric(run_id, k, float(v))
+    for k, v in finite_metrics(metrics).items():
+        client.log_metric(run_id, k, v)
     if note is not None:
         client.set_tag(run_id, "mlflow.note.content", note)
 

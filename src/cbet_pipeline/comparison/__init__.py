@@ -6,9 +6,12 @@ sets, once per seed. Each (method, seed) is one MLflow child run under one paren
 the comparison; the summary table is rebuilt from the child runs' metrics, so what the
 table says is what MLflow holds.
 
-    spec = MethodSpec.from_params("cbet", params["methods"]["cbet"], params["common"])
+    spec = MethodSpec.from_params("cbet", params["methods"]["cbet"], training_recipe(train_params), params["common"])
     record = run_method_seed(task, spec, seed, steps, episodes, bin_centers, goal_sets, evaluate_config)
-    table = summary_table(records)        # method, mean held-out score, 95% CI, ...
+    table = summary_table(records, ["cbet"])   # method, mean held-out score, 95% CI, ...
+
+A comparison is resumable: its id leaves out which seeds run, and a (method, seed) whose latest
+child run has the method's settings is reused (`reusable_records`), not trained again.
 """
 
 from cbet_pipeline.comparison.methods import MethodSpec, SeedRecord, run_method_seed, run_seeds

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from cbet_pipeline.configs import is_finite_number
 from cbet_pipeline.data.foreign.base import ImportedEpisodes
 from cbet_pipeline.data.tables import TRAIN, VALIDATION, assign_split, fixed_size_list
 from cbet_pipeline.processes import die_with_parent, spawn_context
@@ -248,10 +249,6 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
     return steps, episodes_table
 
 
-def _is_finite_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and bool(np.isfinite(value))
-
-
 def _str_list(value: object) -> list[str]:
     return [str(v) for v in value] if isinstance(value, list) else []
 
@@ -271,7 +268,7 @@ def _labels(episodes: list[dict], extras: list[dict]) -> pa.FixedSizeListArray:
     all of one length: what a label-conditioned policy is conditioned on."""
     for episode, x in zip(episodes, extras):
         label = x.get("label")
-        if not (isinstance(label, list) and label and all(_is_finite_number(v) for v in label)):
+        if not (isinstance(label, list) and label and all(is_finite_number(v) for v in label)):
             raise RecordingError(episode["path"], f"metadata extra.label must be a non-empty list of finite numbers "
                                                   f"(every episode's, once one has it), got {label!r}")  # fmt: skip
     reference, votes = Counter(len(x["label"]) for x in extras).most_common(1)[0]

@@ -1,4 +1,5 @@
-"""Parquet tables: one file as a pyarrow Table, or ingest's steps + episodes as one unit."""
+"""Tables on disk: ingest's steps + episodes as one Parquet unit, and the encode stage's features as
+a memory-mapped Arrow file."""
 
 from __future__ import annotations
 
@@ -12,16 +13,14 @@ from cbet_pipeline.data.tables import (
     PlayTables,
     read_mapped_table,
     read_play_tables,
-    read_table,
     write_mapped_table,
     write_play_tables,
-    write_table_atomic,
 )
 from cbet_pipeline.datasets.base import PathDataset
 
 
 class ParquetDataset(PathDataset):
-    """What both table datasets share: where, and how the Parquet files are written."""
+    """Where a Parquet dataset lives, and how its files are written."""
 
     def __init__(
         self,
@@ -51,30 +50,6 @@ class PlayTablesDataset(ParquetDataset):
 
     def _exists(self) -> bool:
         return (self._path / MANIFEST_FILE).is_file()
-
-
-class ArrowParquetDataset(ParquetDataset):
-    """A Parquet file as a pyarrow Table (keeps fixed-size list columns as they are)."""
-
-    path_key = "filepath"
-
-    def __init__(
-        self, filepath: str, row_group_size: int | None = None, compression: str = "zstd",
-        metadata: dict[str, Any] | None = None,
-    ):  # fmt: skip
-        super().__init__(filepath, row_group_size, compression, metadata)
-        self._filepath = self._path
-
-    def load(self) -> pa.Table:
-        return read_table(self._path)
-
-    def save(self, data: pa.Table) -> None:
-        if not isinstance(data, pa.Table):
-            raise DatasetError(f"{self._path}: expected a pyarrow.Table, got {type(data).__name__}")
-        write_table_atomic(data, self._path, self._row_group_size, self._compression)
-
-    def _exists(self) -> bool:
-        return self._path.is_file()
 
 
 class MappedArrowDataset(PathDataset):

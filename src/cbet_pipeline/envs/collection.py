@@ -13,16 +13,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from cbet_pipeline.configs import config_from_params
 from cbet_pipeline.processes import guarded_initializer, spawn_context
 from cbet_pipeline.progress import progress as progress_bar
+from cbet_pipeline.seeding import derived_seed
 
 
 def episode_seed(base_seed: int, index: int) -> int:
     """A well-mixed 31-bit seed per episode, stable under changes of the episode count."""
-    return int(np.random.SeedSequence([base_seed, index]).generate_state(1)[0] & 0x7FFFFFFF)
+    return derived_seed(base_seed, index, bits=31)
 
 
 def collect_episodes(out_dir: str | Path, num_episodes: int, workers: int, config: Any,

@@ -30,6 +30,7 @@ from cbet_pipeline.evaluation.metrics import (
 )
 from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts
 from cbet_pipeline.processes import die_with_parent, spawn_context
+from cbet_pipeline.seeding import derived_seed
 
 log = logging.getLogger(__name__)
 
@@ -185,7 +186,7 @@ def scripted_reference(task: DatasetDescription, goal_set: GoalSet, episodes: pa
     positions = view.positions_of(goal_set.episode_index)
     metadata = episodes.column("metadata_json").to_pylist()
     goal_index = np.repeat(np.arange(len(goal_set)), config.rollouts_per_goal)
-    seeds = [int(np.random.SeedSequence([config.seed, 11, int(g), r]).generate_state(1)[0] & 0x7FFFFFFF)
+    seeds = [derived_seed(config.seed, 11, g, r, bits=31)
              for g, r in zip(goal_index, np.tile(np.arange(config.rollouts_per_goal), len(goal_set)))]  # fmt: skip
     jobs = [json.loads(metadata[positions[g]]) for g in goal_index]
     start = time.perf_counter()

@@ -2,26 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Protocol
-
 import torch
 
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
-
-
-class PolicyNetwork(Protocol):
-    """What `Policy` and the training loop use of a network."""
-
-    config: CBeTConfig | GCBCConfig
-
-    def act(self, obs: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None,
-            bin_centers: torch.Tensor, temperature: float = 1.0,
-            generator: torch.Generator | None = None) -> torch.Tensor: ...  # fmt: skip
-
-    def losses(self, batch, bin_centers: torch.Tensor) -> dict[str, torch.Tensor]: ...
-
 
 # name: (config class, network class)
 ARCHITECTURES: dict[str, tuple[type, type]] = {

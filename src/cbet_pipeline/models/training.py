@@ -37,7 +37,7 @@ from cbet_pipeline.data.windows import (
 from cbet_pipeline.files import staged_file
 from cbet_pipeline.models.cbet import CBeT
 from cbet_pipeline.progress import progress
-from cbet_pipeline.seeding import seed_everything
+from cbet_pipeline.seeding import derived_seed, seed_everything
 
 
 @dataclass
@@ -123,7 +123,7 @@ class DataParallel:
 
     def stream_seed(self, seed: int, epoch: int) -> int:
         """The seed of this rank's own draws in `epoch`: resumable without saved state."""
-        return int(np.random.SeedSequence([seed, epoch, self.rank]).generate_state(1)[0])
+        return derived_seed(seed, epoch, self.rank)
 
 
 class TrainingObjective(torch.nn.Module):

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from cbet_pipeline.configs import is_finite_number, is_int, is_number
 from cbet_pipeline.files import new_stage, publish_directory
 from cbet_pipeline.recording.video import VideoError, VideoWriter, check_video, read_video
 
@@ -96,10 +97,6 @@ class RawEpisode:
     @property
     def num_steps(self) -> int:
         return int(self.timestamp.shape[0])
-
-    @property
-    def camera_names(self) -> list[str]:
-        return [c["name"] for c in self.metadata["cameras"]]
 
 
 class EpisodeWriter:
@@ -224,20 +221,12 @@ INT32_RANGE = (-(2**31), 2**31 - 1)
 INT64_RANGE = (-(2**63), 2**63 - 1)
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)  # JSON 12.0 and true are not ints
-
-
 def _int_between(low: int, high: int) -> Callable[[Any], bool]:
-    return lambda value: _is_int(value) and low <= value <= high
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+    return lambda value: is_int(value) and low <= value <= high
 
 
 def _is_positive_finite(value: Any) -> bool:
-    return _is_number(value) and math.isfinite(value) and value > 0
+    return is_finite_number(value) and value > 0
 
 
 def _is_str(value: Any) -> bool:
@@ -284,7 +273,7 @@ METADATA_RULES = (
     FieldRule("source", _is_str, "a string"),
     FieldRule("state_names", _is_str_list, "a list of strings or null", nullable=True),
     FieldRule("action_names", _is_str_list, "a list of strings or null", nullable=True),
-    FieldRule("created_unix", _is_number, "a number or null", nullable=True),
+    FieldRule("created_unix", is_number, "a number or null", nullable=True),
     FieldRule("extra", lambda v: isinstance(v, dict), "an object or null", nullable=True),
 )
 REQUIRED_METADATA = tuple(rule.name for rule in METADATA_RULES if rule.required)
@@ -298,14 +287,14 @@ CAMERA_RULES = (
     ),
     FieldRule("codec", _is_str, "a string"),
     FieldRule("lossless", lambda v: isinstance(v, bool), "true or false"),
-    FieldRule("metres_per_pixel", lambda v: _is_number(v) and v > 0, "a positive number or null", nullable=True),
+    FieldRule("metres_per_pixel", lambda v: is_number(v) and v > 0, "a positive number or null", nullable=True),
 )
 EXTRA_RULES = (  # the extras that the episodes table reads; anything else in `extra` is free
     FieldRule("mode", _int_between(*INT32_RANGE), "a 32-bit int"),
     FieldRule("mode_name", _is_str, "a string"),
     FieldRule("outcome", lambda v: isinstance(v, dict), "an object"),
 )
-OUTCOME_RULES = (FieldRule("score", _is_number, "a number or null", nullable=True),)
+OUTCOME_RULES = (FieldRule("score", is_number, "a number or null", nullable=True),)
 
 _JSON_TYPE_NAMES = {str: "string", int: "int", float: "float", bool: "bool", list: "array", dict: "object"}
 

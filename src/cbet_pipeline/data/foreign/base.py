@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
+from cbet_pipeline.configs import is_finite_number
 from cbet_pipeline.recording import DatasetFileError, RecordingError, link_roots
 
 SEED_RANGE = (0, 2**63 - 1)  # the episodes table stores seeds as int64
@@ -20,7 +21,7 @@ SAVED_FIELDS = {"episode_name": str, "env_id": str, "source": str, "extra": dict
 
 def is_positive_number(value: object) -> bool:
     """A finite real number above 0, not a bool or a string: what an fps must be."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and bool(np.isfinite(value)) and value > 0
+    return is_finite_number(value) and value > 0
 
 
 def saved_metadata(text: object, where: str | Path, what: str) -> dict[str, Any]:

@@ -29,6 +29,7 @@ from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.run import GOAL_SET_SPLITS, EvaluateConfig
 from cbet_pipeline.fitting import TrainingRecipe, training_recipe, visual_training_recipe
+from cbet_pipeline.metrics import json_metrics
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.tracking import active_experiment_id, annotate_run
@@ -155,5 +156,5 @@ def _summarize(task: DatasetDescription, params: dict[str, Any], method_results:
     metrics = {f"{r.method}.{k}": getattr(r, k) for r in table.itertuples(index=False)
                for k in ("heldout_goal_score", "ci95_low", "ci95_high", "train_goal_score", "heldout_mode_entropy")}  # fmt: skip
     annotate_run(client, parent, metrics, note=markdown)
-    summary = {"parent_run_id": parent, **{k: (v if v == v else None) for k, v in metrics.items()}}
+    summary = {"parent_run_id": parent, **json_metrics(metrics)}
     return table, markdown, figure, summary, mlflow_metrics(metrics)

@@ -22,6 +22,7 @@ from cbet_pipeline.evaluation.run import (
     evaluate_goal_conditioned,
     select_goal_sets,
 )
+from cbet_pipeline.metrics import json_metrics
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.tracking import log_artifact_dir
@@ -92,7 +93,7 @@ def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, params, obser
     log_artifact_dir(video_dir, "videos")
     heldout = report.results[HELDOUT]
     return (
-        {k: (v if v == v else None) for k, v in m.items()},  # NaN (e.g. no mode reached) as JSON null
+        json_metrics(m),  # NaN (e.g. no mode reached) as JSON null
         mlflow_metrics(m),
         report.rollouts_frame(),
         report.confusion_markdown(),

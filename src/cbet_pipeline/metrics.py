@@ -1,0 +1,17 @@
+"""Metric dicts as MLflow and JSON take them. A NaN metric means "not measured" (no play mode
+reached, one seed and so no interval): MLflow gets no value for it, JSON gets null."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+
+def finite_metrics(metrics: Mapping[str, float | None]) -> dict[str, float]:
+    """The measured metrics only, as floats (what MLflow can log)."""
+    return {k: float(v) for k, v in metrics.items() if v is not None and not math.isnan(float(v))}
+
+
+def json_metrics(metrics: Mapping[str, float | None]) -> dict[str, float | None]:
+    """Every metric, NaN as None (JSON has no NaN)."""
+    return {k: (None if v is None or math.isnan(float(v)) else v) for k, v in metrics.items()}
