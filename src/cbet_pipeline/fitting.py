@@ -24,6 +24,7 @@ import torch
 from cbet_pipeline.configs import check_field_types, config_from_params
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.windows import GOAL_RULES
+from cbet_pipeline.encoders.features import VisualEncoder
 from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
 from cbet_pipeline.models.training import (
     TrainConfig,
@@ -193,7 +194,7 @@ def split_stage_params(params: dict[str, Any], stage_keys: tuple[str, ...]) -> t
 
 
 TRAIN_KEYS = ("registered_model_name", "distributed")  # the train stage's own keys beside its recipe
-VISUAL_KEYS = ("registered_model_name", "proprio_repeat", "head_pretraining_steps", "distributed")
+VISUAL_KEYS = ("registered_model_name", "proprio_repeat", "proprio_latest_only", "head_pretraining_steps", "distributed")
 
 
 def training_recipe(params: dict[str, Any]) -> TrainingRecipe:
@@ -201,6 +202,18 @@ def training_recipe(params: dict[str, Any]) -> TrainingRecipe:
     return TrainingRecipe.from_params(split_stage_params(params, TRAIN_KEYS)[0])
 
 
-def visual_training_recipe(train_params: dict[str, Any], visual_params: dict[str, Any]) -> TrainingRecipe:
-    """The visual chain's recipe: the train recipe with parameters_train_visual.yml's overrides."""
-    return training_recipe(train_params).overridden(split_stage_params(visual_params, VISUAL_KEYS)[0])
+def visual_training_recipe(train_params: dict[str, Any], visual_params: dict[str, Any],
+                           encoder: VisualEncoder | None = None) -> TrainingRecipe:  # fmt: skip
+    """The visual chain's recipe: the train recipe with parameters_train_visual.yml's overrides.
+    `proprio_latest_only: true` shows the proprio numbers (those `encoder` appends after the
+    camera embeddings) at the window's last step only (`CBeTConfig.latest_only`)."""
+    recipe = training_recipe(train_params).overridden(split_stage_params(visual_params, VISUAL_KEYS)[0])
+    latest_only = visual_params.get("proprio_latest_only", False)
+    if not isinstance(latest_only, bool):
+        raise ValueError(f"train_visual.proprio_latest_only: expected true or false, got {latest_only!r}")
+    if not latest_only or encoder is None:  # without the encoder (a parameter check) the layout is not known yet
+        return recipe
+    if encoder.config.proprio_dim == 0:
+        raise ValueError("train_visual.proprio_latest_only needs proprio beside the embeddings (encode.proprio_indices)")
+    proprio = list(range(encoder.obs_dim - encoder.config.proprio_dim, encoder.obs_dim))
+    return recipe.overridden({"model": {"latest_only": proprio}})

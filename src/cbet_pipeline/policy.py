@@ -284,8 +284,8 @@ def _checked_model_config(config_cls: type[CBeTConfig] | type[GCBCConfig], data:
         config = config_cls.from_dict(data)
     except (TypeError, ValueError) as err:  # a missing field, or the config's own checks
         raise ValueError(f"model: {err}") from err
-    for name in ("obs_keep", "goal_keep"):
-        _check_kept_dims(f"model.{name}", getattr(config, name), config.obs_dim)
+    for name in ("obs_keep", "goal_keep", "latest_only"):
+        _check_kept_dims(f"model.{name}", getattr(config, name, None), config.obs_dim)
     return config
 
 

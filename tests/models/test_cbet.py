@@ -75,6 +75,20 @@ def test_causality_later_observations_do_not_change_earlier_outputs():
     assert not torch.allclose(logits[:, 2:], logits2[:, 2:])
 
 
+def test_latest_only_dims_are_seen_at_the_last_step_alone():
+    torch.manual_seed(0)
+    model = CBeT(tiny_config(latest_only=[4, 5])).eval()
+    obs, goal = torch.randn(2, 4, 6), torch.randn(2, 2, 6)
+    logits, _ = model(obs, goal)
+    earlier = obs.clone()
+    earlier[:, :-1, 4:] += 5.0  # the speed's history: not seen
+    torch.testing.assert_close(model(earlier, goal)[0], logits)
+    latest = obs.clone()
+    latest[:, -1, 4:] += 5.0  # the current speed: seen
+    assert not torch.allclose(model(latest, goal)[0][:, -1], logits[:, -1])
+    torch.testing.assert_close(model.forward_last(latest, goal)[0], model(latest, goal)[0][:, -1], rtol=1e-5, atol=1e-6)
+
+
 def test_goal_tokens_condition_every_output():
     torch.manual_seed(0)
     model = CBeT(tiny_config()).eval()

@@ -59,6 +59,10 @@ class CBeTConfig:
     # reference is a trained unconditional policy (BeT within the same weights), not an input
     # the model never saw: it shows what the goal adds, not how a model fails off its inputs.
     goal_dropout: float = 0.0
+    # Dimensions the trunk sees at the window's last step only, zeroed at the earlier steps:
+    # proprioception whose history predicts the action (the fork's speed: the throttle follows
+    # from two speeds, a copycat), while its current value still tells the state.
+    latest_only: list[int] | None = None
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -177,6 +181,8 @@ class CBeT(nn.Module):
         nn.init.normal_(self.pos, 0.0, 0.02)
         self.register_buffer("obs_keep", torch.as_tensor(keep_mask(config.obs_dim, config.obs_keep)), persistent=False)
         self.register_buffer("goal_keep", torch.as_tensor(keep_mask(config.obs_dim, config.goal_keep)), persistent=False)
+        earlier = None if config.latest_only is None else 1.0 - keep_mask(config.obs_dim, config.latest_only)
+        self.register_buffer("earlier_keep", None if earlier is None else torch.as_tensor(earlier), persistent=False)
 
     def _noisy(self, x: torch.Tensor, keep: torch.Tensor) -> torch.Tensor:
         if not self.training or self.config.input_noise == 0.0:
@@ -216,6 +222,8 @@ class CBeT(nn.Module):
         c = self.config
         B, T, _ = obs.shape
         obs = self._noisy(obs, self.obs_keep)
+        if self.earlier_keep is not None and T > 1:
+            obs = torch.cat([obs[:, :-1] * self.earlier_keep, obs[:, -1:]], dim=1)
         if c.conditioning == "label":
             if label is None:
                 raise ValueError("this model is label-conditioned: pass `label`")

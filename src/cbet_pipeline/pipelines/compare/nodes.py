@@ -118,7 +118,7 @@ def visual_method_node(method: str):
                           visual_params: dict[str, Any], params: dict[str, Any]) -> dict:  # fmt: skip
         encoder = encoder.with_proprio_repeat(visual_params.get("proprio_repeat"))  # as train_visual weighs it
         observations = observation_rows(features, tables.steps, encoder.config)
-        recipe = visual_training_recipe(train_params, visual_params)
+        recipe = visual_training_recipe(train_params, visual_params, encoder)
         return _run_method(method, task, tables, bins, goal_sets, run_dir, recipe, params, observations, encoder)
 
     run_visual_method.__name__ = f"run_visual_{method}"

@@ -37,11 +37,12 @@ def train_configs(params: dict[str, Any]) -> tuple[TrainingRecipe, DistributedCo
     return training_recipe(params), DistributedConfig.from_params(params.get("distributed"))
 
 
-def visual_train_configs(train_params: dict[str, Any], params: dict[str, Any]) -> tuple[TrainingRecipe, DistributedConfig]:
+def visual_train_configs(train_params: dict[str, Any], params: dict[str, Any],
+                         encoder: VisualEncoder | None = None) -> tuple[TrainingRecipe, DistributedConfig]:  # fmt: skip
     """The visual chain's recipe (the train recipe with its overrides) and data-parallel config
     (its own `distributed` block, else the train stage's)."""
     distributed = DistributedConfig.from_params(params.get("distributed", train_params.get("distributed")))
-    return visual_training_recipe(train_params, params), distributed
+    return visual_training_recipe(train_params, params, encoder), distributed
 
 
 def train_policy(
@@ -67,9 +68,9 @@ def train_visual_policy(
 
     `architecture: keypoint_cbet` reads each camera's feature map through keypoint heads
     trained with the policy; `cbet` reads the pooled embeddings."""
-    recipe, distributed = visual_train_configs(train_params, params)
-    seed = int(recipe.train_config().seed)
     encoder = encoder.with_proprio_repeat(params.get("proprio_repeat"))  # the policy's own weighting of proprio
+    recipe, distributed = visual_train_configs(train_params, params, encoder)
+    seed = int(recipe.train_config().seed)
     maps, before_training = None, None
     if recipe.architecture == "keypoint_cbet":
         feature_maps.check_rows(tables.steps)
