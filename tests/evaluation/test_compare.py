@@ -14,7 +14,7 @@ from cbet_pipeline.comparison import (
     MethodSpec,
     SeedRecord,
     comparison_id,
-    log_child_run,
+    log_seed_run,
     mean_ci95,
     parent_run,
     records_from_child_runs,
@@ -114,11 +114,11 @@ def test_table_is_rebuilt_from_the_child_runs(tmp_path):
     spec = MethodSpec.from_params("cbet", COMPARE["methods"]["cbet"], RECIPE, COMPARE["common"])
     other = MethodSpec.from_params("gcbc", COMPARE["methods"]["gcbc"], RECIPE, COMPARE["common"])
     scores = {("cbet", 0): 0.8, ("cbet", 1): 0.9, ("cbet", 2): 1.0, ("gcbc", 0): 0.2, ("gcbc", 1): 0.4, ("gcbc", 2): 0.3}
-    log_child_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.1}))  # superseded
+    log_seed_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.1}))  # superseded
     for (method, seed), score in scores.items():
         record = SeedRecord(method, seed, {"heldout_goal_score": score, "train_goal_score": score + 0.05,
                                            "heldout_mode_entropy": 1.5})  # fmt: skip
-        log_child_run(client, experiment, parent, spec if method == "cbet" else other, record)
+        log_seed_run(client, experiment, parent, spec if method == "cbet" else other, record)
     records = records_from_child_runs(client, experiment, parent)
     assert len(records) == 6
     table = summary_table(records, ["cbet", "gcbc"]).set_index("method")
@@ -147,9 +147,9 @@ def test_a_resumed_comparison_reuses_only_seeds_run_with_the_same_settings(tmp_p
     policy = tmp_path / "policy0"
     policy.mkdir()
     (policy / "config.json").write_text("{}")
-    run0 = log_child_run(client, experiment, parent, spec, SeedRecord("cbet", 0, {"heldout_goal_score": 0.7}, str(policy)))
-    log_child_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.8}))
-    log_child_run(client, experiment, parent, warmer, SeedRecord("cbet", 1, {"heldout_goal_score": 0.9}))  # latest
+    run0 = log_seed_run(client, experiment, parent, spec, SeedRecord("cbet", 0, {"heldout_goal_score": 0.7}, str(policy)))
+    log_seed_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.8}))
+    log_seed_run(client, experiment, parent, warmer, SeedRecord("cbet", 1, {"heldout_goal_score": 0.9}))  # latest
     dirs = {s: tmp_path / "out" / f"seed{s}" for s in (0, 1, 2)}
     found = reusable_records(client, experiment, parent, spec, [0, 1, 2], dirs)
     assert sorted(found) == [0]  # seed 1's latest run is another temperature; seed 2 never ran

@@ -10,8 +10,7 @@ from mlflow.artifacts import download_artifacts
 from mlflow.tracking import MlflowClient
 
 from cbet_pipeline.comparison.methods import MethodSpec, SeedRecord
-from cbet_pipeline.tracking import child_runs, find_or_create_parent_run
-from cbet_pipeline.tracking import log_child_run as log_run_under
+from cbet_pipeline.tracking import child_runs, find_or_create_parent_run, log_child_run
 
 PARENT_TAG = "cbet.comparison"  # on the parent run: the comparison's id
 METHOD_TAG, SEED_TAG = "cbet.method", "cbet.seed"
@@ -22,9 +21,9 @@ def parent_run(client: MlflowClient, experiment_id: str, cid: str, params: dict[
     return find_or_create_parent_run(client, experiment_id, PARENT_TAG, cid, f"compare-{cid}", params)
 
 
-def log_child_run(client: MlflowClient, experiment_id: str, parent_id: str, spec: MethodSpec, record: SeedRecord) -> str:
+def log_seed_run(client: MlflowClient, experiment_id: str, parent_id: str, spec: MethodSpec, record: SeedRecord) -> str:
     """One child run per (method, seed): the method's params, every metric, its videos and policy."""
-    return log_run_under(
+    return log_child_run(
         client, experiment_id, parent_id, f"{spec.name}-seed{record.seed}",
         tags={METHOD_TAG: spec.name, SEED_TAG: str(record.seed)},
         params=record.params or {**spec.params(), "seed": str(record.seed)},

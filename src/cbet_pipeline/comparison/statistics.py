@@ -13,6 +13,7 @@ from scipy.stats import t
 
 from cbet_pipeline.comparison.methods import SeedRecord
 from cbet_pipeline.evaluation.goals import GoalSet
+from cbet_pipeline.metrics import markdown_rows
 
 SUMMARY_METRICS = ("heldout_goal_score", "heldout_goal_fraction", "train_goal_score", "heldout_mode_entropy",
                    "heldout_success_rate")  # fmt: skip
@@ -60,16 +61,16 @@ def summary_table(records: list[SeedRecord], method_order: list[str] | None = No
 
 
 def table_markdown(table: pd.DataFrame) -> str:
-    header = ("| method | seeds | held-out score (mean) | 95% CI | train-goal score | mode entropy (bits) | per seed "
-              "| paper |")  # fmt: skip
-    lines = [header, "|---|---|---|---|---|---|---|---|"]
+    header = ["method", "seeds", "held-out score (mean)", "95% CI", "train-goal score", "mode entropy (bits)",
+              "per seed", "paper"]  # fmt: skip
+    rows = []
     for r in table.itertuples(index=False):
         ci = "n/a" if math.isnan(r.ci95_low) else f"[{r.ci95_low:.3f}, {r.ci95_high:.3f}]"
         paper = "n/a" if math.isnan(r.paper) else f"{r.paper:.2f}"
         entropy = "n/a" if math.isnan(r.heldout_mode_entropy) else f"{r.heldout_mode_entropy:.2f}"  # no play modes
-        lines.append(f"| {r.method} | {r.seeds} | {r.heldout_goal_score:.3f} | {ci} | {r.train_goal_score:.3f} | "
-                     f"{entropy} | {r.per_seed_heldout} | {paper} |")  # fmt: skip
-    return "\n".join(lines) + "\n"
+        rows.append([r.method, r.seeds, f"{r.heldout_goal_score:.3f}", ci, f"{r.train_goal_score:.3f}", entropy,
+                     r.per_seed_heldout, paper])  # fmt: skip
+    return markdown_rows(header, rows) + "\n"
 
 
 NOT_IDENTIFYING = ("seeds", "parallel_seeds")  # keys of `common` that say what to run, not what is compared

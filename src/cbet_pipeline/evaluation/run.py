@@ -29,6 +29,7 @@ from cbet_pipeline.evaluation.metrics import (
     summarize,
 )
 from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts
+from cbet_pipeline.metrics import markdown_rows
 from cbet_pipeline.processes import die_with_parent, spawn_context
 from cbet_pipeline.seeding import derived_seed
 
@@ -222,10 +223,7 @@ def goal_labels_of(goal_set: GoalSet, episodes: pa.Table, label_dim: int) -> np.
 def markdown_table(df) -> str:
     """A DataFrame as a GitHub Markdown table (index included), without extra dependencies."""
     header = [str(df.index.name or "")] + [str(c) for c in df.columns]
-    rows = [[str(i)] + [_fmt(v) for v in row] for i, row in zip(df.index, df.itertuples(index=False))]
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
+    return markdown_rows(header, ([str(i)] + [_fmt(v) for v in row] for i, row in zip(df.index, df.itertuples(index=False))))
 
 
 def _fmt(value) -> str:

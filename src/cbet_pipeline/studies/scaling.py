@@ -45,6 +45,7 @@ from cbet_pipeline.encoders.features import (
     embedding_column,
     proprio_features,
 )
+from cbet_pipeline.metrics import markdown_rows
 from cbet_pipeline.studies.reproducibility import fresh_copy
 
 DATASET = "blockpush"
@@ -249,13 +250,13 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: dict[str, float] |
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = ["| episodes | stage | wall s | peak memory (PSS) MiB | notes |", "|---|---|---|---|---|"]
+    cells = []
     for r in rows:
         notes = {k: v for k, v in r.items() if k not in ("episodes", "stage", "wall_s", "peak_pss_mib")}
         peak = r.get("peak_pss_mib")
-        lines.append(f"| {r['episodes']:,} | {r['stage']} | {r['wall_s']} | {'' if peak is None else f'{peak:,}'} | "
-                     + ", ".join(f"{k} {v}" for k, v in notes.items()) + " |")  # fmt: skip
-    return "\n".join(lines)
+        cells.append([f"{r['episodes']:,}", r["stage"], r["wall_s"], "" if peak is None else f"{peak:,}",
+                      ", ".join(f"{k} {v}" for k, v in notes.items())])  # fmt: skip
+    return markdown_rows(["episodes", "stage", "wall s", "peak memory (PSS) MiB", "notes"], cells)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -14,7 +14,7 @@ from mlflow.tracking import MlflowClient
 from cbet_pipeline.comparison import (
     MethodSpec,
     comparison_id,
-    log_child_run,
+    log_seed_run,
     parent_run,
     plot_comparison,
     records_from_child_runs,
@@ -85,7 +85,7 @@ def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins:
                  sorted(done), cid)  # fmt: skip
 
     def log_seed(record) -> None:
-        run_id = log_child_run(client, experiment, parent, spec, record)
+        run_id = log_seed_run(client, experiment, parent, spec, record)
         log.info("%s seed %d: heldout_goal_score %.3f (MLflow run %s)", method, record.seed,
                  record.metrics["heldout_goal_score"], run_id)  # fmt: skip
         done[record.seed] = (run_id, record)
