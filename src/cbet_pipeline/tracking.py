@@ -30,6 +30,7 @@ from types import FrameType
 from typing import Any
 
 import mlflow
+import psutil
 import yaml
 from kedro.io import AbstractDataset
 from kedro.pipeline import Pipeline
@@ -117,24 +118,13 @@ def log_artifact_dir(path: str | Path, artifact_path: str) -> None:
 
 
 # ------------------------------------------------------------------- whose run is it
-def _proc_stat(pid: int) -> list[str] | None:
-    """The fields of /proc/<pid>/stat after the command name (state first), or None."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:  # gone, or not Linux
-        return None
-    return stat[stat.rindex(")") + 2 :].split()  # the command name may hold spaces and parentheses
-
-
 def process_start(pid: int) -> str | None:
-    """When process `pid` started, as "<boot id>/<clock ticks since boot>"; None where /proc
-    cannot tell. Exact (no clock arithmetic), and different after a reboot."""
-    fields = _proc_stat(pid)
+    """When process `pid` started (seconds since the epoch, to the kernel's clock tick), or None
+    where it cannot be told: with the pid, it tells a reused pid from the original process."""
     try:
-        boot_id = Path("/proc/sys/kernel/random/boot_id").read_text().strip()
-    except OSError:
+        return f"{psutil.Process(pid).create_time():.2f}"
+    except (psutil.NoSuchProcess, psutil.AccessDenied, ValueError):
         return None
-    return None if fields is None else f"{boot_id}/{fields[19]}"  # field 22 of stat: starttime
 
 
 def process_tags(pid: int | None = None) -> dict[str, str]:
@@ -338,14 +328,12 @@ def process_is_running(pid: int, start: str | None = None) -> bool:
     if pid <= 0:
         return False
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
+        if psutil.Process(pid).status() in (psutil.STATUS_ZOMBIE, psutil.STATUS_DEAD):
+            return False
+    except psutil.NoSuchProcess:
         return False
-    except PermissionError:
+    except psutil.AccessDenied:
         pass  # alive, another user's
-    fields = _proc_stat(pid)
-    if fields is not None and fields[0] in ("Z", "X"):
-        return False
     now = process_start(pid)
     return start is None or now is None or now == start
 
