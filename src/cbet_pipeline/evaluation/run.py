@@ -93,12 +93,12 @@ class EvaluationReport:
         return "\n".join(parts)
 
 
-def select_goal_sets(
-    task: DatasetDescription, steps: pa.Table, episodes: pa.Table, config: EvaluateConfig, goal_length: int
-) -> dict[str, GoalSet]:
-    """The held-out (validation) and training goal sets `evaluate_goal_conditioned` rolls out on."""
+def select_goal_sets(task: DatasetDescription, steps: pa.Table, episodes: pa.Table, num_goals: int, goal_length: int,
+                     seed: int) -> dict[str, GoalSet]:  # fmt: skip
+    """The held-out (validation) and training goal sets `evaluate_goal_conditioned` rolls out on
+    (and the comparison saves for every method), `num_goals` of `goal_length` frames each."""
     return {
-        name: build_goal_set(steps, episodes, task, split, config.num_goals, goal_length, config.seed)
+        name: build_goal_set(steps, episodes, task, split, num_goals, goal_length, seed)
         for name, split in GOAL_SET_SPLITS.items()
     }
 
@@ -122,7 +122,7 @@ def evaluate_goal_conditioned(
     is not the state (a visual policy's encoded frames); goals are then those rows."""
     torch.set_num_threads(config.num_threads)
     if goal_sets is None:  # saved goal sets (the evaluate stage's, a comparison's) are used as they are
-        goal_sets = select_goal_sets(task, steps, episodes, config, policy.goal_length)
+        goal_sets = select_goal_sets(task, steps, episodes, config.num_goals, policy.goal_length, config.seed)
     runs = [(HELDOUT, HELDOUT, True)]
     if config.train_reference:
         runs.append((TRAIN, TRAIN, True))

@@ -26,8 +26,8 @@ from cbet_pipeline.comparison import (
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import VisualEncoder, observation_rows
 from cbet_pipeline.envs.task import DatasetDescription
-from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
-from cbet_pipeline.evaluation.run import GOAL_SET_SPLITS, EvaluateConfig
+from cbet_pipeline.evaluation.goals import GoalSet
+from cbet_pipeline.evaluation.run import EvaluateConfig, select_goal_sets
 from cbet_pipeline.fitting import TrainingRecipe, training_recipe, visual_training_recipe
 from cbet_pipeline.metrics import json_metrics
 from cbet_pipeline.models.bins import ActionBins
@@ -40,12 +40,8 @@ VISUAL_PREFIX = "visual-"  # comparison ids (and parent run names) of comparison
 
 def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params: dict[str, Any]) -> dict:
     """The goal sets every method is evaluated on, saved once (G frames; shorter-goal methods use the last ones)."""
-    steps, episodes = tables.steps, tables.episodes
     c = params["common"]
-    sets = {
-        name: build_goal_set(steps, episodes, task, split, c["num_goals"], c["goal_length"], c["goal_seed"])
-        for name, split in GOAL_SET_SPLITS.items()
-    }
+    sets = select_goal_sets(task, tables.steps, tables.episodes, c["num_goals"], c["goal_length"], c["goal_seed"])
     return {k: g.to_dict() for k, g in sets.items()}
 
 

@@ -34,8 +34,8 @@ def select_goals(
     task: DatasetDescription, policy: Policy | VisualPolicy, tables: PlayTables, params: dict[str, Any]
 ) -> tuple[GoalSet, GoalSet]:
     """The held-out and training goal sets, sized for the policy's goal length."""
-    sets = select_goal_sets(task, tables.steps, tables.episodes, config_from_params(EvaluateConfig, params),
-                            policy.goal_length)  # fmt: skip
+    config = config_from_params(EvaluateConfig, params)
+    sets = select_goal_sets(task, tables.steps, tables.episodes, config.num_goals, policy.goal_length, config.seed)
     return sets[HELDOUT], sets[TRAIN]
 
 
