@@ -51,6 +51,9 @@ from cbet_pipeline.studies.reproducibility import fresh_copy
 DATASET = "blockpush"
 PROJECT = Path(__file__).resolve().parents[3]
 MAP_SHAPE = (512, 3, 3)  # ResNet-18 layer4 at 96 px
+# The memory poller sleeps this many times as long as a poll took: reading every process's
+# smaps of a big process tree every 0.1 s took about a quarter of a core, which the timed stage lost.
+POLL_IDLE_RATIO = 19  # at most 5% of a core
 CGROUP_ROOT = Path("/sys/fs/cgroup/memory")  # cgroup v1; v2 has memory.max under /sys/fs/cgroup
 
 
@@ -111,8 +114,9 @@ def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None, stop
             stopped = True
             break
         # in a cgroup, PSS would count mapped pages another cgroup's page cache holds; the group's own count does not
+        polled = time.perf_counter()
         peak = max(peak, tree_pss(watched) if cgroup is None else cgroup_stat(cgroup)["total_rss"])
-        time.sleep(0.1)
+        time.sleep(max(0.1, POLL_IDLE_RATIO * (time.perf_counter() - polled)))
     wall = time.perf_counter() - t0
     if not stopped and proc.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed ({proc.returncode}); see {copy / 'scaling.log'}")
