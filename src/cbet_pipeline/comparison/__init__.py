@@ -1,5 +1,6 @@
 """The paper's comparison (Table 3 and the labels ablation) as library calls, in four parts:
-running (`methods`), statistics (`statistics`), the chart (`plots`) and its MLflow runs (`runs`).
+running (`methods`), statistics (`statistics`), the chart (`plots`), its MLflow runs (`runs`), and
+a method or the summary as the stages run them (`stage`).
 
 Every method trains on the same tables and bins and is evaluated on the same saved goal
 sets, once per seed. Each (method, seed) is one MLflow child run under one parent run for
@@ -25,6 +26,7 @@ from cbet_pipeline.comparison.runs import (
     records_from_child_runs,
     reusable_records,
 )
+from cbet_pipeline.comparison.stage import VISUAL_PREFIX, comparison_key, run_method, summarize
 from cbet_pipeline.comparison.statistics import (
     SUMMARY_METRICS,
     comparison_id,
@@ -37,18 +39,22 @@ __all__ = [
     "METHOD_TAG",
     "PARENT_TAG",
     "SEED_TAG",
+    "VISUAL_PREFIX",
     "SUMMARY_METRICS",
     "MethodSpec",
     "SeedRecord",
     "comparison_id",
+    "comparison_key",
     "log_seed_run",
     "mean_ci95",
     "parent_run",
     "plot_comparison",
     "records_from_child_runs",
     "reusable_records",
+    "run_method",
     "run_method_seed",
     "run_seeds",
+    "summarize",
     "summary_table",
     "table_markdown",
 ]

@@ -1,3 +1,4 @@
+from cbet_pipeline.comparison import summarize
 from cbet_pipeline.pipelines.compare.pipeline import create_goals_pipeline, create_method_pipeline
 from tests.pipelines.conftest import run_in_memory
 from tests.toy_dataset import TOY
@@ -17,3 +18,8 @@ def test_compare_runs_a_method_over_seeds_on_shared_goal_sets(ingested, binned, 
     again = run_in_memory(create_method_pipeline("gcbc"), inputs)["compare_gcbc_results"]  # resumed: nothing to train
     assert [s["run_id"] for s in again["seeds"]] == [s["run_id"] for s in result["seeds"]]
     assert all((work / "compare" / "gcbc" / f"seed{s['seed']}" / "policy").is_dir() for s in again["seeds"])
+    table, markdown, _, metrics, parent = summarize((again,), params["compare"]["common"]["seeds"], {"gcbc": 0.04},
+                                                    "toy", TOY.max_score)  # fmt: skip
+    assert parent == result["parent_run_id"] and list(table["method"]) == ["gcbc"]
+    mean = sum(s["metrics"]["heldout_goal_score"] for s in result["seeds"]) / len(result["seeds"])
+    assert abs(metrics["gcbc.heldout_goal_score"] - mean) < 1e-9 and "| gcbc |" in markdown
