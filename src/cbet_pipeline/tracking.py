@@ -158,7 +158,9 @@ def dataset_tags(namespaces: Iterable[str | None]) -> dict[str, str]:
 def dvc_locked_versions(lock_file: str | Path = "dvc.lock") -> dict[str, dict]:
     """{path: DVC's record of it (md5, size, nfiles)} for every output `lock_file` records
     (none without one). Under `dvc repro` the stages upstream of the running one are recorded
-    before it starts."""
+    before it starts. Read as YAML, not through `dvc.repo.Repo(root).index`: DVC's index costs
+    about 2 s to import and build in every `kedro run` (the suite starts dozens), and dvc.lock's
+    `outs` entries (path, md5, size, nfiles) are DVC's documented file format."""
     lock_file = Path(lock_file)
     if not lock_file.is_file():
         return {}
