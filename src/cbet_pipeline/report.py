@@ -48,7 +48,7 @@ OUTPUTS = ["raw_recordings", "play_tables", "play_data_plot", "action_bins", "cb
 
 
 def _where(catalog, name: str) -> str:
-    path = dataset_path(catalog.get(name))
+    path = dataset_path(catalog, name)
     return "?" if path is None else str(path)
 
 

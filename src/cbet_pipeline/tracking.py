@@ -32,7 +32,6 @@ from typing import Any
 import mlflow
 import psutil
 import yaml
-from kedro.io import AbstractDataset
 from kedro.pipeline import Pipeline
 from mlflow.data.dataset_source_registry import resolve_dataset_source
 from mlflow.data.meta_dataset import MetaDataset
@@ -227,18 +226,15 @@ def log_input_datasets(inputs: dict[str, Path], context: str, root: str | Path =
     return tags
 
 
-def dataset_path(dataset: AbstractDataset) -> Path | None:
-    """The file or folder a catalog dataset reads (through an MLflow artifact wrapper too)."""
-    inner = getattr(dataset, "_artifact_wrapper", None) or getattr(dataset, "_dataset", None)
-    for candidate in (dataset, inner):
-        if candidate is None:
-            continue
-        desc = candidate._describe()
+def dataset_path(catalog: Any, name: str) -> Path | None:
+    """The file or folder catalog entry `name` reads, from its resolved configuration (an
+    MLflow artifact wrapper's inner dataset too); None for a dataset without a path."""
+    config = catalog.config_resolver.resolve_pattern(name)
+    for part in (config, config.get("dataset") if isinstance(config.get("dataset"), dict) else {}):
         for key in ("filepath", "path"):
-            if desc.get(key):
-                return Path(str(desc[key]))
-    filepath = getattr(dataset, "_filepath", None)
-    return Path(str(filepath)) if filepath else None
+            if part.get(key):
+                return Path(str(part[key]))
+    return None
 
 
 def data_inputs(pipeline: Pipeline, catalog: Any) -> dict[str, Path]:
@@ -248,10 +244,10 @@ def data_inputs(pipeline: Pipeline, catalog: Any) -> dict[str, Path]:
     for name in sorted(pipeline.inputs()):
         if name.startswith("params:") or name == "parameters" or name.endswith("dataset_description"):
             continue
-        dataset = catalog.get(name)
-        if dataset is None or type(dataset).__name__ == "LocalPathDataset":
+        kind = catalog.get_type(name)
+        if kind is None or kind.endswith("LocalPathDataset"):
             continue
-        path = dataset_path(dataset)
+        path = dataset_path(catalog, name)
         if path is not None:
             out[name] = path
     return out
