@@ -37,7 +37,7 @@ test-fast: setup  ## the edit loop: unit tests only, without the integration and
 	$(BIN)/python -m pytest -n 2 -m "not integration and not slow"
 
 lint: setup  ## ruff, and the import-layer contract of pyproject.toml
-	$(BIN)/ruff check src tests
+	$(BIN)/ruff check src tests scripts studies benchmarks
 	$(BIN)/lint-imports
 
 mlflow-ui: setup

@@ -2,7 +2,7 @@
 chains, for the outputs whose bytes are expected to change when a refactor renames or adds
 fields: compares them value by value instead.
 
-    python -m cbet_pipeline.studies.reproducibility --env tiny --out /tmp/repro --against 42e46e1
+    python -m studies.reproducibility --env tiny --out /tmp/repro --against 42e46e1
     python scripts/explain_output_differences.py /tmp/repro/run1 /tmp/repro/run2
 
 run1 is the newer revision. Prints one line per output and exits 1 if any differs in value.

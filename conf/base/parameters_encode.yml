@@ -12,7 +12,7 @@ blockpush:
     # The ResNet stage whose spatial map is stored per frame for the policy's keypoint heads:
     # layer4, 512 x 3 x 3 at 96 px (float16, about 0.5 GB per camera for the main job's data).
     # A keypoint read-out places the blocks to 3.5 mm from it (layer3 4.0, layer2 3.5 at 4x the
-    # size; pooled embedding 7.8): `python -m cbet_pipeline.studies.spatial_readout`. null: none.
+    # size; pooled embedding 7.8): `python -m studies.spatial_readout`. null: none.
     map_stage: layer4
     max_frames: 20000           # training frames per camera that BYOL samples from (consecutive frames are near duplicates)
     weights_path: null          # a local torchvision ResNet-18 ImageNet state dict, if you have one; nothing is downloaded

@@ -34,7 +34,7 @@ from cbet_pipeline.envs.kitchen.env import (
 from cbet_pipeline.envs.kitchen.metrics import goal_score, goal_selectivity, is_goal, outcome_metrics
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.recording import RecordingError, read_episode
-from cbet_pipeline.studies.kitchen_primitives import all_primitives
+from studies.kitchen_primitives import all_primitives
 from tests.conftest import damaged_copy
 
 

@@ -3,7 +3,7 @@ import pytest
 
 from cbet_pipeline.encoders.diagnostic import BlockReadout
 from cbet_pipeline.envs.registry import dataset_description
-from cbet_pipeline.studies.block_precision import BlockStateObservation
+from studies.block_precision import BlockStateObservation
 
 BLOCKPUSH = dataset_description("blockpush")
 

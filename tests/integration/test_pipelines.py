@@ -32,12 +32,12 @@ def project(tiny_project: Path, tmp_path_factory) -> Path:
 
 @pytest.fixture
 def study(project, capsys):
-    """`python -m cbet_pipeline.studies.<name> --root <project> ...` called in this process (no
+    """`python -m studies.<name> --root <project> ...` called in this process (no
     new interpreter to start): returns its stdout. What a study sets for its process (torch's
     threads, MLflow's tracking URI) is put back afterwards."""
 
     def run(name: str, *args: str) -> str:
-        module = importlib.import_module(f"cbet_pipeline.studies.{name}")
+        module = importlib.import_module(f"studies.{name}")
         threads = torch.get_num_threads()
         capsys.readouterr()
         try:

@@ -26,7 +26,7 @@ from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipeline_registry import stage_pipeline
 from cbet_pipeline.policy import Policy, VisualPolicy, load_policy
 from cbet_pipeline.recording import read_episode
-from cbet_pipeline.studies import embedding_probe
+from studies import embedding_probe
 from tests.conftest import PROJECT_ROOT, mlflow_tracking_uri
 from tests.kitchen_minari import write_franka_kitchen_minari
 from tests.toy_dataset import TOY, TOY_OFFLINE, toy_parameters

@@ -131,7 +131,7 @@ def position_probe_error(
     """Mean absolute error (metres) of a `BlockReadout` fitted on training frames, measured on
     held-out ones: how precisely the embedding places the blocks. For scale: the state-based
     C-BeT given block positions with 3 mm of noise scores 0.66-0.76 on held-out goals, with 8.5 mm
-    of read-out error 0.04 (`python -m cbet_pipeline.studies.block_precision`)."""
+    of read-out error 0.04 (`python -m studies.block_precision`)."""
     readout = BlockReadout.fit(train_embeddings, train_states, probe_dims, ridge)
     truth = np.asarray(query_states, np.float64)[:, list(probe_dims)]
     return {"probe_block_xy_mae_m": readout.error(query_embeddings, query_states),

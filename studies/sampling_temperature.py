@@ -1,8 +1,8 @@
 """A trained policy's goal-conditioned scores at several sampling temperatures.
 
-    python -m cbet_pipeline.studies.sampling_temperature --dataset fork --policy data/06_models/fork/cbet \
+    python -m studies.sampling_temperature --dataset fork --policy data/06_models/fork/cbet \
         --temperatures 1.0 0.3 0.05
-    python -m cbet_pipeline.studies.sampling_temperature --dataset fork --policy data/06_models/fork/visual_cbet
+    python -m studies.sampling_temperature --dataset fork --policy data/06_models/fork/visual_cbet
 
 C-BeT samples an action bin from its softmax at every step (temperature 1, as the authors do);
 a lower temperature trades the diversity of play for steadier control. This rolls the saved
@@ -23,8 +23,8 @@ from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.policy import VisualPolicy, load_policy
-from cbet_pipeline.studies.parameters import DATASET, stage_parameters
-from cbet_pipeline.studies.records import RecordLines
+from studies.parameters import DATASET, stage_parameters
+from studies.records import RecordLines
 
 
 def main(argv: list[str] | None = None) -> int:

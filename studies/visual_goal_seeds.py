@@ -1,7 +1,7 @@
 """A trained visual policy on held-out goal sets drawn with other goal seeds.
 
-    python -m cbet_pipeline.studies.visual_goal_seeds --root . --goal-seeds 1 2
-    python -m cbet_pipeline.studies.visual_goal_seeds --root . --dataset fork --goal-seeds 1
+    python -m studies.visual_goal_seeds --root . --goal-seeds 1 2
+    python -m studies.visual_goal_seeds --root . --dataset fork --goal-seeds 1
 
 The visual chain's settings were tuned on the held-out goals of seed 0 (`evaluate_visual.seed`),
 so its score there is optimistic; this rolls the same policy out on goal sets drawn with
@@ -23,8 +23,8 @@ from cbet_pipeline.encoders.features import FeatureMaps
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.policy import VisualPolicy
-from cbet_pipeline.studies.parameters import DATASET, stage_parameters
-from cbet_pipeline.studies.records import RecordLines
+from studies.parameters import DATASET, stage_parameters
+from studies.records import RecordLines
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,7 @@ enough" from "the policy cannot use them": it trains the state-based C-BeT recip
 Goals are the same kind of observation of the goal episodes' final frames. Run from a
 project whose `dvc repro encode` (and `bins`) has run:
 
-    python -m cbet_pipeline.studies.block_precision --mode readout --epochs 30 --goals 20
+    python -m studies.block_precision --mode readout --epochs 30 --goals 20
 
 It prints one JSON line (scores, losses, the read-out's held-out error) and appends it to
 `--out` (default data/08_reporting/blockpush/visual/block_precision.jsonl).
@@ -40,8 +40,8 @@ from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_condition
 from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.policy import VisualPolicy
-from cbet_pipeline.studies.parameters import stage_parameters
-from cbet_pipeline.studies.records import report_record
+from studies.parameters import stage_parameters
+from studies.records import report_record
 
 TASK = dataset_description("blockpush")
 BLOCKS_XY = list(TASK.probe_dims)  # the blocks' xy

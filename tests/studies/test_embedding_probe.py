@@ -1,8 +1,11 @@
 """The embedding probe study's ridge regression."""
 
 import numpy as np
+import pytest
 
-from cbet_pipeline.studies.embedding_probe import ridge_probe
+from studies.embedding_probe import ridge_probe
+
+pytestmark = pytest.mark.slow  # the studies' own pieces (studies/), not the library's
 
 
 def test_the_ridge_probe_recovers_a_linear_read_out_and_not_noise():

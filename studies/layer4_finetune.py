@@ -1,6 +1,6 @@
 """Issue 11, item 4: fine-tune ResNet-18's last stage jointly with the keypoint C-BeT.
 
-    python -m cbet_pipeline.studies.layer4_finetune --root . --epochs 1
+    python -m studies.layer4_finetune --root . --epochs 1
 
 On a project that has run the visual chain (`encode`; the keypoint policy is trained here if
 `--warm-start` names none):
@@ -41,7 +41,7 @@ from cbet_pipeline.fitting import visual_training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT
 from cbet_pipeline.policy import VisualPolicy
-from cbet_pipeline.studies.parameters import DATASET, stage_parameters
+from studies.parameters import DATASET, stage_parameters
 
 
 def layer3_maps(tables: PlayTables, raw_root: Path, at_layer3: VisualEncoder, directory: Path) -> FeatureMaps:

@@ -1,6 +1,6 @@
 """How precisely do a camera's embeddings place the blocks, per BYOL augmentation preset?
 
-    python -m cbet_pipeline.studies.augmentation_readout --root . --camera overhead \
+    python -m studies.augmentation_readout --root . --camera overhead \
         --presets none byol shift --steps 300
 
 On the play tables and recordings of the project at `--root` (run the main job first), for
@@ -33,8 +33,8 @@ from cbet_pipeline.encoders.diagnostic import DiagnosticConfig, position_probe_e
 from cbet_pipeline.encoders.fit import split_row_mask, training_frames
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.seeding import seed_everything
-from cbet_pipeline.studies.parameters import stage_parameters
-from cbet_pipeline.studies.records import RecordLines
+from studies.parameters import stage_parameters
+from studies.records import RecordLines
 
 PRESETS = ("none", "byol", "shift")
 

@@ -1,6 +1,6 @@
 """Two fresh runs of the main chain give the same bits: a check anyone can rerun.
 
-    python -m cbet_pipeline.studies.reproducibility --env tiny --out /tmp/repro
+    python -m studies.reproducibility --env tiny --out /tmp/repro
 
 makes two fresh clones of the committed tree (`git archive HEAD`: no data, no MLflow store)
 in `--out`, runs collect -> ingest -> bins -> train -> evaluate with `kedro run --env <env>`
@@ -10,7 +10,7 @@ episodes table row by row without the recordings' creation times (wall-clock met
 each raw episode); the metrics JSON files with timing keys (per second, wall time) left out.
 It prints one line per output and exits 1 if anything differs.
 
-    python -m cbet_pipeline.studies.reproducibility --env tiny --against 42e46e1
+    python -m studies.reproducibility --env tiny --against 42e46e1
 
 compares the tree of `--ref` with that of another revision instead (a refactor that must
 not change what the chain produces).

@@ -1,12 +1,12 @@
-"""Benchmarks that print numbers: `python -m cbet_pipeline.bench train-step --shape blockpush`,
-`python -m cbet_pipeline.bench byol --precision auto`.
+"""Benchmarks that print numbers: `python -m benchmarks.bench train-step --shape blockpush`,
+`python -m benchmarks.bench byol --precision auto`.
 
 train-step times the full C-BeT training step: batch sampling from in-memory arrays with the
 project's window sampler (windows, future goals, bins), forward, backward, gradient clipping and
 the AdamW update (batch 64), at the paper's block-push model, the paper's kitchen model
 (`kitchen`: 89-D recorded states of which 30 are seen, goals relabelled from the future of
 400 episodes of 410 steps) or the default kitchen model (`kitchen-default`). Reference on this
-2-core machine: the authors' model, timed in the same process by scripts/bench_authors_cbet.py
+2-core machine: the authors' model, timed in the same process by benchmarks/authors_cbet.py
 (their code from a checkout of theirs, never copied here), never a constant.
 
 byol times the encode stage's two hot loops on random frames: BYOL training steps (two fresh
@@ -345,7 +345,7 @@ def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m cbet_pipeline.bench", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="bench", required=True)
     ts = sub.add_parser("train-step", help="full C-BeT training step, data loading included")
@@ -453,7 +453,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"competitors={args.competitors}")
             print(f"beside_busy_samples_per_s={beside:.0f}")
             print(f"slowdown_beside_busy={alone / beside:.2f}")
-        print("the authors' model, timed beside this one: scripts/bench_authors_cbet.py --authors-repo <checkout>")
+        print("the authors' model, timed beside this one: benchmarks/authors_cbet.py --authors-repo <checkout>")
         if args.profile:
             print(profile_train_step(args.shape, args.batch_size, threads=args.threads))
     return 0

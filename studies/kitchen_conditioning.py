@@ -22,9 +22,9 @@ Variants:
 
 Run from a project whose kitchen main job has run (`dvc repro evaluate@kitchen`):
 
-    python -m cbet_pipeline.studies.kitchen_conditioning --variant goal_objects
-    python -m cbet_pipeline.studies.kitchen_conditioning --policy data/06_models/kitchen/cbet  # offline gap only
-    python -m cbet_pipeline.studies.kitchen_conditioning --policy data/06_models/kitchen/cbet --temperature 0.5
+    python -m studies.kitchen_conditioning --variant goal_objects
+    python -m studies.kitchen_conditioning --policy data/06_models/kitchen/cbet  # offline gap only
+    python -m studies.kitchen_conditioning --policy data/06_models/kitchen/cbet --temperature 0.5
         # the saved policy's rollouts on the saved goal sets, sampling at another temperature
 
 It prints one JSON line and appends it to `--out`.
@@ -50,8 +50,8 @@ from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import batch_losses, build_training_data
 from cbet_pipeline.policy import Policy
-from cbet_pipeline.studies.parameters import stage_parameters
-from cbet_pipeline.studies.records import report_record
+from studies.parameters import stage_parameters
+from studies.records import report_record
 
 DATASET = "kitchen"
 TASK = dataset_description(DATASET)

@@ -2,7 +2,9 @@
 
 import pytest
 
-from cbet_pipeline.studies.training_schedule import folder_digest, link_tree, main, schedule_params
+from studies.training_schedule import folder_digest, link_tree, main, schedule_params
+
+pytestmark = pytest.mark.slow  # the studies' own pieces (studies/), not the library's
 
 
 def test_a_schedule_overrides_only_what_it_names():

@@ -1,10 +1,10 @@
 """What the encode stage's embeddings say about the recorded state: a ridge probe per state column.
 
-    python -m cbet_pipeline.studies.embedding_probe --dataset fork
-    python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns heading lateral y
-    python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns heading lateral \
+    python -m studies.embedding_probe --dataset fork
+    python -m studies.embedding_probe --dataset fork --columns heading lateral y
+    python -m studies.embedding_probe --dataset fork --columns heading lateral \
         --where x 50 125 --where on_left 1 1       # the left branch's first S-curve only
-    python -m cbet_pipeline.studies.embedding_probe --dataset fork --columns speed --motion 1 3 9
+    python -m studies.embedding_probe --dataset fork --columns speed --motion 1 3 9
 
 A visual policy can only act on what its embeddings carry. This fits a ridge regression from
 each camera's embedding of a frame to each named state column on the training drives, and
@@ -26,7 +26,7 @@ from cbet_pipeline.data import column_to_numpy
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import read_mapped_table, read_play_tables
 from cbet_pipeline.envs.registry import dataset_description
-from cbet_pipeline.studies.parameters import DATASET
+from studies.parameters import DATASET
 
 
 def ridge_probe(x_train: np.ndarray, y_train: np.ndarray, x_test: np.ndarray, y_test: np.ndarray,

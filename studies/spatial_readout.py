@@ -1,6 +1,6 @@
 """How precisely do a camera encoder's *spatial* feature maps place the blocks, per ResNet stage?
 
-    python -m cbet_pipeline.studies.spatial_readout --root . --encoder data/06_models/blockpush/visual_encoder
+    python -m studies.spatial_readout --root . --encoder data/06_models/blockpush/visual_encoder
 
 On the play tables and recordings of the project at `--root`, for each camera of a saved
 visual encoder and each stage (layer2 12x12, layer3 6x6, layer4 3x3 at 96 px, and the pooled
@@ -42,7 +42,7 @@ from cbet_pipeline.encoders.fit import split_row_mask
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.models.keypoints import SpatialSoftmax, pretrain_by_reconstruction
 from cbet_pipeline.seeding import seed_everything
-from cbet_pipeline.studies.parameters import stage_parameters
+from studies.parameters import stage_parameters
 
 STAGES = ("layer2", "layer3", "layer4", "pooled")
 

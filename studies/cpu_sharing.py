@@ -1,6 +1,6 @@
 """How much does a C-BeT training step slow down beside a competing process, per thread setting?
 
-Each setting runs `python -m cbet_pipeline.bench train-step --beside-busy` in a fresh
+Each setting runs `python -m benchmarks.bench train-step --beside-busy` in a fresh
 process (libgomp reads its wait policy once, when torch loads it), which times the step alone
 and then beside `--competitors` busy processes (`python -c "while True: pass"`, normal
 priority) that the bench starts and stops itself:
@@ -12,7 +12,7 @@ priority) that the bench starts and stops itself:
 - `sleep`: no spinning at all (`OMP_WAIT_POLICY=PASSIVE`);
 - `one-thread`: `num_threads: 1` (other bits than two threads: a different configuration).
 
-    python -m cbet_pipeline.studies.cpu_sharing --shapes blockpush kitchen-default --repeats 3
+    python -m studies.cpu_sharing --shapes blockpush kitchen-default --repeats 3
 
 It prints a markdown table of medians over the repeats and appends one JSON line per run to
 `--out` (default data/08_reporting/cpu_sharing.jsonl). Run it on an otherwise idle machine.
@@ -22,7 +22,7 @@ It prints a markdown table of medians over the repeats and appends one JSON line
 e.g. the scaling study's `episodes_500`), alone and while `kedro run --env tiny --pipelines
 ingest` runs over and over in a fresh tiny copy beside it, the competitor of the issue:
 
-    python -m cbet_pipeline.studies.cpu_sharing --stage /work/scaling/episodes_500 \
+    python -m studies.cpu_sharing --stage /work/scaling/episodes_500 \
         --settings spin short-spin --repeats 2
 """
 
@@ -40,8 +40,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from cbet_pipeline.studies.reproducibility import fresh_copy
-from cbet_pipeline.studies.scaling import PROJECT, kedro_environment, run_stage, training_progress
+from studies.reproducibility import fresh_copy
+from studies.scaling import PROJECT, kedro_environment, run_stage, training_progress
 
 SETTINGS = {  # name: (threads, environment changes)
     "spin": (2, {"GOMP_SPINCOUNT": "300000"}),
@@ -60,7 +60,7 @@ def run_bench(shape: str, setting: str, competitors: int, steps: int) -> dict[st
     """One bench process: samples/s alone and beside the competitors."""
     threads = SETTINGS[setting][0]
     env = _environment(setting)
-    command = [sys.executable, "-m", "cbet_pipeline.bench", "train-step", "--shape", shape, "--threads", str(threads),
+    command = [sys.executable, "-m", "benchmarks.bench", "train-step", "--shape", shape, "--threads", str(threads),
                "--steps", str(steps), "--beside-busy", "--competitors", str(competitors)]  # fmt: skip
     output = subprocess.run(command, env=env, capture_output=True, text=True, check=True).stdout
     values = dict(line.split("=", 1) for line in output.splitlines() if "=" in line and " " not in line)

@@ -1,5 +1,5 @@
 """How reliably each scripted kitchen primitive completes its task, with the play noise on:
-`python -m cbet_pipeline.studies.kitchen_primitives --tries 20`.
+`python -m studies.kitchen_primitives --tries 20`.
 
 Each task is tried `tries` times (seeds 0..tries-1) from the env's reset pose and as many
 times from the state left after two other tasks (`BEFORE`), by the play agent with its default

@@ -1,7 +1,7 @@
 """How the main job's cost grows with the play data: 1x, 4x and 10x the default block push
 (500, 2000, 5000 episodes), and `train_visual` on 10x under a memory cap.
 
-    python -m cbet_pipeline.studies.scaling --episodes 500 2000 5000 --visual-cap-gib 2.5 \
+    python -m studies.scaling --episodes 500 2000 5000 --visual-cap-gib 2.5 \
         --keypoints-cap-gib 3.5 --stop-after-s 360
 
 For each size, a fresh copy of the project (`git archive HEAD`) runs, as DVC would, one
@@ -46,10 +46,10 @@ from cbet_pipeline.encoders.features import (
     proprio_features,
 )
 from cbet_pipeline.metrics import markdown_rows
-from cbet_pipeline.studies.reproducibility import fresh_copy
+from studies.reproducibility import fresh_copy
 
 DATASET = "blockpush"
-PROJECT = Path(__file__).resolve().parents[3]
+PROJECT = Path(__file__).resolve().parents[1]
 MAP_SHAPE = (512, 3, 3)  # ResNet-18 layer4 at 96 px
 # The memory poller sleeps this many times as long as a poll took: reading every process's
 # smaps of a big process tree every 0.1 s took about a quarter of a core, which the timed stage lost.

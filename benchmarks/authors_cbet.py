@@ -1,5 +1,5 @@
 """Time the authors' C-BeT training step (github jeffacce/play-to-policy) on random data beside
-ours (`cbet_pipeline.bench.bench_train_step`, which also gathers its batches with the window
+ours (`benchmarks.bench.bench_train_step`, which also gathers its batches with the window
 sampler), in the same process, alternating rounds so that both see the same machine; prints each
 round's samples/s and the median ratio (`speedup_vs_authors`).
 
@@ -29,7 +29,7 @@ dependency of this project, so install it somewhere and pass that folder with --
 
     git clone https://github.com/jeffacce/play-to-policy /tmp/play-to-policy
     .venv/bin/pip install --target /tmp/authors-deps einops==0.8.2
-    .venv/bin/python scripts/bench_authors_cbet.py --authors-repo /tmp/play-to-policy \\
+    .venv/bin/python -m benchmarks.authors_cbet --authors-repo /tmp/play-to-policy \\
         --extra-path /tmp/authors-deps
 
 In-process: `authors_samples_per_s(Path(repo), "kitchen", extra_paths=[...])`.
@@ -53,7 +53,7 @@ import cbet_pipeline  # noqa: F401  (first: it sets GOMP_SPINCOUNT before torch 
 import torch
 # isort: on
 
-from cbet_pipeline.bench import bench_train_step
+from benchmarks.bench import bench_train_step
 
 # obs_dim, action_dim, bins, window, goal tokens, layers, heads, width; goal_dim is their env
 # config's (unused with prepended goals, which have the observation's size).

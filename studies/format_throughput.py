@@ -8,7 +8,7 @@ lossless H.264; its frames are compared with the originals (PSNR, and exact equa
 lossless one). BeT's relay-kitchen arrays are import only: the study writes the dataset's
 states as BeT pads them. Our own ingest of the raw recordings is the reference.
 
-    python -m cbet_pipeline.studies.format_throughput --dataset blockpush
+    python -m studies.format_throughput --dataset blockpush
 
 Run it alone: the timings mean nothing beside another busy process on 2 cores. It prints one
 JSON line per measurement and appends them to `--out`.

@@ -1,7 +1,7 @@
 """The main job's convergence curve: held-out goal score against the training schedule.
 
-    python -m cbet_pipeline.studies.training_schedule --root . --epochs 15 25 40 --threads 1
-    python -m cbet_pipeline.studies.training_schedule --root . --epochs 20 --batch-size 128 --lr 0.0014
+    python -m studies.training_schedule --root . --epochs 15 25 40 --threads 1
+    python -m studies.training_schedule --root . --epochs 20 --batch-size 128 --lr 0.0014
 
 Each schedule runs as a user would run it: in a fresh copy of the committed tree (`git archive
 HEAD`) holding the root's play data and action bins (hard links, so the copy costs no disk),
@@ -27,10 +27,10 @@ from pathlib import Path
 import pandas as pd
 
 from cbet_pipeline.evaluation.run import markdown_table
-from cbet_pipeline.studies.parameters import DATASET
-from cbet_pipeline.studies.records import RecordLines
-from cbet_pipeline.studies.reproducibility import fresh_copy
-from cbet_pipeline.studies.scaling import kedro_environment
+from studies.parameters import DATASET
+from studies.records import RecordLines
+from studies.reproducibility import fresh_copy
+from studies.scaling import kedro_environment
 
 # What train and evaluate read that the stages before them wrote.
 INPUTS = ("data/01_raw/{d}", "data/02_intermediate/{d}", "data/06_models/{d}/bins")
