@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pyarrow as pa
 import pytest
 import yaml
 
@@ -14,6 +15,7 @@ from cbet_pipeline.comparison import (
     MethodSpec,
     SeedRecord,
     comparison_id,
+    comparison_key,
     log_seed_run,
     mean_ci95,
     parent_run,
@@ -139,6 +141,10 @@ def test_a_resumed_comparison_reuses_only_seeds_run_with_the_same_settings(tmp_p
     assert comparison_id({"seeds": [0, 1, 2], "parallel_seeds": 3, "num_goals": 6}, "data", {}) == comparison_id(
         {"seeds": [0, 1, 2, 3, 4], "parallel_seeds": 2, "num_goals": 6}, "data", {})  # more seeds: the same comparison
     assert comparison_id({"num_goals": 6}, "data", {}) != comparison_id({"num_goals": 7}, "data", {})
+    episodes = pa.table({"episode_name": ["a", "b"]})
+    centers = np.zeros((4, 2))
+    assert comparison_key(episodes, {}, {}, centers) == comparison_key(episodes, {}, {"seeds": [0, 1]}, centers)
+    assert comparison_key(episodes, {}, {}, centers) != comparison_key(episodes, {}, {}, centers + 0.1)  # other bins
     client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
     experiment = client.create_experiment("resume-test", artifact_location=str(tmp_path / "artifacts"))
     parent = parent_run(client, experiment, "abc123")

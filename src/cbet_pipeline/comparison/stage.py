@@ -31,10 +31,13 @@ TABLE_METRICS = ("heldout_goal_score", "ci95_low", "ci95_high", "train_goal_scor
 
 
 def comparison_key(episodes: pa.Table, goal_sets: dict[str, GoalSet], common: dict[str, Any],
-                   observations: Any = None) -> str:  # fmt: skip
-    """The comparison's id: its settings, episodes and goal sets, and on camera features the
-    observations themselves (another encode, or the speed beside the camera, is another comparison)."""
+                   bin_centers: np.ndarray, observations: Any = None) -> str:  # fmt: skip
+    """The comparison's id: its settings, episodes, goal sets and action bins, and on camera
+    features the observations themselves (another encode, or the speed beside the camera, is
+    another comparison). Seeds are reused within one id, so all that a seed learnt from is in it."""
+    centers = np.ascontiguousarray(bin_centers, dtype=np.float64)
     data = "\n".join(episodes.column("episode_name").to_pylist())
+    data += f"\nbins {centers.shape} " + hashlib.sha256(centers.tobytes()).hexdigest()
     if observations is not None:
         data += "\n" + observations.digest()
     prefix = VISUAL_PREFIX if observations is not None else ""
@@ -49,7 +52,7 @@ def run_method(task: DatasetDescription, spec: MethodSpec, steps: pa.Table, epis
     seed's metrics."""
     client = MlflowClient()
     experiment = active_experiment_id(client)
-    cid = comparison_key(episodes, goal_sets, common, observations if encoder is not None else None)
+    cid = comparison_key(episodes, goal_sets, common, bin_centers, observations if encoder is not None else None)
     parent = parent_run(client, experiment, cid, {"methods": method_names})
     if run_dir.exists():
         shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
