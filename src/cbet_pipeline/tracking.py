@@ -253,6 +253,11 @@ def data_inputs(pipeline: Pipeline, catalog: Any) -> dict[str, Path]:
     return out
 
 
+def param_value(value: Any) -> str:
+    """A param as MLflow stores it: text, cut to MLflow's 500-character limit for param values."""
+    return str(value)[:500]
+
+
 def find_or_create_parent_run(
     client: MlflowClient, experiment_id: str, tag: str, value: str, run_name: str, params: dict[str, Any] | None = None
 ) -> str:
@@ -264,7 +269,7 @@ def find_or_create_parent_run(
         return found[0].info.run_id
     run = client.create_run(experiment_id, run_name=run_name, tags={tag: value})
     for k, v in (params or {}).items():
-        client.log_param(run.info.run_id, k, str(v)[:500])
+        client.log_param(run.info.run_id, k, param_value(v))
     client.set_terminated(run.info.run_id)
     return run.info.run_id
 
@@ -277,7 +282,7 @@ def log_child_run(client: MlflowClient, experiment_id: str, parent_id: str, run_
     run = client.create_run(experiment_id, run_name=run_name, tags={PARENT_RUN_TAG: parent_id, **tags})
     run_id = run.info.run_id
     for k, v in params.items():
-        client.log_param(run_id, k, str(v)[:500])
+        client.log_param(run_id, k, param_value(v))
     for k, v in finite_metrics(metrics).items():
         client.log_metric(run_id, k, v)
     for path, artifact_path in files:

@@ -7,10 +7,11 @@ from pathlib import Path
 from typing import Any
 
 from mlflow.artifacts import download_artifacts
+from mlflow.entities import Run
 from mlflow.tracking import MlflowClient
 
 from cbet_pipeline.comparison.methods import MethodSpec, SeedRecord
-from cbet_pipeline.tracking import child_runs, find_or_create_parent_run, log_child_run
+from cbet_pipeline.tracking import child_runs, find_or_create_parent_run, log_child_run, param_value
 
 PARENT_TAG = "cbet.comparison"  # on the parent run: the comparison's id
 METHOD_TAG, SEED_TAG = "cbet.method", "cbet.seed"
@@ -34,14 +35,18 @@ def log_seed_run(client: MlflowClient, experiment_id: str, parent_id: str, spec:
     )  # fmt: skip
 
 
+def latest_child_runs(client: MlflowClient, experiment_id: str, parent_id: str) -> dict[tuple[str, int], Run]:
+    """The latest child run per (method, seed) of a parent: a seed run again supersedes itself."""
+    latest: dict[tuple[str, int], Run] = {}
+    for run in child_runs(client, experiment_id, parent_id):  # newest first
+        latest.setdefault((run.data.tags.get(METHOD_TAG, ""), int(run.data.tags.get(SEED_TAG, -1))), run)
+    return latest
+
+
 def records_from_child_runs(client: MlflowClient, experiment_id: str, parent_id: str) -> list[SeedRecord]:
     """The latest child run per (method, seed) of a parent, as records: what the table is built from."""
-    latest: dict[tuple[str, int], SeedRecord] = {}
-    for run in child_runs(client, experiment_id, parent_id):
-        key = (run.data.tags.get(METHOD_TAG, ""), int(run.data.tags.get(SEED_TAG, -1)))
-        if key not in latest:
-            latest[key] = SeedRecord(key[0], key[1], dict(run.data.metrics))
-    return sorted(latest.values(), key=lambda r: (r.method, r.seed))
+    latest = latest_child_runs(client, experiment_id, parent_id)
+    return [SeedRecord(method, seed, dict(latest[method, seed].data.metrics)) for method, seed in sorted(latest)]
 
 
 def reusable_records(client: MlflowClient, experiment_id: str, parent_id: str, spec: MethodSpec, seeds: list[int],
@@ -50,15 +55,12 @@ def reusable_records(client: MlflowClient, experiment_id: str, parent_id: str, s
     settings, as (run id, record), their artifacts (policy, videos) downloaded into `seed_dirs`: a
     comparison given more seeds, or stopped part-way, trains only what it lacks. (The id covers
     the shared settings and the data; the method's own are matched here, param by param.)"""
-    latest: dict[int, Any] = {}
-    for run in child_runs(client, experiment_id, parent_id):  # newest first
-        if run.data.tags.get(METHOD_TAG) == spec.name:
-            latest.setdefault(int(run.data.tags.get(SEED_TAG, -1)), run)
+    latest = latest_child_runs(client, experiment_id, parent_id)
     found = {}
     for seed in seeds:
-        run = latest.get(int(seed))
+        run = latest.get((spec.name, int(seed)))
         wanted = {**spec.params(), "seed": str(seed)}
-        if run is None or any(run.data.params.get(k) != str(v)[:500] for k, v in wanted.items()):
+        if run is None or any(run.data.params.get(k) != param_value(v) for k, v in wanted.items()):
             continue
         seed_dirs[seed].mkdir(parents=True, exist_ok=True)
         download_artifacts(run_id=run.info.run_id, dst_path=str(seed_dirs[seed]), tracking_uri=client.tracking_uri)
