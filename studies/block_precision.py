@@ -37,8 +37,8 @@ from cbet_pipeline.encoders.features import EMBEDDING_DIM, VisualEncoder, observ
 from cbet_pipeline.encoders.fit import split_row_mask
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
+from cbet_pipeline.pipelines.train.config import TrainStageConfig
 from cbet_pipeline.policy import VisualPolicy
 from studies.parameters import stage_parameters
 from studies.records import report_record
@@ -94,7 +94,7 @@ def run_study(
     """Train and evaluate one setting; returns its figures."""
     root = Path(root)
     torch.set_num_threads(threads)
-    recipe = training_recipe(stage_parameters(root, "train")).overridden({
+    recipe = TrainStageConfig.from_params(stage_parameters(root, "train")).recipe.overridden({
         "model": {"obs_keep": STATE_KEEP_WITHOUT_YAW},  # a read-out gives positions, not yaw
         "optimization": {"epochs": epochs, "num_threads": threads, "seed": seed},
     })  # fmt: skip

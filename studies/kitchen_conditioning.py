@@ -46,9 +46,9 @@ from cbet_pipeline.data.windows import WindowSampler
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.training import batch_losses, build_training_data
+from cbet_pipeline.pipelines.train.config import TrainStageConfig
 from cbet_pipeline.policy import Policy
 from studies.parameters import stage_parameters
 from studies.records import report_record
@@ -134,7 +134,8 @@ def run_variant(variant: str, epochs: int | None = None, rollouts: int = 3, thre
     root = Path(root)
     torch.set_num_threads(threads)
     optimization = {"num_threads": threads, "seed": seed, **({"epochs": epochs} if epochs else {})}
-    recipe = training_recipe(stage_parameters(root, "train", dataset=DATASET)).overridden(VARIANTS[variant])
+    recipe = TrainStageConfig.from_params(stage_parameters(root, "train", dataset=DATASET)).recipe
+    recipe = recipe.overridden(VARIANTS[variant])
     recipe = recipe.overridden({"optimization": optimization})
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
     steps, episodes = tables.steps, tables.episodes

@@ -37,9 +37,9 @@ from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, embed_st
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.fitting import visual_training_recipe
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT
+from cbet_pipeline.pipelines.train.config import VisualTrainStageConfig
 from cbet_pipeline.policy import VisualPolicy
 from studies.parameters import DATASET, stage_parameters
 
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
 
     envs = ["keypoints", *([args.env] if args.env else [])]
     params = stage_parameters(root, "train_visual", envs)
-    recipe = visual_training_recipe(stage_parameters(root, "train", envs[1:]), params)
+    recipe = VisualTrainStageConfig.from_params(stage_parameters(root, "train", envs[1:]), params).recipe
     evaluate_params = stage_parameters(root, "evaluate_visual", envs)
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
     features = read_mapped_table(root / f"data/04_feature/{DATASET}/step_features.arrow")

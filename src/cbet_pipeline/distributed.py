@@ -1,11 +1,10 @@
 """Data-parallel training on PyTorch's own engines: DistributedDataParallel over gloo (CPU) or
 NCCL (GPU), workers started by torch's elastic launcher, the one `torchrun` uses.
 
-The train stage calls `fit_recipe`: with `distributed.nproc_per_node: 1` it trains in the
-`kedro run` process, with N it starts N workers on this machine, each running the same
-`TrainingRecipe.fit` inside a process group (the loop is data parallel there:
-`models.training`), and returns rank 0's policy. Already inside a process group (under
-`torchrun`, `cbet_pipeline.torchrun`), it trains as this process's rank.
+`run_data_parallel` starts N workers on this machine, each running the same function inside
+one process group; `TrainingRecipe.fit` (fitting) uses it when `distributed.nproc_per_node` is
+more than 1, and the loop is data parallel there (`models.training`). Under `torchrun`
+(`cbet_pipeline.torchrun`) the process group already exists and a fit trains as its rank.
 """
 
 from __future__ import annotations
@@ -22,7 +21,6 @@ import torch.distributed as dist
 from torch.distributed.launcher.api import LaunchConfig, elastic_launch
 
 from cbet_pipeline.configs import config_from_params
-from cbet_pipeline.fitting import FittedPolicy, TrainingRecipe
 from cbet_pipeline.processes import die_with_parent
 
 BACKENDS = ("auto", "gloo", "nccl")
@@ -59,8 +57,9 @@ def free_loopback_endpoint() -> str:
         return f"127.0.0.1:{s.getsockname()[1]}"
 
 
-def _check_picklable(fit_kwargs: dict[str, Any]) -> None:
-    for name, value in fit_kwargs.items():
+def check_picklable(kwargs: dict[str, Any]) -> None:
+    """Refuse, naming it, an argument that cannot reach a worker process."""
+    for name, value in kwargs.items():
         try:
             pickle.dumps(value)
         except Exception as err:  # noqa: BLE001 - any pickling failure means the same thing here
@@ -88,19 +87,3 @@ def run_data_parallel(function: Callable[..., Any], config: DistributedConfig, *
         max_restarts=config.max_restarts, monitor_interval=0.5, start_method="spawn",
     )  # fmt: skip
     return elastic_launch(launch, _join_and_run)(config.backend, function, args)
-
-
-def _fit_rank(recipe: TrainingRecipe, args: tuple, fit_kwargs: dict[str, Any]) -> FittedPolicy | None:
-    """One rank's share of the fit; rank 0 hands the policy back (the others nothing)."""
-    fitted = recipe.fit(*args, **fit_kwargs)
-    return FittedPolicy(fitted.policy, fitted.result, None) if dist.get_rank() == 0 else None
-
-
-def fit_recipe(recipe: TrainingRecipe, distributed: DistributedConfig, steps, episodes, bin_centers,
-               **fit_kwargs: Any) -> FittedPolicy:  # fmt: skip
-    """`recipe.fit(...)` in this process, or data parallel over `nproc_per_node` workers
-    started by torch's elastic launcher. Hooks in `fit_kwargs` must then be picklable."""
-    if distributed.nproc_per_node == 1 or (dist.is_available() and dist.is_initialized()):
-        return recipe.fit(steps, episodes, bin_centers, **fit_kwargs)
-    _check_picklable(fit_kwargs)
-    return run_data_parallel(_fit_rank, distributed, recipe, (steps, episodes, bin_centers), fit_kwargs)[0]

@@ -1,30 +1,39 @@
 """Fit any registered architecture behind the policy interface: samplers from the play
-tables, the model from its parameters, the training loop, and the `Policy` that wraps the
-result. It sits above `policy.py` because it returns a `Policy`.
+tables, the model from its parameters, the training loop (in this process or data parallel),
+and the `Policy` that wraps the result. It sits above `policy.py` because it returns a
+`Policy`, and above `evaluation` for the trained keypoints' readout.
 
-`TrainingRecipe` is how a policy is trained, read once from `parameters_train.yml`; the
-visual chain and every compared method are overrides of it:
+`TrainingRecipe` is how a policy is trained; the visual chain and every compared method are
+overrides of it (the Kedro stages' own keys are parsed beside their pipeline,
+`pipelines/train/config.py`):
 
-    recipe = TrainingRecipe.from_params(params["train"])          # unknown keys are refused
+    recipe = TrainingRecipe.from_params({"model": {...}, "optimization": {...}})  # unknown keys are refused
     gcbc = recipe.overridden({"architecture": "gcbc", "model": {...}})
-    fitted = recipe.fit(steps, episodes, bins.centers, seed=1)
+    fitted = recipe.fit(steps, episodes, bins.centers, seed=1, distributed=DistributedConfig(nproc_per_node=2))
 """
 
 from __future__ import annotations
 
 import dataclasses
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 import torch
+import torch.distributed as dist
 
 from cbet_pipeline.configs import check_field_types, config_from_params
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.windows import GOAL_RULES
-from cbet_pipeline.encoders.features import VisualEncoder
+from cbet_pipeline.distributed import DistributedConfig, check_picklable, run_data_parallel
+from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observation_rows, proprio_matrix
+from cbet_pipeline.encoders.fit import reconstruction_targets
+from cbet_pipeline.envs.task import DatasetDescription
+from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
 from cbet_pipeline.models.training import (
     TrainConfig,
@@ -34,15 +43,31 @@ from cbet_pipeline.models.training import (
     keypoint_normalizer,
     train,
 )
-from cbet_pipeline.policy import Policy
+from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.seeding import seed_everything
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
 class FittedPolicy:
-    policy: Policy
+    policy: Policy | VisualPolicy
     result: TrainResult
     data: TrainingData | None  # None when the fit ran in worker processes (the samplers stayed there)
+    diagnostics: dict[str, float] = field(default_factory=dict)  # e.g. how well trained keypoints place things
+
+    def metrics(self) -> dict[str, float]:
+        """What the run measured: speed over all ranks, wall time, the last epoch's losses, the
+        diagnostics. Kept out of the policy folder, whose bits repeat run to run."""
+        result = self.result
+        final = result.history[-1] if result.history else {}
+        return {
+            "samples_per_s": result.samples_per_s * result.world_size,
+            "wall_s": result.wall_s,
+            "resumed_from_epoch": float(result.resumed_from_epoch),
+            **{k: v for k, v in final.items() if k != "epoch"},
+            **self.diagnostics,
+        }
 
 
 def fit_policy(
@@ -174,46 +199,102 @@ class TrainingRecipe:
     def train_config(self, **changes: Any) -> TrainConfig:
         return config_from_params(TrainConfig, {**self.optimization, **changes})
 
-    def fit(self, steps, episodes, bin_centers: np.ndarray, seed: int | None = None, **kwargs: Any) -> FittedPolicy:
+    def fit(self, steps, episodes, bin_centers: np.ndarray, seed: int | None = None,
+            distributed: DistributedConfig | None = None, **kwargs: Any) -> FittedPolicy:  # fmt: skip
         """`fit_policy` with this recipe (`seed` replaces the optimisation's); `kwargs` are
-        fit_policy's data and hooks (observations, maps, checkpoint_path, on_epoch_end, ...)."""
+        fit_policy's data and hooks (observations, maps, checkpoint_path, on_epoch_end, ...).
+
+        With `distributed.nproc_per_node` N > 1, N workers started by torch's elastic launcher
+        each run this fit inside one process group (the loop is data parallel there) and rank
+        0's policy comes back; the hooks must then be picklable. Already inside a process group
+        (under `torchrun`) it trains as this process's rank."""
+        in_group = dist.is_available() and dist.is_initialized()
+        if distributed is None or distributed.nproc_per_node == 1 or in_group:
+            fitted = self._fit_here(steps, episodes, bin_centers, seed, **kwargs)
+        else:
+            check_picklable(kwargs)
+            fitted = run_data_parallel(_fit_rank, distributed, self, (steps, episodes, bin_centers, seed), kwargs)[0]
+        result = fitted.result
+        log.info("%s with %d parameters; %d training windows over %d data-parallel process(es)%s",
+                 self.architecture, sum(p.numel() for p in fitted.policy.model.parameters()),
+                 result.training_windows, result.world_size,
+                 f"; resumed from the checkpoint at epoch {result.resumed_from_epoch}" if result.resumed_from_epoch else "")  # fmt: skip
+        return fitted
+
+    def _fit_here(self, steps, episodes, bin_centers: np.ndarray, seed: int | None, **kwargs: Any) -> FittedPolicy:
         config = self.train_config(**({} if seed is None else {"seed": int(seed)}))
         return fit_policy(steps, episodes, bin_centers, dict(self.model), config, goal_rule=self.goal_rule,
                           architecture=self.architecture, temperature=self.temperature, **kwargs)  # fmt: skip
 
 
+def _fit_rank(recipe: TrainingRecipe, args: tuple, fit_kwargs: dict[str, Any]) -> FittedPolicy | None:
+    """One rank's share of a data-parallel fit; rank 0 hands the policy back (the others nothing)."""
+    fitted = recipe._fit_here(*args, **fit_kwargs)
+    return FittedPolicy(fitted.policy, fitted.result, None) if dist.get_rank() == 0 else None
+
+
+@dataclass(frozen=True)
+class HeadPretraining:
+    """Pretrain a keypoint model's heads as spatial autoencoders of the frames (a `before_training`
+    hook; a dataclass, not a closure, so data-parallel workers can receive it)."""
+
+    maps: dict[str, np.ndarray]
+    thumbnails: dict[str, np.ndarray]
+    steps: int
+    seed: int
+
+    def __call__(self, model: torch.nn.Module) -> None:
+        losses = model.pretrain_heads(self.maps, self.thumbnails, self.steps, torch.Generator().manual_seed(self.seed))
+        log.info("keypoint heads pretrained for %d steps: reconstruction loss %s", self.steps,
+                 ", ".join(f"{c} {v[-1]:.5f}" for c, v in losses.items()))  # fmt: skip
+
+
+def fit_visual_policy(
+    recipe: TrainingRecipe,
+    task: DatasetDescription,
+    steps: pa.Table,
+    episodes: pa.Table,
+    bin_centers: np.ndarray,
+    features: pa.Table,
+    feature_maps: FeatureMaps,
+    encoder: VisualEncoder,
+    recordings_root: str | Path,
+    distributed: DistributedConfig | None = None,
+    head_pretraining_steps: int = 0,
+    **kwargs: Any,
+) -> FittedPolicy:
+    """C-BeT on the encode stage's camera features, as a `VisualPolicy` (goals: encoded future frames).
+
+    `architecture: keypoint_cbet` reads each camera's feature map through keypoint heads trained
+    with the policy (their heads optionally pretrained first), and its diagnostics say how
+    precisely the trained keypoints place the task's objects; `cbet` reads the pooled embeddings.
+    `kwargs` go to `TrainingRecipe.fit` (checkpoint_path, on_epoch_end)."""
+    maps, before_training = None, None
+    if recipe.architecture == "keypoint_cbet":
+        feature_maps.check_rows(steps)
+        if missing := [c for c in encoder.cameras if c not in feature_maps.maps]:
+            raise ValueError(f"the feature maps have no cameras {missing}: set encode.map_stage and re-run encode")
+        maps = {c: feature_maps.maps[c] for c in encoder.cameras}
+        observations = proprio_matrix(features, steps, encoder.config)
+        if head_pretraining_steps > 0:
+            seed = int(recipe.train_config().seed)
+            targets, thumbnails = reconstruction_targets(steps, episodes, recordings_root, feature_maps,
+                                                         encoder.cameras, seed=seed)  # fmt: skip
+            before_training = HeadPretraining(targets, thumbnails, int(head_pretraining_steps), seed)
+    else:
+        observations = observation_rows(features, steps, encoder.config)  # read a batch at a time
+    fitted = recipe.fit(steps, episodes, bin_centers, distributed=distributed, observations=observations, maps=maps,
+                        before_training=before_training, **kwargs)  # fmt: skip
+    visual = VisualPolicy(fitted.policy, encoder)
+    diagnostics: dict[str, float] = {}
+    if visual.reads_maps:
+        errors = trained_keypoint_readout(task, visual, features, feature_maps, steps, episodes)
+        diagnostics = {f"keypoints.{name}.probe_block_xy_mae_m": v for name, v in errors.items()}
+        log.info("trained keypoints place the blocks to %s mm",
+                 ", ".join(f"{n} {1000 * v:.1f}" for n, v in errors.items()))  # fmt: skip
+    return FittedPolicy(visual, fitted.result, fitted.data, diagnostics)
+
+
 def _check_recipe_keys(params: dict[str, Any]) -> None:
     if unknown := sorted(set(params) - set(RECIPE_KEYS)):
         raise ValueError(f"unknown training recipe parameters {unknown}; a recipe has {list(RECIPE_KEYS)}")
-
-
-def split_stage_params(params: dict[str, Any], stage_keys: tuple[str, ...]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(the recipe's part, the stage's own keys) of a training stage's parameters."""
-    return ({k: v for k, v in params.items() if k not in stage_keys},
-            {k: v for k, v in params.items() if k in stage_keys})  # fmt: skip
-
-
-TRAIN_KEYS = ("registered_model_name", "distributed")  # the train stage's own keys beside its recipe
-VISUAL_KEYS = ("registered_model_name", "proprio_repeat", "proprio_latest_only", "head_pretraining_steps", "distributed")
-
-
-def training_recipe(params: dict[str, Any]) -> TrainingRecipe:
-    """The train stage's recipe (parameters_train.yml)."""
-    return TrainingRecipe.from_params(split_stage_params(params, TRAIN_KEYS)[0])
-
-
-def visual_training_recipe(train_params: dict[str, Any], visual_params: dict[str, Any],
-                           encoder: VisualEncoder | None = None) -> TrainingRecipe:  # fmt: skip
-    """The visual chain's recipe: the train recipe with parameters_train_visual.yml's overrides.
-    `proprio_latest_only: true` shows the proprio numbers (those `encoder` appends after the
-    camera embeddings) at the window's last step only (`CBeTConfig.latest_only`)."""
-    recipe = training_recipe(train_params).overridden(split_stage_params(visual_params, VISUAL_KEYS)[0])
-    latest_only = visual_params.get("proprio_latest_only", False)
-    if not isinstance(latest_only, bool):
-        raise ValueError(f"train_visual.proprio_latest_only: expected true or false, got {latest_only!r}")
-    if not latest_only or encoder is None:  # without the encoder (a parameter check) the layout is not known yet
-        return recipe
-    if encoder.config.proprio_dim == 0:
-        raise ValueError("train_visual.proprio_latest_only needs proprio beside the embeddings (encode.proprio_indices)")
-    proprio = list(range(encoder.obs_dim - encoder.config.proprio_dim, encoder.obs_dim))
-    return recipe.overridden({"model": {"latest_only": proprio}})

@@ -25,6 +25,8 @@ from cbet_pipeline.encoders.features import (
 from cbet_pipeline.encoders.fit import diagnose_features, fit_visual_encoder
 from cbet_pipeline.envs.blockpush.collect import CollectConfig, collect_play_dataset
 from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.fitting import TrainingRecipe, fit_visual_policy
+from cbet_pipeline.policy import VisualPolicy
 
 BLOCKPUSH = dataset_description("blockpush")
 
@@ -287,20 +289,21 @@ def test_visual_training_inputs_ignore_the_block_and_target_columns(recordings, 
 # ------------------------------------------------------------ keypoint visual policy
 @pytest.fixture(scope="module")
 def keypoint_policy(recordings, encoder, embedded):
-    """A keypoint C-BeT trained for two epochs on the recorded frames' layer2 maps."""
-    from cbet_pipeline.encoders.features import proprio_matrix
-    from cbet_pipeline.fitting import fit_policy
-    from cbet_pipeline.models.training import TrainConfig
-    from cbet_pipeline.policy import VisualPolicy
-
+    """A keypoint C-BeT trained for two epochs on the recorded frames' layer2 maps, as the
+    train_visual stage fits one: heads pretrained first, trained keypoints read out after."""
     raw, steps, episodes = recordings
     features, maps = embedded
     centers = np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01], [-0.01, 0.0]], np.float32)
-    params = {"window": 2, "goal_length": 2, "n_layer": 1, "n_head": 1, "n_embd": 8, "keypoints": 4}
-    fitted = fit_policy(steps, episodes, centers, params, TrainConfig(epochs=2, batch_size=16, validation_batches=1),
-                        architecture="keypoint_cbet", observations=proprio_matrix(features, steps, encoder.config),
-                        maps=maps.maps)  # fmt: skip
-    return VisualPolicy(fitted.policy, encoder)
+    recipe = TrainingRecipe(model={"window": 2, "goal_length": 2, "n_layer": 1, "n_head": 1, "n_embd": 8, "keypoints": 4},
+                            optimization={"epochs": 2, "batch_size": 16, "validation_batches": 1},
+                            architecture="keypoint_cbet")  # fmt: skip
+    fitted = fit_visual_policy(recipe, BLOCKPUSH, steps, episodes, centers, features, maps, encoder, raw,
+                               head_pretraining_steps=2)  # fmt: skip
+    assert isinstance(fitted.policy, VisualPolicy) and fitted.policy.reads_maps
+    readout = {f"keypoints.{c}.probe_block_xy_mae_m" for c in [*encoder.cameras, "all_cameras"]}
+    assert set(fitted.diagnostics) == readout and all(np.isfinite(v) for v in fitted.diagnostics.values())
+    assert readout <= set(fitted.metrics())
+    return fitted.policy
 
 
 def test_recorded_observations_are_what_encode_gives_the_same_frames(recordings, keypoint_policy, embedded):

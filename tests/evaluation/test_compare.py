@@ -27,16 +27,16 @@ from cbet_pipeline.comparison import (
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.goals import build_goal_set
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
-from cbet_pipeline.fitting import training_recipe
 from cbet_pipeline.models.bins import fit_action_bins
 from cbet_pipeline.pipelines.compare import METHODS
+from cbet_pipeline.pipelines.train.config import TrainStageConfig
 from cbet_pipeline.policy import Policy
 from tests.conftest import PROJECT_ROOT
 
 BLOCKPUSH = dataset_description("blockpush")
 
 COMPARE = yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_compare.yml").read_text())["blockpush"]["compare"]
-RECIPE = training_recipe(yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_train.yml").read_text())["blockpush"]["train"])
+RECIPE = TrainStageConfig.from_params(yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_train.yml").read_text())["blockpush"]["train"]).recipe
 
 
 def test_every_pipeline_method_has_a_config():

@@ -11,7 +11,7 @@ import torch
 from torch.distributed.elastic.multiprocessing.errors import ChildFailedError
 
 from cbet_pipeline.data.windows import split_arrays
-from cbet_pipeline.distributed import DistributedConfig, fit_recipe, run_data_parallel
+from cbet_pipeline.distributed import DistributedConfig, run_data_parallel
 from cbet_pipeline.fitting import TrainingRecipe
 from cbet_pipeline.models.bins import fit_action_bins
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
@@ -77,8 +77,8 @@ class KillRankZeroAfterEpoch:
 @pytest.mark.slow
 def test_two_ranks_train_the_weights_of_one_process_and_resume_after_a_kill(play, tmp_path):
     steps, episodes, centers = play
-    alone = fit_recipe(RECIPE, ONE, steps, episodes, centers)
-    parallel = fit_recipe(RECIPE, TWO, steps, episodes, centers)
+    alone = RECIPE.fit(steps, episodes, centers, distributed=ONE)
+    parallel = RECIPE.fit(steps, episodes, centers, distributed=TWO)
     assert parallel.result.world_size == 2 and parallel.data is None
     assert len(parallel.result.history) == 3 and "validation_loss" in parallel.result.history[-1]
     for (name, a), b in zip(alone.policy.model.state_dict().items(), parallel.policy.model.state_dict().values()):
@@ -88,10 +88,10 @@ def test_two_ranks_train_the_weights_of_one_process_and_resume_after_a_kill(play
 
     checkpoint = tmp_path / "checkpoint.pt"
     with pytest.raises(ChildFailedError):
-        fit_recipe(RECIPE, TWO, steps, episodes, centers, checkpoint_path=checkpoint,
+        RECIPE.fit(steps, episodes, centers, distributed=TWO, checkpoint_path=checkpoint,
                    on_epoch_end=KillRankZeroAfterEpoch(1))  # fmt: skip
     assert torch.load(checkpoint, weights_only=True)["epoch"] == 1
-    resumed = fit_recipe(RECIPE, TWO, steps, episodes, centers, checkpoint_path=checkpoint)
+    resumed = RECIPE.fit(steps, episodes, centers, distributed=TWO, checkpoint_path=checkpoint)
     assert resumed.result.resumed_from_epoch == 2
     for (name, a), b in zip(parallel.policy.model.state_dict().items(), resumed.policy.model.state_dict().values()):
         torch.testing.assert_close(b, a, rtol=0, atol=1e-6, msg=name)
@@ -99,4 +99,4 @@ def test_two_ranks_train_the_weights_of_one_process_and_resume_after_a_kill(play
 
 def test_a_hook_that_cannot_reach_the_workers_is_refused(play):
     with pytest.raises(ValueError, match="on_epoch_end cannot be sent to the training workers"):
-        fit_recipe(RECIPE, TWO, *play, on_epoch_end=lambda epoch, record: None)
+        RECIPE.fit(*play, distributed=TWO, on_epoch_end=lambda epoch, record: None)

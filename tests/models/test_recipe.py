@@ -4,9 +4,10 @@ import pytest
 import yaml
 
 from cbet_pipeline.comparison import MethodSpec
-from cbet_pipeline.fitting import TrainingRecipe, training_recipe, visual_training_recipe
+from cbet_pipeline.fitting import TrainingRecipe
 from cbet_pipeline.pipeline_registry import register_pipelines
 from cbet_pipeline.pipelines.parameter_checks import ParameterError, check_pipeline_parameters
+from cbet_pipeline.pipelines.train.config import TrainStageConfig, VisualTrainStageConfig
 from tests.conftest import PROJECT_ROOT
 
 
@@ -15,7 +16,7 @@ def _params(stage: str) -> dict:
 
 
 def test_unknown_keys_are_refused_wherever_they_are():
-    recipe = training_recipe(_params("train"))
+    recipe = TrainStageConfig.from_params(_params("train")).recipe
     assert recipe.model["window"] == 5 and recipe.train_config().epochs == 20
     with pytest.raises(ValueError, match=r"unknown training recipe parameters \['epochs'\]"):
         TrainingRecipe.from_params({"epochs": 3})
@@ -28,7 +29,7 @@ def test_unknown_keys_are_refused_wherever_they_are():
 
 
 def test_overrides_merge_within_an_architecture_family_and_replace_across():
-    recipe = training_recipe(_params("train"))
+    recipe = TrainStageConfig.from_params(_params("train")).recipe
     keypoints = recipe.overridden({"architecture": "keypoint_cbet", "model": {"keypoints": 8}})
     assert keypoints.model["n_embd"] == recipe.model["n_embd"] and keypoints.model["keypoints"] == 8
     gcbc = recipe.overridden({"architecture": "gcbc", "model": {"hidden": 64}})
@@ -37,8 +38,8 @@ def test_overrides_merge_within_an_architecture_family_and_replace_across():
 
 
 def test_visual_chain_and_methods_are_the_train_recipe_with_their_overrides():
-    recipe = training_recipe(_params("train"))
-    visual = visual_training_recipe(_params("train"), _params("train_visual"))
+    recipe = TrainStageConfig.from_params(_params("train")).recipe
+    visual = VisualTrainStageConfig.from_params(_params("train"), _params("train_visual")).recipe
     assert visual.model == {**recipe.model, "obs_keep": None, "goal_keep": None, "input_noise": 0.0}
     # the visual recipe keeps its own learning rate; what it does not set comes from the train recipe
     assert visual.train_config().epochs == 80 and visual.train_config().lr == 0.001 != recipe.train_config().lr

@@ -7,7 +7,8 @@ sets, once per seed. Each (method, seed) is one MLflow child run under one paren
 the comparison; the summary table is rebuilt from the child runs' metrics, so what the
 table says is what MLflow holds.
 
-    spec = MethodSpec.from_params("cbet", params["methods"]["cbet"], training_recipe(train_params), params["common"])
+    spec = MethodSpec.from_params("cbet", params["methods"]["cbet"], TrainStageConfig.from_params(train_params).recipe,
+                              params["common"])
     record = run_method_seed(task, spec, seed, steps, episodes, bin_centers, goal_sets, evaluate_config)
     table = summary_table(records, ["cbet"])   # method, mean held-out score, 95% CI, ...
 

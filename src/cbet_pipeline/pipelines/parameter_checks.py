@@ -19,7 +19,7 @@ from cbet_pipeline.evaluation.run import EvaluateConfig
 from cbet_pipeline.models.bins import BinsConfig
 from cbet_pipeline.pipelines import config_from_params
 from cbet_pipeline.pipelines.ingest.nodes import ingest_config
-from cbet_pipeline.pipelines.train.nodes import train_configs, visual_train_configs
+from cbet_pipeline.pipelines.train.config import TrainStageConfig, VisualTrainStageConfig
 
 
 class ParameterError(ValueError):
@@ -38,8 +38,8 @@ BLOCK_CHECKS: dict[str, Callable[[dict[str, Any], Callable[[str], Any]], None]] 
     "ingest": lambda params, _: ingest_config(params, ()),
     "bins": lambda params, _: config_from_params(BinsConfig, params),
     "encode": _encode,
-    "train": lambda params, _: train_configs(params),
-    "train_visual": lambda params, block: visual_train_configs(block("train"), params),
+    "train": lambda params, _: TrainStageConfig.from_params(params),
+    "train_visual": lambda params, block: VisualTrainStageConfig.from_params(block("train"), params),
     "evaluate": lambda params, _: config_from_params(EvaluateConfig, params),
     "evaluate_visual": lambda params, _: config_from_params(EvaluateConfig, params),
 }

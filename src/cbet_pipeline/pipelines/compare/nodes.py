@@ -14,10 +14,11 @@ from cbet_pipeline.encoders.features import VisualEncoder, observation_rows
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, select_goal_sets
-from cbet_pipeline.fitting import TrainingRecipe, training_recipe, visual_training_recipe
+from cbet_pipeline.fitting import TrainingRecipe
 from cbet_pipeline.metrics import json_metrics
 from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
+from cbet_pipeline.pipelines.train.config import TrainStageConfig, VisualTrainStageConfig
 
 
 def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params: dict[str, Any]) -> dict:
@@ -46,7 +47,8 @@ def method_node(method: str):
 
     def node(task: DatasetDescription, tables: PlayTables, bins: ActionBins, goal_sets: dict, run_dir: Path,
              train_params: dict[str, Any], params: dict[str, Any]) -> dict:  # fmt: skip
-        return _run_method(method, task, tables, bins, goal_sets, run_dir, training_recipe(train_params), params)
+        return _run_method(method, task, tables, bins, goal_sets, run_dir,
+                           TrainStageConfig.from_params(train_params).recipe, params)  # fmt: skip
 
     node.__name__ = f"run_{method}"
     return node
@@ -59,10 +61,11 @@ def visual_method_node(method: str):
     def run_visual_method(task: DatasetDescription, tables: PlayTables, bins: ActionBins, features: pa.Table,
                           encoder: VisualEncoder, goal_sets: dict, run_dir: Path, train_params: dict[str, Any],
                           visual_params: dict[str, Any], params: dict[str, Any]) -> dict:  # fmt: skip
-        encoder = encoder.with_proprio_repeat(visual_params.get("proprio_repeat"))  # as train_visual weighs it
+        stage = VisualTrainStageConfig.from_params(train_params, visual_params)
+        encoder = stage.encoder_for(encoder)  # as train_visual weighs proprio
         observations = observation_rows(features, tables.steps, encoder.config)
-        recipe = visual_training_recipe(train_params, visual_params, encoder)
-        return _run_method(method, task, tables, bins, goal_sets, run_dir, recipe, params, observations, encoder)
+        return _run_method(method, task, tables, bins, goal_sets, run_dir, stage.recipe_for(encoder), params,
+                           observations, encoder)  # fmt: skip
 
     run_visual_method.__name__ = f"run_visual_{method}"
     return run_visual_method
