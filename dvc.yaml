@@ -392,6 +392,7 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -399,6 +400,7 @@ stages:
       - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
@@ -431,6 +433,7 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -440,6 +443,7 @@ stages:
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
@@ -476,11 +480,13 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
       - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
@@ -512,6 +518,7 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -519,6 +526,7 @@ stages:
       - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
@@ -553,6 +561,7 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -563,6 +572,7 @@ stages:
       - src/cbet_pipeline/datasets/encoders.py
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
@@ -601,11 +611,13 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
+      - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
       - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py

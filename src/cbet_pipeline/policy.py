@@ -492,6 +492,11 @@ class VisualPolicy:
     metadata = property(lambda self: self.policy.metadata)
 
     @property
+    def frame_sizes(self) -> set[int]:
+        """The camera frame sizes (pixels) its encoders were fitted on, which rollouts must render."""
+        return {c.image_size for c in self.encoder.byol_configs.values()}
+
+    @property
     def reads_maps(self) -> bool:
         """Whether the policy reads feature maps through keypoint heads (else pooled embeddings)."""
         return isinstance(self.policy.model, KeypointCBeT)

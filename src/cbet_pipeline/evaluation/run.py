@@ -30,6 +30,7 @@ from cbet_pipeline.evaluation.metrics import (
 )
 from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts
 from cbet_pipeline.metrics import markdown_rows
+from cbet_pipeline.policy import VisualPolicy
 from cbet_pipeline.processes import die_with_parent, spawn_context
 from cbet_pipeline.seeding import derived_seed
 
@@ -120,6 +121,9 @@ def evaluate_goal_conditioned(
     `goal_sets` {"heldout": ..., "train": ...} replaces the goal sets built from the tables.
     `observations` [steps rows, D]: what the policy observes for each recorded step when it
     is not the state (a visual policy's encoded frames); goals are then those rows."""
+    if isinstance(policy, VisualPolicy) and policy.frame_sizes != {config.camera_size}:
+        raise ValueError(f"evaluate camera_size {config.camera_size} differs from the encoders' frames "
+                         f"{sorted(policy.frame_sizes)}")  # fmt: skip
     torch.set_num_threads(config.num_threads)
     if goal_sets is None:  # saved goal sets (the evaluate stage's, a comparison's) are used as they are
         goal_sets = select_goal_sets(task, steps, episodes, config.num_goals, policy.goal_length, config.seed)

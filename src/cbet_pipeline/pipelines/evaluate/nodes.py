@@ -30,11 +30,15 @@ from cbet_pipeline.tracking import log_artifact_dir
 log = logging.getLogger(__name__)
 
 
+def evaluate_config(params: dict[str, Any]) -> EvaluateConfig:
+    """The stage's parameters, parsed once for its nodes."""
+    return config_from_params(EvaluateConfig, params)
+
+
 def select_goals(
-    task: DatasetDescription, policy: Policy | VisualPolicy, tables: PlayTables, params: dict[str, Any]
+    task: DatasetDescription, policy: Policy | VisualPolicy, tables: PlayTables, config: EvaluateConfig
 ) -> tuple[GoalSet, GoalSet]:
     """The held-out and training goal sets, sized for the policy's goal length."""
-    config = config_from_params(EvaluateConfig, params)
     sets = select_goal_sets(task, tables.steps, tables.episodes, config.num_goals, policy.goal_length, config.seed)
     return sets[HELDOUT], sets[TRAIN]
 
@@ -46,11 +50,11 @@ def evaluate_policy(
     heldout_goals: GoalSet,
     train_goals: GoalSet,
     video_dir: Path,
-    params: dict[str, Any],
+    config: EvaluateConfig,
 ):
     """Goal-conditioned rollouts of the state-based policy."""
     goal_sets = {HELDOUT: heldout_goals, TRAIN: train_goals}
-    return _evaluate(task, policy, tables.steps, tables.episodes, goal_sets, video_dir, params)
+    return _evaluate(task, policy, tables.steps, tables.episodes, goal_sets, video_dir, config)
 
 
 def evaluate_visual_policy(
@@ -62,22 +66,16 @@ def evaluate_visual_policy(
     heldout_goals: GoalSet,
     train_goals: GoalSet,
     video_dir: Path,
-    params: dict[str, Any],
+    config: EvaluateConfig,
 ):
     """The same rollouts and reports for a visual policy: both cameras rendered and encoded at
     every step, goals the encoded final frames of the goal episodes."""
-    sizes = {c.image_size for c in policy.encoder.byol_configs.values()}
-    if sizes != {int(params["camera_size"])}:
-        raise ValueError(
-            f"evaluate camera_size {params['camera_size']} differs from the encoders' frames {sizes}"
-        )
     observations = policy.observation_rows_of(features, tables.steps, feature_maps)
     goal_sets = {HELDOUT: heldout_goals, TRAIN: train_goals}
-    return _evaluate(task, policy, tables.steps, tables.episodes, goal_sets, video_dir, params, observations)
+    return _evaluate(task, policy, tables.steps, tables.episodes, goal_sets, video_dir, config, observations)
 
 
-def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, params, observations=None):
-    config = config_from_params(EvaluateConfig, params)
+def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: EvaluateConfig, observations=None):
     if video_dir.exists():
         shutil.rmtree(video_dir)  # videos of an earlier run would mislead
     report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, observations, goal_sets)

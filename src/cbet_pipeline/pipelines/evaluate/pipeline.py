@@ -3,7 +3,12 @@ goal-conditioned rollouts in the simulator; `evaluate_visual` the same for the v
 
 from kedro.pipeline import Node, Pipeline
 
-from cbet_pipeline.pipelines.evaluate.nodes import evaluate_policy, evaluate_visual_policy, select_goals
+from cbet_pipeline.pipelines.evaluate.nodes import (
+    evaluate_config,
+    evaluate_policy,
+    evaluate_visual_policy,
+    select_goals,
+)
 
 REPORTS = ["evaluation_rollouts", "evaluation_mode_confusion", "evaluation_trajectory_plot", "evaluation_confusion_plot"]
 
@@ -11,16 +16,17 @@ REPORTS = ["evaluation_rollouts", "evaluation_mode_confusion", "evaluation_traje
 def create_pipeline(**kwargs) -> Pipeline:
     return Pipeline(
         [
+            Node(evaluate_config, inputs="params:evaluate", outputs="evaluate_config", name="parse_evaluate_config"),
             Node(
                 select_goals,
-                inputs=["dataset_description", "cbet_policy", "play_tables", "params:evaluate"],
+                inputs=["dataset_description", "cbet_policy", "play_tables", "evaluate_config"],
                 outputs=["heldout_goal_set", "train_goal_set"],
                 name="select_goals",
             ),
             Node(
                 evaluate_policy,
                 inputs=["dataset_description", "cbet_policy", "play_tables", "heldout_goal_set", "train_goal_set",
-                        "evaluation_video_dir", "params:evaluate"],  # fmt: skip
+                        "evaluation_video_dir", "evaluate_config"],  # fmt: skip
                 outputs=["evaluation_metrics", "evaluation_mlflow_metrics", *REPORTS],
                 name="evaluate_cbet",
             ),
@@ -32,9 +38,11 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
     """`evaluate_visual`: the same rollouts and metric names for the visual policy."""
     return Pipeline(
         [
+            Node(evaluate_config, inputs="params:evaluate_visual", outputs="evaluate_visual_config",
+                 name="parse_evaluate_visual_config"),  # fmt: skip
             Node(
                 select_goals,
-                inputs=["dataset_description", "visual_cbet_policy", "play_tables", "params:evaluate_visual"],
+                inputs=["dataset_description", "visual_cbet_policy", "play_tables", "evaluate_visual_config"],
                 outputs=["visual_heldout_goal_set", "visual_train_goal_set"],
                 name="select_visual_goals",
             ),
@@ -42,7 +50,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                 evaluate_visual_policy,
                 inputs=["dataset_description", "visual_cbet_policy", "play_tables", "step_features",
                         "step_feature_maps", "visual_heldout_goal_set", "visual_train_goal_set",
-                        "visual_evaluation_video_dir", "params:evaluate_visual"],  # fmt: skip
+                        "visual_evaluation_video_dir", "evaluate_visual_config"],  # fmt: skip
                 outputs=["visual_evaluation_metrics", "visual_evaluation_mlflow_metrics",
                          *(f"visual_{name}" for name in REPORTS)],  # fmt: skip
                 name="evaluate_visual_cbet",
