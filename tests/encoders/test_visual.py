@@ -25,6 +25,7 @@ from cbet_pipeline.encoders.features import (
 from cbet_pipeline.encoders.fit import diagnose_features, fit_visual_encoder
 from cbet_pipeline.envs.blockpush.collect import CollectConfig, collect_play_dataset
 from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.fitting import TrainingRecipe, fit_visual_policy
 from cbet_pipeline.policy import VisualPolicy
 
@@ -433,3 +434,9 @@ def test_feature_maps_round_trip_and_damage_is_named(embedded, recordings, tmp_p
     (folder / "feature_maps.json").write_text("{")
     with pytest.raises(FeatureMapsError, match="feature_maps.json"):
         FeatureMaps.load(folder)
+
+
+def test_evaluating_a_visual_policy_at_another_frame_size_is_refused(recordings, keypoint_policy):
+    _, steps, episodes = recordings
+    with pytest.raises(ValueError, match=r"camera_size 96 differs from the encoders' frames \[32\]"):
+        evaluate_goal_conditioned(keypoint_policy, BLOCKPUSH, steps, episodes, EvaluateConfig(camera_size=96))
