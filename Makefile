@@ -38,6 +38,7 @@ test-fast: setup  ## the edit loop: unit tests only, without the integration and
 
 lint: setup  ## ruff, and the import-layer contract of pyproject.toml
 	$(BIN)/ruff check src tests scripts studies benchmarks
+	$(BIN)/ruff format --check src tests scripts studies benchmarks
 	$(BIN)/lint-imports
 
 mlflow-ui: setup

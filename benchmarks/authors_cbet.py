@@ -236,7 +236,9 @@ def authors_samples_per_s(
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--authors-repo", type=Path, required=True, help="checkout of jeffacce/play-to-policy")
+    parser.add_argument(
+        "--authors-repo", type=Path, required=True, help="checkout of jeffacce/play-to-policy"
+    )
     parser.add_argument("--extra-path", type=Path, action="append", default=[],
                         help="folder appended to sys.path (where einops is installed); repeatable")  # fmt: skip
     parser.add_argument("--shape", choices=sorted(SHAPES), action="append", help="default: all shapes")

@@ -68,18 +68,38 @@ from cbet_pipeline.models.training import (
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.precision import PRECISIONS, resolve_precision
 
-_KITCHEN = dict(obs_dim=89, action_dim=9, n_bins=64, window=10, goal_length=10, offset_loss_scale=1e3,
-                obs_keep=list(range(30)), goal_keep=list(range(30)))  # the recorded 89-D state, 30 of it seen
+_KITCHEN = dict(
+    obs_dim=89,
+    action_dim=9,
+    n_bins=64,
+    window=10,
+    goal_length=10,
+    offset_loss_scale=1e3,
+    obs_keep=list(range(30)),
+    goal_keep=list(range(30)),
+)  # the recorded 89-D state, 30 of it seen
 SHAPES = {
     # obs_dim, action_dim, bins, window, goal, layers, heads, width
-    "blockpush": dict(obs_dim=16, action_dim=2, n_bins=24, window=5, goal_length=3, n_layer=4, n_head=4, n_embd=72,
-                      offset_loss_scale=1e5),
+    "blockpush": dict(
+        obs_dim=16,
+        action_dim=2,
+        n_bins=24,
+        window=5,
+        goal_length=3,
+        n_layer=4,
+        n_head=4,
+        n_embd=72,
+        offset_loss_scale=1e5,
+    ),
     "kitchen": dict(**_KITCHEN, n_layer=6, n_head=6, n_embd=120),  # the paper's kitchen model
     "kitchen-default": dict(**_KITCHEN, n_layer=4, n_head=4, n_embd=96),  # parameters_train.yml's
 }
 # the sampler's data: episodes x steps, and how goals are drawn (kitchen: relabelled from the future)
-SAMPLER_DATA = {"blockpush": (500, 120, "episode_end"), "kitchen": (400, 410, "random_future"),
-                "kitchen-default": (400, 410, "random_future")}
+SAMPLER_DATA = {
+    "blockpush": (500, 120, "episode_end"),
+    "kitchen": (400, 410, "random_future"),
+    "kitchen-default": (400, 410, "random_future"),
+}
 
 
 def _train_step_setup(shape: str) -> tuple[WindowSampler, CBeT, torch.Tensor]:
@@ -161,7 +181,10 @@ def bench_data_parallel(shape: str, nproc: int, batch_size: int = 64, steps: int
     """Global samples/s of `nproc` gloo DDP workers (torch's elastic launcher) and the
     all-reduce time per step; one process trains without a process group."""
     if nproc == 1:
-        return {"samples_per_s": bench_train_step(shape, batch_size, steps, threads=threads), "allreduce_ms": 0.0}
+        return {
+            "samples_per_s": bench_train_step(shape, batch_size, steps, threads=threads),
+            "allreduce_ms": 0.0,
+        }
     return run_data_parallel(_data_parallel_rank, DistributedConfig(nproc_per_node=nproc, backend="gloo"), shape,
                              batch_size, steps, threads)[0]  # fmt: skip
 
@@ -190,8 +213,9 @@ def alone_and_beside_busy(measure: Callable[[], float], competitors: int = 1) ->
     return alone, beside
 
 
-def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, precision: str = "auto",
-               threads: int = 2) -> tuple[float, float]:
+def bench_byol(
+    image_size: int = 96, batch_size: int = 64, steps: int = 10, precision: str = "auto", threads: int = 2
+) -> tuple[float, float]:
     """(BYOL training images/s, embedding images/s) on random uint8 frames."""
     torch.set_num_threads(threads)
     frames = np.random.default_rng(0).integers(0, 256, (max(4 * batch_size, 512), image_size, image_size, 3),
@@ -207,8 +231,16 @@ def bench_byol(image_size: int = 96, batch_size: int = 64, steps: int = 10, prec
     return train_ips, len(frames) / (time.perf_counter() - t0)
 
 
-VISUAL_TRUNK = dict(n_bins=24, window=5, goal_length=3, n_layer=4, n_head=4, n_embd=72, offset_loss_scale=1e5,
-                    head_precision="auto")  # conf/keypoints/parameters_train_visual.yml
+VISUAL_TRUNK = dict(
+    n_bins=24,
+    window=5,
+    goal_length=3,
+    n_layer=4,
+    n_head=4,
+    n_embd=72,
+    offset_loss_scale=1e5,
+    head_precision="auto",
+)  # conf/keypoints/parameters_train_visual.yml
 CAMERAS = ("overhead", "front")
 
 
@@ -265,7 +297,9 @@ def bench_visual_eval(envs: int = 20, max_steps: int = 60, image_size: int = 96,
     model = _keypoint_model((512, side, side), keypoints, config.proprio_dim)
     low = Normalizer(np.zeros(config.proprio_dim, np.float32), np.ones(config.proprio_dim, np.float32))
     centers = np.random.default_rng(0).normal(0, 0.01, (VISUAL_TRUNK["n_bins"], 2)).astype(np.float32)
-    policy = VisualPolicy(Policy(model, keypoint_normalizer(model.config.keypoint_dim, low), centers, seed=0), encoder)
+    policy = VisualPolicy(
+        Policy(model, keypoint_normalizer(model.config.keypoint_dim, low), centers, seed=0), encoder
+    )
     task = dataset_description("blockpush")
     OBS_DIM = task.state_dim  # noqa: N806
     k = envs // 2
@@ -345,19 +379,29 @@ def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.bench", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.bench",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = parser.add_subparsers(dest="bench", required=True)
     ts = sub.add_parser("train-step", help="full C-BeT training step, data loading included")
     ts.add_argument("--shape", choices=sorted(SHAPES), default="blockpush")
     ts.add_argument("--batch-size", type=int, default=64)
     ts.add_argument("--steps", type=int, default=200)
     ts.add_argument("--threads", type=int, default=2)
-    ts.add_argument("--beside-busy", action="store_true",
-                    help=f"also time it beside busy processes (python -c {BUSY_LOOP!r}) started by the bench")
+    ts.add_argument(
+        "--beside-busy",
+        action="store_true",
+        help=f"also time it beside busy processes (python -c {BUSY_LOOP!r}) started by the bench",
+    )
     ts.add_argument("--competitors", type=int, default=1, help="how many busy processes with --beside-busy")
-    ts.add_argument("--profile", action="store_true", help="also print the PyTorch profiler's table of 20 steps")
-    dp = sub.add_parser("ddp", help="data-parallel train steps: global samples/s per process count, all-reduce cost")
+    ts.add_argument(
+        "--profile", action="store_true", help="also print the PyTorch profiler's table of 20 steps"
+    )
+    dp = sub.add_parser(
+        "ddp", help="data-parallel train steps: global samples/s per process count, all-reduce cost"
+    )
     dp.add_argument("--shape", choices=sorted(SHAPES), default="blockpush")
     dp.add_argument("--nproc", type=int, nargs="+", default=[1, 2])
     dp.add_argument("--batch-size", type=int, default=64)
@@ -369,12 +413,16 @@ def main(argv: list[str] | None = None) -> int:
     by.add_argument("--steps", type=int, default=10)
     by.add_argument("--precision", choices=PRECISIONS, default="auto")
     by.add_argument("--threads", type=int, default=2)
-    vt = sub.add_parser("visual-train-step", help="keypoint visual C-BeT training step on cached feature maps")
+    vt = sub.add_parser(
+        "visual-train-step", help="keypoint visual C-BeT training step on cached feature maps"
+    )
     vt.add_argument("--batch-size", type=int, default=64)
     vt.add_argument("--steps", type=int, default=100)
     vt.add_argument("--keypoints", type=int, default=32)
     vt.add_argument("--threads", type=int, default=2)
-    ft = sub.add_parser("layer4-finetune-step", help="seconds per step of fine-tuning layer4 on cached layer3 maps")
+    ft = sub.add_parser(
+        "layer4-finetune-step", help="seconds per step of fine-tuning layer4 on cached layer3 maps"
+    )
     ft.add_argument("--batch-size", type=int, default=64)
     ft.add_argument("--steps", type=int, default=5)
     ft.add_argument("--precision", choices=PRECISIONS, default="auto")
@@ -385,14 +433,20 @@ def main(argv: list[str] | None = None) -> int:
     ve.add_argument("--image-size", type=int, default=96)
     ve.add_argument("--workers", type=int, default=2)
     ve.add_argument("--threads", type=int, default=2)
-    ke = sub.add_parser("kitchen-eval", help="kitchen rollouts with a C-BeT policy in the loop vs physics alone")
+    ke = sub.add_parser(
+        "kitchen-eval", help="kitchen rollouts with a C-BeT policy in the loop vs physics alone"
+    )
     ke.add_argument("--envs", type=int, default=100)
     ke.add_argument("--max-steps", type=int, default=200)
     ke.add_argument("--workers", type=int, default=2)
     ke.add_argument("--threads", type=int, default=2)
     ke.add_argument("--shape", choices=["kitchen", "kitchen-default"], default="kitchen-default")
-    ke.add_argument("--videos", type=int, default=0, help="rollouts filmed at 128 px (the evaluate stage films 2)")
-    pa = sub.add_parser("policy-act", help="ms per batched act_batch of a kitchen-sized C-BeT policy, no simulator")
+    ke.add_argument(
+        "--videos", type=int, default=0, help="rollouts filmed at 128 px (the evaluate stage films 2)"
+    )
+    pa = sub.add_parser(
+        "policy-act", help="ms per batched act_batch of a kitchen-sized C-BeT policy, no simulator"
+    )
     pa.add_argument("--envs", type=int, default=100)
     pa.add_argument("--steps", type=int, default=100)
     pa.add_argument("--rounds", type=int, default=5)
@@ -400,7 +454,9 @@ def main(argv: list[str] | None = None) -> int:
     pa.add_argument("--shape", choices=["kitchen", "kitchen-default"], default="kitchen-default")
     args = parser.parse_args(argv)
     if args.bench == "ddp":
-        print(f"shape={args.shape} global_batch={args.batch_size} threads_per_process={args.threads} backend=gloo")
+        print(
+            f"shape={args.shape} global_batch={args.batch_size} threads_per_process={args.threads} backend=gloo"
+        )
         for nproc in args.nproc:
             result = bench_data_parallel(args.shape, nproc, args.batch_size, args.steps, args.threads)
             step_ms = 1000 * args.batch_size / result["samples_per_s"]
@@ -420,30 +476,47 @@ def main(argv: list[str] | None = None) -> int:
         print(f"envs={args.envs} policy={args.shape} threads={args.threads} rounds of {args.steps} calls")
         print("act_batch_ms_per_step=" + " ".join(f"{t:.2f}" for t in times))
     if args.bench == "visual-train-step":
-        sps = bench_visual_train_step(args.batch_size, args.steps, threads=args.threads, keypoints=args.keypoints)
-        print(f"batch={args.batch_size} keypoints={args.keypoints} maps=2 x 512x3x3 float16 threads={args.threads}")
+        sps = bench_visual_train_step(
+            args.batch_size, args.steps, threads=args.threads, keypoints=args.keypoints
+        )
+        print(
+            f"batch={args.batch_size} keypoints={args.keypoints} maps=2 x 512x3x3 float16 threads={args.threads}"
+        )
         print(f"visual_train_samples_per_s={sps:.0f}")
     if args.bench == "layer4-finetune-step":
         seconds = bench_layer4_finetune_step(args.batch_size, steps=args.steps, precision=args.precision,
                                              threads=args.threads)  # fmt: skip
-        print(f"batch={args.batch_size} frames/sample=8 cameras=2 precision={resolve_precision(args.precision)} "
-              f"threads={args.threads}")
+        print(
+            f"batch={args.batch_size} frames/sample=8 cameras=2 precision={resolve_precision(args.precision)} "
+            f"threads={args.threads}"
+        )
         print(f"layer4_finetune_s_per_step={seconds:.2f}")
     if args.bench == "visual-eval":
-        eps = bench_visual_eval(args.envs, args.max_steps, args.image_size, workers=args.workers, threads=args.threads)
-        print(f"envs={args.envs} max_steps={args.max_steps} image_size={args.image_size} workers={args.workers}")
+        eps = bench_visual_eval(
+            args.envs, args.max_steps, args.image_size, workers=args.workers, threads=args.threads
+        )
+        print(
+            f"envs={args.envs} max_steps={args.max_steps} image_size={args.image_size} workers={args.workers}"
+        )
         print(f"visual_eval_env_steps_per_s={eps:.1f}")
     if args.bench == "byol":
-        train_ips, embed_ips = bench_byol(args.image_size, args.batch_size, args.steps, args.precision, args.threads)
-        print(f"image_size={args.image_size} batch={args.batch_size} precision={resolve_precision(args.precision)} "
-              f"threads={args.threads}")
+        train_ips, embed_ips = bench_byol(
+            args.image_size, args.batch_size, args.steps, args.precision, args.threads
+        )
+        print(
+            f"image_size={args.image_size} batch={args.batch_size} precision={resolve_precision(args.precision)} "
+            f"threads={args.threads}"
+        )
         print(f"byol_train_images_per_s={train_ips:.1f}")
         print(f"embed_images_per_s={embed_ips:.0f}")
     if args.bench == "train-step":
+
         def measure() -> float:
             return bench_train_step(args.shape, args.batch_size, args.steps, threads=args.threads)
 
-        alone, beside = alone_and_beside_busy(measure, args.competitors) if args.beside_busy else (measure(), None)
+        alone, beside = (
+            alone_and_beside_busy(measure, args.competitors) if args.beside_busy else (measure(), None)
+        )
         sps = alone
         print(f"shape={args.shape} batch={args.batch_size} threads={args.threads} "
               f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', '')} "
@@ -453,7 +526,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"competitors={args.competitors}")
             print(f"beside_busy_samples_per_s={beside:.0f}")
             print(f"slowdown_beside_busy={alone / beside:.2f}")
-        print("the authors' model, timed beside this one: benchmarks/authors_cbet.py --authors-repo <checkout>")
+        print(
+            "the authors' model, timed beside this one: benchmarks/authors_cbet.py --authors-repo <checkout>"
+        )
         if args.profile:
             print(profile_train_step(args.shape, args.batch_size, threads=args.threads))
     return 0

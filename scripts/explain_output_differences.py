@@ -36,13 +36,20 @@ def explain(new: Path, old: Path) -> list[tuple[str, bool]]:
         a, b = _json(new / REPORTS / f"{name}.json"), _json(old / REPORTS / f"{name}.json")
         renamed = [{("outcome" if k == "block_target" else k): v for k, v in g.items()} for g in b["goals"]]
         same = a["goals"] == renamed and all(a[k] == b[k] for k in ("split", "goal_length", "selection_seed"))
-        checks.append((f"{name}.json: {b['format']} -> {a['format']}, goals equal with block_target named outcome", same))
+        checks.append(
+            (
+                f"{name}.json: {b['format']} -> {a['format']}, goals equal with block_target named outcome",
+                same,
+            )
+        )
     history = _without(_json(new / REPORTS / "train_history.json"), NEW_HISTORY_KEYS)
     checks.append(("train_history.json: equal but for the new action_error keys",
                    history == _json(old / REPORTS / "train_history.json")))  # fmt: skip
     checkpoint = "data/06_models/blockpush/checkpoints/cbet_last.pt"
     a, b = (torch.load(root / checkpoint, weights_only=False) for root in (new, old))
-    same = all(torch.equal(a["model"][k], b["model"][k]) for k in b["model"]) and set(a["model"]) == set(b["model"])
+    same = all(torch.equal(a["model"][k], b["model"][k]) for k in b["model"]) and set(a["model"]) == set(
+        b["model"]
+    )
     same &= torch.equal(a["torch_rng"], b["torch_rng"]) and a["fingerprint"] == b["fingerprint"]
     checks.append(("checkpoint: the same weights, RNG state and data fingerprint", same))
     for metrics in ("train_metrics.json", "evaluation_metrics.json"):

@@ -39,7 +39,9 @@ def route_frames(route: int, count: int = 8, size: int = 96) -> np.ndarray:
                   on_step=lambda t, s, a: frames.append(env.render_camera()))  # fmt: skip
     env.close()
     picks = np.linspace(0, len(frames) - 1, count).round().astype(int)
-    return np.concatenate([np.pad(frames[i], ((2, 2), (2, 2), (0, 0)), constant_values=255) for i in picks], axis=1)
+    return np.concatenate(
+        [np.pad(frames[i], ((2, 2), (2, 2), (0, 0)), constant_values=255) for i in picks], axis=1
+    )
 
 
 def main(out: str) -> None:

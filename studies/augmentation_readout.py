@@ -66,7 +66,9 @@ def readout_error(root: Path, camera: str, preset: str, steps: int, max_frames: 
     for name, rows in (("queries", queries), ("database", database)):
         images = load_camera_frames(tables.steps.take(rows), raw, camera)
         embedded[name] = embed_frames(model.online_backbone, images, precision=config.precision, desc=name)
-    error = position_probe_error(PROBE_DIMS, embedded["database"], states[database], embedded["queries"], states[queries])
+    error = position_probe_error(
+        PROBE_DIMS, embedded["database"], states[database], embedded["queries"], states[queries]
+    )
     return {
         "camera": camera, "preset": preset, "byol_steps": steps if preset != "none" else 0,
         "readout_block_xy_mae_mm": 1000 * error["probe_block_xy_mae_m"],
@@ -77,7 +79,9 @@ def readout_error(root: Path, camera: str, preset: str, steps: int, max_frames: 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run the main job")
     parser.add_argument("--camera", default="overhead")
     parser.add_argument("--presets", nargs="+", choices=PRESETS, default=list(PRESETS))

@@ -58,7 +58,9 @@ class BlockStateObservation:
 
     obs_dim = 16
 
-    def __init__(self, mode: str, encoder: VisualEncoder, readout: BlockReadout | None, sigma: float, seed: int):
+    def __init__(
+        self, mode: str, encoder: VisualEncoder, readout: BlockReadout | None, sigma: float, seed: int
+    ):
         if mode not in MODES:
             raise ValueError(f"unknown mode {mode!r}; known: {MODES}")
         if mode == "readout" and readout is None:
@@ -100,13 +102,17 @@ def run_study(
     })  # fmt: skip
     tables = read_play_tables(root / "data/02_intermediate/blockpush")
     steps, episodes = tables.steps, tables.episodes
-    bins = ActionBins.from_dict(json.loads((root / "data/06_models/blockpush/bins/action_bins.json").read_text()))
+    bins = ActionBins.from_dict(
+        json.loads((root / "data/06_models/blockpush/bins/action_bins.json").read_text())
+    )
     encoder = VisualEncoder.load(root / "data/06_models/blockpush/visual_encoder")
     states = column_to_numpy(steps, "state").astype(np.float32)
     readout, readout_mae, embeddings = None, float("nan"), None
     if mode == "readout":
         features = read_mapped_table(root / "data/04_feature/blockpush/step_features.arrow")
-        embeddings = observation_matrix(features, steps, encoder.config)[:, : EMBEDDING_DIM * len(encoder.cameras)]
+        embeddings = observation_matrix(features, steps, encoder.config)[
+            :, : EMBEDDING_DIM * len(encoder.cameras)
+        ]
         train_rows = split_row_mask(steps, episodes, "train")
         held_out = split_row_mask(steps, episodes, "validation")
         readout = BlockReadout.fit(embeddings[train_rows], states[train_rows], TASK.probe_dims)
@@ -144,13 +150,17 @@ class StateObservationPolicy:
         return getattr(self.policy, name)
 
     def act_batch(self, observations, goals=None, labels=None, active=None):
-        return self.policy.act_batch(self.observation.replace_blocks(observations, None), goals, labels, active=active)
+        return self.policy.act_batch(
+            self.observation.replace_blocks(observations, None), goals, labels, active=active
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--mode", choices=MODES, required=True)
-    parser.add_argument("--sigma", type=float, default=0.0, help="noise std per coordinate, metres (mode noise)")
+    parser.add_argument(
+        "--sigma", type=float, default=0.0, help="noise std per coordinate, metres (mode noise)"
+    )
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--goals", type=int, default=20, help="held-out and training goals, 2 rollouts each")
     parser.add_argument("--threads", type=int, default=2)

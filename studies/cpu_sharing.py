@@ -121,17 +121,26 @@ def run_train_stage(project: Path, setting: str, competitor: Path | None, log_pa
                 wall = run_stage(project, args, log, env=_environment(setting))
             competitor_runs = finished[0]
     metrics = json.loads((project / "data/08_reporting/blockpush/train_metrics.json").read_text())
-    return {"wall_s": wall["wall_s"], "samples_per_s": round(metrics["samples_per_s"]),
-            "steps_per_s": training_progress(log_path).get("steps_per_s"), "competitor_runs": competitor_runs}
+    return {
+        "wall_s": wall["wall_s"],
+        "samples_per_s": round(metrics["samples_per_s"]),
+        "steps_per_s": training_progress(log_path).get("steps_per_s"),
+        "competitor_runs": competitor_runs,
+    }
 
 
 def stage_study(project: Path, settings: list[str], repeats: int, out: Path) -> None:
     """Alone and beside the tiny ingest, per setting, interleaved; prints the medians."""
     competitor = tiny_competitor_copy(project.parent)
-    runs: dict[tuple[str, str], list[dict]] = {(st, b): [] for st in settings for b in ("alone", "beside tiny ingest")}
+    runs: dict[tuple[str, str], list[dict]] = {
+        (st, b): [] for st in settings for b in ("alone", "beside tiny ingest")
+    }
     for repeat in range(repeats):
         for setting, beside in runs:
-            log_path = project.parent / f"cpu_sharing_{setting}_{repeat}_{'alone' if beside == 'alone' else 'beside'}.log"
+            log_path = (
+                project.parent
+                / f"cpu_sharing_{setting}_{repeat}_{'alone' if beside == 'alone' else 'beside'}.log"
+            )
             row = run_train_stage(project, setting, None if beside == "alone" else competitor, log_path)
             runs[setting, beside].append(row)
             record = {"stage": "train", "project": str(project), "setting": setting, "beside": beside,
@@ -145,9 +154,11 @@ def stage_study(project: Path, settings: list[str], repeats: int, out: Path) -> 
     for setting in settings:
         alone, beside = ({key: statistics.median(r[key] for r in runs[setting, b]) for key in ("steps_per_s", "samples_per_s")}
                          for b in ("alone", "beside tiny ingest"))  # fmt: skip
-        print(f"| {setting} | {alone['steps_per_s']:.1f} | {beside['steps_per_s']:.1f} | "
-              f"{alone['steps_per_s'] / beside['steps_per_s']:.2f}x | "
-              f"{alone['samples_per_s']:,.0f} / {beside['samples_per_s']:,.0f} |")
+        print(
+            f"| {setting} | {alone['steps_per_s']:.1f} | {beside['steps_per_s']:.1f} | "
+            f"{alone['steps_per_s'] / beside['steps_per_s']:.2f}x | "
+            f"{alone['samples_per_s']:,.0f} / {beside['samples_per_s']:,.0f} |"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -158,15 +169,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--out", type=Path, default=Path("data/08_reporting/cpu_sharing.jsonl"))
-    parser.add_argument("--stage", type=Path, metavar="PROJECT",
-                        help="time the train stage in this project copy beside a repeated tiny ingest, not the bench")
+    parser.add_argument(
+        "--stage",
+        type=Path,
+        metavar="PROJECT",
+        help="time the train stage in this project copy beside a repeated tiny ingest, not the bench",
+    )
     args = parser.parse_args(argv)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.stage is not None:
         stage_study(args.stage.resolve(), args.settings, args.repeats, args.out)
         return 0
-    runs: dict[tuple[str, str], list[dict[str, float]]] = {(sh, st): [] for sh in args.shapes for st in args.settings}
-    for repeat in range(args.repeats):  # settings interleaved, so a drift of the machine's speed hits them all
+    runs: dict[tuple[str, str], list[dict[str, float]]] = {
+        (sh, st): [] for sh in args.shapes for st in args.settings
+    }
+    # settings interleaved, so a drift of the machine's speed hits them all
+    for repeat in range(args.repeats):
         for shape, setting in runs:
             runs[shape, setting].append(run_bench(shape, setting, args.competitors, args.steps))
             record = {"shape": shape, "setting": setting, "competitors": args.competitors, "repeat": repeat,

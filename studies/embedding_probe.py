@@ -43,23 +43,37 @@ def ridge_probe(x_train: np.ndarray, y_train: np.ndarray, x_test: np.ndarray, y_
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run the encode stage")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--root", type=Path, default=Path.cwd(), help="a project that has run the encode stage"
+    )
     parser.add_argument("--dataset", default=DATASET)
-    parser.add_argument("--columns", nargs="+", default=None, help="state columns (default: all of the dataset's)")
+    parser.add_argument(
+        "--columns", nargs="+", default=None, help="state columns (default: all of the dataset's)"
+    )
     parser.add_argument("--alpha", type=float, default=1.0)
     parser.add_argument("--max-train", type=int, default=20000, help="training frames used (a random subset)")
     parser.add_argument("--where", nargs=3, action="append", default=[], metavar=("COLUMN", "LOW", "HIGH"),
                         help="only frames whose state COLUMN lies in [LOW, HIGH] (repeatable)")  # fmt: skip
-    parser.add_argument("--motion", type=int, nargs="+", default=[], metavar="LAG",
-                        help="probe [embedding, embedding - embedding LAG frames earlier] (frames LAG or more into a drive)")
+    parser.add_argument(
+        "--motion",
+        type=int,
+        nargs="+",
+        default=[],
+        metavar="LAG",
+        help="probe [embedding, embedding - embedding LAG frames earlier] (frames LAG or more into a drive)",
+    )
     args = parser.parse_args(argv)
     task = dataset_description(args.dataset)
     tables = read_play_tables(args.root / f"data/02_intermediate/{args.dataset}")
     features = read_mapped_table(args.root / f"data/04_feature/{args.dataset}/step_features.arrow")
     steps = tables.steps
     if features.num_rows != steps.num_rows:
-        raise ValueError(f"{args.dataset}: step_features has {features.num_rows} rows, the steps table {steps.num_rows}")
+        raise ValueError(
+            f"{args.dataset}: step_features has {features.num_rows} rows, the steps table {steps.num_rows}"
+        )
     state = column_to_numpy(steps, "state").astype(np.float64)
     names = list(task.state_names)
     columns = args.columns or names
@@ -72,7 +86,9 @@ def main(argv: list[str] | None = None) -> int:
         selected &= (value >= float(low)) & (value <= float(high))
     frame_index = steps.column("frame_index").to_numpy()
     validation_drives = Episodes.of(tables.episodes).row_mask("validation", steps.num_rows)
-    embeddings = {camera: column_to_numpy(features, f"{camera}_embedding").astype(np.float64) for camera in task.cameras}
+    embeddings = {
+        camera: column_to_numpy(features, f"{camera}_embedding").astype(np.float64) for camera in task.cameras
+    }
     for lag in args.motion or [0]:
         rows = selected & (frame_index >= lag)  # the frame LAG earlier is of the same drive
         train_rows = np.flatnonzero(~validation_drives & rows)
@@ -85,7 +101,9 @@ def main(argv: list[str] | None = None) -> int:
                       "train_frames": int(len(train_rows)), "validation_frames": int(validation.sum())}  # fmt: skip
             for name in columns:
                 y = state[:, names.index(name)]
-                result[name] = ridge_probe(x[train_rows], y[train_rows], x[validation], y[validation], args.alpha)
+                result[name] = ridge_probe(
+                    x[train_rows], y[train_rows], x[validation], y[validation], args.alpha
+                )
             print(json.dumps(result), flush=True)
     return 0
 

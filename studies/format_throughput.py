@@ -40,7 +40,10 @@ def write_bet_arrays(tables: PlayTables, folder: Path) -> Path:
     """The states and actions as BeT's relay-kitchen folder pads them: [episodes, T, D], zeros
     after each episode's end, and the existence mask."""
     state, action = column_to_numpy(tables.steps, "state"), column_to_numpy(tables.steps, "action")
-    first, length = tables.episodes.column("first_row").to_numpy(), tables.episodes.column("length").to_numpy()
+    first, length = (
+        tables.episodes.column("first_row").to_numpy(),
+        tables.episodes.column("length").to_numpy(),
+    )
     obs = np.zeros((len(length), length.max(), state.shape[1]), np.float32)
     act = np.zeros((len(length), length.max(), action.shape[1]), np.float32)
     mask = np.zeros((len(length), length.max()), np.float32)
@@ -97,13 +100,20 @@ def run(dataset: str, tables_dir: Path, raw_root: Path, work: Path, skip_psnr: b
     measure("bet: import", 0, lambda: ingest_imported(read_bet_arrays(bet), no_split))
 
     for data_format in ("hdf5", "arrow"):
-        config = MinariConfig(dataset_id=f"cbet/{dataset}/{data_format}-v0", datasets_path=str(work / "minari"))
+        config = MinariConfig(
+            dataset_id=f"cbet/{dataset}/{data_format}-v0", datasets_path=str(work / "minari")
+        )
         measure(f"minari {data_format}: export", 0,
                 lambda c=config, f=data_format: write_minari(ours.steps, ours.episodes, c, f))  # fmt: skip
-        measure(f"minari {data_format}: import", 0, lambda c=config: ingest_imported(read_minari(c), no_split))
+        measure(
+            f"minari {data_format}: import", 0, lambda c=config: ingest_imported(read_minari(c), no_split)
+        )
 
     mapping = LeRobotConfig(camera_keys={c: f"observation.images.{c}" for c in cameras})
-    for name, video in (("lerobot av1 (lerobot's default)", LeRobotVideoConfig()), ("lerobot lossless h264", LOSSLESS)):
+    for name, video in (
+        ("lerobot av1 (lerobot's default)", LeRobotVideoConfig()),
+        ("lerobot lossless h264", LOSSLESS),
+    ):
         folder = work / name.split(" (")[0].replace(" ", "_")
         measure(f"{name}: export", len(cameras),
                 lambda f=folder, v=video: write_lerobot(ours.steps, ours.episodes, f, raw_root=raw_root, video=v))  # fmt: skip
@@ -116,18 +126,30 @@ def run(dataset: str, tables_dir: Path, raw_root: Path, work: Path, skip_psnr: b
                 rows.append({"dataset": dataset, "what": f"{name}: frames",
                              **_frame_agreement(ours, raw_root, back, folder, camera)})  # fmt: skip
                 print(json.dumps(rows[-1]), flush=True)
-    measure("lerobot states only: export", 0, lambda: write_lerobot(ours.steps, ours.episodes, work / "lerobot_states"))
-    measure("lerobot states only: import", 0, lambda: ingest_imported(read_lerobot(work / "lerobot_states"), no_split))
+    measure(
+        "lerobot states only: export",
+        0,
+        lambda: write_lerobot(ours.steps, ours.episodes, work / "lerobot_states"),
+    )
+    measure(
+        "lerobot states only: import",
+        0,
+        lambda: ingest_imported(read_lerobot(work / "lerobot_states"), no_split),
+    )
     return rows
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--dataset", default="blockpush")
-    parser.add_argument("--tables", type=Path, help="ingested tables (default data/02_intermediate/<dataset>)")
+    parser.add_argument(
+        "--tables", type=Path, help="ingested tables (default data/02_intermediate/<dataset>)"
+    )
     parser.add_argument("--raw", type=Path, help="the raw recordings (default data/01_raw/<dataset>)")
     parser.add_argument("--skip-psnr", action="store_true", help="do not compare the frames")
-    parser.add_argument("--out", type=Path, help="JSON lines (default data/08_reporting/<dataset>/format_throughput.jsonl)")
+    parser.add_argument(
+        "--out", type=Path, help="JSON lines (default data/08_reporting/<dataset>/format_throughput.jsonl)"
+    )
     args = parser.parse_args(argv)
     tables = args.tables or Path(f"data/02_intermediate/{args.dataset}")
     raw = args.raw or Path(f"data/01_raw/{args.dataset}")

@@ -80,7 +80,9 @@ def goal_shuffle_gap(model: torch.nn.Module, sampler: WindowSampler, bin_centers
     return float(np.mean(own)), float(np.mean(shuffled))
 
 
-def saved_policy_gap(policy_dir: str | Path, root: str | Path = ".", goal_rule: str = "random_future") -> dict:
+def saved_policy_gap(
+    policy_dir: str | Path, root: str | Path = ".", goal_rule: str = "random_future"
+) -> dict:
     """The shuffled-goal loss gap of an already trained policy (the train stage's), on the
     validation windows of the project's kitchen tables, goals drawn by `goal_rule`."""
     root = Path(root)
@@ -139,7 +141,9 @@ def run_variant(variant: str, epochs: int | None = None, rollouts: int = 3, thre
     recipe = recipe.overridden({"optimization": optimization})
     tables = read_play_tables(root / f"data/02_intermediate/{DATASET}")
     steps, episodes = tables.steps, tables.episodes
-    bins = ActionBins.from_dict(json.loads((root / f"data/06_models/{DATASET}/bins/action_bins.json").read_text()))
+    bins = ActionBins.from_dict(
+        json.loads((root / f"data/06_models/{DATASET}/bins/action_bins.json").read_text())
+    )
     goal_sets = saved_goal_sets(root)
     t0 = time.perf_counter()
     fitted = recipe.fit(steps, episodes, bins.centers)
@@ -159,9 +163,15 @@ def run_variant(variant: str, epochs: int | None = None, rollouts: int = 3, thre
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variant", choices=sorted(VARIANTS))
-    parser.add_argument("--policy", help="instead: the offline gap of this saved policy (e.g. data/06_models/kitchen/cbet)")
-    parser.add_argument("--temperature", type=float, default=None,
-                        help="with --policy: roll the saved policy out at this sampling temperature (0: argmax)")
+    parser.add_argument(
+        "--policy", help="instead: the offline gap of this saved policy (e.g. data/06_models/kitchen/cbet)"
+    )
+    parser.add_argument(
+        "--temperature",
+        type=float,
+        default=None,
+        help="with --policy: roll the saved policy out at this sampling temperature (0: argmax)",
+    )
     parser.add_argument("--epochs", type=int, default=None, help="default: the train recipe's")
     parser.add_argument("--rollouts", type=int, default=3, help="per goal, on each saved goal set")
     parser.add_argument("--threads", type=int, default=2)

@@ -56,7 +56,9 @@ def play(env: KitchenEnv, plan: tuple[str, ...], seed: int, max_steps: int = 600
     return agent
 
 
-def primitive_reliability(task: str, tries: int = 20, executed_action_noise: float = 0.0) -> PrimitiveReliability:
+def primitive_reliability(
+    task: str, tries: int = 20, executed_action_noise: float = 0.0
+) -> PrimitiveReliability:
     env = KitchenEnv()
     try:
         env.reset(seed=12345)
@@ -77,7 +79,9 @@ def primitive_reliability(task: str, tries: int = 20, executed_action_noise: flo
                 after_others += done and start == "after"
                 strategies.update(a.strategy for a in agent.attempts)
                 steps.append(sum(a.steps for a in agent.attempts))
-        return PrimitiveReliability(task, tries, from_reset, after_others, dict(strategies), float(np.mean(steps)))
+        return PrimitiveReliability(
+            task, tries, from_reset, after_others, dict(strategies), float(np.mean(steps))
+        )
     finally:
         env.close()
 
@@ -90,17 +94,25 @@ def all_primitives(tries: int = 20, workers: int = 2, executed_action_noise: flo
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--tries", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--executed-action-noise", type=float, default=0.0,
-                        help="the env executes the agent's action + N(0, this), as collect's DART-style noise")
+    parser.add_argument(
+        "--executed-action-noise",
+        type=float,
+        default=0.0,
+        help="the env executes the agent's action + N(0, this), as collect's DART-style noise",
+    )
     args = parser.parse_args(argv)
     print("| task | from reset | after two other tasks | strategies drawn (attempts) | mean steps |")
     print("|---|---|---|---|---|")
     for r in all_primitives(args.tries, args.workers, args.executed_action_noise):
         drawn = ", ".join(f"{k} {v}" for k, v in sorted(r.strategies.items()))
-        print(f"| {r.task} | {r.from_reset}/{r.tries} | {r.after_others}/{r.tries} | {drawn} | {r.steps:.0f} |")
+        print(
+            f"| {r.task} | {r.from_reset}/{r.tries} | {r.after_others}/{r.tries} | {drawn} | {r.steps:.0f} |"
+        )
     return 0
 
 

@@ -63,7 +63,9 @@ def warm_start(warm: KeypointCBeT, encoder: VisualEncoder):
     def load(model: KeypointCBeT) -> None:
         missing, unexpected = model.load_state_dict(warm.state_dict(), strict=False)
         if unexpected or any(not name.startswith("stages.") for name in missing):
-            raise ValueError(f"the warm-start policy does not fit: missing {missing}, unexpected {unexpected}")
+            raise ValueError(
+                f"the warm-start policy does not fit: missing {missing}, unexpected {unexpected}"
+            )
         for camera in model.config.cameras:
             stage = getattr(encoder.backbones[camera], model.config.trainable_stage)
             model.load_stage_weights(camera, stage.state_dict())
@@ -72,9 +74,13 @@ def warm_start(warm: KeypointCBeT, encoder: VisualEncoder):
 
 
 def evaluate(policy: VisualPolicy, tables: PlayTables, observations, params: dict, goal_seed: int) -> dict:
-    config = dataclasses.replace(EvaluateConfig(**params), seed=goal_seed, videos=0, unconditional_reference=False)
+    config = dataclasses.replace(
+        EvaluateConfig(**params), seed=goal_seed, videos=0, unconditional_reference=False
+    )
     t0 = time.perf_counter()
-    metrics = evaluate_goal_conditioned(policy, dataset_description(DATASET), tables.steps, tables.episodes, config, None, observations).metrics
+    metrics = evaluate_goal_conditioned(
+        policy, dataset_description(DATASET), tables.steps, tables.episodes, config, None, observations
+    ).metrics
     return {"heldout_goal_score": metrics["heldout_goal_score"], "train_goal_score": metrics["train_goal_score"],
             "goal_seed": goal_seed, "evaluate_wall_s": time.perf_counter() - t0}  # fmt: skip
 
@@ -99,18 +105,33 @@ def run_variant(name: str, policy: VisualPolicy, tables, features, maps, fit_met
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run encode")
-    parser.add_argument("--out", type=Path, default=None, help=f"default: <root>/data/07_model_output/{DATASET}/layer4_finetune")
-    parser.add_argument("--warm-start", type=Path, default=None, help="a saved keypoint visual policy (layer4 maps)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"default: <root>/data/07_model_output/{DATASET}/layer4_finetune",
+    )
+    parser.add_argument(
+        "--warm-start", type=Path, default=None, help="a saved keypoint visual policy (layer4 maps)"
+    )
     parser.add_argument("--epochs", type=int, default=1, help="fine-tuning epochs through layer4")
     parser.add_argument("--lr", type=float, default=1e-4, help="the trunk's and heads' peak learning rate")
     parser.add_argument("--stage-lr-scale", type=float, default=0.1, help="layer4's learning rate over --lr")
-    parser.add_argument("--map-shift", type=float, default=0.25, help="random shift of the cached maps, in cells")
+    parser.add_argument(
+        "--map-shift", type=float, default=0.25, help="random shift of the cached maps, in cells"
+    )
     parser.add_argument("--warmup-steps", type=int, default=50)
     parser.add_argument("--goal-seeds", type=int, nargs="+", default=[0])
-    parser.add_argument("--env", default=None, help="a Kedro environment overlaid on base and keypoints (e.g. tiny)")
-    parser.add_argument("--skip-warm-evaluation", action="store_true", help="only evaluate the fine-tuned policy")
+    parser.add_argument(
+        "--env", default=None, help="a Kedro environment overlaid on base and keypoints (e.g. tiny)"
+    )
+    parser.add_argument(
+        "--skip-warm-evaluation", action="store_true", help="only evaluate the fine-tuned policy"
+    )
     args = parser.parse_args(argv)
     root = args.root.resolve()
     out = args.out or root / f"data/07_model_output/{DATASET}/layer4_finetune"
@@ -126,7 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     features = read_mapped_table(root / f"data/04_feature/{DATASET}/step_features.arrow")
     encoder = VisualEncoder.load(root / f"data/06_models/{DATASET}/visual_encoder")
     encoder = encoder.with_proprio_repeat(int(params["proprio_repeat"]))
-    bins = ActionBins.from_dict(json.loads((root / f"data/06_models/{DATASET}/bins/action_bins.json").read_text()))
+    bins = ActionBins.from_dict(
+        json.loads((root / f"data/06_models/{DATASET}/bins/action_bins.json").read_text())
+    )
     low = proprio_matrix(features, tables.steps, encoder.config)
     lines = []
 
@@ -161,7 +184,12 @@ def main(argv: list[str] | None = None) -> int:
     maps = layer3_maps(tables, root / f"data/01_raw/{DATASET}", at_layer3, out / "layer3_maps")
     model_params = {**recipe.model, "trainable_stage": "layer4", "stage_lr_scale": args.stage_lr_scale,
                     "stage_precision": "auto", "map_shift": args.map_shift}  # fmt: skip
-    optimization = {**recipe.optimization, "epochs": args.epochs, "lr": args.lr, "warmup_steps": args.warmup_steps}
+    optimization = {
+        **recipe.optimization,
+        "epochs": args.epochs,
+        "lr": args.lr,
+        "warmup_steps": args.warmup_steps,
+    }
     policy, tuned_metrics = fit(model_params, optimization, maps, warm_start(warm.policy.model, encoder))
     tuned = VisualPolicy(policy, at_layer3)
     tuned.save(out / "finetuned_policy")

@@ -16,11 +16,15 @@ def _merge(base: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
     """Kedro's soft merge: nested mappings merge key by key, anything else replaces."""
     out = dict(base)
     for key, value in overlay.items():
-        out[key] = _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+        out[key] = (
+            _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+        )
     return out
 
 
-def stage_parameters(root: str | Path, stage: str, envs: Sequence[str] = (), dataset: str = DATASET) -> dict[str, Any]:
+def stage_parameters(
+    root: str | Path, stage: str, envs: Sequence[str] = (), dataset: str = DATASET
+) -> dict[str, Any]:
     """`<dataset>.<stage>` from conf/base, overlaid with each environment of `envs` in turn."""
     params: dict[str, Any] = {}
     for env in ("base", *envs):

@@ -106,7 +106,9 @@ def compare(a: Path, b: Path) -> list[str]:
         if not da:
             lines.append(f"DIFFERS (missing) {rel}")
     same = episodes_without_recording_times(a) == episodes_without_recording_times(b)
-    lines.append(f"{'same   ' if same else 'DIFFERS'} {TABLES}/episodes.parquet rows, recording times left out")
+    lines.append(
+        f"{'same   ' if same else 'DIFFERS'} {TABLES}/episodes.parquet rows, recording times left out"
+    )
     for rel in METRICS:
         ma, mb = non_timing_metrics(a / rel), non_timing_metrics(b / rel)
         diff = sorted(k for k in set(ma) | set(mb) if ma.get(k) != mb.get(k))
@@ -116,7 +118,9 @@ def compare(a: Path, b: Path) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--env", default="tiny", help="Kedro configuration environment")
     parser.add_argument("--out", type=Path, default=Path("/tmp/cbet-reproducibility"))
     parser.add_argument("--project", type=Path, default=Path.cwd())
@@ -124,7 +128,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--against", default=None, help="the second run's revision (default: --ref again)")
     args = parser.parse_args(argv)
     refs = (args.ref, args.against or args.ref)
-    copies = [fresh_copy(args.project, args.out / f"run{i}", ref) for i, ref in zip((1, 2), refs, strict=True)]
+    copies = [
+        fresh_copy(args.project, args.out / f"run{i}", ref) for i, ref in zip((1, 2), refs, strict=True)
+    ]
     for copy in copies:
         print(f"running {' -> '.join(STAGES)} in {copy}", flush=True)
         run_chain(copy, args.env)

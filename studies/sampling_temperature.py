@@ -28,7 +28,9 @@ from studies.records import RecordLines
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has trained the policy")
     parser.add_argument("--dataset", default=DATASET)
     parser.add_argument("--policy", type=Path, required=True, help="a policy folder (state or visual)")
@@ -43,7 +45,9 @@ def main(argv: list[str] | None = None) -> int:
     if isinstance(first, VisualPolicy):
         stage = "evaluate_visual"
         features = read_mapped_table(root / f"data/04_feature/{dataset}/step_features.arrow")
-        maps = FeatureMaps.load(root / f"data/04_feature/{dataset}/feature_maps") if first.reads_maps else None
+        maps = (
+            FeatureMaps.load(root / f"data/04_feature/{dataset}/feature_maps") if first.reads_maps else None
+        )
         observations = first.observations_of(features, tables.steps, maps)
     config = dataclasses.replace(EvaluateConfig(**stage_parameters(root, stage, dataset=dataset)), videos=0,
                                  scripted_reference=False)  # fmt: skip

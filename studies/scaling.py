@@ -105,7 +105,9 @@ def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None, stop
             (cgroup / "cgroup.procs").write_text(str(os.getpid()))
 
     t0 = time.perf_counter()
-    proc = subprocess.Popen(command, cwd=copy, env=env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=enter_cgroup)
+    proc = subprocess.Popen(
+        command, cwd=copy, env=env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=enter_cgroup
+    )
     watched, peak, stopped = psutil.Process(proc.pid), 0, False
     while proc.poll() is None:
         if stop_after_s is not None and time.perf_counter() - t0 > stop_after_s:
@@ -120,8 +122,11 @@ def run_stage(copy: Path, args: list[str], log, cgroup: Path | None = None, stop
     wall = time.perf_counter() - t0
     if not stopped and proc.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed ({proc.returncode}); see {copy / 'scaling.log'}")
-    return {"wall_s": round(wall, 1), **({"stopped_after_s": stop_after_s} if stopped else {}),
-            "peak_pss_mib" if cgroup is None else "peak_anonymous_mib": round(peak / 2**20)}
+    return {
+        "wall_s": round(wall, 1),
+        **({"stopped_after_s": stop_after_s} if stopped else {}),
+        "peak_pss_mib" if cgroup is None else "peak_anonymous_mib": round(peak / 2**20),
+    }
 
 
 def cgroup_stat(group: Path) -> dict[str, int]:
@@ -170,22 +175,33 @@ def write_stand_in_features(copy: Path, scratch: Path, seed: int = 0, chunk_rows
     rows = len(states)
     config = VisualObservationConfig(map_stage="layer4")
     rng = np.random.default_rng(seed)
-    columns = {"episode_index": tables.steps.column("episode_index"), "frame_index": tables.steps.column("frame_index")}
+    columns = {
+        "episode_index": tables.steps.column("episode_index"),
+        "frame_index": tables.steps.column("frame_index"),
+    }
     maps = {}
     scratch.mkdir(parents=True, exist_ok=True)
     for camera in config.cameras:
         pooled = rng.normal(size=(states.shape[1], EMBEDDING_DIM)).astype(np.float32)
         columns[embedding_column(camera)] = fixed_size_list(np.maximum(states @ pooled, 0.0))
-        spatial = rng.normal(size=(states.shape[1], MAP_SHAPE[0] * MAP_SHAPE[1] * MAP_SHAPE[2])).astype(np.float32)
-        maps[camera] = np.lib.format.open_memmap(scratch / f"{camera}.npy", "w+", MAP_DTYPE, (rows, *MAP_SHAPE))
+        spatial = rng.normal(size=(states.shape[1], MAP_SHAPE[0] * MAP_SHAPE[1] * MAP_SHAPE[2])).astype(
+            np.float32
+        )
+        maps[camera] = np.lib.format.open_memmap(
+            scratch / f"{camera}.npy", "w+", MAP_DTYPE, (rows, *MAP_SHAPE)
+        )
         for i in range(0, rows, chunk_rows):
             chunk = np.maximum(states[i : i + chunk_rows] @ spatial, 0.0).astype(MAP_DTYPE)
             maps[camera][i : i + chunk_rows] = chunk.reshape(-1, *MAP_SHAPE)
         maps[camera].flush()
-    columns["proprio"] = fixed_size_list(proprio_features(states, config.proprio_indices, 1, config.proprio_encoding))
+    columns["proprio"] = fixed_size_list(
+        proprio_features(states, config.proprio_indices, 1, config.proprio_encoding)
+    )
     features = copy / f"data/04_feature/{DATASET}"
     write_mapped_table(pa.table(columns), features / "step_features.arrow")
-    index = np.stack([tables.steps.column(k).to_numpy() for k in ("episode_index", "frame_index")], 1).astype(np.int64)
+    index = np.stack([tables.steps.column(k).to_numpy() for k in ("episode_index", "frame_index")], 1).astype(
+        np.int64
+    )
     FeatureMaps(config.map_stage, maps, index).save(features / "feature_maps")
     for camera in config.cameras:
         (scratch / f"{camera}.npy").unlink()
@@ -193,6 +209,7 @@ def write_stand_in_features(copy: Path, scratch: Path, seed: int = 0, chunk_rows
     VisualEncoder({c: resnet18_backbone() for c in config.cameras}, {c: byol for c in config.cameras}, config,
                   {"stand_in": "fresh weights; features are random projections of the state"},
                   ).save(copy / f"data/06_models/{DATASET}/visual_encoder")  # fmt: skip
+
     def mib(path: Path) -> int:
         files = [path] if path.is_file() else [p for p in path.rglob("*") if p.is_file()]
         return round(sum(p.stat().st_size for p in files) / 2**20)
@@ -210,10 +227,16 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: dict[str, float] |
     rows = []
     ns = ["--namespaces", DATASET]
     stages = [
-        ("collect", ["--pipelines", "collect", *ns, "--params", f"{DATASET}.collect.num_episodes={episodes}"]),
+        (
+            "collect",
+            ["--pipelines", "collect", *ns, "--params", f"{DATASET}.collect.num_episodes={episodes}"],
+        ),
         ("ingest", ["--pipelines", "ingest", *ns]),
         ("bins", ["--pipelines", "bins", *ns]),
-        ("train, one epoch", ["--pipelines", "train", *ns, "--params", f"{DATASET}.train.optimization.epochs=1"]),
+        (
+            "train, one epoch",
+            ["--pipelines", "train", *ns, "--params", f"{DATASET}.train.optimization.epochs=1"],
+        ),
     ]
     with open(copy / "scaling.log", "a") as log:
         for stage, args in stages if not visual_only else []:
@@ -221,7 +244,9 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: dict[str, float] |
             if stage == "ingest":
                 tables = read_play_tables(copy / f"data/02_intermediate/{DATASET}")
                 row["steps"] = tables.steps.num_rows
-                row["steps_shards"] = len(list((copy / f"data/02_intermediate/{DATASET}/steps.parquet").iterdir()))
+                row["steps_shards"] = len(
+                    list((copy / f"data/02_intermediate/{DATASET}/steps.parquet").iterdir())
+                )
             if stage.startswith("train"):
                 metrics = json.loads((copy / f"data/08_reporting/{DATASET}/train_metrics.json").read_text())
                 row["epoch_wall_s"] = round(metrics["wall_s"], 1)
@@ -233,7 +258,8 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: dict[str, float] |
                 rows.append(log_rows({"episodes": episodes, "stage": "stand-in encode outputs", "wall_s": None,
                                       "peak_pss_mib": None, **sizes}))  # fmt: skip
             for env, what in (("base", "pooled embeddings"), ("keypoints", "keypoint heads on the maps")):
-                shutil.rmtree(copy / f"data/06_models/{DATASET}/checkpoints_visual", ignore_errors=True)  # no resume
+                # no resume
+                shutil.rmtree(copy / f"data/06_models/{DATASET}/checkpoints_visual", ignore_errors=True)
                 drop_page_cache()
                 cap = visual_cap[env]
                 group = memory_cgroup(f"cbet-scaling-{episodes}-{env}", int(cap * 2**30))
@@ -244,7 +270,9 @@ def scale(episodes: int, workdir: Path, log_rows, visual_cap: dict[str, float] |
                            **run_stage(copy, args, log, group, stop_after.get(env)), **cgroup_peak(group),
                            **training_progress(copy / "scaling.log")}  # fmt: skip
                     if "stopped_after_s" not in row:
-                        metrics = json.loads((copy / f"data/08_reporting/{DATASET}/visual/train_metrics.json").read_text())
+                        metrics = json.loads(
+                            (copy / f"data/08_reporting/{DATASET}/visual/train_metrics.json").read_text()
+                        )
                         row["epoch_wall_s"] = round(metrics["wall_s"], 1)
                         row["samples_per_s"] = round(metrics["samples_per_s"])
                     rows.append(log_rows(row))
@@ -264,17 +292,32 @@ def markdown(rows: list[dict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--episodes", type=int, nargs="+", default=[500, 2000, 5000])
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/cbet-scaling"))
-    parser.add_argument("--visual-cap-gib", type=float, default=None,
-                        help="run train_visual on the largest size inside a memory cgroup of this many GiB")
-    parser.add_argument("--keypoints-cap-gib", type=float, default=None, help="the keypoint run's cap (default: the same)")
-    parser.add_argument("--stop-after-s", type=float, default=None,
-                        help="stop each capped run after this long and report its progress (an epoch whose data "
-                             "exceed the page cache is disk-bound)")
-    parser.add_argument("--visual-only", action="store_true",
-                        help="only the capped train_visual runs, in the largest size's copy from an earlier run")
+    parser.add_argument(
+        "--visual-cap-gib",
+        type=float,
+        default=None,
+        help="run train_visual on the largest size inside a memory cgroup of this many GiB",
+    )
+    parser.add_argument(
+        "--keypoints-cap-gib", type=float, default=None, help="the keypoint run's cap (default: the same)"
+    )
+    parser.add_argument(
+        "--stop-after-s",
+        type=float,
+        default=None,
+        help="stop each capped run after this long and report its progress (an epoch whose data "
+        "exceed the page cache is disk-bound)",
+    )
+    parser.add_argument(
+        "--visual-only",
+        action="store_true",
+        help="only the capped train_visual runs, in the largest size's copy from an earlier run",
+    )
     parser.add_argument("--output", type=Path, default=PROJECT / "data/08_reporting/scaling.jsonl")
     args = parser.parse_args(argv)
     args.workdir.mkdir(parents=True, exist_ok=True)
@@ -292,7 +335,9 @@ def main(argv: list[str] | None = None) -> None:
         last = i == len(sizes) - 1
         caps = {"base": args.visual_cap_gib, "keypoints": args.keypoints_cap_gib or args.visual_cap_gib}
         stop = {"base": args.stop_after_s, "keypoints": args.stop_after_s} if args.stop_after_s else {}
-        rows += scale(n, args.workdir, log_rows, caps if last and args.visual_cap_gib else None, args.visual_only, stop)
+        rows += scale(
+            n, args.workdir, log_rows, caps if last and args.visual_cap_gib else None, args.visual_only, stop
+        )
     print(markdown(rows))
 
 

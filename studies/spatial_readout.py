@@ -63,10 +63,14 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
     maps, thumbnails = {}, None
     for name, rows in (("queries", queries), ("database", database)):
         images = load_camera_frames(tables.steps.take(rows), raw, camera)
-        maps[name] = feature_maps(backbone, images, [s for s in stages if s != "pooled"] + ["layer4"], precision=precision)
+        maps[name] = feature_maps(
+            backbone, images, [s for s in stages if s != "pooled"] + ["layer4"], precision=precision
+        )
         maps[name]["pooled"] = maps[name]["layer4"].mean(axis=(2, 3))
         if name == "database":
-            thumbnails = nn.functional.avg_pool2d(torch.as_tensor(images).permute(0, 3, 1, 2).float() / 255, 4)
+            thumbnails = nn.functional.avg_pool2d(
+                torch.as_tensor(images).permute(0, 3, 1, 2).float() / 255, 4
+            )
     results = []
     for stage in stages:
         train, query = maps["database"][stage], maps["queries"][stage]
@@ -79,7 +83,9 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
         if stage == "pooled":
             continue
         t0 = time.perf_counter()
-        error = keypoint_readout_error(PROBE_DIMS, train, states[database], query, states[queries], steps=steps)
+        error = keypoint_readout_error(
+            PROBE_DIMS, train, states[database], query, states[queries], steps=steps
+        )
         results.append({"camera": camera, "stage": stage, "readout": "keypoints", "shape": list(train.shape[1:]),
                         "block_xy_mae_mm": 1000 * error, "wall_s": time.perf_counter() - t0})  # fmt: skip
         print(json.dumps(results[-1]), flush=True)
@@ -92,7 +98,9 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
         with torch.no_grad():
             points = {n: torch.cat([head(torch.as_tensor(m[i : i + 2048])) for i in range(0, len(m), 2048)]).numpy()
                       for n, m in (("database", train), ("queries", query))}  # fmt: skip
-        error = position_probe_error(PROBE_DIMS, points["database"], states[database], points["queries"], states[queries])
+        error = position_probe_error(
+            PROBE_DIMS, points["database"], states[database], points["queries"], states[queries]
+        )
         results.append({"camera": camera, "stage": stage, "readout": "autoencoder", "shape": list(train.shape[1:]),
                         "block_xy_mae_mm": 1000 * error["probe_block_xy_mae_m"], "reconstruction_loss": losses[-1],
                         "wall_s": time.perf_counter() - t0})  # fmt: skip
@@ -101,13 +109,17 @@ def camera_readouts(root: Path, encoder: VisualEncoder, camera: str, stages: tup
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run the main job")
     parser.add_argument("--encoder", type=Path, required=True, help="a saved visual encoder folder")
     parser.add_argument("--cameras", nargs="+", default=None)
     parser.add_argument("--stages", nargs="+", choices=STAGES, default=list(STAGES))
     parser.add_argument("--steps", type=int, default=3000, help="training steps of the keypoint read-out")
-    parser.add_argument("--autoencoder-steps", type=int, default=1000, help="pretraining steps of the autoencoder read-out")
+    parser.add_argument(
+        "--autoencoder-steps", type=int, default=1000, help="pretraining steps of the autoencoder read-out"
+    )
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
@@ -115,7 +127,12 @@ def main(argv: list[str] | None = None) -> int:
     encoder = VisualEncoder.load(args.encoder)
     lines = []
     for camera in args.cameras or encoder.cameras:
-        lines += [json.dumps(r) for r in camera_readouts(args.root, encoder, camera, tuple(args.stages), args.steps, args.autoencoder_steps)]
+        lines += [
+            json.dumps(r)
+            for r in camera_readouts(
+                args.root, encoder, camera, tuple(args.stages), args.steps, args.autoencoder_steps
+            )
+        ]
     if args.out:
         args.out.write_text("\n".join(lines) + "\n")
     return 0

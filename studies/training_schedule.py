@@ -62,7 +62,13 @@ def schedule_params(dataset: str, epochs: int, threads: int | None, batch_size: 
                     warmup_steps: int | None) -> str:  # fmt: skip
     """The `--params` of one schedule: only what the study changes, the rest from conf/base."""
     prefix = f"{dataset}.train.optimization."
-    chosen = {"epochs": epochs, "num_threads": threads, "batch_size": batch_size, "lr": lr, "warmup_steps": warmup_steps}
+    chosen = {
+        "epochs": epochs,
+        "num_threads": threads,
+        "batch_size": batch_size,
+        "lr": lr,
+        "warmup_steps": warmup_steps,
+    }
     return ",".join(f"{prefix}{key}={value}" for key, value in chosen.items() if value is not None)
 
 
@@ -71,7 +77,9 @@ def input_folders(root: Path, dataset: str) -> list[str]:
     folders = [pattern.format(d=dataset) for pattern in INPUTS]
     for rel in folders:
         if not (root / rel).exists():
-            raise FileNotFoundError(f"{root / rel} is missing: run `dvc repro bins@{dataset}` in {root} first")
+            raise FileNotFoundError(
+                f"{root / rel} is missing: run `dvc repro bins@{dataset}` in {root} first"
+            )
     return folders
 
 
@@ -84,8 +92,11 @@ def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict
     command = ["kedro", "run", "--pipelines", "train,evaluate", "--namespaces", dataset, "--params", params]
     log.write(f"$ {' '.join(command)}\n")
     log.flush()
-    t0 = time.perf_counter()  # nothing sampled beside it (scaling.run_stage's memory poller takes a core's quarter)
-    subprocess.run(command, cwd=copy, env=kedro_environment(), stdout=log, stderr=subprocess.STDOUT, check=True)
+    # nothing sampled beside it (scaling.run_stage's memory poller takes a core's quarter)
+    t0 = time.perf_counter()
+    subprocess.run(
+        command, cwd=copy, env=kedro_environment(), stdout=log, stderr=subprocess.STDOUT, check=True
+    )
     wall_s = time.perf_counter() - t0
     reporting = copy / "data/08_reporting" / dataset
     train = json.loads((reporting / "train_metrics.json").read_text())
@@ -113,15 +124,21 @@ def markdown(rows: list[dict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run bins@<dataset>")
     parser.add_argument("--dataset", default=DATASET)
     parser.add_argument("--epochs", type=int, nargs="+", required=True)
-    parser.add_argument("--threads", type=int, default=None, help="train.optimization.num_threads (default: conf/base)")
+    parser.add_argument(
+        "--threads", type=int, default=None, help="train.optimization.num_threads (default: conf/base)"
+    )
     parser.add_argument("--batch-size", type=int, default=None)
     parser.add_argument("--lr", type=float, default=None)
     parser.add_argument("--warmup-steps", type=int, default=None)
-    parser.add_argument("--workdir", type=Path, default=None, help="where the copies go (default: a temporary folder)")
+    parser.add_argument(
+        "--workdir", type=Path, default=None, help="where the copies go (default: a temporary folder)"
+    )
     parser.add_argument("--keep", action="store_true", help="keep each copy (<workdir>/epochs-<n>)")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
@@ -133,7 +150,9 @@ def main(argv: list[str] | None = None) -> int:
     with open(workdir / "training_schedule.log", "a") as log:
         for epochs in args.epochs:
             copy = workdir / f"epochs-{epochs}"
-            params = schedule_params(args.dataset, epochs, args.threads, args.batch_size, args.lr, args.warmup_steps)
+            params = schedule_params(
+                args.dataset, epochs, args.threads, args.batch_size, args.lr, args.warmup_steps
+            )
             rows.append(run_schedule(root, copy, args.dataset, params, log))
             lines.add(rows[-1])
             if not args.keep:

@@ -28,16 +28,28 @@ from studies.records import RecordLines
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run the visual chain")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--root", type=Path, default=Path.cwd(), help="a project that has run the visual chain"
+    )
     parser.add_argument("--dataset", default=DATASET, help="a dataset with cameras (default: blockpush)")
-    parser.add_argument("--policy", type=Path, default=None, help="default: data/06_models/<dataset>/visual_cbet")
+    parser.add_argument(
+        "--policy", type=Path, default=None, help="default: data/06_models/<dataset>/visual_cbet"
+    )
     parser.add_argument("--goal-seeds", type=int, nargs="+", default=[1])
-    parser.add_argument("--env", default=None, help="a Kedro environment whose evaluate_visual settings override base")
+    parser.add_argument(
+        "--env", default=None, help="a Kedro environment whose evaluate_visual settings override base"
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
-    parser.add_argument("--rollouts", type=Path, default=None,
-                        help="also write one CSV row per rollout here (outcome columns, steps), "
-                             "<stem>_seed<goal seed>.csv, to read how the failures end")
+    parser.add_argument(
+        "--rollouts",
+        type=Path,
+        default=None,
+        help="also write one CSV row per rollout here (outcome columns, steps), "
+        "<stem>_seed<goal seed>.csv, to read how the failures end",
+    )
     args = parser.parse_args(argv)
     root = args.root
     dataset = args.dataset
@@ -49,15 +61,22 @@ def main(argv: list[str] | None = None) -> int:
     observations = policy.observations_of(features, tables.steps, maps)
     lines = RecordLines()
     for seed in args.goal_seeds:
-        config = dataclasses.replace(EvaluateConfig(**params), seed=seed, videos=0, train_reference=False,
-                                     unconditional_reference=False)
+        config = dataclasses.replace(
+            EvaluateConfig(**params),
+            seed=seed,
+            videos=0,
+            train_reference=False,
+            unconditional_reference=False,
+        )
         t0 = time.perf_counter()
         report = evaluate_goal_conditioned(policy, dataset_description(dataset), tables.steps, tables.episodes, config,
                                            None, observations)  # fmt: skip
         m = report.metrics
         if args.rollouts is not None:
             args.rollouts.parent.mkdir(parents=True, exist_ok=True)
-            report.rollouts_frame().to_csv(args.rollouts.with_name(f"{args.rollouts.stem}_seed{seed}.csv"), index=False)
+            report.rollouts_frame().to_csv(
+                args.rollouts.with_name(f"{args.rollouts.stem}_seed{seed}.csv"), index=False
+            )
         lines.add({
             "goal_seed": seed, "policy_seed": policy.metadata.get("seed"),
             "heldout_goal_score": m["heldout_goal_score"],

@@ -113,7 +113,12 @@ def write_synthetic_episode(
     rng = np.random.default_rng(seed)
     specs = [CameraSpec(c, 32, 24) for c in cameras]
     with EpisodeWriter(
-        root / name, env_id="test/Env-v0", fps=10, seed=seed, cameras=specs, source="test",
+        root / name,
+        env_id="test/Env-v0",
+        fps=10,
+        seed=seed,
+        cameras=specs,
+        source="test",
         extra={"mode": seed % 4, "mode_name": f"mode{seed % 4}"},
     ) as writer:
         for t in range(steps):

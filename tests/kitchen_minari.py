@@ -42,5 +42,7 @@ def write_franka_kitchen_minari(episodes: list[RawEpisode], datasets_path: Path,
                                            algorithm_name="scripted play", author="tests", author_email="n/a",
                                            code_permalink="n/a", description="tests", data_format="hdf5")  # fmt: skip
     finally:
-        os.environ.pop("MINARI_DATASETS_PATH") if before is None else os.environ.update(MINARI_DATASETS_PATH=before)
+        os.environ.pop("MINARI_DATASETS_PATH") if before is None else os.environ.update(
+            MINARI_DATASETS_PATH=before
+        )
     return datasets_path / dataset_id

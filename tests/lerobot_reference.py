@@ -72,7 +72,9 @@ def write_lerobot_reference(folder: Path, states: list[np.ndarray], actions: lis
     })  # fmt: skip
     (folder / "data/chunk-000").mkdir(parents=True)
     (folder / "meta/episodes/chunk-000").mkdir(parents=True)
-    pq.write_table(data, folder / "data/chunk-000/file-000.parquet", compression="snappy", use_dictionary=True)
+    pq.write_table(
+        data, folder / "data/chunk-000/file-000.parquet", compression="snappy", use_dictionary=True
+    )
     ends = np.cumsum(lengths)
     episodes: dict[str, list] = {
         "episode_index": list(range(count)), "tasks": [["play"]] * count, "length": lengths,
@@ -112,7 +114,9 @@ def write_lerobot_reference(folder: Path, states: list[np.ndarray], actions: lis
     episodes["meta/episodes/chunk_index"] = [0] * count
     episodes["meta/episodes/file_index"] = [0] * count
     pq.write_table(pa.Table.from_pydict(episodes), folder / "meta/episodes/chunk-000/file-000.parquet")
-    pd.DataFrame({"task_index": [0]}, index=pd.Index(["play"], name="task")).to_parquet(folder / "meta/tasks.parquet")
+    pd.DataFrame({"task_index": [0]}, index=pd.Index(["play"], name="task")).to_parquet(
+        folder / "meta/tasks.parquet"
+    )
     features.update({"timestamp": {"dtype": "float32", "shape": [1], "names": None},
                      **{k: {"dtype": "int64", "shape": [1], "names": None}
                         for k in ("frame_index", "episode_index", "index", "task_index")}})  # fmt: skip
@@ -123,4 +127,3 @@ def write_lerobot_reference(folder: Path, states: list[np.ndarray], actions: lis
             "video_path": "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4",
             "features": features}  # fmt: skip
     (folder / "meta/info.json").write_text(json.dumps(info, indent=4))
-

@@ -25,4 +25,6 @@ def test_stage_depends_on_the_code_it_runs(name, stage, closure):
         str(path) for path in map(file_of, closure(pipeline))
         if not any(path == dep or dep in path.parents for dep in deps)
     )  # fmt: skip
-    assert not missing, f"dvc.yaml stage {name!r} imports files it does not list in deps (python scripts/dvc_deps.py): {missing}"
+    assert not missing, (
+        f"dvc.yaml stage {name!r} imports files it does not list in deps (python scripts/dvc_deps.py): {missing}"
+    )

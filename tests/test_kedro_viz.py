@@ -30,9 +30,15 @@ def project(tmp_path_factory) -> Path:
 def test_kedro_viz_build_shows_the_pipelines_and_datasets(project):
     env = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl", "COLUMNS": "250"}
     cmd = [sys.executable, "-m", "kedro", "viz", "build"]
-    proc = subprocess.run(cmd, cwd=project, env=env, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    proc = subprocess.run(
+        cmd, cwd=project, env=env, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL
+    )
     # kedro-viz 12.5 exits 0 even when the project fails to load: it only prints "ERROR: Failed to build"
-    ok = proc.returncode == 0 and "Success!" in proc.stdout and "Failed to build" not in proc.stdout + proc.stderr
+    ok = (
+        proc.returncode == 0
+        and "Success!" in proc.stdout
+        and "Failed to build" not in proc.stdout + proc.stderr
+    )
     assert ok, f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}"
 
     api = project / "build" / "api"
@@ -61,5 +67,7 @@ def test_kedro_viz_build_shows_the_pipelines_and_datasets(project):
         e["source"] in table_ids and "train" in _leaf(tasks.get(e["target"], "")) for e in default["edges"]
     ), default["edges"]
     # the picture is drawn in the data layers of the README's diagram
-    assert {"raw", "intermediate", "models", "reporting"} <= set(default.get("layers", [])), default.get("layers")
+    assert {"raw", "intermediate", "models", "reporting"} <= set(default.get("layers", [])), default.get(
+        "layers"
+    )
     assert all(n.get("layer") == "intermediate" for n in tables), tables

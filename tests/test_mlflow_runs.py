@@ -83,7 +83,7 @@ def test_only_runs_of_dead_processes_on_this_host_are_marked_killed(store):
     assert process_start(os.getpid()) == process_tags()[PROCESS_START_TAG]
 
 
-SLEEPY_PIPELINE = '''
+SLEEPY_PIPELINE = """
 import os
 import time
 from pathlib import Path
@@ -101,7 +101,7 @@ def sleep():
 
 def register_pipelines():
     return {"__default__": Pipeline([node(sleep, None, "slept", name="sleep")])}
-'''
+"""
 
 
 def kedro_project(root: Path, tracking_uri: str) -> Path:
@@ -201,6 +201,7 @@ def test_data_version_is_dvcs_md5_only_while_the_lock_still_describes_the_data(t
         "    - path: data/02_intermediate/toy\n      hash: md5\n      md5: abc.dir\n      size: 10\n      nfiles: 1\n"
     )
     locked = dvc_locked_versions(tmp_path / "dvc.lock")
-    assert data_version(tables / "steps.parquet", locked, tmp_path) == "abc.dir"  # a file inside the tracked folder
+    # a file inside the tracked folder
+    assert data_version(tables / "steps.parquet", locked, tmp_path) == "abc.dir"
     (tables / "steps.parquet").write_bytes(b"y" * 11)  # changed by a plain `kedro run`: the lock is stale
     assert data_version(tables, locked, tmp_path).startswith("untracked:")

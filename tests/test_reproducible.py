@@ -90,4 +90,6 @@ def test_two_fresh_runs_give_the_same_bits(tmp_path):
     assert set(first["policy"]) == {"config.json", "model.pt"}
     for key in ("policy", "history", "encoder", "byol_history", "rollouts"):
         assert first[key] == second[key], f"{key} differs between two fresh runs"
-    assert not any("per_s" in line for line in (tmp_path / "run0/policy/config.json").read_text().splitlines())
+    assert not any(
+        "per_s" in line for line in (tmp_path / "run0/policy/config.json").read_text().splitlines()
+    )

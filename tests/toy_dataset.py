@@ -84,7 +84,9 @@ def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> Poin
 class PointVideo:
     """A top view of the point, the goal's position drawn in red."""
 
-    def __init__(self, env: PointReachEnv, path: str | Path, goal_state: np.ndarray | None, size: int, fps: float):
+    def __init__(
+        self, env: PointReachEnv, path: str | Path, goal_state: np.ndarray | None, size: int, fps: float
+    ):
         self.path, self.goal = Path(path), goal_state
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._writer = VideoWriter(self.path, size, size, fps)
@@ -132,9 +134,16 @@ def collect(out_dir: Path, params: dict[str, Any]) -> ToyCollectResult:
                 while targets and np.linalg.norm(obs[:3] - targets[0]) < 0.1:
                     targets.pop(0)
                 done = not targets or t == env.max_steps - 1
-                action = np.zeros(3, np.float32) if done else np.clip(
-                    targets[0] - obs[:3] + rng.normal(0, 0.02, 3), -MAX_SPEED, MAX_SPEED).astype(np.float32)
-                writer.add_step(t / CONTROL_HZ, obs, action, {c.name: env.render_camera(c.name) for c in cameras})
+                action = (
+                    np.zeros(3, np.float32)
+                    if done
+                    else np.clip(targets[0] - obs[:3] + rng.normal(0, 0.02, 3), -MAX_SPEED, MAX_SPEED).astype(
+                        np.float32
+                    )
+                )
+                writer.add_step(
+                    t / CONTROL_HZ, obs, action, {c.name: env.render_camera(c.name) for c in cameras}
+                )
                 if done:
                     break
                 obs, *_ = env.step(action)
@@ -156,14 +165,17 @@ TOY = DatasetDescription(
     probe_dims=(0, 1, 2),
     probe_point_size=3,  # one 3-D point
     evaluation=EvaluationProtocol(num_goals=2, rollouts_per_goal=1, max_steps=20),
-    simulator=Simulator(env_id=ENV_ID, control_hz=CONTROL_HZ, make_env=make_env, goal_video=PointVideo,
-                        collect=collect),  # fmt: skip
+    simulator=Simulator(
+        env_id=ENV_ID, control_hz=CONTROL_HZ, make_env=make_env, goal_video=PointVideo, collect=collect
+    ),  # fmt: skip
 )
 
 # the same recordings as a dataset without a simulator (a real robot's logs): offline stages only
 TOY_OFFLINE = DatasetDescription(**{**TOY.__dict__, "name": "toy_offline", "simulator": None})
 # the same world filmed from above: the visual chain's stages
-TOY_CAMERA = DatasetDescription(**{**TOY.__dict__, "name": "toy_camera", "cameras": ("top",), "proprio_dims": (0, 1, 2)})
+TOY_CAMERA = DatasetDescription(
+    **{**TOY.__dict__, "name": "toy_camera", "cameras": ("top",), "proprio_dims": (0, 1, 2)}
+)
 
 
 def toy_parameters(name: str = "toy") -> dict[str, Any]:
@@ -173,7 +185,10 @@ def toy_parameters(name: str = "toy") -> dict[str, Any]:
     params = copy.deepcopy(loader["parameters"]["blockpush"])
     params["collect"] = {"num_episodes": 8, "max_steps": 60, "seed": 0}
     params["bins"]["k"] = 8
-    for model in (params["train"]["model"], *(m["model"] for m in params["compare"]["methods"].values() if "model" in m)):
+    for model in (
+        params["train"]["model"],
+        *(m["model"] for m in params["compare"]["methods"].values() if "model" in m),
+    ):
         model["obs_keep"] = model["goal_keep"] = None  # every toy dimension
     params["train"].update(goal_rule="random_future", registered_model_name=f"cbet-{name}-tiny")
     params["evaluate"].update(num_goals=2, max_steps=20, videos=1, camera_size=32, workers=1)

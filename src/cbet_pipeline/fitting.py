@@ -54,7 +54,8 @@ class FittedPolicy:
     policy: Policy | VisualPolicy
     result: TrainResult
     data: TrainingData | None  # None when the fit ran in worker processes (the samplers stayed there)
-    diagnostics: dict[str, float] = field(default_factory=dict)  # e.g. how well trained keypoints place things
+    # e.g. how well trained keypoints place things
+    diagnostics: dict[str, float] = field(default_factory=dict)
 
     def metrics(self) -> dict[str, float]:
         """What the run measured: speed over all ranks, wall time, the last epoch's losses, the
@@ -114,7 +115,9 @@ def fit_policy(
         if not maps:
             raise ValueError("a keypoint_cbet policy trains on feature maps: pass `maps`")
         cameras = list(maps)
-        config = config_cls.for_maps(cameras, list(maps[cameras[0]].shape[1:]), low_dim, action_dim, **extra, **params)
+        config = config_cls.for_maps(
+            cameras, list(maps[cameras[0]].shape[1:]), low_dim, action_dim, **extra, **params
+        )
         normalizer = keypoint_normalizer(config.keypoint_dim, data.normalizer)
     else:
         if maps:
@@ -157,7 +160,9 @@ class TrainingRecipe:
         config_cls = ARCHITECTURES[self.architecture][0]
         known = {f.name for f in dataclasses.fields(config_cls)} - set(DATA_FIELDS)
         if unknown := sorted(set(self.model) - known):
-            raise ValueError(f"unknown {self.architecture} model parameters {unknown}; known: {sorted(known)}")
+            raise ValueError(
+                f"unknown {self.architecture} model parameters {unknown}; known: {sorted(known)}"
+            )
         if unknown := sorted(set(self.optimization) - {f.name for f in dataclasses.fields(TrainConfig)}):
             raise ValueError(f"unknown optimization parameters {unknown}; known: "
                              f"{sorted(f.name for f in dataclasses.fields(TrainConfig))}")  # fmt: skip
@@ -213,7 +218,9 @@ class TrainingRecipe:
             fitted = self._fit_here(steps, episodes, bin_centers, seed, **kwargs)
         else:
             check_picklable(kwargs)
-            fitted = run_data_parallel(_fit_rank, distributed, self, (steps, episodes, bin_centers, seed), kwargs)[0]
+            fitted = run_data_parallel(
+                _fit_rank, distributed, self, (steps, episodes, bin_centers, seed), kwargs
+            )[0]
         result = fitted.result
         log.info("%s with %d parameters; %d training windows over %d data-parallel process(es)%s",
                  self.architecture, sum(p.numel() for p in fitted.policy.model.parameters()),
@@ -221,7 +228,9 @@ class TrainingRecipe:
                  f"; resumed from the checkpoint at epoch {result.resumed_from_epoch}" if result.resumed_from_epoch else "")  # fmt: skip
         return fitted
 
-    def _fit_here(self, steps, episodes, bin_centers: np.ndarray, seed: int | None, **kwargs: Any) -> FittedPolicy:
+    def _fit_here(
+        self, steps, episodes, bin_centers: np.ndarray, seed: int | None, **kwargs: Any
+    ) -> FittedPolicy:
         config = self.train_config(**({} if seed is None else {"seed": int(seed)}))
         return fit_policy(steps, episodes, bin_centers, dict(self.model), config, goal_rule=self.goal_rule,
                           architecture=self.architecture, temperature=self.temperature, **kwargs)  # fmt: skip
@@ -244,7 +253,9 @@ class HeadPretraining:
     seed: int
 
     def __call__(self, model: torch.nn.Module) -> None:
-        losses = model.pretrain_heads(self.maps, self.thumbnails, self.steps, torch.Generator().manual_seed(self.seed))
+        losses = model.pretrain_heads(
+            self.maps, self.thumbnails, self.steps, torch.Generator().manual_seed(self.seed)
+        )
         log.info("keypoint heads pretrained for %d steps: reconstruction loss %s", self.steps,
                  ", ".join(f"{c} {v[-1]:.5f}" for c, v in losses.items()))  # fmt: skip
 
@@ -273,7 +284,9 @@ def fit_visual_policy(
     if recipe.architecture == "keypoint_cbet":
         feature_maps.check_rows(steps)
         if missing := [c for c in encoder.cameras if c not in feature_maps.maps]:
-            raise ValueError(f"the feature maps have no cameras {missing}: set encode.map_stage and re-run encode")
+            raise ValueError(
+                f"the feature maps have no cameras {missing}: set encode.map_stage and re-run encode"
+            )
         maps = {c: feature_maps.maps[c] for c in encoder.cameras}
         observations = proprio_matrix(features, steps, encoder.config)
         if head_pretraining_steps > 0:

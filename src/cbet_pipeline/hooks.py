@@ -34,7 +34,6 @@ from cbet_pipeline.tracking import (
 log = logging.getLogger(__name__)
 
 
-
 class MlflowRunHooks:
     def __init__(self) -> None:
         self._on_signal: EndRunsOnSignal | None = None
@@ -46,9 +45,17 @@ class MlflowRunHooks:
         if run is None:
             return  # tracking is off for this pipeline
         try:
-            mlflow.set_tags({**process_tags(), **git_commit_tags(), **dataset_tags(node.namespace for node in pipeline.nodes)})
+            mlflow.set_tags(
+                {
+                    **process_tags(),
+                    **git_commit_tags(),
+                    **dataset_tags(node.namespace for node in pipeline.nodes),
+                }
+            )
             mark_model_training_experiment(run.info.experiment_id)
-            stage = "+".join(run_params.get("pipeline_names") or [run_params.get("pipeline_name") or "__default__"])
+            stage = "+".join(
+                run_params.get("pipeline_names") or [run_params.get("pipeline_name") or "__default__"]
+            )
             log_input_datasets(data_inputs(pipeline, catalog), context=stage)
         except MlflowException as err:  # bookkeeping must not stop the pipeline
             log.warning("could not tag the MLflow run and its experiment: %s", err)
@@ -59,7 +66,9 @@ class MlflowRunHooks:
             log.warning("could not look for MLflow runs left RUNNING by dead processes: %s", err)
             return
         if stale:
-            log.warning("marked KILLED %d MLflow run(s) left RUNNING by dead processes: %s", len(stale), stale)
+            log.warning(
+                "marked KILLED %d MLflow run(s) left RUNNING by dead processes: %s", len(stale), stale
+            )
 
     # trylast: kedro-mlflow ends the run (after logging any model) before the handlers go
     @hook_impl(trylast=True)

@@ -60,7 +60,10 @@ STAGES: dict[str, tuple[Callable[[], Pipeline], Callable[[DatasetDescription], b
     **{f"compare_{m}": ((lambda m=m: create_method_pipeline(m)), _rollouts) for m in compare.METHODS},
     "compare_summary": (create_summary_pipeline, _rollouts),
     "compare_visual_goals": (create_visual_goals_pipeline, _visual_rollouts),
-    **{f"compare_visual_{m}": ((lambda m=m: create_visual_method_pipeline(m)), _visual_rollouts) for m in compare.METHODS},
+    **{
+        f"compare_visual_{m}": ((lambda m=m: create_visual_method_pipeline(m)), _visual_rollouts)
+        for m in compare.METHODS
+    },
     "compare_visual_summary": (create_visual_summary_pipeline, _visual_rollouts),
 }
 
@@ -76,7 +79,10 @@ def stage_pipeline(stage: str, datasets: dict[str, DatasetDescription] | None = 
 def register_pipelines() -> dict[str, Pipeline]:
     pipelines = {stage: stage_pipeline(stage) for stage in STAGES}
     pipelines["compare"] = sum(
-        (pipelines[s] for s in ("compare_goals", *(f"compare_{m}" for m in compare.METHODS), "compare_summary")),
+        (
+            pipelines[s]
+            for s in ("compare_goals", *(f"compare_{m}" for m in compare.METHODS), "compare_summary")
+        ),
         Pipeline([]),
     )
     pipelines["compare_visual"] = sum(
@@ -86,5 +92,7 @@ def register_pipelines() -> dict[str, Pipeline]:
     )  # fmt: skip
     pipelines["data"] = pipelines["collect"] + pipelines["ingest"]
     pipelines["visual"] = pipelines["encode"] + pipelines["train_visual"] + pipelines["evaluate_visual"]
-    pipelines["__default__"] = pipelines["data"] + pipelines["bins"] + pipelines["train"] + pipelines["evaluate"]
+    pipelines["__default__"] = (
+        pipelines["data"] + pipelines["bins"] + pipelines["train"] + pipelines["evaluate"]
+    )
     return pipelines

@@ -43,8 +43,10 @@ from cbet_pipeline.models.registry import ARCHITECTURES, architecture_of
 FORMAT_VERSION = 1
 CONFIG_FILE = "config.json"
 WEIGHTS_FILE = "model.pt"
-SIZE_SLACK_BYTES = 2**20  # weights and config.json's model may differ by this much before the sizes are refused
-MAX_CONFIG_BYTES = 64 * 2**20  # a config.json is kilobytes (the bin centres and normaliser); refuse before parsing more
+# weights and config.json's model may differ by this much before the sizes are refused
+SIZE_SLACK_BYTES = 2**20
+# a config.json is kilobytes (the bin centres and normaliser); refuse before parsing more
+MAX_CONFIG_BYTES = 64 * 2**20
 
 
 class Policy:
@@ -86,7 +88,7 @@ class Policy:
 
     @property
     def conditioning(self) -> str:
-        """"goal", "none" (BeT) or "label" (one-hot labels instead of goals)."""
+        """ "goal", "none" (BeT) or "label" (one-hot labels instead of goals)."""
         return self.config.conditioning
 
     @property
@@ -163,7 +165,9 @@ class Policy:
             return actions.numpy()
         return self._act(self._history, goal, label).numpy()
 
-    def _act(self, history: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None) -> torch.Tensor:
+    def _act(
+        self, history: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None
+    ) -> torch.Tensor:
         return self.model.act(history, goal, label, self.bin_centers, self.temperature, self.generator)
 
     def act(
@@ -222,7 +226,8 @@ class Policy:
         if temperature is not None:
             temperature = _checked_temperature(temperature, "temperature")
         try:
-            expected = _model_size(architecture, config)  # config.json may describe a giant: nothing allocated yet
+            # config.json may describe a giant: nothing allocated yet
+            expected = _model_size(architecture, config)
         except (TypeError, ValueError, RuntimeError) as err:  # a value the network refuses, e.g. dropout
             raise ValueError(f"{config_path}: model: {err}") from err
         _check_weights_size(model_dir / WEIGHTS_FILE, expected, config_path)
@@ -239,7 +244,15 @@ class Policy:
 
 
 # --------------------------------------------------------- checking a policy folder
-CONFIG_FIELDS = {"format_version", "architecture", "model", "normalizer", "bin_centers", "temperature", "metadata"}
+CONFIG_FIELDS = {
+    "format_version",
+    "architecture",
+    "model",
+    "normalizer",
+    "bin_centers",
+    "temperature",
+    "metadata",
+}
 REQUIRED_CONFIG_FIELDS = ("format_version", "model", "normalizer", "bin_centers")
 POSITIVE_INT_FIELDS = ("obs_dim", "action_dim", "n_bins", "window", "goal_length", "n_layer", "n_head", "n_embd",
                        "hidden")  # fmt: skip
@@ -260,7 +273,9 @@ def _checked_config(payload: object) -> tuple[str, CBeTConfig | GCBCConfig, Norm
         raise ValueError(f"format_version: unsupported policy format {payload['format_version']!r}")
     architecture = payload.get("architecture", "cbet")
     if architecture not in ARCHITECTURES:
-        raise ValueError(f"architecture: unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
+        raise ValueError(
+            f"architecture: unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}"
+        )
     config = _checked_model_config(ARCHITECTURES[architecture][0], payload["model"])
     normalizer = _checked_normalizer(payload["normalizer"], config.obs_dim)
     bin_centers = _checked_bin_centers(payload["bin_centers"], config)
@@ -270,13 +285,17 @@ def _checked_config(payload: object) -> tuple[str, CBeTConfig | GCBCConfig, Norm
     return architecture, config, normalizer, bin_centers, temperature
 
 
-def _checked_model_config(config_cls: type[CBeTConfig] | type[GCBCConfig], data: object) -> CBeTConfig | GCBCConfig:
+def _checked_model_config(
+    config_cls: type[CBeTConfig] | type[GCBCConfig], data: object
+) -> CBeTConfig | GCBCConfig:
     if not isinstance(data, dict):
         raise ValueError(f"model: expected a JSON object of {config_cls.__name__} fields")
     known = {f.name for f in dataclasses.fields(config_cls)}
     unknown = sorted(set(data) - known)
     if unknown:
-        raise ValueError(f"model: unknown field(s) {unknown} for {config_cls.__name__}; known: {sorted(known)}")
+        raise ValueError(
+            f"model: unknown field(s) {unknown} for {config_cls.__name__}; known: {sorted(known)}"
+        )
     for name in POSITIVE_INT_FIELDS:
         if name in data and not (is_int(data[name]) and data[name] > 0):
             raise ValueError(f"model.{name}: expected a positive integer, got {data[name]!r}")
@@ -311,11 +330,17 @@ def _checked_normalizer(data: object, obs_dim: int) -> Normalizer:
         except (TypeError, ValueError) as err:
             raise ValueError(f"normalizer.{name}: expected {obs_dim} numbers ({err})") from err
         if values.shape != (obs_dim,):
-            raise ValueError(f"normalizer.{name}: expected {obs_dim} values (model.obs_dim), got shape {values.shape}")
+            raise ValueError(
+                f"normalizer.{name}: expected {obs_dim} values (model.obs_dim), got shape {values.shape}"
+            )
         if not np.isfinite(values).all():
-            raise ValueError(f"normalizer.{name}: non-finite values at dims {np.flatnonzero(~np.isfinite(values)).tolist()}")
+            raise ValueError(
+                f"normalizer.{name}: non-finite values at dims {np.flatnonzero(~np.isfinite(values)).tolist()}"
+            )
         if name == "std" and (values <= 0).any():
-            raise ValueError(f"normalizer.std: must be > 0; dims {np.flatnonzero(values <= 0).tolist()} are not")
+            raise ValueError(
+                f"normalizer.std: must be > 0; dims {np.flatnonzero(values <= 0).tolist()} are not"
+            )
     return Normalizer.from_dict(data)
 
 
@@ -327,16 +352,24 @@ def _checked_bin_centers(data: object, config: CBeTConfig | GCBCConfig) -> np.nd
         centers = np.asarray(data, np.float32)
     except (TypeError, ValueError) as err:
         raise ValueError(f"bin_centers: expected {want} numbers ({err})") from err
-    if centers.ndim != 2 or centers.shape[1] != config.action_dim or (rows is not None and len(centers) != rows):
+    if (
+        centers.ndim != 2
+        or centers.shape[1] != config.action_dim
+        or (rows is not None and len(centers) != rows)
+    ):
         raise ValueError(f"bin_centers: expected shape {want}, got {centers.shape}")
     if not np.isfinite(centers).all():
-        raise ValueError(f"bin_centers: non-finite values in rows {np.flatnonzero(~np.isfinite(centers).all(1)).tolist()}")
+        raise ValueError(
+            f"bin_centers: non-finite values in rows {np.flatnonzero(~np.isfinite(centers).all(1)).tolist()}"
+        )
     return centers
 
 
 def _checked_temperature(value: object, field: str) -> float:
     """A finite temperature >= 0; 0 samples the most likely bin (see `sample_actions`)."""
-    if not (isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value >= 0):
+    if not (
+        isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value >= 0
+    ):
         raise ValueError(f"{field}: expected a finite number >= 0, got {value!r}")
     return float(value)
 
@@ -400,8 +433,12 @@ def _load_weights(model: CBeT | GCBC, weights_path: Path) -> None:
                  if k in state and state[k].shape != v.shape]:  # fmt: skip
         problems.append(f"wrong shape {_few(wrong)}")
     if problems:
-        raise ValueError(f"{weights_path}: the weights do not fit the model of {CONFIG_FILE}: {'; '.join(problems)}")
-    if nonfinite := sorted(k for k, v in state.items() if v.is_floating_point() and not torch.isfinite(v).all()):
+        raise ValueError(
+            f"{weights_path}: the weights do not fit the model of {CONFIG_FILE}: {'; '.join(problems)}"
+        )
+    if nonfinite := sorted(
+        k for k, v in state.items() if v.is_floating_point() and not torch.isfinite(v).all()
+    ):
         raise ValueError(f"{weights_path}: non-finite weights in {_few(nonfinite)}")
     model.load_state_dict(state)
 
@@ -515,7 +552,9 @@ class VisualPolicy:
         low = torch.as_tensor(self.encoder.proprio(states))
         return self.policy.model.observation_features(self.encoder.feature_maps(images), low).numpy()
 
-    def observation_rows_of(self, features, steps, feature_maps: FeatureMaps | None = None) -> np.ndarray | RowSource:
+    def observation_rows_of(
+        self, features, steps, feature_maps: FeatureMaps | None = None
+    ) -> np.ndarray | RowSource:
         """`observations_of`, without the [rows, obs_dim] matrix where there is none to compute:
         pooled-embedding observations are assembled per row asked for (`observation_rows`)."""
         if not self.reads_maps:

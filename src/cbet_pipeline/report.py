@@ -14,37 +14,91 @@ from cbet_pipeline.tracking import dataset_path
 
 # (catalog entry, title, metrics to show with their format)
 SECTIONS = [
-    ("collect_metrics", "collect: scripted play in the simulator", [
-        ("episodes", "{:.0f}"), ("steps", "{:.0f}"), ("steps_per_s", "{:.0f}"),
-        ("push_completion", "{:.3f}"), ("plan_completion", "{:.3f}"), ("all_tasks_rate", "{:.3f}"),
-        ("success_rate", "{:.3f}"), ("left_episodes", "{:.0f}"), ("right_episodes", "{:.0f}"),
-        ("mean_episode_length", "{:.1f}"),
-        ("mode0_success", "{:.2f}"), ("mode1_success", "{:.2f}"),
-        ("mode2_success", "{:.2f}"), ("mode3_success", "{:.2f}"),
-    ]),
-    ("ingest_metrics", "ingest: raw recordings -> Parquet", [
-        ("episodes", "{:.0f}"), ("frames", "{:.0f}"), ("bad_episodes", "{:.0f}"),
-        ("train_episodes", "{:.0f}"), ("validation_episodes", "{:.0f}"), ("frames_per_s", "{:.0f}"),
-    ]),
-    ("evaluation_metrics", "evaluate: goal-conditioned rollouts of C-BeT in the simulator", [
-        ("heldout_goal_score", "{:.3f}"), ("heldout_goal_fraction", "{:.3f}"), ("train_goal_score", "{:.3f}"),
-        ("unconditional_goal_score", "{:.3f}"), ("scripted_goal_score", "{:.3f}"), ("heldout_success_rate", "{:.3f}"),
-        ("heldout_extra_tasks", "{:.2f}"), ("heldout_goal_selectivity", "{:.3f}"), ("heldout_order_match_rate", "{:.3f}"),
-        ("heldout_mode_match_rate", "{:.3f}"), ("heldout_mode_entropy", "{:.3f}"),
-        ("heldout_route_goal_score", "{:.3f}"), ("heldout_goal_area_goal_score", "{:.3f}"),
-        ("unconditional_route_goal_score", "{:.3f}"),
-        ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
-    ]),
-    ("visual_evaluation_metrics", "evaluate_visual: rollouts of the camera policy (frames rendered and encoded live)", [
-        ("heldout_goal_score", "{:.3f}"), ("train_goal_score", "{:.3f}"), ("unconditional_goal_score", "{:.3f}"),
-        ("heldout_route_goal_score", "{:.3f}"), ("heldout_goal_area_goal_score", "{:.3f}"),
-        ("unconditional_route_goal_score", "{:.3f}"), ("heldout_mode_match_rate", "{:.3f}"),
-        ("heldout_rollouts", "{:.0f}"), ("env_steps_per_s", "{:.0f}"),
-    ]),
+    (
+        "collect_metrics",
+        "collect: scripted play in the simulator",
+        [
+            ("episodes", "{:.0f}"),
+            ("steps", "{:.0f}"),
+            ("steps_per_s", "{:.0f}"),
+            ("push_completion", "{:.3f}"),
+            ("plan_completion", "{:.3f}"),
+            ("all_tasks_rate", "{:.3f}"),
+            ("success_rate", "{:.3f}"),
+            ("left_episodes", "{:.0f}"),
+            ("right_episodes", "{:.0f}"),
+            ("mean_episode_length", "{:.1f}"),
+            ("mode0_success", "{:.2f}"),
+            ("mode1_success", "{:.2f}"),
+            ("mode2_success", "{:.2f}"),
+            ("mode3_success", "{:.2f}"),
+        ],
+    ),
+    (
+        "ingest_metrics",
+        "ingest: raw recordings -> Parquet",
+        [
+            ("episodes", "{:.0f}"),
+            ("frames", "{:.0f}"),
+            ("bad_episodes", "{:.0f}"),
+            ("train_episodes", "{:.0f}"),
+            ("validation_episodes", "{:.0f}"),
+            ("frames_per_s", "{:.0f}"),
+        ],
+    ),
+    (
+        "evaluation_metrics",
+        "evaluate: goal-conditioned rollouts of C-BeT in the simulator",
+        [
+            ("heldout_goal_score", "{:.3f}"),
+            ("heldout_goal_fraction", "{:.3f}"),
+            ("train_goal_score", "{:.3f}"),
+            ("unconditional_goal_score", "{:.3f}"),
+            ("scripted_goal_score", "{:.3f}"),
+            ("heldout_success_rate", "{:.3f}"),
+            ("heldout_extra_tasks", "{:.2f}"),
+            ("heldout_goal_selectivity", "{:.3f}"),
+            ("heldout_order_match_rate", "{:.3f}"),
+            ("heldout_mode_match_rate", "{:.3f}"),
+            ("heldout_mode_entropy", "{:.3f}"),
+            ("heldout_route_goal_score", "{:.3f}"),
+            ("heldout_goal_area_goal_score", "{:.3f}"),
+            ("unconditional_route_goal_score", "{:.3f}"),
+            ("heldout_rollouts", "{:.0f}"),
+            ("env_steps_per_s", "{:.0f}"),
+        ],
+    ),
+    (
+        "visual_evaluation_metrics",
+        "evaluate_visual: rollouts of the camera policy (frames rendered and encoded live)",
+        [
+            ("heldout_goal_score", "{:.3f}"),
+            ("train_goal_score", "{:.3f}"),
+            ("unconditional_goal_score", "{:.3f}"),
+            ("heldout_route_goal_score", "{:.3f}"),
+            ("heldout_goal_area_goal_score", "{:.3f}"),
+            ("unconditional_route_goal_score", "{:.3f}"),
+            ("heldout_mode_match_rate", "{:.3f}"),
+            ("heldout_rollouts", "{:.0f}"),
+            ("env_steps_per_s", "{:.0f}"),
+        ],
+    ),
 ]
-OUTPUTS = ["raw_recordings", "play_tables", "play_data_plot", "action_bins", "cbet_policy",
-           "train_loss_plot", "evaluation_metrics", "heldout_goal_set", "evaluation_trajectory_plot",
-           "evaluation_video_dir", "visual_cbet_policy", "visual_evaluation_metrics", "visual_evaluation_video_dir"]
+OUTPUTS = [
+    "raw_recordings",
+    "play_tables",
+    "play_data_plot",
+    "action_bins",
+    "cbet_policy",
+    "train_loss_plot",
+    "evaluation_metrics",
+    "heldout_goal_set",
+    "evaluation_trajectory_plot",
+    "evaluation_video_dir",
+    "visual_cbet_policy",
+    "visual_evaluation_metrics",
+    "visual_evaluation_video_dir",
+]
 
 
 def _where(catalog, name: str) -> str:
@@ -77,7 +131,9 @@ def main(argv: list[str] | None = None) -> int:
         print("\nwhere the results are")
         for name in OUTPUTS:
             print(f"  {name:<26} {_where(catalog, f'{args.dataset}.{name}')}")
-        print("  MLflow runs                mlflow ui --backend-store-uri sqlite:///mlflow.db  (or: make mlflow-ui)")
+        print(
+            "  MLflow runs                mlflow ui --backend-store-uri sqlite:///mlflow.db  (or: make mlflow-ui)"
+        )
     return 0
 
 

@@ -48,7 +48,9 @@ PROCESS_START_TAG = "cbet.process_start"  # with the pid, tells a reused pid fro
 PARENT_RUN_TAG = "mlflow.parentRunId"
 GIT_COMMIT_TAG = "cbet.git_commit"  # the commit of the code that ran, "+dirty" with local changes
 DATASET_TAG = "cbet.dataset"  # the datasets (Kedro namespaces) a run's nodes belong to
-DATA_VERSION_TAG_PREFIX = "cbet.data_version."  # + input name: its DVC md5 (dvc.lock), or "untracked:<digest>"
+DATA_VERSION_TAG_PREFIX = (
+    "cbet.data_version."  # + input name: its DVC md5 (dvc.lock), or "untracked:<digest>"
+)
 # MLflow 3's UI opens an experiment of no kind on its GenAI "first trace" page; this kind
 # makes it open on the runs table
 EXPERIMENT_KIND_TAG, MODEL_TRAINING = "mlflow.experimentKind", "custom_model_development"
@@ -185,7 +187,9 @@ def _fingerprint(path: Path) -> str:
     h = hashlib.md5()
     for f in _files(path):
         st = f.stat()
-        h.update(f"{f.relative_to(path) if path.is_dir() else f.name}:{st.st_size}:{st.st_mtime_ns}\n".encode())
+        h.update(
+            f"{f.relative_to(path) if path.is_dir() else f.name}:{st.st_size}:{st.st_mtime_ns}\n".encode()
+        )
     return h.hexdigest()
 
 
@@ -259,7 +263,12 @@ def param_value(value: Any) -> str:
 
 
 def find_or_create_parent_run(
-    client: MlflowClient, experiment_id: str, tag: str, value: str, run_name: str, params: dict[str, Any] | None = None
+    client: MlflowClient,
+    experiment_id: str,
+    tag: str,
+    value: str,
+    run_name: str,
+    params: dict[str, Any] | None = None,
 ) -> str:
     """The oldest run tagged `tag`=`value`, or a new (terminated) one with those params: the
     parent that several processes' child runs share."""
@@ -299,7 +308,9 @@ def child_runs(client: MlflowClient, experiment_id: str, parent_id: str) -> list
                               order_by=["attributes.start_time DESC"], max_results=5000)  # fmt: skip
 
 
-def annotate_run(client: MlflowClient, run_id: str, metrics: dict[str, float | None], note: str | None = None) -> None:
+def annotate_run(
+    client: MlflowClient, run_id: str, metrics: dict[str, float | None], note: str | None = None
+) -> None:
     """Add finite metrics and a markdown note (the UI's Description) to a finished run."""
     for k, v in finite_metrics(metrics).items():
         client.log_metric(run_id, k, v)

@@ -122,7 +122,9 @@ def _write_npz(ep: Path, members: dict[str, bytes], deflated: tuple[str, ...] = 
             archive.writestr(zipfile.ZipInfo(name), data, compress_type=method)
 
 
-def _npz_with(edit: Callable[[dict[str, bytes]], None], deflated: tuple[str, ...] = ()) -> Callable[[Site], None]:
+def _npz_with(
+    edit: Callable[[dict[str, bytes]], None], deflated: tuple[str, ...] = ()
+) -> Callable[[Site], None]:
     def damage(site: Site) -> None:
         members = {f"{k}.npy": _npy(v) for k, v in _streams(site.ep()).items()}
         edit(members)
@@ -201,7 +203,9 @@ def _dvc_repo(site: Site) -> Path:
 
 def _configured_dvc_cache(site: Site) -> Path:
     (site.project / ".dvc").mkdir(exist_ok=True)
-    (site.project / ".dvc" / "config").write_text("[core]\n    analytics = false\n[cache]\n    dir = ../../dvc-cache\n")
+    (site.project / ".dvc" / "config").write_text(
+        "[core]\n    analytics = false\n[cache]\n    dir = ../../dvc-cache\n"
+    )
     return site.project.parent / "dvc-cache" / "files" / "md5" / "3f" / "0a9c2e41d5b8e7f6a1b2c3d4e5f60718"
 
 
@@ -307,73 +311,196 @@ CASES = [
     # videos
     Case("truncated_video_50_percent", _cut("front", 0.5), REFUSED, "front.mp4: cannot decode video"),
     Case("truncated_video_90_percent", _cut("front", 0.9), REFUSED, "front.mp4: cannot decode video"),
-    Case("video_of_random_bytes", _write_bytes("overhead.mp4", np.random.default_rng(0).bytes(5000)),
-         REFUSED, "cannot decode video"),
+    Case(
+        "video_of_random_bytes",
+        _write_bytes("overhead.mp4", np.random.default_rng(0).bytes(5000)),
+        REFUSED,
+        "cannot decode video",
+    ),
     Case("empty_video_file", _write_bytes("overhead.mp4", b""), REFUSED, "cannot decode video"),
-    Case("video_of_the_wrong_resolution", _wrong_resolution, REFUSED, "frames are 16x16 (frame 0), metadata says 32x24"),
-    Case("another_episodes_video_with_fewer_frames", _copy_from("episode_000001/front.mp4", "front.mp4"),
-         REFUSED, "video has 9 frames but the streams have 10 steps"),
-    Case("another_episodes_video_with_more_frames", _copy_from("episode_000003/front.mp4", "front.mp4"),
-         REFUSED, "more frames than the 10 steps"),
-    Case("another_video_with_the_same_frame_count", _copy_from("episode_000002/overhead.mp4", "front.mp4"),
-         ACCEPTED),  # undetectable without a recorded checksum
+    Case(
+        "video_of_the_wrong_resolution",
+        _wrong_resolution,
+        REFUSED,
+        "frames are 16x16 (frame 0), metadata says 32x24",
+    ),
+    Case(
+        "another_episodes_video_with_fewer_frames",
+        _copy_from("episode_000001/front.mp4", "front.mp4"),
+        REFUSED,
+        "video has 9 frames but the streams have 10 steps",
+    ),
+    Case(
+        "another_episodes_video_with_more_frames",
+        _copy_from("episode_000003/front.mp4", "front.mp4"),
+        REFUSED,
+        "more frames than the 10 steps",
+    ),
+    Case(
+        "another_video_with_the_same_frame_count",
+        _copy_from("episode_000002/overhead.mp4", "front.mp4"),
+        ACCEPTED,
+    ),  # undetectable without a recorded checksum
     Case("missing_video", _unlink("front.mp4"), REFUSED, "video file is missing"),
     Case("video_is_a_folder", _make_folder("front.mp4"), REFUSED, "not a regular file"),
-    Case("video_symlinked_outside_the_dataset", _move_and_link("front.mp4", lambda s: s.outside / "front.mp4"),
-         REFUSED, "outside the dataset"),
+    Case(
+        "video_symlinked_outside_the_dataset",
+        _move_and_link("front.mp4", lambda s: s.outside / "front.mp4"),
+        REFUSED,
+        "outside the dataset",
+    ),
     Case("video_symlinked_to_dev_zero", _link_to("front.mp4", "/dev/zero"), REFUSED, "outside the dataset"),
-    Case("video_symlinked_to_dev_zero_in_an_allowed_root", _link_to("front.mp4", "/dev/zero"), REFUSED,
-         "not a regular file", config={"allowed_roots": ("/dev",)}),
-    Case("video_symlinked_inside_the_dataset", _move_and_link("front.mp4", lambda s: s.root / ".shared" / "f.mp4"),
-         ACCEPTED),
+    Case(
+        "video_symlinked_to_dev_zero_in_an_allowed_root",
+        _link_to("front.mp4", "/dev/zero"),
+        REFUSED,
+        "not a regular file",
+        config={"allowed_roots": ("/dev",)},
+    ),
+    Case(
+        "video_symlinked_inside_the_dataset",
+        _move_and_link("front.mp4", lambda s: s.root / ".shared" / "f.mp4"),
+        ACCEPTED,
+    ),
     Case("video_symlinked_into_the_dvc_cache", _move_and_link("front.mp4", _dvc_repo), ACCEPTED),
-    Case("video_symlinked_into_a_configured_dvc_cache", _move_and_link("front.mp4", _configured_dvc_cache),
-         ACCEPTED),
-    Case("video_symlinked_into_an_allowed_root", _move_and_link("front.mp4", lambda s: s.outside / "front.mp4"),
-         ACCEPTED, config={"allowed_roots": ("<outside>",)}),
+    Case(
+        "video_symlinked_into_a_configured_dvc_cache",
+        _move_and_link("front.mp4", _configured_dvc_cache),
+        ACCEPTED,
+    ),
+    Case(
+        "video_symlinked_into_an_allowed_root",
+        _move_and_link("front.mp4", lambda s: s.outside / "front.mp4"),
+        ACCEPTED,
+        config={"allowed_roots": ("<outside>",)},
+    ),
     # streams.npz
-    Case("streams_of_unequal_length", _edit_streams(lambda s: s.update(action=s["action"][:-2])),
-         REFUSED, "different lengths"),
-    Case("nan_in_state", _edit_streams(_set("state", (3, 5), np.nan)), REFUSED, "state holds 1 non-finite values (NaN)"),
-    Case("inf_in_action", _edit_streams(_set("action", (1, 0), np.inf)), REFUSED, "action holds 1 non-finite values (inf)"),
-    Case("nan_in_timestamp", _edit_streams(_set("timestamp", 4, np.nan)), REFUSED, "timestamp holds 1 non-finite"),
-    Case("inf_in_timestamp", _edit_streams(_set("timestamp", 9, np.inf)), REFUSED, "timestamp holds 1 non-finite values (inf)"),
+    Case(
+        "streams_of_unequal_length",
+        _edit_streams(lambda s: s.update(action=s["action"][:-2])),
+        REFUSED,
+        "different lengths",
+    ),
+    Case(
+        "nan_in_state",
+        _edit_streams(_set("state", (3, 5), np.nan)),
+        REFUSED,
+        "state holds 1 non-finite values (NaN)",
+    ),
+    Case(
+        "inf_in_action",
+        _edit_streams(_set("action", (1, 0), np.inf)),
+        REFUSED,
+        "action holds 1 non-finite values (inf)",
+    ),
+    Case(
+        "nan_in_timestamp",
+        _edit_streams(_set("timestamp", 4, np.nan)),
+        REFUSED,
+        "timestamp holds 1 non-finite",
+    ),
+    Case(
+        "inf_in_timestamp",
+        _edit_streams(_set("timestamp", 9, np.inf)),
+        REFUSED,
+        "timestamp holds 1 non-finite values (inf)",
+    ),
     Case("int32_state", _edit_streams(_as("state", np.int32)), REFUSED, "state must be floating point"),
-    Case("equal_timestamps", _edit_streams(_set("timestamp", 5, 0.4)), REFUSED, "not strictly increasing (step 5: 0.4 after 0.4)"),
-    Case("decreasing_timestamps", _edit_streams(_set("timestamp", 7, 0.1)), REFUSED, "not strictly increasing (step 7"),
+    Case(
+        "equal_timestamps",
+        _edit_streams(_set("timestamp", 5, 0.4)),
+        REFUSED,
+        "not strictly increasing (step 5: 0.4 after 0.4)",
+    ),
+    Case(
+        "decreasing_timestamps",
+        _edit_streams(_set("timestamp", 7, 0.1)),
+        REFUSED,
+        "not strictly increasing (step 7",
+    ),
     Case("zero_steps", _zero_steps, REFUSED, "field 'num_steps' must be an int from 1"),
-    Case("state_of_one_dimension", _edit_streams(lambda s: s.update(state=s["state"].reshape(-1))),
-         REFUSED, "state must be 2-D"),
+    Case(
+        "state_of_one_dimension",
+        _edit_streams(lambda s: s.update(state=s["state"].reshape(-1))),
+        REFUSED,
+        "state must be 2-D",
+    ),
     Case("missing_stream", _npz_with(lambda m: m.pop("action.npy")), REFUSED, "lacks streams ['action']"),
-    Case("streams_of_random_bytes", _write_bytes("streams.npz", b"PK\3\4" + bytes(300)), REFUSED, "cannot be read"),
+    Case(
+        "streams_of_random_bytes",
+        _write_bytes("streams.npz", b"PK\3\4" + bytes(300)),
+        REFUSED,
+        "cannot be read",
+    ),
     Case("streams_is_a_folder", _make_folder("streams.npz"), REFUSED, "streams.npz is a folder"),
-    Case("streams_symlinked_to_dev_zero", _link_to("streams.npz", "/dev/zero"), REFUSED, "outside the dataset"),
-    Case("streams_symlinked_to_dev_zero_in_an_allowed_root", _link_to("streams.npz", "/dev/zero"), REFUSED,
-         "not a regular file", config={"allowed_roots": ("/dev",)}),
+    Case(
+        "streams_symlinked_to_dev_zero", _link_to("streams.npz", "/dev/zero"), REFUSED, "outside the dataset"
+    ),
+    Case(
+        "streams_symlinked_to_dev_zero_in_an_allowed_root",
+        _link_to("streams.npz", "/dev/zero"),
+        REFUSED,
+        "not a regular file",
+        config={"allowed_roots": ("/dev",)},
+    ),
     Case("npy_header_claiming_terabytes", _npz_with(_terabyte_header), REFUSED, "more than the cap"),
-    Case("npy_member_larger_than_its_header", _npz_with(lambda m: m.update({"state.npy": m["state.npy"] + bytes(99)})),
-         REFUSED, "data bytes but its header declares"),
-    Case("object_array", _npz_with(lambda m: m.update({"state.npy": _npy(np.array([{"x": 1}] * 10))})),
-         REFUSED, "holds Python objects"),
-    Case("extra_pickled_member", _npz_with(lambda m: m.update({"notes.npy": _npy(np.array([None, "x"]))})),
-         REFUSED, "unknown members ['notes.npy']"),
-    Case("extra_compressed_member", _npz_with(lambda m: m.update({"z.npy": _npy(np.zeros(10**5))}), deflated=("z.npy",)),
-         REFUSED, "unknown members ['z.npy']"),
+    Case(
+        "npy_member_larger_than_its_header",
+        _npz_with(lambda m: m.update({"state.npy": m["state.npy"] + bytes(99)})),
+        REFUSED,
+        "data bytes but its header declares",
+    ),
+    Case(
+        "object_array",
+        _npz_with(lambda m: m.update({"state.npy": _npy(np.array([{"x": 1}] * 10))})),
+        REFUSED,
+        "holds Python objects",
+    ),
+    Case(
+        "extra_pickled_member",
+        _npz_with(lambda m: m.update({"notes.npy": _npy(np.array([None, "x"]))})),
+        REFUSED,
+        "unknown members ['notes.npy']",
+    ),
+    Case(
+        "extra_compressed_member",
+        _npz_with(lambda m: m.update({"z.npy": _npy(np.zeros(10**5))}), deflated=("z.npy",)),
+        REFUSED,
+        "unknown members ['z.npy']",
+    ),
     Case("compressed_streams", _npz_with(lambda m: None, deflated=("state.npy",)), REFUSED, "is compressed"),
-    Case("float64_state_overflowing_float32", _edit_streams(_overflow("state")), REFUSED,
-         "state holds 1 non-finite values (values too large for float32), first at step 4"),
-    Case("float64_action_overflowing_float32", _edit_streams(_overflow("action")), REFUSED,
-         "action holds 1 non-finite values (values too large for float32)"),
+    Case(
+        "float64_state_overflowing_float32",
+        _edit_streams(_overflow("state")),
+        REFUSED,
+        "state holds 1 non-finite values (values too large for float32), first at step 4",
+    ),
+    Case(
+        "float64_action_overflowing_float32",
+        _edit_streams(_overflow("action")),
+        REFUSED,
+        "action holds 1 non-finite values (values too large for float32)",
+    ),
     Case("float64_state_in_range", _edit_streams(_as("state", np.float64)), ACCEPTED),
     # metadata.json
     Case("metadata_invalid_json", _write_bytes("metadata.json", b"{not json"), REFUSED, "not valid JSON"),
-    Case("metadata_not_utf8", _write_bytes("metadata.json", '{"env_id": "caf\xe9"}'.encode("latin-1")),
-         REFUSED, "not UTF-8"),
-    Case("metadata_a_json_array", _write_bytes("metadata.json", b"[1, 2]"), REFUSED, "must hold a JSON object"),
+    Case(
+        "metadata_not_utf8",
+        _write_bytes("metadata.json", '{"env_id": "caf\xe9"}'.encode("latin-1")),
+        REFUSED,
+        "not UTF-8",
+    ),
+    Case(
+        "metadata_a_json_array", _write_bytes("metadata.json", b"[1, 2]"), REFUSED, "must hold a JSON object"
+    ),
     Case("metadata_missing", _unlink("metadata.json"), REFUSED, "missing metadata.json"),
     Case("metadata_is_a_folder", _make_folder("metadata.json"), REFUSED, "metadata.json is a folder"),
-    Case("metadata_symlinked_outside_the_dataset",
-         _move_and_link("metadata.json", lambda s: s.outside / "metadata.json"), REFUSED, "outside the dataset"),
+    Case(
+        "metadata_symlinked_outside_the_dataset",
+        _move_and_link("metadata.json", lambda s: s.outside / "metadata.json"),
+        REFUSED,
+        "outside the dataset",
+    ),
     Case("missing_fps", _del_meta("fps"), REFUSED, "lacks required fields ['fps']"),
     Case("missing_num_steps", _del_meta("num_steps"), REFUSED, "lacks required fields ['num_steps']"),
     Case("missing_seed", _del_meta("seed"), REFUSED, "lacks required fields ['seed']"),
@@ -382,62 +509,155 @@ CASES = [
     Case("num_steps_fractional", _set_meta("num_steps", 10.5), REFUSED, "field 'num_steps' must be an int"),
     Case("num_steps_a_whole_float", _set_meta("num_steps", 10.0), REFUSED, "got 10.0 (float)"),
     Case("num_steps_a_bool", _set_meta("num_steps", True), REFUSED, "got True (bool)"),
-    Case("num_steps_negative", _set_meta("num_steps", -10), REFUSED, "field 'num_steps' must be an int from 1"),
-    Case("num_steps_absurd", _set_meta("num_steps", 10**9), REFUSED, "field 'num_steps' must be an int from 1"),
-    Case("num_steps_one_too_many", _set_meta("num_steps", 11), REFUSED, "metadata says 11 steps but streams hold 10"),
-    Case("num_steps_one_too_few", _set_meta("num_steps", 9), REFUSED, "metadata says 9 steps but streams hold 10"),
+    Case(
+        "num_steps_negative", _set_meta("num_steps", -10), REFUSED, "field 'num_steps' must be an int from 1"
+    ),
+    Case(
+        "num_steps_absurd", _set_meta("num_steps", 10**9), REFUSED, "field 'num_steps' must be an int from 1"
+    ),
+    Case(
+        "num_steps_one_too_many",
+        _set_meta("num_steps", 11),
+        REFUSED,
+        "metadata says 11 steps but streams hold 10",
+    ),
+    Case(
+        "num_steps_one_too_few",
+        _set_meta("num_steps", 9),
+        REFUSED,
+        "metadata says 9 steps but streams hold 10",
+    ),
     Case("fps_a_string", _set_meta("fps", "ten"), REFUSED, "field 'fps' must be a positive finite number"),
     Case("fps_zero", _set_meta("fps", 0), REFUSED, "field 'fps' must be a positive finite number"),
     Case("fps_nan", _set_meta("fps", float("nan")), REFUSED, "field 'fps' must be a positive finite number"),
     Case("camera_width_a_string", _set_meta("cameras.0.width", "wide"), REFUSED, "field 'cameras[0].width'"),
     Case("camera_height_a_float", _set_meta("cameras.0.height", 24.0), REFUSED, "field 'cameras[0].height'"),
     Case("cameras_not_a_list", _set_meta("cameras", {"front": 1}), REFUSED, "field 'cameras' must be a list"),
-    Case("camera_not_an_object", _set_meta("cameras.0", "overhead"), REFUSED, "field 'cameras[0]' must be a camera"),
+    Case(
+        "camera_not_an_object",
+        _set_meta("cameras.0", "overhead"),
+        REFUSED,
+        "field 'cameras[0]' must be a camera",
+    ),
     Case("seed_a_string", _set_meta("seed", "abc"), REFUSED, "field 'seed' must be a 64-bit int or null"),
     Case("seed_too_large_for_int64", _set_meta("seed", 2**64), REFUSED, "field 'seed'"),
     Case("seed_null_on_a_real_robot", _set_meta("seed", None), ACCEPTED),
     Case("extra_free_text", _set_meta("extra", "free text"), REFUSED, "field 'extra' must be an object"),
     Case("extra_null", _set_meta("extra", None), ACCEPTED),
     Case("extra_mode_a_string", _set_meta("extra.mode", "left-first"), REFUSED, "field 'extra.mode' must be"),
-    Case("extra_outcome_a_string", _set_meta("extra.outcome", "pushed both"), REFUSED, "field 'extra.outcome'"),
-    Case("extra_outcome_score_a_string", _set_meta("extra.outcome", {"score": "high"}), REFUSED,
-         "field 'extra.outcome.score'"),
+    Case(
+        "extra_outcome_a_string", _set_meta("extra.outcome", "pushed both"), REFUSED, "field 'extra.outcome'"
+    ),
+    Case(
+        "extra_outcome_score_a_string",
+        _set_meta("extra.outcome", {"score": "high"}),
+        REFUSED,
+        "field 'extra.outcome.score'",
+    ),
     Case("state_names_a_string", _set_meta("state_names", "x y z"), REFUSED, "field 'state_names'"),
     Case("env_id_a_number", _set_meta("env_id", 5), REFUSED, "field 'env_id' must be a string"),
-    Case("schema_version_unknown", _set_meta("schema_version", "0.3"), REFUSED, "unsupported schema_version '0.3'"),
-    Case("schema_version_a_number", _set_meta("schema_version", 1.0), REFUSED,
-         "field 'schema_version' must be a string"),
+    Case(
+        "schema_version_unknown",
+        _set_meta("schema_version", "0.3"),
+        REFUSED,
+        "unsupported schema_version '0.3'",
+    ),
+    Case(
+        "schema_version_a_number",
+        _set_meta("schema_version", 1.0),
+        REFUSED,
+        "field 'schema_version' must be a string",
+    ),
     Case("unknown_metadata_field", _set_meta("operator", "alice"), ACCEPTED),
     # folders and cameras
     Case("empty_episode_folder", _empty_folder, REFUSED, "empty episode folder"),
     Case("episode_folder_symlinked_outside", _move_episode_outside, REFUSED, "episode folder"),
-    Case("stray_folder_in_the_dataset_root", _stray_root_folder, REFUSED, "missing metadata.json", episode=-1),
-    Case("missing_camera", _drop_camera, REFUSED, "cameras ['overhead'] differs from ['front', 'overhead']",
-         cross_episode=True),
-    Case("missing_required_camera", _drop_camera, REFUSED, "camera 'front' is missing",
-         config={"required_cameras": ("overhead", "front")}),
-    Case("extra_camera", _add_camera(TARGET), REFUSED, "cameras ['front', 'overhead', 'side'] differs",
-         cross_episode=True),
-    Case("extra_camera_in_the_first_episode", _add_camera(0), REFUSED, "cameras ['front', 'overhead', 'side'] differs",
-         episode=0, cross_episode=True),
-    Case("duplicated_camera", _edit_meta(lambda m: m["cameras"].append(m["cameras"][0])), REFUSED,
-         "camera 'overhead' twice"),
+    Case(
+        "stray_folder_in_the_dataset_root", _stray_root_folder, REFUSED, "missing metadata.json", episode=-1
+    ),
+    Case(
+        "missing_camera",
+        _drop_camera,
+        REFUSED,
+        "cameras ['overhead'] differs from ['front', 'overhead']",
+        cross_episode=True,
+    ),
+    Case(
+        "missing_required_camera",
+        _drop_camera,
+        REFUSED,
+        "camera 'front' is missing",
+        config={"required_cameras": ("overhead", "front")},
+    ),
+    Case(
+        "extra_camera",
+        _add_camera(TARGET),
+        REFUSED,
+        "cameras ['front', 'overhead', 'side'] differs",
+        cross_episode=True,
+    ),
+    Case(
+        "extra_camera_in_the_first_episode",
+        _add_camera(0),
+        REFUSED,
+        "cameras ['front', 'overhead', 'side'] differs",
+        episode=0,
+        cross_episode=True,
+    ),
+    Case(
+        "duplicated_camera",
+        _edit_meta(lambda m: m["cameras"].append(m["cameras"][0])),
+        REFUSED,
+        "camera 'overhead' twice",
+    ),
     Case("reordered_cameras", _edit_meta(lambda m: m["cameras"].reverse()), ACCEPTED),
     Case("renamed_camera_file", _rename_camera_file("front_take2.mp4"), ACCEPTED),
-    Case("renamed_camera_file_beside_a_stale_copy", _rename_camera_file("front_take2.mp4", "episode_000001/front.mp4"),
-         ACCEPTED, config={"workers": 2}),
-    Case("renamed_camera_file_not_in_metadata", lambda s: (s.ep() / "front.mp4").rename(s.ep() / "front2.mp4"),
-         REFUSED, "video file is missing"),
-    Case("camera_file_absolute", _set_meta("cameras.1.file", "/tmp/front.mp4"), REFUSED,
-         "field 'cameras[1].file' must be a file name in the episode folder"),
-    Case("camera_file_climbing_out", _set_meta("cameras.1.file", "../episode_000001/front.mp4"), REFUSED,
-         "field 'cameras[1].file' must be a file name in the episode folder"),
-    Case("state_size_differs_in_one_episode", _resize("state", 20), REFUSED, "state size 20 differs from 16",
-         cross_episode=True),
-    Case("state_size_differs_in_the_first_episode", _resize("state", 20, episode=0), REFUSED,
-         "state size 20 differs from 16", episode=0, cross_episode=True),
-    Case("action_size_differs_in_one_episode", _resize("action", 3), REFUSED, "action size 3 differs from 2",
-         cross_episode=True),
+    Case(
+        "renamed_camera_file_beside_a_stale_copy",
+        _rename_camera_file("front_take2.mp4", "episode_000001/front.mp4"),
+        ACCEPTED,
+        config={"workers": 2},
+    ),
+    Case(
+        "renamed_camera_file_not_in_metadata",
+        lambda s: (s.ep() / "front.mp4").rename(s.ep() / "front2.mp4"),
+        REFUSED,
+        "video file is missing",
+    ),
+    Case(
+        "camera_file_absolute",
+        _set_meta("cameras.1.file", "/tmp/front.mp4"),
+        REFUSED,
+        "field 'cameras[1].file' must be a file name in the episode folder",
+    ),
+    Case(
+        "camera_file_climbing_out",
+        _set_meta("cameras.1.file", "../episode_000001/front.mp4"),
+        REFUSED,
+        "field 'cameras[1].file' must be a file name in the episode folder",
+    ),
+    Case(
+        "state_size_differs_in_one_episode",
+        _resize("state", 20),
+        REFUSED,
+        "state size 20 differs from 16",
+        cross_episode=True,
+    ),
+    Case(
+        "state_size_differs_in_the_first_episode",
+        _resize("state", 20, episode=0),
+        REFUSED,
+        "state size 20 differs from 16",
+        episode=0,
+        cross_episode=True,
+    ),
+    Case(
+        "action_size_differs_in_one_episode",
+        _resize("action", 3),
+        REFUSED,
+        "action size 3 differs from 2",
+        cross_episode=True,
+    ),
     Case("stray_files_and_folders", _stray_files, ACCEPTED),
     Case("unicode_episode_name", _rename_episode("épisode_000002_✓"), ACCEPTED),
     Case("space_in_episode_name", _rename_episode("episode 000002 (retake)"), ACCEPTED),
@@ -495,7 +715,9 @@ def _config(case: Case, site: Site, **overrides) -> IngestConfig:
 def _ingest_and_write(root: Path, config: IngestConfig, tables: Path) -> None:
     """What the ingest node and its datasets do: build the tables, then (only then) write them."""
     result = ingest_recordings(root, config)
-    write_play_tables(PlayTables(result.steps, result.episodes, {"bad_episodes": result.bad_episodes}), tables)
+    write_play_tables(
+        PlayTables(result.steps, result.episodes, {"bad_episodes": result.bad_episodes}), tables
+    )
 
 
 @pytest.fixture(scope="module")
@@ -537,7 +759,9 @@ def test_bad_input_matrix(case: Case, site: Site, good_tables, tmp_path):
         _ingest_and_write(site.root, _config(case, site), tables)
         outcome["accepted"] = True
     except RecordingError as err:
-        outcome["named"] = err.episode_dir.name == blamed and blamed in str(err) and case.problem in err.problem
+        outcome["named"] = (
+            err.episode_dir.name == blamed and blamed in str(err) and case.problem in err.problem
+        )
         if not outcome["named"]:
             pytest.fail(f"expected {blamed!r} and {case.problem!r}, got: {err}")
     finally:
@@ -548,7 +772,9 @@ def test_bad_input_matrix(case: Case, site: Site, good_tables, tmp_path):
     if not case.cross_episode:
         extra_roots = {"allowed_roots": _allowed_roots(case, site)} if "allowed_roots" in case.config else {}
         with pytest.raises(RecordingError, match=blamed):
-            read_episode(site.root / blamed, required_cameras=list(_config(case, site).required_cameras), **extra_roots)
+            read_episode(
+                site.root / blamed, required_cameras=list(_config(case, site).required_cameras), **extra_roots
+            )
 
     result = ingest_recordings(site.root, _config(case, site, skip_bad_episodes=True))
     assert [b["episode"] for b in result.bad_episodes] == [blamed]
@@ -566,7 +792,9 @@ def test_matrix_summary():
         "cases tried": len(OUTCOMES),
         "refused with a named error": sum(bool(o.get("named")) for o in refused),
         "skipped correctly in skip mode": sum(bool(o.get("skipped")) for o in refused),
-        "accepted (as they should be)": sum(bool(o.get("accepted")) for o in OUTCOMES.values() if not o["expect_refused"]),
+        "accepted (as they should be)": sum(
+            bool(o.get("accepted")) for o in OUTCOMES.values() if not o["expect_refused"]
+        ),
         "accepted wrongly": sum(bool(o.get("accepted")) for o in refused),
         "outputs changed by a refused run": sum(bool(o.get("outputs_changed")) for o in refused),
     }
@@ -629,7 +857,9 @@ def test_empty_dataset_is_a_clear_error(tmp_path):
         ingest_recordings(tmp_path / "raw", IngestConfig(workers=1))
 
 
-def test_dataset_symlinked_into_a_dvc_repository_may_link_into_its_cache(tmp_path, synthetic_dataset_template):
+def test_dataset_symlinked_into_a_dvc_repository_may_link_into_its_cache(
+    tmp_path, synthetic_dataset_template
+):
     """data/01_raw/<dataset> may itself be a symlink; the cache of the repository that holds the link counts."""
     repo = tmp_path / "repo"
     (repo / ".dvc" / "cache").mkdir(parents=True)

@@ -23,7 +23,9 @@ CAMERAS = ("overhead", "front")
 MAPPING = LeRobotConfig(camera_keys={c: f"observation.images.{c}" for c in CAMERAS})
 LOSSLESS = LeRobotVideoConfig(codec="libx264rgb", crf=0, preset="ultrafast")
 NO_SPLIT = IngestConfig(validation_fraction=0.0, workers=1)
-LOSSY_PSNR_DB = 30.0  # the stated bound for lerobot's AV1 default (34.1 dB measured at 96 px, docs/formats.md)
+LOSSY_PSNR_DB = (
+    30.0  # the stated bound for lerobot's AV1 default (34.1 dB measured at 96 px, docs/formats.md)
+)
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +59,10 @@ def test_ours_to_lerobot_and_back_keeps_every_frame(recorded, tmp_path, video, f
         first = back.steps.column("overhead_frame").to_numpy()[ours.episodes.column("first_row").to_numpy()]
         np.testing.assert_array_equal(first, np.concatenate([[0], np.cumsum(lengths)[:-1]]))
     for camera in CAMERAS:
-        theirs, mine = load_camera_frames(back.steps, folder, camera), load_camera_frames(ours.steps, raw, camera)
+        theirs, mine = (
+            load_camera_frames(back.steps, folder, camera),
+            load_camera_frames(ours.steps, raw, camera),
+        )
         if video.codec == "libx264rgb":
             np.testing.assert_array_equal(theirs, mine)
         else:
@@ -66,10 +71,18 @@ def test_ours_to_lerobot_and_back_keeps_every_frame(recorded, tmp_path, video, f
 
 def test_our_video_layout_is_lerobots(recorded, tmp_path):
     raw, ours = recorded
-    states = [column_to_numpy(ours.steps, "state")[f : f + n] for f, n in zip(ours.episodes.column("first_row").to_numpy(),
-                                                                              ours.episodes.column("length").to_numpy())]
-    actions = [column_to_numpy(ours.steps, "action")[f : f + n] for f, n in zip(ours.episodes.column("first_row").to_numpy(),
-                                                                                ours.episodes.column("length").to_numpy())]
+    states = [
+        column_to_numpy(ours.steps, "state")[f : f + n]
+        for f, n in zip(
+            ours.episodes.column("first_row").to_numpy(), ours.episodes.column("length").to_numpy()
+        )
+    ]
+    actions = [
+        column_to_numpy(ours.steps, "action")[f : f + n]
+        for f, n in zip(
+            ours.episodes.column("first_row").to_numpy(), ours.episodes.column("length").to_numpy()
+        )
+    ]
     frames = {c: [load_camera_frames(ours.steps.slice(f, n), raw, c) for f, n in
                   zip(ours.episodes.column("first_row").to_numpy(), ours.episodes.column("length").to_numpy())]
               for c in CAMERAS}  # fmt: skip
@@ -86,7 +99,9 @@ def test_our_video_layout_is_lerobots(recorded, tmp_path):
     ref_episodes = pq.read_schema(reference / "meta/episodes/chunk-000/file-000.parquet")
     our_episodes = pq.read_schema(exported / "meta/episodes/chunk-000/file-000.parquet")
     assert all(our_episodes.field(f.name).type == f.type for f in ref_episodes)
-    assert "observation.images.front" not in pq.read_schema(exported / "data/chunk-000/file-000.parquet").names
+    assert (
+        "observation.images.front" not in pq.read_schema(exported / "data/chunk-000/file-000.parquet").names
+    )
     stats = json.loads((exported / "meta/stats.json").read_text())["observation.images.overhead"]
     assert np.array(stats["mean"]).shape == (3, 1, 1) and 0 < np.array(stats["std"]).min() < 0.5
     # lerobot's own folder (episodes encoded apart, remuxed into one file) reads back too
@@ -139,24 +154,49 @@ def _video_linked_out(folder: Path) -> None:
 @pytest.mark.parametrize(
     "damage, where, problem",
     [
-        (lambda f: _video_path(f, "../../{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"),
-         "file-000.mp4", "is not a path inside the dataset"),
-        (lambda f: _video_path(f, str(f.parent / "{video_key}-{chunk_index:03d}-{file_index:03d}.mp4")),
-         "-000-000.mp4", "is not a path inside the dataset"),
+        (
+            lambda f: _video_path(f, "../../{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"),
+            "file-000.mp4",
+            "is not a path inside the dataset",
+        ),
+        (
+            lambda f: _video_path(f, str(f.parent / "{video_key}-{chunk_index:03d}-{file_index:03d}.mp4")),
+            "-000-000.mp4",
+            "is not a path inside the dataset",
+        ),
         (_video_linked_out, "front/chunk-000/file-000.mp4", "outside the dataset"),
         (_short_video, "front/chunk-000/file-000.mp4", "frames but the streams have"),
         (_slow_video, "overhead/chunk-000/file-000.mp4", "the video's rate differs from the dataset's"),
-        (lambda f: (f / "videos/observation.images.front/chunk-000/file-000.mp4").unlink(), "file-000.mp4",
-         "video file is missing"),
-        (lambda f: _episodes_column(f, "videos/observation.images.overhead/from_timestamp",
-                                    lambda v: [v[0], v[1] + 0.03, *v[2:]]), "overhead/chunk-000/file-000.mp4",
-         "episode 1: from_timestamp"),
-        (lambda f: _episodes_column(f, "videos/observation.images.front/to_timestamp",
-                                    lambda v: [v[0] + 0.5, *v[1:]]), "front/chunk-000/file-000.mp4",
-         "episode 0: observation.images.front spans"),
+        (
+            lambda f: (f / "videos/observation.images.front/chunk-000/file-000.mp4").unlink(),
+            "file-000.mp4",
+            "video file is missing",
+        ),
+        (
+            lambda f: _episodes_column(
+                f, "videos/observation.images.overhead/from_timestamp", lambda v: [v[0], v[1] + 0.03, *v[2:]]
+            ),
+            "overhead/chunk-000/file-000.mp4",
+            "episode 1: from_timestamp",
+        ),
+        (
+            lambda f: _episodes_column(
+                f, "videos/observation.images.front/to_timestamp", lambda v: [v[0] + 0.5, *v[1:]]
+            ),
+            "front/chunk-000/file-000.mp4",
+            "episode 0: observation.images.front spans",
+        ),
     ],
-    ids=["video-path-climbs-out", "absolute-video-path", "video-symlink-out", "too-few-frames", "other-fps",
-         "missing-video", "between-frames", "wrong-span"],
+    ids=[
+        "video-path-climbs-out",
+        "absolute-video-path",
+        "video-symlink-out",
+        "too-few-frames",
+        "other-fps",
+        "missing-video",
+        "between-frames",
+        "wrong-span",
+    ],
 )
 def test_videos_that_disagree_with_the_episode_index_are_refused(recorded, tmp_path, damage, where, problem):
     raw, ours = recorded
@@ -171,7 +211,9 @@ def test_videos_that_disagree_with_the_episode_index_are_refused(recorded, tmp_p
 def test_a_camera_mapped_to_a_feature_that_is_not_a_video_is_refused(recorded, tmp_path):
     raw, ours = recorded
     folder = write_lerobot(ours.steps, ours.episodes, tmp_path / "lerobot", raw_root=raw, video=LOSSLESS)
-    with pytest.raises(RecordingError, match=r"info.json: feature 'action' \(camera 'overhead'\) is 'float32'") as err:
+    with pytest.raises(
+        RecordingError, match=r"info.json: feature 'action' \(camera 'overhead'\) is 'float32'"
+    ) as err:
         read_lerobot(folder, LeRobotConfig(camera_keys={"overhead": "action"}))
     print(f"refused: {err.value}")
     with pytest.raises(RecordingError, match="the mapping names feature 'observation.images.wrist'") as err:

@@ -89,15 +89,23 @@ def test_the_sampler_reads_sharded_mapped_and_in_place_data_as_it_reads_memory(t
         heap = pa.total_allocated_bytes()
         mapped = read_mapped_table(tmp_path / "features.arrow")
         rows = observation_rows(mapped, steps, CONFIG)
-        assert pa.total_allocated_bytes() == heap  # the columns are views of the mapped file: no decoding, no copy
+        # the columns are views of the mapped file: no decoding, no copy
+        assert pa.total_allocated_bytes() == heap
     finally:
         gc.enable()
     matrix = observation_matrix(features_table(steps), steps, CONFIG)
     assert rows.shape == matrix.shape == (steps.num_rows, 2 * 6 + 4 * 3)
     # a comparison's id covers its observations: the same rows the same digest, however chunked;
     # another weighting of proprio, or other values, another digest
-    assert rows.digest() == observation_rows(features_table(steps), steps, CONFIG).digest() == rows.digest(chunk_rows=7)
-    assert rows.digest() != observation_rows(mapped, steps, dataclasses.replace(CONFIG, proprio_repeat=1)).digest()
+    assert (
+        rows.digest()
+        == observation_rows(features_table(steps), steps, CONFIG).digest()
+        == rows.digest(chunk_rows=7)
+    )
+    assert (
+        rows.digest()
+        != observation_rows(mapped, steps, dataclasses.replace(CONFIG, proprio_repeat=1)).digest()
+    )
     other = features_table(steps)
     proprio = np.asarray(other.column("proprio").combine_chunks().flatten()).reshape(-1, 4).copy()
     proprio[5, 0] += 1e-3  # one number of one row
@@ -105,8 +113,12 @@ def test_the_sampler_reads_sharded_mapped_and_in_place_data_as_it_reads_memory(t
     assert rows.digest() != observation_rows(other, steps, CONFIG).digest()
 
     # feature maps: read-only memory maps gathered in place, against the same maps in memory
-    maps = {c: np.random.default_rng(2).normal(size=(steps.num_rows, 2, 3, 3)).astype(np.float16) for c in CAMERAS}
-    index = np.stack([steps.column("episode_index").to_numpy(), frame_index.to_numpy()], axis=1).astype(np.int64)
+    maps = {
+        c: np.random.default_rng(2).normal(size=(steps.num_rows, 2, 3, 3)).astype(np.float16) for c in CAMERAS
+    }
+    index = np.stack([steps.column("episode_index").to_numpy(), frame_index.to_numpy()], axis=1).astype(
+        np.int64
+    )
     FeatureMaps(None, maps, index).save(tmp_path / "maps")
     loaded = FeatureMaps.load(tmp_path / "maps")
     assert all(isinstance(m, np.memmap) for m in loaded.maps.values())
@@ -139,6 +151,8 @@ def test_rows_gathered_sorted_by_threads_from_a_memory_map_are_the_rows_asked_fo
     array[:] = np.random.default_rng(0).normal(size=array.shape)
     array.flush()
     mapped = np.load(tmp_path / "maps.npy", mmap_mode="r")
-    for rows in (np.random.default_rng(1).integers(0, 5000, 3000),  # unsorted, with repeats, by 8 threads
-                 np.repeat(np.arange(40, 20, -1), 10)):  # many rows, few of them distinct: one reader
+    for rows in (
+        np.random.default_rng(1).integers(0, 5000, 3000),  # unsorted, with repeats, by 8 threads
+        np.repeat(np.arange(40, 20, -1), 10),
+    ):  # many rows, few of them distinct: one reader
         np.testing.assert_array_equal(gather_rows(mapped, rows), np.asarray(array)[rows])

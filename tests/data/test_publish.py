@@ -75,13 +75,17 @@ def test_a_writer_killed_after_each_operation_leaves_old_or_new(tmp_path, mode):
     script = textwrap.dedent(KILLED_WRITER)
     env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}
     run = [sys.executable, "-c", script, str(directory)]
-    full = subprocess.run([*run, "0", mode], cwd=PROJECT_ROOT, env=env, capture_output=True, text=True, check=True)
+    full = subprocess.run(
+        [*run, "0", mode], cwd=PROJECT_ROOT, env=env, capture_output=True, text=True, check=True
+    )
     operations = full.stdout.split()
     assert "write-manifest.json" in operations and len(operations) >= 7, operations
     seen = []
     for kill_at in range(1, len(operations) + 1):
         subprocess.run(["rm", "-rf", str(tmp_path)], check=True)
-        proc = subprocess.run([*run, str(kill_at), mode], cwd=PROJECT_ROOT, env=env, capture_output=True, text=True)
+        proc = subprocess.run(
+            [*run, str(kill_at), mode], cwd=PROJECT_ROOT, env=env, capture_output=True, text=True
+        )
         assert proc.returncode == -9, proc.stderr
         tables = read_play_tables(directory)  # what any later stage would load
         lengths = tables.episodes.column("length").to_pylist()
@@ -89,7 +93,8 @@ def test_a_writer_killed_after_each_operation_leaves_old_or_new(tmp_path, mode):
         seen.append(tables.report["publish"])
         write_play_tables(play_tables(OLD, "again"), directory)  # the next run publishes normally ...
         leftovers = [p.name for p in tmp_path.iterdir() if p.name != "tables"]
-        assert leftovers == [], f"killed after {operations[kill_at - 1]}: {leftovers} left behind"  # ... and tidies up
+        # ... and tidies up
+        assert leftovers == [], f"killed after {operations[kill_at - 1]}: {leftovers} left behind"
     assert seen[0] == "old" and seen[-1] == "new"
 
 

@@ -21,7 +21,9 @@ def test_episodes_table_indexes_the_steps_table(synthetic_dataset):
     assert eps.column("length").to_pylist() == [8, 9, 10, 11]
     assert eps.column("first_row").to_pylist() == [0, 8, 17, 27]
     ep_index = result.steps.column("episode_index").to_numpy()
-    for i, (first, n) in enumerate(zip(eps.column("first_row").to_pylist(), eps.column("length").to_pylist())):
+    for i, (first, n) in enumerate(
+        zip(eps.column("first_row").to_pylist(), eps.column("length").to_pylist())
+    ):
         assert (ep_index[first : first + n] == i).all()
     assert result.steps.column("frame_index").to_pylist()[8:11] == [0, 1, 2]
     assert eps.column("mode").to_pylist() == [0, 1, 2, 3]

@@ -38,7 +38,8 @@ SMALL_BYOL = BYOLConfig(projector_hidden=32, projection_dim=16, predictor_hidden
 def recordings(tmp_path_factory):
     raw = tmp_path_factory.mktemp("visual") / "raw"
     collect_play_dataset(raw, CollectConfig(num_episodes=4, workers=1, camera_size=32))
-    result = ingest_recordings(raw, IngestConfig(workers=1, validation_fraction=0.5, split_seed=9))  # 0, 2 held out
+    # 0, 2 held out
+    result = ingest_recordings(raw, IngestConfig(workers=1, validation_fraction=0.5, split_seed=9))
     assert set(result.episodes.column("split").to_pylist()) == {"train", "validation"}
     return raw, result.steps, result.episodes
 
@@ -46,9 +47,16 @@ def recordings(tmp_path_factory):
 @pytest.fixture(scope="module")
 def encoder(recordings):
     raw, steps, episodes = recordings
-    config = VisualObservationConfig(proprio_repeat=3, embed_batch_size=64, map_stage="layer2")  # 4x4 at 32 px
+    # 4x4 at 32 px
+    config = VisualObservationConfig(proprio_repeat=3, embed_batch_size=64, map_stage="layer2")
     encoder, history, metrics = fit_visual_encoder(
-        steps, episodes, raw, config, SMALL_BYOL, BYOLTrainConfig(steps=2, batch_size=8, log_every=1), max_frames=40
+        steps,
+        episodes,
+        raw,
+        config,
+        SMALL_BYOL,
+        BYOLTrainConfig(steps=2, batch_size=8, log_every=1),
+        max_frames=40,
     )
     assert set(history) == {"overhead", "front"} and all(len(h) == 2 for h in history.values())
     assert metrics["overhead.byol_frames"] == 40 and metrics["front.byol_images_per_s"] > 0
@@ -105,14 +113,20 @@ def test_features_table_matches_the_steps_and_is_deterministic(recordings, encod
     from cbet_pipeline.data.frames import load_camera_frames
 
     frames = {c: load_camera_frames(steps.slice(0, 5), raw, c) for c in encoder.cameras}
-    np.testing.assert_allclose(encoder.encode(frames, column_to_numpy(steps, "state")[:5]), obs[:5], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        encoder.encode(frames, column_to_numpy(steps, "state")[:5]), obs[:5], rtol=1e-5, atol=1e-6
+    )
     # saved and loaded, the encoder embeds identically
     loaded = VisualEncoder.load(encoder.save(tmp_path / "enc"))
-    np.testing.assert_array_equal(loaded.embed("front", frames["front"]), encoder.embed("front", frames["front"]))
+    np.testing.assert_array_equal(
+        loaded.embed("front", frames["front"]), encoder.embed("front", frames["front"])
+    )
 
     with pytest.raises(ValueError, match="rows"):
         observation_matrix(features.slice(1), steps, encoder.config)
-    shuffled = features.set_column(1, "frame_index", pa.array(np.roll(features.column("frame_index").to_numpy(), 1)))
+    shuffled = features.set_column(
+        1, "frame_index", pa.array(np.roll(features.column("frame_index").to_numpy(), 1))
+    )
     with pytest.raises(ValueError, match="frame_index"):
         observation_matrix(shuffled, steps, encoder.config)
 
@@ -145,7 +159,9 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
     states = states[order]
     config = DiagnosticConfig(neighbours=3, position_tolerance=0.05)
     informative = np.eye(20)[np.repeat(np.arange(20), 20)[order]] + rng.normal(scale=0.05, size=(400, 20))
-    good = neighbour_agreement(BLOCKPUSH, informative[:50], states[:50], informative[50:], states[50:], config)
+    good = neighbour_agreement(
+        BLOCKPUSH, informative[:50], states[:50], informative[50:], states[50:], config
+    )
     noise = rng.normal(size=(400, 8))
     bad = neighbour_agreement(BLOCKPUSH, noise[:50], states[:50], noise[50:], states[50:], config)
     assert good["nn_in_target_agreement"] > 0.9 > bad["nn_in_target_agreement"]
@@ -175,7 +191,9 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
 def test_diagnostic_on_the_features_table(recordings, encoder, embedded):
     raw, steps, episodes = recordings
     features, _ = embedded
-    results = diagnose_features(BLOCKPUSH, features, steps, episodes, encoder.cameras, DiagnosticConfig(queries=30, database=100))
+    results = diagnose_features(
+        BLOCKPUSH, features, steps, episodes, encoder.cameras, DiagnosticConfig(queries=30, database=100)
+    )
     assert set(results) == {"overhead", "front", "all cameras"}
     for r in results.values():
         assert all(0.0 <= v <= 1.0 for v in r.values())
@@ -196,7 +214,9 @@ def test_visual_policy_acts_from_rendered_frames(recordings, encoder, embedded, 
                         n_layer=1, n_head=1, n_embd=8)  # fmt: skip
     from cbet_pipeline.data.windows import Normalizer
 
-    policy = VisualPolicy(Policy(CBeT(config), Normalizer.fit(obs), np.zeros((4, 2), np.float32), seed=0), encoder)
+    policy = VisualPolicy(
+        Policy(CBeT(config), Normalizer.fit(obs), np.zeros((4, 2), np.float32), seed=0), encoder
+    )
     with pytest.raises(ValueError, match="camera frames"):
         policy.act_batch(np.zeros((1, 16), np.float32), None)
 
@@ -235,7 +255,9 @@ def _blocks_and_targets_scrambled(states: np.ndarray, proprio: tuple[int, ...], 
     return noisy
 
 
-def _assert_same_actions(policy, images: dict, goals: np.ndarray, states: np.ndarray, scrambled: np.ndarray) -> None:
+def _assert_same_actions(
+    policy, images: dict, goals: np.ndarray, states: np.ndarray, scrambled: np.ndarray
+) -> None:
     """Step by step through the frames under a fixed seed, the actions do not depend on the
     block and target dimensions of the states passed beside the images."""
     actions = []
@@ -313,7 +335,9 @@ def test_recorded_observations_are_what_encode_gives_the_same_frames(recordings,
     raw, steps, _ = recordings
     features, maps = embedded
     observations = keypoint_policy.observations_of(features, steps, maps)
-    assert observations.shape == (steps.num_rows, 2 * 2 * 4 + 4 * 3) == (steps.num_rows, keypoint_policy.obs_dim)
+    assert (
+        observations.shape == (steps.num_rows, 2 * 2 * 4 + 4 * 3) == (steps.num_rows, keypoint_policy.obs_dim)
+    )
     rows = steps.slice(10, 6)
     frames = {c: load_camera_frames(rows, raw, c) for c in keypoint_policy.cameras}
     np.testing.assert_allclose(keypoint_policy.encode(frames, column_to_numpy(rows, "state")), observations[10:16],
@@ -328,7 +352,9 @@ def test_a_saved_keypoint_policy_acts_identically(recordings, keypoint_policy, t
     loaded = load_policy(keypoint_policy.save(tmp_path / "keypoint_policy"))
     assert isinstance(loaded, VisualPolicy) and loaded.reads_maps
     rng = np.random.default_rng(3)
-    images = [{c: rng.integers(0, 256, (2, 32, 32, 3), dtype=np.uint8) for c in loaded.cameras} for _ in range(3)]
+    images = [
+        {c: rng.integers(0, 256, (2, 32, 32, 3), dtype=np.uint8) for c in loaded.cameras} for _ in range(3)
+    ]
     states = rng.normal(size=(2, 16)).astype(np.float32)
     goals = keypoint_policy.encode(images[0], states)
     actions = []

@@ -17,7 +17,9 @@ def kitchen_recording(tmp_path_factory) -> Path:
     config = CollectConfig(max_steps=260)
     env = KitchenEnv()
     try:
-        record_episode(env, root / "episode_000000", 7, Plan(("microwave", "light switch"), heldout=False), config)
+        record_episode(
+            env, root / "episode_000000", 7, Plan(("microwave", "light switch"), heldout=False), config
+        )
         record_episode(env, root / "episode_000001", 8, Plan(("slide cabinet",), heldout=True), config)
     finally:
         env.close()

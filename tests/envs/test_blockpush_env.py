@@ -46,8 +46,13 @@ def test_same_seed_same_episode(env):
 
 
 def test_a_push_moves_a_block(env):
-    obs, _ = env.reset(options={"block_poses": [[0.3, -0.2, 0.0], [0.5, -0.2, 0.0]],
-                                "target_poses": TARGETS, "effector_xy": [0.3, -0.3]})
+    obs, _ = env.reset(
+        options={
+            "block_poses": [[0.3, -0.2, 0.0], [0.5, -0.2, 0.0]],
+            "target_poses": TARGETS,
+            "effector_xy": [0.3, -0.3],
+        }
+    )
     start = obs[0:2].copy()
     for _ in range(15):  # push straight up (+y) into block0 from behind
         obs, *_ = env.step([0.0, 0.02])
@@ -67,7 +72,9 @@ def test_actions_are_clipped(env):
 
 
 def test_score_one_with_both_blocks_in_distinct_targets(env):
-    obs, info = env.reset(options={"block_poses": [[0.51, 0.21, 0.3], [0.3, 0.19, 0.0]], "target_poses": TARGETS})
+    obs, info = env.reset(
+        options={"block_poses": [[0.51, 0.21, 0.3], [0.3, 0.19, 0.0]], "target_poses": TARGETS}
+    )
     assert info["score"] == 1.0 and info["success"]
     assert list(info["block_target"]) == [1, 0]
     obs, reward, terminated, truncated, info = env.step([0.0, 0.0])
@@ -148,7 +155,8 @@ def test_metres_per_pixel_is_the_table_footprint_of_a_pixel():
     for size in (96, 128):
         env = BlockPushMultimodalEnv(camera_size=size)
         assert env.metres_per_pixel("overhead") == pytest.approx(2 * 1.05 * math.tan(math.radians(21)) / size)
-        assert env.metres_per_pixel("front") > env.metres_per_pixel("overhead")  # farther along its oblique axis
+        # farther along its oblique axis
+        assert env.metres_per_pixel("front") > env.metres_per_pixel("overhead")
         env.close()
     assert CameraSpec("overhead", 96, 96, metres_per_pixel=0.0084).to_json()["metres_per_pixel"] == 0.0084
     assert "metres_per_pixel" not in CameraSpec("overhead", 96, 96).to_json()

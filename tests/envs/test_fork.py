@@ -44,7 +44,9 @@ def fork_recording(tmp_path_factory):
     config = CollectConfig(camera_size=48)
     env = ForkRoadEnv(camera_size=48)
     try:
-        outcomes = [record_episode(env, root / f"episode_{i:06d}", episode_seed(0, i), config) for i in range(4)]
+        outcomes = [
+            record_episode(env, root / f"episode_{i:06d}", episode_seed(0, i), config) for i in range(4)
+        ]
     finally:
         env.close()
     assert sorted(o["route"] for o in outcomes) == [0, 0, 1, 1]
@@ -72,7 +74,9 @@ def _frame_at(state: np.ndarray, size: int = 96) -> np.ndarray:
 def test_frames_are_drawn_and_the_two_branches_look_different():
     g = ForkGeometry()
     x = g.fork_x + g.taper_length + g.branch_length / 2
-    left, right = (_frame_at(np.array([x, sign * g.branch_offset, 0, 10, 0, 0, 0, 0, 0, 0])) for sign in (-1, 1))
+    left, right = (
+        _frame_at(np.array([x, sign * g.branch_offset, 0, 10, 0, 0, 0, 0, 0, 0])) for sign in (-1, 1)
+    )
     start = _frame_at(np.array([10.0, 0, 0, 10, 0, 0, 0, 0, 0, 0]))
     for frame in (left, right, start):
         assert frame.shape == (96, 96, 3) and frame.dtype == np.uint8
@@ -99,7 +103,9 @@ def test_a_process_drawing_the_camera_still_dies_on_sigterm():
         print("caught" if caught >> 14 & 1 else "default")  # bit 14: SIGTERM (15)
     """)
     env = {k: v for k, v in os.environ.items() if k != "SDL_NO_SIGNAL_HANDLERS"}
-    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120, check=True
+    )
     assert out.stdout.split()[-1] == "default", out.stdout + out.stderr
 
 
@@ -112,7 +118,9 @@ def test_the_camera_fills_every_lane_in_view_with_asphalt():
         env.reset(options={"state": np.array([x, 0, 0, 10, 0, 0, 0, 0, 0, 0])})
         frame = env.render_camera("topdown")
         surface = env.viewer.sim_surface
-        centres = [lane.position(s, 0.0) for lane, _ in env.ground_outlines for s in np.arange(0, lane.length, 1.0)]
+        centres = [
+            lane.position(s, 0.0) for lane, _ in env.ground_outlines for s in np.arange(0, lane.length, 1.0)
+        ]
         pixels = [surface.vec2pix(p) for p in centres]
         inside = [(px, py) for px, py in pixels if 2 <= px < 94 and 2 <= py < 94]
         colours = [tuple(int(v) for v in frame[py, px]) for px, py in inside]
@@ -140,7 +148,11 @@ def test_score_rules_follow_the_paper():
     # outcome columns: left route, right route, goal area, off road
     left_goal, right_goal, goal_area = [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]
     rollouts = np.array([[1, 0, 1, 0], [0, 1, 1, 0], [1, 0, 0, 0], [1, 0, 1, 1], [1, 1, 1, 0]])
-    for goal, expected in ((left_goal, [1, 0, 0, 0, 0]), (right_goal, [0, 1, 0, 0, 0]), (goal_area, [1, 1, 0, 0, 1])):
+    for goal, expected in (
+        (left_goal, [1, 0, 0, 0, 0]),
+        (right_goal, [0, 1, 0, 0, 0]),
+        (goal_area, [1, 1, 0, 0, 1]),
+    ):
         np.testing.assert_array_equal(goal_score(rollouts, np.array([goal] * 5)), expected)
     np.testing.assert_array_equal(is_goal(rollouts), [True, True, False, False, False])
     states = np.zeros((3, 4, len(STATE_NAMES)))
@@ -161,7 +173,8 @@ def test_goal_sets_hold_route_frames_and_the_goal_area_in_turn(fork_recording, t
         else:  # the goal area: either route is right
             assert goals.outcome[k].tolist() == [0, 0, 1, 0] and goals.mode[k] == -1
     np.testing.assert_array_equal(state[goals.window_rows(result.episodes)], goals.states)
-    assert len(set(goals.episode_index[np.array(goals.kinds) == "route"].tolist())) == 4  # one route goal per drive
+    # one route goal per drive
+    assert len(set(goals.episode_index[np.array(goals.kinds) == "route"].tolist())) == 4
     again = GoalSet.load(goals.save(tmp_path / "goals.json"))
     assert again.kinds == goals.kinds and again.window_end.tolist() == goals.window_end.tolist()
 

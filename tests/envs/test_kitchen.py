@@ -43,7 +43,8 @@ def test_every_primitive_completes_its_task_from_reset_and_after_other_tasks():
     results = all_primitives(tries=20)
     failing = [r for r in results if min(r.from_reset, r.after_others) < 0.9 * r.tries]
     assert not failing, f"primitives below 18 of 20 (from reset, after two other tasks): {failing}"
-    assert all(len(r.strategies) >= 2 for r in results if "burner" not in r.task)  # two ways of doing each but the knobs
+    # two ways of doing each but the knobs
+    assert all(len(r.strategies) >= 2 for r in results if "burner" not in r.task)
 
 
 @pytest.mark.slow
@@ -62,7 +63,10 @@ def test_a_recorded_episode_replays_to_the_same_final_object_state(kitchen_recor
     episode = read_episode(kitchen_recording / "episode_000000", load_frames=False)
     assert episode.state.shape[1] == 89 and episode.action.shape[1] == 9
     extra = episode.metadata["extra"]
-    assert extra["tasks_completed"] == ["microwave", "light switch"] and extra["label"][TASKS.index("microwave")] == 1
+    assert (
+        extra["tasks_completed"] == ["microwave", "light switch"]
+        and extra["label"][TASKS.index("microwave")] == 1
+    )
     env = KitchenEnv()
     try:
         state, _ = env.reset(seed=episode.metadata["seed"])  # the env's noise stream, restored from its seed
@@ -72,7 +76,10 @@ def test_a_recorded_episode_replays_to_the_same_final_object_state(kitchen_recor
         np.testing.assert_array_equal(state, episode.state[-1])  # bit for bit: noisy obs, qpos and qvel
         # and from the recorded start state alone, with the noise off for the replay
         quiet = KitchenEnv(KitchenConfig(robot_noise_ratio=0.0, object_noise_ratio=0.0))
-        quiet.reset(seed=0, options={"qpos": episode.state[0, list(QPOS_DIMS)], "qvel": episode.state[0, list(QVEL_DIMS)]})
+        quiet.reset(
+            seed=0,
+            options={"qpos": episode.state[0, list(QPOS_DIMS)], "qvel": episode.state[0, list(QVEL_DIMS)]},
+        )
         for t, action in enumerate(episode.action[:-1]):
             # the env steps relative to the observed joints: feed it the ones the recording saw
             quiet.kitchen.robot_env._last_robot_qpos = episode.state[t, :9].astype(np.float64)
@@ -121,8 +128,11 @@ def test_plans_hold_their_combinations_out_of_training_and_cover_every_task():
     assert len(train) == 24 and len(heldout) == 3 and set(TASKS) <= {t for p in train for t in p.tasks}
     assert not {frozenset(p.tasks) for p in heldout} & {frozenset(p.tasks) for p in train}
     assert all(tuple(sorted(p.tasks, key=TASKS.index)) in COMBINATIONS and feasible(p.tasks) for p in plans)
-    assert not feasible(("hinge cabinet", "kettle", "slide cabinet")) and feasible(("slide cabinet", "hinge cabinet"))
-    many = play_plans(CollectConfig(num_plans=300, heldout_combinations=3))  # the share holds however many plans
+    assert not feasible(("hinge cabinet", "kettle", "slide cabinet")) and feasible(
+        ("slide cabinet", "hinge cabinet")
+    )
+    # the share holds however many plans
+    many = play_plans(CollectConfig(num_plans=300, heldout_combinations=3))
     drawn = [draw_plan(many, 0.11, seed) for seed in range(2000)]
     assert 0.09 < np.mean([p.heldout for p in drawn]) < 0.13 and len({p.tasks for p in drawn}) > 250
 

@@ -42,7 +42,9 @@ class GoalSteeringPolicy:
         first = int(self.agents[i].rng.integers(2))  # the goal's assignment fixes the score, not the order
         return mode_of((first, 1 - first), (int(target[0]), int(target[1])))
 
-    def act_batch(self, observations: np.ndarray, goals: np.ndarray | None = None, labels=None, images=None, active=None) -> np.ndarray:
+    def act_batch(
+        self, observations: np.ndarray, goals: np.ndarray | None = None, labels=None, images=None, active=None
+    ) -> np.ndarray:
         if len(observations) != len(self.agents):
             raise ValueError(f"reset(num_envs={len(observations)}) first")
         actions = np.zeros((len(observations), 2), dtype=np.float32)

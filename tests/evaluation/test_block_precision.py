@@ -35,7 +35,9 @@ def test_block_state_observation_replaces_only_the_blocks_xy():
     read = observation.encode({"overhead": frames}, states)
     assert np.allclose(read[:, blocks], readout(np.zeros((200, 8))), atol=1e-5)
     assert np.array_equal(read[:, others], states[:, others])
-    assert np.allclose(observation.replace_blocks(states, embeddings)[:, blocks], states[:, blocks], atol=1e-4)
+    assert np.allclose(
+        observation.replace_blocks(states, embeddings)[:, blocks], states[:, blocks], atol=1e-4
+    )
 
     with pytest.raises(ValueError, match="unknown mode"):
         BlockStateObservation("pixels", _Encoder(), None, 0.0, 0)

@@ -35,8 +35,12 @@ from tests.conftest import PROJECT_ROOT
 
 BLOCKPUSH = dataset_description("blockpush")
 
-COMPARE = yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_compare.yml").read_text())["blockpush"]["compare"]
-RECIPE = TrainStageConfig.from_params(yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_train.yml").read_text())["blockpush"]["train"]).recipe
+COMPARE = yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_compare.yml").read_text())["blockpush"][
+    "compare"
+]
+RECIPE = TrainStageConfig.from_params(
+    yaml.safe_load((PROJECT_ROOT / "conf/base/parameters_train.yml").read_text())["blockpush"]["train"]
+).recipe
 
 
 def test_every_pipeline_method_has_a_config():
@@ -59,7 +63,9 @@ def test_method_trains_and_acts_through_the_policy_interface(method, tiny_datase
                 "gcbc": ("gcbc", "goal"), "cbet_labels": ("cbet", "label")}[method]  # fmt: skip
     assert (policy.architecture, policy.conditioning) == expected
 
-    goal_set = build_goal_set(steps, episodes, BLOCKPUSH, "validation", 2, goal_length=3).last_frames(policy.goal_length)
+    goal_set = build_goal_set(steps, episodes, BLOCKPUSH, "validation", 2, goal_length=3).last_frames(
+        policy.goal_length
+    )
     obs = goal_set.initial_state
     labels = np.eye(4, dtype=np.float32)[[0, 1]] if policy.conditioning == "label" else None
     policy.seed(0)
@@ -70,12 +76,16 @@ def test_method_trains_and_acts_through_the_policy_interface(method, tiny_datase
     loaded.reset(2)
     policy.seed(0)
     policy.reset(2)
-    np.testing.assert_array_equal(loaded.act_batch(obs, goal_set.states, labels), policy.act_batch(obs, goal_set.states, labels))
+    np.testing.assert_array_equal(
+        loaded.act_batch(obs, goal_set.states, labels), policy.act_batch(obs, goal_set.states, labels)
+    )
     if policy.conditioning == "label":
         with pytest.raises(ValueError, match="label-conditioned"):
             policy.act_batch(obs, goal_set.states)
     # and through the evaluation, on saved goal sets, labels handed over by the evaluation itself
-    config = EvaluateConfig(rollouts_per_goal=1, max_steps=4, workers=1, videos=0, unconditional_reference=False)
+    config = EvaluateConfig(
+        rollouts_per_goal=1, max_steps=4, workers=1, videos=0, unconditional_reference=False
+    )
     report = evaluate_goal_conditioned(policy, BLOCKPUSH, steps, episodes, config,
                                        goal_sets={"heldout": goal_set, "train": goal_set})  # fmt: skip
     assert 0.0 <= report.metrics["heldout_goal_score"] <= 1.0
@@ -115,8 +125,16 @@ def test_table_is_rebuilt_from_the_child_runs(tmp_path):
     assert parent_run(client, experiment, "abc123") == parent  # found again, not duplicated
     spec = MethodSpec.from_params("cbet", COMPARE["methods"]["cbet"], RECIPE, COMPARE["common"])
     other = MethodSpec.from_params("gcbc", COMPARE["methods"]["gcbc"], RECIPE, COMPARE["common"])
-    scores = {("cbet", 0): 0.8, ("cbet", 1): 0.9, ("cbet", 2): 1.0, ("gcbc", 0): 0.2, ("gcbc", 1): 0.4, ("gcbc", 2): 0.3}
-    log_seed_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.1}))  # superseded
+    scores = {
+        ("cbet", 0): 0.8,
+        ("cbet", 1): 0.9,
+        ("cbet", 2): 1.0,
+        ("gcbc", 0): 0.2,
+        ("gcbc", 1): 0.4,
+        ("gcbc", 2): 0.3,
+    }
+    # superseded
+    log_seed_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.1}))
     for (method, seed), score in scores.items():
         record = SeedRecord(method, seed, {"heldout_goal_score": score, "train_goal_score": score + 0.05,
                                            "heldout_mode_entropy": 1.5})  # fmt: skip
@@ -138,28 +156,41 @@ def test_table_is_rebuilt_from_the_child_runs(tmp_path):
 def test_a_resumed_comparison_reuses_only_seeds_run_with_the_same_settings(tmp_path):
     from mlflow.tracking import MlflowClient
 
-    assert comparison_id({"seeds": [0, 1, 2], "parallel_seeds": 3, "num_goals": 6}, "data", {}) == comparison_id(
-        {"seeds": [0, 1, 2, 3, 4], "parallel_seeds": 2, "num_goals": 6}, "data", {})  # more seeds: the same comparison
+    assert comparison_id(
+        {"seeds": [0, 1, 2], "parallel_seeds": 3, "num_goals": 6},
+        "data",
+        {},
+        # more seeds: the same comparison
+    ) == comparison_id({"seeds": [0, 1, 2, 3, 4], "parallel_seeds": 2, "num_goals": 6}, "data", {})
     assert comparison_id({"num_goals": 6}, "data", {}) != comparison_id({"num_goals": 7}, "data", {})
     episodes = pa.table({"episode_name": ["a", "b"]})
     centers = np.zeros((4, 2))
-    assert comparison_key(episodes, {}, {}, centers) == comparison_key(episodes, {}, {"seeds": [0, 1]}, centers)
-    assert comparison_key(episodes, {}, {}, centers) != comparison_key(episodes, {}, {}, centers + 0.1)  # other bins
+    assert comparison_key(episodes, {}, {}, centers) == comparison_key(
+        episodes, {}, {"seeds": [0, 1]}, centers
+    )
+    # other bins
+    assert comparison_key(episodes, {}, {}, centers) != comparison_key(episodes, {}, {}, centers + 0.1)
     client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
     experiment = client.create_experiment("resume-test", artifact_location=str(tmp_path / "artifacts"))
     parent = parent_run(client, experiment, "abc123")
     spec = MethodSpec.from_params("cbet", COMPARE["methods"]["cbet"], RECIPE, COMPARE["common"])
-    warmer = MethodSpec.from_params("cbet", {**COMPARE["methods"]["cbet"], "temperature": 0.5}, RECIPE, COMPARE["common"])
+    warmer = MethodSpec.from_params(
+        "cbet", {**COMPARE["methods"]["cbet"], "temperature": 0.5}, RECIPE, COMPARE["common"]
+    )
     policy = tmp_path / "policy0"
     policy.mkdir()
     (policy / "config.json").write_text("{}")
-    run0 = log_seed_run(client, experiment, parent, spec, SeedRecord("cbet", 0, {"heldout_goal_score": 0.7}, str(policy)))
+    run0 = log_seed_run(
+        client, experiment, parent, spec, SeedRecord("cbet", 0, {"heldout_goal_score": 0.7}, str(policy))
+    )
     log_seed_run(client, experiment, parent, spec, SeedRecord("cbet", 1, {"heldout_goal_score": 0.8}))
-    log_seed_run(client, experiment, parent, warmer, SeedRecord("cbet", 1, {"heldout_goal_score": 0.9}))  # latest
+    # latest
+    log_seed_run(client, experiment, parent, warmer, SeedRecord("cbet", 1, {"heldout_goal_score": 0.9}))
     dirs = {s: tmp_path / "out" / f"seed{s}" for s in (0, 1, 2)}
     found = reusable_records(client, experiment, parent, spec, [0, 1, 2], dirs)
     assert sorted(found) == [0]  # seed 1's latest run is another temperature; seed 2 never ran
     run_id, record = found[0]
     assert run_id == run0 and record.metrics == {"heldout_goal_score": 0.7}
-    assert (dirs[0] / "policy" / "config.json").read_text() == "{}"  # the policy is back where the stage writes it
+    # the policy is back where the stage writes it
+    assert (dirs[0] / "policy" / "config.json").read_text() == "{}"
     assert sorted(reusable_records(client, experiment, parent, warmer, [0, 1], dirs)) == [1]

@@ -114,7 +114,9 @@ def test_goal_set_from_recorded_play(tiny_dataset):
 
 
 def test_goal_set_json_round_trip_is_exact(tiny_dataset, tmp_path):
-    goals = build_goal_set(tiny_dataset.steps, tiny_dataset.episodes, BLOCKPUSH, "validation", num_goals=4, seed=1)
+    goals = build_goal_set(
+        tiny_dataset.steps, tiny_dataset.episodes, BLOCKPUSH, "validation", num_goals=4, seed=1
+    )
     path = goals.save(tmp_path / "goals" / "heldout.json")
     loaded = GoalSet.load(path)
     assert loaded.split == goals.split and loaded.episode_name == goals.episode_name
@@ -125,7 +127,8 @@ def test_goal_set_json_round_trip_is_exact(tiny_dataset, tmp_path):
     raw = json.loads(path.read_text())
     assert raw["goals"][0]["episode_name"] == goals.episode_name[0]
     assert len(raw["goals"][0]["states"]) == goals.goal_length
-    assert loaded.first_reached is None and "first_reached" not in raw["goals"][0]  # block push has no order metrics
+    # block push has no order metrics
+    assert loaded.first_reached is None and "first_reached" not in raw["goals"][0]
     ordered = dataclasses.replace(goals, first_reached=np.arange(len(goals) * 2).reshape(-1, 2))
     np.testing.assert_array_equal(GoalSet.load(ordered.save(tmp_path / "ordered.json")).first_reached,
                                   ordered.first_reached)  # fmt: skip

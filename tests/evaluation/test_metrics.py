@@ -65,7 +65,9 @@ def test_probe_motion_reads_how_fast_each_rollout_moved_early_and_late():
     # rollout 1 (300 steps): 0.2 per step along one probe dim for 100 steps, then 0.05; frozen after its end
     result.trace[1, 1:, 0] = np.cumsum(np.r_[np.full(100, 0.2), np.full(200, 0.05)])
     table = result.to_frame()
-    assert table["probe_motion_start"][1] == pytest.approx(0.2) and table["probe_motion_end"][1] == pytest.approx(0.05)
+    assert table["probe_motion_start"][1] == pytest.approx(0.2) and table["probe_motion_end"][
+        1
+    ] == pytest.approx(0.05)
     assert table["probe_motion_start"][0] == 0.0  # a rollout that did not move
 
 

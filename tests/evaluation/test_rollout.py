@@ -121,9 +121,13 @@ def test_bad_policy_output_stops_the_run_and_frees_the_workers(tiny_dataset):
     with pytest.raises(ValueError, match=r"non-finite actions at step 0 for rollouts \[1\]"):
         run_rollouts(NaNPolicy(), goals, BLOCKPUSH, max_steps=5, workers=2, progress=False)
     with pytest.raises(ValueError, match="goals of 5 frames"):
-        run_rollouts(GoalSteeringPolicy(goal_length=5), goals, BLOCKPUSH, max_steps=5, workers=1, progress=False)
+        run_rollouts(
+            GoalSteeringPolicy(goal_length=5), goals, BLOCKPUSH, max_steps=5, workers=1, progress=False
+        )
     with pytest.raises(ValueError, match="video_dir"):
-        run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, max_steps=5, workers=1, record_video_for=1, progress=False)
+        run_rollouts(
+            GoalSteeringPolicy(), goals, BLOCKPUSH, max_steps=5, workers=1, record_video_for=1, progress=False
+        )
 
 
 def test_a_failing_worker_reports_its_traceback(tiny_dataset, tmp_path):

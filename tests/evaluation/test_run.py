@@ -10,10 +10,23 @@ BLOCKPUSH = dataset_description("blockpush")
 
 
 def test_evaluation_reports_both_goal_sets_and_the_reference(tiny_dataset, tmp_path):
-    config = EvaluateConfig(num_goals=3, rollouts_per_goal=2, max_steps=200, workers=1, videos=1, camera_size=32,
-                            unconditional_rollouts_per_goal=1)
-    report = evaluate_goal_conditioned(GoalSteeringPolicy(), BLOCKPUSH, tiny_dataset.steps, tiny_dataset.episodes, config,
-                                       tmp_path / "videos")
+    config = EvaluateConfig(
+        num_goals=3,
+        rollouts_per_goal=2,
+        max_steps=200,
+        workers=1,
+        videos=1,
+        camera_size=32,
+        unconditional_rollouts_per_goal=1,
+    )
+    report = evaluate_goal_conditioned(
+        GoalSteeringPolicy(),
+        BLOCKPUSH,
+        tiny_dataset.steps,
+        tiny_dataset.episodes,
+        config,
+        tmp_path / "videos",
+    )
     m = report.metrics
     assert report.goal_sets["heldout"].split == "validation" and report.goal_sets["train"].split == "train"
     assert not set(report.goal_sets["heldout"].episode_name) & set(report.goal_sets["train"].episode_name)
@@ -35,4 +48,9 @@ def test_markdown_table_formats_floats_and_index():
     import pandas as pd
 
     df = pd.DataFrame({"a": [1, 2], "b": [0.5, 0.25]}, index=pd.Index(["x", "y"], name="row"))
-    assert markdown_table(df).splitlines() == ["| row | a | b |", "|---|---|---|", "| x | 1 | 0.500 |", "| y | 2 | 0.250 |"]
+    assert markdown_table(df).splitlines() == [
+        "| row | a | b |",
+        "|---|---|---|",
+        "| x | 1 | 0.500 |",
+        "| y | 2 | 0.250 |",
+    ]

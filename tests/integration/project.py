@@ -28,21 +28,32 @@ def project_files() -> list[str]:
     """The project's files as a fresh clone has them (tracked, plus untracked ones git does not ignore)."""
     out = subprocess.run(
         ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
-        cwd=PROJECT_ROOT, check=True, capture_output=True, text=True,
+        cwd=PROJECT_ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
     ).stdout.split("\n")
     return [f for f in out if f and (PROJECT_ROOT / f).is_file()]
 
 
 def tiny_env() -> dict[str, str]:
     """This process's environment with the tiny Kedro configuration, as every command here runs."""
-    return {**os.environ, "KEDRO_ENV": "tiny", "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl", "COLUMNS": "250"}
+    return {
+        **os.environ,
+        "KEDRO_ENV": "tiny",
+        "KEDRO_DISABLE_TELEMETRY": "true",
+        "MUJOCO_GL": "egl",
+        "COLUMNS": "250",
+    }
 
 
 def run_in(cmd: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
     """`cmd` in `cwd` with the tiny configuration; a failure shows the ends of its output."""
     proc = subprocess.run(cmd, cwd=cwd, env=tiny_env(), capture_output=True, text=True, timeout=600)
     if check and proc.returncode != 0:
-        raise AssertionError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
+        raise AssertionError(
+            f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}"
+        )
     return proc
 
 
@@ -93,7 +104,8 @@ class TinyProjectBuild:
         self.root = folder / "cbet-pipeline"
         self.log = folder / "build.log"
         self.pid = folder / "build.pid"
-        self.status = folder / "build.status"  # the build's exit code (or why it never ran), once it has ended
+        # the build's exit code (or why it never ran), once it has ended
+        self.status = folder / "build.status"
 
     def start(self) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
@@ -124,9 +136,13 @@ class TinyProjectBuild:
         deadline = time.monotonic() + timeout
         while not self.status.exists():
             if not self._running() and not self.status.exists():
-                raise AssertionError(f"the tiny project's build ended without an exit code (killed?); see {self.log}")
+                raise AssertionError(
+                    f"the tiny project's build ended without an exit code (killed?); see {self.log}"
+                )
             if time.monotonic() > deadline:
-                raise TimeoutError(f"the tiny project's dvc repro did not end in {timeout:.0f} s; see {self.log}")
+                raise TimeoutError(
+                    f"the tiny project's dvc repro did not end in {timeout:.0f} s; see {self.log}"
+                )
             time.sleep(1.0)
         code = self.status.read_text().strip()
         if code != "0":

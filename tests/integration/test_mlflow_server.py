@@ -57,9 +57,21 @@ def _free_port() -> int:
 
 
 def _env(**extra: str) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k not in ("MLFLOW_TRACKING_URI", "MLFLOW_REGISTRY_URI", "KEDRO_ENV")}
-    path = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])  # this venv's mlflow and kedro
-    return {**env, "PATH": path, "KEDRO_DISABLE_TELEMETRY": "true", "MUJOCO_GL": "egl", "COLUMNS": "250", **extra}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("MLFLOW_TRACKING_URI", "MLFLOW_REGISTRY_URI", "KEDRO_ENV")
+    }
+    # this venv's mlflow and kedro
+    path = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
+    return {
+        **env,
+        "PATH": path,
+        "KEDRO_DISABLE_TELEMETRY": "true",
+        "MUJOCO_GL": "egl",
+        "COLUMNS": "250",
+        **extra,
+    }
 
 
 def _wait_healthy(url: str, proc: subprocess.Popen, log: Path, timeout: float = 180) -> None:
@@ -74,7 +86,9 @@ def _wait_healthy(url: str, proc: subprocess.Popen, log: Path, timeout: float = 
         except OSError:
             pass
         time.sleep(0.5)
-    raise AssertionError(f"the MLflow server did not answer on {url} in {timeout:.0f} s:\n{log.read_text()[-5000:]}")
+    raise AssertionError(
+        f"the MLflow server did not answer on {url} in {timeout:.0f} s:\n{log.read_text()[-5000:]}"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +112,8 @@ def server():
         yield Server(url, folder)
     finally:
         if proc is not None and proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)  # the script's trap stops the server's processes, then PostgreSQL
+            # the script's trap stops the server's processes, then PostgreSQL
+            proc.send_signal(signal.SIGTERM)
             try:
                 proc.wait(timeout=60)
             except subprocess.TimeoutExpired:
@@ -129,7 +144,9 @@ def trained(server: Server, tmp_path_factory) -> Path:
            "--namespaces", "blockpush"]  # fmt: skip
     proc = subprocess.run(cmd, cwd=root, env=_env(), capture_output=True, text=True, timeout=600)
     if proc.returncode != 0:
-        raise AssertionError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}")
+        raise AssertionError(
+            f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}"
+        )
     return root
 
 
@@ -143,7 +160,8 @@ def test_the_run_artifacts_and_model_live_in_the_server(server: Server, trained:
     (run,) = client.search_runs([experiment.experiment_id])
     run_id = run.info.run_id
     assert run.info.status == "FINISHED" and run.info.artifact_uri.startswith("mlflow-artifacts:/")
-    assert run.data.tags["cbet.dataset"] == "blockpush" and "cbet.pid" in run.data.tags  # the project's hooks ran
+    # the project's hooks ran
+    assert run.data.tags["cbet.dataset"] == "blockpush" and "cbet.pid" in run.data.tags
     assert run.data.params["blockpush.train.optimization.epochs"] == "2"  # the tiny parameters
     assert [m.step for m in client.get_metric_history(run_id, "train.train_loss")] == [0, 1]
     assert "play_data.png" in {a.path for a in client.list_artifacts(run_id)}
@@ -151,7 +169,10 @@ def test_the_run_artifacts_and_model_live_in_the_server(server: Server, trained:
     version = client.get_model_version(MODEL, "1")
     assert version.run_id == run_id
     download_uri = client.get_model_version_download_uri(MODEL, "1")
-    assert download_uri.startswith("mlflow-artifacts:/"), (download_uri, version.source)  # fetched through the server
+    assert download_uri.startswith("mlflow-artifacts:/"), (
+        download_uri,
+        version.source,
+    )  # fetched through the server
 
     # the client wrote nothing of MLflow's to its own disk; the server holds the files
     assert not [p for p in ("mlflow.db", "mlruns", "mlartifacts") if (trained / p).exists()]
@@ -159,7 +180,9 @@ def test_the_run_artifacts_and_model_live_in_the_server(server: Server, trained:
     assert list((server.folder / "artifacts").rglob("MLmodel"))
 
     # and PostgreSQL holds the run and the model version
-    with psycopg2.connect(host=str(server.folder / "postgres"), port=PG_PORT, dbname=PG_ROLE, user=PG_ROLE) as db:
+    with psycopg2.connect(
+        host=str(server.folder / "postgres"), port=PG_PORT, dbname=PG_ROLE, user=PG_ROLE
+    ) as db:
         with db.cursor() as cur:
             cur.execute("SELECT status, artifact_uri FROM runs WHERE run_uuid = %s", (run_id,))
             assert cur.fetchall() == [("FINISHED", run.info.artifact_uri)]

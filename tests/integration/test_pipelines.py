@@ -118,7 +118,9 @@ def test_mlflow_has_a_run_per_stage_with_params_and_metrics(project):
     inputs = {d.dataset.name: d.dataset for d in train.inputs.dataset_inputs}
     assert {"blockpush.play_tables", "blockpush.action_bins"} <= set(inputs)
     lock = yaml.safe_load((project / "dvc.lock").read_text())["stages"]
-    tables_md5 = next(o["md5"] for o in lock["ingest@blockpush"]["outs"] if o["path"] == "data/02_intermediate/blockpush")
+    tables_md5 = next(
+        o["md5"] for o in lock["ingest@blockpush"]["outs"] if o["path"] == "data/02_intermediate/blockpush"
+    )
     assert train.data.tags["cbet.data_version.blockpush.play_tables"] == tables_md5
     assert inputs["blockpush.play_tables"].digest == tables_md5.removesuffix(".dir")
     version = client.get_model_version("cbet-blockpush-tiny", "1")
@@ -184,7 +186,9 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
     assert policy.obs_dim == 2 * 2 * 4 + 16  # two cameras x 4 keypoints x (x, y) + proprio
     images = {c: np.zeros((1, 48, 48, 3), np.uint8) for c in policy.cameras}
     policy.reset(1)
-    action = policy.act_batch(np.zeros((1, 16), np.float32), np.zeros((1, 3, policy.obs_dim), np.float32), images=images)
+    action = policy.act_batch(
+        np.zeros((1, 16), np.float32), np.zeros((1, 3, policy.obs_dim), np.float32), images=images
+    )
     assert action.shape == (1, 2) and np.isfinite(action).all()
 
 
@@ -212,14 +216,25 @@ def test_spatial_readout_and_goal_seed_studies_run_on_the_project(project, study
                    "--threads", "1")  # fmt: skip
     results = [json.loads(line) for line in stdout.strip().splitlines() if line.startswith("{")]
     assert [(r["stage"], r["readout"]) for r in results] == [
-        ("layer4", "ridge"), ("layer4", "keypoints"), ("layer4", "autoencoder"), ("pooled", "ridge")]
+        ("layer4", "ridge"),
+        ("layer4", "keypoints"),
+        ("layer4", "autoencoder"),
+        ("pooled", "ridge"),
+    ]
     assert all(0 < r["block_xy_mae_mm"] < 1000 for r in results)
-    stdout = study("visual_goal_seeds", "--env", "tiny", "--goal-seeds", "1", "--rollouts", str(tmp_path / "r.csv"))
+    stdout = study(
+        "visual_goal_seeds", "--env", "tiny", "--goal-seeds", "1", "--rollouts", str(tmp_path / "r.csv")
+    )
     result = json.loads(stdout.strip().splitlines()[-1])
-    assert result["goal_seed"] == 1 and 0 <= result["heldout_goal_score"] <= 1 and result["heldout_goals"] >= 1
+    assert (
+        result["goal_seed"] == 1 and 0 <= result["heldout_goal_score"] <= 1 and result["heldout_goals"] >= 1
+    )
     rollouts = pd.read_csv(tmp_path / "r_seed1.csv")  # one row per rollout, its score and steps
     assert len(rollouts) == result["heldout_goals"] * result["rollouts_per_goal"]
-    assert rollouts["score"].mean() == pytest.approx(result["heldout_goal_score"]) and (rollouts["steps"] > 0).all()
+    assert (
+        rollouts["score"].mean() == pytest.approx(result["heldout_goal_score"])
+        and (rollouts["steps"] > 0).all()
+    )
 
 
 def test_layer4_finetune_study_trains_through_layer4_and_logs_its_run(project, study, tmp_path):
@@ -235,7 +250,10 @@ def test_layer4_finetune_study_trains_through_layer4_and_logs_its_run(project, s
     assert result["s_per_step"] > 0 and 0 < result["keypoints.all_cameras.probe_block_xy_mae_m"] < 1
     assert FeatureMaps.load(tmp_path / "layer3_maps").shape("overhead")[0] == 256
     reloaded = VisualPolicy.load(tmp_path / "finetuned_policy")
-    assert reloaded.policy.model.config.trainable_stage == "layer4" and reloaded.encoder.config.map_stage == "layer3"
+    assert (
+        reloaded.policy.model.config.trainable_stage == "layer4"
+        and reloaded.encoder.config.map_stage == "layer3"
+    )
     client = MlflowClient(tracking_uri=f"sqlite:///{project / 'mlflow.db'}")
     experiment = client.get_experiment_by_name("cbet_pipeline").experiment_id
     runs = client.search_runs([experiment], filter_string="tags.`cbet.study` = 'layer4_finetune'")
@@ -269,13 +287,20 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     assert "cbet.comparison" in client.get_run(parent).data.tags
     children = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")
     assert sorted((c.data.tags["cbet.method"], c.data.tags["cbet.seed"]) for c in children) == sorted(
-        (m, s) for m in METHODS for s in ("0", "1"))
+        (m, s) for m in METHODS for s in ("0", "1")
+    )
     for method in METHODS:
-        mine = [c.data.metrics["heldout_goal_score"] for c in children if c.data.tags["cbet.method"] == method]
+        mine = [
+            c.data.metrics["heldout_goal_score"] for c in children if c.data.tags["cbet.method"] == method
+        ]
         row = table.set_index("method").loc[method]
         assert row["heldout_goal_score"] == pytest.approx(np.mean(mine))
-        assert client.get_run(parent).data.metrics[f"{method}.heldout_goal_score"] == pytest.approx(np.mean(mine))
-    first = next(c for c in children if c.data.tags["cbet.method"] == "gcbc" and c.data.tags["cbet.seed"] == "0")
+        assert client.get_run(parent).data.metrics[f"{method}.heldout_goal_score"] == pytest.approx(
+            np.mean(mine)
+        )
+    first = next(
+        c for c in children if c.data.tags["cbet.method"] == "gcbc" and c.data.tags["cbet.seed"] == "0"
+    )
     assert [a.path for a in client.list_artifacts(first.info.run_id, "videos/heldout")]
     assert {"policy", "videos"} <= {a.path for a in client.list_artifacts(first.info.run_id)}
 

@@ -42,7 +42,8 @@ def test_training_again_from_scratch_gives_the_same_policy_bits(project):
         for path, data in kept.items():
             path.unlink()
             path.write_bytes(data)
-    assert "up to date" in run_in(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout  # the same bits: nothing to rerun
+    # the same bits: nothing to rerun
+    assert "up to date" in run_in(["dvc", "status", *BLOCKPUSH_STAGES], project).stdout
 
 
 def test_kedro_and_torchrun_train_data_parallel_with_rank_zero_logging(project):
@@ -58,9 +59,14 @@ def test_kedro_and_torchrun_train_data_parallel_with_rank_zero_logging(project):
     experiment = client.get_experiment_by_name("cbet_pipeline").experiment_id
     two = "blockpush.train.distributed.nproc_per_node=2,blockpush.train.optimization.num_threads=1"
     try:
-        run_in(["kedro", "run", "--pipelines", "train", "--namespaces", "blockpush", "--params", two], project)
+        run_in(
+            ["kedro", "run", "--pipelines", "train", "--namespaces", "blockpush", "--params", two], project
+        )
         run = client.search_runs([experiment], order_by=["attributes.start_time DESC"], max_results=1)[0]
-        assert run.info.run_name == "train" and run.data.params["blockpush.train.distributed.nproc_per_node"] == "2"
+        assert (
+            run.info.run_name == "train"
+            and run.data.params["blockpush.train.distributed.nproc_per_node"] == "2"
+        )
         assert [m.step for m in client.get_metric_history(run.info.run_id, "train.train_loss")] == [0, 1]
         policy = Policy.load(project / "data/06_models/blockpush/cbet")
         assert policy.metadata["epochs"] == 2
@@ -85,7 +91,8 @@ def test_dvc_exp_run_with_a_changed_parameter(project):
          project)  # fmt: skip
     shown = run_in(["dvc", "exp", "show", "--csv"], project).stdout
     assert "heldout_goal_score" in shown and "blockpush.evaluate.seed" in shown
-    assert len([line for line in shown.splitlines() if line.strip()]) >= 3  # header, workspace/main, the experiment
+    # header, workspace/main, the experiment
+    assert len([line for line in shown.splitlines() if line.strip()]) >= 3
 
 
 def test_a_nonsense_parameter_fails_the_run_before_its_first_node_and_keeps_every_output(project):
@@ -94,7 +101,9 @@ def test_a_nonsense_parameter_fails_the_run_before_its_first_node_and_keeps_ever
     proc = run_in(["kedro", "run", "--pipelines", "bins,train", "--namespaces", "blockpush", "--params",
                  "blockpush.train.optimization.epochs=-1"], project, check=False)  # fmt: skip
     log = proc.stdout + proc.stderr
-    assert proc.returncode != 0 and "parameters blockpush.train: TrainConfig.epochs must be at least 1" in log, log[-3000:]
+    assert (
+        proc.returncode != 0 and "parameters blockpush.train: TrainConfig.epochs must be at least 1" in log
+    ), log[-3000:]
     assert "Running node" not in log
     assert [files_under(d) for d in outputs] == before
 
@@ -110,7 +119,9 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
     victim.unlink()  # DVC links outs from its cache: replace the file, never write through it
     np.savez(victim, **streams)
     try:
-        proc = run_in(["kedro", "run", "--pipeline", "ingest", "--namespaces", "blockpush"], project, check=False)  # singular form too
+        proc = run_in(
+            ["kedro", "run", "--pipeline", "ingest", "--namespaces", "blockpush"], project, check=False
+        )  # singular form too
         assert proc.returncode != 0
         log = proc.stdout + proc.stderr
         assert "episode_000003" in log and "NaN" in log
@@ -123,9 +134,6 @@ def test_bad_episode_stops_kedro_ingest_and_writes_nothing(project):
     finally:
         victim.unlink()
         victim.write_bytes(saved)
-
-
-
 
 
 def test_an_import_source_through_dvc_is_the_ingest_stages_dependency(project):

@@ -34,7 +34,6 @@ from tests.toy_dataset import TOY, TOY_OFFLINE, toy_parameters
 pytestmark = pytest.mark.integration
 
 
-
 @pytest.fixture
 def toy_project(tmp_path, monkeypatch):
     """The project's configuration in a fresh folder (data and mlflow.db land there), with the
@@ -59,7 +58,9 @@ def toy_project(tmp_path, monkeypatch):
 
 def _run(root: Path, name: str, stages: list[str], params: dict | None = None) -> None:
     params = toy_parameters(name) if params is None else params
-    with KedroSession.create(project_path=root, env="tiny", runtime_params={name: params} if params else {}) as session:
+    with KedroSession.create(
+        project_path=root, env="tiny", runtime_params={name: params} if params else {}
+    ) as session:
         session.run(pipeline_names=stages, namespaces=[name])
     while mlflow.active_run() is not None:  # the next run logs its own parameters, not into this one
         mlflow.end_run()
@@ -124,7 +125,12 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     metrics = json.loads((root / "data/08_reporting/kitchen/evaluation_metrics.json").read_text())
     assert 0.0 <= metrics["heldout_goal_score"] <= 4.0
     assert metrics["heldout_goal_fraction"] == pytest.approx(metrics["heldout_goal_score"] / 4)
-    assert {"heldout_kettle_rate", "heldout_extra_tasks", "train_order_match_rate", "scripted_goal_score"} <= set(metrics)
+    assert {
+        "heldout_kettle_rate",
+        "heldout_extra_tasks",
+        "train_order_match_rate",
+        "scripted_goal_score",
+    } <= set(metrics)
     goals = json.loads((root / "data/08_reporting/kitchen/goal_set_heldout.json").read_text())
     assert all(sum(g["outcome"]) == 4 and len(g["first_reached"]) == 7 for g in goals["goals"])
     results = json.loads((root / "data/07_model_output/kitchen/compare/cbet_labels/results.json").read_text())
@@ -134,21 +140,32 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     exported = minari.MinariDataset(root / "data/09_export/kitchen/minari/cbet/kitchen/play-v0/data")
     assert exported.total_episodes == episodes.num_rows == 4
     info = json.loads((root / "data/09_export/kitchen/lerobot/meta/info.json").read_text())
-    assert info["codebase_version"] == "v3.0" and info["total_frames"] == sum(episodes.column("length").to_pylist())
+    assert info["codebase_version"] == "v3.0" and info["total_frames"] == sum(
+        episodes.column("length").to_pylist()
+    )
 
     # the same play as a Minari dataset in FrankaKitchen-v1's own layout (the paper's
     # D4RL/kitchen datasets), picked in the catalog: ingest -> bins -> train -> evaluate from it
-    raw = [read_episode(d, load_frames=False) for d in sorted((root / "data/01_raw/kitchen").glob("episode_*"))]
+    raw = [
+        read_episode(d, load_frames=False) for d in sorted((root / "data/01_raw/kitchen").glob("episode_*"))
+    ]
     write_franka_kitchen_minari(raw, root / "data/01_raw/kitchen_minari", "D4RL/kitchen/tiny-v2")
     source = {"type": "cbet_pipeline.datasets.foreign.MinariSourceDataset", "dataset_id": "D4RL/kitchen/tiny-v2",
               "datasets_path": "data/01_raw/kitchen_minari"}  # fmt: skip
     (root / "conf/tiny/catalog.yml").write_text(yaml.safe_dump({"kitchen.raw_recordings": source}))
     # Minari carries no splits: by name hash, episode 3 (the held-out combination's) is validation
-    _run(root, "kitchen", ["ingest", "bins", "train", "evaluate"], params={"ingest": {"validation_fraction": 0.6}})
+    _run(
+        root,
+        "kitchen",
+        ["ingest", "bins", "train", "evaluate"],
+        params={"ingest": {"validation_fraction": 0.6}},
+    )
     episodes = read_table(root / "data/02_intermediate/kitchen/episodes.parquet")
     assert set(episodes.column("source").to_pylist()) == {"minari:D4RL/kitchen/tiny-v2"}
     assert episodes.column("split").to_pylist() == ["train", "train", "train", "validation"]
-    assert episodes.column("tasks_completed").to_pylist() == [e.metadata["extra"]["tasks_completed"] for e in raw]
+    assert episodes.column("tasks_completed").to_pylist() == [
+        e.metadata["extra"]["tasks_completed"] for e in raw
+    ]
     metrics = json.loads((root / "data/08_reporting/kitchen/evaluation_metrics.json").read_text())
     assert 0.0 <= metrics["heldout_goal_score"] <= 4.0 and metrics["heldout_rollouts"] > 0
 
@@ -169,19 +186,33 @@ def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_pr
     assert policy.cameras == ("topdown",)
     assert policy.encoder.config.proprio_dim == 0  # camera only (the speed beside it did worse)
     metrics = json.loads((root / "data/08_reporting/fork/visual/evaluation_metrics.json").read_text())
-    assert {"heldout_route_goal_score", "heldout_goal_area_goal_score", "unconditional_route_goal_score"} <= set(metrics)
-    assert "train_goal_score" not in metrics  # the fork's evaluate_visual skips the training goals (train_reference)
+    assert {
+        "heldout_route_goal_score",
+        "heldout_goal_area_goal_score",
+        "unconditional_route_goal_score",
+    } <= set(metrics)
+    # the fork's evaluate_visual skips the training goals (train_reference)
+    assert "train_goal_score" not in metrics
     goals = json.loads((root / "data/08_reporting/fork/visual/goal_set_heldout.json").read_text())
     assert [g["kind"] for g in goals["goals"]] == ["route", "route", "goal_area"]
     confusion = (root / "data/08_reporting/fork/visual/evaluation_mode_confusion.md").read_text()
     assert "route:left" in confusion and "route:right" in confusion and "goal_area" in confusion
     results = json.loads((root / "data/07_model_output/fork/compare_visual/cbet/results.json").read_text())
     (seed,) = results["seeds"]
-    assert results["comparison_id"].startswith("visual-") and 0.0 <= seed["metrics"]["heldout_goal_score"] <= 1.0
+    assert (
+        results["comparison_id"].startswith("visual-") and 0.0 <= seed["metrics"]["heldout_goal_score"] <= 1.0
+    )
     assert "train_goal_score" not in seed["metrics"]  # and so does its comparison
-    assert isinstance(load_policy(root / "data/07_model_output/fork/compare_visual/cbet/runs/seed0/policy"), VisualPolicy)
+    assert isinstance(
+        load_policy(root / "data/07_model_output/fork/compare_visual/cbet/runs/seed0/policy"), VisualPolicy
+    )
     # what the embeddings say about the speed, from one frame and from its change over a frame
     capsys.readouterr()
-    assert embedding_probe.main(["--root", str(root), "--dataset", "fork", "--columns", "speed", "--motion", "1"]) == 0
+    assert (
+        embedding_probe.main(
+            ["--root", str(root), "--dataset", "fork", "--columns", "speed", "--motion", "1"]
+        )
+        == 0
+    )
     (probe,) = [json.loads(line) for line in capsys.readouterr().out.splitlines() if line.startswith("{")]
     assert probe["motion_lag"] == 1 and probe["validation_frames"] > 0 and probe["speed"]["mae"] > 0

@@ -8,8 +8,18 @@ from cbet_pipeline.models.cbet import CBeT, CBeTConfig, bet_loss, focal_loss, ne
 
 
 def tiny_config(**kw) -> CBeTConfig:
-    base = dict(obs_dim=6, action_dim=2, n_bins=4, window=4, goal_length=2, n_layer=2, n_head=2, n_embd=16,
-                dropout=0.0, offset_loss_scale=10.0)
+    base = dict(
+        obs_dim=6,
+        action_dim=2,
+        n_bins=4,
+        window=4,
+        goal_length=2,
+        n_layer=2,
+        n_head=2,
+        n_embd=16,
+        dropout=0.0,
+        offset_loss_scale=10.0,
+    )
     return CBeTConfig(**{**base, **kw})
 
 
@@ -86,7 +96,9 @@ def test_latest_only_dims_are_seen_at_the_last_step_alone():
     latest = obs.clone()
     latest[:, -1, 4:] += 5.0  # the current speed: seen
     assert not torch.allclose(model(latest, goal)[0][:, -1], logits[:, -1])
-    torch.testing.assert_close(model.forward_last(latest, goal)[0], model(latest, goal)[0][:, -1], rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(
+        model.forward_last(latest, goal)[0], model(latest, goal)[0][:, -1], rtol=1e-5, atol=1e-6
+    )
 
 
 def test_goal_tokens_condition_every_output():
@@ -175,6 +187,8 @@ def test_goal_dropout_trains_some_batches_without_their_goal():
     seen = {round(float(model.losses(batch, centers)["loss"]), 5) for _ in range(40)}
     assert seen == {round(float(with_goal), 5), round(float(without), 5)}  # both kinds of batch happen
     model.eval()
-    assert all(float(model.losses(batch, centers)["loss"]) == pytest.approx(float(with_goal)) for _ in range(5))
+    assert all(
+        float(model.losses(batch, centers)["loss"]) == pytest.approx(float(with_goal)) for _ in range(5)
+    )
     with pytest.raises(ValueError, match="goal_dropout"):
         tiny_config(goal_dropout=1.0)

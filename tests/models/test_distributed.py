@@ -81,9 +81,12 @@ def test_two_ranks_train_the_weights_of_one_process_and_resume_after_a_kill(play
     parallel = RECIPE.fit(steps, episodes, centers, distributed=TWO)
     assert parallel.result.world_size == 2 and parallel.data is None
     assert len(parallel.result.history) == 3 and "validation_loss" in parallel.result.history[-1]
-    for (name, a), b in zip(alone.policy.model.state_dict().items(), parallel.policy.model.state_dict().values()):
+    for (name, a), b in zip(
+        alone.policy.model.state_dict().items(), parallel.policy.model.state_dict().values()
+    ):
         torch.testing.assert_close(b, a, rtol=0, atol=1e-5, msg=name)
-    for a, b in zip(alone.result.history, parallel.result.history):  # the global batch means, as one process logs
+    # the global batch means, as one process logs
+    for a, b in zip(alone.result.history, parallel.result.history):
         assert b["train_loss"] == pytest.approx(a["train_loss"], rel=1e-5)
 
     checkpoint = tmp_path / "checkpoint.pt"
@@ -93,7 +96,9 @@ def test_two_ranks_train_the_weights_of_one_process_and_resume_after_a_kill(play
     assert torch.load(checkpoint, weights_only=True)["epoch"] == 1
     resumed = RECIPE.fit(steps, episodes, centers, distributed=TWO, checkpoint_path=checkpoint)
     assert resumed.result.resumed_from_epoch == 2
-    for (name, a), b in zip(parallel.policy.model.state_dict().items(), resumed.policy.model.state_dict().values()):
+    for (name, a), b in zip(
+        parallel.policy.model.state_dict().items(), resumed.policy.model.state_dict().values()
+    ):
         torch.testing.assert_close(b, a, rtol=0, atol=1e-6, msg=name)
 
 

@@ -73,7 +73,13 @@ def test_the_heads_learn_through_the_policy_loss():
     sampler = WindowSampler(low, rng.normal(0, 0.01, (rows, 2)).astype(np.float32), np.array([0, 20]),
                             np.array([20, 20]), 2, 2, ObservationProcessor(Normalizer.fit(low)), centers, maps=maps)  # fmt: skip
     batch = sampler.batch(torch.arange(4))
-    assert batch.obs_maps["overhead"].shape == (4, 2, 4, 3, 3) and batch.goal_maps["front"].shape == (4, 2, 4, 3, 3)
+    assert batch.obs_maps["overhead"].shape == (4, 2, 4, 3, 3) and batch.goal_maps["front"].shape == (
+        4,
+        2,
+        4,
+        3,
+        3,
+    )
     loss = model.losses(batch, torch.as_tensor(centers))["loss"]
     loss.backward()
     assert model.keypoint_heads["overhead"].project.weight.grad.abs().sum() > 0
@@ -85,9 +91,13 @@ def test_the_heads_learn_through_the_policy_loss():
 
 def test_a_config_whose_sizes_disagree_is_refused():
     with pytest.raises(ValueError, match="obs_dim"):
-        KeypointCBeTConfig(obs_dim=10, action_dim=2, cameras=["overhead"], map_shape=[4, 3, 3], keypoints=3, low_dim=2)
+        KeypointCBeTConfig(
+            obs_dim=10, action_dim=2, cameras=["overhead"], map_shape=[4, 3, 3], keypoints=3, low_dim=2
+        )
     with pytest.raises(ValueError, match="map_shape"):
-        KeypointCBeTConfig(obs_dim=8, action_dim=2, cameras=["overhead"], map_shape=[4, 3], keypoints=3, low_dim=2)
+        KeypointCBeTConfig(
+            obs_dim=8, action_dim=2, cameras=["overhead"], map_shape=[4, 3], keypoints=3, low_dim=2
+        )
 
 
 @pytest.mark.slow

@@ -32,7 +32,9 @@ def tiny_policy(architecture: str = "cbet", n_embd: int = 8, seed: int = 0) -> P
                                 n_layer=1, n_head=1, n_embd=n_embd, obs_keep=[0, 1, 2], goal_keep=[0, 1]))  # fmt: skip
     else:
         model = GCBC(GCBCConfig(obs_dim=OBS_DIM, action_dim=ACTION_DIM, hidden=8, n_layer=1))
-    normalizer = Normalizer(rng.normal(size=OBS_DIM).astype(np.float32), rng.uniform(0.5, 2, OBS_DIM).astype(np.float32))
+    normalizer = Normalizer(
+        rng.normal(size=OBS_DIM).astype(np.float32), rng.uniform(0.5, 2, OBS_DIM).astype(np.float32)
+    )
     return Policy(model, normalizer, rng.normal(size=(N_BINS, ACTION_DIM)).astype(np.float32), seed=seed)
 
 
@@ -83,7 +85,10 @@ DAMAGED_CONFIGS = {
     "missing_model": (delete("model"), "model"),
     "missing_bin_centers": (delete("bin_centers"), "bin_centers"),
     "too_few_bin_centers": (set_in("bin_centers", lambda c: c[:-1]), "bin_centers"),
-    "bin_centers_of_wrong_width": (set_in("bin_centers", lambda c: [row + [0.0] for row in c]), "bin_centers"),
+    "bin_centers_of_wrong_width": (
+        set_in("bin_centers", lambda c: [row + [0.0] for row in c]),
+        "bin_centers",
+    ),
     "nan_bin_center": (set_in("bin_centers", lambda c: [[math.nan, 0.0]] + c[1:]), "bin_centers"),
     "obs_keep_past_obs_dim": (set_in("model", "obs_keep", [0, OBS_DIM]), "obs_keep"),
     "negative_obs_keep": (set_in("model", "obs_keep", [0, -1]), "obs_keep"),
@@ -163,7 +168,9 @@ def _peak_rss_mb_of(code: str) -> tuple[float, str]:
     import sys
 
     script = f"import resource\n{code}\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)"
-    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True
+    ).stdout
     *lines, peak = out.strip().splitlines()
     return float(peak), lines[-1] if lines else ""
 
@@ -191,8 +198,14 @@ HOSTILE_SIZES = {
     "n_layer_1e6": (lambda d: edit_config(d, set_in("model", "n_layer", 10**6)), "parameters"),
     "window_2e6": (lambda d: edit_config(d, set_in("model", "window", 2 * 10**6)), "parameters"),
     "compressed_zeros": (_zeros_bomb, "bytes of tensors (uncompressed)"),
-    "nested_200000_deep": (lambda d: (d / "config.json").write_text("[" * 200_000 + "]" * 200_000), "nested too deep"),
-    "not_utf8": (lambda d: (d / "config.json").write_bytes(b'{"model": "\xff\xfe"}'), "cannot read the policy config"),
+    "nested_200000_deep": (
+        lambda d: (d / "config.json").write_text("[" * 200_000 + "]" * 200_000),
+        "nested too deep",
+    ),
+    "not_utf8": (
+        lambda d: (d / "config.json").write_bytes(b'{"model": "\xff\xfe"}'),
+        "cannot read the policy config",
+    ),
 }
 
 

@@ -12,7 +12,9 @@ from tests.conftest import PROJECT_ROOT
 
 
 def _params(stage: str) -> dict:
-    return yaml.safe_load((PROJECT_ROOT / f"conf/base/parameters_{stage}.yml").read_text())["blockpush"][stage]
+    return yaml.safe_load((PROJECT_ROOT / f"conf/base/parameters_{stage}.yml").read_text())["blockpush"][
+        stage
+    ]
 
 
 def test_unknown_keys_are_refused_wherever_they_are():
@@ -42,10 +44,15 @@ def test_visual_chain_and_methods_are_the_train_recipe_with_their_overrides():
     visual = VisualTrainStageConfig.from_params(_params("train"), _params("train_visual")).recipe
     assert visual.model == {**recipe.model, "obs_keep": None, "goal_keep": None, "input_noise": 0.0}
     # the visual recipe keeps its own learning rate; what it does not set comes from the train recipe
-    assert visual.train_config().epochs == 80 and visual.train_config().lr == 0.001 != recipe.train_config().lr
+    assert (
+        visual.train_config().epochs == 80 and visual.train_config().lr == 0.001 != recipe.train_config().lr
+    )
     assert visual.train_config().batch_size == recipe.train_config().batch_size
     compare = _params("compare")
-    specs = {m: MethodSpec.from_params(m, block, recipe, compare["common"]) for m, block in compare["methods"].items()}
+    specs = {
+        m: MethodSpec.from_params(m, block, recipe, compare["common"])
+        for m, block in compare["methods"].items()
+    }
     assert specs["cbet"].model == recipe.model and specs["cbet"].train_config(2).epochs == 35
     assert specs["bet"].model == {**recipe.model, "conditioning": "none"}
     assert specs["gcbc"].train_config(0).batch_size == 256 and specs["gcbc"].goal_rule == "random_future"
@@ -63,19 +70,40 @@ def test_visual_chain_and_methods_are_the_train_recipe_with_their_overrides():
         ("train", {"optimization": {"num_threads": 0}}, "TrainConfig.num_threads must be at least 1"),
         ("train", {"model": {"window": "5"}}, "CBeTConfig.window = '5': expected an integer"),
         ("bins", {"k": -1}, "BinsConfig.k must be at least 1, got -1"),
-        ("ingest", {"validation_fraction": 1.5}, "IngestConfig.validation_fraction must lie in [0, 1), got 1.5"),
+        (
+            "ingest",
+            {"validation_fraction": 1.5},
+            "IngestConfig.validation_fraction must lie in [0, 1), got 1.5",
+        ),
         ("ingest", {"validation_fraction": -0.5}, "IngestConfig.validation_fraction must lie in [0, 1)"),
-        ("ingest", {"steps_row_group_size": 1024}, "unknown IngestConfig parameters ['steps_row_group_size']"),
+        (
+            "ingest",
+            {"steps_row_group_size": 1024},
+            "unknown IngestConfig parameters ['steps_row_group_size']",
+        ),
     ],
-    ids=["epochs-negative", "epochs-text", "epochs-fraction", "lr-nan", "batch-0", "threads-0", "window-text", "k-negative",
-         "validation-above-1", "validation-negative", "ignored-key"],
+    ids=[
+        "epochs-negative",
+        "epochs-text",
+        "epochs-fraction",
+        "lr-nan",
+        "batch-0",
+        "threads-0",
+        "window-text",
+        "k-negative",
+        "validation-above-1",
+        "validation-negative",
+        "ignored-key",
+    ],
 )
 def test_nonsense_parameters_fail_the_pipeline_before_its_first_node(block, changes, problem):
     """What `kedro run` checks before any node (ParameterCheckHooks): the block is named, and
     nothing is loaded from the catalog but parameters."""
     params = {s: _params(s) for s in ("ingest", "bins", "train", "train_visual", "evaluate")}
     pipelines = register_pipelines()
-    chain = (pipelines["ingest"] + pipelines["bins"] + pipelines["train"]).only_nodes_with_namespaces(["blockpush"])
+    chain = (pipelines["ingest"] + pipelines["bins"] + pipelines["train"]).only_nodes_with_namespaces(
+        ["blockpush"]
+    )
 
     def load(name: str):
         assert name.startswith("params:blockpush."), name

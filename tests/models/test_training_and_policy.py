@@ -15,8 +15,19 @@ def setup(epochs=3, **model_kw):
 
     bins = fit_action_bins(split_arrays(steps, episodes, "train")["actions"], k=4)
     data = build_training_data(steps, episodes, bins.centers, window=3, goal_length=2, goal_keep=[0, 1])
-    cfg = CBeTConfig(obs_dim=4, action_dim=2, n_bins=4, window=3, goal_length=2, n_layer=1, n_head=2, n_embd=16,
-                     offset_loss_scale=1.0, goal_keep=[0, 1], **model_kw)
+    cfg = CBeTConfig(
+        obs_dim=4,
+        action_dim=2,
+        n_bins=4,
+        window=3,
+        goal_length=2,
+        n_layer=1,
+        n_head=2,
+        n_embd=16,
+        offset_loss_scale=1.0,
+        goal_keep=[0, 1],
+        **model_kw,
+    )
     return data, bins, cfg, TrainConfig(epochs=epochs, batch_size=8, lr=1e-3, validation_batches=2)
 
 
@@ -40,15 +51,25 @@ def test_interrupted_training_resumes_from_the_last_checkpoint(tmp_path):
 
     torch.manual_seed(0)
     first = CBeT(cfg)
-    part = train(first, data.train, data.validation, bins.centers, tc, checkpoint_path=ckpt, data_fingerprint="d",
-                 stop_after_epochs=2)  # "interrupted" after two epochs
+    part = train(
+        first,
+        data.train,
+        data.validation,
+        bins.centers,
+        tc,
+        checkpoint_path=ckpt,
+        data_fingerprint="d",
+        stop_after_epochs=2,
+    )  # "interrupted" after two epochs
     assert len(part.history) == 2 and ckpt.is_file()
     saved = torch.load(ckpt, weights_only=True)
     assert saved["epoch"] == 1 and "optimizer" in saved
 
     torch.manual_seed(123)  # a new process: different seed state, fresh weights
     second = CBeT(cfg)
-    resumed = train(second, data.train, data.validation, bins.centers, tc, checkpoint_path=ckpt, data_fingerprint="d")
+    resumed = train(
+        second, data.train, data.validation, bins.centers, tc, checkpoint_path=ckpt, data_fingerprint="d"
+    )
     assert resumed.resumed_from_epoch == 2
     assert [r["epoch"] for r in resumed.history] == [0, 1, 2, 3]
     for a, b in zip(straight.state_dict().values(), second.state_dict().values()):
@@ -111,7 +132,8 @@ def test_weights_file_holds_only_tensors(tmp_path):
 
 
 def test_rows_of_ended_episodes_are_not_computed_and_the_others_act_as_before():
-    data, bins, cfg, _ = setup(action_head="continuous")  # deterministic: the same actions with or without the mask
+    # deterministic: the same actions with or without the mask
+    data, bins, cfg, _ = setup(action_head="continuous")
     policy = Policy(CBeT(cfg), data.normalizer, bins.centers, seed=0)
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(3, 5, 4)).astype(np.float32)

@@ -23,19 +23,39 @@ def make_tables(lengths=(20, 15, 30, 12), splits=("train", "validation", "train"
     state[:, 1] = np.concatenate([np.arange(k) for k in lengths])
     action = rng.normal(size=(n, 2)).astype(np.float32)
     action[episode == 1] += 100.0  # validation actions are far away from the rest
-    steps = pa.table({"episode_index": pa.array(episode.astype(np.int32)), "state": fixed_size_list(state),
-                      "action": fixed_size_list(action)})
+    steps = pa.table(
+        {
+            "episode_index": pa.array(episode.astype(np.int32)),
+            "state": fixed_size_list(state),
+            "action": fixed_size_list(action),
+        }
+    )
     first = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-    episodes = pa.table({"episode_index": pa.array(np.arange(len(lengths), dtype=np.int32)),
-                         "first_row": pa.array(first), "length": pa.array(np.array(lengths, np.int32)),
-                         "split": pa.array(list(splits)), "mode": pa.array(np.zeros(len(lengths), np.int32))})
+    episodes = pa.table(
+        {
+            "episode_index": pa.array(np.arange(len(lengths), dtype=np.int32)),
+            "first_row": pa.array(first),
+            "length": pa.array(np.array(lengths, np.int32)),
+            "split": pa.array(list(splits)),
+            "mode": pa.array(np.zeros(len(lengths), np.int32)),
+        }
+    )
     return steps, episodes
 
 
 def raw_sampler(arrays, window=3, goal_length=2, rule="random_future"):
     identity = Normalizer(np.zeros(4, np.float32), np.ones(4, np.float32))
-    return WindowSampler(arrays["states"], arrays["actions"], arrays["first_row"], arrays["length"], window,
-                         goal_length, ObservationProcessor(identity), np.zeros((3, 2), np.float32), rule)
+    return WindowSampler(
+        arrays["states"],
+        arrays["actions"],
+        arrays["first_row"],
+        arrays["length"],
+        window,
+        goal_length,
+        ObservationProcessor(identity),
+        np.zeros((3, 2), np.float32),
+        rule,
+    )
 
 
 @pytest.mark.parametrize("rule", ["random_future", "episode_end"])
@@ -94,8 +114,16 @@ def test_masks_zero_dims_after_normalisation():
     steps, episodes = make_tables()
     arrays = split_arrays(steps, episodes, "train")
     norm = Normalizer.fit(arrays["states"])
-    sampler = WindowSampler(arrays["states"], arrays["actions"], arrays["first_row"], arrays["length"], 3, 2,
-                            ObservationProcessor(norm, obs_keep=[0, 1], goal_keep=[2]), np.zeros((3, 2), np.float32))
+    sampler = WindowSampler(
+        arrays["states"],
+        arrays["actions"],
+        arrays["first_row"],
+        arrays["length"],
+        3,
+        2,
+        ObservationProcessor(norm, obs_keep=[0, 1], goal_keep=[2]),
+        np.zeros((3, 2), np.float32),
+    )
     b = sampler.batch(torch.arange(5))
     assert (b.obs[..., 2:] == 0).all() and (b.goal[..., [0, 1, 3]] == 0).all()
     assert b.goal[..., 2].abs().sum() > 0
@@ -131,7 +159,9 @@ def test_bins_round_trip_and_reject_bad_files(tmp_path):
     bins.save(tmp_path / "bins.json")
     again = ActionBins.load(tmp_path / "bins.json")
     np.testing.assert_array_equal(again.centers, bins.centers)
-    (tmp_path / "bad.json").write_text('{"k": 2, "centers": [[1, NaN], [0, 0]], "inertia": 1, "n_actions": 3, "seed": 0}')
+    (tmp_path / "bad.json").write_text(
+        '{"k": 2, "centers": [[1, NaN], [0, 0]], "inertia": 1, "n_actions": 3, "seed": 0}'
+    )
     with pytest.raises(ValueError, match="bad.json"):
         ActionBins.load(tmp_path / "bad.json")
     with pytest.raises(ValueError, match="at least k"):

@@ -69,7 +69,9 @@ def mlflow_store(work):
 
 @pytest.fixture(scope="package")
 def collected(params) -> dict[str, Any]:
-    return run_in_memory(collect.create_pipeline(), {"dataset_description": TOY, "params:collect": params["collect"]})
+    return run_in_memory(
+        collect.create_pipeline(), {"dataset_description": TOY, "params:collect": params["collect"]}
+    )
 
 
 @pytest.fixture(scope="package")
@@ -81,7 +83,9 @@ def ingested(collected, params) -> dict[str, Any]:
 
 @pytest.fixture(scope="package")
 def binned(ingested, params) -> dict[str, Any]:
-    return run_in_memory(bins.create_pipeline(), {"play_tables": ingested["play_tables"], "params:bins": params["bins"]})
+    return run_in_memory(
+        bins.create_pipeline(), {"play_tables": ingested["play_tables"], "params:bins": params["bins"]}
+    )
 
 
 @pytest.fixture(scope="package")

@@ -17,8 +17,13 @@ def test_writer_reader_parquet_round_trip_is_exact(tmp_path):
     ts = np.arange(steps) * 0.1 + 1234.5
     frames = {c: rng.integers(0, 256, (steps, 24, 32, 3), dtype=np.uint8) for c in ("overhead", "front")}
     root = tmp_path / "raw"
-    with EpisodeWriter(root / "episode_000000", "test/Env-v0", 10, 42,
-                       [CameraSpec("overhead", 32, 24), CameraSpec("front", 32, 24)]) as w:
+    with EpisodeWriter(
+        root / "episode_000000",
+        "test/Env-v0",
+        10,
+        42,
+        [CameraSpec("overhead", 32, 24), CameraSpec("front", 32, 24)],
+    ) as w:
         for t in range(steps):
             w.add_step(ts[t], state[t], action[t], {c: frames[c][t] for c in frames})
 

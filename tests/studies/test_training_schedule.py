@@ -9,10 +9,14 @@ pytestmark = pytest.mark.slow  # the studies' own pieces (studies/), not the lib
 
 def test_a_schedule_overrides_only_what_it_names():
     assert schedule_params("blockpush", 25, 1, None, None, None) == (
-        "blockpush.train.optimization.epochs=25,blockpush.train.optimization.num_threads=1")
+        "blockpush.train.optimization.epochs=25,blockpush.train.optimization.num_threads=1"
+    )
     assert schedule_params("kitchen", 5, None, 128, 0.002, 100).split(",") == [
-        "kitchen.train.optimization.epochs=5", "kitchen.train.optimization.batch_size=128",
-        "kitchen.train.optimization.lr=0.002", "kitchen.train.optimization.warmup_steps=100"]
+        "kitchen.train.optimization.epochs=5",
+        "kitchen.train.optimization.batch_size=128",
+        "kitchen.train.optimization.lr=0.002",
+        "kitchen.train.optimization.warmup_steps=100",
+    ]
 
 
 def test_linked_inputs_have_the_sources_bytes_and_the_digest_sees_a_changed_file(tmp_path):

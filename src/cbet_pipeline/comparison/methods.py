@@ -39,7 +39,9 @@ class MethodSpec:
     description: str = ""
 
     @classmethod
-    def from_params(cls, name: str, method: dict[str, Any], base: TrainingRecipe, common: dict[str, Any]) -> MethodSpec:
+    def from_params(
+        cls, name: str, method: dict[str, Any], base: TrainingRecipe, common: dict[str, Any]
+    ) -> MethodSpec:
         """A method block of parameters_compare.yml: `base` with `common.optimization`, then the
         method's own recipe keys, applied."""
         overrides = {k: v for k, v in method.items() if k not in NOT_RECIPE_KEYS}
@@ -65,14 +67,22 @@ class MethodSpec:
 
     def with_threads(self, threads: int) -> MethodSpec:
         """The same method trained with `threads` torch threads (seeds run side by side)."""
-        recipe = dataclasses.replace(self.recipe, optimization={**self.recipe.optimization, "num_threads": threads})
+        recipe = dataclasses.replace(
+            self.recipe, optimization={**self.recipe.optimization, "num_threads": threads}
+        )
         return dataclasses.replace(self, recipe=recipe)
 
     def params(self) -> dict[str, str]:
         """Flat MLflow params of the child run."""
-        flat = {"method": self.name, "architecture": self.architecture, "goal_rule": self.goal_rule,
-                "temperature": str(self.temperature)}
-        flat.update({f"model.{k}": json.dumps(v) if isinstance(v, list) else str(v) for k, v in self.model.items()})
+        flat = {
+            "method": self.name,
+            "architecture": self.architecture,
+            "goal_rule": self.goal_rule,
+            "temperature": str(self.temperature),
+        }
+        flat.update(
+            {f"model.{k}": json.dumps(v) if isinstance(v, list) else str(v) for k, v in self.model.items()}
+        )
         flat.update({f"optimization.{k}": str(v) for k, v in self.optimization.items()})
         return flat
 
@@ -111,7 +121,9 @@ def run_method_seed(
     policy = fitted.policy if encoder is None else VisualPolicy(fitted.policy, encoder)
     if policy_dir is not None:
         policy.save(policy_dir)
-    config = dataclasses.replace(evaluate_config, seed=int(seed), unconditional_reference=False, scripted_reference=False)
+    config = dataclasses.replace(
+        evaluate_config, seed=int(seed), unconditional_reference=False, scripted_reference=False
+    )
     goals = {k: g.last_frames(policy.goal_length) for k, g in goal_sets.items()}
     report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, goal_sets=goals,
                                        observations=observations)  # fmt: skip
@@ -123,8 +135,14 @@ def run_method_seed(
         **{f"final_{k}": v for k, v in final.items() if k not in ("epoch", "lr")},
     }
     videos = [str(p) for r in report.results.values() for p in r.video_paths]
-    return SeedRecord(spec.name, int(seed), metrics, str(policy_dir) if policy_dir else None, videos,
-                      {**spec.params(), "seed": str(seed), "evaluate.workers": str(evaluate_config.workers)})
+    return SeedRecord(
+        spec.name,
+        int(seed),
+        metrics,
+        str(policy_dir) if policy_dir else None,
+        videos,
+        {**spec.params(), "seed": str(seed), "evaluate.workers": str(evaluate_config.workers)},
+    )
 
 
 def run_seeds(
@@ -174,5 +192,3 @@ def run_seeds(
         for future in as_completed(futures):
             on_record(future.result())
         return [f.result() for f in futures]
-
-

@@ -10,7 +10,9 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 
-def plot_comparison(table: pd.DataFrame, title: str = "goal-conditioned score per method", max_score: float = 1.0):
+def plot_comparison(
+    table: pd.DataFrame, title: str = "goal-conditioned score per method", max_score: float = 1.0
+):
     """Bars of the mean held-out goal score with 95% intervals, train-goal score beside them,
     on the dataset's own scale (0 to `max_score`); the paper's figure as a tick where known."""
     fig, ax = plt.subplots(figsize=(1.6 * max(len(table), 3) + 1.5, 3.8))

@@ -17,12 +17,16 @@ PARENT_TAG = "cbet.comparison"  # on the parent run: the comparison's id
 METHOD_TAG, SEED_TAG = "cbet.method", "cbet.seed"
 
 
-def parent_run(client: MlflowClient, experiment_id: str, cid: str, params: dict[str, Any] | None = None) -> str:
+def parent_run(
+    client: MlflowClient, experiment_id: str, cid: str, params: dict[str, Any] | None = None
+) -> str:
     """The parent run of comparison `cid`, created on first use (every method stage shares it)."""
     return find_or_create_parent_run(client, experiment_id, PARENT_TAG, cid, f"compare-{cid}", params)
 
 
-def log_seed_run(client: MlflowClient, experiment_id: str, parent_id: str, spec: MethodSpec, record: SeedRecord) -> str:
+def log_seed_run(
+    client: MlflowClient, experiment_id: str, parent_id: str, spec: MethodSpec, record: SeedRecord
+) -> str:
     """One child run per (method, seed): the method's params, every metric, its videos and policy."""
     return log_child_run(
         client, experiment_id, parent_id, f"{spec.name}-seed{record.seed}",
@@ -46,7 +50,9 @@ def latest_child_runs(client: MlflowClient, experiment_id: str, parent_id: str) 
 def records_from_child_runs(client: MlflowClient, experiment_id: str, parent_id: str) -> list[SeedRecord]:
     """The latest child run per (method, seed) of a parent, as records: what the table is built from."""
     latest = latest_child_runs(client, experiment_id, parent_id)
-    return [SeedRecord(method, seed, dict(latest[method, seed].data.metrics)) for method, seed in sorted(latest)]
+    return [
+        SeedRecord(method, seed, dict(latest[method, seed].data.metrics)) for method, seed in sorted(latest)
+    ]
 
 
 def reusable_records(client: MlflowClient, experiment_id: str, parent_id: str, spec: MethodSpec, seeds: list[int],
@@ -63,7 +69,9 @@ def reusable_records(client: MlflowClient, experiment_id: str, parent_id: str, s
         if run is None or any(run.data.params.get(k) != param_value(v) for k, v in wanted.items()):
             continue
         seed_dirs[seed].mkdir(parents=True, exist_ok=True)
-        download_artifacts(run_id=run.info.run_id, dst_path=str(seed_dirs[seed]), tracking_uri=client.tracking_uri)
+        download_artifacts(
+            run_id=run.info.run_id, dst_path=str(seed_dirs[seed]), tracking_uri=client.tracking_uri
+        )
         policy = seed_dirs[seed] / "policy"
         record = SeedRecord(spec.name, int(seed), dict(run.data.metrics), str(policy) if policy.is_dir() else None,
                             params=dict(run.data.params))  # fmt: skip

@@ -52,7 +52,9 @@ def run_method(task: DatasetDescription, spec: MethodSpec, steps: pa.Table, epis
     seed's metrics."""
     client = MlflowClient()
     experiment = active_experiment_id(client)
-    cid = comparison_key(episodes, goal_sets, common, bin_centers, observations if encoder is not None else None)
+    cid = comparison_key(
+        episodes, goal_sets, common, bin_centers, observations if encoder is not None else None
+    )
     parent = parent_run(client, experiment, cid, {"methods": method_names})
     if run_dir.exists():
         shutil.rmtree(run_dir)  # policies of an earlier comparison would mislead
@@ -85,13 +87,17 @@ def summarize(method_results: tuple[dict, ...], seeds: list[int], paper_scores: 
     chart, the flat metrics ("<method>.<metric>") and the parent run's id."""
     parents = {r["parent_run_id"] for r in method_results}
     if len(parents) != 1:
-        raise ValueError(f"method results belong to different comparisons {sorted(parents)}: re-run the methods")
+        raise ValueError(
+            f"method results belong to different comparisons {sorted(parents)}: re-run the methods"
+        )
     parent = parents.pop()
     client = MlflowClient()
     experiment = client.get_run(parent).info.experiment_id
     methods = [r["method"] for r in method_results]
     records = [r for r in records_from_child_runs(client, experiment, parent) if r.method in methods]
-    missing = [(m, s) for m in methods for s in seeds if not any(r.method == m and r.seed == s for r in records)]
+    missing = [
+        (m, s) for m in methods for s in seeds if not any(r.method == m and r.seed == s for r in records)
+    ]
     if missing:
         raise ValueError(f"MLflow has no child runs for {missing} under comparison run {parent}")
     table = summary_table([r for r in records if r.seed in set(seeds)], methods, paper_scores)

@@ -67,7 +67,8 @@ def table_markdown(table: pd.DataFrame) -> str:
     for r in table.itertuples(index=False):
         ci = "n/a" if math.isnan(r.ci95_low) else f"[{r.ci95_low:.3f}, {r.ci95_high:.3f}]"
         paper = "n/a" if math.isnan(r.paper) else f"{r.paper:.2f}"
-        entropy = "n/a" if math.isnan(r.heldout_mode_entropy) else f"{r.heldout_mode_entropy:.2f}"  # no play modes
+        # no play modes
+        entropy = "n/a" if math.isnan(r.heldout_mode_entropy) else f"{r.heldout_mode_entropy:.2f}"
         rows.append([r.method, r.seeds, f"{r.heldout_goal_score:.3f}", ci, f"{r.train_goal_score:.3f}", entropy,
                      r.per_seed_heldout, paper])  # fmt: skip
     return markdown_rows(header, rows) + "\n"

@@ -43,7 +43,9 @@ class Episodes:
         n = episodes.num_rows
         return cls(
             index=index,
-            name=tuple(episodes.column("episode_name").to_pylist() if "episode_name" in columns else map(str, index)),
+            name=tuple(
+                episodes.column("episode_name").to_pylist() if "episode_name" in columns else map(str, index)
+            ),
             first_row=episodes.column("first_row").to_numpy().astype(np.int64),
             length=episodes.column("length").to_numpy().astype(np.int64),
             split=np.asarray(episodes.column("split").to_pylist()),
@@ -61,7 +63,9 @@ class Episodes:
         if self.label is None:
             return mode_labels(self.mode[chosen], label_dim)
         if self.label.shape[1] != label_dim:
-            raise ValueError(f"the episodes' labels have {self.label.shape[1]} dims, the policy takes {label_dim}")
+            raise ValueError(
+                f"the episodes' labels have {self.label.shape[1]} dims, the policy takes {label_dim}"
+            )
         return self.label[chosen]
 
     def __len__(self) -> int:
@@ -80,7 +84,9 @@ class Episodes:
             chosen = np.flatnonzero(chosen)
         if len(chosen) == 0:
             return np.array([], np.int64)
-        return np.concatenate([np.arange(f, f + n) for f, n in zip(self.first_row[chosen], self.length[chosen])])
+        return np.concatenate(
+            [np.arange(f, f + n) for f, n in zip(self.first_row[chosen], self.length[chosen])]
+        )
 
     def row_mask(self, split: str, num_rows: int) -> np.ndarray:
         """[num_rows] bool: the steps-table rows of episodes in `split`."""

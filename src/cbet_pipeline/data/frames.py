@@ -28,7 +28,9 @@ def video_frame_numbers(steps: pa.Table, camera: str) -> np.ndarray:
     return steps.column(column).to_numpy().astype(np.int64)
 
 
-def iter_episode_frames(steps: pa.Table, raw_root: str | Path, camera: str) -> Iterator[tuple[slice, np.ndarray]]:
+def iter_episode_frames(
+    steps: pa.Table, raw_root: str | Path, camera: str
+) -> Iterator[tuple[slice, np.ndarray]]:
     """(row slice, uint8 frames) per run of rows of one episode in one video, in row order.
 
     Each file is decoded forward once while its rows come in order, whether it holds one
@@ -48,7 +50,9 @@ def iter_episode_frames(steps: pa.Table, raw_root: str | Path, camera: str) -> I
                 if cursor is not None:
                     cursor.close()
                 if not path.is_file():
-                    raise FileNotFoundError(f"{path}: video of camera {camera!r} is missing (rows {start}..{stop - 1})")
+                    raise FileNotFoundError(
+                        f"{path}: video of camera {camera!r} is missing (rows {start}..{stop - 1})"
+                    )
                 cursor = VideoCursor(path)
             try:
                 yield slice(start, stop), cursor.frames(numbers[start:stop])

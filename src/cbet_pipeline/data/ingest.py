@@ -34,7 +34,9 @@ class IngestConfig:
 
     def __post_init__(self) -> None:
         if not 0 <= self.validation_fraction < 1:
-            raise ValueError(f"IngestConfig.validation_fraction must lie in [0, 1), got {self.validation_fraction}")
+            raise ValueError(
+                f"IngestConfig.validation_fraction must lie in [0, 1), got {self.validation_fraction}"
+            )
         if self.workers < 1:
             raise ValueError(f"IngestConfig.workers must be at least 1, got {self.workers}")
 
@@ -69,8 +71,11 @@ def _read_numeric(job: tuple[str, tuple[str, ...], str, tuple[str, ...]]) -> dic
     path, required, dataset_root, allowed_roots = job
     try:
         ep = read_episode(
-            path, load_frames=False, required_cameras=list(required),
-            dataset_root=dataset_root, allowed_roots=allowed_roots,
+            path,
+            load_frames=False,
+            required_cameras=list(required),
+            dataset_root=dataset_root,
+            allowed_roots=allowed_roots,
         )
     except RecordingError as err:
         return {"path": path, "error": err.problem}
@@ -103,7 +108,9 @@ def ingest_recordings(raw_root: str | Path, config: IngestConfig) -> IngestResul
     results: list[dict] = []
     progress = progress_bar(total=len(jobs), desc="ingest", unit="ep")
     if config.workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(config.workers, mp_context=spawn_context(), initializer=die_with_parent) as pool:
+        with ProcessPoolExecutor(
+            config.workers, mp_context=spawn_context(), initializer=die_with_parent
+        ) as pool:
             for result in pool.map(_read_numeric, jobs, chunksize=4):
                 results.append(result)
                 progress.update()
@@ -137,7 +144,9 @@ def ingest_imported(imported: ImportedEpisodes, config: IngestConfig) -> IngestR
     if len(set(names)) != len(names):
         twice = next(n for n in names if names.count(n) > 1)
         raise DatasetFileError(imported.source, f"episode name {twice!r} appears twice")
-    return _tables_of_valid(list(imported.episodes), [], [e["path"] for e in imported.episodes], config, start)
+    return _tables_of_valid(
+        list(imported.episodes), [], [e["path"] for e in imported.episodes], config, start
+    )
 
 
 def _tables_of_valid(good: list[dict], bad: list[dict], order_of: list[str], config: IngestConfig,
@@ -210,11 +219,17 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
         files = [e["camera_files"].get(camera) for e in episodes]
         if None in files:
             raise RecordingError(
-                episodes[files.index(None)]["path"], f"camera {camera!r} was not decoded, so it cannot be referenced"
+                episodes[files.index(None)]["path"],
+                f"camera {camera!r} was not decoded, so it cannot be referenced",
             )
         # an import says where its videos are (LeRobot: files shared by episodes, at an offset)
-        refs = [e["camera_refs"][camera] if "camera_refs" in e else f"{n}/{f}" for e, n, f in zip(episodes, names, files)]
-        columns[f"{camera}_video"] = pa.array(np.repeat(np.array(refs, dtype=object), lengths), pa.string()).dictionary_encode()
+        refs = [
+            e["camera_refs"][camera] if "camera_refs" in e else f"{n}/{f}"
+            for e, n, f in zip(episodes, names, files)
+        ]
+        columns[f"{camera}_video"] = pa.array(
+            np.repeat(np.array(refs, dtype=object), lengths), pa.string()
+        ).dictionary_encode()
         if any("camera_offsets" in e for e in episodes):
             offsets = np.repeat([e.get("camera_offsets", {}).get(camera, 0) for e in episodes], lengths)
             columns[f"{camera}_frame"] = pa.array((offsets + frame_index).astype(np.int32))
@@ -240,8 +255,12 @@ def build_tables(episodes: list[dict], config: IngestConfig) -> tuple[pa.Table, 
             "mode": pa.array([int(x.get("mode", -1)) for x in extras], pa.int32()),
             "mode_name": pa.array([str(x.get("mode_name", "")) for x in extras]),
             "score": pa.array([float(np.nan if o.get("score") is None else o["score"]) for o in outcome]),
-            "tasks_attempted": pa.array([_str_list(x.get("tasks_attempted")) for x in extras], pa.list_(pa.string())),
-            "tasks_completed": pa.array([_str_list(x.get("tasks_completed")) for x in extras], pa.list_(pa.string())),
+            "tasks_attempted": pa.array(
+                [_str_list(x.get("tasks_attempted")) for x in extras], pa.list_(pa.string())
+            ),
+            "tasks_completed": pa.array(
+                [_str_list(x.get("tasks_completed")) for x in extras], pa.list_(pa.string())
+            ),
             **optional,
             "metadata_json": pa.array([json.dumps(m, sort_keys=True) for m in metas]),
         }
@@ -259,7 +278,9 @@ def _pinned_split(episode: dict, extra: dict) -> str | None:
     if split is None:
         return None
     if split not in (TRAIN, VALIDATION):
-        raise RecordingError(episode["path"], f"metadata extra.split is {split!r}; it must be {TRAIN!r} or {VALIDATION!r}")
+        raise RecordingError(
+            episode["path"], f"metadata extra.split is {split!r}; it must be {TRAIN!r} or {VALIDATION!r}"
+        )
     return str(split)
 
 

@@ -167,7 +167,9 @@ def check_table_pair(steps: pa.Table, episodes: pa.Table, where: str = "play tab
             f"{STEPS_FILE} holds {steps.num_rows} rows: the two tables are not from the same ingest"
         )
     episode_index = steps.column("episode_index").to_numpy()
-    if not np.array_equal(episode_index, np.repeat(np.arange(len(length), dtype=episode_index.dtype), length)):
+    if not np.array_equal(
+        episode_index, np.repeat(np.arange(len(length), dtype=episode_index.dtype), length)
+    ):
         raise PlayTablesError(f"{where}: {STEPS_FILE} episode_index does not follow {EPISODES_FILE}")
 
 
@@ -237,6 +239,7 @@ def _read_files(directory: Path) -> dict[str, bytes]:
     a swap between two reads cannot hand us files of two different publishes."""
     fd = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
     try:
+
         def read(name: str) -> bytes:
             with open(os.open(name, os.O_RDONLY, dir_fd=fd), "rb", closefd=True) as f:
                 return f.read()
@@ -259,7 +262,9 @@ def _read_files(directory: Path) -> dict[str, bytes]:
                 raise PlayTablesError(f"{directory / MANIFEST_FILE}: does not list {name}")
         foreign = [n for n in files if n not in (EPISODES_FILE, REPORT_FILE) and not _SHARD.fullmatch(n)]
         if foreign:
-            raise PlayTablesError(f"{directory / MANIFEST_FILE}: lists files that are not play tables: {foreign[:3]}")
+            raise PlayTablesError(
+                f"{directory / MANIFEST_FILE}: lists files that are not play tables: {foreign[:3]}"
+            )
         blobs = {name: read(name) for name in sorted(files)}  # part-00000, part-00001, ... in order
     finally:
         os.close(fd)

@@ -38,7 +38,9 @@ class Normalizer:
     std: np.ndarray
 
     @classmethod
-    def fit(cls, x: np.ndarray | RowSource, min_std: float = 1e-4, rows: np.ndarray | None = None) -> Normalizer:
+    def fit(
+        cls, x: np.ndarray | RowSource, min_std: float = 1e-4, rows: np.ndarray | None = None
+    ) -> Normalizer:
         """Mean and std over `rows` of `x` (all rows by default), in float64, read in chunks of
         rows, so that observations that do not fit in memory give the same numbers as those that do."""
         rows = np.arange(len(x)) if rows is None else np.asarray(rows, np.int64)
@@ -47,7 +49,8 @@ class Normalizer:
         chunks = row_chunks(rows)
         total = sum(take_rows(x, c).sum(axis=0, dtype=np.float64) for c in chunks)
         mean = total / len(rows)
-        square = sum(np.square(take_rows(x, c) - mean).sum(axis=0) for c in chunks)  # two passes: no cancellation
+        # two passes: no cancellation
+        square = sum(np.square(take_rows(x, c) - mean).sum(axis=0) for c in chunks)
         std = np.sqrt(square / len(rows))
         return cls(mean.astype(np.float32), np.maximum(std, min_std).astype(np.float32))
 
@@ -92,7 +95,9 @@ class ConcatenatedRows:
             raise ValueError(f"{len(self.blocks)} blocks with {len(self.repeats)} repeats")
         rows = {b.shape[0] for b in self.blocks}
         if len(rows) != 1 or any(b.ndim != 2 for b in self.blocks):
-            raise ValueError(f"blocks must be [rows, d] with one row count, got {[b.shape for b in self.blocks]}")
+            raise ValueError(
+                f"blocks must be [rows, d] with one row count, got {[b.shape for b in self.blocks]}"
+            )
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -111,7 +116,9 @@ class ConcatenatedRows:
     def digest(self, chunk_rows: int = NORMALIZER_CHUNK_ROWS) -> str:
         """SHA-256 of the observations these rows make (each block's values and its repeat
         count), read a chunk of rows at a time: what a comparison's methods all learnt from."""
-        h = hashlib.sha256(repr([(b.shape[1], str(b.dtype), r) for b, r in zip(self.blocks, self.repeats)]).encode())
+        h = hashlib.sha256(
+            repr([(b.shape[1], str(b.dtype), r) for b, r in zip(self.blocks, self.repeats)]).encode()
+        )
         for block in self.blocks:
             for i in range(0, len(block), chunk_rows):
                 h.update(np.ascontiguousarray(block[i : i + chunk_rows]).tobytes())
@@ -229,6 +236,7 @@ class Batch:
 
     def to(self, device: torch.device) -> Batch:
         """The batch on `device` (the sampler keeps its windows in host memory)."""
+
         def move(value):
             if isinstance(value, dict):
                 return {k: v.to(device, non_blocking=True) for k, v in value.items()}
@@ -270,8 +278,12 @@ class WindowSampler:
         self.row_map = None if rows is None else torch.from_numpy(np.asarray(rows, np.int64))
         if isinstance(states, np.ndarray) and rows is None:
             norm = processor.normalise(states)
-            self.obs = torch.from_numpy(np.ascontiguousarray(processor.observations(norm, normalised=True), np.float32))
-            self.goal_obs = torch.from_numpy(np.ascontiguousarray(processor.goals(norm, normalised=True), np.float32))
+            self.obs = torch.from_numpy(
+                np.ascontiguousarray(processor.observations(norm, normalised=True), np.float32)
+            )
+            self.goal_obs = torch.from_numpy(
+                np.ascontiguousarray(processor.goals(norm, normalised=True), np.float32)
+            )
         else:
             self.source = states
         self.actions = torch.from_numpy(np.ascontiguousarray(actions, np.float32))
@@ -284,7 +296,9 @@ class WindowSampler:
         if maps is not None:
             wrong = {c: m.shape for c, m in maps.items() if len(m) != len(states) or m.ndim != 4}
             if wrong:
-                raise ValueError(f"feature maps must be [{len(states)}, C, H, W] like the states; got {wrong}")
+                raise ValueError(
+                    f"feature maps must be [{len(states)}, C, H, W] like the states; got {wrong}"
+                )
             self.maps = {c: m if isinstance(m, np.memmap) else torch.from_numpy(np.ascontiguousarray(m))
                          for c, m in maps.items()}  # fmt: skip
 
@@ -298,7 +312,8 @@ class WindowSampler:
         self.start = torch.from_numpy(first_row[episode] + offset)
         self.episode = torch.from_numpy(episode)
         self.last_goal_start = torch.from_numpy(first_row[episode] + length[episode] - goal_length)
-        self.first_goal_start = torch.from_numpy(first_row[episode])  # "random_episode": from the episode's start
+        # "random_episode": from the episode's start
+        self.first_goal_start = torch.from_numpy(first_row[episode])
         self._t_range = torch.arange(window)
         self._g_range = torch.arange(goal_length)
 
@@ -312,7 +327,9 @@ class WindowSampler:
     def batch(self, idx: torch.Tensor, generator: torch.Generator | None = None) -> Batch:
         start = self.start[idx]
         rows = start[:, None] + self._t_range
-        earliest = self.first_goal_start[idx] if self.goal_rule == "random_episode" else start + self.window + 1
+        earliest = (
+            self.first_goal_start[idx] if self.goal_rule == "random_episode" else start + self.window + 1
+        )
         latest = self.last_goal_start[idx]
         if self.goal_rule == "episode_end":
             goal_start = latest
@@ -387,7 +404,9 @@ def split_arrays(
     length = view.length[mask]
     rows = view.rows(mask)
     new_first = np.concatenate([[0], np.cumsum(length)[:-1]]) if len(length) else np.array([], np.int64)
-    in_place = not isinstance(states, np.ndarray) or any(isinstance(m, np.memmap) for m in (maps or {}).values())
+    in_place = not isinstance(states, np.ndarray) or any(
+        isinstance(m, np.memmap) for m in (maps or {}).values()
+    )
     return {
         "states": states if in_place else states[rows],
         "rows": rows if in_place else None,

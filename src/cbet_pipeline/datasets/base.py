@@ -36,12 +36,16 @@ class ObjectFileDataset(PathDataset):
 
     def _load(self) -> Any:
         if not self._path.is_file():
-            raise DatasetError(f"{self._path}: no {self.object_type.__name__} here (run the {self.produced_by} stage)")
+            raise DatasetError(
+                f"{self._path}: no {self.object_type.__name__} here (run the {self.produced_by} stage)"
+            )
         return self.object_type.load(self._path)
 
     def _save(self, data: Any) -> None:
         if not isinstance(data, self.object_type):
-            raise DatasetError(f"{self._path}: expected {self.object_type.__name__}, got {type(data).__name__}")
+            raise DatasetError(
+                f"{self._path}: expected {self.object_type.__name__}, got {type(data).__name__}"
+            )
         data.save(self._path)
 
     def _exists(self) -> bool:

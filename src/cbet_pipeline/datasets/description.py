@@ -25,7 +25,9 @@ class DatasetDescriptionDataset(AbstractDataset[DatasetDescription, DatasetDescr
             raise DatasetError(str(err.args[0])) from err
 
     def save(self, data: DatasetDescription) -> None:
-        raise DatasetError(f"the description of {self._name!r} is code (envs.registry), not data: it is not saved")
+        raise DatasetError(
+            f"the description of {self._name!r} is code (envs.registry), not data: it is not saved"
+        )
 
     def _describe(self) -> dict[str, Any]:
         return {"name": self._name}

@@ -23,7 +23,6 @@ class VisualEncoderDataset(PathDataset):
         return (self._path / "visual_observation.json").is_file()
 
 
-
 class FeatureMapsDataset(PathDataset):
     """The encode stage's per-camera feature maps: a folder of .npy files and a manifest,
     checked on load and replaced atomically on save."""

@@ -40,7 +40,9 @@ class ForeignDataset(PathDataset):
         raise NotImplementedError
 
     def save(self, data: Any) -> None:
-        raise DatasetError(f"{self._path}: a {self.format_name} source is read-only (export writes to its own path)")
+        raise DatasetError(
+            f"{self._path}: a {self.format_name} source is read-only (export writes to its own path)"
+        )
 
     def _exists(self) -> bool:
         return self._path.exists()
@@ -68,7 +70,9 @@ class MinariSourceDataset(ForeignDataset):
 
     def __init__(self, dataset_id: str, datasets_path: str | None = None, fps: float = 12.5,
                  env_id: str | None = None, metadata: dict[str, Any] | None = None):  # fmt: skip
-        self._config = MinariConfig(dataset_id=dataset_id, datasets_path=datasets_path, fps=fps, env_id=env_id)
+        self._config = MinariConfig(
+            dataset_id=dataset_id, datasets_path=datasets_path, fps=fps, env_id=env_id
+        )
         super().__init__(str(dataset_folder(self._config)), metadata)
 
     def _read(self) -> ImportedEpisodes:
@@ -129,7 +133,9 @@ class LeRobotExportDataset(ExportDataset):
     """A LeRobot v3 folder, written whole, cameras encoded as `video` says (LeRobotVideoConfig's
     fields; lerobot's own AV1 settings by default)."""
 
-    def __init__(self, path: str, video: dict[str, Any] | None = None, metadata: dict[str, Any] | None = None):
+    def __init__(
+        self, path: str, video: dict[str, Any] | None = None, metadata: dict[str, Any] | None = None
+    ):
         super().__init__(path, metadata)
         self._video = LeRobotVideoConfig(**(video or {}))
 

@@ -255,7 +255,9 @@ def embed_frames(
 STAGES = ("layer1", "layer2", "layer3", "layer4")
 
 
-def backbone_stages(backbone: nn.Module, x: torch.Tensor, stages: list[str] | tuple[str, ...]) -> dict[str, torch.Tensor]:
+def backbone_stages(
+    backbone: nn.Module, x: torch.Tensor, stages: list[str] | tuple[str, ...]
+) -> dict[str, torch.Tensor]:
     """The spatial feature maps [N, C, H, W] of the named ResNet stages, running only as deep as needed."""
     unknown = sorted(set(stages) - set(STAGES))
     if unknown:

@@ -79,12 +79,16 @@ def neighbour_agreement(
     random = rng.integers(0, len(d), size=nearest.shape)
     metrics = {
         f"nn_{k}": v
-        for k, v in _agreement(task, query_states, database_states[nearest], config.position_tolerance).items()
+        for k, v in _agreement(
+            task, query_states, database_states[nearest], config.position_tolerance
+        ).items()
     }
     metrics.update(
         {
             f"random_{k}": v
-            for k, v in _agreement(task, query_states, database_states[random], config.position_tolerance).items()
+            for k, v in _agreement(
+                task, query_states, database_states[random], config.position_tolerance
+            ).items()
         }
     )
     return metrics
@@ -102,7 +106,9 @@ class BlockReadout:
     dims: tuple[int, ...]
 
     @classmethod
-    def fit(cls, embeddings: np.ndarray, states: np.ndarray, dims: tuple[int, ...], ridge: float = 1.0) -> BlockReadout:
+    def fit(
+        cls, embeddings: np.ndarray, states: np.ndarray, dims: tuple[int, ...], ridge: float = 1.0
+    ) -> BlockReadout:
         x = torch.as_tensor(embeddings, dtype=torch.float64)
         mean, std = x.mean(0), x.std(0).clamp_min(1e-6)
         x = (x - mean) / std
@@ -179,7 +185,9 @@ def keypoint_readout_error(
     train_xy = torch.as_tensor(np.asarray(train_states)[:, list(probe_dims)], dtype=torch.float32)
     query_xy = torch.as_tensor(np.asarray(query_states)[:, list(probe_dims)], dtype=torch.float32)
     mean, scale = train_xy.mean(0), train_xy.std(0).clamp_min(1e-6)
-    head = nn.Sequential(SpatialSoftmax(*train_maps.shape[1:], keypoints), nn.Linear(2 * keypoints, train_xy.shape[1]))
+    head = nn.Sequential(
+        SpatialSoftmax(*train_maps.shape[1:], keypoints), nn.Linear(2 * keypoints, train_xy.shape[1])
+    )
     x_train, y_train = torch.as_tensor(train_maps), (train_xy - mean) / scale
     optimizer = torch.optim.AdamW(head.parameters(), lr=3e-3, weight_decay=1e-4)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, max(steps, 1))
@@ -199,7 +207,11 @@ def keypoint_readout_error(
 
 
 def spatial_diagnostic(
-    task: DatasetDescription, maps: dict[str, np.ndarray], states: np.ndarray, is_validation: np.ndarray, config: DiagnosticConfig
+    task: DatasetDescription,
+    maps: dict[str, np.ndarray],
+    states: np.ndarray,
+    is_validation: np.ndarray,
+    config: DiagnosticConfig,
 ) -> dict[str, dict[str, float]]:
     """{camera: read-out errors of its feature maps [rows, C, H, W]}: a ridge read-out of the
     flattened map and a trained keypoint read-out, on the diagnostic's frames."""

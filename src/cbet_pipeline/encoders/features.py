@@ -69,7 +69,9 @@ class VisualObservationConfig:
         if self.map_stage is not None and self.map_stage not in STAGES:
             raise ValueError(f"map_stage must be one of {STAGES} or null, got {self.map_stage!r}")
         if self.proprio_encoding not in PROPRIO_ENCODINGS:
-            raise ValueError(f"proprio_encoding must be one of {PROPRIO_ENCODINGS}, got {self.proprio_encoding!r}")
+            raise ValueError(
+                f"proprio_encoding must be one of {PROPRIO_ENCODINGS}, got {self.proprio_encoding!r}"
+            )
 
     @property
     def proprio_width(self) -> int:
@@ -95,7 +97,8 @@ class VisualObservationConfig:
             proprio_repeat=int(d["proprio_repeat"]),
             embed_batch_size=int(d.get("embed_batch_size", 256)),
             map_stage=d.get("map_stage"),
-            proprio_encoding=str(d.get("proprio_encoding", "angle")),  # encoders saved before the field: angles
+            # encoders saved before the field: angles
+            proprio_encoding=str(d.get("proprio_encoding", "angle")),
         )
 
 
@@ -103,7 +106,9 @@ def embedding_column(camera: str) -> str:
     return f"{camera}_embedding"
 
 
-def proprio_features(states: np.ndarray, indices: tuple[int, ...], repeat: int, encoding: str = "angle") -> np.ndarray:
+def proprio_features(
+    states: np.ndarray, indices: tuple[int, ...], repeat: int, encoding: str = "angle"
+) -> np.ndarray:
     """The chosen state dimensions, as (sin, cos) (`encoding="angle"`) or as they are
     ("linear"), tiled `repeat` times: [N, width * repeat]."""
     states = np.asarray(states, np.float32)
@@ -183,7 +188,9 @@ class VisualEncoder:
         """{camera: float32 [N, C, H, W]} maps of the map stage, rounded to the stored float16 so
         that acting sees exactly what training saw."""
         if self.config.map_stage is None:
-            raise ValueError("this visual encoder stores no feature maps (visual_observation.map_stage is null)")
+            raise ValueError(
+                "this visual encoder stores no feature maps (visual_observation.map_stage is null)"
+            )
         self._check_cameras(images)
         out = {}
         for camera in self.cameras:
@@ -238,7 +245,9 @@ class VisualEncoder:
         return cls(backbones, configs, config, payload.get("metadata", {}))
 
 
-def embed_steps(steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder) -> tuple[pa.Table, FeatureMaps]:
+def embed_steps(
+    steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder
+) -> tuple[pa.Table, FeatureMaps]:
     """The features table (every row of `steps` embedded with each camera's encoder, plus
     proprio) and every row's feature maps per camera (none without a map stage)."""
     n = steps.num_rows
@@ -257,8 +266,12 @@ def embed_steps(steps: pa.Table, raw_root: str | Path, encoder: VisualEncoder) -
     states = column_to_numpy(steps, "state")
     if encoder.config.proprio_indices:  # a camera-only observation (fork road) stores no proprio column
         c = encoder.config
-        columns["proprio"] = fixed_size_list(proprio_features(states, c.proprio_indices, 1, c.proprio_encoding))
-    index = np.stack([steps.column("episode_index").to_numpy(), steps.column("frame_index").to_numpy()], axis=1)
+        columns["proprio"] = fixed_size_list(
+            proprio_features(states, c.proprio_indices, 1, c.proprio_encoding)
+        )
+    index = np.stack(
+        [steps.column("episode_index").to_numpy(), steps.column("frame_index").to_numpy()], axis=1
+    )
     return pa.table(columns), FeatureMaps(encoder.config.map_stage, maps, index)
 
 
@@ -332,7 +345,9 @@ class FeatureMaps:
     def check_rows(self, steps: pa.Table, where: str = "feature maps") -> None:
         """Refuse maps that do not belong row by row to `steps` (re-run the encode pipeline)."""
         if len(self.index) != steps.num_rows:
-            raise FeatureMapsError(f"{where}: {len(self.index)} rows, the steps table {steps.num_rows}; re-run encode")
+            raise FeatureMapsError(
+                f"{where}: {len(self.index)} rows, the steps table {steps.num_rows}; re-run encode"
+            )
         for i, key in enumerate(("episode_index", "frame_index")):
             if not np.array_equal(self.index[:, i], steps.column(key).to_numpy()):
                 raise FeatureMapsError(f"{where}: disagree with the steps table on {key!r}; re-run encode")
@@ -359,7 +374,9 @@ class FeatureMaps:
                 raise ValueError(f"format {manifest['format']!r} version {manifest['version']!r}")
             cameras, files, rows = manifest["cameras"], manifest["files"], int(manifest["rows"])
         except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
-            raise FeatureMapsError(f"{path}: not a feature-maps manifest ({err}); re-run the encode pipeline") from err
+            raise FeatureMapsError(
+                f"{path}: not a feature-maps manifest ({err}); re-run the encode pipeline"
+            ) from err
         arrays = {}
         for name, expected in files.items():
             arrays[name] = _read_npy(directory / name, expected)
@@ -403,7 +420,9 @@ def _read_npy(path: Path, expected: dict) -> np.ndarray:
     except OSError as err:
         raise FeatureMapsError(f"{path}: missing ({err}); re-run the encode pipeline") from err
     if size != expected.get("bytes") or _sha256(path) != expected.get("sha256"):
-        raise FeatureMapsError(f"{path}: does not match the manifest (changed or half-written); re-run encode")
+        raise FeatureMapsError(
+            f"{path}: does not match the manifest (changed or half-written); re-run encode"
+        )
     try:
         return np.load(path, allow_pickle=False, mmap_mode="r")  # gigabytes of maps stay on disk until read
     except (OSError, ValueError) as err:
@@ -447,7 +466,9 @@ def proprio_matrix(features: pa.Table, steps: pa.Table, config: VisualObservatio
     return np.tile(_proprio_columns(features, steps, config), (1, config.proprio_repeat)).astype(np.float32)
 
 
-def observation_rows(features: pa.Table, steps: pa.Table, config: VisualObservationConfig) -> ConcatenatedRows:
+def observation_rows(
+    features: pa.Table, steps: pa.Table, config: VisualObservationConfig
+) -> ConcatenatedRows:
     """The visual observations (pooled embeddings + proprio), checked row by row against the
     steps table, as rows assembled on demand: the embeddings stay views of the features
     table (of the memory-mapped file it was read from), so training reads only its batches."""

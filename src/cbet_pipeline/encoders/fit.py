@@ -137,7 +137,9 @@ def reconstruction_targets(
     chosen = steps.take(rows)
     maps, thumbnails = {}, {}
     for camera in cameras:
-        frames = torch.as_tensor(load_camera_frames(chosen, raw_root, camera)).permute(0, 3, 1, 2).float() / 255
+        frames = (
+            torch.as_tensor(load_camera_frames(chosen, raw_root, camera)).permute(0, 3, 1, 2).float() / 255
+        )
         thumbnails[camera] = torch.nn.functional.avg_pool2d(frames, downsample)
         maps[camera] = torch.as_tensor(feature_maps.maps[camera][rows])
     return maps, thumbnails

@@ -62,7 +62,9 @@ class EnvSlice:
             self.close()
             raise
         self._obs: np.ndarray | None = None
-        self._images = np.zeros((len(self.envs), len(self.cameras), camera_size, camera_size, 3), dtype=np.uint8)
+        self._images = np.zeros(
+            (len(self.envs), len(self.cameras), camera_size, camera_size, 3), dtype=np.uint8
+        )
 
     def reset(self) -> tuple[np.ndarray, np.ndarray | None]:
         """([n, D] initial observations, [n, C, H, W, 3] frames or None); seeds from the specs."""
@@ -233,7 +235,8 @@ class EnvPool:
             raise ValueError(f"an env pool needs envs and workers >= 1, got {n} envs, {workers} workers")
         self.num_envs = n
         self.cameras = tuple(cameras)
-        self.slices = np.array_split(np.arange(n), min(workers, n))  # contiguous: replies concatenate in order
+        # contiguous: replies concatenate in order
+        self.slices = np.array_split(np.arange(n), min(workers, n))
         self._handles: list[_LocalWorker | _ProcessWorker] = []
         try:
             if len(self.slices) == 1:

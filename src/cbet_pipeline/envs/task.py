@@ -80,7 +80,9 @@ class GoalKind:
 
     name: str
     share: int = 1
-    window_end: Callable[[np.ndarray], int] | None = None  # None: the episode's last frames, scored by the episode's outcome
+    window_end: Callable[[np.ndarray], int] | None = (
+        None  # None: the episode's last frames, scored by the episode's outcome
+    )
 
     def __post_init__(self) -> None:
         if self.share < 1 or not self.name.isidentifier():
@@ -128,7 +130,9 @@ class DatasetDescription:
     is_goal: Callable[[np.ndarray], np.ndarray]
     cameras: tuple[str, ...] = ()
     proprio_dims: tuple[int, ...] = ()
-    proprio_encoding: str = "angle"  # how a visual observation reads proprio_dims: "angle" (sin, cos) or "linear"
+    proprio_encoding: str = (
+        "angle"  # how a visual observation reads proprio_dims: "angle" (sin, cos) or "linear"
+    )
     policy_state_dims: tuple[int, ...] | None = None  # None: the policy sees every state dimension
     goal_dims: tuple[int, ...] | None = None  # None: goals keep every state dimension
     mode_names: tuple[str, ...] = ()
@@ -151,13 +155,19 @@ class DatasetDescription:
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
-            raise ValueError(f"dataset name {self.name!r} must be an identifier (it names folders and namespaces)")
+            raise ValueError(
+                f"dataset name {self.name!r} must be an identifier (it names folders and namespaces)"
+            )
         for field_name in ("policy_state_dims", "goal_dims", "proprio_dims", "probe_dims"):
             dims = getattr(self, field_name)
             if dims is not None and any(not 0 <= d < self.state_dim for d in dims):
-                raise ValueError(f"{self.name}: {field_name} {dims} lie outside the {self.state_dim} state dims")
+                raise ValueError(
+                    f"{self.name}: {field_name} {dims} lie outside the {self.state_dim} state dims"
+                )
         if self.probe_point_size < 1 or len(self.probe_dims) % self.probe_point_size:
-            raise ValueError(f"{self.name}: probe_dims {self.probe_dims} are not points of {self.probe_point_size}")
+            raise ValueError(
+                f"{self.name}: probe_dims {self.probe_dims} are not points of {self.probe_point_size}"
+            )
         if not self.goal_kinds or len({k.name for k in self.goal_kinds}) != len(self.goal_kinds):
             raise ValueError(f"{self.name}: goal_kinds must be distinct and at least one")
         if self.max_score <= 0:

@@ -44,9 +44,13 @@ class GoalSet:
     mode: np.ndarray  # [K] int64: mode the goal episode played out, -1 for a dataset without modes
     initial_state: np.ndarray  # [K, D] float32: the episode's first recorded state
     selection_seed: int = 0
-    first_reached: np.ndarray | None = None  # [K, A] int64: step of the episode at which each outcome column was reached
+    first_reached: np.ndarray | None = (
+        None  # [K, A] int64: step of the episode at which each outcome column was reached
+    )
     kind: list[str] | None = None  # [K] the description's goal kind of each goal; None: all episode ends
-    window_end: np.ndarray | None = None  # [K] int64: the episode step of each goal's last frame; None: its last step
+    window_end: np.ndarray | None = (
+        None  # [K] int64: the episode step of each goal's last frame; None: its last step
+    )
 
     def __post_init__(self) -> None:
         self.episode_index = np.asarray(self.episode_index, dtype=np.int64).reshape(-1)
@@ -93,7 +97,11 @@ class GoalSet:
         positions = view.positions_of(self.episode_index)
         if self.window_end is None:
             return view.last_rows(positions, self.goal_length)
-        return view.first_row[positions, None] + self.window_end[:, None] + np.arange(1 - self.goal_length, 1)[None, :]
+        return (
+            view.first_row[positions, None]
+            + self.window_end[:, None]
+            + np.arange(1 - self.goal_length, 1)[None, :]
+        )
 
     def last_frames(self, goal_length: int) -> GoalSet:
         """The same goals with only their last `goal_length` frames (for a policy that takes fewer)."""
@@ -123,7 +131,11 @@ class GoalSet:
                     "mode": int(self.mode[k]),
                     "initial_state": self.initial_state[k].tolist(),
                     "states": self.states[k].tolist(),
-                    **({} if self.first_reached is None else {"first_reached": self.first_reached[k].tolist()}),
+                    **(
+                        {}
+                        if self.first_reached is None
+                        else {"first_reached": self.first_reached[k].tolist()}
+                    ),
                     **({} if self.kind is None else {"kind": self.kind[k]}),
                     **({} if self.window_end is None else {"window_end": int(self.window_end[k])}),
                 }
@@ -149,11 +161,17 @@ class GoalSet:
             mode=np.array([x["mode"] for x in goals], dtype=np.int64),
             initial_state=np.array([x["initial_state"] for x in goals], dtype=np.float32).reshape(-1, dim),
             selection_seed=int(d.get("selection_seed", 0)),
-            first_reached=(np.array([x["first_reached"] for x in goals], dtype=np.int64)
-                           if goals and all("first_reached" in x for x in goals) else None),  # fmt: skip
+            first_reached=(
+                np.array([x["first_reached"] for x in goals], dtype=np.int64)
+                if goals and all("first_reached" in x for x in goals)
+                else None
+            ),  # fmt: skip
             kind=[x["kind"] for x in goals] if goals and all("kind" in x for x in goals) else None,
-            window_end=(np.array([x["window_end"] for x in goals], dtype=np.int64)
-                        if goals and all("window_end" in x for x in goals) else None),  # fmt: skip
+            window_end=(
+                np.array([x["window_end"] for x in goals], dtype=np.int64)
+                if goals and all("window_end" in x for x in goals)
+                else None
+            ),  # fmt: skip
         )
 
     def save(self, path: str | Path) -> Path:
@@ -189,7 +207,9 @@ def build_goal_set(
         raise ValueError(f"num_goals and goal_length must be >= 1, got {num_goals}, {goal_length}")
     state = column_to_numpy(steps, "state")
     if state.shape[1] != task.state_dim:
-        raise ValueError(f"the steps' states have {state.shape[1]} dims, dataset {task.name!r} {task.state_dim}")
+        raise ValueError(
+            f"the steps' states have {state.shape[1]} dims, dataset {task.name!r} {task.state_dim}"
+        )
     first, length, episode_index = view.first_row, view.length, view.index
     if len(first) and (first.min() < 0 or (first + length).max() > len(state)):
         raise ValueError("episodes table points past the end of the steps table")
@@ -203,8 +223,11 @@ def build_goal_set(
     long_enough = length >= max(goal_length, 1)
     last = state[np.clip(first + length - 1, 0, max(len(state) - 1, 0))]
     final_outcome = np.asarray(task.outcomes(last)).reshape(len(last), -1)
-    if task.outcome_once_reached and (length > 0).all() and len(first):  # the most each column reached, per episode
-        final_outcome = np.maximum.reduceat(np.asarray(task.outcomes(state)).reshape(len(state), -1), first, axis=0)
+    # the most each column reached, per episode
+    if task.outcome_once_reached and (length > 0).all() and len(first):
+        final_outcome = np.maximum.reduceat(
+            np.asarray(task.outcomes(state)).reshape(len(state), -1), first, axis=0
+        )
     solved = np.asarray(task.is_goal(final_outcome), dtype=bool).reshape(-1)
     unseeded = in_split & long_enough & solved & ~has_seed
     if unseeded.any():
@@ -234,7 +257,9 @@ def build_goal_set(
             selection_seed=seed,
             first_reached=first_reached,
         )
-    return _goal_set_of_kinds(task, split, state, view, order, final_outcome, env_seed, num_goals, goal_length, seed)
+    return _goal_set_of_kinds(
+        task, split, state, view, order, final_outcome, env_seed, num_goals, goal_length, seed
+    )
 
 
 def _goal_set_of_kinds(task: DatasetDescription, split: str, state: np.ndarray, view: Episodes, order: np.ndarray,

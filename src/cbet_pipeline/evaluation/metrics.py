@@ -61,14 +61,18 @@ def summarize(result: RolloutResult, num_modes: int, prefix: str = "heldout",
     out[f"{p}rollouts"] = float(result.num_rollouts)
     out[f"{p}env_steps_per_s"] = float(result.env_steps_per_s)
     if outcome_metrics is not None and score.size:
-        extra = outcome_metrics(result.outcome, result.goal_outcome, result.first_reached, result.goal_first_reached)
+        extra = outcome_metrics(
+            result.outcome, result.goal_outcome, result.first_reached, result.goal_first_reached
+        )
         out.update({f"{p}{k}": float(v) for k, v in extra.items()})
     return out
 
 
 def condition_names(kinds: list[str], modes: np.ndarray, mode_names: tuple[str, ...]) -> list[str]:
     """Each goal's condition: its kind, and the mode its frames show where they show one ("route:left")."""
-    return [kind if m < 0 or m >= len(mode_names) else f"{kind}:{mode_names[m]}" for kind, m in zip(kinds, modes)]
+    return [
+        kind if m < 0 or m >= len(mode_names) else f"{kind}:{mode_names[m]}" for kind, m in zip(kinds, modes)
+    ]
 
 
 def kind_metrics(result: RolloutResult, goal_kinds: list[str], prefix: str = "heldout") -> dict[str, float]:
@@ -78,7 +82,9 @@ def kind_metrics(result: RolloutResult, goal_kinds: list[str], prefix: str = "he
     return {f"{p}{k}_goal_score": float(result.score[kind == k].mean()) for k in dict.fromkeys(goal_kinds)}
 
 
-def condition_confusion(result: RolloutResult, conditions: list[str], mode_names: tuple[str, ...]) -> pd.DataFrame:
+def condition_confusion(
+    result: RolloutResult, conditions: list[str], mode_names: tuple[str, ...]
+) -> pd.DataFrame:
     """Rollouts per goal condition (rows) and the mode achieved (columns, and "none"), with the mean score."""
     per_rollout = np.asarray(conditions, dtype=object)[result.goal_index]
     names = (*mode_names, "none")

@@ -20,7 +20,9 @@ def _mode_label(mode: int) -> str:
     return f"m{mode}" if mode >= 0 else "none"
 
 
-def _draw_probe_path(ax, trace: np.ndarray, start: np.ndarray, goal: np.ndarray, task: DatasetDescription) -> None:
+def _draw_probe_path(
+    ax, trace: np.ndarray, start: np.ndarray, goal: np.ndarray, task: DatasetDescription
+) -> None:
     dims = list(task.probe_dims[:2])
     if not dims:  # nothing probed: the trace is empty
         ax.text(0.5, 0.5, "no probe dimensions", ha="center", va="center", transform=ax.transAxes, fontsize=7)

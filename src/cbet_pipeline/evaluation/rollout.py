@@ -47,7 +47,7 @@ class RolloutPolicy(Protocol):
 
     @property
     def conditioning(self) -> str:
-        """"goal" (goal frames), "label" (one-hot labels of the goal's mode) or "none" (BeT)."""
+        """ "goal" (goal frames), "label" (one-hot labels of the goal's mode) or "none" (BeT)."""
         ...
 
     @property
@@ -118,7 +118,9 @@ class RolloutResult:
         self.goal_outcome = np.asarray(self.goal_outcome, dtype=np.int64).reshape(n, -1)
         self.outcome = np.asarray(self.outcome, dtype=np.int64).reshape(n, -1)
         self.score = np.asarray(self.score, dtype=np.float64).reshape(-1)
-        self.outcome_names = tuple(self.outcome_names) or tuple(f"outcome{a}" for a in range(self.outcome.shape[1]))
+        self.outcome_names = tuple(self.outcome_names) or tuple(
+            f"outcome{a}" for a in range(self.outcome.shape[1])
+        )
         sizes = {len(self.goal_mode), len(self.goal_outcome), len(self.outcome), len(self.score),
                  len(self.steps), len(self.achieved_mode)}  # fmt: skip
         if sizes != {n}:
@@ -170,7 +172,8 @@ class RolloutResult:
         columns.update({f"goal_{name}": self.goal_outcome[:, a] for a, name in enumerate(self.outcome_names)})
         columns.update({name: self.outcome[:, a] for a, name in enumerate(self.outcome_names)})
         columns.update({"score": self.score, "steps": self.steps})
-        if self.trace is not None:  # how fast the probes moved early and late (the fork's: the car's speed, m per step)
+        # how fast the probes moved early and late (the fork's: the car's speed, m per step)
+        if self.trace is not None:
             columns.update(zip(("probe_motion_start", "probe_motion_end"), self.probe_motion()))
         return pd.DataFrame(columns)
 
@@ -250,7 +253,9 @@ def run_rollouts(
     if len(goal_source) != len(goal_set):
         raise ValueError(f"goal_observations has {len(goal_source)} goals, the goal set {len(goal_set)}")
     goals = goal_source[goal_index] if conditioned else None  # [N, G, D]
-    labels = None if goal_labels is None or not conditioned else np.asarray(goal_labels, np.float32)[goal_index]
+    labels = (
+        None if goal_labels is None or not conditioned else np.asarray(goal_labels, np.float32)[goal_index]
+    )
     specs = []
     filmed = set(filmed_rollouts(n, record_video_for).tolist())
     for i in range(n):

@@ -51,8 +51,12 @@ class EvaluateConfig:
     seed: int = 0
     train_reference: bool = True  # also roll out on training goals (how well the fit holds; costs a run)
     unconditional_reference: bool = True  # also run the same model with the goal removed
-    unconditional_rollouts_per_goal: int | None = None  # the goal-removed reference's (None: rollouts_per_goal)
-    scripted_reference: bool = True  # and the scripted agent on the held-out goals (where the simulator has one)
+    unconditional_rollouts_per_goal: int | None = (
+        None  # the goal-removed reference's (None: rollouts_per_goal)
+    )
+    scripted_reference: bool = (
+        True  # and the scripted agent on the held-out goals (where the simulator has one)
+    )
     num_threads: int = 2  # torch threads of the policy (in this process): fixed, so runs repeat bit for bit
 
 
@@ -167,7 +171,9 @@ def evaluate_goal_conditioned(
             goal_observations=goal_obs,
             goal_labels=labels,
         )
-        metrics.update(summarize(results[name], task.num_modes, prefix=name, outcome_metrics=task.outcome_metrics))
+        metrics.update(
+            summarize(results[name], task.num_modes, prefix=name, outcome_metrics=task.outcome_metrics)
+        )
         if goal_sets[goal_name].kind is not None:
             metrics.update(kind_metrics(results[name], goal_sets[goal_name].kinds, prefix=name))
     total_steps = sum(r.total_env_steps for r in results.values())
@@ -175,7 +181,9 @@ def evaluate_goal_conditioned(
     metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")
     if config.scripted_reference and task.require_simulator().scripted_play is not None:
         scripted = scripted_reference(task, goal_sets[HELDOUT], episodes, config)
-        metrics.update(summarize(scripted, task.num_modes, prefix=SCRIPTED, outcome_metrics=task.outcome_metrics))
+        metrics.update(
+            summarize(scripted, task.num_modes, prefix=SCRIPTED, outcome_metrics=task.outcome_metrics)
+        )
         if goal_sets[HELDOUT].kind is not None:
             metrics.update(kind_metrics(scripted, goal_sets[HELDOUT].kinds, prefix=SCRIPTED))
     return EvaluationReport(task, metrics, goal_sets, results)
@@ -227,7 +235,9 @@ def goal_labels_of(goal_set: GoalSet, episodes: pa.Table, label_dim: int) -> np.
 def markdown_table(df) -> str:
     """A DataFrame as a GitHub Markdown table (index included), without extra dependencies."""
     header = [str(df.index.name or "")] + [str(c) for c in df.columns]
-    return markdown_rows(header, ([str(i)] + [_fmt(v) for v in row] for i, row in zip(df.index, df.itertuples(index=False))))
+    return markdown_rows(
+        header, ([str(i)] + [_fmt(v) for v in row] for i, row in zip(df.index, df.itertuples(index=False)))
+    )
 
 
 def _fmt(value) -> str:

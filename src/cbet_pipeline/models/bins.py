@@ -43,11 +43,18 @@ class ActionBins:
 
     def assign(self, actions: np.ndarray) -> np.ndarray:
         """Nearest centre of each action ([N, A] -> [N])."""
-        return nearest_bin(torch.as_tensor(np.asarray(actions, np.float32)), torch.as_tensor(self.centers)).numpy()
+        return nearest_bin(
+            torch.as_tensor(np.asarray(actions, np.float32)), torch.as_tensor(self.centers)
+        ).numpy()
 
     def to_dict(self) -> dict:
-        return {"k": self.k, "centers": self.centers.tolist(), "inertia": self.inertia,
-                "n_actions": self.n_actions, "seed": self.seed}
+        return {
+            "k": self.k,
+            "centers": self.centers.tolist(),
+            "inertia": self.inertia,
+            "n_actions": self.n_actions,
+            "seed": self.seed,
+        }
 
     @classmethod
     def from_dict(cls, d: dict) -> ActionBins:

@@ -46,7 +46,9 @@ class CBeTConfig:
     # default here. Set it to `dropout` to match their regularisation exactly.
     attn_dropout: float = 0.0
     focal_gamma: float = 2.0
-    offset_loss_scale: float = 1e5  # block-push actions are tiny (the authors use 1e5); also scales the continuous MSE
+    offset_loss_scale: float = (
+        1e5  # block-push actions are tiny (the authors use 1e5); also scales the continuous MSE
+    )
     action_head: ActionHead = "bins"  # "continuous": unimodal, one action per token, MSE
     # Dimensions kept in the policy input; the rest are zeroed after normalisation.
     obs_keep: list[int] | None = None
@@ -172,17 +174,25 @@ class CBeT(nn.Module):
         self.drop = Dropout(config.dropout)
         self.blocks = nn.ModuleList(Block(config) for _ in range(config.n_layer))
         self.ln_f = nn.LayerNorm(config.n_embd)
-        head_dim = config.n_bins * (1 + config.action_dim) if config.action_head == "bins" else config.action_dim
+        head_dim = (
+            config.n_bins * (1 + config.action_dim) if config.action_head == "bins" else config.action_dim
+        )
         self.head = nn.Linear(config.n_embd, head_dim)
         self.apply(self._init_weights)
         for name, p in self.named_parameters():  # GPT-2 scaled init of residual projections
             if name.endswith("proj.weight") or name.endswith("mlp.2.weight"):
                 nn.init.normal_(p, 0.0, 0.02 / math.sqrt(2 * config.n_layer))
         nn.init.normal_(self.pos, 0.0, 0.02)
-        self.register_buffer("obs_keep", torch.as_tensor(keep_mask(config.obs_dim, config.obs_keep)), persistent=False)
-        self.register_buffer("goal_keep", torch.as_tensor(keep_mask(config.obs_dim, config.goal_keep)), persistent=False)
+        self.register_buffer(
+            "obs_keep", torch.as_tensor(keep_mask(config.obs_dim, config.obs_keep)), persistent=False
+        )
+        self.register_buffer(
+            "goal_keep", torch.as_tensor(keep_mask(config.obs_dim, config.goal_keep)), persistent=False
+        )
         earlier = None if config.latest_only is None else 1.0 - keep_mask(config.obs_dim, config.latest_only)
-        self.register_buffer("earlier_keep", None if earlier is None else torch.as_tensor(earlier), persistent=False)
+        self.register_buffer(
+            "earlier_keep", None if earlier is None else torch.as_tensor(earlier), persistent=False
+        )
 
     def _noisy(self, x: torch.Tensor, keep: torch.Tensor) -> torch.Tensor:
         if not self.training or self.config.input_noise == 0.0:
@@ -217,7 +227,9 @@ class CBeT(nn.Module):
             x = block(x)
         return self._head(x[:, -T:])  # the goal positions' outputs are dropped
 
-    def _tokens(self, obs: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None) -> torch.Tensor:
+    def _tokens(
+        self, obs: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None
+    ) -> torch.Tensor:
         """The trunk's input: [goal tokens | observation tokens] embedded, positions added."""
         c = self.config
         B, T, _ = obs.shape

@@ -34,7 +34,9 @@ class GCBCConfig:
 
     def __post_init__(self) -> None:
         if self.window != 1 or self.goal_length != 1:
-            raise ValueError(f"GCBC sees one frame and one goal frame, got window {self.window}, goal {self.goal_length}")
+            raise ValueError(
+                f"GCBC sees one frame and one goal frame, got window {self.window}, goal {self.goal_length}"
+            )
         if self.conditioning != "goal":
             raise ValueError("GCBC is goal-conditioned by definition")
 
@@ -68,10 +70,16 @@ class GCBC(nn.Module):
         predicted = self(batch.obs, batch.goal)
         action_loss = F.mse_loss(predicted, batch.actions[:, -1])
         error = (predicted.detach() - batch.actions[:, -1]).norm(dim=-1).mean()  # as C-BeT's action_error
-        return {"loss": self.config.action_loss_scale * action_loss, "action_loss": action_loss, "action_error": error}
+        return {
+            "loss": self.config.action_loss_scale * action_loss,
+            "action_loss": action_loss,
+            "action_error": error,
+        }
 
     @torch.no_grad()
-    def act(self, obs, goal, label=None, bin_centers=None, temperature: float = 1.0, generator=None) -> torch.Tensor:
+    def act(
+        self, obs, goal, label=None, bin_centers=None, temperature: float = 1.0, generator=None
+    ) -> torch.Tensor:
         if goal is None:
             # A goal-removed reference run: GCBC has no unconditional mode, so it sees a zero
             # (mean, after normalisation) goal.

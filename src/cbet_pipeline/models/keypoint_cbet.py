@@ -70,7 +70,9 @@ class KeypointCBeTConfig(CBeTConfig):
         self.stage_precision = resolve_precision(self.stage_precision, "stage_precision")  # saved resolved
         self.head_precision = resolve_precision(self.head_precision, "head_precision")
         if not (self.stage_lr_scale > 0 and self.map_shift >= 0):
-            raise ValueError(f"stage_lr_scale must be > 0 and map_shift >= 0, got {self.stage_lr_scale}, {self.map_shift}")
+            raise ValueError(
+                f"stage_lr_scale must be > 0 and map_shift >= 0, got {self.stage_lr_scale}, {self.map_shift}"
+            )
         expected = self.keypoint_dim + self.low_dim
         if self.obs_dim != expected:
             raise ValueError(
@@ -91,7 +93,9 @@ class KeypointCBeTConfig(CBeTConfig):
         return [TRAINABLE_STAGES[self.trainable_stage][2], (height + 1) // 2, (width + 1) // 2]
 
     @classmethod
-    def for_maps(cls, cameras: list[str], map_shape: list[int], low_dim: int, action_dim: int, **params) -> KeypointCBeTConfig:
+    def for_maps(
+        cls, cameras: list[str], map_shape: list[int], low_dim: int, action_dim: int, **params
+    ) -> KeypointCBeTConfig:
         """The config of a model on these cameras' maps and `low_dim` proprio numbers."""
         keypoints = int(params.pop("keypoints", cls.keypoints))
         obs_dim = 2 * keypoints * len(cameras) + low_dim
@@ -106,13 +110,19 @@ class KeypointCBeT(CBeT):
         super().__init__(config)
         channels, height, width = config.head_shape
         self.keypoint_heads = nn.ModuleDict(
-            {camera: SpatialSoftmax(channels, height, width, config.keypoints, precision=config.head_precision)
-             for camera in config.cameras}  # fmt: skip
+            {
+                camera: SpatialSoftmax(
+                    channels, height, width, config.keypoints, precision=config.head_precision
+                )
+                for camera in config.cameras
+            }  # fmt: skip
         )
         if config.trainable_stage is not None:  # weights from the camera's encoder: `load_stage_weights`
             self.stages = nn.ModuleDict(
-                {camera: getattr(torchvision.models.resnet18(weights=None), config.trainable_stage)
-                 for camera in config.cameras}  # fmt: skip
+                {
+                    camera: getattr(torchvision.models.resnet18(weights=None), config.trainable_stage)
+                    for camera in config.cameras
+                }  # fmt: skip
             )
 
     def load_stage_weights(self, camera: str, state: dict[str, torch.Tensor]) -> None:
@@ -150,8 +160,10 @@ class KeypointCBeT(CBeT):
         parts = []
         for camera in c.cameras:
             m = maps[camera]
-            if tuple(m.shape[len(lead):]) != tuple(c.map_shape):
-                raise ValueError(f"{camera} maps must be [..., {', '.join(map(str, c.map_shape))}], got {tuple(m.shape)}")
+            if tuple(m.shape[len(lead) :]) != tuple(c.map_shape):
+                raise ValueError(
+                    f"{camera} maps must be [..., {', '.join(map(str, c.map_shape))}], got {tuple(m.shape)}"
+                )
             head_input = self._head_input(camera, m.reshape(-1, *c.map_shape))
             points = self.keypoint_heads[camera](head_input)  # float16 maps cast by the head
             parts.append(((points - KEYPOINT_CENTER) / KEYPOINT_SCALE).reshape(*lead, -1))
@@ -175,7 +187,9 @@ class KeypointCBeT(CBeT):
         tokens = dataclasses.replace(
             batch,
             obs=self.observation_features(batch.obs_maps, batch.obs),
-            goal=self.observation_features(batch.goal_maps, batch.goal) if batch.goal_maps is not None else batch.goal,
+            goal=self.observation_features(batch.goal_maps, batch.goal)
+            if batch.goal_maps is not None
+            else batch.goal,
         )
         return super().losses(tokens, bin_centers)
 

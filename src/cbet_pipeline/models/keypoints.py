@@ -54,7 +54,8 @@ class SpatialSoftmax(nn.Module):
         # the 1x1 convolution as one matrix product over channels: cells x channels @ channels x K
         cells = maps.to(self.dtype).flatten(2).transpose(1, 2)  # [B, H*W, C]
         weight = self.project.weight.view(self.keypoints, -1).to(self.dtype)
-        logits = F.linear(cells, weight, self.project.bias.to(self.dtype)).float().transpose(1, 2)  # [B, K, H*W]
+        # [B, K, H*W]
+        logits = F.linear(cells, weight, self.project.bias.to(self.dtype)).float().transpose(1, 2)
         logits = logits / self.log_temperature.exp()
         # softmax written out: torch's CPU kernel is slow over a last dimension of a few cells
         weights = (logits - logits.amax(dim=-1, keepdim=True).detach()).exp()

@@ -71,7 +71,9 @@ class TrainConfig:
         if not all(0 <= b < 1 for b in self.betas):
             raise ValueError(f"TrainConfig.betas must lie in [0, 1), got {self.betas}")
         if self.lr_schedule not in ("constant", "cosine"):
-            raise ValueError(f"TrainConfig.lr_schedule must be 'constant' or 'cosine', got {self.lr_schedule!r}")
+            raise ValueError(
+                f"TrainConfig.lr_schedule must be 'constant' or 'cosine', got {self.lr_schedule!r}"
+            )
 
 
 TRAIN_PRECISIONS = ("auto", "bfloat16", "float32")
@@ -247,7 +249,10 @@ def run_fingerprint(model: CBeT, config: TrainConfig, data_fingerprint: str, wor
 
 
 def _save_atomic(obj: dict, path: Path) -> None:
-    with staged_file(path) as tmp, open(tmp, "wb") as f:  # a file object: torch.save would name the archive after the stage
+    with (
+        staged_file(path) as tmp,
+        open(tmp, "wb") as f,
+    ):  # a file object: torch.save would name the archive after the stage
         torch.save(obj, f)
 
 
@@ -330,7 +335,12 @@ def train(
         record = {"epoch": epoch, "lr": lr, **{f"train_{k}": v / len(order) for k, v in sums.items()}}
         if validation_sampler is not None and parallel.is_main:
             val = evaluate_loss(
-                model, validation_sampler, centers, config.batch_size, config.validation_batches, device=device
+                model,
+                validation_sampler,
+                centers,
+                config.batch_size,
+                config.validation_batches,
+                device=device,
             )
             record.update({f"validation_{k}": v for k, v in val.items()})
         result.history.append(record)
@@ -439,7 +449,11 @@ def plot_history(history: list[dict]):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    keys = [k for k in ("loss", "class_loss", "offset_loss", "action_loss") if history and f"train_{k}" in history[-1]]
+    keys = [
+        k
+        for k in ("loss", "class_loss", "offset_loss", "action_loss")
+        if history and f"train_{k}" in history[-1]
+    ]
     fig, axes = plt.subplots(1, max(len(keys), 1), figsize=(4.4 * max(len(keys), 1), 3.8), squeeze=False)
     epochs = [r["epoch"] for r in history]
     for ax, key in zip(axes[0], keys):

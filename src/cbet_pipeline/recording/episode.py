@@ -268,7 +268,9 @@ METADATA_RULES = (
     FieldRule("env_id", _is_str, "a string", required=True),
     FieldRule("fps", _is_positive_finite, "a positive finite number", required=True),
     FieldRule("seed", _int_between(*INT64_RANGE), "a 64-bit int or null", required=True, nullable=True),
-    FieldRule("num_steps", _int_between(1, MAX_NUM_STEPS), f"an int from 1 to {MAX_NUM_STEPS}", required=True),
+    FieldRule(
+        "num_steps", _int_between(1, MAX_NUM_STEPS), f"an int from 1 to {MAX_NUM_STEPS}", required=True
+    ),
     FieldRule("cameras", lambda v: isinstance(v, list), "a list of camera objects", required=True),
     FieldRule("source", _is_str, "a string"),
     FieldRule("state_names", _is_str_list, "a list of strings or null", nullable=True),
@@ -282,12 +284,16 @@ CAMERA_RULES = (
     FieldRule("width", _int_between(1, MAX_FRAME_SIDE), f"an int from 1 to {MAX_FRAME_SIDE}", required=True),
     FieldRule("height", _int_between(1, MAX_FRAME_SIDE), f"an int from 1 to {MAX_FRAME_SIDE}", required=True),
     FieldRule(
-        "file", _is_file_in_folder, "a file name in the episode folder (no folders, no '..', not absolute)",
+        "file",
+        _is_file_in_folder,
+        "a file name in the episode folder (no folders, no '..', not absolute)",
         required=True,
     ),
     FieldRule("codec", _is_str, "a string"),
     FieldRule("lossless", lambda v: isinstance(v, bool), "true or false"),
-    FieldRule("metres_per_pixel", lambda v: is_number(v) and v > 0, "a positive number or null", nullable=True),
+    FieldRule(
+        "metres_per_pixel", lambda v: is_number(v) and v > 0, "a positive number or null", nullable=True
+    ),
 )
 EXTRA_RULES = (  # the extras that the episodes table reads; anything else in `extra` is free
     FieldRule("mode", _int_between(*INT32_RANGE), "a 32-bit int"),
@@ -308,7 +314,9 @@ def _describe(value: Any) -> str:
     return f"{text} ({kind})"
 
 
-def _check_fields(episode_dir: Path, record: dict[str, Any], rules: tuple[FieldRule, ...], prefix: str = "") -> None:
+def _check_fields(
+    episode_dir: Path, record: dict[str, Any], rules: tuple[FieldRule, ...], prefix: str = ""
+) -> None:
     """Raise RecordingError naming the first field of `record` that breaks its rule."""
     missing = [prefix + rule.name for rule in rules if rule.required and rule.name not in record]
     if missing:
@@ -332,7 +340,9 @@ def validate_metadata(episode_dir: str | Path, metadata: Any) -> dict[str, Any]:
     """
     episode_dir = Path(episode_dir)
     if not isinstance(metadata, dict):
-        raise RecordingError(episode_dir, f"{METADATA_FILE} must hold a JSON object, got {_describe(metadata)}")
+        raise RecordingError(
+            episode_dir, f"{METADATA_FILE} must hold a JSON object, got {_describe(metadata)}"
+        )
     _check_fields(episode_dir, metadata, METADATA_RULES)
     if metadata["schema_version"] not in SUPPORTED_SCHEMA_VERSIONS:
         raise RecordingError(
@@ -344,11 +354,14 @@ def validate_metadata(episode_dir: str | Path, metadata: Any) -> dict[str, Any]:
     for i, camera in enumerate(metadata["cameras"]):
         if not isinstance(camera, dict):
             raise RecordingError(
-                episode_dir, f"{METADATA_FILE} field 'cameras[{i}]' must be a camera object, got {_describe(camera)}"
+                episode_dir,
+                f"{METADATA_FILE} field 'cameras[{i}]' must be a camera object, got {_describe(camera)}",
             )
         _check_fields(episode_dir, camera, CAMERA_RULES, prefix=f"cameras[{i}].")
         if camera["name"] in seen:
-            raise RecordingError(episode_dir, f"{METADATA_FILE} lists camera {camera['name']!r} twice (duplicate name)")
+            raise RecordingError(
+                episode_dir, f"{METADATA_FILE} lists camera {camera['name']!r} twice (duplicate name)"
+            )
         seen.add(camera["name"])
     extra = metadata.get("extra") or {}
     _check_fields(episode_dir, extra, EXTRA_RULES, prefix="extra.")
@@ -461,8 +474,9 @@ STREAM_NDIM = {"timestamp": 1, "state": 2, "action": 2}
 STREAM_STORED_AS = {"timestamp": np.float64, "state": np.float32, "action": np.float32}
 
 
-def _check_member(episode_dir: Path, archive: zipfile.ZipFile, info: zipfile.ZipInfo, num_steps: int,
-                  archive_size: int) -> tuple[int, ...]:
+def _check_member(
+    episode_dir: Path, archive: zipfile.ZipFile, info: zipfile.ZipInfo, num_steps: int, archive_size: int
+) -> tuple[int, ...]:
     """Check one .npy member from its zip entry and header alone, before anything is expanded;
     returns its shape."""
     stream = info.filename[: -len(".npy")]
@@ -474,7 +488,9 @@ def _check_member(episode_dir: Path, archive: zipfile.ZipFile, info: zipfile.Zip
             "uncompressed with np.savez, not np.savez_compressed",
         )
     if info.file_size != info.compress_size or info.file_size > archive_size:
-        raise RecordingError(episode_dir, f"{where} declares {info.file_size} bytes, inconsistent with the archive")
+        raise RecordingError(
+            episode_dir, f"{where} declares {info.file_size} bytes, inconsistent with the archive"
+        )
     with archive.open(info) as member:
         version = np.lib.format.read_magic(member)
         if version == (1, 0):
@@ -485,7 +501,9 @@ def _check_member(episode_dir: Path, archive: zipfile.ZipFile, info: zipfile.Zip
             raise RecordingError(episode_dir, f"{where} has unsupported .npy format version {version}")
         header_bytes = member.tell()
     if dtype.hasobject:
-        raise RecordingError(episode_dir, f"{where} holds Python objects (a pickle); streams must be float arrays")
+        raise RecordingError(
+            episode_dir, f"{where} holds Python objects (a pickle); streams must be float arrays"
+        )
     if dtype not in STREAM_DTYPES:
         raise RecordingError(episode_dir, f"{stream} must be floating point (float16/32/64), got {dtype}")
     if len(shape) != STREAM_NDIM[stream]:
@@ -532,14 +550,18 @@ def read_streams(
             unknown = sorted(set(names) - set(expected))
             if unknown:
                 raise RecordingError(
-                    episode_dir, f"{STREAMS_FILE} holds unknown members {unknown} (only {expected} are allowed)"
+                    episode_dir,
+                    f"{STREAMS_FILE} holds unknown members {unknown} (only {expected} are allowed)",
                 )
             if len(set(names)) != len(names):
                 raise RecordingError(episode_dir, f"{STREAMS_FILE} holds duplicate members {sorted(names)}")
             missing = [s for s in STREAM_NAMES if f"{s}.npy" not in names]
             if missing:
                 raise RecordingError(episode_dir, f"{STREAMS_FILE} lacks streams {missing}")
-            shapes = {m.filename[:-4]: _check_member(episode_dir, archive, m, num_steps, archive_size) for m in members}
+            shapes = {
+                m.filename[:-4]: _check_member(episode_dir, archive, m, num_steps, archive_size)
+                for m in members
+            }
             lengths = {s: shapes[s][0] for s in STREAM_NAMES}
             if len(set(lengths.values())) != 1:
                 raise RecordingError(episode_dir, f"streams have different lengths {lengths}")
@@ -568,7 +590,8 @@ def read_streams(
         i = int(steps_back[0])
         ts = streams["timestamp"]
         raise RecordingError(
-            episode_dir, f"timestamps are not strictly increasing (step {i + 1}: {float(ts[i + 1])!r} after {float(ts[i])!r})"
+            episode_dir,
+            f"timestamps are not strictly increasing (step {i + 1}: {float(ts[i + 1])!r} after {float(ts[i])!r})",
         )
     return streams
 

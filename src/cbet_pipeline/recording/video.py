@@ -16,7 +16,8 @@ from pathlib import Path
 import av
 import numpy as np
 
-os.environ.setdefault("SVT_LOG", "1")  # SVT-AV1 (LeRobot's codec) prints a banner per file at its default level
+# SVT-AV1 (LeRobot's codec) prints a banner per file at its default level
+os.environ.setdefault("SVT_LOG", "1")
 
 
 class VideoError(ValueError):
@@ -197,7 +198,9 @@ class VideoCursor:
                 frame = next(self._frames, None)
                 if frame is None:
                     self.close()
-                    raise VideoError(f"{self.path}: has {self._next} frames; frame {int(number)} is asked for")
+                    raise VideoError(
+                        f"{self.path}: has {self._next} frames; frame {int(number)} is asked for"
+                    )
                 self._next += 1
                 if self._next > number:
                     last = frame.to_ndarray(format="rgb24")

@@ -15,7 +15,8 @@ def test_compare_runs_a_method_over_seeds_on_shared_goal_sets(ingested, binned, 
     result = run_in_memory(create_method_pipeline("gcbc"), inputs)["compare_gcbc_results"]
     assert result["method"] == "gcbc" and len(result["seeds"]) == len(params["compare"]["common"]["seeds"])
     assert all(0 <= s["metrics"]["heldout_goal_score"] <= TOY.max_score for s in result["seeds"])
-    again = run_in_memory(create_method_pipeline("gcbc"), inputs)["compare_gcbc_results"]  # resumed: nothing to train
+    # resumed: nothing to train
+    again = run_in_memory(create_method_pipeline("gcbc"), inputs)["compare_gcbc_results"]
     assert [s["run_id"] for s in again["seeds"]] == [s["run_id"] for s in result["seeds"]]
     assert all((work / "compare" / "gcbc" / f"seed{s['seed']}" / "policy").is_dir() for s in again["seeds"])
     table, markdown, _, metrics, parent = summarize((again,), params["compare"]["common"]["seeds"], {"gcbc": 0.04},

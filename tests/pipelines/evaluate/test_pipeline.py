@@ -17,6 +17,8 @@ def test_evaluate_selects_goal_sets_then_rolls_out_on_them(ingested, trained, pa
     metrics = out["evaluation_metrics"]
     assert metrics["heldout_goal_fraction"] == pytest.approx(metrics["heldout_goal_score"] / TOY.max_score)
     assert metrics["heldout_mode_match_rate"] is None  # the toy has no play modes
-    assert len(out["evaluation_rollouts"]) == metrics["heldout_rollouts"] + metrics["train_rollouts"] + (
-        metrics["unconditional_rollouts"])
+    assert (
+        len(out["evaluation_rollouts"])
+        == metrics["heldout_rollouts"] + metrics["train_rollouts"] + (metrics["unconditional_rollouts"])
+    )
     assert list((work / "videos" / "heldout").glob("*.mp4"))

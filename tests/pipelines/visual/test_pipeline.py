@@ -14,17 +14,26 @@ from cbet_pipeline.policy import VisualPolicy
 from tests.pipelines.conftest import run_in_memory
 from tests.toy_dataset import TOY_CAMERA, toy_parameters
 
-pytestmark = pytest.mark.slow  # its module fixture runs collect, ingest and encode in-process (about 15 s alone)
+# its module fixture runs collect, ingest and encode in-process (about 15 s alone)
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
 def chain(work):
     params = toy_parameters("toy_camera")
-    data = run_in_memory(collect.create_pipeline(), {"dataset_description": TOY_CAMERA, "params:collect": params["collect"]})
+    data = run_in_memory(
+        collect.create_pipeline(), {"dataset_description": TOY_CAMERA, "params:collect": params["collect"]}
+    )
     data |= run_in_memory(ingest.create_pipeline(), {"dataset_description": TOY_CAMERA, "params:ingest": params["ingest"],
                                                      "raw_recordings": data["raw_recordings"]})  # fmt: skip
-    data |= run_in_memory(bins.create_pipeline(), {"play_tables": data["play_tables"], "params:bins": params["bins"]})
-    common = {"dataset_description": TOY_CAMERA, "play_tables": data["play_tables"], "raw_recordings": data["raw_recordings"]}
+    data |= run_in_memory(
+        bins.create_pipeline(), {"play_tables": data["play_tables"], "params:bins": params["bins"]}
+    )
+    common = {
+        "dataset_description": TOY_CAMERA,
+        "play_tables": data["play_tables"],
+        "raw_recordings": data["raw_recordings"],
+    }
     data |= run_in_memory(encode.create_pipeline(), {**common, "params:encode": params["encode"]})
     with mlflow.start_run(run_name="train_visual"):
         data |= run_in_memory(create_train_visual(), {
@@ -55,4 +64,6 @@ def test_train_visual_and_evaluate_visual_score_on_the_toys_scale(chain):
     assert np.isfinite(chain["visual_train_history"][-1]["validation_loss"])
     metrics = chain["visual_evaluation_metrics"]
     assert 0 <= metrics["heldout_goal_score"] <= TOY_CAMERA.max_score
-    assert metrics["heldout_goal_fraction"] == pytest.approx(metrics["heldout_goal_score"] / TOY_CAMERA.max_score)
+    assert metrics["heldout_goal_fraction"] == pytest.approx(
+        metrics["heldout_goal_score"] / TOY_CAMERA.max_score
+    )

@@ -35,7 +35,10 @@ def saved_metadata(text: object, where: str | Path, what: str) -> dict[str, Any]
     except (ValueError, RecursionError) as err:
         raise RecordingError(where, f"{what}: cbet_metadata is not JSON ({str(err)[:200]})") from None
     if not isinstance(saved, dict):
-        raise RecordingError(where, f"{what}: cbet_metadata must be a JSON object, got {type(saved if text else text).__name__}")
+        raise RecordingError(
+            where,
+            f"{what}: cbet_metadata must be a JSON object, got {type(saved if text else text).__name__}",
+        )
     for name, kind in SAVED_FIELDS.items():
         if name in saved and (not isinstance(saved[name], kind) or isinstance(saved[name], bool)):
             raise RecordingError(where, f"{what}: cbet_metadata.{name} has the wrong type ({saved[name]!r})")
@@ -93,18 +96,26 @@ def imported_episode(path: str | Path, state: np.ndarray, action: np.ndarray, *,
         raise RecordingError(path, f"{what}: fps must be a positive number, got {fps!r}")
     if not isinstance(env_id, str) or not env_id:
         raise RecordingError(path, f"{what}: env_id must be a non-empty string, got {env_id!r}")
-    if seed is not None and not (isinstance(seed, int) and not isinstance(seed, bool) and SEED_RANGE[0] <= seed <= SEED_RANGE[1]):
+    if seed is not None and not (
+        isinstance(seed, int) and not isinstance(seed, bool) and SEED_RANGE[0] <= seed <= SEED_RANGE[1]
+    ):
         raise RecordingError(path, f"{what}: seed must be an integer in [{SEED_RANGE[0]}, {SEED_RANGE[1]}] or null, "
                                    f"got {seed!r}")  # fmt: skip
     for name, values in (("state", state), ("action", action)):
         if np.iscomplexobj(values):
-            raise RecordingError(path, f"{what}: {name} is complex ({np.asarray(values).dtype}); a state or action is real")
+            raise RecordingError(
+                path, f"{what}: {name} is complex ({np.asarray(values).dtype}); a state or action is real"
+            )
     state = np.asarray(state, dtype=np.float32)
     action = np.asarray(action, dtype=np.float32)
     if state.ndim != 2 or action.ndim != 2:
-        raise RecordingError(path, f"{what}: state and action must be 2-D [T, D], got {state.shape} and {action.shape}")
+        raise RecordingError(
+            path, f"{what}: state and action must be 2-D [T, D], got {state.shape} and {action.shape}"
+        )
     if len(state) == 0 or len(state) != len(action):
-        raise RecordingError(path, f"{what}: {len(state)} states and {len(action)} actions (need as many, at least 1)")
+        raise RecordingError(
+            path, f"{what}: {len(state)} states and {len(action)} actions (need as many, at least 1)"
+        )
     for name, values in (("state", state), ("action", action)):
         bad = ~np.isfinite(values)
         if bad.any():
@@ -153,7 +164,9 @@ def exported_metadata(episodes: pa.Table, exported_cameras: tuple[str, ...] = ()
     `extra.split`, its name, and the cameras dropped (a format that carries frames describes
     them itself; those it does not carry are listed in `extra.cameras_not_exported`)."""
     metas = [json.loads(m) for m in episodes.column("metadata_json").to_pylist()]
-    for meta, split, name in zip(metas, episodes.column("split").to_pylist(), episodes.column("episode_name").to_pylist()):
+    for meta, split, name in zip(
+        metas, episodes.column("split").to_pylist(), episodes.column("episode_name").to_pylist()
+    ):
         meta.setdefault("extra", {})["split"] = split
         meta["episode_name"] = name
         left_out = [c["name"] for c in meta.get("cameras") or [] if c["name"] not in exported_cameras]

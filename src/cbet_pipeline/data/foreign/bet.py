@@ -22,7 +22,12 @@ from cbet_pipeline.data.foreign.base import ImportedEpisodes, imported_episode, 
 from cbet_pipeline.recording import DatasetFileError
 
 FORMAT = "bet"
-OBSERVATIONS, ACTIONS, MASK, GOALS = "observations_seq.npy", "actions_seq.npy", "existence_mask.npy", "onehot_goals.pth"
+OBSERVATIONS, ACTIONS, MASK, GOALS = (
+    "observations_seq.npy",
+    "actions_seq.npy",
+    "existence_mask.npy",
+    "onehot_goals.pth",
+)
 
 
 @dataclass(frozen=True)
@@ -35,7 +40,9 @@ class BetArraysConfig:
 def _load_array(folder: Path, name: str) -> np.ndarray:
     path = inside_source(folder, name)
     if not path.is_file():
-        raise DatasetFileError(path, f"missing: a BeT relay-kitchen folder holds {OBSERVATIONS}, {ACTIONS} and {MASK}")
+        raise DatasetFileError(
+            path, f"missing: a BeT relay-kitchen folder holds {OBSERVATIONS}, {ACTIONS} and {MASK}"
+        )
     _check_npy_size(path)
     try:
         return np.load(path, allow_pickle=False)
@@ -51,13 +58,20 @@ def _check_npy_size(path: Path) -> None:
     try:
         with path.open("rb") as f:
             version = np.lib.format.read_magic(f)
-            read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            read_header = (
+                np.lib.format.read_array_header_1_0
+                if version == (1, 0)
+                else np.lib.format.read_array_header_2_0
+            )
             shape, _, dtype = read_header(f)
             offset = f.tell()
     except (ValueError, OSError, EOFError) as err:
         raise DatasetFileError(path, f"not a .npy file ({err})") from err
     if dtype.hasobject:
-        raise DatasetFileError(path, f"not a plain numeric .npy array: dtype {dtype} holds Python objects (pickles), which are refused")
+        raise DatasetFileError(
+            path,
+            f"not a plain numeric .npy array: dtype {dtype} holds Python objects (pickles), which are refused",
+        )
     declared = int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
     held = path.stat().st_size - offset
     if declared != held:
@@ -72,7 +86,9 @@ def _runs_of_ones(mask: np.ndarray) -> bool:
 
 def _mean_step(observations: np.ndarray, mask: np.ndarray, axis: int) -> float:
     """Mean absolute change between neighbours along `axis`, where both exist."""
-    both = np.logical_and(np.take(mask, range(1, mask.shape[axis]), axis), np.take(mask, range(mask.shape[axis] - 1), axis))
+    both = np.logical_and(
+        np.take(mask, range(1, mask.shape[axis]), axis), np.take(mask, range(mask.shape[axis] - 1), axis)
+    )
     change = np.abs(np.diff(observations.astype(np.float64), axis=axis)).mean(axis=-1)
     return float(np.nanmean(change[both.astype(bool)])) if both.any() else float("nan")
 
@@ -85,9 +101,13 @@ def find_time_axis(mask: np.ndarray, where: Path, time_axis: int | None = None,
     the observations decide: they change far less from one step to the next than from one
     episode to the next."""
     if mask.ndim != 2:
-        raise DatasetFileError(where, f"the mask must be 2-D [episodes, time] or [time, episodes], got shape {mask.shape}")
+        raise DatasetFileError(
+            where, f"the mask must be 2-D [episodes, time] or [time, episodes], got shape {mask.shape}"
+        )
     if not np.isin(mask, (0, 1)).all():
-        raise DatasetFileError(where, f"the mask must hold only 0 and 1, got values {np.unique(mask)[:5].tolist()}")
+        raise DatasetFileError(
+            where, f"the mask must hold only 0 and 1, got values {np.unique(mask)[:5].tolist()}"
+        )
     fits = [axis for axis in (0, 1) if _runs_of_ones(mask.T if axis == 0 else mask)]
     if time_axis is not None:
         if time_axis not in fits:
@@ -115,7 +135,8 @@ def _load_goals(path: Path, mask: np.ndarray, time_axis: int) -> np.ndarray:
     try:
         goals = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # noqa: BLE001 - weights_only refuses pickles with a bare UnpicklingError
-        reason = str(err).split(".")[0]  # torch's advice on unpickling untrusted files follows; it is not ours to give
+        # torch's advice on unpickling untrusted files follows; it is not ours to give
+        reason = str(err).split(".")[0]
         raise DatasetFileError(path, f"not a plain tensor file loadable without pickles ({type(err).__name__}: {reason})") \
             from err  # fmt: skip
     if not isinstance(goals, torch.Tensor):
@@ -129,7 +150,9 @@ def _load_goals(path: Path, mask: np.ndarray, time_axis: int) -> np.ndarray:
         valid = _episodes_first(mask, time_axis).astype(bool)
         per_episode = np.where(valid[..., None], steps, 0.0).max(axis=1)
     else:
-        raise DatasetFileError(path, f"shape {goals.shape} fits neither [{n}, K] nor the mask's {mask.shape} + [K]")
+        raise DatasetFileError(
+            path, f"shape {goals.shape} fits neither [{n}, K] nor the mask's {mask.shape} + [K]"
+        )
     if not np.isfinite(per_episode).all():
         raise DatasetFileError(path, "has non-finite values")
     return per_episode
@@ -151,9 +174,13 @@ def read_bet_arrays(folder: str | Path, config: BetArraysConfig = BetArraysConfi
         raise DatasetFileError(folder / MASK, f"shape {mask.shape}: no episodes or no steps")
     for name, values in ((OBSERVATIONS, observations), (ACTIONS, actions)):
         if values.ndim != 3 or values.shape[:2] != mask.shape:
-            raise DatasetFileError(folder / name, f"shape {values.shape} does not match the mask's {mask.shape} + [D]")
+            raise DatasetFileError(
+                folder / name, f"shape {values.shape} does not match the mask's {mask.shape} + [D]"
+            )
         if not (np.issubdtype(values.dtype, np.floating) or np.issubdtype(values.dtype, np.integer)):
-            raise DatasetFileError(folder / name, f"dtype {values.dtype} is not real numbers (integers or floats)")
+            raise DatasetFileError(
+                folder / name, f"dtype {values.dtype} is not real numbers (integers or floats)"
+            )
         if values.shape[2] == 0:
             raise DatasetFileError(folder / name, f"shape {values.shape}: no dimensions per step")
     time_axis = find_time_axis(mask, folder / MASK, config.time_axis, observations)

@@ -58,11 +58,19 @@ VIDEO_PATH = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.m
 EPISODES_PATH = "meta/episodes/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 DEFAULT_FEATURES = {
     "timestamp": {"dtype": "float32", "shape": [1], "names": None},
-    **{k: {"dtype": "int64", "shape": [1], "names": None} for k in ("frame_index", "episode_index", "index", "task_index")},
+    **{
+        k: {"dtype": "int64", "shape": [1], "names": None}
+        for k in ("frame_index", "episode_index", "index", "task_index")
+    },
 }
 QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)
 OUR_METADATA = "cbet_metadata"
-EPISODE_COLUMNS = ("episode_index", "length", "data/chunk_index", "data/file_index")  # what the reader needs of meta/episodes
+EPISODE_COLUMNS = (
+    "episode_index",
+    "length",
+    "data/chunk_index",
+    "data/file_index",
+)  # what the reader needs of meta/episodes
 V21_ADVICE = ("this is the older v2.x layout (one parquet per episode, meta/episodes.jsonl); convert it with lerobot "
               "first: python -m lerobot.datasets.v30.convert_dataset_v21_to_v30 --repo-id=<id> (lerobot 0.4 to 0.5.0; "
               "lerobot.scripts.convert_dataset_v21_to_v30 from 0.5.1)")  # fmt: skip
@@ -73,7 +81,8 @@ class LeRobotConfig:
     state_key: str = "observation.state"  # the LeRobot features that are our state and action
     action_key: str = "action"
     env_id: str | None = None  # None: the dataset's robot_type
-    camera_keys: dict[str, str] = field(default_factory=dict)  # camera -> its video feature ("observation.images.<cam>")
+    # camera -> its video feature ("observation.images.<cam>")
+    camera_keys: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -86,7 +95,9 @@ class LeRobotVideoConfig:
     crf: int = 30
     gop: int = 2
     preset: str | None = "12"  # libsvtav1's speed preset (lerobot's); x264's, e.g. "ultrafast"
-    video_files_size_in_mb: int = 200  # a file that reaches this size is closed; the next episode starts another
+    video_files_size_in_mb: int = (
+        200  # a file that reaches this size is closed; the next episode starts another
+    )
 
 
 CODEC_NAMES = {"libsvtav1": "av1", "libx264": "h264", "libx264rgb": "h264"}  # info.json's video.codec
@@ -114,7 +125,8 @@ def _image_stats(frames: np.ndarray) -> dict[str, list]:
     n = len(frames)
     count = n if n < 100 else int(np.clip(n**0.75, 100, 10_000))
     sampled = frames[np.round(np.linspace(0, n - 1, count)).astype(np.int64)].reshape(-1, 3)
-    hist = np.stack([np.bincount(sampled[:, c], minlength=256) for c in range(3)]).astype(np.float64)  # [3, 256]
+    # [3, 256]
+    hist = np.stack([np.bincount(sampled[:, c], minlength=256) for c in range(3)]).astype(np.float64)
     levels = np.arange(256) / 255.0
     total = hist.sum(1)
     mean = hist @ levels / total
@@ -124,7 +136,8 @@ def _image_stats(frames: np.ndarray) -> dict[str, list]:
     for q in QUANTILES:
         position = q * (total - 1)  # np.quantile's linear rule on the sorted pixels
         lo = np.floor(position)
-        at = [np.searchsorted(below[c], [lo[c] + 1, lo[c] + 2]) for c in range(3)]  # sorted[lo], sorted[lo + 1]
+        # sorted[lo], sorted[lo + 1]
+        at = [np.searchsorted(below[c], [lo[c] + 1, lo[c] + 2]) for c in range(3)]
         values = levels[np.minimum(np.array(at), 255)]
         out[f"q{int(q * 100):02d}"] = values[:, 0] + (position - lo) * (values[:, 1] - values[:, 0])
     return {**{k: [[[float(x)]] for x in v] for k, v in out.items()}, "count": [count]}
@@ -135,7 +148,9 @@ def _write_videos(stage: Path, steps: pa.Table, raw_root: Path, camera: str, len
     """One camera's frames, episode after episode, into videos/<key>/chunk-000/file-*.mp4: the
     episodes' video columns and stats, and the feature's info.json entry."""
     key = f"observation.images.{camera}"
-    rows: dict[str, list] = {f"videos/{key}/{c}": [] for c in ("chunk_index", "file_index", "from_timestamp", "to_timestamp")}
+    rows: dict[str, list] = {
+        f"videos/{key}/{c}": [] for c in ("chunk_index", "file_index", "from_timestamp", "to_timestamp")
+    }
     stats: list[dict] = []
     writer: VideoWriter | None = None
     file_index, shape = 0, None
@@ -221,10 +236,15 @@ def write_lerobot(steps: pa.Table, episodes: pa.Table, folder: str | Path, state
     per_feature = {"observation.state": state, "action": action, "timestamp": timestamp[:, None],
                    "frame_index": frame_index[:, None], "episode_index": episode_index[:, None],
                    "index": np.arange(len(frame_index))[:, None], "task_index": task_index[:, None]}  # fmt: skip
-    episode_rows: dict[str, list] = {"episode_index": list(range(len(lengths))),
-                                     "tasks": [[_task_of(m)] for m in metas], "length": lengths.tolist(),
-                                     "data/chunk_index": [0] * len(lengths), "data/file_index": [0] * len(lengths),
-                                     "dataset_from_index": (ends - lengths).tolist(), "dataset_to_index": ends.tolist()}
+    episode_rows: dict[str, list] = {
+        "episode_index": list(range(len(lengths))),
+        "tasks": [[_task_of(m)] for m in metas],
+        "length": lengths.tolist(),
+        "data/chunk_index": [0] * len(lengths),
+        "data/file_index": [0] * len(lengths),
+        "dataset_from_index": (ends - lengths).tolist(),
+        "dataset_to_index": ends.tolist(),
+    }
     for key, values in per_feature.items():
         stats = [_stats(values[e - n : e]) for e, n in zip(ends, lengths)]
         for stat in stats[0]:
@@ -275,7 +295,9 @@ def _vectors(table: pa.Table, key: str, where: Path) -> np.ndarray:
     column = table.column(key).combine_chunks()
     if column.null_count:
         row = int(np.flatnonzero(column.is_null().to_numpy(zero_copy_only=False))[0])
-        raise DatasetFileError(where, f"column {key!r} has {column.null_count} null rows (first at row {row})")
+        raise DatasetFileError(
+            where, f"column {key!r} has {column.null_count} null rows (first at row {row})"
+        )
     if pa.types.is_fixed_size_list(column.type):
         return column_to_numpy(table, key)
     if pa.types.is_list(column.type) or pa.types.is_large_list(column.type):
@@ -303,11 +325,13 @@ def _read_info(folder: Path) -> dict:
         raise DatasetFileError(path, f"not JSON ({err})") from err
     version = info.get("codebase_version") if isinstance(info, dict) else None
     if not isinstance(version, str):
-        raise DatasetFileError(path, "has no codebase_version (LeRobot v3.x datasets say \"v3.0\")")
+        raise DatasetFileError(path, 'has no codebase_version (LeRobot v3.x datasets say "v3.0")')
     if version.startswith("v2"):
         raise DatasetFileError(path, f"codebase_version {version!r}: {V21_ADVICE}")
     if not version.startswith("v3."):
-        raise DatasetFileError(path, f"codebase_version {version!r} is not supported (this reader reads v3.x)")
+        raise DatasetFileError(
+            path, f"codebase_version {version!r} is not supported (this reader reads v3.x)"
+        )
     for key in ("fps", "features", "total_episodes", "total_frames"):
         if key not in info:
             raise DatasetFileError(path, f"has no {key!r}")
@@ -352,7 +376,9 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
                                                 f"{info['features'][key].get('dtype')!r}, not 'video': images stored in "
                                                 "the parquet files are not read")  # fmt: skip
         if not info.get("video_path"):
-            raise DatasetFileError(folder / INFO, f"has no video_path, yet camera {camera!r} maps to video {key!r}")
+            raise DatasetFileError(
+                folder / INFO, f"has no video_path, yet camera {camera!r} maps to video {key!r}"
+            )
     episode_tables = _read_parquets(folder, "meta/episodes/chunk-*/file-*.parquet", "episode index")
     for path, table in episode_tables:
         if missing := sorted(set(EPISODE_COLUMNS) - set(table.column_names)):
@@ -367,7 +393,9 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
     index.sort(key=lambda e: e["episode_index"])
     data = {}
     for path, table in _read_parquets(folder, "data/chunk-*/file-*.parquet", "data"):
-        missing = {config.state_key, config.action_key, "episode_index", "frame_index", "timestamp"} - set(table.column_names)
+        missing = {config.state_key, config.action_key, "episode_index", "frame_index", "timestamp"} - set(
+            table.column_names
+        )
         if missing:
             raise DatasetFileError(path, f"has no column(s) {sorted(missing)}")
         data[path.relative_to(folder).as_posix()] = table
@@ -388,23 +416,37 @@ def read_lerobot(folder: str | Path, config: LeRobotConfig = LeRobotConfig()) ->
         if rows.num_rows != int(row["length"]):
             raise DatasetFileError(folder / key, f"episode {e} has {rows.num_rows} rows; meta/episodes says "
                                                f"{row['length']}")  # fmt: skip
-        if "dataset_to_index" in row and int(row["dataset_to_index"]) - int(row["dataset_from_index"]) != rows.num_rows:
+        if (
+            "dataset_to_index" in row
+            and int(row["dataset_to_index"]) - int(row["dataset_from_index"]) != rows.num_rows
+        ):
             raise DatasetFileError(folder / key, f"episode {e}: dataset_from_index..dataset_to_index spans "
                                                f"{int(row['dataset_to_index']) - int(row['dataset_from_index'])} rows, "
                                                f"the file has {rows.num_rows}")  # fmt: skip
         frame_index = rows.column("frame_index").to_numpy()
         if not np.array_equal(frame_index, np.arange(len(frame_index))):
-            raise DatasetFileError(folder / key, f"episode {e}: frame_index is not 0..{len(frame_index) - 1} in order")
+            raise DatasetFileError(
+                folder / key, f"episode {e}: frame_index is not 0..{len(frame_index) - 1} in order"
+            )
         timestamp = rows.column("timestamp").to_numpy().astype(np.float64)
         late = np.abs(timestamp - frame_index / fps)
         if (late > TIMESTAMP_TOLERANCE_S).any():
             t = int(np.argmax(late))
-            raise DatasetFileError(folder / key, f"episode {e}: frame {t} has timestamp {timestamp[t]:.6f} s, not "
-                                               f"{t / fps:.6f} s at {fps:g} fps (frames must not be resampled)")
-        videos = [_episode_video(folder, info, row, camera, key, fps) for camera, key in config.camera_keys.items()]
+            raise DatasetFileError(
+                folder / key,
+                f"episode {e}: frame {t} has timestamp {timestamp[t]:.6f} s, not "
+                f"{t / fps:.6f} s at {fps:g} fps (frames must not be resampled)",
+            )
+        videos = [
+            _episode_video(folder, info, row, camera, key, fps) for camera, key in config.camera_keys.items()
+        ]
         saved = saved_metadata(row.get(OUR_METADATA), folder / EPISODES_DIR, f"episode {e}")
         name = saved.get("episode_name", f"episode_{e:06d}")
-        extra = {**(saved.get("extra") or {}), "lerobot_episode_index": e, "lerobot_tasks": list(row.get("tasks") or [])}
+        extra = {
+            **(saved.get("extra") or {}),
+            "lerobot_episode_index": e,
+            "lerobot_tasks": list(row.get("tasks") or []),
+        }
         episodes.append(imported_episode(
             folder / name, _vectors(rows, config.state_key, folder / key), _vectors(rows, config.action_key, folder / key),
             env_id=saved.get("env_id", config.env_id or str(info.get("robot_type") or "unknown")), fps=fps,
@@ -420,8 +462,12 @@ def _episode_video(folder: Path, info: dict, row: dict, camera: str, key: str, f
     e, length = int(row["episode_index"]), int(row["length"])
     columns = [f"videos/{key}/{c}" for c in ("chunk_index", "file_index", "from_timestamp", "to_timestamp")]
     if any(row.get(c) is None for c in columns):
-        raise DatasetFileError(folder / EPISODES_DIR, f"episode {e} has no {[c for c in columns if row.get(c) is None]}")
-    file = info["video_path"].format(video_key=key, chunk_index=int(row[columns[0]]), file_index=int(row[columns[1]]))
+        raise DatasetFileError(
+            folder / EPISODES_DIR, f"episode {e} has no {[c for c in columns if row.get(c) is None]}"
+        )
+    file = info["video_path"].format(
+        video_key=key, chunk_index=int(row[columns[0]]), file_index=int(row[columns[1]])
+    )
     inside_source(folder, file, f"episode {e}'s {key} video (info.json video_path)")
     start, stop = float(row[columns[2]]), float(row[columns[3]])
     if not (np.isfinite(start) and np.isfinite(stop) and start >= 0):
@@ -432,8 +478,11 @@ def _episode_video(folder: Path, info: dict, row: dict, camera: str, key: str, f
         raise DatasetFileError(folder / file, f"episode {e}: from_timestamp {start:.6f} s falls between frames at {fps:g} "
                                             "fps (frames are not resampled)")  # fmt: skip
     if abs((stop - start) - length / fps) > TIMESTAMP_TOLERANCE_S:
-        raise DatasetFileError(folder / file, f"episode {e}: {key} spans {stop - start:.6f} s "
-                                            f"({(stop - start) * fps:.2f} frames), the episode has {length} frames")
+        raise DatasetFileError(
+            folder / file,
+            f"episode {e}: {key} spans {stop - start:.6f} s "
+            f"({(stop - start) * fps:.2f} frames), the episode has {length} frames",
+        )
     shape = info["features"][key].get("shape") or [None, None]
     return ImportedVideo(camera, file, first, width=int(shape[1]), height=int(shape[0]),
                          codec=str((info["features"][key].get("info") or {}).get("video.codec", "")))  # fmt: skip
@@ -447,7 +496,9 @@ def _check_video_files(folder: Path, episodes: list[dict], fps: float) -> None:
         n = len(episode["state"])
         for cam in episode["metadata"]["cameras"]:
             file, first = episode["camera_refs"][cam["name"]], episode["camera_offsets"][cam["name"]]
-            spans.setdefault(file, []).append((first, first + n, episode["path"], (cam["width"], cam["height"])))
+            spans.setdefault(file, []).append(
+                (first, first + n, episode["path"], (cam["width"], cam["height"]))
+            )
     for file, taken in spans.items():
         taken.sort()
         for (_, end, before, _), (start, _, after, _) in zip(taken, taken[1:]):
@@ -458,5 +509,6 @@ def _check_video_files(folder: Path, episodes: list[dict], fps: float) -> None:
             check_video(folder / file, taken[-1][1], size=taken[0][3], fps=fps)
         except VideoError as err:
             problem = str(err).removeprefix(f"{folder / file}: ")  # the error names the file already
-            raise DatasetFileError(folder / file, f"{problem} (meta/episodes: its episodes take {taken[-1][1]} frames)") \
-                from err
+            raise DatasetFileError(
+                folder / file, f"{problem} (meta/episodes: its episodes take {taken[-1][1]} frames)"
+            ) from err

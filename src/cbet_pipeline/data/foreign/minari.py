@@ -73,8 +73,11 @@ def _flat(observations: object, path: Path, what: str) -> tuple[np.ndarray, dict
     if isinstance(observations, np.ndarray):
         return observations, {}
     if not isinstance(observations, dict) or OBSERVATION_KEY not in observations:
-        raise RecordingError(path, f"{what}: observations must be an array or a Dict with {OBSERVATION_KEY!r}, got "
-                                   f"{sorted(observations) if isinstance(observations, dict) else type(observations)}")
+        raise RecordingError(
+            path,
+            f"{what}: observations must be an array or a Dict with {OBSERVATION_KEY!r}, got "
+            f"{sorted(observations) if isinstance(observations, dict) else type(observations)}",
+        )
     parts: dict[str, np.ndarray] = {}
 
     def walk(prefix: str, value: object) -> None:
@@ -130,7 +133,9 @@ def read_minari(config: MinariConfig) -> ImportedEpisodes:
         record["observation_parts"] = parts
         episodes.append(record)
     if len(episodes) != dataset.total_episodes:
-        raise DatasetFileError(data, f"metadata says {dataset.total_episodes} episodes, {len(episodes)} were read")
+        raise DatasetFileError(
+            data, f"metadata says {dataset.total_episodes} episodes, {len(episodes)} were read"
+        )
     return ImportedEpisodes(folder, FORMAT, episodes)
 
 
@@ -193,10 +198,15 @@ def write_minari(steps: pa.Table, episodes: pa.Table, config: MinariConfig, data
                 data_format=data_format, algorithm_name="scripted play (cbet-pipeline)", author="cbet-pipeline",
                 author_email="n/a", code_permalink="https://github.com/cbet-pipeline", description=description,
             )  # fmt: skip
-            created.storage.update_episode_metadata([{OUR_METADATA: json.dumps(m, sort_keys=True)} for m in metas])
+            created.storage.update_episode_metadata(
+                [{OUR_METADATA: json.dumps(m, sort_keys=True)} for m in metas]
+            )
         namespace = Path(config.dataset_id).parent
         for parent in [namespace, *namespace.parents][:-1]:  # minari's namespace files, where missing
-            made, wanted = stage / parent / "namespace_metadata.json", root / parent / "namespace_metadata.json"
+            made, wanted = (
+                stage / parent / "namespace_metadata.json",
+                root / parent / "namespace_metadata.json",
+            )
             if made.is_file() and not wanted.exists():
                 shutil.copyfile(made, wanted)
         publish_directory(stage / config.dataset_id, target)

@@ -45,8 +45,10 @@ class CollectSummary:
     mean_episode_length: float
 
     def describe(self) -> str:
-        return (f"collected {self.episodes} episodes, {self.steps} steps at {self.steps_per_s:.0f} steps/s "
-                f"(all cameras); push completion {self.push_completion:.3f}")
+        return (
+            f"collected {self.episodes} episodes, {self.steps} steps at {self.steps_per_s:.0f} steps/s "
+            f"(all cameras); push completion {self.push_completion:.3f}"
+        )
 
     def metrics(self) -> dict[str, float]:
         out = {
@@ -63,10 +65,7 @@ class CollectSummary:
         return out
 
 
-
-def record_episode(
-    env: BlockPushMultimodalEnv, episode_dir: Path, seed: int, config: CollectConfig
-) -> dict:
+def record_episode(env: BlockPushMultimodalEnv, episode_dir: Path, seed: int, config: CollectConfig) -> dict:
     """Play one episode with the scripted agent and write it; returns its outcome."""
     agent = ScriptedPlayAgent(np.random.default_rng([seed, 1]), config.agent)
     obs, info = env.reset(seed=seed)

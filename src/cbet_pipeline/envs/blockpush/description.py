@@ -66,8 +66,9 @@ def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> Bloc
 
 
 # scripted play from the `collect` parameters (the agent's in their `agent` block)
-collect = functools.partial(collect_from_params, config_cls=CollectConfig, agent_cls=PlayAgentConfig,
-                            run=collect_play_dataset)
+collect = functools.partial(
+    collect_from_params, config_cls=CollectConfig, agent_cls=PlayAgentConfig, run=collect_play_dataset
+)
 
 
 BLOCKPUSH = DatasetDescription(
@@ -91,7 +92,10 @@ BLOCKPUSH = DatasetDescription(
     draw_rollout=draw_rollout,
     plot_play=plot_play,
     simulator=Simulator(
-        env_id=ENV_ID, control_hz=BlockPushConfig().control_hz, make_env=make_env, goal_video=goal_video,
+        env_id=ENV_ID,
+        control_hz=BlockPushConfig().control_hz,
+        make_env=make_env,
+        goal_video=goal_video,
         collect=collect,
     ),
 )

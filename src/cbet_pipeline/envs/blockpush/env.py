@@ -129,9 +129,7 @@ class BlockPushMultimodalEnv(gym.Env):
         self._block_qpos = [
             [m.joint(f"block{i}_{a}").qposadr[0] for a in ("x", "y", "yaw")] for i in range(2)
         ]
-        self._block_qvel = [
-            [m.joint(f"block{i}_{a}").dofadr[0] for a in ("x", "y", "yaw")] for i in range(2)
-        ]
+        self._block_qvel = [[m.joint(f"block{i}_{a}").dofadr[0] for a in ("x", "y", "yaw")] for i in range(2)]
         self._pusher_qpos = [m.joint("pusher_x").qposadr[0], m.joint("pusher_y").qposadr[0]]
         self._target_mocap = [m.body(f"target{i}").mocapid[0] for i in range(2)]
         self._target_yaw = np.zeros(2)
@@ -185,9 +183,7 @@ class BlockPushMultimodalEnv(gym.Env):
         mujoco.mj_resetData(self.model, self.data)
         # Draw everything first so pinning one part leaves the others as `seed` makes them.
         blocks = self._sample_pair(c.block_y, c.block_shift, c.block_y_range, c.min_block_separation)
-        targets = self._sample_pair(
-            c.target_y, c.target_shift, c.target_y_range, c.min_target_separation
-        )
+        targets = self._sample_pair(c.target_y, c.target_shift, c.target_y_range, c.min_target_separation)
         yaw = self.np_random.uniform(-c.block_yaw_range, c.block_yaw_range, size=2)
         target_yaw = self.np_random.uniform(-c.target_yaw_range, c.target_yaw_range, size=2)
         start = np.asarray(c.effector_start) + self.np_random.uniform(
@@ -246,7 +242,8 @@ class BlockPushMultimodalEnv(gym.Env):
     def metres_per_pixel(self, camera: str) -> float:
         """The table-plane width one pixel covers at the image centre: where the camera's optical
         axis meets the table, 2 d tan(fovy / 2) / image height (d: distance along the axis)."""
-        cam = self.model.camera(camera)  # the scene's cameras hang on the world body: model frame = world frame
+        # the scene's cameras hang on the world body: model frame = world frame
+        cam = self.model.camera(camera)
         position, axis = self.model.cam_pos[cam.id], -self.model.cam_mat0[cam.id].reshape(3, 3)[:, 2]
         if axis[2] >= 0:
             raise ValueError(f"camera {camera!r} does not look down at the table")

@@ -215,7 +215,9 @@ class ScriptedPlayAgent:
                 # keep the tangential part of the motion, add an outward push
                 velocity = velocity - min(0.0, float(velocity @ push_out)) * push_out
                 velocity = velocity + push_out * speed * (c.approach_clearance - d) / c.approach_clearance
-            elif goal_is_here and d < c.approach_clearance and float(rel @ (goal - obs[3 * b : 3 * b + 2])) < 0:
+            elif (
+                goal_is_here and d < c.approach_clearance and float(rel @ (goal - obs[3 * b : 3 * b + 2])) < 0
+            ):
                 # goal is behind this block but we are in front of it: circle around
                 push_out = rel / (d + 1e-9)
                 tangent = np.array([-push_out[1], push_out[0]])

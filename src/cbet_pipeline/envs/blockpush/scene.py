@@ -65,9 +65,7 @@ _BLOCK = """
 
 def scene_xml(width: int = 96, height: int = 96, timestep: float = 0.005) -> str:
     """The scene with an offscreen buffer of exactly `width` x `height`."""
-    blocks = "".join(
-        _BLOCK.format(i=i, half=BLOCK_HALF_SIZE, color=BLOCK_COLORS[i]) for i in range(2)
-    )
+    blocks = "".join(_BLOCK.format(i=i, half=BLOCK_HALF_SIZE, color=BLOCK_COLORS[i]) for i in range(2))
     return _TEMPLATE.format(
         width=width,
         height=height,

@@ -116,6 +116,7 @@ def record_episode(env: ForkRoadEnv, episode_dir: Path, seed: int, config: Colle
                            state_names=list(STATE_NAMES), action_names=list(ACTION_NAMES), source=SOURCE,
                            extra={"mode": route, "mode_name": ROUTE_NAMES[route]})  # fmt: skip
     with writer:
+
         def write(step: int, state: np.ndarray, action: np.ndarray) -> None:
             writer.add_step(step / fps, state, action, env.render_cameras() if cameras else {})
 

@@ -40,8 +40,9 @@ def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> Fork
 
 
 # scripted driving from the `collect` parameters (the driver's in their `agent` block)
-collect = functools.partial(collect_from_params, config_cls=CollectConfig, agent_cls=DriverConfig,
-                            run=collect_play_dataset)
+collect = functools.partial(
+    collect_from_params, config_cls=CollectConfig, agent_cls=DriverConfig, run=collect_play_dataset
+)
 
 
 FORK = DatasetDescription(
@@ -67,11 +68,19 @@ FORK = DatasetDescription(
     probe_dims=(X, Y),
     # The authors' CARLA protocol: a goal shows a route (a frame on one branch), or, every third
     # goal, the shared goal area, where either route is valid.
-    goal_kinds=(GoalKind("route", share=2, window_end=route_window_end),
-                GoalKind("goal_area", share=1, window_end=goal_area_window_end)),
+    goal_kinds=(
+        GoalKind("route", share=2, window_end=route_window_end),
+        GoalKind("goal_area", share=1, window_end=goal_area_window_end),
+    ),
     evaluation=EvaluationProtocol(num_goals=60, rollouts_per_goal=2, max_steps=350),
     draw_rollout=draw_rollout,
     plot_play=plot_play,
-    simulator=Simulator(env_id=ENV_ID, control_hz=ForkRoadConfig().control_hz, make_env=make_env,
-                        goal_video=goal_video, collect=collect, scripted_play=scripted_play),
+    simulator=Simulator(
+        env_id=ENV_ID,
+        control_hz=ForkRoadConfig().control_hz,
+        make_env=make_env,
+        goal_video=goal_video,
+        collect=collect,
+        scripted_play=scripted_play,
+    ),
 )

@@ -51,7 +51,9 @@ class _Drift:
 class ScriptedDriver:
     """Drives `route` (0 left, 1 right) of a `ForkRoadEnv`; `act(env)` gives the next action in [-1, 1]."""
 
-    def __init__(self, env: ForkRoadEnv, route: int, rng: np.random.Generator, config: DriverConfig | None = None):
+    def __init__(
+        self, env: ForkRoadEnv, route: int, rng: np.random.Generator, config: DriverConfig | None = None
+    ):
         self.config = config or DriverConfig()
         c, dt = self.config, 1.0 / env.fork.control_hz
         self.route = int(route)
@@ -86,11 +88,11 @@ class ScriptedDriver:
         steering = sh.steering_control(self.lane_keys[self.segment])
         target_speed = self.mean_speed + self.speed_drift.step()
         acceleration = sh.speed_control(target_speed)
-        action = np.array([_to_unit(acceleration, self._acceleration_range), _to_unit(steering, self._steering_range)])
+        action = np.array(
+            [_to_unit(acceleration, self._acceleration_range), _to_unit(steering, self._steering_range)]
+        )
         action += self.rng.normal(0.0, c.action_noise_std, size=2)
         return np.clip(action, -1.0, 1.0).astype(np.float32)
-
-
 
 
 def _approach_bias_of(x: float, fork_x: float, route: int, config: DriverConfig) -> float:

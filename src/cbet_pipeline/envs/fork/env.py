@@ -104,7 +104,9 @@ class ForkViewer(EnvViewer):
         surface.move_display_window_to(self.window_position())
         surface.fill(GRASS)
         centre, reach = self.window_position(), self.env.fork.view_metres  # lanes out of view are not drawn
-        visible = [(lane, outline) for lane, outline in self.env.ground_outlines if lane.distance(centre) < reach]
+        visible = [
+            (lane, outline) for lane, outline in self.env.ground_outlines if lane.distance(centre) < reach
+        ]
         origin = np.asarray(surface.origin, dtype=np.float64)
         for _, outline in visible:
             # the truncation of highway-env's WorldSurface.pos2pix, for the whole outline at once
@@ -138,7 +140,9 @@ class ForkRoadEnv(AbstractEnv):
     def __init__(self, render_mode: str | None = "rgb_array", camera_size: int = 96,
                  cameras: tuple[str, ...] = CAMERA_NAMES, config: ForkRoadConfig | None = None):  # fmt: skip
         if os.environ.get("SDL_VIDEODRIVER") == "dummy":
-            raise RuntimeError("SDL_VIDEODRIVER=dummy makes highway-env draw nothing: unset it (or use 'offscreen')")
+            raise RuntimeError(
+                "SDL_VIDEODRIVER=dummy makes highway-env draw nothing: unset it (or use 'offscreen')"
+            )
         unknown = set(cameras) - set(CAMERA_NAMES)
         if unknown:
             raise ValueError(f"unknown cameras {sorted(unknown)}; available: {CAMERA_NAMES}")
@@ -152,7 +156,8 @@ class ForkRoadEnv(AbstractEnv):
             for nodes in BRANCH_NODES
         )
         self._all_lanes = [lane for _, lanes in self._lanes() for lane in lanes]
-        self.ground_outlines = [(lane, lane_outline(lane)) for lane in self._all_lanes]  # the camera's road surface
+        # the camera's road surface
+        self.ground_outlines = [(lane, lane_outline(lane)) for lane in self._all_lanes]
         self._end_lane = self._network.get_lane(("rejoin", "end", 0))
         self._start_options: dict | None = None
         self.last_state = np.zeros(len(STATE_NAMES), np.float32)  # the state the last observation returned

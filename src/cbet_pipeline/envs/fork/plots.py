@@ -54,7 +54,9 @@ def plot_play(steps: pa.Table, episodes: pa.Table, max_episodes: int = 60) -> pl
     for e in range(min(max_episodes, len(view.first_row))):
         s = state[view.first_row[e] : view.first_row[e] + view.length[e]]
         mode = int(view.mode[e])
-        ax.plot(s[:, X], s[:, Y], "-", color=ROUTE_COLORS[mode] if mode in (0, 1) else "grey", lw=0.8, alpha=0.7)
+        ax.plot(
+            s[:, X], s[:, Y], "-", color=ROUTE_COLORS[mode] if mode in (0, 1) else "grey", lw=0.8, alpha=0.7
+        )
     ax.set_title("recorded drives (colour: route)")
     counts = [int((view.mode == m).sum()) for m in range(len(ROUTE_NAMES))]
     bars.bar(ROUTE_NAMES, counts, color=ROUTE_COLORS)

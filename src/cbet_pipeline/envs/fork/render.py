@@ -38,7 +38,9 @@ class ForkGoalVideo:
         return self.path
 
 
-def goal_video(env: ForkRoadEnv, path: str | Path, goal_state: np.ndarray | None, size: int, fps: float) -> ForkGoalVideo:
+def goal_video(
+    env: ForkRoadEnv, path: str | Path, goal_state: np.ndarray | None, size: int, fps: float
+) -> ForkGoalVideo:
     return ForkGoalVideo(env, path, goal_state, size, fps)
 
 

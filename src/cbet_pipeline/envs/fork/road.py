@@ -63,9 +63,18 @@ class ForkGeometry:
 # lane keys (from, to) of each route, in driving order
 ROUTE_LANES: tuple[tuple[tuple[str, str], ...], ...] = (
     (("start", "fork"), ("fork", "left_a"), ("left_a", "left_b"), ("left_b", "rejoin"), ("rejoin", "end")),
-    (("start", "fork"), ("fork", "right_a"), ("right_a", "right_b"), ("right_b", "rejoin"), ("rejoin", "end")),
+    (
+        ("start", "fork"),
+        ("fork", "right_a"),
+        ("right_a", "right_b"),
+        ("right_b", "rejoin"),
+        ("rejoin", "end"),
+    ),
 )
-BRANCH_NODES = ({"left_a", "left_b"}, {"right_a", "right_b"})  # a lane ending or starting here is on that branch
+BRANCH_NODES = (
+    {"left_a", "left_b"},
+    {"right_a", "right_b"},
+)  # a lane ending or starting here is on that branch
 
 
 def _taper(x0: float, x1: float, y0: float, y1: float, width: float, lines: list) -> SineLane:
@@ -73,7 +82,9 @@ def _taper(x0: float, x1: float, y0: float, y1: float, width: float, lines: list
     mid = (y0 + y1) / 2
     amplitude = (y1 - y0) / 2
     # lateral offset = amplitude * sin(pi s / L - pi / 2): -amplitude at s = 0, +amplitude at s = L
-    return SineLane([x0, mid], [x1, mid], amplitude, np.pi / (x1 - x0), -np.pi / 2, width=width, line_types=lines)
+    return SineLane(
+        [x0, mid], [x1, mid], amplitude, np.pi / (x1 - x0), -np.pi / 2, width=width, line_types=lines
+    )
 
 
 def make_network(g: ForkGeometry) -> RoadNetwork:
@@ -114,11 +125,19 @@ def make_markers(road: Road, g: ForkGeometry) -> list[RoadObject]:
             lane = road.network.get_lane((*key, 0))
             for s in np.arange(g.marker_spacing / 2, lane.length, g.marker_spacing):
                 # skip the first and last metres of the tapers, where both branches still overlap
-                if key[0] == "fork" and s < 0.35 * lane.length or key[1] == "rejoin" and s > 0.65 * lane.length:
+                if (
+                    key[0] == "fork"
+                    and s < 0.35 * lane.length
+                    or key[1] == "rejoin"
+                    and s > 0.65 * lane.length
+                ):
                     continue
                 for side in (-1.0, 1.0):
-                    markers.append(_decoration(kind(road, lane.position(s, side * g.marker_lateral),
-                                                    heading=lane.heading_at(s))))
+                    markers.append(
+                        _decoration(
+                            kind(road, lane.position(s, side * g.marker_lateral), heading=lane.heading_at(s))
+                        )
+                    )
     end = road.network.get_lane(("rejoin", "end", 0))
     for k, lateral in enumerate(np.linspace(-g.lane_width / 2, g.lane_width / 2, 4)):
         for row, s in enumerate((g.goal_x - g.rejoin_x, end.length - 1.0)):

@@ -76,7 +76,9 @@ class CollectConfig:
         if not 0 <= self.heldout_combinations < len(COMBINATIONS) or self.num_plans < 1:
             raise ValueError(f"need 0 <= heldout_combinations < {len(COMBINATIONS)} and num_plans >= 1")
         if not 0.0 <= self.heldout_episode_fraction < 1.0:
-            raise ValueError(f"heldout_episode_fraction must be in [0, 1), got {self.heldout_episode_fraction}")
+            raise ValueError(
+                f"heldout_episode_fraction must be in [0, 1), got {self.heldout_episode_fraction}"
+            )
 
 
 class ExecutedActionNoise:
@@ -124,7 +126,11 @@ def draw_plan(plans: tuple[Plan, ...], heldout_episode_fraction: float, seed: in
     `heldout_episode_fraction` (when there are any), else one of the training plans."""
     rng = np.random.default_rng([seed, 2])
     heldout = [p for p in plans if p.heldout]
-    pool = heldout if heldout and rng.random() < heldout_episode_fraction else [p for p in plans if not p.heldout]
+    pool = (
+        heldout
+        if heldout and rng.random() < heldout_episode_fraction
+        else [p for p in plans if not p.heldout]
+    )
     return pool[int(rng.integers(len(pool)))]
 
 
@@ -147,8 +153,10 @@ class CollectSummary:
     mean_episode_length: float
 
     def describe(self) -> str:
-        return (f"collected {self.episodes} kitchen episodes, {self.steps} steps at {self.steps_per_s:.0f} steps/s; "
-                f"planned tasks completed {self.plan_completion:.3f}, all four {self.all_tasks_rate:.3f}")
+        return (
+            f"collected {self.episodes} kitchen episodes, {self.steps} steps at {self.steps_per_s:.0f} steps/s; "
+            f"planned tasks completed {self.plan_completion:.3f}, all four {self.all_tasks_rate:.3f}"
+        )
 
     def metrics(self) -> dict[str, float]:
         out = {
@@ -166,7 +174,9 @@ def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, co
     agent = KitchenPlayAgent(env, np.random.default_rng([seed, 1]), plan.tasks, config.agent)
     state, info = env.reset(seed=seed)
     agent.reset()
-    cameras = [CameraSpec(c, config.camera_size, config.camera_size, crf=config.video_crf) for c in config.cameras]
+    cameras = [
+        CameraSpec(c, config.camera_size, config.camera_size, crf=config.video_crf) for c in config.cameras
+    ]
     fps = 1.0 / env.dt
     writer = EpisodeWriter(
         episode_dir, env_id=ENV_ID, fps=fps, seed=seed, cameras=cameras, state_names=list(STATE_NAMES),
@@ -254,8 +264,12 @@ def summarize(results: list[dict], wall_s: float) -> CollectSummary:
         plan_completion=float(np.mean([done for _, done in planned])) if planned else float("nan"),
         all_tasks_rate=float(np.mean([r["score"] == 4 for r in results])) if results else float("nan"),
         extra_tasks=float(np.mean([len(r["extra_tasks"]) for r in results])) if results else float("nan"),
-        task_success={t: float(np.mean([d for u, d in planned if u == t])) if any(u == t for u, _ in planned)
-                      else float("nan") for t in TASKS},  # fmt: skip
+        task_success={
+            t: float(np.mean([d for u, d in planned if u == t]))
+            if any(u == t for u, _ in planned)
+            else float("nan")
+            for t in TASKS
+        },  # fmt: skip
         heldout_episodes=sum(r["plan"].heldout for r in results),
         mean_episode_length=steps / max(len(results), 1),
     )

@@ -122,7 +122,9 @@ class ArmController:
         self.q_cmd[ARM] = np.clip(self.q_cmd[ARM], q - c.max_lead, q + c.max_lead)
         return self._action(observed_qpos, finger)
 
-    def joint_action(self, observed_qpos: np.ndarray, joints: np.ndarray, finger: float, speed: float = 1.0) -> np.ndarray:
+    def joint_action(
+        self, observed_qpos: np.ndarray, joints: np.ndarray, finger: float, speed: float = 1.0
+    ) -> np.ndarray:
         """The [9] action that moves the arm's joint target toward `joints` [7] (a posture), at
         most `max_joint_speed` x `speed` rad/s per joint: a reset between tasks."""
         assert self.q_cmd is not None, "reset the controller first"

@@ -32,8 +32,9 @@ def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> Kitc
 
 
 # scripted play from the `collect` parameters (the agent's in their `agent` block)
-collect = functools.partial(collect_from_params, config_cls=CollectConfig, agent_cls=PlayAgentConfig,
-                            run=collect_play_dataset)
+collect = functools.partial(
+    collect_from_params, config_cls=CollectConfig, agent_cls=PlayAgentConfig, run=collect_play_dataset
+)
 
 
 KITCHEN = DatasetDescription(
@@ -52,7 +53,13 @@ KITCHEN = DatasetDescription(
     goal_rule="random_future",
     evaluation=EvaluationProtocol(num_goals=20, rollouts_per_goal=5, max_steps=600),
     plot_play=plot_play,
-    simulator=Simulator(env_id=ENV_ID, control_hz=12.5, make_env=make_env, goal_video=goal_video, collect=collect,
-                        scripted_play=scripted_play),
+    simulator=Simulator(
+        env_id=ENV_ID,
+        control_hz=12.5,
+        make_env=make_env,
+        goal_video=goal_video,
+        collect=collect,
+        scripted_play=scripted_play,
+    ),
     import_episode=import_episode,
 )

@@ -26,7 +26,15 @@ gym.register_envs(gymnasium_robotics)
 ENV_ID = "FrankaKitchen-v1"
 CAMERA_NAMES = ("left_cap", "right_cap")
 # BeT's one-hot goal order of the seven tasks.
-TASKS = ("bottom burner", "top burner", "light switch", "slide cabinet", "hinge cabinet", "microwave", "kettle")
+TASKS = (
+    "bottom burner",
+    "top burner",
+    "light switch",
+    "slide cabinet",
+    "hinge cabinet",
+    "microwave",
+    "kettle",
+)
 TASK_QPOS = {  # the env's OBS_ELEMENT_INDICES: joints of qpos whose distance to the goal decides a task
     "bottom burner": (11, 12), "top burner": (15, 16), "light switch": (17, 18), "slide cabinet": (19,),
     "hinge cabinet": (20, 21), "microwave": (22,), "kettle": (23, 24, 25, 26, 27, 28, 29),
@@ -45,7 +53,15 @@ OBJECT_QPOS = (
     "right_hinge_cabinet", "microwave", "kettle_x", "kettle_y", "kettle_z", "kettle_qw", "kettle_qx",
     "kettle_qy", "kettle_qz",
 )  # fmt: skip
-OBJECT_QVEL = (*OBJECT_QPOS[:14], "kettle_vx", "kettle_vy", "kettle_vz", "kettle_wx", "kettle_wy", "kettle_wz")
+OBJECT_QVEL = (
+    *OBJECT_QPOS[:14],
+    "kettle_vx",
+    "kettle_vy",
+    "kettle_vz",
+    "kettle_wx",
+    "kettle_wy",
+    "kettle_wz",
+)
 QPOS_NAMES = (*ROBOT_JOINTS, *OBJECT_QPOS)
 STATE_NAMES = (
     *(f"obs_{n}" for n in QPOS_NAMES),
@@ -76,7 +92,8 @@ def task_completion(states: np.ndarray) -> np.ndarray:
         raise ValueError(f"kitchen states have {STATE_DIM} dims, got shape {states.shape}")
     qpos = states[..., QPOS_DIMS[0] : QPOS_DIMS[-1] + 1]
     done = [
-        np.linalg.norm(qpos[..., list(TASK_QPOS[t])] - np.asarray(TASK_GOALS[t]), axis=-1) < COMPLETION_THRESHOLD
+        np.linalg.norm(qpos[..., list(TASK_QPOS[t])] - np.asarray(TASK_GOALS[t]), axis=-1)
+        < COMPLETION_THRESHOLD
         for t in TASKS
     ]
     return np.stack(done, axis=-1).astype(np.int64)
@@ -98,7 +115,9 @@ class KitchenEnv:
     (play goes on); they are truncated at `max_episode_steps`.
     """
 
-    def __init__(self, config: KitchenConfig | None = None, camera_size: int = 96, cameras: tuple[str, ...] = ()):
+    def __init__(
+        self, config: KitchenConfig | None = None, camera_size: int = 96, cameras: tuple[str, ...] = ()
+    ):
         self.config = config or KitchenConfig()
         unknown = set(cameras) - set(CAMERA_NAMES)
         if unknown:
@@ -156,7 +175,9 @@ class KitchenEnv:
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """Put the simulator in a recorded state; the next action is taken relative to it."""
         if qpos.shape != (NQ,) or qvel.shape != (NV,):
-            raise ValueError(f"a kitchen state is qpos [{NQ}] and qvel [{NV}], got {qpos.shape} and {qvel.shape}")
+            raise ValueError(
+                f"a kitchen state is qpos [{NQ}] and qvel [{NV}], got {qpos.shape} and {qvel.shape}"
+            )
         robot = self.kitchen.robot_env
         robot.set_state(qpos, qvel)
         robot_obs = robot._get_obs()  # refreshes the noisy joint positions the next action is relative to

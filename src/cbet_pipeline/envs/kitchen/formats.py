@@ -77,7 +77,10 @@ def completed_in_order(states: np.ndarray, parts: dict[str, np.ndarray] | None =
     the tasks they name (as the env does), the joints the others."""
     done = task_completion(states).astype(bool)
     for t, task in enumerate(TASKS):
-        achieved, desired = (parts or {}).get(f"achieved_goal/{task}"), (parts or {}).get(f"desired_goal/{task}")
+        achieved, desired = (
+            (parts or {}).get(f"achieved_goal/{task}"),
+            (parts or {}).get(f"desired_goal/{task}"),
+        )
         if achieved is not None and desired is not None and len(achieved) == len(states):
             done[:, t] = np.linalg.norm(achieved - desired, axis=-1) < COMPLETION_THRESHOLD
     first = np.where(done.any(0), done.argmax(0), len(states))

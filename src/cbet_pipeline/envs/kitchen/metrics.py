@@ -27,8 +27,11 @@ def goal_selectivity(completed: np.ndarray, goal_completed: np.ndarray) -> float
     goal (since extra tasks are free, the score alone cannot tell), 1 for one that does exactly
     the goal's tasks."""
     completed, goal_completed = np.asarray(completed) > 0, np.asarray(goal_completed) > 0
-    gaps = [completed[goal_completed[:, t], t].mean() - completed[~goal_completed[:, t], t].mean()
-            for t in range(goal_completed.shape[1]) if goal_completed[:, t].any() and (~goal_completed[:, t]).any()]
+    gaps = [
+        completed[goal_completed[:, t], t].mean() - completed[~goal_completed[:, t], t].mean()
+        for t in range(goal_completed.shape[1])
+        if goal_completed[:, t].any() and (~goal_completed[:, t]).any()
+    ]
     return float(np.mean(gaps)) if gaps else float("nan")
 
 
@@ -45,12 +48,16 @@ def outcome_metrics(completed: np.ndarray, goal_completed: np.ndarray, first_rea
     for t, name in enumerate(TASK_NAMES):
         wanted = goal_completed[:, t]
         out[f"{name}_rate"] = float(completed[wanted, t].mean()) if wanted.any() else float("nan")
-    out["extra_tasks"] = float((completed & ~goal_completed).sum(axis=1).mean()) if len(completed) else float("nan")
+    out["extra_tasks"] = (
+        float((completed & ~goal_completed).sum(axis=1).mean()) if len(completed) else float("nan")
+    )
     out["goal_selectivity"] = goal_selectivity(completed, goal_completed)
     if first_reached is None or goal_first_reached is None:
         return out
     same_order, first_same, comparable = 0, 0, 0
-    for done, goal, reached, goal_reached in zip(completed, goal_completed, first_reached, goal_first_reached):
+    for done, goal, reached, goal_reached in zip(
+        completed, goal_completed, first_reached, goal_first_reached
+    ):
         shared = done & goal
         if shared.sum() < 2:
             continue

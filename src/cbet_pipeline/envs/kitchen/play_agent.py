@@ -148,8 +148,12 @@ class Scene:
                 return
             door = angle_now() - start
             turned = door + float(np.clip(turned + rate - door, -max_lead, max_lead))
-            yield Command(anchor + rotation_about(axis, turned) @ radius,
-                          rotation_about(axis, turned * follow) @ rotation, finger, self.speed)
+            yield Command(
+                anchor + rotation_about(axis, turned) @ radius,
+                rotation_about(axis, turned * follow) @ rotation,
+                finger,
+                self.speed,
+            )
 
 
 # ---------------------------------------------------------------------- the seven primitives
@@ -164,7 +168,9 @@ def _approach(scene: Scene, point: np.ndarray, rotation: np.ndarray, finger: flo
 def _release(scene: Scene, back: np.ndarray = -0.12 * Y) -> Iterator[Command]:
     """Open the fingers and back away (toward the robot, -y, unless told otherwise)."""
     yield from scene.hold(3, FINGER_OPEN)
-    yield from scene.move(scene.position + back, scene.controller.rotation, FINGER_OPEN, tolerance=0.03, steps=20)
+    yield from scene.move(
+        scene.position + back, scene.controller.rotation, FINGER_OPEN, tolerance=0.03, steps=20
+    )
 
 
 def slide_cabinet(scene: Scene, strategy: str) -> Iterator[Command]:
@@ -230,9 +236,19 @@ def _door(scene: Scene, handle_site: str, joint: int, opening: float, goal: floa
     yield from _approach(scene, handle + scene.jitter(0.5), rot, FINGER_OPEN)
     yield from scene.hold(5, FINGER_CLOSED)
     grip = scene.position - scene.site(handle_site)  # the hand, from the handle, once grasped
-    yield from scene.arc(anchor, Z, rot, FINGER_CLOSED, lambda: scene.joint(joint),
-                         lambda: opening * (scene.joint(joint) - goal) >= 0, opening * rate, steps, follow, max_lead,
-                         lambda: bool(np.linalg.norm(scene.position - scene.site(handle_site) - grip) > SLIP))
+    yield from scene.arc(
+        anchor,
+        Z,
+        rot,
+        FINGER_CLOSED,
+        lambda: scene.joint(joint),
+        lambda: opening * (scene.joint(joint) - goal) >= 0,
+        opening * rate,
+        steps,
+        follow,
+        max_lead,
+        lambda: bool(np.linalg.norm(scene.position - scene.site(handle_site) - grip) > SLIP),
+    )
     yield from _release(scene, back=-0.06 * Y)
 
 
@@ -257,7 +273,8 @@ def kettle(scene: Scene, strategy: str) -> Iterator[Command]:
     tilt = {"tilted": np.radians(45), "level": np.radians(30)}[strategy] + scene.rng.uniform(-0.05, 0.05)
     pitch = rotation_about(X, -tilt)
     approach = pitch @ Y  # forward and down
-    grip_rotation = rotation_about(approach, np.pi / 2) @ pitch @ scene.home_rotation  # fingers across the bar
+    # fingers across the bar
+    grip_rotation = rotation_about(approach, np.pi / 2) @ pitch @ scene.home_rotation
     handle = scene.site("kettle_site")
     yield from _approach(scene, handle + scene.jitter(0.5), grip_rotation, FINGER_OPEN, back=-0.12 * approach)
     yield from scene.hold(6, FINGER_CLOSED)
@@ -280,8 +297,6 @@ PRIMITIVES: dict[str, tuple[Callable[[Scene, str], Iterator[Command]], tuple[str
     "microwave": (microwave, ("middle", "upper")),
     "kettle": (kettle, ("tilted", "level")),
 }
-
-
 
 
 class KitchenPlayAgent:
@@ -309,8 +324,11 @@ class KitchenPlayAgent:
         """Call after the env's reset (or after putting it in a recorded state)."""
         self.controller.reset()
         low, high = self.config.speed_range
-        self.scene = Scene(self.env, self.controller, self.rng, self.config, float(self.rng.uniform(low, high)))
-        self.controller.rest = self.scene.home_joints  # the null-space pull: toward the reset posture, from any start
+        self.scene = Scene(
+            self.env, self.controller, self.rng, self.config, float(self.rng.uniform(low, high))
+        )
+        # the null-space pull: toward the reset posture, from any start
+        self.controller.rest = self.scene.home_joints
         self.attempts, self.done, self._pause = [], False, 0
         self._commands = self._play()
 

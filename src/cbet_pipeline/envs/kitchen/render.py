@@ -51,5 +51,7 @@ class KitchenGoalVideo:
         return self.path
 
 
-def goal_video(env: KitchenEnv, path: str | Path, goal_state: np.ndarray | None, size: int, fps: float) -> KitchenGoalVideo:
+def goal_video(
+    env: KitchenEnv, path: str | Path, goal_state: np.ndarray | None, size: int, fps: float
+) -> KitchenGoalVideo:
     return KitchenGoalVideo(env, path, goal_state, size, fps)

@@ -24,7 +24,9 @@ from cbet_pipeline.pipelines.train.config import TrainStageConfig, VisualTrainSt
 def build_comparison_goals(task: DatasetDescription, tables: PlayTables, params: dict[str, Any]) -> dict:
     """The goal sets every method is evaluated on, saved once (G frames; shorter-goal methods use the last ones)."""
     c = params["common"]
-    sets = select_goal_sets(task, tables.steps, tables.episodes, c["num_goals"], c["goal_length"], c["goal_seed"])
+    sets = select_goal_sets(
+        task, tables.steps, tables.episodes, c["num_goals"], c["goal_length"], c["goal_seed"]
+    )
     return {k: g.to_dict() for k, g in sets.items()}
 
 
@@ -34,7 +36,9 @@ def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins:
     """Every seed of `method`, logged as child runs of the comparison's parent run."""
     common = params["common"]
     if method not in params["methods"]:
-        raise KeyError(f"the comparison parameters have no method {method!r} (they have {sorted(params['methods'])})")
+        raise KeyError(
+            f"the comparison parameters have no method {method!r} (they have {sorted(params['methods'])})"
+        )
     spec = MethodSpec.from_params(method, params["methods"][method], recipe, common)
     sets = {k: GoalSet.from_dict(v) for k, v in goal_sets.items()}
     evaluate = config_from_params(EvaluateConfig, common["evaluate"])
@@ -78,11 +82,21 @@ def summarize_comparison(task: DatasetDescription, params: dict[str, Any], *meth
 
 def summarize_visual_comparison(task: DatasetDescription, params: dict[str, Any], *method_results: dict):
     """The same for the comparison on camera features."""
-    return _summarize(task, params, method_results, f"{task.name} from the camera: goal-conditioned score per method")
+    return _summarize(
+        task, params, method_results, f"{task.name} from the camera: goal-conditioned score per method"
+    )
 
 
-def _summarize(task: DatasetDescription, params: dict[str, Any], method_results: tuple[dict, ...], title: str):
+def _summarize(
+    task: DatasetDescription, params: dict[str, Any], method_results: tuple[dict, ...], title: str
+):
     paper = {r["method"]: params["methods"].get(r["method"], {}).get("paper_score") for r in method_results}
     table, markdown, figure, metrics, parent = summarize(method_results, list(params["common"]["seeds"]), paper,
                                                          title, task.max_score)  # fmt: skip
-    return table, markdown, figure, {"parent_run_id": parent, **json_metrics(metrics)}, mlflow_metrics(metrics)
+    return (
+        table,
+        markdown,
+        figure,
+        {"parent_run_id": parent, **json_metrics(metrics)},
+        mlflow_metrics(metrics),
+    )

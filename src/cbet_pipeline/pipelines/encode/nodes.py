@@ -34,7 +34,12 @@ def observation_config(task: DatasetDescription, params: dict[str, Any]) -> Visu
     )  # fmt: skip
 
 
-def fit_encoders(task: DatasetDescription, tables: PlayTables, recordings: RecordingSet | ForeignSource, params: dict[str, Any]):
+def fit_encoders(
+    task: DatasetDescription,
+    tables: PlayTables,
+    recordings: RecordingSet | ForeignSource,
+    params: dict[str, Any],
+):
     encoder, history, metrics = fit_visual_encoder(
         tables.steps, tables.episodes, recordings.root, observation_config(task, params),
         config_from_params(BYOLConfig, params["byol"]), config_from_params(BYOLTrainConfig, params["training"]),
@@ -44,7 +49,9 @@ def fit_encoders(task: DatasetDescription, tables: PlayTables, recordings: Recor
     return encoder, history, plot_byol_history(history), metrics
 
 
-def embed_all_steps(tables: PlayTables, recordings: RecordingSet | ForeignSource, encoder: VisualEncoder, fit_metrics: dict):
+def embed_all_steps(
+    tables: PlayTables, recordings: RecordingSet | ForeignSource, encoder: VisualEncoder, fit_metrics: dict
+):
     steps = tables.steps
     t0 = time.perf_counter()
     features, maps = embed_steps(steps, recordings.root, encoder)

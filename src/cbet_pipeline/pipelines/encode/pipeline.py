@@ -20,7 +20,14 @@ def create_pipeline(**kwargs) -> Pipeline:
             ),
             Node(
                 diagnose,
-                inputs=["dataset_description", "step_features", "step_feature_maps", "play_tables", "byol_encode_metrics", "params:encode"],
+                inputs=[
+                    "dataset_description",
+                    "step_features",
+                    "step_feature_maps",
+                    "play_tables",
+                    "byol_encode_metrics",
+                    "params:encode",
+                ],
                 outputs=["encode_metrics", "encode_mlflow_metrics", "representation_diagnostic_plot"],
                 name="representation_diagnostic",
             ),

@@ -39,7 +39,9 @@ def select_goals(
     task: DatasetDescription, policy: Policy | VisualPolicy, tables: PlayTables, config: EvaluateConfig
 ) -> tuple[GoalSet, GoalSet]:
     """The held-out and training goal sets, sized for the policy's goal length."""
-    sets = select_goal_sets(task, tables.steps, tables.episodes, config.num_goals, policy.goal_length, config.seed)
+    sets = select_goal_sets(
+        task, tables.steps, tables.episodes, config.num_goals, policy.goal_length, config.seed
+    )
     return sets[HELDOUT], sets[TRAIN]
 
 
@@ -78,7 +80,9 @@ def evaluate_visual_policy(
 def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: EvaluateConfig, observations=None):
     if video_dir.exists():
         shutil.rmtree(video_dir)  # videos of an earlier run would mislead
-    report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, observations, goal_sets)
+    report = evaluate_goal_conditioned(
+        policy, task, steps, episodes, config, video_dir, observations, goal_sets
+    )
     m = report.metrics
     log.info(
         "%s: heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
@@ -96,6 +100,9 @@ def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: Evalu
         report.rollouts_frame(),
         report.confusion_markdown(),
         plot_trajectories(heldout, report.goal_sets[HELDOUT], task),
-        plot_mode_confusion(mode_confusion(heldout, task.num_modes), task.mode_names,
-                            title=f"{task.name}, held-out goals: conditioned vs achieved mode"),  # fmt: skip
+        plot_mode_confusion(
+            mode_confusion(heldout, task.num_modes),
+            task.mode_names,
+            title=f"{task.name}, held-out goals: conditioned vs achieved mode",
+        ),  # fmt: skip
     )

@@ -10,13 +10,23 @@ from cbet_pipeline.pipelines.evaluate.nodes import (
     select_goals,
 )
 
-REPORTS = ["evaluation_rollouts", "evaluation_mode_confusion", "evaluation_trajectory_plot", "evaluation_confusion_plot"]
+REPORTS = [
+    "evaluation_rollouts",
+    "evaluation_mode_confusion",
+    "evaluation_trajectory_plot",
+    "evaluation_confusion_plot",
+]
 
 
 def create_pipeline(**kwargs) -> Pipeline:
     return Pipeline(
         [
-            Node(evaluate_config, inputs="params:evaluate", outputs="evaluate_config", name="parse_evaluate_config"),
+            Node(
+                evaluate_config,
+                inputs="params:evaluate",
+                outputs="evaluate_config",
+                name="parse_evaluate_config",
+            ),
             Node(
                 select_goals,
                 inputs=["dataset_description", "cbet_policy", "play_tables", "evaluate_config"],
@@ -25,8 +35,15 @@ def create_pipeline(**kwargs) -> Pipeline:
             ),
             Node(
                 evaluate_policy,
-                inputs=["dataset_description", "cbet_policy", "play_tables", "heldout_goal_set", "train_goal_set",
-                        "evaluation_video_dir", "evaluate_config"],  # fmt: skip
+                inputs=[
+                    "dataset_description",
+                    "cbet_policy",
+                    "play_tables",
+                    "heldout_goal_set",
+                    "train_goal_set",
+                    "evaluation_video_dir",
+                    "evaluate_config",
+                ],  # fmt: skip
                 outputs=["evaluation_metrics", "evaluation_mlflow_metrics", *REPORTS],
                 name="evaluate_cbet",
             ),
@@ -38,8 +55,12 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
     """`evaluate_visual`: the same rollouts and metric names for the visual policy."""
     return Pipeline(
         [
-            Node(evaluate_config, inputs="params:evaluate_visual", outputs="evaluate_visual_config",
-                 name="parse_evaluate_visual_config"),  # fmt: skip
+            Node(
+                evaluate_config,
+                inputs="params:evaluate_visual",
+                outputs="evaluate_visual_config",
+                name="parse_evaluate_visual_config",
+            ),  # fmt: skip
             Node(
                 select_goals,
                 inputs=["dataset_description", "visual_cbet_policy", "play_tables", "evaluate_visual_config"],
@@ -48,11 +69,22 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
             ),
             Node(
                 evaluate_visual_policy,
-                inputs=["dataset_description", "visual_cbet_policy", "play_tables", "step_features",
-                        "step_feature_maps", "visual_heldout_goal_set", "visual_train_goal_set",
-                        "visual_evaluation_video_dir", "evaluate_visual_config"],  # fmt: skip
-                outputs=["visual_evaluation_metrics", "visual_evaluation_mlflow_metrics",
-                         *(f"visual_{name}" for name in REPORTS)],  # fmt: skip
+                inputs=[
+                    "dataset_description",
+                    "visual_cbet_policy",
+                    "play_tables",
+                    "step_features",
+                    "step_feature_maps",
+                    "visual_heldout_goal_set",
+                    "visual_train_goal_set",
+                    "visual_evaluation_video_dir",
+                    "evaluate_visual_config",
+                ],  # fmt: skip
+                outputs=[
+                    "visual_evaluation_metrics",
+                    "visual_evaluation_mlflow_metrics",
+                    *(f"visual_{name}" for name in REPORTS),
+                ],  # fmt: skip
                 name="evaluate_visual_cbet",
             ),
         ]

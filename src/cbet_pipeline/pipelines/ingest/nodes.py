@@ -38,11 +38,18 @@ def ingest_play_data(
         result = ingest_imported(recordings.read().mapped(task.import_episode), config)
     else:
         result = ingest_recordings(recordings.root, config)
-    task.check_recorded(column_width(result.steps, "state"), column_width(result.steps, "action"), str(recordings.root))
+    task.check_recorded(
+        column_width(result.steps, "state"), column_width(result.steps, "action"), str(recordings.root)
+    )
     for bad in result.bad_episodes:
         log.warning("skipped bad episode %s: %s", bad["episode"], bad["problem"])
     metrics = result.metrics()
-    log.info("ingested %d episodes, %d frames at %.0f frames/s", metrics["episodes"], metrics["frames"], metrics["frames_per_s"])
+    log.info(
+        "ingested %d episodes, %d frames at %.0f frames/s",
+        metrics["episodes"],
+        metrics["frames"],
+        metrics["frames_per_s"],
+    )
     report = {"bad_episodes": result.bad_episodes, "skipped": len(result.bad_episodes)}
     return PlayTables(result.steps, result.episodes, report), mlflow_metrics(metrics), metrics
 

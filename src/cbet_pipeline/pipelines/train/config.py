@@ -48,7 +48,9 @@ class VisualTrainStageConfig:
     recipe: TrainingRecipe
     distributed: DistributedConfig = DistributedConfig()
     registered_model_name: str | None = None
-    proprio_repeat: int | None = None  # copies of each proprio number (0: camera only); None: the encode stage's
+    proprio_repeat: int | None = (
+        None  # copies of each proprio number (0: camera only); None: the encode stage's
+    )
     proprio_latest_only: bool = False  # proprio at the window's last step only (`CBeTConfig.latest_only`)
     head_pretraining_steps: int = 0  # keypoint_cbet: steps of pretraining its heads as spatial autoencoders
 
@@ -57,9 +59,13 @@ class VisualTrainStageConfig:
 
     def __post_init__(self) -> None:
         if not isinstance(self.proprio_latest_only, bool):
-            raise ValueError(f"train_visual.proprio_latest_only: expected true or false, got {self.proprio_latest_only!r}")
+            raise ValueError(
+                f"train_visual.proprio_latest_only: expected true or false, got {self.proprio_latest_only!r}"
+            )
         if self.proprio_repeat is not None and not (is_int(self.proprio_repeat) and self.proprio_repeat >= 0):
-            raise ValueError(f"train_visual.proprio_repeat: expected an integer >= 0, got {self.proprio_repeat!r}")
+            raise ValueError(
+                f"train_visual.proprio_repeat: expected an integer >= 0, got {self.proprio_repeat!r}"
+            )
         if not (is_int(self.head_pretraining_steps) and self.head_pretraining_steps >= 0):
             raise ValueError(f"train_visual.head_pretraining_steps: expected an integer >= 0, "
                              f"got {self.head_pretraining_steps!r}")  # fmt: skip
@@ -70,7 +76,9 @@ class VisualTrainStageConfig:
         block wins, else the train stage's."""
         train = TrainStageConfig.from_params(train_params)
         overrides, own = _split(params, cls.OWN_KEYS)
-        distributed = DistributedConfig.from_params(own["distributed"]) if "distributed" in own else train.distributed
+        distributed = (
+            DistributedConfig.from_params(own["distributed"]) if "distributed" in own else train.distributed
+        )
         return cls(
             recipe=train.recipe.overridden(overrides),
             distributed=distributed,
@@ -90,6 +98,8 @@ class VisualTrainStageConfig:
         if not self.proprio_latest_only:
             return self.recipe
         if encoder.config.proprio_dim == 0:
-            raise ValueError("train_visual.proprio_latest_only needs proprio beside the embeddings (encode.proprio_indices)")
+            raise ValueError(
+                "train_visual.proprio_latest_only needs proprio beside the embeddings (encode.proprio_indices)"
+            )
         proprio = list(range(encoder.obs_dim - encoder.config.proprio_dim, encoder.obs_dim))
         return self.recipe.overridden({"model": {"latest_only": proprio}})
