@@ -155,6 +155,7 @@ stages:
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/datasets/tracking.py
       - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
@@ -207,6 +208,7 @@ stages:
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/datasets/tracking.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
@@ -256,6 +258,7 @@ stages:
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -302,6 +305,7 @@ stages:
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/recordings.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/datasets/tracking.py
       - src/cbet_pipeline/distributed.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/fitting.py
@@ -355,6 +359,7 @@ stages:
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/datasets/tracking.py
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py

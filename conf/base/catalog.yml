@@ -146,8 +146,8 @@
       layer: reporting
   filepath: data/08_reporting/{dataset}/train_metrics.json
 
-"{dataset}.cbet_model_registration":
-  type: json.JSONDataset
+"{dataset}.cbet_model_registration":   # saving it logs the policy to MLflow as a model and registers it
+  type: cbet_pipeline.datasets.tracking.PolicyRegistrationDataset
   metadata:
     kedro-viz:
       layer: reporting
@@ -160,6 +160,13 @@
     kedro-viz:
       layer: reporting
   filepath: data/08_reporting/{dataset}/videos
+
+"{dataset}.evaluation_videos":   # the videos written to evaluation_video_dir, logged to the run
+  type: cbet_pipeline.datasets.tracking.ArtifactFolderDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  artifact_path: videos
 
 "{dataset}.evaluation_metrics":
   type: json.JSONDataset
@@ -330,8 +337,8 @@
       layer: reporting
   filepath: data/08_reporting/{dataset}/visual/train_metrics.json
 
-"{dataset}.visual_cbet_model_registration":
-  type: json.JSONDataset
+"{dataset}.visual_cbet_model_registration":   # saving it logs the policy to MLflow as a model and registers it
+  type: cbet_pipeline.datasets.tracking.PolicyRegistrationDataset
   metadata:
     kedro-viz:
       layer: reporting
@@ -346,6 +353,13 @@
     kedro-viz:
       layer: reporting
   filepath: data/08_reporting/{dataset}/visual/videos
+
+"{dataset}.visual_evaluation_videos":   # the videos written to visual_evaluation_video_dir, logged to the run
+  type: cbet_pipeline.datasets.tracking.ArtifactFolderDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  artifact_path: videos
 
 "{dataset}.visual_evaluation_metrics":
   type: json.JSONDataset

@@ -39,6 +39,7 @@ from mlflow.entities import Metric, Run, RunStatus
 from mlflow.tracking import MlflowClient
 
 from cbet_pipeline.metrics import finite_metrics
+from cbet_pipeline.policy import Policy, VisualPolicy
 
 log = logging.getLogger(__name__)
 
@@ -90,6 +91,14 @@ class EpochMetricsLogger:
         now = int(time.time() * 1000)
         metrics = [Metric(k, v, now, epoch) for k, v in _epoch_metrics(record, self.prefix).items()]
         MlflowClient(self.tracking_uri).log_batch(self.run_id, metrics=metrics)
+
+
+@dataclass(frozen=True)
+class PolicyRegistration:
+    """A trained policy and the MLflow model name to register it under (None: logged, not registered)."""
+
+    policy: Policy | VisualPolicy
+    registered_model_name: str | None
 
 
 def log_policy_model(model_dir: str | Path, registered_model_name: str | None) -> str | None:

@@ -11,10 +11,11 @@ import mlflow
 import pytest
 from kedro.framework.hooks import hook_impl
 from kedro.framework.hooks.manager import _create_hook_manager
-from kedro.io import DataCatalog, MemoryDataset
+from kedro.io import AbstractDataset, DataCatalog, MemoryDataset
 from kedro.pipeline import Pipeline
 from kedro.runner import SequentialRunner
 
+from cbet_pipeline.datasets.tracking import ArtifactFolderDataset, PolicyRegistrationDataset
 from cbet_pipeline.pipelines import bins, collect, ingest, train
 from tests.conftest import mlflow_tracking_uri
 from tests.toy_dataset import TOY, toy_parameters
@@ -31,13 +32,16 @@ class _NodeOutputs:
         self.outputs.update(outputs)
 
 
-def run_in_memory(pipeline: Pipeline, inputs: dict[str, Any]) -> dict[str, Any]:
-    """Run `pipeline` with `inputs` as in-memory datasets; returns every node output's data."""
+def run_in_memory(
+    pipeline: Pipeline, inputs: dict[str, Any], datasets: dict[str, AbstractDataset] | None = None
+) -> dict[str, Any]:
+    """Run `pipeline` with `inputs` as in-memory datasets, and the outputs named in `datasets`
+    saved to those (the catalog's own types: what logs to MLflow); returns every node output's data."""
     missing = pipeline.inputs() - set(inputs)
     assert not missing, f"the test gives no {sorted(missing)}"
     catalog = DataCatalog({name: MemoryDataset(value, copy_mode="assign") for name, value in inputs.items()})
     for name in pipeline.all_outputs():
-        catalog[name] = MemoryDataset(copy_mode="assign")
+        catalog[name] = (datasets or {}).get(name) or MemoryDataset(copy_mode="assign")
     recorder = _NodeOutputs()
     hooks = _create_hook_manager()
     hooks.register(recorder)
@@ -92,5 +96,13 @@ def binned(ingested, params) -> dict[str, Any]:
 def trained(ingested, binned, params, work) -> dict[str, Any]:
     inputs = {"play_tables": ingested["play_tables"], "action_bins": binned["action_bins"],
               "cbet_checkpoint": work / "checkpoints" / "cbet_last.pt", "params:train": params["train"]}  # fmt: skip
+    registration = {
+        "cbet_model_registration": PolicyRegistrationDataset(str(work / "cbet_model_registration.json"))
+    }
     with mlflow.start_run(run_name="train"):  # as kedro-mlflow opens one per `kedro run`
-        return run_in_memory(train.create_pipeline(), inputs)
+        return run_in_memory(train.create_pipeline(), inputs, registration)
+
+
+def logged_videos(name: str) -> dict[str, AbstractDataset]:
+    """The catalog's dataset for a stage's `name` output: its folder logged to the active run."""
+    return {name: ArtifactFolderDataset("videos")}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -128,6 +129,8 @@ def evaluate_goal_conditioned(
     if isinstance(policy, VisualPolicy) and policy.frame_sizes != {config.camera_size}:
         raise ValueError(f"evaluate camera_size {config.camera_size} differs from the encoders' frames "
                          f"{sorted(policy.frame_sizes)}")  # fmt: skip
+    if video_dir is not None and Path(video_dir).exists():
+        shutil.rmtree(video_dir)  # videos of an earlier run would mislead
     torch.set_num_threads(config.num_threads)
     if goal_sets is None:  # saved goal sets (the evaluate stage's, a comparison's) are used as they are
         goal_sets = select_goal_sets(task, steps, episodes, config.num_goals, policy.goal_length, config.seed)

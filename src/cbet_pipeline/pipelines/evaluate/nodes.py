@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +24,6 @@ from cbet_pipeline.evaluation.run import (
 from cbet_pipeline.metrics import json_metrics
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
-from cbet_pipeline.tracking import log_artifact_dir
 
 log = logging.getLogger(__name__)
 
@@ -78,8 +76,6 @@ def evaluate_visual_policy(
 
 
 def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: EvaluateConfig, observations=None):
-    if video_dir.exists():
-        shutil.rmtree(video_dir)  # videos of an earlier run would mislead
     report = evaluate_goal_conditioned(
         policy, task, steps, episodes, config, video_dir, observations, goal_sets
     )
@@ -92,7 +88,6 @@ def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: Evalu
         m.get("unconditional_goal_score", float("nan")),
         m["env_steps_per_s"],
     )
-    log_artifact_dir(video_dir, "videos")
     heldout = report.results[HELDOUT]
     return (
         json_metrics(m),  # NaN (e.g. no mode reached) as JSON null
@@ -104,5 +99,6 @@ def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: Evalu
             mode_confusion(heldout, task.num_modes),
             task.mode_names,
             title=f"{task.name}, held-out goals: conditioned vs achieved mode",
-        ),  # fmt: skip
+        ),
+        video_dir,  # the catalog's dataset logs its videos to the run
     )

@@ -44,7 +44,7 @@ def create_pipeline(**kwargs) -> Pipeline:
                     "evaluation_video_dir",
                     "evaluate_config",
                 ],  # fmt: skip
-                outputs=["evaluation_metrics", "evaluation_mlflow_metrics", *REPORTS],
+                outputs=["evaluation_metrics", "evaluation_mlflow_metrics", *REPORTS, "evaluation_videos"],
                 name="evaluate_cbet",
             ),
         ]
@@ -84,7 +84,8 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                     "visual_evaluation_metrics",
                     "visual_evaluation_mlflow_metrics",
                     *(f"visual_{name}" for name in REPORTS),
-                ],  # fmt: skip
+                    "visual_evaluation_videos",
+                ],
                 name="evaluate_visual_cbet",
             ),
         ]

@@ -4,8 +4,6 @@ The stages' parameters are parsed in `config.py`; the fitting is `fitting`'s."""
 
 from __future__ import annotations
 
-import logging
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +20,7 @@ from cbet_pipeline.pipelines import mlflow_metrics
 from cbet_pipeline.pipelines.train.config import TrainStageConfig, VisualTrainStageConfig
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.recording import RecordingSet
-from cbet_pipeline.tracking import EpochMetricsLogger, log_policy_model
-
-log = logging.getLogger(__name__)
+from cbet_pipeline.tracking import EpochMetricsLogger, PolicyRegistration
 
 
 def train_policy(tables: PlayTables, action_bins: ActionBins, checkpoint: Path, params: dict[str, Any]):
@@ -65,10 +61,6 @@ def _outputs(fitted: FittedPolicy):
     return fitted.policy, history, plot_history(history), mlflow_metrics(metrics), metrics
 
 
-def register_policy(policy: Policy | VisualPolicy, params: dict[str, Any]) -> dict:
-    """Log the trained policy to MLflow as a model and register it under its name."""
-    with tempfile.TemporaryDirectory() as tmp:
-        model_dir = policy.save(Path(tmp) / "policy")
-        uri = log_policy_model(model_dir, params.get("registered_model_name"))
-    log.info("policy logged to MLflow as %s", uri)
-    return {"model_uri": uri, "registered_model_name": params.get("registered_model_name")}
+def register_policy(policy: Policy | VisualPolicy, params: dict[str, Any]) -> PolicyRegistration:
+    """The trained policy under the stage's model name; the catalog's dataset logs and registers it."""
+    return PolicyRegistration(policy, params.get("registered_model_name"))
