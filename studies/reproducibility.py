@@ -65,7 +65,8 @@ def fresh_copy(project: Path, destination: Path, ref: str = "HEAD") -> Path:
 
 def run_chain(copy: Path, env: str) -> None:
     """The stages one `kedro run` each, as DVC runs them; their output goes to `run.log`."""
-    environ = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true"}
+    # the copy's own code, not the installed (editable) package's, or --against compares one tree with itself
+    environ = {**os.environ, "KEDRO_DISABLE_TELEMETRY": "true", "PYTHONPATH": str(copy / "src")}
     with open(copy / "run.log", "w") as log:
         for stage in STAGES:
             subprocess.run(["kedro", "run", "--env", env, "--pipelines", stage], cwd=copy, env=environ,
