@@ -146,6 +146,7 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -161,7 +162,6 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -198,6 +198,7 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/evaluate
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -212,7 +213,6 @@ stages:
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -245,6 +245,7 @@ stages:
       - src/cbet_pipeline/envs
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/encode
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -258,7 +259,6 @@ stages:
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -292,6 +292,7 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -311,7 +312,6 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -348,6 +348,7 @@ stages:
       - src/cbet_pipeline/evaluation
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/evaluate
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -363,7 +364,6 @@ stages:
       - src/cbet_pipeline/files.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -398,6 +398,7 @@ stages:
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -410,7 +411,6 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -439,6 +439,7 @@ stages:
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -453,7 +454,6 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -486,6 +486,7 @@ stages:
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -496,7 +497,6 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -524,6 +524,7 @@ stages:
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -536,7 +537,6 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -567,6 +567,7 @@ stages:
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -582,7 +583,6 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
@@ -617,6 +617,7 @@ stages:
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/compare
       - src/cbet_pipeline/pipelines/train
+      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
@@ -627,7 +628,6 @@ stages:
       - src/cbet_pipeline/fitting.py
       - src/cbet_pipeline/metrics.py
       - src/cbet_pipeline/pipelines/__init__.py
-      - src/cbet_pipeline/policy.py
       - src/cbet_pipeline/precision.py
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
