@@ -61,10 +61,10 @@ from cbet_pipeline.models.training import (
     DataParallel,
     TrainConfig,
     TrainingObjective,
-    keypoint_normalizer,
     make_optimizer,
     training_step,
 )
+from cbet_pipeline.models.training_data import keypoint_normalizer
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.precision import PRECISIONS, resolve_precision
 

@@ -47,7 +47,8 @@ from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.models.bins import ActionBins
-from cbet_pipeline.models.training import batch_losses, build_training_data
+from cbet_pipeline.models.training import batch_losses
+from cbet_pipeline.models.training_data import build_training_data
 from cbet_pipeline.pipelines.train.config import TrainStageConfig
 from cbet_pipeline.policy import Policy
 from studies.parameters import stage_parameters

@@ -35,14 +35,8 @@ from cbet_pipeline.encoders.fit import reconstruction_targets
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
 from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
-from cbet_pipeline.models.training import (
-    TrainConfig,
-    TrainingData,
-    TrainResult,
-    build_training_data,
-    keypoint_normalizer,
-    train,
-)
+from cbet_pipeline.models.training import TrainConfig, TrainResult, train
+from cbet_pipeline.models.training_data import TrainingData, build_training_data, keypoint_normalizer
 from cbet_pipeline.policy import Policy, VisualPolicy
 from cbet_pipeline.seeding import seed_everything
 

@@ -25,7 +25,7 @@ from cbet_pipeline.encoders.features import (
     observation_matrix,
     observation_rows,
 )
-from cbet_pipeline.models.training import build_training_data
+from cbet_pipeline.models.training_data import build_training_data
 from tests.models.test_windows_and_bins import make_tables
 
 CAMERAS = ("overhead", "front")

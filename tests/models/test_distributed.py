@@ -15,7 +15,8 @@ from cbet_pipeline.distributed import DistributedConfig, run_data_parallel
 from cbet_pipeline.fitting import TrainingRecipe
 from cbet_pipeline.models.bins import fit_action_bins
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
-from cbet_pipeline.models.training import DataParallel, TrainingObjective, build_training_data
+from cbet_pipeline.models.training import DataParallel, TrainingObjective
+from cbet_pipeline.models.training_data import build_training_data
 from tests.models.test_windows_and_bins import make_tables
 
 TWO = DistributedConfig(nproc_per_node=2, backend="gloo")

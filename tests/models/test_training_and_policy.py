@@ -4,7 +4,8 @@ import torch
 
 from cbet_pipeline.models.bins import fit_action_bins
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
-from cbet_pipeline.models.training import TrainConfig, build_training_data, train
+from cbet_pipeline.models.training import TrainConfig, train
+from cbet_pipeline.models.training_data import build_training_data
 from cbet_pipeline.policy import Policy
 from tests.models.test_windows_and_bins import make_tables
 

@@ -15,7 +15,7 @@ from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.fitting import FittedPolicy, fit_visual_policy
 from cbet_pipeline.models.bins import ActionBins
-from cbet_pipeline.models.training import plot_history
+from cbet_pipeline.models.plots import plot_history
 from cbet_pipeline.pipelines import mlflow_metrics
 from cbet_pipeline.pipelines.train.config import TrainStageConfig, VisualTrainStageConfig
 from cbet_pipeline.policy import Policy, VisualPolicy
