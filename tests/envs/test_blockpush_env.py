@@ -150,7 +150,7 @@ def test_metres_per_pixel_is_the_table_footprint_of_a_pixel():
     import math
 
     from cbet_pipeline.envs.blockpush.env import BlockPushMultimodalEnv
-    from cbet_pipeline.recording.episode import CameraSpec
+    from cbet_pipeline.recording import CameraSpec
 
     for size in (96, 128):
         env = BlockPushMultimodalEnv(camera_size=size)

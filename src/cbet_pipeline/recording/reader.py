@@ -1,85 +1,30 @@
-"""The raw play-recording format: one folder per episode (docs/recording-format.md).
-
-    episode_000042/
-      metadata.json    schema version, environment, fps, cameras, seed, free-form extras
-      streams.npz      timestamp [N] float64, state [N, S] float32, action [N, A] float32
-      <camera>.mp4     one video per camera, N frames
-
-The writer streams steps as a logger would and publishes the folder only when the episode
-is closed cleanly (written under a hidden temporary name, then renamed), so a crash never
-leaves a half-written episode that looks complete.
-"""
+"""Reading the raw play-recording format back, every file checked: a folder's metadata
+against the schema, its streams against their shapes and dtypes, its files against where
+they may live (inside the dataset, or DVC's cache); and a `RecordingSet` of a whole folder."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
-import shutil
 import stat
-import time
 import zipfile
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cbet_pipeline.configs import is_finite_number, is_int, is_number
-from cbet_pipeline.files import new_stage, publish_directory
-from cbet_pipeline.recording.video import VideoError, VideoWriter, check_video, read_video
-
-SCHEMA_VERSION = "1.0"
-SUPPORTED_SCHEMA_VERSIONS = ("1.0",)
-METADATA_FILE = "metadata.json"
-STREAMS_FILE = "streams.npz"
-STREAM_NAMES = ("timestamp", "state", "action")
-
-
-class RecordingError(ValueError):
-    """A raw episode that fails validation; the message names the episode and the problem."""
-
-    def __init__(self, episode_dir: str | Path, problem: str):
-        self.episode_dir = Path(episode_dir)
-        self.problem = problem
-        super().__init__(f"episode {self.episode_dir}: {problem}")
-
-
-class DatasetFileError(RecordingError):
-    """A file or folder of a dataset (not one episode) that fails validation: the message
-    names the file and the problem."""
-
-    def __init__(self, path: str | Path, problem: str):
-        super().__init__(path, problem)
-        self.args = (f"{self.episode_dir}: {problem}",)
-
-
-@dataclass(frozen=True)
-class CameraSpec:
-    name: str
-    width: int
-    height: int
-    codec: str = "libx264rgb"
-    crf: int = 0
-    metres_per_pixel: float | None = None  # table-plane width of one pixel at the image centre
-
-    @property
-    def file(self) -> str:
-        return f"{self.name}.mp4"
-
-    def to_json(self) -> dict[str, Any]:
-        out = {
-            "name": self.name,
-            "width": self.width,
-            "height": self.height,
-            "file": self.file,
-            "codec": self.codec,
-            "lossless": self.codec == "libx264rgb" and self.crf == 0,
-        }
-        if self.metres_per_pixel is not None:
-            out["metres_per_pixel"] = float(self.metres_per_pixel)
-        return out
+from cbet_pipeline.recording.schema import (
+    MAX_METADATA_BYTES,
+    METADATA_FILE,
+    STREAM_NAMES,
+    STREAMS_FILE,
+    RecordingError,
+    validate_metadata,
+)
+from cbet_pipeline.recording.video import VideoError, check_video, read_video
 
 
 @dataclass
@@ -97,277 +42,6 @@ class RawEpisode:
     @property
     def num_steps(self) -> int:
         return int(self.timestamp.shape[0])
-
-
-class EpisodeWriter:
-    """Writes one episode folder step by step; use as a context manager."""
-
-    def __init__(
-        self,
-        episode_dir: str | Path,
-        env_id: str,
-        fps: float,
-        seed: int | None,
-        cameras: list[CameraSpec],
-        state_names: list[str] | None = None,
-        action_names: list[str] | None = None,
-        source: str = "unknown",
-        extra: dict[str, Any] | None = None,
-    ):
-        self.episode_dir = Path(episode_dir)
-        if self.episode_dir.exists():
-            raise FileExistsError(f"{self.episode_dir} already exists; refusing to overwrite it")
-        self._tmp_dir = new_stage(self.episode_dir)
-        self.metadata: dict[str, Any] = {
-            "schema_version": SCHEMA_VERSION,
-            "env_id": env_id,
-            "source": source,
-            "fps": float(fps),
-            "seed": seed,
-            "cameras": [c.to_json() for c in cameras],
-            "state_names": list(state_names) if state_names else None,
-            "action_names": list(action_names) if action_names else None,
-            "created_unix": time.time(),
-            "extra": dict(extra or {}),
-        }
-        self._cameras = list(cameras)
-        self._videos = {
-            c.name: VideoWriter(self._tmp_dir / c.file, c.width, c.height, fps, c.codec, c.crf)
-            for c in cameras
-        }
-        self._timestamp: list[float] = []
-        self._state: list[np.ndarray] = []
-        self._action: list[np.ndarray] = []
-        self._closed = False
-
-    def add_step(
-        self,
-        timestamp: float,
-        state: np.ndarray,
-        action: np.ndarray,
-        frames: dict[str, np.ndarray] | None = None,
-    ) -> None:
-        frames = frames or {}
-        missing = set(self._videos) - set(frames)
-        if missing:
-            raise ValueError(f"{self.episode_dir.name}: step lacks frames for cameras {sorted(missing)}")
-        self._timestamp.append(float(timestamp))
-        self._state.append(np.asarray(state, dtype=np.float32).copy())
-        self._action.append(np.asarray(action, dtype=np.float32).copy())
-        for name, video in self._videos.items():
-            video.write(frames[name])
-
-    def close(self, extra: dict[str, Any] | None = None) -> Path:
-        """Finish the videos, write streams and metadata, and publish the folder."""
-        if self._closed:
-            return self.episode_dir
-        if not self._timestamp:
-            self.abort()
-            raise ValueError(f"{self.episode_dir.name}: an episode needs at least one step")
-        for video in self._videos.values():
-            video.close()
-        np.savez(
-            self._tmp_dir / STREAMS_FILE,
-            timestamp=np.asarray(self._timestamp, dtype=np.float64),
-            state=np.stack(self._state),
-            action=np.stack(self._action),
-        )
-        self.metadata["num_steps"] = len(self._timestamp)
-        self.metadata["extra"].update(extra or {})
-        with open(self._tmp_dir / METADATA_FILE, "w") as f:
-            json.dump(_jsonable(self.metadata), f, indent=2)
-        publish_directory(self._tmp_dir, self.episode_dir)
-        self._closed = True
-        return self.episode_dir
-
-    def abort(self) -> None:
-        """Drop everything written so far."""
-        for video in self._videos.values():
-            try:
-                video.close()
-            except Exception:  # noqa: BLE001 - the folder is removed anyway
-                pass
-        shutil.rmtree(self._tmp_dir, ignore_errors=True)
-        self._closed = True
-
-    def __enter__(self) -> EpisodeWriter:
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is not None:
-            self.abort()
-        else:
-            self.close()
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return value
-
-
-# --------------------------------------------------------------------------- metadata schema
-
-MAX_NUM_STEPS = 10**8  # about 4 months of steps at 10 Hz: anything larger is a corrupt field
-MAX_FRAME_SIDE = 16384
-MAX_METADATA_BYTES = 16 * 2**20
-INT32_RANGE = (-(2**31), 2**31 - 1)
-INT64_RANGE = (-(2**63), 2**63 - 1)
-
-
-def _int_between(low: int, high: int) -> Callable[[Any], bool]:
-    return lambda value: is_int(value) and low <= value <= high
-
-
-def _is_positive_finite(value: Any) -> bool:
-    return is_finite_number(value) and value > 0
-
-
-def _is_str(value: Any) -> bool:
-    return isinstance(value, str)
-
-
-def _is_name(value: Any) -> bool:
-    return isinstance(value, str) and value.strip() != ""
-
-
-def _is_str_list(value: Any) -> bool:
-    return isinstance(value, list) and all(isinstance(v, str) for v in value)
-
-
-def _is_file_in_folder(value: Any) -> bool:
-    """A plain file name: no folders, no '..', not absolute, so it cannot point out of the episode."""
-    return (
-        isinstance(value, str)
-        and value not in ("", ".", "..")
-        and "/" not in value
-        and "\\" not in value
-        and "\0" not in value
-    )
-
-
-@dataclass(frozen=True)
-class FieldRule:
-    """One field of a metadata object: must it be there, may it be null, and what may it hold."""
-
-    name: str
-    accepts: Callable[[Any], bool]
-    expected: str  # what `accepts` takes, in the words of the error message
-    required: bool = False
-    nullable: bool = False
-
-
-METADATA_RULES = (
-    FieldRule("schema_version", _is_str, 'a string such as "1.0"', required=True),
-    FieldRule("env_id", _is_str, "a string", required=True),
-    FieldRule("fps", _is_positive_finite, "a positive finite number", required=True),
-    FieldRule("seed", _int_between(*INT64_RANGE), "a 64-bit int or null", required=True, nullable=True),
-    FieldRule(
-        "num_steps", _int_between(1, MAX_NUM_STEPS), f"an int from 1 to {MAX_NUM_STEPS}", required=True
-    ),
-    FieldRule("cameras", lambda v: isinstance(v, list), "a list of camera objects", required=True),
-    FieldRule("source", _is_str, "a string"),
-    FieldRule("state_names", _is_str_list, "a list of strings or null", nullable=True),
-    FieldRule("action_names", _is_str_list, "a list of strings or null", nullable=True),
-    FieldRule("created_unix", is_number, "a number or null", nullable=True),
-    FieldRule("extra", lambda v: isinstance(v, dict), "an object or null", nullable=True),
-)
-REQUIRED_METADATA = tuple(rule.name for rule in METADATA_RULES if rule.required)
-CAMERA_RULES = (
-    FieldRule("name", _is_name, "a non-empty string", required=True),
-    FieldRule("width", _int_between(1, MAX_FRAME_SIDE), f"an int from 1 to {MAX_FRAME_SIDE}", required=True),
-    FieldRule("height", _int_between(1, MAX_FRAME_SIDE), f"an int from 1 to {MAX_FRAME_SIDE}", required=True),
-    FieldRule(
-        "file",
-        _is_file_in_folder,
-        "a file name in the episode folder (no folders, no '..', not absolute)",
-        required=True,
-    ),
-    FieldRule("codec", _is_str, "a string"),
-    FieldRule("lossless", lambda v: isinstance(v, bool), "true or false"),
-    FieldRule(
-        "metres_per_pixel", lambda v: is_number(v) and v > 0, "a positive number or null", nullable=True
-    ),
-)
-EXTRA_RULES = (  # the extras that the episodes table reads; anything else in `extra` is free
-    FieldRule("mode", _int_between(*INT32_RANGE), "a 32-bit int"),
-    FieldRule("mode_name", _is_str, "a string"),
-    FieldRule("outcome", lambda v: isinstance(v, dict), "an object"),
-)
-OUTCOME_RULES = (FieldRule("score", is_number, "a number or null", nullable=True),)
-
-_JSON_TYPE_NAMES = {str: "string", int: "int", float: "float", bool: "bool", list: "array", dict: "object"}
-
-
-def _describe(value: Any) -> str:
-    """A value as an error message shows it: a short repr and its JSON type."""
-    text = "null" if value is None else repr(value)
-    if len(text) > 40:
-        text = text[:37] + "..."
-    kind = "null" if value is None else _JSON_TYPE_NAMES.get(type(value), type(value).__name__)
-    return f"{text} ({kind})"
-
-
-def _check_fields(
-    episode_dir: Path, record: dict[str, Any], rules: tuple[FieldRule, ...], prefix: str = ""
-) -> None:
-    """Raise RecordingError naming the first field of `record` that breaks its rule."""
-    missing = [prefix + rule.name for rule in rules if rule.required and rule.name not in record]
-    if missing:
-        raise RecordingError(episode_dir, f"{METADATA_FILE} lacks required fields {missing}")
-    for rule in rules:
-        if rule.name not in record or (record[rule.name] is None and rule.nullable):
-            continue
-        if not rule.accepts(record[rule.name]):
-            raise RecordingError(
-                episode_dir,
-                f"{METADATA_FILE} field '{prefix}{rule.name}' must be {rule.expected}, "
-                f"got {_describe(record[rule.name])}",
-            )
-
-
-def validate_metadata(episode_dir: str | Path, metadata: Any) -> dict[str, Any]:
-    """Check a parsed metadata.json field by field against the schema (docs/recording-format.md).
-
-    Wrong types surface here, with the episode and the field named, instead of as a bare
-    TypeError deep in the table builder. Unknown top-level fields are allowed.
-    """
-    episode_dir = Path(episode_dir)
-    if not isinstance(metadata, dict):
-        raise RecordingError(
-            episode_dir, f"{METADATA_FILE} must hold a JSON object, got {_describe(metadata)}"
-        )
-    _check_fields(episode_dir, metadata, METADATA_RULES)
-    if metadata["schema_version"] not in SUPPORTED_SCHEMA_VERSIONS:
-        raise RecordingError(
-            episode_dir,
-            f"unsupported schema_version {metadata['schema_version']!r} "
-            f"(this reader supports {list(SUPPORTED_SCHEMA_VERSIONS)})",
-        )
-    seen: set[str] = set()
-    for i, camera in enumerate(metadata["cameras"]):
-        if not isinstance(camera, dict):
-            raise RecordingError(
-                episode_dir,
-                f"{METADATA_FILE} field 'cameras[{i}]' must be a camera object, got {_describe(camera)}",
-            )
-        _check_fields(episode_dir, camera, CAMERA_RULES, prefix=f"cameras[{i}].")
-        if camera["name"] in seen:
-            raise RecordingError(
-                episode_dir, f"{METADATA_FILE} lists camera {camera['name']!r} twice (duplicate name)"
-            )
-        seen.add(camera["name"])
-    extra = metadata.get("extra") or {}
-    _check_fields(episode_dir, extra, EXTRA_RULES, prefix="extra.")
-    if "outcome" in extra:
-        _check_fields(episode_dir, extra["outcome"], OUTCOME_RULES, prefix="extra.outcome.")
-    return metadata
 
 
 # --------------------------------------------------------------------------- where files may live
