@@ -1,0 +1,26 @@
+# The headline figures, one row per benchmark: the one place they are written. The README's
+# results table and the summary at the top of docs/results.md are generated from this file
+# (`python scripts/results_table.py --write`; tests/test_results_table.py fails when they
+# differ). Each figure's command and its run are in docs/results.md.
+columns: [dataset, command, held-out score, paper, comparison]
+rows:
+  - dataset: block push (state)
+    command: "`make demo` (13.6 min from a fresh clone)"
+    held-out score: 0.935 of 1 (goal removed 0.000)
+    paper: "0.90"
+    comparison: C-BeT 0.908 above unimodal C-BeT, BeT and GCBC, 3 seeds (`dvc repro compare_summary@blockpush`)
+  - dataset: kitchen (state)
+    command: "`make demo DATASET=kitchen`"
+    held-out score: 3.01 of 4 tasks (goal removed 0.64)
+    paper: "2.80"
+    comparison: C-BeT 2.42 above BeT 1.60 and GCBC 0.95, 3 seeds (`dvc repro compare_summary@kitchen`)
+  - dataset: fork road (camera), in progress
+    command: "`make demo DATASET=fork` (27.9 min from a fresh clone)"
+    held-out score: "at sampling temperature 0.3 (the recipe): 0.958 (route goals 0.938, goal removed 0.733) and 0.967 for training seeds 0 and 1, 0.967 and 0.942 on a second goal set, by the chain's stages (not yet from a fresh clone; at 0.05 from a fresh clone: 0.975)"
+    paper: "0.98"
+    comparison: "5 seeds at 0.3: C-BeT 0.962 [0.906, 1.018] above unimodal C-BeT 0.660 [0.534, 0.786] and GCBC 0.513 [0.371, 0.656]; BeT and route labels still at 3 seeds of a first run (0.625, 0.978)"
+  - dataset: block push (camera)
+    command: "`dvc repro evaluate_visual@blockpush`"
+    held-out score: 0.225 of 1
+    paper: ""
+    comparison: "[docs/visual-ablation.md](docs/visual-ablation.md)"
