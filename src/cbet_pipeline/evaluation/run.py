@@ -189,6 +189,14 @@ def evaluate_goal_conditioned(
         )
         if goal_sets[HELDOUT].kind is not None:
             metrics.update(kind_metrics(scripted, goal_sets[HELDOUT].kinds, prefix=SCRIPTED))
+    log.info(
+        "%s: heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
+        task.name,
+        metrics["heldout_goal_score"],
+        metrics.get("train_goal_score", float("nan")),
+        metrics.get("unconditional_goal_score", float("nan")),
+        metrics["env_steps_per_s"],
+    )
     return EvaluationReport(task, metrics, goal_sets, results)
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import logging
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +23,6 @@ from cbet_pipeline.evaluation.run import (
 from cbet_pipeline.metrics import json_metrics
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
-
-log = logging.getLogger(__name__)
 
 
 def evaluate_config(params: dict[str, Any]) -> EvaluateConfig:
@@ -80,14 +77,6 @@ def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: Evalu
         policy, task, steps, episodes, config, video_dir, observations, goal_sets
     )
     m = report.metrics
-    log.info(
-        "%s: heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
-        task.name,
-        m["heldout_goal_score"],
-        m.get("train_goal_score", float("nan")),
-        m.get("unconditional_goal_score", float("nan")),
-        m["env_steps_per_s"],
-    )
     heldout = report.results[HELDOUT]
     return (
         json_metrics(m),  # NaN (e.g. no mode reached) as JSON null
