@@ -25,19 +25,23 @@ fork:
     methods:
       cbet:
         paper_score: 0.98       # Table 3, CARLA (shown beside, never used)
+        temperature: 0.3        # each method's 5 seeds ran at 0.3, the visual recipe's value then (train_visual now samples at 0.2)
         description: "C-BeT: goal tokens + k-means bins and offsets (multimodal)"
       cbet_unimodal:
         paper_score: 0.62
+        temperature: 0.3
         description: "unimodal C-BeT: same trunk and goals, continuous head, MSE, no bins"
         model:
           action_head: continuous
       bet:
         paper_score: 0.31
+        temperature: 0.3
         description: "BeT: C-BeT without goal tokens (unconditional)"
         model:
           conditioning: none
       gcbc:
         paper_score: 0.04
+        temperature: 0.3
         # Lynch et al.'s MLP on [observation, future goal], here the 512-D embeddings of the
         # current and of one future frame; actions in [-1, 1], so the MSE is scaled like C-BeT's
         # offsets (100).
@@ -59,6 +63,7 @@ fork:
           warmup_steps: 200
       cbet_labels:
         paper_score: 1.0        # the paper's one-hot route labels
+        temperature: 0.3
         description: "C-BeT conditioned on the route driven (one-hot) instead of goal frames"
         model:
           conditioning: label
