@@ -14,11 +14,11 @@ rows:
     held-out score: 3.01 of 4 tasks (goal removed 0.64)
     paper: "2.80"
     comparison: C-BeT 2.42 above BeT 1.60 and GCBC 0.95, 3 seeds (`dvc repro compare_summary@kitchen`)
-  - dataset: fork road (camera), in progress
-    command: "`make demo DATASET=fork` (27.9 min from a fresh clone)"
-    held-out score: "at sampling temperature 0.3 (the recipe): 0.958 (route goals 0.938, goal removed 0.733) and 0.967 for training seeds 0 and 1, 0.967 and 0.942 on a second goal set, by the chain's stages (not yet from a fresh clone; at 0.05 from a fresh clone: 0.975)"
+  - dataset: fork road (camera)
+    command: "`make demo DATASET=fork` (32.0 min from a fresh clone, the chain 29.5)"
+    held-out score: "0.967 of 1 (route goals 0.963, goal removed 0.567 with route goals 0.400); training seed 1 0.975; a second goal set 0.942 and 0.967"
     paper: "0.98"
-    comparison: "5 seeds at 0.3: C-BeT 0.962 [0.906, 1.018] above unimodal C-BeT 0.660 [0.534, 0.786] and GCBC 0.513 [0.371, 0.656]; BeT and route labels still at 3 seeds of a first run (0.625, 0.978)"
+    comparison: "5 seeds: C-BeT 0.962 [0.906, 1.018] above unimodal C-BeT 0.660 [0.534, 0.786], BeT 0.638 [0.592, 0.685] and GCBC 0.513 [0.371, 0.656]; route labels 0.978 at 3 seeds of a first run"
   - dataset: block push (camera)
     command: "`dvc repro evaluate_visual@blockpush`"
     held-out score: 0.225 of 1
