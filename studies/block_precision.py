@@ -69,6 +69,11 @@ class BlockStateObservation:
         self.cameras = encoder.cameras if mode == "readout" else ()
         self.rng = np.random.default_rng(seed)
 
+    @property
+    def byol_configs(self) -> dict:
+        """The encoders of the cameras it reads (their frame size is what rollouts render)."""
+        return {c: self.encoder.byol_configs[c] for c in self.cameras}
+
     def replace_blocks(self, states: np.ndarray, embeddings: np.ndarray | None) -> np.ndarray:
         out = np.asarray(states, np.float32).copy()
         if self.mode == "noise":

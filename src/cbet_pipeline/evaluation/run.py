@@ -126,9 +126,10 @@ def evaluate_goal_conditioned(
     `goal_sets` {"heldout": ..., "train": ...} replaces the goal sets built from the tables.
     `observations` [steps rows, D]: what the policy observes for each recorded step when it
     is not the state (a visual policy's encoded frames); goals are then those rows."""
-    if isinstance(policy, VisualPolicy) and policy.frame_sizes != {config.camera_size}:
+    sizes = policy.frame_sizes if isinstance(policy, VisualPolicy) else set()
+    if sizes and sizes != {config.camera_size}:  # a policy reading no camera renders none
         raise ValueError(f"evaluate camera_size {config.camera_size} differs from the encoders' frames "
-                         f"{sorted(policy.frame_sizes)}")  # fmt: skip
+                         f"{sorted(sizes)}")  # fmt: skip
     if video_dir is not None and Path(video_dir).exists():
         shutil.rmtree(video_dir)  # videos of an earlier run would mislead
     torch.set_num_threads(config.num_threads)
