@@ -14,39 +14,38 @@ from typing import Any
 
 from kedro.io import AbstractDataset, DatasetError
 
+from cbet_pipeline.datasets.base import PathDataset
 from cbet_pipeline.files import write_text_atomic
 from cbet_pipeline.tracking import PolicyRegistration, log_artifact_dir, log_policy_model
 
 log = logging.getLogger(__name__)
 
 
-class PolicyRegistrationDataset(AbstractDataset[PolicyRegistration, dict]):
+class PolicyRegistrationDataset(PathDataset):
     """Saving logs the policy to the active MLflow run as a model, registered under its name;
     what was registered (`model_uri`, `registered_model_name`) is kept as JSON at `filepath`."""
 
+    path_key = "filepath"
+
     def __init__(self, filepath: str, metadata: dict[str, Any] | None = None):
-        self._filepath = Path(filepath)
-        self.metadata = metadata
+        super().__init__(filepath, metadata)
 
     def save(self, data: PolicyRegistration) -> None:
         if not isinstance(data, PolicyRegistration):
-            raise DatasetError(f"{self._filepath}: expected a PolicyRegistration, got {type(data).__name__}")
+            raise DatasetError(f"{self._path}: expected a PolicyRegistration, got {type(data).__name__}")
         with tempfile.TemporaryDirectory() as tmp:
             uri = log_policy_model(data.policy.save(Path(tmp) / "policy"), data.registered_model_name)
         log.info("policy logged to MLflow as %s", uri)
         record = {"model_uri": uri, "registered_model_name": data.registered_model_name}
-        write_text_atomic(self._filepath, json.dumps(record, indent=2) + "\n")
+        write_text_atomic(self._path, json.dumps(record, indent=2) + "\n")
 
     def load(self) -> dict:
-        if not self._filepath.is_file():
-            raise DatasetError(f"{self._filepath}: no model registration here (run the train stage)")
-        return json.loads(self._filepath.read_text())
+        if not self._path.is_file():
+            raise DatasetError(f"{self._path}: no model registration here (run the train stage)")
+        return json.loads(self._path.read_text())
 
     def _exists(self) -> bool:
-        return self._filepath.is_file()
-
-    def _describe(self) -> dict[str, Any]:
-        return {"filepath": str(self._filepath)}
+        return self._path.is_file()
 
 
 class ArtifactFolderDataset(AbstractDataset[Path, None]):
