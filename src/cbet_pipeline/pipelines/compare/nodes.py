@@ -66,9 +66,9 @@ def visual_method_node(method: str):
                           encoder: VisualEncoder, goal_sets: dict, run_dir: Path, train_params: dict[str, Any],
                           visual_params: dict[str, Any], params: dict[str, Any]) -> dict:  # fmt: skip
         stage = VisualTrainStageConfig.from_params(train_params, visual_params)
-        encoder = stage.encoder_for(encoder)  # as train_visual weighs proprio
+        encoder, recipe = stage.for_encoder(encoder)  # as train_visual weighs proprio
         observations = observation_rows(features, tables.steps, encoder.config)
-        return _run_method(method, task, tables, bins, goal_sets, run_dir, stage.recipe_for(encoder), params,
+        return _run_method(method, task, tables, bins, goal_sets, run_dir, recipe, params,
                            observations, encoder)  # fmt: skip
 
     run_visual_method.__name__ = f"run_visual_{method}"

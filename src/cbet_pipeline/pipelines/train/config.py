@@ -88,18 +88,16 @@ class VisualTrainStageConfig:
             head_pretraining_steps=own.get("head_pretraining_steps", 0),
         )
 
-    def encoder_for(self, encoder: VisualEncoder) -> VisualEncoder:
-        """The encode stage's encoder with this stage's weighting of proprio."""
-        return encoder.with_proprio_repeat(self.proprio_repeat)
-
-    def recipe_for(self, encoder: VisualEncoder) -> TrainingRecipe:
-        """The recipe for the observations `encoder` (already `encoder_for`'d) lays out: with
-        `proprio_latest_only`, the appended proprio numbers show at the window's last step only."""
+    def for_encoder(self, encoder: VisualEncoder) -> tuple[VisualEncoder, TrainingRecipe]:
+        """(the encode stage's encoder with this stage's weighting of proprio, the recipe for the
+        observations it lays out): with `proprio_latest_only`, the appended proprio numbers show
+        at the window's last step only."""
+        encoder = encoder.with_proprio_repeat(self.proprio_repeat)
         if not self.proprio_latest_only:
-            return self.recipe
+            return encoder, self.recipe
         if encoder.config.proprio_dim == 0:
             raise ValueError(
                 "train_visual.proprio_latest_only needs proprio beside the embeddings (encode.proprio_indices)"
             )
         proprio = list(range(encoder.obs_dim - encoder.config.proprio_dim, encoder.obs_dim))
-        return self.recipe.overridden({"model": {"latest_only": proprio}})
+        return encoder, self.recipe.overridden({"model": {"latest_only": proprio}})

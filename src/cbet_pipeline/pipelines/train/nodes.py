@@ -45,9 +45,9 @@ def train_visual_policy(
 ):
     """C-BeT on the encoded camera frames + proprio; goals are encoded future frames."""
     config = VisualTrainStageConfig.from_params(train_params, params)
-    encoder = config.encoder_for(encoder)
+    encoder, recipe = config.for_encoder(encoder)
     fitted = fit_visual_policy(
-        config.recipe_for(encoder), task, tables.steps, tables.episodes, action_bins.centers, features, feature_maps,
+        recipe, task, tables.steps, tables.episodes, action_bins.centers, features, feature_maps,
         encoder, recordings.root, distributed=config.distributed, head_pretraining_steps=config.head_pretraining_steps,
         checkpoint_path=checkpoint, on_epoch_end=EpochMetricsLogger.for_active_run("train."),
     )  # fmt: skip
