@@ -148,6 +148,7 @@ stages:
       - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -166,7 +167,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_train.yml:
           - ${item.dataset}.train
@@ -200,6 +200,7 @@ stages:
       - src/cbet_pipeline/pipelines/evaluate
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -217,7 +218,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_evaluate.yml:
           - ${item.dataset}.evaluate
@@ -245,8 +245,8 @@ stages:
       - src/cbet_pipeline/envs
       - src/cbet_pipeline/models
       - src/cbet_pipeline/pipelines/encode
-      - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -263,7 +263,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_encode.yml:
           - ${item.dataset}.encode
@@ -294,6 +293,7 @@ stages:
       - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -316,7 +316,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_train.yml:      # the recipe train_visual overrides
           - ${item.dataset}.train
@@ -350,6 +349,7 @@ stages:
       - src/cbet_pipeline/pipelines/evaluate
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -368,7 +368,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_evaluate_visual.yml:
           - ${item.dataset}.evaluate_visual
@@ -400,6 +399,7 @@ stages:
       - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -415,7 +415,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_compare.yml:
           - ${item.dataset}.compare.common
@@ -441,6 +440,7 @@ stages:
       - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -458,7 +458,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_train.yml:      # the recipe every method overrides
           - ${item.dataset}.train
@@ -488,6 +487,7 @@ stages:
       - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -501,7 +501,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     outs:
       - data/08_reporting/${item.dataset}/compare/comparison.csv
       - data/08_reporting/${item.dataset}/compare/comparison.md
@@ -526,6 +525,7 @@ stages:
       - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -541,7 +541,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_compare_visual.yml:
           - ${item.dataset}.compare_visual.common
@@ -569,6 +568,7 @@ stages:
       - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -587,7 +587,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     params:
       - conf/base/parameters_train.yml:
           - ${item.dataset}.train
@@ -619,6 +618,7 @@ stages:
       - src/cbet_pipeline/pipelines/train
       - src/cbet_pipeline/policy
       - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
       - src/cbet_pipeline/__init__.py
       - src/cbet_pipeline/configs.py
       - src/cbet_pipeline/datasets/__init__.py
@@ -632,7 +632,6 @@ stages:
       - src/cbet_pipeline/processes.py
       - src/cbet_pipeline/progress.py
       - src/cbet_pipeline/seeding.py
-      - src/cbet_pipeline/tracking.py
     outs:
       - data/08_reporting/${item.dataset}/compare_visual/comparison.csv
       - data/08_reporting/${item.dataset}/compare_visual/comparison.md

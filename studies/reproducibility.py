@@ -8,7 +8,9 @@ in each, then compares every output: SHA-256 of each file of the policy folder, 
 resumable checkpoint, the bins, the steps table, the goal sets and the rollouts; the
 episodes table row by row without the recordings' creation times (wall-clock metadata of
 each raw episode); the metrics JSON files with timing keys (per second, wall time) left out.
-It prints one line per output and exits 1 if anything differs.
+It prints one line per output and exits 1 if anything differs; under a JSON or torch file
+that differs it says, value by value, what does (keys added or removed, values changed), so a
+refactor that renames or adds a field shows exactly that.
 
     python -m studies.reproducibility --env tiny --against 42e46e1
 
@@ -26,6 +28,9 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
+
+import torch
 
 from cbet_pipeline.data.tables import read_play_tables
 
@@ -80,6 +85,46 @@ def digests(root: Path, rel: str) -> dict[str, str]:
     return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest() for p in files if p.exists()}
 
 
+def flattened(value: Any, prefix: str = "") -> dict[str, Any]:
+    """{"a.b.0": leaf} of nested dicts and lists (tensors are leaves)."""
+    if isinstance(value, dict):
+        items = value.items()
+    elif isinstance(value, (list, tuple)):
+        items = enumerate(value)
+    else:
+        return {prefix: value}
+    out = {}
+    for key, item in items:
+        out.update(flattened(item, f"{prefix}.{key}" if prefix else str(key)))
+    return out
+
+
+def _equal(x: Any, y: Any) -> bool:
+    if isinstance(x, torch.Tensor) or isinstance(y, torch.Tensor):
+        return isinstance(x, torch.Tensor) and isinstance(y, torch.Tensor) and torch.equal(x, y)
+    return x == y
+
+
+def _load(path: Path) -> Any:
+    if path.suffix == ".json":
+        return json.loads(path.read_text())
+    return torch.load(path, map_location="cpu", weights_only=True)
+
+
+def value_differences(a: Path, b: Path, limit: int = 8) -> str | None:
+    """What differs between two JSON or torch files, value by value; None for other files."""
+    if a.suffix not in (".json", ".pt") or not (a.is_file() and b.is_file()):
+        return None
+    fa, fb = flattened(_load(a)), flattened(_load(b))
+    added, removed = sorted(set(fa) - set(fb)), sorted(set(fb) - set(fa))
+    changed = sorted(k for k in set(fa) & set(fb) if not _equal(fa[k], fb[k]))
+    if not (added or removed or changed):
+        return "equal in value (formatting differs)"
+    parts = [f"{what} {keys[:limit]}{' ...' if len(keys) > limit else ''}"
+             for what, keys in (("new", added), ("gone", removed), ("changed", changed)) if keys]  # fmt: skip
+    return "; ".join(parts) + f" of {len(fb)} values"
+
+
 def episodes_without_recording_times(root: Path) -> list[dict]:
     """The episodes table as rows, less each recording's wall-clock creation time."""
     rows = read_play_tables(root / TABLES).episodes.to_pylist()
@@ -103,7 +148,10 @@ def compare(a: Path, b: Path) -> list[str]:
     for rel in BIT_EXACT:
         da, db = digests(a, rel), digests(b, rel)
         for name, digest in da.items():
-            lines.append(f"{'same   ' if db.get(name) == digest else 'DIFFERS'} {digest[:16]} {name}")
+            same = db.get(name) == digest
+            lines.append(f"{'same   ' if same else 'DIFFERS'} {digest[:16]} {name}")
+            if not same and (explained := value_differences(a / name, b / name)) is not None:
+                lines.append(f"          {explained}")
         if not da:
             lines.append(f"DIFFERS (missing) {rel}")
     same = episodes_without_recording_times(a) == episodes_without_recording_times(b)

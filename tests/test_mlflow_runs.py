@@ -17,16 +17,17 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
-from cbet_pipeline.tracking import (
+from cbet_pipeline.tracking.lineage import data_version, dvc_locked_versions
+from cbet_pipeline.tracking.liveness import (
     HOST_TAG,
-    PARENT_RUN_TAG,
     PID_TAG,
     PROCESS_START_TAG,
-    EndRunsOnSignal,
     mark_stale_runs_killed,
     process_start,
     process_tags,
 )
+from cbet_pipeline.tracking.runs import PARENT_RUN_TAG
+from cbet_pipeline.tracking.signals import EndRunsOnSignal
 
 
 @pytest.fixture(scope="module")
@@ -191,17 +192,27 @@ def test_handlers_are_put_back_and_an_ignored_signal_stays_ignored():
 
 
 def test_data_version_is_dvcs_md5_only_while_the_lock_still_describes_the_data(tmp_path):
-    from cbet_pipeline.tracking import data_version, dvc_locked_versions
+    from dvc.repo import Repo
 
+    Repo.init(str(tmp_path), no_scm=True).close()
     tables = tmp_path / "data/02_intermediate/toy"
     tables.mkdir(parents=True)
     (tables / "steps.parquet").write_bytes(b"x" * 10)
-    (tmp_path / "dvc.lock").write_text(
-        "schema: '2.0'\nstages:\n  ingest@toy:\n    cmd: kedro run\n    outs:\n"
+    (tmp_path / "dvc.yaml").write_text(
+        "stages:\n  ingest:\n    matrix:\n      dataset: [toy]\n    cmd: kedro run\n"
+        "    outs:\n      - data/02_intermediate/${item.dataset}\n"
+    )
+    lock = (
+        "schema: '2.0'\nstages:\n  {name}:\n    cmd: kedro run\n    outs:\n"
         "    - path: data/02_intermediate/toy\n      hash: md5\n      md5: abc.dir\n      size: 10\n      nfiles: 1\n"
     )
-    locked = dvc_locked_versions(tmp_path / "dvc.lock")
+    (tmp_path / "dvc.lock").write_text(lock.format(name="ingest@toy"))
+    locked = dvc_locked_versions(tmp_path)
     # a file inside the tracked folder
-    assert data_version(tables / "steps.parquet", locked, tmp_path) == "abc.dir"
+    assert data_version(tables / "steps.parquet", locked) == "abc.dir"
     (tables / "steps.parquet").write_bytes(b"y" * 11)  # changed by a plain `kedro run`: the lock is stale
-    assert data_version(tables, locked, tmp_path).startswith("untracked:")
+    assert data_version(tables, locked).startswith("untracked:")
+    # a lock entry of a stage dvc.yaml no longer has is no record of the data
+    (tmp_path / "dvc.lock").write_text(lock.format(name="ingest@gone"))
+    assert dvc_locked_versions(tmp_path) == {}
+    assert dvc_locked_versions(tmp_path / "data") == {}  # no dvc.lock there

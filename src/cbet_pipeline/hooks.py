@@ -20,16 +20,10 @@ from kedro.framework.hooks import hook_impl
 from kedro.pipeline import Pipeline
 from mlflow.exceptions import MlflowException
 
-from cbet_pipeline.tracking import (
-    EndRunsOnSignal,
-    data_inputs,
-    dataset_tags,
-    git_commit_tags,
-    log_input_datasets,
-    mark_model_training_experiment,
-    mark_stale_runs_killed,
-    process_tags,
-)
+from cbet_pipeline.tracking.lineage import data_inputs, dataset_tags, git_commit_tags, log_input_datasets
+from cbet_pipeline.tracking.liveness import mark_stale_runs_killed, process_tags
+from cbet_pipeline.tracking.runs import mark_model_training_experiment
+from cbet_pipeline.tracking.signals import EndRunsOnSignal
 
 log = logging.getLogger(__name__)
 

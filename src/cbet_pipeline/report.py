@@ -10,7 +10,7 @@ from pathlib import Path
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
-from cbet_pipeline.tracking import dataset_path
+from cbet_pipeline.tracking.lineage import dataset_path
 
 # (catalog entry, title, metrics to show with their format)
 SECTIONS = [

@@ -115,3 +115,30 @@ def test_nonsense_parameters_fail_the_pipeline_before_its_first_node(block, chan
     with pytest.raises(ParameterError) as err:
         check_pipeline_parameters(chain, load)
     assert f"parameters blockpush.{block}:" in str(err.value) and problem in str(err.value), str(err.value)
+
+
+def test_proprio_latest_only_shows_the_proprio_numbers_at_the_last_step_only():
+    from torch import nn
+
+    from cbet_pipeline.encoders.features import EMBEDDING_DIM, VisualEncoder, VisualObservationConfig
+
+    observation = VisualObservationConfig(cameras=("front",), proprio_indices=(0, 2), proprio_repeat=1)
+    encoder = VisualEncoder({"front": nn.Identity()}, {}, observation)
+    own = {"proprio_latest_only": True, "proprio_repeat": 3}
+    config = VisualTrainStageConfig.from_params(_params("train"), {**_params("train_visual"), **own})
+    weighted, recipe = config.for_encoder(encoder)
+    # two angles as (sin, cos), three copies each, after the one camera's embedding
+    assert weighted.obs_dim == EMBEDDING_DIM + 12
+    assert recipe.model["latest_only"] == list(range(EMBEDDING_DIM, EMBEDDING_DIM + 12))
+    # without the flag the recipe is the stage's own; camera only has no proprio to show last
+    assert VisualTrainStageConfig.from_params(_params("train"), _params("train_visual")).for_encoder(encoder)[
+        1
+    ].model.get("latest_only") in (None, [])
+    with pytest.raises(ValueError, match="needs proprio beside the embeddings"):
+        VisualTrainStageConfig.from_params(
+            _params("train"), {**_params("train_visual"), "proprio_latest_only": True, "proprio_repeat": 0}
+        ).for_encoder(encoder)
+    with pytest.raises(ValueError, match="proprio_latest_only: expected true or false, got 'yes'"):
+        VisualTrainStageConfig.from_params(
+            _params("train"), {**_params("train_visual"), "proprio_latest_only": "yes"}
+        )

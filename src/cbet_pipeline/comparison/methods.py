@@ -127,12 +127,12 @@ def run_method_seed(
     goals = {k: g.last_frames(policy.goal_length) for k, g in goal_sets.items()}
     report = evaluate_goal_conditioned(policy, task, steps, episodes, config, video_dir, goal_sets=goals,
                                        observations=observations)  # fmt: skip
-    final = fitted.result.history[-1] if fitted.result.history else {}
+    trained = fitted.metrics()  # the comparison's names for them, as its MLflow runs have them
     metrics = {
         **report.metrics,
-        "train_samples_per_s": fitted.result.samples_per_s,
-        "train_wall_s": fitted.result.wall_s,
-        **{f"final_{k}": v for k, v in final.items() if k not in ("epoch", "lr")},
+        "train_samples_per_s": trained.pop("samples_per_s"),
+        "train_wall_s": trained.pop("wall_s"),
+        **{f"final_{k}": v for k, v in trained.items() if k not in ("lr", "resumed_from_epoch")},
     }
     videos = [str(p) for r in report.results.values() for p in r.video_paths]
     return SeedRecord(

@@ -11,7 +11,7 @@ from mlflow.entities import Run
 from mlflow.tracking import MlflowClient
 
 from cbet_pipeline.comparison.methods import MethodSpec, SeedRecord
-from cbet_pipeline.tracking import child_runs, find_or_create_parent_run, log_child_run, param_value
+from cbet_pipeline.tracking.runs import child_runs, find_or_create_parent_run, log_child_run, param_value
 
 PARENT_TAG = "cbet.comparison"  # on the parent run: the comparison's id
 METHOD_TAG, SEED_TAG = "cbet.method", "cbet.seed"

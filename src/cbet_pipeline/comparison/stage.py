@@ -23,7 +23,7 @@ from cbet_pipeline.encoders.features import VisualEncoder
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig
-from cbet_pipeline.tracking import active_experiment_id, annotate_run
+from cbet_pipeline.tracking.runs import active_experiment_id, annotate_run
 
 log = logging.getLogger(__name__)
 VISUAL_PREFIX = "visual-"  # comparison ids (and parent run names) of comparisons on camera features

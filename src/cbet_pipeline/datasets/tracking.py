@@ -16,7 +16,9 @@ from kedro.io import AbstractDataset, DatasetError
 
 from cbet_pipeline.datasets.base import PathDataset
 from cbet_pipeline.files import write_text_atomic
-from cbet_pipeline.tracking import PolicyRegistration, log_artifact_dir, log_policy_model
+from cbet_pipeline.policy.registration import PolicyRegistration
+from cbet_pipeline.tracking.models import log_policy_model
+from cbet_pipeline.tracking.runs import log_artifact_dir
 
 log = logging.getLogger(__name__)
 

@@ -14,7 +14,6 @@ import pickle
 import zipfile
 from pathlib import Path
 
-import mlflow.artifacts
 import numpy as np
 import torch
 
@@ -23,6 +22,7 @@ from cbet_pipeline.data.windows import Normalizer
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
 from cbet_pipeline.models.registry import ARCHITECTURES
+from cbet_pipeline.tracking.models import download, is_mlflow_uri
 
 FORMAT_VERSION = 1
 CONFIG_FILE = "config.json"
@@ -264,16 +264,6 @@ def _load_weights(model: CBeT | GCBC, weights_path: Path) -> None:
 
 
 # ---------------------------------------------------------------- finding the folder
-def is_mlflow_uri(source: str | Path) -> bool:
-    text = str(source)
-    return "://" in text or text.startswith(("runs:/", "models:/"))
-
-
-def download(uri: str) -> Path:
-    """A local copy of the MLflow artifacts `uri` names."""
-    return Path(mlflow.artifacts.download_artifacts(artifact_uri=uri))
-
-
 def find_in_download(root: Path, marker: str, beside: str | None = None) -> Path | None:
     """The folder of an MLflow download holding `marker` (and `beside`): the download
     itself, or the first folder beneath it (a logged model keeps it under artifacts/)."""

@@ -24,12 +24,11 @@ from cbet_pipeline.policy.folder import (
     FORMAT_VERSION,
     VISUAL_POLICY_FILE,
     WEIGHTS_FILE,
-    download,
     find_in_download,
-    is_mlflow_uri,
     policy_folder,
 )
 from cbet_pipeline.policy.state import Policy
+from cbet_pipeline.tracking.models import download, is_mlflow_uri
 
 
 class VisualPolicy:

@@ -17,7 +17,7 @@ from cbet_pipeline.encoders.fit import diagnose_features, fit_visual_encoder, pl
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.recording import RecordingSet
-from cbet_pipeline.tracking import log_epoch_metrics
+from cbet_pipeline.tracking.runs import log_epoch_metrics
 
 log = logging.getLogger(__name__)
 

@@ -19,8 +19,9 @@ from cbet_pipeline.models.plots import plot_history
 from cbet_pipeline.pipelines import mlflow_metrics
 from cbet_pipeline.pipelines.train.config import TrainStageConfig, VisualTrainStageConfig
 from cbet_pipeline.policy import Policy, VisualPolicy
+from cbet_pipeline.policy.registration import PolicyRegistration
 from cbet_pipeline.recording import RecordingSet
-from cbet_pipeline.tracking import EpochMetricsLogger, PolicyRegistration
+from cbet_pipeline.tracking.runs import EpochMetricsLogger
 
 
 def train_policy(tables: PlayTables, action_bins: ActionBins, checkpoint: Path, params: dict[str, Any]):
