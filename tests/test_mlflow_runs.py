@@ -195,6 +195,7 @@ def test_data_version_is_dvcs_md5_only_while_the_lock_still_describes_the_data(t
     from dvc.repo import Repo
 
     Repo.init(str(tmp_path), no_scm=True).close()
+    (tmp_path / ".dvc/config").write_text("")  # as a `git archive` of a git project has it: no git, no no_scm
     tables = tmp_path / "data/02_intermediate/toy"
     tables.mkdir(parents=True)
     (tables / "steps.parquet").write_bytes(b"x" * 10)

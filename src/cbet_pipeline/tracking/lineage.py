@@ -4,6 +4,7 @@ data version (its md5 in dvc.lock while the file still matches DVC's record of i
 from __future__ import annotations
 
 import hashlib
+import logging
 import subprocess
 import warnings
 from collections.abc import Iterable
@@ -11,13 +12,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import mlflow
-from dvc.exceptions import NotDvcRepoError
+from dvc.exceptions import DvcException, NotDvcRepoError
 from dvc.repo import Repo
 from mlflow.data.dataset_source_registry import resolve_dataset_source
 from mlflow.data.meta_dataset import MetaDataset
 
 if TYPE_CHECKING:
     from kedro.pipeline import Pipeline
+
+log = logging.getLogger(__name__)
 
 GIT_COMMIT_TAG = "cbet.git_commit"  # the commit of the code that ran, "+dirty" with local changes
 DATASET_TAG = "cbet.dataset"  # the datasets (Kedro namespaces) a run's nodes belong to
@@ -55,20 +58,22 @@ def dvc_locked_versions(root: str | Path = ".") -> dict[str, dict]:
     root = Path(root).resolve()
     if not (root / "dvc.lock").is_file():
         return {}
-    try:
-        repo = Repo(str(root))
+    try:  # the index needs no git: a project exported without one (`git archive`) is read too
+        with Repo(str(root), config={"core": {"no_scm": True}}) as repo:
+            return {
+                Path(out.fs_path).resolve().as_posix(): {
+                    "md5": out.hash_info.value,
+                    "size": out.meta.size,
+                    "nfiles": out.meta.nfiles,
+                }  # fmt: skip
+                for out in repo.index.outs
+                if out.hash_info and out.hash_info.value
+            }
     except NotDvcRepoError:
         return {}
-    with repo:
-        return {
-            Path(out.fs_path).resolve().as_posix(): {
-                "md5": out.hash_info.value,
-                "size": out.meta.size,
-                "nfiles": out.meta.nfiles,
-            }  # fmt: skip
-            for out in repo.index.outs
-            if out.hash_info and out.hash_info.value
-        }
+    except DvcException as err:  # bookkeeping: a project DVC cannot read still runs, untracked
+        log.warning("%s: DVC cannot read the project's stages, inputs logged as untracked: %s", root, err)
+        return {}
 
 
 def _files(path: Path) -> list[Path]:
