@@ -1,7 +1,8 @@
 blockpush:
   compare:
     common:
-      seeds: [0, 1]
+      seeds: [0]        # one seed: the averaging over seeds is the in-process compare test's (tests/pipelines/compare)
+      parallel_seeds: 1
       num_goals: 2
       evaluate:
         rollouts_per_goal: 1

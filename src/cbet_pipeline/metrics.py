@@ -8,8 +8,8 @@ from collections.abc import Iterable, Mapping, Sequence
 
 
 def finite_metrics(metrics: Mapping[str, float | None]) -> dict[str, float]:
-    """The measured metrics only, as floats (what MLflow can log)."""
-    return {k: float(v) for k, v in metrics.items() if v is not None and not math.isnan(float(v))}
+    """The measured, finite metrics only, as floats (what MLflow can log)."""
+    return {k: float(v) for k, v in metrics.items() if v is not None and math.isfinite(float(v))}
 
 
 def json_metrics(metrics: Mapping[str, float | None]) -> dict[str, float | None]:

@@ -3,6 +3,7 @@ import pytest
 
 from cbet_pipeline.data import column_to_numpy
 from cbet_pipeline.envs.blockpush.env import goal_score
+from cbet_pipeline.envs.pool import EnvPool
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation import (
     RolloutPolicy,
@@ -88,8 +89,17 @@ def test_layouts_come_from_goal_seeds_and_workers_agree(tiny_dataset, tmp_path):
     )
     one = run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, workers=1, video_dir=tmp_path / "w1", **kwargs)
     two = run_rollouts(GoalSteeringPolicy(), goals, BLOCKPUSH, workers=2, video_dir=tmp_path / "w2", **kwargs)
-    for name, value in _outcome(one).items():
-        np.testing.assert_array_equal(getattr(two, name), value, err_msg=name)
+    # workers that ran another set of envs first (one env: one worker's slice) give the same rollouts
+    with EnvPool(BLOCKPUSH.require_simulator(), workers=2) as pool:
+        other = build_goal_set(steps, episodes, BLOCKPUSH, "train", num_goals=1, seed=3)
+        run_rollouts(GoalSteeringPolicy(), other, BLOCKPUSH, max_steps=20, progress=False, pool=pool)
+        again = run_rollouts(
+            GoalSteeringPolicy(), goals, BLOCKPUSH, video_dir=tmp_path / "pool", pool=pool, **kwargs
+        )
+    for result in (two, again):
+        for name, value in _outcome(one).items():
+            np.testing.assert_array_equal(getattr(result, name), value, err_msg=name)
+    assert len(again.video_paths) == 3
 
     # env i starts exactly where its goal episode was recorded to start
     state = column_to_numpy(steps, "state")

@@ -270,7 +270,7 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     reports = project / "data/08_reporting/blockpush/compare"
     table = pd.read_csv(reports / "comparison.csv")
     assert table["method"].tolist() == list(METHODS)
-    assert (table["seeds"] == 2).all()  # the tiny comparison: 2 seeds
+    assert (table["seeds"] == 1).all()  # the tiny comparison: one seed
     assert "| cbet |" in (reports / "comparison.md").read_text()
     assert (reports / "comparison.png").stat().st_size > 10_000
     summary = json.loads((reports / "compare_metrics.json").read_text())
@@ -287,7 +287,7 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     assert "cbet.comparison" in client.get_run(parent).data.tags
     children = client.search_runs([experiment], filter_string=f"tags.`mlflow.parentRunId` = '{parent}'")
     assert sorted((c.data.tags["cbet.method"], c.data.tags["cbet.seed"]) for c in children) == sorted(
-        (m, s) for m in METHODS for s in ("0", "1")
+        (m, "0") for m in METHODS
     )
     for method in METHODS:
         mine = [

@@ -6,6 +6,10 @@ steps *all* its envs per command. Commands and replies are whole NumPy arrays ov
 never per-env messages. With workers=1 the slice lives in this process: no subprocess,
 easy to debug. Only workers with a running env get a step command: in the long tail of a
 run most of them are idle, and waking them would only cost context switches.
+
+The worker processes outlive a set of envs: `load` puts the next set into them, so the goal
+sets of one evaluation share one start-up of the workers (each imports the simulator, a few
+seconds) instead of paying it per set.
 """
 
 from __future__ import annotations
@@ -110,7 +114,8 @@ class EnvSlice:
         return paths
 
 
-def _dispatch(env_slice: EnvSlice, command: str, payload: Any) -> Any:
+def _dispatch(env_slice: EnvSlice | None, command: str, payload: Any) -> Any:
+    assert env_slice is not None, f"{command} before load"
     if command == "reset":
         return env_slice.reset()
     if command == "step":
@@ -120,20 +125,41 @@ def _dispatch(env_slice: EnvSlice, command: str, payload: Any) -> Any:
     raise ValueError(f"unknown worker command {command!r}")
 
 
-def _worker_main(conn: Connection, *slice_args: Any) -> None:
-    """Subprocess loop: build the slice, then answer commands until "close" or a broken pipe."""
+class _SliceHolder:
+    """A worker's current slice: `load` closes the last one and builds the next from the same
+    simulator; `close` finishes its videos and frees its envs."""
+
+    def __init__(self, simulator: Simulator):
+        self.simulator = simulator
+        self.slice: EnvSlice | None = None
+
+    def handle(self, command: str, payload: Any) -> Any:
+        if command == "load":
+            self.release()
+            self.slice = EnvSlice(self.simulator, *payload)
+            return None
+        result = _dispatch(self.slice, command, payload)
+        if command == "close":
+            self.slice = None
+        return result
+
+    def release(self) -> None:
+        if self.slice is not None:
+            self.slice.close()
+            self.slice = None
+
+
+def _worker_main(conn: Connection, simulator: Simulator) -> None:
+    """Subprocess loop: answer commands (load, reset, step, close) until "exit" or a broken pipe."""
     die_with_parent()
-    env_slice: EnvSlice | None = None
+    holder = _SliceHolder(simulator)
     try:
-        env_slice = EnvSlice(*slice_args)
         conn.send(("ok", None))
         while True:
             command, payload = conn.recv()
-            result = _dispatch(env_slice, command, payload)
-            conn.send(("ok", result))
-            if command == "close":
-                env_slice = None
+            if command == "exit":
                 break
+            conn.send(("ok", holder.handle(command, payload)))
     except (EOFError, KeyboardInterrupt):
         pass  # the main process went away or was interrupted: just clean up
     except BaseException:
@@ -142,44 +168,38 @@ def _worker_main(conn: Connection, *slice_args: Any) -> None:
         except (BrokenPipeError, OSError):
             pass
     finally:
-        if env_slice is not None:
-            env_slice.close()
+        holder.release()
         conn.close()
 
 
 class _LocalWorker:
     """workers=1: the slice in this process, behind the same send/recv interface."""
 
-    def __init__(self, *slice_args: Any):
-        self._slice: EnvSlice | None = EnvSlice(*slice_args)
+    def __init__(self, simulator: Simulator):
+        self._holder = _SliceHolder(simulator)
         self._reply: Any = None
 
     def wait_ready(self) -> None:
         pass
 
     def send(self, command: str, payload: Any = None) -> None:
-        assert self._slice is not None
-        self._reply = _dispatch(self._slice, command, payload)
-        if command == "close":
-            self._slice = None
+        self._reply = self._holder.handle(command, payload)
 
     def recv(self) -> Any:
         reply, self._reply = self._reply, None
         return reply
 
     def shutdown(self) -> None:
-        if self._slice is not None:
-            self._slice.close()
-            self._slice = None
+        self._holder.release()
 
 
 class _ProcessWorker:
     """A spawned process owning one slice; talks over a Pipe."""
 
-    def __init__(self, ctx: Any, rank: int, *slice_args: Any):
+    def __init__(self, ctx: Any, rank: int, simulator: Simulator):
         self.rank = rank
         self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_worker_main, args=(child, *slice_args), name=f"rollout-worker-{rank}",
+        self._proc = ctx.Process(target=_worker_main, args=(child, simulator), name=f"rollout-worker-{rank}",
                                  daemon=True)  # fmt: skip
         self._proc.start()
         child.close()
@@ -207,10 +227,8 @@ class _ProcessWorker:
     def shutdown(self, timeout: float = 10.0) -> None:
         if self._proc.is_alive():
             try:
-                self._conn.send(("close", None))
-                if self._conn.poll(timeout):
-                    self._conn.recv()
-            except (BrokenPipeError, EOFError, OSError):
+                self._conn.send(("exit", None))  # the worker frees its envs (and videos) on the way out
+            except (BrokenPipeError, OSError):
                 pass
             self._proc.join(timeout)
         if self._proc.is_alive():
@@ -221,37 +239,54 @@ class _ProcessWorker:
 
 
 class EnvPool:
-    """`len(specs)` envs of `simulator` over `workers` slices; use as a context manager.
+    """`workers` processes holding envs of `simulator`; use as a context manager.
 
-    `reset()` and `step(actions, active)` take and return arrays over all envs in spec order;
-    `close()` finishes the videos and returns their paths."""
+    `load(specs, ...)` puts `len(specs)` envs into them, one contiguous slice per worker (at
+    most one worker per env); `reset()` and `step(obs, actions, active)` take and return
+    arrays over those envs in spec order; `close()` finishes their videos, frees them and
+    returns the video paths. The processes stay for the next `load` until `shutdown`."""
 
-    def __init__(
-        self, simulator: Simulator, specs: list[EnvSpec], camera_size: int, max_steps: int,
-        cameras: tuple[str, ...] = (), workers: int = 1,
-    ):  # fmt: skip
-        n = len(specs)
-        if n == 0 or workers < 1:
-            raise ValueError(f"an env pool needs envs and workers >= 1, got {n} envs, {workers} workers")
-        self.num_envs = n
-        self.cameras = tuple(cameras)
-        # contiguous: replies concatenate in order
-        self.slices = np.array_split(np.arange(n), min(workers, n))
-        self._handles: list[_LocalWorker | _ProcessWorker] = []
+    def __init__(self, simulator: Simulator, workers: int = 1):
+        if workers < 1:
+            raise ValueError(f"an env pool needs workers >= 1, got {workers}")
+        self.simulator = simulator
+        self.num_envs = 0
+        self.cameras: tuple[str, ...] = ()
+        self.slices: list[np.ndarray] = []
+        self._workers: list[_LocalWorker | _ProcessWorker] = []
+        self._handles: list[_LocalWorker | _ProcessWorker] = []  # the workers of the loaded envs
         try:
-            if len(self.slices) == 1:
-                self._handles.append(_LocalWorker(simulator, specs, camera_size, max_steps, self.cameras))
+            if workers == 1:
+                self._workers.append(_LocalWorker(simulator))
             else:
                 ctx = mp.get_context("spawn")
-                for rank, idx in enumerate(self.slices):
-                    self._handles.append(_ProcessWorker(ctx, rank, simulator, [specs[i] for i in idx], camera_size,
-                                                        max_steps, self.cameras))  # fmt: skip
-            for h in self._handles:
-                h.wait_ready()
+                self._workers = [_ProcessWorker(ctx, rank, simulator) for rank in range(workers)]
+            for w in self._workers:
+                w.wait_ready()
         except BaseException:
             self.shutdown()
             raise
         self._frames: np.ndarray | None = None
+
+    def load(
+        self, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()
+    ) -> None:
+        """Build `specs`' envs in the workers, in place of the last set (close it first to keep its videos)."""
+        n = len(specs)
+        if n == 0:
+            raise ValueError("an env pool needs envs, got none")
+        if not self._workers:
+            raise RuntimeError("the env pool is shut down")
+        self.num_envs = n
+        self.cameras = tuple(cameras)
+        # contiguous: replies concatenate in order
+        self.slices = np.array_split(np.arange(n), min(len(self._workers), n))
+        self._handles = self._workers[: len(self.slices)]
+        for h, idx in zip(self._handles, self.slices, strict=True):
+            h.send("load", ([specs[i] for i in idx], camera_size, max_steps, self.cameras))
+        for h in self._handles:
+            h.recv()
+        self._frames = None
 
     def _broadcast(self, command: str) -> list[Any]:
         for h in self._handles:
@@ -277,12 +312,14 @@ class EnvPool:
         return obs, terminated, self._frames
 
     def close(self) -> list[str]:
-        return [p for paths in self._broadcast("close") for p in paths]
+        paths = [p for paths in self._broadcast("close") for p in paths]
+        self._handles = []
+        return paths
 
     def shutdown(self) -> None:
-        for h in self._handles:
-            h.shutdown()
-        self._handles = []
+        for w in self._workers:
+            w.shutdown()
+        self._workers, self._handles = [], []
 
     def __enter__(self) -> EnvPool:
         return self

@@ -16,6 +16,7 @@ An env finishes when it terminates (block push: both blocks in distinct targets)
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from dataclasses import dataclass, field
@@ -213,6 +214,7 @@ def run_rollouts(
     progress: bool = True,
     goal_observations: np.ndarray | None = None,
     goal_labels: np.ndarray | None = None,
+    pool: EnvPool | None = None,
 ) -> RolloutResult:
     """Roll `policy` out `rollouts_per_goal` times from each goal's layout in `task`'s simulator
     and score the outcomes with `task`'s rules.
@@ -226,6 +228,8 @@ def run_rollouts(
     of those cameras as `act_batch(..., images={camera: [N, H, W, 3]})`, and its goals from
     `goal_observations` [len(goal_set), G, D] (the goal frames encoded), not the goal states.
     `goal_labels` [len(goal_set), L] are passed as `labels=` (a label-conditioned policy).
+    `pool`: running workers of `task`'s simulator to build the envs in (several runs share
+    their start-up); without one, `min(workers, rollouts)` workers are started for this run.
     """
     simulator = task.require_simulator()
     if len(goal_set) == 0:
@@ -268,7 +272,12 @@ def run_rollouts(
         specs.append(EnvSpec(i, int(env_seed[i]), path, goal_set.final_state[g] if path else None))
 
     start = time.perf_counter()
-    with EnvPool(simulator, specs, camera_size, max_steps, cameras, workers) as pool:
+    with contextlib.ExitStack() as own:
+        if pool is None:
+            pool = own.enter_context(EnvPool(simulator, min(workers, n)))
+        elif pool.simulator is not simulator:
+            raise ValueError(f"the env pool runs another simulator than {task.name}'s")
+        pool.load(specs, camera_size, max_steps, cameras)
         obs, frames = pool.reset()
         setup_s = time.perf_counter() - start
 

@@ -19,6 +19,7 @@ from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.tables import TRAIN as TRAIN_SPLIT
 from cbet_pipeline.data.tables import VALIDATION
 from cbet_pipeline.data.windows import RowSource, take_rows
+from cbet_pipeline.envs.pool import EnvPool
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import (
@@ -142,44 +143,50 @@ def evaluate_goal_conditioned(
         runs.append((UNCONDITIONAL, HELDOUT, False))
     results: dict[str, RolloutResult] = {}
     metrics: dict[str, float] = {}
-    for name, goal_name, conditioned in runs:
-        videos = Path(video_dir) / name if video_dir and config.videos else None
-        rollouts_per_goal = config.rollouts_per_goal
-        if not conditioned and config.unconditional_rollouts_per_goal is not None:
-            rollouts_per_goal = config.unconditional_rollouts_per_goal
-        log.info(
-            "evaluate %s: %d goals x %d rollouts%s",
-            name,
-            len(goal_sets[goal_name]),
-            rollouts_per_goal,
-            "" if conditioned else " (goal removed)",
-        )
-        goal_obs = (
-            None if observations is None else goal_rows_of(goal_sets[goal_name], episodes, observations)
-        )
-        labels = None
-        if policy.conditioning == "label":
-            labels = goal_labels_of(goal_sets[goal_name], episodes, policy.label_dim)
-        results[name] = run_rollouts(
-            policy,
-            goal_sets[goal_name],
-            task,
-            rollouts_per_goal=rollouts_per_goal,
-            max_steps=config.max_steps,
-            workers=config.workers,
-            conditioned=conditioned,
-            record_video_for=config.videos if videos else 0,
-            camera_size=config.camera_size,
-            seed=config.seed,
-            video_dir=videos,
-            goal_observations=goal_obs,
-            goal_labels=labels,
-        )
-        metrics.update(
-            summarize(results[name], task.num_modes, prefix=name, outcome_metrics=task.outcome_metrics)
-        )
-        if goal_sets[goal_name].kind is not None:
-            metrics.update(kind_metrics(results[name], goal_sets[goal_name].kinds, prefix=name))
+    rollouts = max(len(goal_sets[goal_name]) for _, goal_name, _ in runs) * max(
+        config.rollouts_per_goal, config.unconditional_rollouts_per_goal or 0
+    )
+    # one start-up of the simulator's workers for every goal set
+    with EnvPool(task.require_simulator(), max(1, min(config.workers, rollouts))) as pool:
+        for name, goal_name, conditioned in runs:
+            videos = Path(video_dir) / name if video_dir and config.videos else None
+            rollouts_per_goal = config.rollouts_per_goal
+            if not conditioned and config.unconditional_rollouts_per_goal is not None:
+                rollouts_per_goal = config.unconditional_rollouts_per_goal
+            log.info(
+                "evaluate %s: %d goals x %d rollouts%s",
+                name,
+                len(goal_sets[goal_name]),
+                rollouts_per_goal,
+                "" if conditioned else " (goal removed)",
+            )
+            goal_obs = (
+                None if observations is None else goal_rows_of(goal_sets[goal_name], episodes, observations)
+            )
+            labels = None
+            if policy.conditioning == "label":
+                labels = goal_labels_of(goal_sets[goal_name], episodes, policy.label_dim)
+            results[name] = run_rollouts(
+                policy,
+                goal_sets[goal_name],
+                task,
+                rollouts_per_goal=rollouts_per_goal,
+                max_steps=config.max_steps,
+                workers=config.workers,
+                conditioned=conditioned,
+                record_video_for=config.videos if videos else 0,
+                camera_size=config.camera_size,
+                seed=config.seed,
+                video_dir=videos,
+                goal_observations=goal_obs,
+                goal_labels=labels,
+                pool=pool,
+            )
+            metrics.update(
+                summarize(results[name], task.num_modes, prefix=name, outcome_metrics=task.outcome_metrics)
+            )
+            if goal_sets[goal_name].kind is not None:
+                metrics.update(kind_metrics(results[name], goal_sets[goal_name].kinds, prefix=name))
     total_steps = sum(r.total_env_steps for r in results.values())
     total_wall = sum(r.wall_s for r in results.values())
     metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -32,7 +31,7 @@ def log_epoch_metrics(epoch: int, record: dict, prefix: str = "") -> None:
 
 def _epoch_metrics(record: dict, prefix: str) -> dict[str, float]:
     """An epoch record's finite values under `prefix` (the epoch itself is the step)."""
-    return {f"{prefix}{k}": float(v) for k, v in record.items() if k != "epoch" and math.isfinite(float(v))}
+    return {f"{prefix}{k}": v for k, v in finite_metrics(record).items() if k != "epoch"}
 
 
 @dataclass(frozen=True)

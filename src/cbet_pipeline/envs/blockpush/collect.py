@@ -113,32 +113,13 @@ def record_episode(env: BlockPushMultimodalEnv, episode_dir: Path, seed: int, co
 
 
 # ---------------------------------------------------------------- parallel collection
-_worker_env: BlockPushMultimodalEnv | None = None
-_worker_cfg: CollectConfig | None = None
-
-
-def _init_worker(config: CollectConfig) -> None:
-    global _worker_env, _worker_cfg
-    _worker_cfg = config
-    _worker_env = BlockPushMultimodalEnv(camera_size=config.camera_size, cameras=config.cameras)
-
-
-def _collect_one(args: tuple[Path, int]) -> dict:
-    out_dir, index = args
-    assert _worker_env is not None and _worker_cfg is not None
-    seed = episode_seed(_worker_cfg.seed, index)
-    return record_episode(_worker_env, out_dir / f"episode_{index:06d}", seed, _worker_cfg)
-
-
-def _close_worker() -> None:
-    if _worker_env is not None:
-        _worker_env.close()
+def _make_env(config: CollectConfig) -> BlockPushMultimodalEnv:
+    return BlockPushMultimodalEnv(camera_size=config.camera_size, cameras=config.cameras)
 
 
 def collect_play_dataset(out_dir: str | Path, config: CollectConfig) -> CollectSummary:
     """Write `config.num_episodes` episodes into `out_dir` using `config.workers` processes."""
-    results, wall = collect_episodes(out_dir, config.num_episodes, config.workers, config, _init_worker, _collect_one,
-                                     _close_worker, desc="collect")  # fmt: skip
+    results, wall = collect_episodes(out_dir, config, _make_env, record_episode)
     return summarize(results, wall)
 
 

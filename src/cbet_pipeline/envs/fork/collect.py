@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cbet_pipeline.envs.collection import collect_episodes, episode_seed
+from cbet_pipeline.envs.collection import collect_episodes
 from cbet_pipeline.envs.fork.driver import DriverConfig, ScriptedDriver
 from cbet_pipeline.envs.fork.env import (
     ACTION_NAMES,
@@ -126,33 +126,14 @@ def record_episode(env: ForkRoadEnv, episode_dir: Path, seed: int, config: Colle
 
 
 # ---------------------------------------------------------------- parallel collection
-_worker_env: ForkRoadEnv | None = None
-_worker_cfg: CollectConfig | None = None
-
-
-def _init_worker(config: CollectConfig) -> None:
-    global _worker_env, _worker_cfg
-    _worker_cfg = config
-    _worker_env = ForkRoadEnv(camera_size=config.camera_size, cameras=config.cameras,
-                              config=ForkRoadConfig(max_episode_steps=config.max_steps))  # fmt: skip
-
-
-def _collect_one(args: tuple[Path, int]) -> dict:
-    out_dir, index = args
-    assert _worker_env is not None and _worker_cfg is not None
-    return record_episode(_worker_env, out_dir / f"episode_{index:06d}", episode_seed(_worker_cfg.seed, index),
-                          _worker_cfg)  # fmt: skip
-
-
-def _close_worker() -> None:
-    if _worker_env is not None:
-        _worker_env.close()
+def _make_env(config: CollectConfig) -> ForkRoadEnv:
+    return ForkRoadEnv(camera_size=config.camera_size, cameras=config.cameras,
+                       config=ForkRoadConfig(max_episode_steps=config.max_steps))  # fmt: skip
 
 
 def collect_play_dataset(out_dir: str | Path, config: CollectConfig) -> CollectSummary:
     """Write `config.num_episodes` episodes into `out_dir` using `config.workers` processes."""
-    results, wall = collect_episodes(out_dir, config.num_episodes, config.workers, config, _init_worker, _collect_one,
-                                     _close_worker, desc="collect")  # fmt: skip
+    results, wall = collect_episodes(out_dir, config, _make_env, record_episode)
     steps = sum(r["num_steps"] for r in results)
     return CollectSummary(
         episodes=len(results), steps=steps, wall_s=wall, steps_per_s=steps / wall if wall > 0 else float("nan"),

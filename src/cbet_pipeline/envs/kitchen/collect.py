@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cbet_pipeline.envs.collection import collect_episodes, episode_seed
+from cbet_pipeline.envs.collection import collect_episodes
 from cbet_pipeline.envs.kitchen.env import (
     ACTION_NAMES,
     CAMERA_NAMES,
@@ -221,35 +221,20 @@ def record_episode(env: KitchenEnv, episode_dir: Path, seed: int, plan: Plan, co
 
 
 # ---------------------------------------------------------------- parallel collection
-_worker_env: KitchenEnv | None = None
-_worker_cfg: CollectConfig | None = None
-_worker_plans: tuple[Plan, ...] = ()
-
-
-def _init_worker(config: CollectConfig) -> None:
-    global _worker_env, _worker_cfg, _worker_plans
-    _worker_cfg, _worker_plans = config, play_plans(config)
+def _make_env(config: CollectConfig) -> KitchenEnv:
     env_config = KitchenConfig(config.max_steps, config.robot_noise_ratio, config.object_noise_ratio)
-    _worker_env = KitchenEnv(env_config, camera_size=config.camera_size, cameras=config.cameras)
+    return KitchenEnv(env_config, camera_size=config.camera_size, cameras=config.cameras)
 
 
-def _collect_one(args: tuple[Path, int]) -> dict:
-    out_dir, index = args
-    assert _worker_env is not None and _worker_cfg is not None
-    seed = episode_seed(_worker_cfg.seed, index)
-    plan = draw_plan(_worker_plans, _worker_cfg.heldout_episode_fraction, seed)
-    return record_episode(_worker_env, out_dir / f"episode_{index:06d}", seed, plan, _worker_cfg)
-
-
-def _close_worker() -> None:
-    if _worker_env is not None:
-        _worker_env.close()
+def record_play_episode(env: KitchenEnv, episode_dir: Path, seed: int, config: CollectConfig) -> dict:
+    """One episode of the collection: its plan drawn from the episode's seed, then recorded."""
+    plan = draw_plan(play_plans(config), config.heldout_episode_fraction, seed)
+    return record_episode(env, episode_dir, seed, plan, config)
 
 
 def collect_play_dataset(out_dir: str | Path, config: CollectConfig) -> CollectSummary:
     """Write `config.num_episodes` episodes into `out_dir` using `config.workers` processes."""
-    results, wall = collect_episodes(out_dir, config.num_episodes, config.workers, config, _init_worker, _collect_one,
-                                     _close_worker, desc="collect kitchen")  # fmt: skip
+    results, wall = collect_episodes(out_dir, config, _make_env, record_play_episode, desc="collect kitchen")
     return summarize(results, wall)
 
 
