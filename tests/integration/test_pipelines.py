@@ -318,7 +318,7 @@ def test_comparison_notebook_runs_headless(project):
         del os.environ["CBET_PROJECT_ROOT"]
     outputs = [o for cell in notebook.cells if cell.cell_type == "code" for o in cell.get("outputs", [])]
     text = "\n".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
-    assert "10 child runs" in text
+    assert "5 child runs" in text  # the tiny comparison: five methods, one seed
     videos = [o for o in outputs if "<video" in o.get("data", {}).get("text/html", "")]
     assert len(videos) == 5  # one per method
     images = [o for o in outputs if "image/png" in o.get("data", {})]
