@@ -114,17 +114,6 @@ class EnvSlice:
         return paths
 
 
-def _dispatch(env_slice: EnvSlice | None, command: str, payload: Any) -> Any:
-    assert env_slice is not None, f"{command} before load"
-    if command == "reset":
-        return env_slice.reset()
-    if command == "step":
-        return env_slice.step(*payload)
-    if command == "close":
-        return env_slice.close()
-    raise ValueError(f"unknown worker command {command!r}")
-
-
 class _SliceHolder:
     """A worker's current slice: `load` closes the last one and builds the next from the same
     simulator; `close` finishes its videos and frees its envs."""
@@ -138,10 +127,15 @@ class _SliceHolder:
             self.release()
             self.slice = EnvSlice(self.simulator, *payload)
             return None
-        result = _dispatch(self.slice, command, payload)
+        assert self.slice is not None, f"{command} before load"
+        if command == "reset":
+            return self.slice.reset()
+        if command == "step":
+            return self.slice.step(*payload)
         if command == "close":
-            self.slice = None
-        return result
+            paths, self.slice = self.slice.close(), None
+            return paths
+        raise ValueError(f"unknown worker command {command!r}")
 
     def release(self) -> None:
         if self.slice is not None:

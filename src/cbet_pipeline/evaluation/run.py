@@ -136,23 +136,22 @@ def evaluate_goal_conditioned(
     torch.set_num_threads(config.num_threads)
     if goal_sets is None:  # saved goal sets (the evaluate stage's, a comparison's) are used as they are
         goal_sets = select_goal_sets(task, steps, episodes, config.num_goals, policy.goal_length, config.seed)
-    runs = [(HELDOUT, HELDOUT, True)]
+    # (name, goal set, conditioned, rollouts per goal)
+    runs = [(HELDOUT, HELDOUT, True, config.rollouts_per_goal)]
     if config.train_reference:
-        runs.append((TRAIN, TRAIN, True))
+        runs.append((TRAIN, TRAIN, True, config.rollouts_per_goal))
     if config.unconditional_reference:
-        runs.append((UNCONDITIONAL, HELDOUT, False))
+        per_goal = config.unconditional_rollouts_per_goal
+        runs.append(
+            (UNCONDITIONAL, HELDOUT, False, config.rollouts_per_goal if per_goal is None else per_goal)
+        )
     results: dict[str, RolloutResult] = {}
     metrics: dict[str, float] = {}
-    rollouts = max(len(goal_sets[goal_name]) for _, goal_name, _ in runs) * max(
-        config.rollouts_per_goal, config.unconditional_rollouts_per_goal or 0
-    )
+    rollouts = max(len(goal_sets[goal_name]) * per_goal for _, goal_name, _, per_goal in runs)
     # one start-up of the simulator's workers for every goal set
     with EnvPool(task.require_simulator(), max(1, min(config.workers, rollouts))) as pool:
-        for name, goal_name, conditioned in runs:
+        for name, goal_name, conditioned, rollouts_per_goal in runs:
             videos = Path(video_dir) / name if video_dir and config.videos else None
-            rollouts_per_goal = config.rollouts_per_goal
-            if not conditioned and config.unconditional_rollouts_per_goal is not None:
-                rollouts_per_goal = config.unconditional_rollouts_per_goal
             log.info(
                 "evaluate %s: %d goals x %d rollouts%s",
                 name,

@@ -65,7 +65,7 @@ def dvc_locked_versions(root: str | Path = ".") -> dict[str, dict]:
                     "md5": out.hash_info.value,
                     "size": out.meta.size,
                     "nfiles": out.meta.nfiles,
-                }  # fmt: skip
+                }
                 for out in repo.index.outs
                 if out.hash_info and out.hash_info.value
             }
@@ -116,11 +116,12 @@ def data_version(path: str | Path, locked: dict[str, dict]) -> str:
 def log_input_datasets(inputs: dict[str, Path], context: str, root: str | Path = ".") -> dict[str, str]:
     """Log each existing input as an MLflow dataset input (name, digest, source: the runs
     table's Dataset column) and tag the run with each one's DVC data version."""
+    existing = {name: path for name, path in inputs.items() if Path(path).exists()}
+    if not existing:
+        return {}  # nothing to version: DVC's index is not built
     locked = dvc_locked_versions(root)
     tags = {}
-    for name, path in inputs.items():
-        if not Path(path).exists():
-            continue
+    for name, path in existing.items():
         version = data_version(path, locked)
         digest = version.removeprefix("untracked:").removesuffix(".dir")[:32]
         with warnings.catch_warnings():  # MLflow registers the local file source twice and says so
