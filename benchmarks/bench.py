@@ -53,6 +53,7 @@ from cbet_pipeline.encoders.byol import (
 )
 from cbet_pipeline.encoders.features import VisualEncoder, VisualObservationConfig
 from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.envs.task import Simulator
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.rollout import run_rollouts
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
@@ -357,12 +358,15 @@ def bench_policy_act(shape: str = "kitchen-default", envs: int = 100, steps: int
 
 
 def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, threads: int = 2,
-                       shape: str = "kitchen-default", videos: int = 0) -> tuple[float, float, float]:  # fmt: skip
+                       shape: str = "kitchen-default", videos: int = 0) -> tuple[float, float, float, float]:  # fmt: skip
     """(env steps/s with a C-BeT policy of `shape` in the loop, env steps/s with no policy, the
-    share of the policy run's wall time spent in the policy) of kitchen rollouts in the evaluate
-    stage's env pool (state-based), `videos` of them filmed at 128 px as the evaluate stage films them."""
+    share of the policy run's wall time spent in the policy, one env's steps/s in this process)
+    of kitchen rollouts in the evaluate stage's env pool (state-based), `videos` of them filmed
+    at 128 px as the evaluate stage films them. One env alone, times the workers (one per core),
+    is the most the pool could step with no policy and no messages at all."""
     torch.set_num_threads(threads)
     task = dataset_description("kitchen")
+    one_env = _one_env_steps_per_s(task.simulator)
     policy = _kitchen_policy(shape)
     cfg = policy.config
     k = envs // 2
@@ -375,7 +379,23 @@ def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, 
             results.append(run_rollouts(actor, goals, task, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
                                         record_video_for=videos, camera_size=128, video_dir=video_dir,
                                         progress=False))  # fmt: skip
-    return results[0].env_steps_per_s, results[1].env_steps_per_s, results[0].policy_s / results[0].wall_s
+    return results[0].env_steps_per_s, results[1].env_steps_per_s, results[0].policy_s / results[0].wall_s, one_env
+
+
+def _one_env_steps_per_s(simulator: Simulator, steps: int = 400) -> float:
+    """Zero actions (the kitchen's 9) through one env of `simulator` in this process, after 20 warm-up steps."""
+    env = simulator.make_env(128, (), steps + 20)
+    try:
+        env.reset(seed=0)
+        action = np.zeros(9, np.float64)
+        for _ in range(20):
+            env.step(action)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(action)
+        return steps / (time.perf_counter() - t0)
+    finally:
+        env.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -463,7 +483,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"nproc={nproc} samples_per_s={result['samples_per_s']:.0f} step_ms={step_ms:.1f} "
                   f"allreduce_ms={result['allreduce_ms']:.2f}")  # fmt: skip
     if args.bench == "kitchen-eval":
-        with_policy, physics, policy_share = bench_kitchen_eval(args.envs, args.max_steps, args.workers, args.threads,
+        with_policy, physics, policy_share, one_env = bench_kitchen_eval(args.envs, args.max_steps, args.workers, args.threads,
                                                                 args.shape, args.videos)  # fmt: skip
         print(f"envs={args.envs} max_steps={args.max_steps} workers={args.workers} policy={args.shape} "
               f"videos={args.videos}")  # fmt: skip
@@ -471,6 +491,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"physics_only_env_steps_per_s={physics:.0f}")
         print(f"fraction_of_physics_only={with_policy / physics:.2f}")
         print(f"policy_share_of_wall_time={policy_share:.2f}")
+        ceiling = one_env * min(args.workers, os.cpu_count() or 1)
+        print(f"one_env_steps_per_s={one_env:.0f} ceiling_env_steps_per_s={ceiling:.0f} "
+              f"(one env alone x workers, at most one per core)")  # fmt: skip
     if args.bench == "policy-act":
         times = bench_policy_act(args.shape, args.envs, args.steps, args.rounds, args.threads)
         print(f"envs={args.envs} policy={args.shape} threads={args.threads} rounds of {args.steps} calls")
