@@ -2,8 +2,9 @@
 # Parameters come from conf/base (what DVC tracks); `dvc exp run -S` edits those files.
 # Every stage runs once per dataset (a Kedro namespace): `dvc repro evaluate@blockpush`.
 vars:
-  - datasets: [blockpush, kitchen, fork]   # the datasets of cbet_pipeline.envs.registry that have recordings here
-  - visual_datasets: [blockpush, fork]     # those recorded with cameras (the visual chain)
+  - datasets: [blockpush, kitchen, fork, kitchen_visual]   # the datasets of cbet_pipeline.envs.registry that have recordings here
+  - state_datasets: [blockpush, kitchen, fork]   # those whose policies and comparison also run on the simulator's state
+  - visual_datasets: [blockpush, fork, kitchen_visual]   # those recorded with cameras (the visual chain)
   - visual_compare_datasets: [fork]        # those whose comparison also runs on camera features (compare_visual)
   # Where each dataset's ingest and export read its play: our recordings, made by the collect
   # stage, or a dataset in another format through an import env (conf/import_bet,
@@ -15,6 +16,7 @@ vars:
       blockpush: {run_options: "", source: data/01_raw/blockpush}
       kitchen: {run_options: "", source: data/01_raw/kitchen}
       fork: {run_options: "", source: data/01_raw/fork}
+      kitchen_visual: {run_options: "", source: data/01_raw/kitchen_visual}
 
 stages:
   collect:
@@ -135,7 +137,7 @@ stages:
 
   train:
     matrix:
-      dataset: ${datasets}
+      dataset: ${state_datasets}
     cmd: kedro run --pipelines train --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
@@ -187,7 +189,7 @@ stages:
 
   evaluate:
     matrix:
-      dataset: ${datasets}
+      dataset: ${state_datasets}
     cmd: kedro run --pipelines evaluate --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
@@ -385,7 +387,7 @@ stages:
   # ------------------------------------------------ the comparison (issue 5): `dvc repro compare_summary`
   compare_goals:
     matrix:
-      dataset: ${datasets}
+      dataset: ${state_datasets}
     cmd: kedro run --pipelines compare_goals --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
@@ -423,7 +425,7 @@ stages:
 
   compare_method:
     matrix:
-      dataset: ${datasets}
+      dataset: ${state_datasets}
       method: [cbet, cbet_unimodal, bet, gcbc, cbet_labels]
     cmd: kedro run --pipelines compare_${item.method} --namespaces ${item.dataset}
     deps:
@@ -469,7 +471,7 @@ stages:
 
   compare_summary:
     matrix:
-      dataset: ${datasets}
+      dataset: ${state_datasets}
     cmd: kedro run --pipelines compare_summary --namespaces ${item.dataset}
     deps:
       - data/07_model_output/${item.dataset}/compare/cbet

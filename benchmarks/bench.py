@@ -379,7 +379,12 @@ def bench_kitchen_eval(envs: int = 100, max_steps: int = 200, workers: int = 2, 
             results.append(run_rollouts(actor, goals, task, rollouts_per_goal=2, max_steps=max_steps, workers=workers,
                                         record_video_for=videos, camera_size=128, video_dir=video_dir,
                                         progress=False))  # fmt: skip
-    return results[0].env_steps_per_s, results[1].env_steps_per_s, results[0].policy_s / results[0].wall_s, one_env
+    return (
+        results[0].env_steps_per_s,
+        results[1].env_steps_per_s,
+        results[0].policy_s / results[0].wall_s,
+        one_env,
+    )
 
 
 def _one_env_steps_per_s(simulator: Simulator, steps: int = 400) -> float:

@@ -23,3 +23,9 @@ fork:
     # left branch 0.719 -> 1.000; camera 0.658 / 0.633 -> 0.725 / 0.625 for seeds 0 / 1, but its route
     # follows the goal less often, 79 / 72 -> 67 / 54 of 80; docs/results.md)
     mirror_dims: [1]
+
+kitchen_visual:
+  bins:
+    k: 64
+    seed: 0
+    n_init: 4

@@ -32,7 +32,7 @@ kitchen:
     num_plans: 300              # orders of 4 tasks the training split is played from (24 -> 300: selectivity 0.07 -> 0.28)
     heldout_combinations: 3     # 4-task combinations recorded only into validation (one plan each)
     heldout_episode_fraction: 0.11  # episodes that play a held-out combination (~44 of 400)
-    cameras: []                 # [left_cap, right_cap] to record the env's cameras
+    cameras: []                 # [front_left, front_right] to record the kitchen from two cameras
     camera_size: 96
     video_crf: 0
     executed_action_noise: 0.1  # DART: std of noise added to the executed action (the agent's own is recorded); 0.63 -> 2.49 held out
@@ -68,3 +68,34 @@ fork:
       action_noise_std: 0.03
       approach_offset: 0.0        # m towards the exit's side before the fork: 0, so that only the goal tells the
                                   # route (at 1.2 m a 1 s window read the route off the car's own drift, docs/results.md)
+
+# The paper's real-robot play (section 5) in this kitchen: sequences of one to four of its
+# tasks (the knobs: either burner; the oven door: the hinge cabinet; the microwave door; the
+# pot: the kettle), each from the robot's neutral pose, filmed from the front left and the
+# front right. The paper: 460 sequences, 45,287 frames; 180 sequences here are about 45,000.
+kitchen_visual:
+  collect:
+    num_episodes: 180
+    seed: 0
+    workers: 2
+    max_steps: 700
+    tasks: [bottom burner, top burner, hinge cabinet, microwave, kettle]
+    plan_lengths: [1, 2, 3, 4]  # drawn uniformly per episode
+    num_plans: 205              # every order of 1-4 of the 5 tasks
+    heldout_combinations: 0     # unseen goals come from freshly collected sequences instead
+    heldout_episode_fraction: 0.0
+    cameras: [front_left, front_right]
+    camera_size: 96             # conf/paper: 224
+    video_crf: 0
+    executed_action_noise: 0.1
+    robot_noise_ratio: 0.01
+    object_noise_ratio: 0.0005
+    agent:
+      jitter: 0.008
+      speed_range: [0.7, 1.0]
+      hesitation_prob: 0.01
+      hesitation_steps: [2, 6]
+      retries: 1
+      give_up_prob: 0.03
+      reach_tolerance: 0.012
+      waypoint_steps: 45

@@ -200,3 +200,68 @@ fork:
         model:
           conditioning: label
           label_dim: 2
+
+# The state-based methods on the visual kitchen's play (its 30-D observation): the reference
+# for the camera comparison (parameters_compare_visual.yml).
+kitchen_visual:
+  compare:
+    common:
+      seeds: [0, 1, 2]
+      parallel_seeds: 3
+      goal_length: 10
+      num_goals: 20
+      goal_seed: 0
+      evaluate:
+        rollouts_per_goal: 2    # 20 goals x 2 per goal set and seed: 120 rollouts per method and goal set
+        max_steps: 600
+        workers: 2
+        videos: 1
+        camera_size: 128
+      # The train recipe with 5 epochs instead of 12 (the same cosine schedule, compressed), the
+      # same for every transformer method.
+      optimization:
+        epochs: 5
+        validation_batches: 20
+    methods:
+      cbet:
+        paper_score: null      # the paper has no state-based row for its real kitchen
+        description: "C-BeT: goal tokens + k-means bins and offsets (multimodal)"
+      cbet_unimodal:
+        paper_score: null      # the paper has no state-based row for its real kitchen
+        description: "unimodal C-BeT: same trunk and goals, continuous head, MSE, no bins"
+        model:
+          action_head: continuous
+      bet:
+        paper_score: null      # the paper has no state-based row for its real kitchen
+        description: "BeT: C-BeT without goal tokens (unconditional)"
+        model:
+          conditioning: none
+      gcbc:
+        paper_score: null      # the paper has no state-based row for its real kitchen
+        # The same MLP baseline as on block push, on the 30-D observation and one future goal
+        # frame relabelled from the episode's future; actions are joint velocities in [-1, 1],
+        # so the MSE is scaled like C-BeT's kitchen offsets (1000).
+        description: "GCBC: MLP on [observation, future goal], MSE"
+        architecture: gcbc
+        goal_rule: random_future
+        model:
+          window: 1
+          goal_length: 1
+          hidden: 256
+          n_layer: 3
+          dropout: 0.1
+          action_loss_scale: 1000.0
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 20
+          batch_size: 256
+          warmup_steps: 200
+      cbet_labels:
+        paper_score: null      # the paper has no state-based row for its real kitchen
+        # The authors' one-hot goals: the goal episode's completed tasks as a 7-D multi-hot
+        # label on every token (the recorder's label, BeT's task order) instead of goal tokens.
+        description: "C-BeT conditioned on the goal's completed tasks (7-D multi-hot) instead of goals"
+        model:
+          conditioning: label
+          label_dim: 7

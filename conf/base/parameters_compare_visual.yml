@@ -127,3 +127,68 @@ blockpush:
         model:
           conditioning: label
           label_dim: 4
+
+# The paper's Table 4 and 5 methods on the visual kitchen's camera observation.
+kitchen_visual:
+  compare_visual:
+    common:
+      seeds: [0, 1]             # the issue's 2
+      parallel_seeds: 2
+      goal_length: 10           # the visual recipe's (parameters_train_visual.yml)
+      num_goals: 20
+      goal_seed: 0
+      evaluate:
+        rollouts_per_goal: 2
+        max_steps: 600
+        workers: 2
+        videos: 1
+        camera_size: 96         # the recorded frame size the encoders were trained on
+        train_reference: false
+      optimization:
+        epochs: 12              # the visual recipe's (parameters_train_visual.yml)
+        validation_batches: 20
+    methods:
+      cbet:
+        paper_score: null
+        temperature: 0.5
+        description: "C-BeT: goal tokens + k-means bins and offsets (multimodal)"
+      cbet_unimodal:
+        paper_score: null
+        temperature: 0.5
+        description: "unimodal C-BeT: same trunk and goals, continuous head, MSE, no bins"
+        model:
+          action_head: continuous
+      bet:
+        paper_score: null
+        temperature: 0.5
+        description: "BeT: C-BeT without goal tokens (unconditional)"
+        model:
+          conditioning: none
+      gcbc:
+        paper_score: null
+        temperature: 0.5
+        # Lynch et al.'s MLP on the embeddings of the current and of one future frame; the
+        # MSE scaled like C-BeT's kitchen offsets (1000).
+        description: "GCBC: MLP on [observation, future goal], MSE"
+        architecture: gcbc
+        goal_rule: random_future
+        model:
+          window: 1
+          goal_length: 1
+          hidden: 256
+          n_layer: 3
+          dropout: 0.1
+          action_loss_scale: 1000.0
+          obs_keep: null
+          goal_keep: null
+        optimization:
+          epochs: 40
+          batch_size: 256
+          warmup_steps: 200
+      cbet_labels:
+        paper_score: null
+        temperature: 0.5
+        description: "C-BeT conditioned on the goal's completed tasks (7-D multi-hot) instead of goal frames"
+        model:
+          conditioning: label
+          label_dim: 7

@@ -103,3 +103,51 @@ fork:
       seed: 0
       keypoint_steps: 0
       keypoints: 32
+
+# The paper's real-robot observation (section 5.1): a BYOL-fine-tuned ResNet-18 per camera
+# (front left, front right: 512 numbers each) + the arm's seven joint angles as (sin, cos),
+# repeated 74 times (7 x 2 x 74 = 1036, the paper's), 2060 numbers in all. What the policy must
+# see is coarse (which door is open, whether the kettle moved), as on the fork road.
+kitchen_visual:
+  encode:
+    cameras: null               # the dataset's: front_left, front_right
+    proprio_indices: null       # the dataset's: the arm's seven joints
+    proprio_encoding: null      # the dataset's: angle, (sin, cos)
+    proprio_repeat: 74          # the paper's
+    embed_batch_size: 256
+    map_stage: null             # the pooled embeddings are the observation, as the paper's
+    max_frames: 20000
+    weights_path: null
+    byol:
+      projector_hidden: 1024
+      projection_dim: 256
+      predictor_hidden: 1024
+      base_momentum: 0.99
+      crop_scale: [0.6, 1.0]
+      hflip_prob: 0.0           # left and right are different doors
+      color_jitter: [0.4, 0.4, 0.2, 0.02]
+      color_jitter_prob: 0.8
+      grayscale_prob: 0.0
+      blur_prob: 0.5
+      blur_kernel: 9
+      blur_sigma: [0.1, 2.0]
+      augmentation: shift
+      shift_pixels: 4
+      shift_brightness_contrast: [0.2, 0.2]
+      precision: auto
+    training:
+      steps: 150                # per camera
+      batch_size: 64
+      lr: 0.0003
+      weight_decay: 0.000001
+      seed: 0
+      num_threads: 2
+      log_every: 10
+    diagnostic:
+      queries: 1000
+      database: 20000
+      neighbours: 5
+      position_tolerance: 0.1   # per task joint (rad, the kettle's m): the same door, knob or kettle state
+      seed: 0
+      keypoint_steps: 0
+      keypoints: 32

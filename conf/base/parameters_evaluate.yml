@@ -41,3 +41,15 @@ fork:
     seed: 0
     num_threads: 2
     unconditional_reference: true
+
+kitchen_visual:
+  evaluate:
+    num_goals: 20
+    rollouts_per_goal: 5
+    max_steps: 600             # the scripted play takes about 410 steps for 4 tasks (the authors: 300)
+    workers: 2
+    videos: 2
+    camera_size: 128
+    seed: 0
+    num_threads: 2
+    unconditional_reference: true

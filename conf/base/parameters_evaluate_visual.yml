@@ -23,3 +23,16 @@ fork:
     train_reference: false     # the training-goal run would add 5 of the chain's 30 minutes
     unconditional_reference: true
     unconditional_rollouts_per_goal: 1   # the goal-removed reference once per goal: 60 rollouts, 1.5 of the chain's minutes saved
+
+kitchen_visual:
+  evaluate_visual:
+    num_goals: 20
+    rollouts_per_goal: 2
+    max_steps: 600
+    workers: 2
+    videos: 2
+    camera_size: 96            # the recorded frame size the encoders were trained on
+    seed: 0
+    train_reference: false
+    unconditional_reference: true
+    unconditional_rollouts_per_goal: 1

@@ -25,3 +25,12 @@ fork:
     required_cameras: null
     workers: 2
     allowed_roots: []
+
+kitchen_visual:
+  ingest:
+    validation_fraction: 0.1
+    split_seed: 0
+    skip_bad_episodes: false
+    required_cameras: null      # the dataset's: front_left, front_right
+    workers: 2
+    allowed_roots: []

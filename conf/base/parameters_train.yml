@@ -110,3 +110,37 @@ fork:
     registered_model_name: cbet-fork
     distributed:
       nproc_per_node: 1
+
+# The state reference on the visual kitchen's play (its 30-D observation, which the camera
+# policy never sees), and the recipe train_visual starts from (parameters_train_visual.yml).
+kitchen_visual:
+  train:
+    model:
+      conditioning: goal
+      window: 10                # T, current frames (paper)
+      goal_length: 10           # G, future conditional frames (paper)
+      n_layer: 4
+      n_head: 4
+      n_embd: 96
+      dropout: 0.1
+      focal_gamma: 2.0
+      offset_loss_scale: 1000.0 # the paper's kitchen scale
+      obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # the env's noisy observation: robot qpos 9 + objects 21
+      goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+    goal_rule: random_future    # goals relabelled from the same episode's future
+    temperature: 0.5            # bin sampling at eval; 1.0 (the authors) -> 0.5: held out 2.53 -> 3.01 (docs/results.md)
+    optimization:
+      epochs: 12
+      batch_size: 64
+      lr: 0.001
+      lr_schedule: cosine
+      warmup_steps: 1000
+      weight_decay: 0.1
+      betas: [0.9, 0.95]
+      grad_clip: 1.0
+      seed: 0
+      num_threads: 2
+      validation_batches: 50
+    registered_model_name: cbet-kitchen-visual-state
+    distributed:
+      nproc_per_node: 1

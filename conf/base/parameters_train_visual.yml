@@ -41,3 +41,23 @@ fork:
       epochs: 12                # the validation loss is lowest at epochs 3-6 of 20 and climbs after: training seeds 0 / 1 held out 0.950 / 0.858 at 20 epochs, 0.975 / 0.925 at 12, 0.875 / 0.958 at 8 (docs/results.md)
     temperature: 0.2            # the train recipe's 0.05 is near greedy, and a throttle set blind drifts (comparison seeds 0 / 1 / 2 held out 0.992 / 0.850 / 0.833 at 0.05, 0.983 / 0.950 / 0.883 at 0.3); training seeds 0 / 1 route goals 0.938 / 0.963 at 0.3, 0.963 / 0.963 at 0.2 (docs/results.md)
     registered_model_name: cbet-fork-visual
+
+# C-BeT on the visual kitchen's observation (two embeddings + the arm's angles), the paper's
+# real-robot policy: the kitchen recipe (parameters_train.yml) with the paper's window and
+# goal of 10 frames each.
+kitchen_visual:
+  train_visual:
+    architecture: cbet
+    proprio_repeat: null        # encode's (74)
+    head_pretraining_steps: 0
+    model:
+      obs_keep: null
+      goal_keep: null
+      input_noise: 0.0
+      goal_dropout: 0.0
+      window: 10
+      goal_length: 10
+    optimization:
+      epochs: 12
+    temperature: 0.5
+    registered_model_name: cbet-kitchen-visual

@@ -6,3 +6,8 @@ fork:
   bins:
     k: 8
     n_init: 1
+
+kitchen_visual:
+  bins:
+    k: 8
+    n_init: 1

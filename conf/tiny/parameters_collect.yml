@@ -15,3 +15,12 @@ fork:
   collect:
     num_episodes: 6
     camera_size: 48
+
+kitchen_visual:
+  collect:
+    num_episodes: 4
+    max_steps: 300
+    plan_lengths: [1]           # one task each: about 100 steps
+    num_plans: 5
+    camera_size: 48
+    executed_action_noise: 0.0

@@ -12,3 +12,11 @@ fork:
     max_steps: 20
     videos: 1
     camera_size: 48
+
+kitchen_visual:
+  evaluate_visual:
+    num_goals: 1
+    rollouts_per_goal: 1
+    max_steps: 10
+    videos: 1
+    camera_size: 48

@@ -9,3 +9,8 @@ fork:
   ingest:
     validation_fraction: 0.34
     split_seed: 4               # episodes 0 and 3 (one per route) are held out
+
+kitchen_visual:
+  ingest:
+    validation_fraction: 0.5
+    split_seed: 6               # episodes 0 and 2 held out, 1 and 3 trained on

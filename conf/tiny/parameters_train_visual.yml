@@ -20,3 +20,14 @@ fork:
       epochs: 1
       validation_batches: 2
     registered_model_name: cbet-fork-visual-tiny
+
+kitchen_visual:
+  train_visual:
+    model:
+      n_layer: 1
+      n_head: 2
+      n_embd: 16
+    optimization:
+      epochs: 1
+      validation_batches: 2
+    registered_model_name: cbet-kitchen-visual-tiny

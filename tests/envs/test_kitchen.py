@@ -21,11 +21,15 @@ from cbet_pipeline.envs.kitchen.collect import (
     feasible,
     play_plans,
 )
+from cbet_pipeline.envs.kitchen.description import VISUAL_KITCHEN_TASKS
 from cbet_pipeline.envs.kitchen.env import (
+    CAMERA_NAMES,
     NQ,
     NV,
     QPOS_DIMS,
     QVEL_DIMS,
+    TASK_GOALS,
+    TASK_QPOS,
     TASKS,
     KitchenConfig,
     KitchenEnv,
@@ -33,6 +37,7 @@ from cbet_pipeline.envs.kitchen.env import (
 )
 from cbet_pipeline.envs.kitchen.metrics import goal_score, goal_selectivity, is_goal, outcome_metrics
 from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.envs.rendering import mujoco
 from cbet_pipeline.recording import RecordingError, read_episode
 from studies.kitchen_primitives import all_primitives
 from tests.conftest import damaged_copy
@@ -135,6 +140,48 @@ def test_plans_hold_their_combinations_out_of_training_and_cover_every_task():
     many = play_plans(CollectConfig(num_plans=300, heldout_combinations=3))
     drawn = [draw_plan(many, 0.11, seed) for seed in range(2000)]
     assert 0.09 < np.mean([p.heldout for p in drawn]) < 0.13 and len({p.tasks for p in drawn}) > 250
+
+
+def test_the_visual_kitchen_plays_one_to_four_of_its_tasks_with_each_length_as_common():
+    config = CollectConfig(tasks=VISUAL_KITCHEN_TASKS, plan_lengths=(1, 2, 3, 4), num_plans=205,
+                           heldout_combinations=0, heldout_episode_fraction=0.0)  # fmt: skip
+    plans = play_plans(config)
+    assert len({p.tasks for p in plans}) == 205 and {t for p in plans for t in p.tasks} == set(
+        VISUAL_KITCHEN_TASKS
+    )
+    lengths = np.array([len(draw_plan(plans, 0.0, seed).tasks) for seed in range(2000)])
+    assert all(0.2 < np.mean(lengths == n) < 0.3 for n in (1, 2, 3, 4))
+    with pytest.raises(ValueError, match="distinct orders"):
+        CollectConfig(tasks=("microwave", "kettle"), plan_lengths=(2,), num_plans=3, heldout_combinations=0)
+    with pytest.raises(ValueError, match="plan_lengths"):
+        CollectConfig(tasks=("microwave",), plan_lengths=(2,), num_plans=1, heldout_combinations=0)
+
+
+def test_the_kitchen_views_show_each_task_done_where_the_scene_cameras_miss_the_oven_door():
+    """Pixels (of 96 x 96) that change by more than 30 in some channel when one task is done."""
+    env = KitchenEnv(camera_size=96, cameras=CAMERA_NAMES)
+    try:
+        env.reset(seed=0)
+        start, before = env.data.qpos.copy(), env.render_cameras()
+        left, right = before["front_left"], before["front_right"]
+        assert left.shape == (96, 96, 3) and left.dtype == np.uint8 and left.std() > 20
+        assert (np.abs(left.astype(int) - right).max(-1) > 30).mean() > 0.3  # two views, not one
+        changed = {}
+        for task in VISUAL_KITCHEN_TASKS:
+            env.data.qpos[:] = start
+            env.data.qpos[list(TASK_QPOS[task])] = TASK_GOALS[task]
+            mujoco.mj_forward(env.model, env.data)
+            after = env.render_cameras()
+            changed[task] = {
+                c: int((np.abs(after[c].astype(int) - before[c]).max(-1) > 30).sum()) for c in after
+            }
+        for task in ("microwave", "hinge cabinet", "kettle"):
+            assert min(changed[task]["front_left"], changed[task]["front_right"]) > 50, changed[task]
+        for task in ("bottom burner", "top burner"):  # a burner lights: a few pixels
+            assert max(changed[task]["front_left"], changed[task]["front_right"]) >= 5, changed[task]
+        assert changed["hinge cabinet"]["left_cap"] == changed["hinge cabinet"]["right_cap"] == 0
+    finally:
+        env.close()
 
 
 def test_kitchen_recordings_ingest_with_tasks_labels_and_pinned_splits(kitchen_recording):

@@ -216,3 +216,31 @@ def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_pr
     )
     (probe,) = [json.loads(line) for line in capsys.readouterr().out.splitlines() if line.startswith("{")]
     assert probe["motion_lag"] == 1 and probe["validation_frames"] > 0 and probe["speed"]["mae"] > 0
+
+
+def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project):
+    """The paper's real-robot observation in Franka Kitchen: play of one task each, filmed from
+    the two kitchen views, through collect -> ingest -> bins -> encode -> train_visual ->
+    evaluate_visual; the policy reads both cameras' embeddings and the arm's angles, no object state."""
+    root = toy_project
+    _run(
+        root,
+        "kitchen_visual",
+        ["collect", "ingest", "bins", "encode", "train_visual", "evaluate_visual"],
+        params={},
+    )
+    episodes = read_table(root / "data/02_intermediate/kitchen_visual/episodes.parquet")
+    assert episodes.num_rows == 4
+    steps = read_table(root / "data/02_intermediate/kitchen_visual/steps.parquet")
+    assert {"front_left_video", "front_right_video"} <= set(steps.column_names)
+    collect = json.loads((root / "data/08_reporting/kitchen_visual/collect_metrics.json").read_text())
+    assert collect["plan_completion"] == 1.0 and collect["mean_episode_length"] < 200  # one task each
+    policy = VisualPolicy.load(root / "data/06_models/kitchen_visual/visual_cbet")
+    assert policy.cameras == ("front_left", "front_right")
+    assert policy.encoder.config.proprio_indices == tuple(range(7))
+    assert policy.encoder.config.proprio_dim == 7 * 2 * 74  # the paper's 1036
+    assert policy.encoder.config.obs_dim == 2 * 512 + 1036  # 2060, as the paper
+    metrics = json.loads(
+        (root / "data/08_reporting/kitchen_visual/visual/evaluation_metrics.json").read_text()
+    )
+    assert "heldout_goal_score" in metrics and 0.0 <= metrics["heldout_goal_score"] <= 4.0

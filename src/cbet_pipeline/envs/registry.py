@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from cbet_pipeline.envs.blockpush.description import BLOCKPUSH
 from cbet_pipeline.envs.fork.description import FORK
-from cbet_pipeline.envs.kitchen.description import KITCHEN
+from cbet_pipeline.envs.kitchen.description import KITCHEN, KITCHEN_VISUAL
 from cbet_pipeline.envs.task import DatasetDescription
 
-DATASETS: dict[str, DatasetDescription] = {d.name: d for d in (BLOCKPUSH, KITCHEN, FORK)}
+DATASETS: dict[str, DatasetDescription] = {d.name: d for d in (BLOCKPUSH, KITCHEN, FORK, KITCHEN_VISUAL)}
 
 
 def dataset_description(name: str) -> DatasetDescription:

@@ -6,6 +6,10 @@ import importlib.util
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless by default; set MUJOCO_GL=osmesa to change
+# Mesa's software rasteriser (llvmpipe) starts one thread per core for every context; the
+# rollout and collect workers are already one process per core, so more threads only fight
+# them. Read when Mesa loads, so it must be set before the first context.
+os.environ.setdefault("LP_NUM_THREADS", "1")
 import mujoco  # noqa: E402
 
 _triton_loaded = False
@@ -25,3 +29,30 @@ def _load_triton_first() -> None:
 def make_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
     _load_triton_first()
     return mujoco.Renderer(model, height, width)
+
+
+def fit_offscreen_buffer(model: mujoco.MjModel, height: int, width: int) -> None:
+    """Make the model's offscreen buffer just large enough for `height` x `width` frames, with
+    no shadow map and no multisampling: scenes written for a screen (Franka Kitchen asks for
+    2560 x 1920, 8 samples and 4096-pixel shadow maps) render several times slower on a CPU.
+    Growing only: a second renderer of another size on the same model still fits."""
+    pristine = model.vis.quality.shadowsize != 0 or model.vis.quality.offsamples != 0
+    model.vis.global_.offwidth = width if pristine else max(int(model.vis.global_.offwidth), width)
+    model.vis.global_.offheight = height if pristine else max(int(model.vis.global_.offheight), height)
+    model.vis.quality.shadowsize = 0
+    model.vis.quality.offsamples = 0
+
+
+def make_small_frame_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
+    """A renderer for the small frames policies read (96-224 px) on a CPU: the buffer fitted
+    (above), and reflections (half of Franka Kitchen's render time at 96 px), the skybox and
+    shadows off in its scene."""
+    fit_offscreen_buffer(model, height, width)
+    renderer = make_renderer(model, height, width)
+    for flag in (
+        mujoco.mjtRndFlag.mjRND_REFLECTION,
+        mujoco.mjtRndFlag.mjRND_SKYBOX,
+        mujoco.mjtRndFlag.mjRND_SHADOW,
+    ):
+        renderer.scene.flags[flag] = 0
+    return renderer

@@ -1,9 +1,11 @@
 """Record scripted kitchen play into raw episode folders, on several processes.
 
-Each episode carries out one plan (four distinct tasks in an order) drawn from a fixed set of
-plans. Plans are built from the 35 four-task combinations: `heldout_combinations` of them are
-recorded only into the validation split (pinned in the episode's metadata), so held-out goals
-include combinations the policy never saw done together.
+Each episode carries out one plan (distinct tasks in an order) drawn from a fixed set of
+plans. Plans are built from the combinations of `plan_lengths` tasks out of `tasks` (by
+default the 35 four-task combinations of all seven, BeT's kitchen play; the visual kitchen
+plays one to four of the paper's five): `heldout_combinations` of them are recorded only into
+the validation split (pinned in the episode's metadata), so held-out goals include
+combinations the policy never saw done together.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from cbet_pipeline.envs.kitchen.play_agent import KitchenPlayAgent, PlayAgentCon
 from cbet_pipeline.recording import CameraSpec, EpisodeWriter
 
 SOURCE = "sim:kitchen-scripted-play"
-COMBINATIONS = tuple(itertools.combinations(TASKS, 4))  # 35, each in TASKS order
+COMBINATIONS = tuple(itertools.combinations(TASKS, 4))  # 35, each in TASKS order: BeT's kitchen play
 # Orders a player avoids: the open hinge door stands in front of the sliding door's handle.
 BLOCKED_ORDERS = (("hinge cabinet", "slide cabinet"),)
 
@@ -38,6 +40,16 @@ BLOCKED_ORDERS = (("hinge cabinet", "slide cabinet"),)
 def feasible(tasks: tuple[str, ...]) -> bool:
     """No task comes after one that blocks it (`BLOCKED_ORDERS`)."""
     return not any(a in tasks and b in tasks and tasks.index(a) < tasks.index(b) for a, b in BLOCKED_ORDERS)
+
+
+def plan_combinations(tasks: tuple[str, ...], lengths: tuple[int, ...]) -> tuple[tuple[str, ...], ...]:
+    """Every combination of `lengths` tasks out of `tasks`, each in TASKS order (shortest first)."""
+    ordered = tuple(t for t in TASKS if t in tasks)
+    return tuple(c for n in sorted(set(lengths)) for c in itertools.combinations(ordered, n))
+
+
+def feasible_orders(combination: tuple[str, ...]) -> int:
+    return sum(feasible(p) for p in itertools.permutations(combination))
 
 
 def _order(combination: tuple[str, ...], rng: np.random.Generator) -> tuple[str, ...]:
@@ -53,12 +65,18 @@ class CollectConfig:
     seed: int = 0
     workers: int = 2
     max_steps: int = 700  # an episode ends when its plan is over, or here
-    num_plans: int = 300  # orders of four tasks the training split is played from
+    num_plans: int = 300  # orders of tasks the training split is played from
+    tasks: tuple[str, ...] = TASKS  # what play does (in any order)
+    plan_lengths: tuple[int, ...] = (
+        4,
+    )  # tasks per episode; a combination's size is drawn uniformly over combinations
     heldout_combinations: int = 3  # combinations played only into the validation split (one plan each)
     # Share of episodes that play a held-out plan, so the held-out goal set keeps its size
     # however many training plans there are (a uniform draw over plans would dilute it).
     heldout_episode_fraction: float = 0.11
-    cameras: tuple[str, ...] = ()  # state-only by default; "left_cap", "right_cap" render (slowly)
+    cameras: tuple[
+        str, ...
+    ] = ()  # state-only by default; the kitchen views "front_left", "front_right" to film
     camera_size: int = 96
     video_crf: int = 0
     # DART-style corrective labels: the env executes the agent's action plus Gaussian noise of
@@ -73,8 +91,24 @@ class CollectConfig:
         unknown = set(self.cameras) - set(CAMERA_NAMES)
         if unknown:
             raise ValueError(f"unknown kitchen cameras {sorted(unknown)}; available: {CAMERA_NAMES}")
-        if not 0 <= self.heldout_combinations < len(COMBINATIONS) or self.num_plans < 1:
-            raise ValueError(f"need 0 <= heldout_combinations < {len(COMBINATIONS)} and num_plans >= 1")
+        unknown = [t for t in self.tasks if t not in TASKS]
+        if unknown or len(set(self.tasks)) != len(self.tasks) or not self.tasks:
+            raise ValueError(f"kitchen play tasks must be distinct tasks of {TASKS}, got {list(self.tasks)}")
+        if not self.plan_lengths or not all(1 <= n <= len(self.tasks) for n in self.plan_lengths):
+            raise ValueError(
+                f"plan_lengths must be in [1, {len(self.tasks)}] (the tasks), got {list(self.plan_lengths)}"
+            )
+        combinations = plan_combinations(self.tasks, self.plan_lengths)
+        if not 0 <= self.heldout_combinations < len(combinations) or self.num_plans < 1:
+            raise ValueError(f"need 0 <= heldout_combinations < {len(combinations)} and num_plans >= 1")
+        # distinct training plans there can be, whichever combinations are held out
+        orders = sum(
+            sorted(feasible_orders(c) for c in combinations)[: len(combinations) - self.heldout_combinations]
+        )
+        if self.num_plans > orders:
+            raise ValueError(
+                f"num_plans {self.num_plans} is more than the {orders} distinct orders of these tasks"
+            )
         if not 0.0 <= self.heldout_episode_fraction < 1.0:
             raise ValueError(
                 f"heldout_episode_fraction must be in [0, 1), got {self.heldout_episode_fraction}"
@@ -107,15 +141,16 @@ def play_plans(config: CollectConfig) -> tuple[Plan, ...]:
     combination gets one order of its own and never appears in a training plan; no plan has
     a blocked order."""
     rng = np.random.default_rng([config.seed, 7])
-    order = rng.permutation(len(COMBINATIONS))
-    heldout = [COMBINATIONS[i] for i in order[: config.heldout_combinations]]
-    allowed = [COMBINATIONS[i] for i in order[config.heldout_combinations :]]
+    combinations = plan_combinations(config.tasks, config.plan_lengths)
+    order = rng.permutation(len(combinations))
+    heldout = [combinations[i] for i in order[: config.heldout_combinations]]
+    allowed = [combinations[i] for i in order[config.heldout_combinations :]]
     plans: list[Plan] = []
     while len(plans) < config.num_plans:
         tasks = _order(allowed[int(rng.integers(len(allowed)))], rng)
         if all(p.tasks != tasks for p in plans):
             plans.append(Plan(tasks, heldout=False))
-        if len(plans) == config.num_plans and not set(TASKS) <= {t for p in plans for t in p.tasks}:
+        if len(plans) == config.num_plans and not set(config.tasks) <= {t for p in plans for t in p.tasks}:
             plans.pop(int(rng.integers(len(plans))))  # some task is missing: draw again
     plans += [Plan(_order(c, rng), heldout=True) for c in heldout]
     return tuple(plans)
@@ -123,7 +158,9 @@ def play_plans(config: CollectConfig) -> tuple[Plan, ...]:
 
 def draw_plan(plans: tuple[Plan, ...], heldout_episode_fraction: float, seed: int) -> Plan:
     """An episode's plan, from its seed: a held-out plan with probability
-    `heldout_episode_fraction` (when there are any), else one of the training plans."""
+    `heldout_episode_fraction` (when there are any), else one of the training plans. Plans of
+    several lengths: the length first, uniformly, so that one-task episodes are as common as
+    four-task ones (there are 5 orders of one of five tasks against 120 of four)."""
     rng = np.random.default_rng([seed, 2])
     heldout = [p for p in plans if p.heldout]
     pool = (
@@ -131,6 +168,10 @@ def draw_plan(plans: tuple[Plan, ...], heldout_episode_fraction: float, seed: in
         if heldout and rng.random() < heldout_episode_fraction
         else [p for p in plans if not p.heldout]
     )
+    lengths = sorted({len(p.tasks) for p in pool})
+    if len(lengths) > 1:
+        length = lengths[int(rng.integers(len(lengths)))]
+        pool = [p for p in pool if len(p.tasks) == length]
     return pool[int(rng.integers(len(pool)))]
 
 
@@ -146,7 +187,7 @@ class CollectSummary:
     wall_s: float
     steps_per_s: float
     plan_completion: float  # fraction of planned tasks completed
-    all_tasks_rate: float  # episodes that completed all four
+    all_tasks_rate: float  # episodes that completed all their planned tasks
     extra_tasks: float  # tasks completed outside the plan, per episode
     task_success: dict[str, float]  # per task: completed when planned
     heldout_episodes: int
@@ -155,7 +196,7 @@ class CollectSummary:
     def describe(self) -> str:
         return (
             f"collected {self.episodes} kitchen episodes, {self.steps} steps at {self.steps_per_s:.0f} steps/s; "
-            f"planned tasks completed {self.plan_completion:.3f}, all four {self.all_tasks_rate:.3f}"
+            f"planned tasks completed {self.plan_completion:.3f}, all planned {self.all_tasks_rate:.3f}"
         )
 
     def metrics(self) -> dict[str, float]:
@@ -247,7 +288,9 @@ def summarize(results: list[dict], wall_s: float) -> CollectSummary:
         wall_s=wall_s,
         steps_per_s=steps / wall_s if wall_s > 0 else float("nan"),
         plan_completion=float(np.mean([done for _, done in planned])) if planned else float("nan"),
-        all_tasks_rate=float(np.mean([r["score"] == 4 for r in results])) if results else float("nan"),
+        all_tasks_rate=float(np.mean([r["score"] == len(r["plan"].tasks) for r in results]))
+        if results
+        else float("nan"),
         extra_tasks=float(np.mean([len(r["extra_tasks"]) for r in results])) if results else float("nan"),
         task_success={
             t: float(np.mean([d for u, d in planned if u == t]))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 from cbet_pipeline.envs.collection import collect_from_params
@@ -13,18 +14,32 @@ from cbet_pipeline.envs.kitchen.collect import (
 from cbet_pipeline.envs.kitchen.env import (
     ACTION_NAMES,
     ENV_ID,
+    KITCHEN_VIEWS,
     OBS_DIMS,
+    QPOS_DIMS,
     STATE_NAMES,
     KitchenConfig,
     KitchenEnv,
     task_completion,
 )
 from cbet_pipeline.envs.kitchen.formats import import_episode
-from cbet_pipeline.envs.kitchen.metrics import TASK_NAMES, goal_score, is_goal, outcome_metrics
+from cbet_pipeline.envs.kitchen.metrics import (
+    TASK_NAMES,
+    goal_score,
+    is_goal,
+    is_goal_of_any_length,
+    outcome_metrics,
+)
 from cbet_pipeline.envs.kitchen.play_agent import PlayAgentConfig
 from cbet_pipeline.envs.kitchen.plots import plot_play
 from cbet_pipeline.envs.kitchen.render import goal_video
 from cbet_pipeline.envs.task import DatasetDescription, EvaluationProtocol, Simulator
+
+# The paper's real-robot tasks in this kitchen: the knobs (either burner), the oven door (the
+# hinge cabinet), the microwave door and the pot (the kettle).
+VISUAL_KITCHEN_TASKS = ("bottom burner", "top burner", "hinge cabinet", "microwave", "kettle")
+VISUAL_TASK_JOINTS = (11, 15, 21, 22, 23, 24)  # of qpos, from TASK_QPOS
+ARM_JOINT_DIMS = tuple(range(7))  # the robot's seven arm joints, as the env observes them (noisy)
 
 
 def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> KitchenEnv:
@@ -62,4 +77,21 @@ KITCHEN = DatasetDescription(
         scripted_play=scripted_play,
     ),
     import_episode=import_episode,
+)
+
+
+# The paper's real-robot experiment (section 5) in this kitchen: two cameras facing the kitchen
+# and the arm's joint angles, no object state, play of one to four of VISUAL_KITCHEN_TASKS.
+KITCHEN_VISUAL = dataclasses.replace(
+    KITCHEN,
+    name="kitchen_visual",
+    cameras=tuple(KITCHEN_VIEWS),
+    proprio_dims=ARM_JOINT_DIMS,  # as (sin, cos), repeated to weigh like the images (encode's proprio_repeat)
+    proprio_encoding="angle",
+    is_goal=is_goal_of_any_length,
+    # what a frame's nearest neighbour must agree on: the joint each task moves (the burners'
+    # knobs, the hinge cabinet's right door, the microwave's door, the kettle's x and y)
+    probe_dims=tuple(QPOS_DIMS[0] + j for j in VISUAL_TASK_JOINTS),
+    probe_point_size=1,
+    import_episode=None,  # only our own camera recordings
 )

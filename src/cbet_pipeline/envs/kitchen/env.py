@@ -19,12 +19,30 @@ import gymnasium as gym
 import gymnasium_robotics
 import numpy as np
 
-from cbet_pipeline.envs.rendering import make_renderer, mujoco
+from cbet_pipeline.envs.rendering import make_small_frame_renderer, mujoco
 
 gym.register_envs(gymnasium_robotics)
 
 ENV_ID = "FrankaKitchen-v1"
-CAMERA_NAMES = ("left_cap", "right_cap")
+# Views of the whole kitchen for image policies, as MuJoCo free cameras (look-at point, distance
+# in m, azimuth and elevation in degrees), since the scene's own two cameras (`left_cap`,
+# `right_cap`) look at the counter beside the robot: neither sees the hinge cabinet (the
+# paper's oven door) open, and `right_cap` not the microwave. From the front left and the
+# front right, both show the robot, the burners, the kettle, the microwave and the hinge
+# cabinet, like the paper's two cameras facing its toy kitchen (tests/envs/test_kitchen.py
+# counts the pixels each task changes in each camera).
+KITCHEN_VIEWS = {
+    "front_left": ((-0.4, 0.6, 2.05), 2.3, 65.0, -22.0),
+    "front_right": ((-0.3, 0.6, 2.05), 2.3, 115.0, -22.0),
+}
+SCENE_CAMERAS = ("left_cap", "right_cap")
+# Geom groups drawn. The Panda's visual meshes have 133,740 faces (the rest of the kitchen
+# about 6,500), so policy frames draw its collision meshes (group 3) instead: 50.6 against
+# 30.2 frames/s from `front_left` at 96 px on one core. Videos people watch draw the visual
+# meshes, which the env moves from group 0 (the floor's) to group 2.
+POLICY_FRAME_GROUPS = (0, 1, 3)
+VIDEO_FRAME_GROUPS = (0, 1, 2)
+CAMERA_NAMES = tuple(KITCHEN_VIEWS) + SCENE_CAMERAS
 # BeT's one-hot goal order of the seven tasks.
 TASKS = (
     "bottom burner",
@@ -76,13 +94,38 @@ STATE_DIM = len(STATE_NAMES)
 NQ, NV = 30, 29
 
 
-def shrink_offscreen_buffer(model: mujoco.MjModel, size: int) -> None:
-    """The model asks for a 2560x1920 offscreen buffer with large shadow maps, far too slow on a
-    CPU: make the buffer just large enough for `size` pixels and turn shadows off."""
-    pristine = model.vis.quality.shadowsize != 0
-    model.vis.global_.offwidth = size if pristine else max(int(model.vis.global_.offwidth), size)
-    model.vis.global_.offheight = size if pristine else max(int(model.vis.global_.offheight), size)
-    model.vis.quality.shadowsize = 0
+def kitchen_camera(name: str) -> str | mujoco.MjvCamera:
+    """What `mujoco.Renderer.update_scene` takes for camera `name`: the scene's own by name, a
+    kitchen view as a free camera."""
+    if name in SCENE_CAMERAS:
+        return name
+    if name not in KITCHEN_VIEWS:
+        raise ValueError(f"unknown kitchen camera {name!r}; available: {CAMERA_NAMES}")
+    lookat, distance, azimuth, elevation = KITCHEN_VIEWS[name]
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.lookat[:] = lookat
+    camera.distance, camera.azimuth, camera.elevation = distance, azimuth, elevation
+    return camera
+
+
+def scene_option(groups: tuple[int, ...]) -> mujoco.MjvOption:
+    """Drawing options that show only the geom `groups` (POLICY_FRAME_GROUPS, VIDEO_FRAME_GROUPS)."""
+    option = mujoco.MjvOption()
+    option.geomgroup[:] = 0
+    option.geomgroup[list(groups)] = 1
+    return option
+
+
+def _move_robot_visual_meshes_to_group_2(model: mujoco.MjModel) -> None:
+    robot_body = np.array(
+        [
+            (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or "").startswith("panda0_")
+            for b in model.geom_bodyid
+        ]
+    )
+    visual = (model.geom_group == 0) & (model.geom_type == mujoco.mjtGeom.mjGEOM_MESH) & robot_body
+    model.geom_group[visual] = 2  # drawing only: contacts are set by contype/conaffinity, not groups
 
 
 def task_completion(states: np.ndarray) -> np.ndarray:
@@ -134,10 +177,12 @@ class KitchenEnv:
         )
         self.kitchen = self.env.unwrapped
         self.model: mujoco.MjModel = self.kitchen.model
+        _move_robot_visual_meshes_to_group_2(self.model)
         self.data: mujoco.MjData = self.kitchen.data
         self.cameras = tuple(cameras)
         self.camera_size = int(camera_size)
         self._renderer: mujoco.Renderer | None = None
+        self._policy_frame_option = scene_option(POLICY_FRAME_GROUPS)
         self._observation = np.zeros(30)
         self._completed: list[str] = []
         self.dt = float(self.kitchen.robot_env.dt)
@@ -198,14 +243,15 @@ class KitchenEnv:
     # ------------------------------------------------------------- rendering
     def _ensure_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
-            shrink_offscreen_buffer(self.model, self.camera_size)
-            self._renderer = make_renderer(self.model, self.camera_size, self.camera_size)
+            self._renderer = make_small_frame_renderer(self.model, self.camera_size, self.camera_size)
         return self._renderer
 
     def render_camera(self, camera: str) -> np.ndarray:
-        """One camera's RGB image, uint8 [H, W, 3]."""
+        """One camera's RGB image, uint8 [H, W, 3]: a kitchen view or one of the scene's cameras."""
         renderer = self._ensure_renderer()
-        renderer.update_scene(self.data, camera=camera)
+        renderer.update_scene(
+            self.data, camera=kitchen_camera(camera), scene_option=self._policy_frame_option
+        )
         return renderer.render()
 
     def render_cameras(self) -> dict[str, np.ndarray]:

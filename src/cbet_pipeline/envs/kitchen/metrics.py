@@ -21,6 +21,12 @@ def is_goal(completed: np.ndarray) -> np.ndarray:
     return (np.asarray(completed) > 0).sum(axis=-1) == 4
 
 
+def is_goal_of_any_length(completed: np.ndarray) -> np.ndarray:
+    """[N] an episode that completed one task or more can serve as a goal (the visual kitchen's
+    play does one to four)."""
+    return (np.asarray(completed) > 0).sum(axis=-1) >= 1
+
+
 def goal_selectivity(completed: np.ndarray, goal_completed: np.ndarray) -> float:
     """How much more often a rollout completes a task when its goal has the task than when it
     does not, per task, averaged over the tasks seen both ways: 0 for a policy that ignores the

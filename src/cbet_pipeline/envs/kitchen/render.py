@@ -10,8 +10,15 @@ from pathlib import Path
 
 import numpy as np
 
-from cbet_pipeline.envs.kitchen.env import NQ, QPOS_DIMS, KitchenEnv, shrink_offscreen_buffer
-from cbet_pipeline.envs.rendering import make_renderer, mujoco
+from cbet_pipeline.envs.kitchen.env import (
+    NQ,
+    QPOS_DIMS,
+    VIDEO_FRAME_GROUPS,
+    KitchenEnv,
+    kitchen_camera,
+    scene_option,
+)
+from cbet_pipeline.envs.rendering import make_small_frame_renderer, mujoco
 from cbet_pipeline.recording.video import VideoWriter
 
 
@@ -19,27 +26,27 @@ class KitchenGoalVideo:
     """One rollout's MP4: [live camera | goal still] per `capture()`."""
 
     def __init__(self, env: KitchenEnv, path: str | Path, goal_state: np.ndarray | None, size: int, fps: float,
-                 camera: str = "left_cap", crf: int = 18):  # fmt: skip
+                 camera: str = "front_left", crf: int = 18):  # fmt: skip
         if size % 2:
             raise ValueError(f"video size must be even for yuv420p H.264, got {size}")
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.camera = camera
+        self._option = scene_option(VIDEO_FRAME_GROUPS)  # the robot's visual meshes, for people
         model = env.model
-        shrink_offscreen_buffer(model, size)
-        self._renderer: mujoco.Renderer | None = make_renderer(model, size, size)
+        self._renderer: mujoco.Renderer | None = make_small_frame_renderer(model, size, size)
         self._goal = np.zeros((size, size, 3), np.uint8)
         if goal_state is not None:
             scratch = mujoco.MjData(model)
             scratch.qpos[:NQ] = np.asarray(goal_state, np.float64)[QPOS_DIMS[0] : QPOS_DIMS[-1] + 1]
             mujoco.mj_forward(model, scratch)
-            self._renderer.update_scene(scratch, camera=camera)
+            self._renderer.update_scene(scratch, camera=kitchen_camera(camera), scene_option=self._option)
             self._goal = self._renderer.render().copy()
         self._writer = VideoWriter(self.path, 2 * size, size, fps, codec="libx264", crf=crf)
 
     def capture(self, env: KitchenEnv) -> None:
         assert self._renderer is not None, "video is closed"
-        self._renderer.update_scene(env.data, camera=self.camera)
+        self._renderer.update_scene(env.data, camera=kitchen_camera(self.camera), scene_option=self._option)
         self._writer.write(np.concatenate([self._renderer.render(), self._goal], axis=1))
 
     def close(self) -> Path:
