@@ -72,18 +72,34 @@ fork:
 # The paper's real-robot play (section 5) in this kitchen: sequences of one to four of its
 # tasks (the knobs: either burner; the oven door: the hinge cabinet; the microwave door; the
 # pot: the kettle), each from the robot's neutral pose, filmed from the front left and the
-# front right. The paper: 460 sequences, 45,287 frames; 180 sequences here are about 45,000.
+# front right. The paper: 460 sequences, 45,287 frames; the 190 or so training sequences of
+# these 240 are about 42,000.
 kitchen_visual:
   collect:
-    num_episodes: 180
+    num_episodes: 240
     seed: 0
     workers: 2
     max_steps: 700
     tasks: [bottom burner, top burner, hinge cabinet, microwave, kettle]
-    plan_lengths: [1, 2, 3, 4]  # drawn uniformly per episode
+    plan_lengths: [1, 2, 3, 4]
+    # The paper's conditionals are one task (Table 4) and two in an order (Table 5) from its
+    # play: with these weights each task alone is about 11 of the 190 training sequences and
+    # each ordered pair about 4 (there are 20 such pairs against 5 single tasks).
+    plan_length_weights: [0.3, 0.4, 0.2, 0.1]
     num_plans: 205              # every order of 1-4 of the 5 tasks
-    heldout_combinations: 0     # unseen goals come from freshly collected sequences instead
-    heldout_episode_fraction: 0.0
+    heldout_combinations: 0
+    # Fresh sequences of the paper's conditionals, recorded only into the validation split: the
+    # unseen conditionings (its "fresh demonstrations"), about 6 of each among 240 sequences.
+    heldout_plans:
+      - [bottom burner]
+      - [top burner]
+      - [hinge cabinet]
+      - [microwave]
+      - [kettle]
+      - [hinge cabinet, kettle]
+      - [microwave, hinge cabinet]
+      - [kettle, microwave]
+    heldout_episode_fraction: 0.2
     cameras: [front_left, front_right]
     camera_size: 96             # conf/paper: 224
     video_crf: 0

@@ -24,15 +24,19 @@ fork:
     unconditional_reference: true
     unconditional_rollouts_per_goal: 1   # the goal-removed reference once per goal: 60 rollouts, 1.5 of the chain's minutes saved
 
+# The paper's protocol (Tables 4 and 5): goals of the seven kinds of envs/kitchen/protocol.py in
+# turn, 16 goals x 5 rollouts = knobs 20 trials, the oven door, the microwave, the pot and each
+# long-horizon pair 10; every rollout from the neutral pose. The paper conditions on its play
+# (the training goals here: train_reference); the held-out goals are sequences never trained on.
 kitchen_visual:
   evaluate_visual:
-    num_goals: 20
-    rollouts_per_goal: 2
+    num_goals: 16
+    rollouts_per_goal: 5
     max_steps: 600
     workers: 2
     videos: 2
     camera_size: 96            # the recorded frame size the encoders were trained on
     seed: 0
-    train_reference: false
+    train_reference: true
     unconditional_reference: true
     unconditional_rollouts_per_goal: 1

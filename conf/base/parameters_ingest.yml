@@ -28,7 +28,7 @@ fork:
 
 kitchen_visual:
   ingest:
-    validation_fraction: 0.1
+    validation_fraction: 0.0    # the validation split is the collect stage's held-out plans, fresh sequences
     split_seed: 0
     skip_bad_episodes: false
     required_cameras: null      # the dataset's: front_left, front_right

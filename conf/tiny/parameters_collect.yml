@@ -21,6 +21,9 @@ kitchen_visual:
     num_episodes: 4
     max_steps: 300
     plan_lengths: [1]           # one task each: about 100 steps
+    plan_length_weights: null
     num_plans: 5
+    heldout_plans: [[microwave], [hinge cabinet]]
+    heldout_episode_fraction: 0.25  # with these seeds: episode 3 plays a held-out plan (the microwave)
     camera_size: 48
     executed_action_noise: 0.0

@@ -12,5 +12,4 @@ fork:
 
 kitchen_visual:
   ingest:
-    validation_fraction: 0.5
-    split_seed: 6               # episodes 0 and 2 held out, 1 and 3 trained on
+    validation_fraction: 0.0    # the held-out plan's episode is the validation split

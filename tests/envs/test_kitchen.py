@@ -3,6 +3,7 @@ of a recording, the score, and kitchen recordings through ingest."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -155,6 +156,19 @@ def test_the_visual_kitchen_plays_one_to_four_of_its_tasks_with_each_length_as_c
         CollectConfig(tasks=("microwave", "kettle"), plan_lengths=(2,), num_plans=3, heldout_combinations=0)
     with pytest.raises(ValueError, match="plan_lengths"):
         CollectConfig(tasks=("microwave",), plan_lengths=(2,), num_plans=1, heldout_combinations=0)
+    # weighted lengths, and fresh sequences of fixed plans held out (the unseen conditionings)
+    fresh = (("microwave",), ("hinge cabinet", "kettle"))
+    config = dataclasses.replace(config, plan_length_weights=(0.3, 0.4, 0.2, 0.1), heldout_plans=fresh)
+    plans = play_plans(config)
+    drawn = [
+        draw_plan(plans, 0.2, seed, dict(zip((1, 2, 3, 4), (0.3, 0.4, 0.2, 0.1)))) for seed in range(2000)
+    ]
+    trained = np.array([len(p.tasks) for p in drawn if not p.heldout])
+    assert 0.35 < np.mean(trained == 2) < 0.45 and 0.05 < np.mean(trained == 4) < 0.15
+    held = [p.tasks for p in drawn if p.heldout]
+    assert 0.17 < len(held) / 2000 < 0.23 and 0.4 < held.count(fresh[0]) / len(held) < 0.6  # each as often
+    with pytest.raises(ValueError, match="held-out plan"):
+        dataclasses.replace(config, heldout_plans=(("light switch",),))  # not one of the play's tasks
 
 
 def test_the_kitchen_views_show_each_task_done_where_the_scene_cameras_miss_the_oven_door():

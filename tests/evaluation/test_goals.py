@@ -9,6 +9,7 @@ import pytest
 from cbet_pipeline.data import column_to_numpy, fixed_size_list
 from cbet_pipeline.envs.blockpush.description import achieved_modes
 from cbet_pipeline.envs.blockpush.env import blocks_in_targets
+from cbet_pipeline.envs.kitchen.env import QPOS_DIMS, TASK_GOALS, TASK_QPOS
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation import GoalSet, build_goal_set
 
@@ -151,3 +152,36 @@ def test_achieved_modes_rule():
     assert modes.tolist() == [3, 0, 1, -1, -1]
     with pytest.raises(ValueError):
         achieved_modes(np.zeros((2, 16)))
+
+
+def _kitchen_episode(*tasks: str, length: int = 12) -> np.ndarray:
+    """[length, 89] states of the kitchen's reset pose with `tasks` done one after another."""
+    states = np.zeros((length, 89), np.float32)
+    states[:, QPOS_DIMS[0] + 23 : QPOS_DIMS[0] + 26] = (-0.27, 0.35, 1.62)  # the kettle on its stove
+    for i, task in enumerate(tasks):
+        dims = [QPOS_DIMS[0] + j for j in TASK_QPOS[task]]
+        states[(i + 1) * length // (len(tasks) + 1) :, dims] = TASK_GOALS[task]
+    return states
+
+
+def test_the_visual_kitchen_takes_its_goals_of_the_papers_kinds_in_turn_and_drops_used_up_kinds(caplog):
+    kitchen = dataset_description("kitchen_visual")
+    steps, episodes = _tables([
+        (_kitchen_episode("microwave"), "train"),
+        (_kitchen_episode("top burner"), "train"),
+        (_kitchen_episode("hinge cabinet", "kettle"), "train"),  # oven -> pot
+        (_kitchen_episode("kettle", "hinge cabinet"), "train"),  # pot -> oven: no kind of the paper's
+        (_kitchen_episode("bottom burner", "microwave"), "train"),  # not exactly one task: not a knob goal
+        (_kitchen_episode("bottom burner"), "train"),
+    ])  # fmt: skip
+    with caplog.at_level(logging.WARNING):
+        goals = build_goal_set(steps, episodes, kitchen, "train", num_goals=16, goal_length=3)
+    by_kind = {
+        k: sorted(goals.episode_name[i] for i in range(len(goals)) if goals.kinds[i] == k)
+        for k in set(goals.kinds)
+    }
+    assert by_kind == {"knobs": ["ep1", "ep5"], "microwave_door": ["ep0"], "oven_then_pot": ["ep2"]}
+    assert all(w == 11 for w in goals.window_end)  # the sequences' last frames
+    oven_then_pot = goals.outcome[goals.kinds.index("oven_then_pot")]
+    assert oven_then_pot.sum() == 2  # scored on both of its tasks
+    assert "no train episode left has a 'oven_door' goal" in caplog.text

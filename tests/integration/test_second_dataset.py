@@ -240,7 +240,19 @@ def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project):
     assert policy.encoder.config.proprio_indices == tuple(range(7))
     assert policy.encoder.config.proprio_dim == 7 * 2 * 74  # the paper's 1036
     assert policy.encoder.config.obs_dim == 2 * 512 + 1036  # 2060, as the paper
+    assert episodes.column("split").to_pylist() == [
+        "train",
+        "train",
+        "train",
+        "validation",
+    ]  # the held-out plan's, pinned
     metrics = json.loads(
         (root / "data/08_reporting/kitchen_visual/visual/evaluation_metrics.json").read_text()
     )
-    assert "heldout_goal_score" in metrics and 0.0 <= metrics["heldout_goal_score"] <= 4.0
+    # the paper's conditionals as goal kinds: the fresh microwave sequence held out, the play's own in training
+    assert 0.0 <= metrics["heldout_microwave_door_goal_score"] <= 1.0
+    assert (
+        0.0 <= metrics["train_knobs_goal_score"] <= 1.0
+    )  # the first kind in turn (one goal in the tiny set)
+    goals = json.loads((root / "data/08_reporting/kitchen_visual/visual/goal_set_heldout.json").read_text())
+    assert [g["kind"] for g in goals["goals"]] == ["microwave_door"]

@@ -269,7 +269,7 @@ def _goal_set_of_kinds(task: DatasetDescription, split: str, state: np.ndarray, 
     episodes in `order`: a kind with `window_end` takes its window there, scored by what the
     window shows. Each kind walks `order` on its own, so an episode gives at most one goal of
     each kind (a route frame and the goal area from one drive), and one without a window of
-    a kind is passed over by that kind only."""
+    a kind is passed over by that kind only. A kind with no episode left drops out of the turns."""
     turn = [kind for kind in task.goal_kinds for _ in range(kind.share)]
     position = {kind.name: 0 for kind in task.goal_kinds}
     chosen: list[int] = []
@@ -284,9 +284,12 @@ def _goal_set_of_kinds(task: DatasetDescription, split: str, state: np.ndarray, 
             end = len(episode) - 1 if kind.window_end is None else int(kind.window_end(episode))
             if end >= goal_length - 1:
                 found = e, episode, end
-        if found is None:
+        if found is None:  # this kind is used up: the others go on taking turns
             log.warning("no %s episode left has a %r goal", split, kind.name)
-            break
+            turn = [k for k in turn if k.name != kind.name]
+            if not turn:
+                break
+            continue
         e, episode, end = found
         if kind.window_end is None:  # the episode's end, scored by all the episode achieved
             outcome.append(final_outcome[e])
@@ -298,6 +301,8 @@ def _goal_set_of_kinds(task: DatasetDescription, split: str, state: np.ndarray, 
         chosen.append(e)
         ends.append(end)
         kinds.append(kind.name)
+    if not chosen:
+        raise ValueError(f"no {split} episode of {task.name!r} has a goal of any of its kinds")
     if len(chosen) < num_goals:
         log.warning("only %d %s goals for %d requested", len(chosen), split, num_goals)
     picked = np.asarray(chosen, dtype=np.int64)

@@ -67,10 +67,15 @@ class CollectConfig:
     max_steps: int = 700  # an episode ends when its plan is over, or here
     num_plans: int = 300  # orders of tasks the training split is played from
     tasks: tuple[str, ...] = TASKS  # what play does (in any order)
-    plan_lengths: tuple[int, ...] = (
-        4,
-    )  # tasks per episode; a combination's size is drawn uniformly over combinations
+    plan_lengths: tuple[int, ...] = (4,)  # tasks per episode
+    plan_length_weights: tuple[float, ...] | None = (
+        None  # how often each length is played; None: equally often
+    )
     heldout_combinations: int = 3  # combinations played only into the validation split (one plan each)
+    # Plans (tasks in order) recorded into the validation split as fresh sequences, whether or
+    # not training plays them too: the visual kitchen's unseen conditionings, the paper's
+    # "fresh demonstrations that were not in the training set".
+    heldout_plans: tuple[tuple[str, ...], ...] = ()
     # Share of episodes that play a held-out plan, so the held-out goal set keeps its size
     # however many training plans there are (a uniform draw over plans would dilute it).
     heldout_episode_fraction: float = 0.11
@@ -97,6 +102,26 @@ class CollectConfig:
         if not self.plan_lengths or not all(1 <= n <= len(self.tasks) for n in self.plan_lengths):
             raise ValueError(
                 f"plan_lengths must be in [1, {len(self.tasks)}] (the tasks), got {list(self.plan_lengths)}"
+            )
+        object.__setattr__(
+            self, "heldout_plans", tuple(tuple(p) for p in self.heldout_plans)
+        )  # YAML gives lists
+        for plan in self.heldout_plans:
+            if (
+                not plan
+                or any(t not in self.tasks for t in plan)
+                or len(set(plan)) != len(plan)
+                or not feasible(tuple(plan))
+            ):
+                raise ValueError(
+                    f"held-out plan {list(plan)} must be distinct tasks of {list(self.tasks)} in a feasible order"
+                )
+        weights = self.plan_length_weights
+        if weights is not None and (
+            len(weights) != len(self.plan_lengths) or min(weights) < 0 or sum(weights) <= 0
+        ):
+            raise ValueError(
+                f"plan_length_weights must be one non-negative weight per plan length, got {weights}"
             )
         combinations = plan_combinations(self.tasks, self.plan_lengths)
         if not 0 <= self.heldout_combinations < len(combinations) or self.num_plans < 1:
@@ -153,24 +178,28 @@ def play_plans(config: CollectConfig) -> tuple[Plan, ...]:
         if len(plans) == config.num_plans and not set(config.tasks) <= {t for p in plans for t in p.tasks}:
             plans.pop(int(rng.integers(len(plans))))  # some task is missing: draw again
     plans += [Plan(_order(c, rng), heldout=True) for c in heldout]
+    plans += [Plan(tuple(p), heldout=True) for p in config.heldout_plans]
     return tuple(plans)
 
 
-def draw_plan(plans: tuple[Plan, ...], heldout_episode_fraction: float, seed: int) -> Plan:
+def draw_plan(plans: tuple[Plan, ...], heldout_episode_fraction: float, seed: int,
+              length_weights: dict[int, float] | None = None) -> Plan:  # fmt: skip
     """An episode's plan, from its seed: a held-out plan with probability
     `heldout_episode_fraction` (when there are any), else one of the training plans. Plans of
-    several lengths: the length first, uniformly, so that one-task episodes are as common as
-    four-task ones (there are 5 orders of one of five tasks against 120 of four)."""
+    several lengths: the training plan's length first (by `length_weights`, else uniformly), so
+    that one-task episodes are as common as asked (there are 5 orders of one of five tasks
+    against 120 of four); held-out plans are drawn uniformly."""
     rng = np.random.default_rng([seed, 2])
     heldout = [p for p in plans if p.heldout]
-    pool = (
-        heldout
-        if heldout and rng.random() < heldout_episode_fraction
-        else [p for p in plans if not p.heldout]
-    )
+    held_out = bool(heldout) and rng.random() < heldout_episode_fraction
+    pool = heldout if held_out else [p for p in plans if not p.heldout]
     lengths = sorted({len(p.tasks) for p in pool})
-    if len(lengths) > 1:
-        length = lengths[int(rng.integers(len(lengths)))]
+    if len(lengths) > 1 and not held_out:  # held-out plans are a list of their own: each as often
+        if length_weights is None:
+            length = lengths[int(rng.integers(len(lengths)))]
+        else:
+            w = np.array([length_weights.get(n, 0.0) for n in lengths], np.float64)
+            length = lengths[int(rng.choice(len(lengths), p=w / w.sum()))]
         pool = [p for p in pool if len(p.tasks) == length]
     return pool[int(rng.integers(len(pool)))]
 
@@ -269,7 +298,12 @@ def _make_env(config: CollectConfig) -> KitchenEnv:
 
 def record_play_episode(env: KitchenEnv, episode_dir: Path, seed: int, config: CollectConfig) -> dict:
     """One episode of the collection: its plan drawn from the episode's seed, then recorded."""
-    plan = draw_plan(play_plans(config), config.heldout_episode_fraction, seed)
+    weights = (
+        None
+        if config.plan_length_weights is None
+        else dict(zip(config.plan_lengths, config.plan_length_weights))
+    )
+    plan = draw_plan(play_plans(config), config.heldout_episode_fraction, seed, weights)
     return record_episode(env, episode_dir, seed, plan, config)
 
 
