@@ -136,7 +136,7 @@ kitchen_visual:
       shift_brightness_contrast: [0.2, 0.2]
       precision: auto
     training:
-      steps: 150                # per camera
+      steps: 100                # per camera: about 5 minutes each on 2 cores (fork: 2.9 s a step)
       batch_size: 64
       lr: 0.0003
       weight_decay: 0.000001

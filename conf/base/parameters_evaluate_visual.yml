@@ -32,7 +32,7 @@ kitchen_visual:
   evaluate_visual:
     num_goals: 16
     rollouts_per_goal: 5
-    max_steps: 600
+    max_steps: 300             # a conditional is one or two tasks: about 100-220 steps of play
     workers: 2
     videos: 2
     camera_size: 96            # the recorded frame size the encoders were trained on

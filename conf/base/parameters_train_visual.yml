@@ -58,6 +58,6 @@ kitchen_visual:
       window: 10
       goal_length: 10
     optimization:
-      epochs: 12
+      epochs: 10                # about 42,000 training steps of play
     temperature: 0.5
     registered_model_name: cbet-kitchen-visual
