@@ -16,6 +16,7 @@ from cbet_pipeline.evaluation import (
     plot_trajectories,
     summarize,
 )
+from cbet_pipeline.evaluation.metrics import condition_outcomes
 
 BLOCKPUSH = dataset_description("blockpush")
 MODES = BLOCKPUSH.num_modes
@@ -113,3 +114,25 @@ def test_plots_render(tmp_path):
     fig2.savefig(tmp_path / "confusion.png")
     assert (tmp_path / "paths.png").stat().st_size > 0 and (tmp_path / "confusion.png").stat().st_size > 0
     plt.close("all")
+
+
+def test_goal_kinds_without_modes_count_each_outcome_their_goals_show():
+    """The visual kitchen's tables: a single-task kind's successes, a pair's tasks one by one."""
+    tasks = ("microwave", "kettle", "hinge_cabinet")
+    result = RolloutResult(
+        goal_index=[0, 0, 1, 1],
+        goal_mode=[-1] * 4,
+        goal_outcome=[[1, 0, 0], [1, 0, 0], [0, 1, 1], [0, 1, 1]],
+        outcome=[[1, 1, 0], [0, 0, 0], [0, 1, 1], [1, 1, 0]],  # the extra kettle and microwave go uncounted
+        score=[1.0, 0.0, 2.0, 1.0],
+        steps=[300] * 4,
+        achieved_mode=[-1] * 4,
+        wall_s=1.0,
+        split="validation",
+        outcome_names=tasks,
+    )
+    table = condition_outcomes(result, ["microwave_door", "oven_then_pot"])
+    assert table.loc["microwave_door", "microwave"] == 1 and table.loc["microwave_door", "kettle"] == 0
+    assert table.loc["oven_then_pot", ["kettle", "hinge_cabinet"]].tolist() == [2, 1]
+    assert table.loc["oven_then_pot", "microwave"] == 0 and table["rollouts"].tolist() == [2, 2]
+    assert table["score_sum"].tolist() == [1.0, 3.0] and table.loc["oven_then_pot", "score"] == 1.5

@@ -256,3 +256,5 @@ def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project):
     )  # the first kind in turn (one goal in the tiny set)
     goals = json.loads((root / "data/08_reporting/kitchen_visual/visual/goal_set_heldout.json").read_text())
     assert [g["kind"] for g in goals["goals"]] == ["microwave_door"]
+    tables = (root / "data/08_reporting/kitchen_visual/visual/evaluation_mode_confusion.md").read_text()
+    assert "## heldout: goal kind" in tables and "| microwave_door |" in tables  # the paper's Table 4 row

@@ -82,6 +82,26 @@ def kind_metrics(result: RolloutResult, goal_kinds: list[str], prefix: str = "he
     return {f"{p}{k}_goal_score": float(result.score[kind == k].mean()) for k in dict.fromkeys(goal_kinds)}
 
 
+def condition_outcomes(result: RolloutResult, goal_kinds: list[str]) -> pd.DataFrame:
+    """Per goal kind (rows): its rollouts, how many completed each outcome its goals show
+    (columns; 0 where no goal of the kind shows it), the summed and the mean score. The
+    visual kitchen's single-task kinds read as the paper's Table 4 (successes of trials), its
+    long-horizon kinds as Table 5 (each task of the pair, tasks per run)."""
+    kind = np.asarray(goal_kinds, dtype=object)[result.goal_index]
+    rows = []
+    for k in dict.fromkeys(goal_kinds):
+        sel = kind == k
+        wanted = (result.goal_outcome[sel] > 0).any(axis=0)
+        done = ((result.outcome[sel] > 0) & (result.goal_outcome[sel] > 0)).sum(axis=0)
+        rows.append({"kind": k, "rollouts": int(sel.sum()),
+                     **{name: int(done[a]) for a, name in enumerate(result.outcome_names) if wanted[a]},
+                     "score_sum": float(result.score[sel].sum()), "score": float(result.score[sel].mean())})  # fmt: skip
+    table = pd.DataFrame(rows).set_index("kind")
+    counts = [c for c in table.columns if c not in ("rollouts", "score_sum", "score")]
+    table[counts] = table[counts].fillna(0).astype(int)
+    return table
+
+
 def condition_confusion(
     result: RolloutResult, conditions: list[str], mode_names: tuple[str, ...]
 ) -> pd.DataFrame:

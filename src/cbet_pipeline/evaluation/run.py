@@ -25,6 +25,7 @@ from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
 from cbet_pipeline.evaluation.metrics import (
     condition_confusion,
     condition_names,
+    condition_outcomes,
     confusion_frame,
     kind_metrics,
     mode_confusion,
@@ -84,7 +85,14 @@ class EvaluationReport:
     def confusion_markdown(self) -> str:
         parts = []
         if not self.task.num_modes:
-            return f"{self.task.name} has no play modes: no mode confusion.\n"
+            if all(self.goal_sets[HELDOUT if n == UNCONDITIONAL else n].kind is None for n in self.results):
+                return f"{self.task.name} has no play modes: no mode confusion.\n"
+            for name, result in self.results.items():  # no modes, but goals of kinds: what each kind got done
+                goal_set = self.goal_sets[HELDOUT if name == UNCONDITIONAL else name]
+                table = condition_outcomes(result, goal_set.kinds)
+                parts.append(f"## {name}: goal kind (rows) vs the goal's outcomes completed (columns, rollouts)\n\n"
+                             f"{markdown_table(table)}\n")  # fmt: skip
+            return "\n".join(parts)
         for name, result in self.results.items():
             goal_set = self.goal_sets[HELDOUT if name == UNCONDITIONAL else name]
             if goal_set.kind is not None:  # goals of several kinds: one row per condition

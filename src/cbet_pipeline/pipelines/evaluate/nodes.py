@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,8 @@ from cbet_pipeline.evaluation.run import (
 from cbet_pipeline.metrics import json_metrics
 from cbet_pipeline.pipelines import config_from_params, mlflow_metrics
 from cbet_pipeline.policy import Policy, VisualPolicy
+
+log = logging.getLogger(__name__)
 
 
 def evaluate_config(params: dict[str, Any]) -> EvaluateConfig:
@@ -78,11 +81,13 @@ def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: Evalu
     )
     m = report.metrics
     heldout = report.results[HELDOUT]
+    confusion = report.confusion_markdown()
+    log.info("%s evaluation by goal condition:\n%s", task.name, confusion)
     return (
         json_metrics(m),  # NaN (e.g. no mode reached) as JSON null
         mlflow_metrics(m),
         report.rollouts_frame(),
-        report.confusion_markdown(),
+        confusion,
         plot_trajectories(heldout, report.goal_sets[HELDOUT], task),
         plot_mode_confusion(
             mode_confusion(heldout, task.num_modes),
