@@ -238,3 +238,30 @@ def test_a_bad_label_or_split_in_the_metadata_is_refused(kitchen_recording, tmp_
     meta_path.write_text(json.dumps(meta))
     with pytest.raises(RecordingError, match="episode_000001.*extra.label"):
         ingest_recordings(root, IngestConfig(workers=1))
+
+
+def test_a_scene_with_distractors_steps_as_the_plain_one_and_shows_them():
+    """The paper's distractors, evaluation only: drawn-only bodies, so the physics is the scene's own."""
+    plain = KitchenEnv(
+        KitchenConfig(max_episode_steps=30), camera_size=64, cameras=("front_left", "front_right")
+    )
+    busy = KitchenEnv(KitchenConfig(max_episode_steps=30, distractors=4), camera_size=64,
+                      cameras=("front_left", "front_right"))  # fmt: skip
+    try:
+        assert busy.model.nbody == plain.model.nbody + 4 and busy.model.nq == plain.model.nq
+        states = [env.reset(seed=3)[0] for env in (plain, busy)]
+        np.testing.assert_array_equal(*states)
+        rng = np.random.default_rng(0)
+        for _ in range(15):
+            action = rng.uniform(-1, 1, 9)
+            np.testing.assert_array_equal(plain.step(action)[0], busy.step(action)[0])  # bit for bit
+        for camera in ("front_left", "front_right"):  # and both cameras see them
+            changed = (
+                np.abs(plain.render_camera(camera).astype(int) - busy.render_camera(camera)).max(-1) > 30
+            )
+            assert changed.sum() > 20, camera
+    finally:
+        plain.close()
+        busy.close()
+    with pytest.raises(ValueError, match="distractors"):
+        KitchenConfig(distractors=5)

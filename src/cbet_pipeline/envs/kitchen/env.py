@@ -142,11 +142,37 @@ def task_completion(states: np.ndarray) -> np.ndarray:
     return np.stack(done, axis=-1).astype(np.int64)
 
 
+# Objects the paper puts into its kitchen at evaluation only (its Figure 1, bottom rows), in
+# view of both kitchen views and off the tasks' objects: (position, geom type, size, colour).
+# Drawn only: no contacts, no joints, so the physics and the 89-D state are the scene's own.
+DISTRACTORS = (
+    ((0.3, 0.35, 1.66), mujoco.mjtGeom.mjGEOM_BOX, (0.05, 0.05, 0.05), (0.9, 0.1, 0.1, 1.0)),
+    ((-1.05, 0.2, 1.66), mujoco.mjtGeom.mjGEOM_BOX, (0.04, 0.06, 0.05), (0.9, 0.8, 0.1, 1.0)),
+    ((-0.55, 0.25, 1.66), mujoco.mjtGeom.mjGEOM_SPHERE, (0.05, 0.0, 0.0), (0.1, 0.8, 0.1, 1.0)),
+    ((0.15, 0.6, 1.67), mujoco.mjtGeom.mjGEOM_CYLINDER, (0.04, 0.07, 0.0), (0.1, 0.2, 0.9, 1.0)),
+)
+
+
 @dataclass(frozen=True)
 class KitchenConfig:
     max_episode_steps: int = 280  # the env's default
     robot_noise_ratio: float = 0.01  # the env's defaults: the noise the policy sees
     object_noise_ratio: float = 0.0005
+    distractors: int = 0  # the first this many of DISTRACTORS in the scene
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.distractors <= len(DISTRACTORS):
+            raise ValueError(f"distractors must be in [0, {len(DISTRACTORS)}], got {self.distractors}")
+
+
+def scene_with_distractors(xml_path: str, count: int) -> mujoco.MjModel:
+    """The kitchen's model compiled from its XML with the first `count` DISTRACTORS added to the
+    world (bodies after the scene's own, so every existing id, qpos and qvel stays where it was)."""
+    spec = mujoco.MjSpec.from_file(xml_path)
+    for i, (pos, geom_type, size, rgba) in enumerate(DISTRACTORS[:count]):
+        body = spec.worldbody.add_body(name=f"distractor{i}", pos=pos)
+        body.add_geom(type=geom_type, size=size, rgba=rgba, contype=0, conaffinity=0, group=1)
+    return spec.compile()
 
 
 class KitchenEnv:
@@ -176,6 +202,8 @@ class KitchenEnv:
             disable_env_checker=True,  # it warns that the env reuses its goal dict, which this wrapper copies
         )
         self.kitchen = self.env.unwrapped
+        if self.config.distractors:
+            self._swap_model(scene_with_distractors(self.kitchen.robot_env.fullpath, self.config.distractors))
         self.model: mujoco.MjModel = self.kitchen.model
         _move_robot_visual_meshes_to_group_2(self.model)
         self.data: mujoco.MjData = self.kitchen.data
@@ -186,6 +214,16 @@ class KitchenEnv:
         self._observation = np.zeros(30)
         self._completed: list[str] = []
         self.dt = float(self.kitchen.robot_env.dt)
+
+    def _swap_model(self, model: mujoco.MjModel) -> None:
+        """Run the env on `model` (the scene plus drawn-only bodies): gymnasium-robotics builds its
+        model from a fixed XML path, so the compiled one replaces it in the robot env and the
+        kitchen env, which both step it; the env's own viewer, never used here, keeps the old."""
+        if model.nq != NQ or model.nv != NV or model.nu != self.kitchen.model.nu:
+            raise ValueError(f"a kitchen scene must keep its {NQ} qpos, {NV} qvel and actuators")
+        data = mujoco.MjData(model)
+        for env in (self.kitchen.robot_env, self.kitchen):
+            env.model, env.data = model, data
 
     @property
     def position_bounds(self) -> np.ndarray:
