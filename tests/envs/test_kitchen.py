@@ -37,6 +37,7 @@ from cbet_pipeline.envs.kitchen.env import (
     task_completion,
 )
 from cbet_pipeline.envs.kitchen.metrics import goal_score, goal_selectivity, is_goal, outcome_metrics
+from cbet_pipeline.envs.pool import EnvPool, EnvSpec
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.envs.rendering import mujoco
 from cbet_pipeline.recording import RecordingError, read_episode
@@ -265,3 +266,16 @@ def test_a_scene_with_distractors_steps_as_the_plain_one_and_shows_them():
         busy.close()
     with pytest.raises(ValueError, match="distractors"):
         KitchenConfig(distractors=5)
+
+
+def test_an_env_pool_builds_the_scene_an_evaluation_asks_for_and_refuses_unknown_options():
+    simulator = dataset_description("kitchen_visual").require_simulator()
+    with EnvPool(simulator, workers=1) as pool:
+        pool.load([EnvSpec(0, 1)], camera_size=32, max_steps=5, options={"distractors": 2})
+        (env,) = pool._workers[0]._holder.slice.envs  # the local worker's slice
+        body = [mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, f"distractor{i}") for i in range(3)]
+        assert body[0] >= 0 and body[1] >= 0 and body[2] == -1 and env.kitchen.model is env.model
+        obs, _ = pool.reset()
+        assert obs.shape == (1, 89)
+        with pytest.raises(ValueError, match=r"takes the env options \['distractors'\], not \['lights'\]"):
+            pool.load([EnvSpec(0, 1)], camera_size=32, max_steps=5, options={"lights": 0})

@@ -48,7 +48,7 @@ class EnvSlice:
 
     def __init__(
         self, simulator: Simulator, specs: list[EnvSpec], camera_size: int, max_steps: int,
-        cameras: tuple[str, ...] = (),
+        cameras: tuple[str, ...] = (), options: dict[str, Any] | None = None,
     ):  # fmt: skip
         self.specs = list(specs)
         self.cameras = tuple(cameras)  # rendered for the policy at every step (visual policies)
@@ -56,7 +56,7 @@ class EnvSlice:
         self.videos: dict[int, GoalVideo] = {}  # local slot -> video
         try:
             for j, spec in enumerate(self.specs):
-                env = simulator.make_env(camera_size, self.cameras, max_steps)
+                env = simulator.make_env(camera_size, self.cameras, max_steps, **(options or {}))
                 self.envs.append(env)
                 if spec.video_path is not None:
                     self.videos[j] = simulator.goal_video(
@@ -263,9 +263,12 @@ class EnvPool:
         self._frames: np.ndarray | None = None
 
     def load(
-        self, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = ()
-    ) -> None:
-        """Build `specs`' envs in the workers, in place of the last set (close it first to keep its videos)."""
+        self, specs: list[EnvSpec], camera_size: int, max_steps: int, cameras: tuple[str, ...] = (),
+        options: dict[str, Any] | None = None,
+    ) -> None:  # fmt: skip
+        """Build `specs`' envs in the workers, in place of the last set (close it first to keep its
+        videos); `options` go to the simulator's `make_env` (its declared `env_options`)."""
+        self.simulator.check_env_options(options or {})
         n = len(specs)
         if n == 0:
             raise ValueError("an env pool needs envs, got none")
@@ -277,7 +280,9 @@ class EnvPool:
         self.slices = np.array_split(np.arange(n), min(len(self._workers), n))
         self._handles = self._workers[: len(self.slices)]
         for h, idx in zip(self._handles, self.slices, strict=True):
-            h.send("load", ([specs[i] for i in idx], camera_size, max_steps, self.cameras))
+            h.send(
+                "load", ([specs[i] for i in idx], camera_size, max_steps, self.cameras, dict(options or {}))
+            )
         for h in self._handles:
             h.recv()
         self._frames = None

@@ -53,8 +53,9 @@ class CollectResult(Protocol):
 class Simulator:
     """A dataset's simulator: environments, goal videos and scripted play collection.
 
-    `make_env(camera_size, cameras, max_steps)` builds one environment (picklable
-    arguments only: rollout workers build their own). `goal_video(env, path, goal_state,
+    `make_env(camera_size, cameras, max_steps, **options)` builds one environment (picklable
+    arguments only: rollout workers build their own); `env_options` names the keyword options
+    it takes, scene changes an evaluation may ask for (the kitchen's `distractors`). `goal_video(env, path, goal_state,
     size, fps)` films a rollout with the goal drawn in. `collect(out_dir, params)` records
     the scripted play dataset from the `collect` parameters. `scripted_play(metadata, seed,
     max_steps) -> states [T, D]`, where a simulator has it, plays a recorded episode's plan
@@ -64,10 +65,16 @@ class Simulator:
 
     env_id: str
     control_hz: float
-    make_env: Callable[[int, tuple[str, ...], int], SimulatorEnv]
+    make_env: Callable[..., SimulatorEnv]
     goal_video: Callable[[Any, str | Path, np.ndarray | None, int, float], GoalVideo]
     collect: Callable[[Path, dict[str, Any]], CollectResult]
     scripted_play: Callable[[dict[str, Any], int, int], np.ndarray] | None = None
+    env_options: tuple[str, ...] = ()
+
+    def check_env_options(self, options: dict[str, Any]) -> None:
+        unknown = sorted(set(options) - set(self.env_options))
+        if unknown:
+            raise ValueError(f"{self.env_id} takes the env options {list(self.env_options)}, not {unknown}")
 
 
 @dataclass(frozen=True)

@@ -215,6 +215,7 @@ def run_rollouts(
     goal_observations: np.ndarray | None = None,
     goal_labels: np.ndarray | None = None,
     pool: EnvPool | None = None,
+    env_options: dict[str, Any] | None = None,
 ) -> RolloutResult:
     """Roll `policy` out `rollouts_per_goal` times from each goal's layout in `task`'s simulator
     and score the outcomes with `task`'s rules.
@@ -230,6 +231,7 @@ def run_rollouts(
     `goal_labels` [len(goal_set), L] are passed as `labels=` (a label-conditioned policy).
     `pool`: running workers of `task`'s simulator to build the envs in (several runs share
     their start-up); without one, `min(workers, rollouts)` workers are started for this run.
+    `env_options`: a scene change the simulator's `make_env` takes (the kitchen's distractors).
     """
     simulator = task.require_simulator()
     if len(goal_set) == 0:
@@ -277,7 +279,7 @@ def run_rollouts(
             pool = own.enter_context(EnvPool(simulator, min(workers, n)))
         elif pool.simulator is not simulator:
             raise ValueError(f"the env pool runs another simulator than {task.name}'s")
-        pool.load(specs, camera_size, max_steps, cameras)
+        pool.load(specs, camera_size, max_steps, cameras, env_options)
         obs, frames = pool.reset()
         setup_s = time.perf_counter() - start
 

@@ -10,6 +10,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -61,6 +62,18 @@ class EvaluateConfig:
         True  # and the scripted agent on the held-out goals (where the simulator has one)
     )
     num_threads: int = 2  # torch threads of the policy (in this process): fixed, so runs repeat bit for bit
+    # Scenes changed at evaluation only, by name: the simulator's env options for each (the
+    # kitchen's {"distractors": 2}). The training goals (or the held-out ones without
+    # `train_reference`) are rolled out again in each, as `<name>_...` metrics.
+    scene_variants: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        reserved = {HELDOUT, TRAIN, UNCONDITIONAL, SCRIPTED}
+        bad = [n for n in self.scene_variants if n in reserved or not str(n).isidentifier()]
+        if bad:
+            raise ValueError(
+                f"scene variant names must be identifiers other than {sorted(reserved)}, got {bad}"
+            )
 
 
 @dataclass
@@ -69,6 +82,13 @@ class EvaluationReport:
     metrics: dict[str, float]
     goal_sets: dict[str, GoalSet]
     results: dict[str, RolloutResult] = field(default_factory=dict)
+    run_goal_sets: dict[str, str] = field(
+        default_factory=dict
+    )  # run -> its goal set (default: HELDOUT or the run's name)
+
+    def goal_set_of(self, run: str) -> GoalSet:
+        name = self.run_goal_sets.get(run, HELDOUT if run == UNCONDITIONAL else run)
+        return self.goal_sets[name]
 
     def rollouts_frame(self):
         import pandas as pd
@@ -77,7 +97,7 @@ class EvaluationReport:
         for name, result in self.results.items():
             df = result.to_frame()
             df.insert(0, "run", name)
-            gs = self.goal_sets[HELDOUT if name == UNCONDITIONAL else name]
+            gs = self.goal_set_of(name)
             df.insert(1, "goal_episode", [gs.episode_name[i] for i in result.goal_index])
             frames.append(df)
         return pd.concat(frames, ignore_index=True)
@@ -85,16 +105,16 @@ class EvaluationReport:
     def confusion_markdown(self) -> str:
         parts = []
         if not self.task.num_modes:
-            if all(self.goal_sets[HELDOUT if n == UNCONDITIONAL else n].kind is None for n in self.results):
+            if all(self.goal_set_of(n).kind is None for n in self.results):
                 return f"{self.task.name} has no play modes: no mode confusion.\n"
             for name, result in self.results.items():  # no modes, but goals of kinds: what each kind got done
-                goal_set = self.goal_sets[HELDOUT if name == UNCONDITIONAL else name]
+                goal_set = self.goal_set_of(name)
                 table = condition_outcomes(result, goal_set.kinds)
                 parts.append(f"## {name}: goal kind (rows) vs the goal's outcomes completed (columns, rollouts)\n\n"
                              f"{markdown_table(table)}\n")  # fmt: skip
             return "\n".join(parts)
         for name, result in self.results.items():
-            goal_set = self.goal_sets[HELDOUT if name == UNCONDITIONAL else name]
+            goal_set = self.goal_set_of(name)
             if goal_set.kind is not None:  # goals of several kinds: one row per condition
                 conditions = condition_names(goal_set.kinds, goal_set.mode, self.task.mode_names)
                 table = condition_confusion(result, conditions, self.task.mode_names)
@@ -144,28 +164,34 @@ def evaluate_goal_conditioned(
     torch.set_num_threads(config.num_threads)
     if goal_sets is None:  # saved goal sets (the evaluate stage's, a comparison's) are used as they are
         goal_sets = select_goal_sets(task, steps, episodes, config.num_goals, policy.goal_length, config.seed)
-    # (name, goal set, conditioned, rollouts per goal)
-    runs = [(HELDOUT, HELDOUT, True, config.rollouts_per_goal)]
+    # (name, goal set, conditioned, rollouts per goal, env options)
+    runs = [(HELDOUT, HELDOUT, True, config.rollouts_per_goal, {})]
     if config.train_reference:
-        runs.append((TRAIN, TRAIN, True, config.rollouts_per_goal))
+        runs.append((TRAIN, TRAIN, True, config.rollouts_per_goal, {}))
     if config.unconditional_reference:
         per_goal = config.unconditional_rollouts_per_goal
         runs.append(
-            (UNCONDITIONAL, HELDOUT, False, config.rollouts_per_goal if per_goal is None else per_goal)
+            (UNCONDITIONAL, HELDOUT, False, config.rollouts_per_goal if per_goal is None else per_goal, {})
+        )
+    for variant, options in config.scene_variants.items():
+        task.require_simulator().check_env_options(options)
+        runs.append(
+            (variant, TRAIN if config.train_reference else HELDOUT, True, config.rollouts_per_goal, options)
         )
     results: dict[str, RolloutResult] = {}
     metrics: dict[str, float] = {}
-    rollouts = max(len(goal_sets[goal_name]) * per_goal for _, goal_name, _, per_goal in runs)
+    rollouts = max(len(goal_sets[goal_name]) * per_goal for _, goal_name, _, per_goal, _ in runs)
     # one start-up of the simulator's workers for every goal set
     with EnvPool(task.require_simulator(), max(1, min(config.workers, rollouts))) as pool:
-        for name, goal_name, conditioned, rollouts_per_goal in runs:
+        for name, goal_name, conditioned, rollouts_per_goal, options in runs:
             videos = Path(video_dir) / name if video_dir and config.videos else None
             log.info(
-                "evaluate %s: %d goals x %d rollouts%s",
+                "evaluate %s: %d goals x %d rollouts%s%s",
                 name,
                 len(goal_sets[goal_name]),
                 rollouts_per_goal,
                 "" if conditioned else " (goal removed)",
+                f" in a scene with {options}" if options else "",
             )
             goal_obs = (
                 None if observations is None else goal_rows_of(goal_sets[goal_name], episodes, observations)
@@ -188,6 +214,7 @@ def evaluate_goal_conditioned(
                 goal_observations=goal_obs,
                 goal_labels=labels,
                 pool=pool,
+                env_options=options,
             )
             metrics.update(
                 summarize(results[name], task.num_modes, prefix=name, outcome_metrics=task.outcome_metrics)
@@ -212,7 +239,7 @@ def evaluate_goal_conditioned(
         metrics.get("unconditional_goal_score", float("nan")),
         metrics["env_steps_per_s"],
     )
-    return EvaluationReport(task, metrics, goal_sets, results)
+    return EvaluationReport(task, metrics, goal_sets, results, {name: goal for name, goal, *_ in runs})
 
 
 def scripted_reference(task: DatasetDescription, goal_set: GoalSet, episodes: pa.Table,

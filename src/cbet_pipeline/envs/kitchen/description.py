@@ -43,8 +43,9 @@ VISUAL_TASK_JOINTS = (11, 15, 21, 22, 23, 24)  # of qpos, from TASK_QPOS
 ARM_JOINT_DIMS = tuple(range(7))  # the robot's seven arm joints, as the env observes them (noisy)
 
 
-def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> KitchenEnv:
-    return KitchenEnv(KitchenConfig(max_episode_steps=max_steps), camera_size=camera_size, cameras=cameras)
+def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int, distractors: int = 0) -> KitchenEnv:
+    config = KitchenConfig(max_episode_steps=max_steps, distractors=distractors)
+    return KitchenEnv(config, camera_size=camera_size, cameras=cameras)
 
 
 # scripted play from the `collect` parameters (the agent's in their `agent` block)
@@ -76,6 +77,7 @@ KITCHEN = DatasetDescription(
         goal_video=goal_video,
         collect=collect,
         scripted_play=scripted_play,
+        env_options=("distractors",),  # the paper's objects added at evaluation only
     ),
     import_episode=import_episode,
 )
