@@ -186,6 +186,8 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
     result = neighbour_agreement(BLOCKPUSH, np.eye(3)[:1], q, np.eye(3), db_states, small)
     assert result["nn_in_target_agreement"] == pytest.approx(2 / 3)
     assert result["nn_position_agreement"] == pytest.approx(1 / 3)
+    each = [result[f"nn_{name}_agreement"] for name in BLOCKPUSH.outcome_names]  # outcome by outcome
+    assert min(each) >= result["nn_in_target_agreement"] and max(each) == 1.0
 
 
 def test_diagnostic_on_the_features_table(recordings, encoder, embedded):

@@ -38,7 +38,8 @@ def _agreement(
     task: DatasetDescription, query_states: np.ndarray, neighbour_states: np.ndarray, tolerance: float
 ) -> dict[str, float]:
     """query_states [Q, S], neighbour_states [Q, K, S] -> agreement fractions over all Q x K pairs:
-    the same outcome (block push: in-target status), and every probed xy pair within `tolerance`."""
+    the same outcome (block push: in-target status), every probed xy pair within `tolerance`,
+    and each outcome column on its own (`<outcome>_agreement`)."""
     q_out = np.asarray(task.outcomes(query_states))[:, None, :]  # [Q, 1, A]
     n_out = np.asarray(task.outcomes(neighbour_states.reshape(-1, neighbour_states.shape[-1])))
     n_out = n_out.reshape(*neighbour_states.shape[:2], -1)
@@ -48,10 +49,13 @@ def _agreement(
     q_xy = query_states[:, None, dims].reshape(len(query_states), 1, -1, k)
     n_xy = neighbour_states[..., dims].reshape(*neighbour_states.shape[:2], -1, k)
     position = (np.linalg.norm(q_xy - n_xy, axis=-1) <= tolerance).all(axis=-1)
+    # and outcome by outcome (the kitchen: each task's state, the paper's failure analysis)
+    each = {f"{name}_agreement": float((q_out[..., a] == n_out[..., a]).mean()) for a, name in enumerate(task.outcome_names)}
     return {
         "in_target_agreement": float(status.mean()),
         "position_agreement": float(position.mean()),
         "agreement": float((status & position).mean()),
+        **each,
     }
 
 
