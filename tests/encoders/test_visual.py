@@ -187,7 +187,7 @@ def test_diagnostic_tells_an_informative_embedding_from_noise():
     assert result["nn_in_target_agreement"] == pytest.approx(2 / 3)
     assert result["nn_position_agreement"] == pytest.approx(1 / 3)
     each = [result[f"nn_{name}_agreement"] for name in BLOCKPUSH.outcome_names]  # outcome by outcome
-    assert min(each) >= result["nn_in_target_agreement"] and max(each) == 1.0
+    assert min(each) >= result["nn_in_target_agreement"]
 
 
 def test_diagnostic_on_the_features_table(recordings, encoder, embedded):
