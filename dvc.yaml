@@ -6,6 +6,7 @@ vars:
   - state_datasets: [blockpush, kitchen, fork]   # those whose policies and comparison also run on the simulator's state
   - visual_datasets: [blockpush, fork, kitchen_visual]   # those recorded with cameras (the visual chain)
   - visual_compare_datasets: [fork]        # those whose comparison also runs on camera features (compare_visual)
+  - scene_datasets: [kitchen_visual]       # those whose visual policy is also evaluated in changed scenes (distractors)
   # Where each dataset's ingest and export read its play: our recordings, made by the collect
   # stage, or a dataset in another format through an import env (conf/import_bet,
   # import_minari, import_lerobot), e.g.
@@ -383,6 +384,52 @@ stages:
       - data/08_reporting/${item.dataset}/visual/evaluation_mode_confusion.png
     metrics:
       - data/08_reporting/${item.dataset}/visual/evaluation_metrics.json
+
+  evaluate_visual_scenes:   # the paper's distractors: `dvc repro evaluate_visual_scenes@kitchen_visual`
+    matrix:
+      dataset: ${scene_datasets}
+    cmd: kedro run --pipelines evaluate_visual_scenes --namespaces ${item.dataset}
+    deps:
+      - data/02_intermediate/${item.dataset}
+      - data/04_feature/${item.dataset}
+      - data/06_models/${item.dataset}/visual_cbet
+      - data/08_reporting/${item.dataset}/visual/goal_set_train.json
+      - src/cbet_pipeline/data
+      - src/cbet_pipeline/encoders
+      - src/cbet_pipeline/envs
+      - src/cbet_pipeline/evaluation
+      - src/cbet_pipeline/models
+      - src/cbet_pipeline/pipelines/evaluate
+      - src/cbet_pipeline/policy
+      - src/cbet_pipeline/recording
+      - src/cbet_pipeline/tracking
+      - src/cbet_pipeline/__init__.py
+      - src/cbet_pipeline/configs.py
+      - src/cbet_pipeline/datasets/__init__.py
+      - src/cbet_pipeline/datasets/base.py
+      - src/cbet_pipeline/datasets/description.py
+      - src/cbet_pipeline/datasets/encoders.py
+      - src/cbet_pipeline/datasets/goals.py
+      - src/cbet_pipeline/datasets/paths.py
+      - src/cbet_pipeline/datasets/policy.py
+      - src/cbet_pipeline/datasets/tables.py
+      - src/cbet_pipeline/datasets/tracking.py
+      - src/cbet_pipeline/files.py
+      - src/cbet_pipeline/metrics.py
+      - src/cbet_pipeline/pipelines/__init__.py
+      - src/cbet_pipeline/precision.py
+      - src/cbet_pipeline/processes.py
+      - src/cbet_pipeline/progress.py
+      - src/cbet_pipeline/seeding.py
+    params:
+      - conf/base/parameters_evaluate_visual_scenes.yml:
+          - ${item.dataset}.evaluate_visual_scenes
+    outs:
+      - data/08_reporting/${item.dataset}/visual_scenes/videos
+      - data/08_reporting/${item.dataset}/visual_scenes/evaluation_rollouts.csv
+      - data/08_reporting/${item.dataset}/visual_scenes/evaluation_tables.md
+    metrics:
+      - data/08_reporting/${item.dataset}/visual_scenes/evaluation_metrics.json
 
   # ------------------------------------------------ the comparison (issue 5): `dvc repro compare_summary`
   compare_goals:

@@ -428,6 +428,53 @@
     type: matplotlib.MatplotlibDataset
     filepath: data/08_reporting/{dataset}/visual/evaluation_mode_confusion.png
 
+# ---------------------------------------------------------------- evaluate_visual_scenes
+# The visual policy on evaluate_visual's training goals again, in changed scenes (distractors).
+"{dataset}.visual_scenes_video_dir":
+  type: cbet_pipeline.datasets.paths.LocalPathDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  filepath: data/08_reporting/{dataset}/visual_scenes/videos
+
+"{dataset}.visual_scenes_videos":
+  type: cbet_pipeline.datasets.tracking.ArtifactFolderDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  artifact_path: videos
+
+"{dataset}.visual_scenes_metrics":
+  type: json.JSONDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  filepath: data/08_reporting/{dataset}/visual_scenes/evaluation_metrics.json
+
+"{dataset}.visual_scenes_mlflow_metrics":
+  type: kedro_mlflow.io.metrics.MlflowMetricsHistoryDataset
+  prefix: ""
+
+"{dataset}.visual_scenes_rollouts":
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  dataset:
+    type: pandas.CSVDataset
+    filepath: data/08_reporting/{dataset}/visual_scenes/evaluation_rollouts.csv
+    save_args:
+      index: false
+
+"{dataset}.visual_scenes_tables":
+  type: kedro_mlflow.io.artifacts.MlflowArtifactDataset
+  metadata:
+    kedro-viz:
+      layer: reporting
+  dataset:
+    type: text.TextDataset
+    filepath: data/08_reporting/{dataset}/visual_scenes/evaluation_tables.md
+
 # ---------------------------------------------------------------- compare (issue 5)
 "{dataset}.compare_goal_sets":
   type: json.JSONDataset

@@ -26,6 +26,7 @@ from cbet_pipeline.pipelines.compare.pipeline import (
     create_visual_summary_pipeline,
 )
 from cbet_pipeline.pipelines.evaluate.pipeline import create_visual_pipeline as create_evaluate_visual
+from cbet_pipeline.pipelines.evaluate.pipeline import create_visual_scenes_pipeline
 from cbet_pipeline.pipelines.train.pipeline import create_visual_pipeline as create_train_visual
 
 
@@ -39,6 +40,10 @@ def _visual(d: DatasetDescription) -> bool:
 
 def _visual_rollouts(d: DatasetDescription) -> bool:
     return d.has_simulator and bool(d.cameras)
+
+
+def _visual_scenes(d: DatasetDescription) -> bool:
+    return d.has_simulator and bool(d.cameras) and bool(d.require_simulator().env_options)
 
 
 def _always(d: DatasetDescription) -> bool:
@@ -56,6 +61,7 @@ STAGES: dict[str, tuple[Callable[[], Pipeline], Callable[[DatasetDescription], b
     "encode": (encode.create_pipeline, _visual),
     "train_visual": (create_train_visual, _visual),
     "evaluate_visual": (create_evaluate_visual, _visual_rollouts),
+    "evaluate_visual_scenes": (create_visual_scenes_pipeline, _visual_scenes),
     "compare_goals": (create_goals_pipeline, _rollouts),
     **{f"compare_{m}": ((lambda m=m: create_method_pipeline(m)), _rollouts) for m in compare.METHODS},
     "compare_summary": (create_summary_pipeline, _rollouts),

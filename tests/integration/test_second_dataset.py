@@ -226,7 +226,7 @@ def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project):
     _run(
         root,
         "kitchen_visual",
-        ["collect", "ingest", "bins", "encode", "train_visual", "evaluate_visual"],
+        ["collect", "ingest", "bins", "encode", "train_visual", "evaluate_visual", "evaluate_visual_scenes"],
         params={},
     )
     episodes = read_table(root / "data/02_intermediate/kitchen_visual/episodes.parquet")
@@ -258,3 +258,8 @@ def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project):
     assert [g["kind"] for g in goals["goals"]] == ["microwave_door"]
     tables = (root / "data/08_reporting/kitchen_visual/visual/evaluation_mode_confusion.md").read_text()
     assert "## heldout: goal kind" in tables and "| microwave_door |" in tables  # the paper's Table 4 row
+    # the same training goals again with two distractors in the kitchen
+    scenes = json.loads(
+        (root / "data/08_reporting/kitchen_visual/visual_scenes/evaluation_metrics.json").read_text()
+    )
+    assert 0.0 <= scenes["distractors2_knobs_goal_score"] <= 1.0 and "heldout_goal_score" not in scenes

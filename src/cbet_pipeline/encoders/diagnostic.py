@@ -50,7 +50,10 @@ def _agreement(
     n_xy = neighbour_states[..., dims].reshape(*neighbour_states.shape[:2], -1, k)
     position = (np.linalg.norm(q_xy - n_xy, axis=-1) <= tolerance).all(axis=-1)
     # and outcome by outcome (the kitchen: each task's state, the paper's failure analysis)
-    each = {f"{name}_agreement": float((q_out[..., a] == n_out[..., a]).mean()) for a, name in enumerate(task.outcome_names)}
+    each = {
+        f"{name}_agreement": float((q_out[..., a] == n_out[..., a]).mean())
+        for a, name in enumerate(task.outcome_names)
+    }
     return {
         "in_target_agreement": float(status.mean()),
         "position_agreement": float(position.mean()),

@@ -42,6 +42,8 @@ log = logging.getLogger(__name__)
 
 HELDOUT, TRAIN, UNCONDITIONAL, SCRIPTED = "heldout", "train", "unconditional", "scripted"
 GOAL_SET_SPLITS = {HELDOUT: VALIDATION, TRAIN: TRAIN_SPLIT}  # goal set -> the split its episodes come from
+# a run of rollouts: (name, goal set name, conditioned, rollouts per goal, the simulator's env options)
+Run = tuple[str, str, bool, int, dict[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -63,8 +65,8 @@ class EvaluateConfig:
     )
     num_threads: int = 2  # torch threads of the policy (in this process): fixed, so runs repeat bit for bit
     # Scenes changed at evaluation only, by name: the simulator's env options for each (the
-    # kitchen's {"distractors": 2}). The training goals (or the held-out ones without
-    # `train_reference`) are rolled out again in each, as `<name>_...` metrics.
+    # kitchen's {"distractors": 2}); `evaluate_in_scenes` rolls a goal set out in each, as
+    # `<name>_...` metrics (the evaluate stages themselves leave them alone).
     scene_variants: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -165,7 +167,7 @@ def evaluate_goal_conditioned(
     if goal_sets is None:  # saved goal sets (the evaluate stage's, a comparison's) are used as they are
         goal_sets = select_goal_sets(task, steps, episodes, config.num_goals, policy.goal_length, config.seed)
     # (name, goal set, conditioned, rollouts per goal, env options)
-    runs = [(HELDOUT, HELDOUT, True, config.rollouts_per_goal, {})]
+    runs: list[Run] = [(HELDOUT, HELDOUT, True, config.rollouts_per_goal, {})]
     if config.train_reference:
         runs.append((TRAIN, TRAIN, True, config.rollouts_per_goal, {}))
     if config.unconditional_reference:
@@ -173,15 +175,61 @@ def evaluate_goal_conditioned(
         runs.append(
             (UNCONDITIONAL, HELDOUT, False, config.rollouts_per_goal if per_goal is None else per_goal, {})
         )
-    for variant, options in config.scene_variants.items():
-        task.require_simulator().check_env_options(options)
-        runs.append(
-            (variant, TRAIN if config.train_reference else HELDOUT, True, config.rollouts_per_goal, options)
+    results, metrics = _roll_out(policy, task, episodes, goal_sets, runs, config, video_dir, observations)
+    if config.scripted_reference and task.require_simulator().scripted_play is not None:
+        scripted = scripted_reference(task, goal_sets[HELDOUT], episodes, config)
+        metrics.update(
+            summarize(scripted, task.num_modes, prefix=SCRIPTED, outcome_metrics=task.outcome_metrics)
         )
+        if goal_sets[HELDOUT].kind is not None:
+            metrics.update(kind_metrics(scripted, goal_sets[HELDOUT].kinds, prefix=SCRIPTED))
+    log.info(
+        "%s: heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
+        task.name,
+        metrics["heldout_goal_score"],
+        metrics.get("train_goal_score", float("nan")),
+        metrics.get("unconditional_goal_score", float("nan")),
+        metrics["env_steps_per_s"],
+    )
+    return EvaluationReport(task, metrics, goal_sets, results, {name: goal for name, goal, *_ in runs})
+
+
+def evaluate_in_scenes(
+    policy: RolloutPolicy,
+    task: DatasetDescription,
+    episodes: pa.Table,
+    goal_set: GoalSet,
+    config: EvaluateConfig,
+    video_dir: str | Path | None = None,
+    observations: np.ndarray | RowSource | None = None,
+) -> EvaluationReport:
+    """Roll the policy out on `goal_set` once in each of `config.scene_variants` (the paper's
+    distractors: the kitchen's `{"distractors": 2}`), `<variant>_...` metrics each: how much
+    of what it does in the recorded scene survives a changed one."""
+    if not config.scene_variants:
+        raise ValueError("evaluate_in_scenes needs scene_variants (name -> the simulator's env options)")
+    simulator = task.require_simulator()
+    for options in config.scene_variants.values():
+        simulator.check_env_options(options)
+    if video_dir is not None and Path(video_dir).exists():
+        shutil.rmtree(video_dir)
+    torch.set_num_threads(config.num_threads)
+    runs: list[Run] = [(name, TRAIN, True, config.rollouts_per_goal, dict(options))
+                       for name, options in config.scene_variants.items()]  # fmt: skip
+    goal_sets = {TRAIN: goal_set}
+    results, metrics = _roll_out(policy, task, episodes, goal_sets, runs, config, video_dir, observations)
+    log.info("%s in changed scenes: %s", task.name,
+             ", ".join(f"{name}_goal_score={metrics[f'{name}_goal_score']:.3f}" for name, *_ in runs))  # fmt: skip
+    return EvaluationReport(task, metrics, goal_sets, results, {name: goal for name, goal, *_ in runs})
+
+
+def _roll_out(policy: RolloutPolicy, task: DatasetDescription, episodes: pa.Table, goal_sets: dict[str, GoalSet],
+              runs: list[Run], config: EvaluateConfig, video_dir: str | Path | None,
+              observations: np.ndarray | RowSource | None) -> tuple[dict[str, RolloutResult], dict[str, float]]:  # fmt: skip
+    """Every run in one pool of the simulator's workers (one start-up for all): results and metrics."""
     results: dict[str, RolloutResult] = {}
     metrics: dict[str, float] = {}
     rollouts = max(len(goal_sets[goal_name]) * per_goal for _, goal_name, _, per_goal, _ in runs)
-    # one start-up of the simulator's workers for every goal set
     with EnvPool(task.require_simulator(), max(1, min(config.workers, rollouts))) as pool:
         for name, goal_name, conditioned, rollouts_per_goal, options in runs:
             videos = Path(video_dir) / name if video_dir and config.videos else None
@@ -224,22 +272,7 @@ def evaluate_goal_conditioned(
     total_steps = sum(r.total_env_steps for r in results.values())
     total_wall = sum(r.wall_s for r in results.values())
     metrics["env_steps_per_s"] = total_steps / total_wall if total_wall > 0 else float("nan")
-    if config.scripted_reference and task.require_simulator().scripted_play is not None:
-        scripted = scripted_reference(task, goal_sets[HELDOUT], episodes, config)
-        metrics.update(
-            summarize(scripted, task.num_modes, prefix=SCRIPTED, outcome_metrics=task.outcome_metrics)
-        )
-        if goal_sets[HELDOUT].kind is not None:
-            metrics.update(kind_metrics(scripted, goal_sets[HELDOUT].kinds, prefix=SCRIPTED))
-    log.info(
-        "%s: heldout_goal_score=%.3f train_goal_score=%.3f unconditional(goal removed)=%.3f env_steps/s=%.0f",
-        task.name,
-        metrics["heldout_goal_score"],
-        metrics.get("train_goal_score", float("nan")),
-        metrics.get("unconditional_goal_score", float("nan")),
-        metrics["env_steps_per_s"],
-    )
-    return EvaluationReport(task, metrics, goal_sets, results, {name: goal for name, goal, *_ in runs})
+    return results, metrics
 
 
 def scripted_reference(task: DatasetDescription, goal_set: GoalSet, episodes: pa.Table,

@@ -19,6 +19,7 @@ from cbet_pipeline.evaluation.run import (
     TRAIN,
     EvaluateConfig,
     evaluate_goal_conditioned,
+    evaluate_in_scenes,
     select_goal_sets,
 )
 from cbet_pipeline.metrics import json_metrics
@@ -96,3 +97,22 @@ def _evaluate(task, policy, steps, episodes, goal_sets, video_dir, config: Evalu
         ),
         video_dir,  # the catalog's dataset logs its videos to the run
     )
+
+
+def evaluate_visual_policy_in_scenes(
+    task: DatasetDescription,
+    policy: VisualPolicy,
+    tables: PlayTables,
+    features: pa.Table,
+    feature_maps: FeatureMaps,
+    train_goals: GoalSet,
+    video_dir: Path,
+    config: EvaluateConfig,
+):
+    """The visual policy on evaluate_visual's training goals again, in each changed scene."""
+    observations = policy.observation_rows_of(features, tables.steps, feature_maps)
+    report = evaluate_in_scenes(policy, task, tables.episodes, train_goals, config, video_dir, observations)
+    tables_md = report.confusion_markdown()
+    log.info("%s in changed scenes, by goal condition:\n%s", task.name, tables_md)
+    metrics = report.metrics
+    return json_metrics(metrics), mlflow_metrics(metrics), report.rollouts_frame(), tables_md, video_dir

@@ -7,6 +7,7 @@ from cbet_pipeline.pipelines.evaluate.nodes import (
     evaluate_config,
     evaluate_policy,
     evaluate_visual_policy,
+    evaluate_visual_policy_in_scenes,
     select_goals,
 )
 
@@ -87,6 +88,42 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
                     "visual_evaluation_videos",
                 ],
                 name="evaluate_visual_cbet",
+            ),
+        ]
+    )
+
+
+def create_visual_scenes_pipeline(**kwargs) -> Pipeline:
+    """`evaluate_visual_scenes`: the visual policy on evaluate_visual's training goals again in
+    each changed scene of `evaluate_visual_scenes.scene_variants` (the kitchen's distractors)."""
+    return Pipeline(
+        [
+            Node(
+                evaluate_config,
+                inputs="params:evaluate_visual_scenes",
+                outputs="evaluate_visual_scenes_config",
+                name="parse_evaluate_visual_scenes_config",
+            ),
+            Node(
+                evaluate_visual_policy_in_scenes,
+                inputs=[
+                    "dataset_description",
+                    "visual_cbet_policy",
+                    "play_tables",
+                    "step_features",
+                    "step_feature_maps",
+                    "visual_train_goal_set",
+                    "visual_scenes_video_dir",
+                    "evaluate_visual_scenes_config",
+                ],  # fmt: skip
+                outputs=[
+                    "visual_scenes_metrics",
+                    "visual_scenes_mlflow_metrics",
+                    "visual_scenes_rollouts",
+                    "visual_scenes_tables",
+                    "visual_scenes_videos",
+                ],
+                name="evaluate_visual_cbet_in_scenes",
             ),
         ]
     )
