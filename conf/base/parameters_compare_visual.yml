@@ -135,17 +135,17 @@ kitchen_visual:
       seeds: [0, 1]             # the issue's 2
       parallel_seeds: 2
       goal_length: 10           # the visual recipe's (parameters_train_visual.yml)
-      num_goals: 20
+      num_goals: 16             # evaluate_visual's: the paper's trials per conditional at 5 rollouts per goal
       goal_seed: 0
       evaluate:
-        rollouts_per_goal: 2
-        max_steps: 600
+        rollouts_per_goal: 5
+        max_steps: 300
         workers: 2
         videos: 1
         camera_size: 96         # the recorded frame size the encoders were trained on
-        train_reference: false
+        train_reference: true   # the paper's tables condition on its play (the training goals)
       optimization:
-        epochs: 12              # the visual recipe's (parameters_train_visual.yml)
+        epochs: 10              # the visual recipe's (parameters_train_visual.yml)
         validation_batches: 20
     methods:
       cbet:
