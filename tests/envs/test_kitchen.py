@@ -37,9 +37,11 @@ from cbet_pipeline.envs.kitchen.env import (
     task_completion,
 )
 from cbet_pipeline.envs.kitchen.metrics import goal_score, goal_selectivity, is_goal, outcome_metrics
+from cbet_pipeline.envs.kitchen.protocol import paper_tables
 from cbet_pipeline.envs.pool import EnvPool, EnvSpec
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.envs.rendering import mujoco
+from cbet_pipeline.evaluation.metrics import outcomes_by_kind
 from cbet_pipeline.recording import RecordingError, read_episode
 from studies.kitchen_primitives import all_primitives
 from tests.conftest import damaged_copy
@@ -279,3 +281,24 @@ def test_an_env_pool_builds_the_scene_an_evaluation_asks_for_and_refuses_unknown
         assert obs.shape == (1, 89)
         with pytest.raises(ValueError, match=r"takes the env options \['distractors'\], not \['lights'\]"):
             pool.load([EnvSpec(0, 1)], camera_size=32, max_steps=5, options={"lights": 0})
+
+
+def test_the_papers_tables_count_successes_per_conditional_and_each_task_of_a_pair():
+    names = dataset_description("kitchen_visual").outcome_names
+    col = {n: i for i, n in enumerate(names)}
+    kinds, goal, done, score = [], [], [], []
+    for kind, goal_tasks, outcomes in (
+        ("oven_door", ["hinge_cabinet"], [["hinge_cabinet"], []]),
+        (
+            "oven_then_pot",
+            ["hinge_cabinet", "kettle"],
+            [["hinge_cabinet", "kettle"], ["kettle", "microwave"]],
+        ),
+    ):
+        for got in outcomes:
+            g, o = np.zeros(len(names)), np.zeros(len(names))
+            g[[col[t] for t in goal_tasks]], o[[col[t] for t in got]] = 1, 1
+            kinds.append(kind), goal.append(g), done.append(o), score.append(float((g * o).sum()))
+    tables = paper_tables(outcomes_by_kind(kinds, np.array(goal), np.array(done), np.array(score), names))
+    assert "| oven_door | 1/2 | 9/10 |" in tables and "| cumulative | 1/2 | 24/50 |" in tables
+    assert "| oven_then_pot | (1, 2)/2 | (5, 4)/10 |" in tables and "| tasks per run | 1.50 | 1.1 |" in tables

@@ -88,14 +88,23 @@ def condition_outcomes(result: RolloutResult, goal_kinds: list[str]) -> pd.DataF
     visual kitchen's single-task kinds read as the paper's Table 4 (successes of trials), its
     long-horizon kinds as Table 5 (each task of the pair, tasks per run)."""
     kind = np.asarray(goal_kinds, dtype=object)[result.goal_index]
+    return outcomes_by_kind(kind, result.goal_outcome, result.outcome, result.score, result.outcome_names)
+
+
+def outcomes_by_kind(kind: np.ndarray, goal_outcome: np.ndarray, outcome: np.ndarray, score: np.ndarray,
+                     outcome_names: tuple[str, ...]) -> pd.DataFrame:  # fmt: skip
+    """`condition_outcomes` from per-rollout arrays (each rollout's goal kind [N], goal outcome and
+    outcome [N, A], score [N]): what a saved rollouts table gives back."""
+    kind, score = np.asarray(kind, dtype=object), np.asarray(score, np.float64)
+    wanted_all, done_all = np.asarray(goal_outcome) > 0, np.asarray(outcome) > 0
     rows = []
-    for k in dict.fromkeys(goal_kinds):
+    for k in dict.fromkeys(kind.tolist()):
         sel = kind == k
-        wanted = (result.goal_outcome[sel] > 0).any(axis=0)
-        done = ((result.outcome[sel] > 0) & (result.goal_outcome[sel] > 0)).sum(axis=0)
+        wanted = wanted_all[sel].any(axis=0)
+        done = (done_all[sel] & wanted_all[sel]).sum(axis=0)
         rows.append({"kind": k, "rollouts": int(sel.sum()),
-                     **{name: int(done[a]) for a, name in enumerate(result.outcome_names) if wanted[a]},
-                     "score_sum": float(result.score[sel].sum()), "score": float(result.score[sel].mean())})  # fmt: skip
+                     **{name: int(done[a]) for a, name in enumerate(outcome_names) if wanted[a]},
+                     "score_sum": float(score[sel].sum()), "score": float(score[sel].mean())})  # fmt: skip
     table = pd.DataFrame(rows).set_index("kind")
     counts = [c for c in table.columns if c not in ("rollouts", "score_sum", "score")]
     table[counts] = table[counts].fillna(0).astype(int)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+import pandas as pd
 
 from cbet_pipeline.envs.kitchen.env import TASKS, task_completion
 from cbet_pipeline.envs.task import GoalKind
@@ -51,3 +52,43 @@ LONG_HORIZON_KINDS = (
     GoalKind("pot_then_microwave", window_end=episode_that_did(("kettle", "microwave"))),
 )
 PAPER_GOAL_KINDS = SINGLE_TASK_KINDS + LONG_HORIZON_KINDS
+
+
+# The paper's multimodal C-BeT on its real kitchen (successes of trials; Table 5: each task of the pair)
+PAPER_SINGLE_TASK = {"knobs": (3, 20), "oven_door": (9, 10), "microwave_door": (7, 10), "pot": (5, 10)}
+PAPER_LONG_HORIZON = {
+    "oven_then_pot": (5, 4, 10),
+    "microwave_then_oven": (8, 8, 10),
+    "pot_then_microwave": (4, 4, 10),
+}
+_PAIR_TASKS = {  # outcome columns (TASK_NAMES) of each pair, in its order
+    "oven_then_pot": ("hinge_cabinet", "kettle"),
+    "microwave_then_oven": ("microwave", "hinge_cabinet"),
+    "pot_then_microwave": ("kettle", "microwave"),
+}
+
+
+def paper_tables(by_kind: pd.DataFrame) -> str:
+    """Tables 4 and 5 in the paper's form (successes/trials; (first, second)/trials, tasks per
+    run) from `evaluation.metrics.outcomes_by_kind`'s table, the paper's multimodal C-BeT beside."""
+    single = [k.name for k in SINGLE_TASK_KINDS if k.name in by_kind.index]
+    lines = ["| single task | ours | paper (multimodal C-BeT) |", "|---|---|---|"]
+    for kind in single:
+        row = by_kind.loc[kind]
+        lines.append(
+            f"| {kind} | {row['score_sum']:.0f}/{int(row['rollouts'])} | {'/'.join(map(str, PAPER_SINGLE_TASK[kind]))} |"
+        )
+    if single:
+        done, trials = by_kind.loc[single, "score_sum"].sum(), by_kind.loc[single, "rollouts"].sum()
+        lines.append(f"| cumulative | {done:.0f}/{trials} | 24/50 |")
+    pairs = [k.name for k in LONG_HORIZON_KINDS if k.name in by_kind.index]
+    lines += ["", "| long horizon | ours | paper (multimodal C-BeT) |", "|---|---|---|"]
+    for kind in pairs:
+        row = by_kind.loc[kind]
+        first, second = (int(row.get(t, 0)) for t in _PAIR_TASKS[kind])
+        a, b, n = PAPER_LONG_HORIZON[kind]
+        lines.append(f"| {kind} | ({first}, {second})/{int(row['rollouts'])} | ({a}, {b})/{n} |")
+    if pairs:
+        per_run = by_kind.loc[pairs, "score_sum"].sum() / by_kind.loc[pairs, "rollouts"].sum()
+        lines.append(f"| tasks per run | {per_run:.2f} | 1.1 |")
+    return "\n".join(lines) + "\n"
