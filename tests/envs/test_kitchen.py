@@ -302,3 +302,20 @@ def test_the_papers_tables_count_successes_per_conditional_and_each_task_of_a_pa
     tables = paper_tables(outcomes_by_kind(kinds, np.array(goal), np.array(done), np.array(score), names))
     assert "| oven_door | 1/2 | 9/10 |" in tables and "| cumulative | 1/2 | 24/50 |" in tables
     assert "| oven_then_pot | (1, 2)/2 | (5, 4)/10 |" in tables and "| tasks per run | 1.50 | 1.1 |" in tables
+
+
+def test_envs_of_one_scene_share_a_renderer_and_each_draws_its_own_state():
+    """A rollout worker holds up to 40 kitchen envs: one GL context each ran it out of memory."""
+    a, b = (KitchenEnv(camera_size=48, cameras=("front_left",)) for _ in range(2))
+    try:
+        a.reset(seed=0)
+        b.reset(seed=0)
+        b.data.qpos[list(TASK_QPOS["microwave"])] = TASK_GOALS["microwave"]
+        mujoco.mj_forward(b.model, b.data)
+        frame_a, frame_b = a.render_camera("front_left"), b.render_camera("front_left")
+        assert a._renderer is b._renderer
+        assert (np.abs(frame_a.astype(int) - frame_b).max(-1) > 30).sum() > 20  # b's open microwave
+        np.testing.assert_array_equal(a.render_camera("front_left"), frame_a)  # and a's own state again
+    finally:
+        a.close()
+        b.close()

@@ -56,3 +56,22 @@ def make_small_frame_renderer(model: mujoco.MjModel, height: int, width: int) ->
     ):
         renderer.scene.flags[flag] = 0
     return renderer
+
+
+# this process's renderers shared by every model of one scene: (scene key, height, width) -> renderer
+_shared_renderers: dict[tuple[object, int, int], mujoco.Renderer] = {}
+
+
+def shared_small_frame_renderer(
+    model: mujoco.MjModel, height: int, width: int, scene: object
+) -> mujoco.Renderer:
+    """One small-frame renderer per process for every model compiled from the same `scene` (a
+    key the caller gives: the same XML and changes). A renderer holds a GL context and its
+    buffers, about 250 MB under Mesa for Franka Kitchen: a worker with 40 envs ran out of
+    memory with one each. `update_scene(data)` reads the renderer's model beside another
+    env's data, which is right when the models are the same scene. The process keeps it."""
+    key = (scene, height, width)
+    renderer = _shared_renderers.get(key)
+    if renderer is None:
+        renderer = _shared_renderers[key] = make_small_frame_renderer(model, height, width)
+    return renderer

@@ -19,7 +19,7 @@ import gymnasium as gym
 import gymnasium_robotics
 import numpy as np
 
-from cbet_pipeline.envs.rendering import make_small_frame_renderer, mujoco
+from cbet_pipeline.envs.rendering import mujoco, shared_small_frame_renderer
 
 gym.register_envs(gymnasium_robotics)
 
@@ -281,7 +281,11 @@ class KitchenEnv:
     # ------------------------------------------------------------- rendering
     def _ensure_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
-            self._renderer = make_small_frame_renderer(self.model, self.camera_size, self.camera_size)
+            # one per process for the scene: each env's data is drawn through it
+            scene = ("FrankaKitchen-v1", self.config.distractors)
+            self._renderer = shared_small_frame_renderer(
+                self.model, self.camera_size, self.camera_size, scene
+            )
         return self._renderer
 
     def render_camera(self, camera: str) -> np.ndarray:
@@ -296,7 +300,5 @@ class KitchenEnv:
         return {name: self.render_camera(name) for name in self.cameras}
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._renderer = None  # the process's shared renderer outlives the env
         self.env.close()
