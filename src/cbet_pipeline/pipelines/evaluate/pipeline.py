@@ -11,6 +11,14 @@ from cbet_pipeline.pipelines.evaluate.nodes import (
     select_goals,
 )
 
+# what both visual evaluations read first: the policy, the play and the encoded frames
+VISUAL_POLICY_INPUTS = [
+    "dataset_description",
+    "visual_cbet_policy",
+    "play_tables",
+    "step_features",
+    "step_feature_maps",
+]
 REPORTS = [
     "evaluation_rollouts",
     "evaluation_mode_confusion",
@@ -71,11 +79,7 @@ def create_visual_pipeline(**kwargs) -> Pipeline:
             Node(
                 evaluate_visual_policy,
                 inputs=[
-                    "dataset_description",
-                    "visual_cbet_policy",
-                    "play_tables",
-                    "step_features",
-                    "step_feature_maps",
+                    *VISUAL_POLICY_INPUTS,
                     "visual_heldout_goal_set",
                     "visual_train_goal_set",
                     "visual_evaluation_video_dir",
@@ -107,11 +111,7 @@ def create_visual_scenes_pipeline(**kwargs) -> Pipeline:
             Node(
                 evaluate_visual_policy_in_scenes,
                 inputs=[
-                    "dataset_description",
-                    "visual_cbet_policy",
-                    "play_tables",
-                    "step_features",
-                    "step_feature_maps",
+                    *VISUAL_POLICY_INPUTS,
                     "visual_train_goal_set",
                     "visual_scenes_video_dir",
                     "evaluate_visual_scenes_config",
