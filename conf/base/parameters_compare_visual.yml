@@ -140,6 +140,7 @@ kitchen_visual:
       evaluate:
         rollouts_per_goal: 5
         max_steps: 300
+        stop_at_goal: true
         workers: 2
         videos: 1
         camera_size: 96         # the recorded frame size the encoders were trained on

@@ -33,6 +33,8 @@ kitchen_visual:
     num_goals: 16
     rollouts_per_goal: 5
     max_steps: 300             # a conditional is one or two tasks: about 100-220 steps of play
+    stop_at_goal: true         # a rollout ends once its goal's tasks are done: the same score, fewer frames
+    outcome_videos: true       # one success and one failure per conditional, from the frames the policy saw
     workers: 2
     videos: 2
     camera_size: 96            # the recorded frame size the encoders were trained on

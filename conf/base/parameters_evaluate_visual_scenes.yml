@@ -5,6 +5,7 @@ kitchen_visual:
   evaluate_visual_scenes:
     rollouts_per_goal: 5        # evaluate_visual's: knobs 20 trials, the others 10
     max_steps: 300
+    stop_at_goal: true
     workers: 2
     videos: 2
     camera_size: 96

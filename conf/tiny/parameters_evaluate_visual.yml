@@ -18,5 +18,7 @@ kitchen_visual:
     num_goals: 1
     rollouts_per_goal: 1
     max_steps: 10
+    stop_at_goal: true
+    outcome_videos: true
     videos: 1
     camera_size: 48

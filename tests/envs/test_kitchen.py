@@ -41,8 +41,11 @@ from cbet_pipeline.envs.kitchen.protocol import paper_tables
 from cbet_pipeline.envs.pool import EnvPool, EnvSpec
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.envs.rendering import mujoco
+from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.metrics import outcomes_by_kind
+from cbet_pipeline.evaluation.rollout import run_rollouts, write_outcome_videos
 from cbet_pipeline.recording import RecordingError, read_episode
+from cbet_pipeline.recording.video import check_video
 from studies.kitchen_primitives import all_primitives
 from tests.conftest import damaged_copy
 
@@ -319,3 +322,47 @@ def test_envs_of_one_scene_share_a_renderer_and_each_draws_its_own_state():
     finally:
         a.close()
         b.close()
+
+
+class _RecordedActions:
+    """Plays a recording's actions open-loop: from the recording's seed the env repeats it bit for bit."""
+
+    goal_length, conditioning, label_dim, cameras = 1, "goal", 0, ("front_left",)
+
+    def __init__(self, actions: np.ndarray):
+        self.actions, self.t = actions, 0
+
+    def seed(self, seed: int) -> None: ...
+
+    def reset(self, num_envs: int = 1) -> None:
+        self.t = 0
+
+    def act_batch(self, observations, goals=None, labels=None, images=None, active=None) -> np.ndarray:
+        self.t += 1
+        return self.actions[None, self.t - 1]
+
+
+def test_a_rollout_stopped_at_its_goal_ends_the_step_the_goals_tasks_are_done_and_is_filmed(kitchen_recording,
+                                                                                            tmp_path):  # fmt: skip
+    episode = read_episode(kitchen_recording / "episode_000000", load_frames=False)
+    done = task_completion(episode.state)
+    both = int(
+        np.flatnonzero(done[:, [TASKS.index("microwave"), TASKS.index("light switch")]].all(axis=1))[0]
+    )
+    goals = GoalSet("train", [0], ["episode_000000"], [episode.metadata["seed"]], episode.state[None, -1:],
+                    done[None, -1], [-1], episode.state[None, 0])  # fmt: skip
+    kitchen = dataset_description("kitchen")
+    length = len(episode.action) - 1
+    result = run_rollouts(_RecordedActions(episode.action), goals, kitchen, rollouts_per_goal=1, max_steps=length,
+                          workers=1, progress=False, stop_at_goal=True, camera_size=32,
+                          frame_store=tmp_path / "frames.npy")  # fmt: skip
+    assert both < length and result.steps.tolist() == [both] and result.score.tolist() == [2.0]
+    (video,) = write_outcome_videos(result, kitchen, None, tmp_path / "frames.npy", tmp_path / "videos")
+    assert (
+        video.name == "all_success_rollout_0000.mp4"
+        and check_video(video, both + 1, size=(32, 32)) == both + 1
+    )
+    with pytest.raises(ValueError, match="stop_at_goal needs outcomes that stay reached"):
+        run_rollouts(
+            _RecordedActions(episode.action), goals, dataset_description("blockpush"), stop_at_goal=True
+        )

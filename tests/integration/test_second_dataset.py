@@ -26,6 +26,7 @@ from cbet_pipeline.models.bins import ActionBins
 from cbet_pipeline.pipeline_registry import stage_pipeline
 from cbet_pipeline.policy import Policy, VisualPolicy, load_policy
 from cbet_pipeline.recording import read_episode
+from cbet_pipeline.recording.video import check_video
 from studies import embedding_probe
 from tests.conftest import PROJECT_ROOT, mlflow_tracking_uri
 from tests.kitchen_minari import write_franka_kitchen_minari
@@ -258,6 +259,10 @@ def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project):
     assert [g["kind"] for g in goals["goals"]] == ["microwave_door"]
     tables = (root / "data/08_reporting/kitchen_visual/visual/evaluation_mode_confusion.md").read_text()
     assert "## heldout: goal kind" in tables and "| microwave_door |" in tables  # the paper's Table 4 row
+    # what the policy saw in its failure, both cameras side by side (no success in 10 steps)
+    outcomes = root / "data/08_reporting/kitchen_visual/visual/videos/heldout/outcomes"
+    assert sorted(p.name for p in outcomes.iterdir()) == ["microwave_door_failure_rollout_0000.mp4"]
+    assert check_video(outcomes / "microwave_door_failure_rollout_0000.mp4", 11, size=(96, 48)) == 11
     # the same training goals again with two distractors in the kitchen
     scenes = json.loads(
         (root / "data/08_reporting/kitchen_visual/visual_scenes/evaluation_metrics.json").read_text()

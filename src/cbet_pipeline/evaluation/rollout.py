@@ -11,7 +11,9 @@ Per step
     so slot i of the policy's history is env i for the whole run. Actions for finished envs
     are ignored (zeroed, and those envs are not stepped).
 
-An env finishes when it terminates (block push: both blocks in distinct targets) or after `max_steps`.
+An env finishes when it terminates (block push: both blocks in distinct targets) or after `max_steps`;
+with `stop_at_goal`, also once it has done everything its goal asks (for outcomes that stay
+reached once reached, the kitchen's tasks: the rest of the run could not change its score).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from cbet_pipeline.envs.pool import EnvPool, EnvSpec
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.progress import progress as progress_bar
+from cbet_pipeline.recording.video import VideoWriter
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -199,6 +202,50 @@ def filmed_rollouts(n: int, count: int) -> np.ndarray:
     return ((2 * np.arange(count) + 1) * n) // (2 * max(count, 1))  # the middle of each of count equal parts
 
 
+def side_by_side(frames: np.ndarray) -> np.ndarray:
+    """[N, C, H, W, 3] frames of C cameras -> [N, H, C x W, 3], the cameras left to right."""
+    n, c, h, w, _ = frames.shape
+    return frames.transpose(0, 2, 1, 3, 4).reshape(n, h, c * w, 3)
+
+
+def write_outcome_videos(result: RolloutResult, task: DatasetDescription, kinds: list[str] | None,
+                         frame_store: str | Path, video_dir: str | Path) -> list[Path]:  # fmt: skip
+    """MP4s of one success (the goal's full score) and one failure per goal kind, from the
+    frames the policy saw (`run_rollouts(frame_store=...)`): what it did right and wrong on
+    each task, filmed only once the outcomes are known. `kinds` [goals]: each goal's kind
+    (None: one kind for all). Named `<kind>_<success|failure>_rollout_<i>.mp4`."""
+    frames = np.load(frame_store, mmap_mode="r")
+    if len(frames) != result.num_rollouts:
+        raise ValueError(
+            f"{frame_store} holds {len(frames)} rollouts' frames, the result {result.num_rollouts}"
+        )
+    if frames.shape[2] % 2 or frames.shape[3] % 2:
+        raise ValueError(f"frames of {frames.shape[2:4]} pixels: H.264 videos need even sizes")
+    full = result.score >= task.goal_scores(result.goal_outcome, result.goal_outcome)
+    fps = task.require_simulator().control_hz
+    kind_of = np.array(
+        ["all"] * result.num_rollouts if kinds is None else [kinds[g] for g in result.goal_index]
+    )
+    video_dir = Path(video_dir)
+    video_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for kind in dict.fromkeys(kind_of.tolist()):
+        for outcome, chosen in (("success", full), ("failure", ~full)):
+            rows = np.flatnonzero((kind_of == kind) & chosen)
+            if not len(rows):
+                continue
+            i = int(rows[0])
+            path = video_dir / f"{kind}_{outcome}_rollout_{i:04d}.mp4"
+            writer = VideoWriter(path, frames.shape[3], frames.shape[2], fps, codec="libx264", crf=18)
+            try:
+                for frame in frames[i, : int(result.steps[i]) + 1]:
+                    writer.write(np.ascontiguousarray(frame))
+            finally:
+                writer.close()
+            paths.append(path)
+    return paths
+
+
 def run_rollouts(
     policy: RolloutPolicy,
     goal_set: GoalSet,
@@ -216,6 +263,8 @@ def run_rollouts(
     goal_labels: np.ndarray | None = None,
     pool: EnvPool | None = None,
     env_options: dict[str, Any] | None = None,
+    stop_at_goal: bool = False,
+    frame_store: str | Path | None = None,
 ) -> RolloutResult:
     """Roll `policy` out `rollouts_per_goal` times from each goal's layout in `task`'s simulator
     and score the outcomes with `task`'s rules.
@@ -232,6 +281,11 @@ def run_rollouts(
     `pool`: running workers of `task`'s simulator to build the envs in (several runs share
     their start-up); without one, `min(workers, rollouts)` workers are started for this run.
     `env_options`: a scene change the simulator's `make_env` takes (the kitchen's distractors).
+    `stop_at_goal`: end an env's run at the step its goal's score is full (only for a dataset
+    whose outcomes, once reached, stay reached: the score is the same, the steps are saved).
+    `frame_store`: a visual policy's camera frames of every step, the cameras side by side, kept
+    in this `.npy` file [N, max_steps + 1, H, cameras x W, 3] (`write_outcome_videos` films
+    chosen rollouts from it after the run, when their outcomes are known).
     """
     simulator = task.require_simulator()
     if len(goal_set) == 0:
@@ -244,6 +298,8 @@ def run_rollouts(
         raise ValueError(
             f"policy expects goals of {policy.goal_length} frames, goal set has {goal_set.goal_length}"
         )
+    if stop_at_goal and not task.outcome_once_reached:
+        raise ValueError(f"stop_at_goal needs outcomes that stay reached; {task.name}'s are read at the end")
     n = len(goal_set) * rollouts_per_goal
     record_video_for = int(np.clip(record_video_for, 0, n))
     if record_video_for and video_dir is None:
@@ -282,6 +338,11 @@ def run_rollouts(
         pool.load(specs, camera_size, max_steps, cameras, env_options)
         obs, frames = pool.reset()
         setup_s = time.perf_counter() - start
+        store = None
+        if frame_store is not None and frames is not None:
+            store = np.lib.format.open_memmap(frame_store, mode="w+", dtype=np.uint8,
+                                              shape=(n, max_steps + 1, *side_by_side(frames).shape[1:]))  # fmt: skip
+            store[:, 0] = side_by_side(frames)
 
         def act(obs: np.ndarray) -> np.ndarray:
             images = {camera: frames[:, c] for c, camera in enumerate(cameras)} if cameras else None
@@ -293,6 +354,9 @@ def run_rollouts(
         trajectory[:, 0] = obs
         active = np.ones(n, dtype=bool)
         steps = np.zeros(n, dtype=np.int64)
+        goal_outcome = goal_set.outcome[goal_index]
+        full_score = task.goal_scores(goal_outcome, goal_outcome)
+        reached = np.asarray(task.outcomes(obs), dtype=np.float64)  # the most each outcome has reached
         policy_s, t_run = 0.0, 0
         loop_start = time.perf_counter()
         bar = progress_bar(
@@ -313,20 +377,27 @@ def run_rollouts(
                 )
             actions = np.where(active[:, None], actions, 0.0).astype(np.float32)
             obs, terminated, frames = pool.step(obs, actions, active)
+            if store is not None:
+                store[:, t + 1] = side_by_side(frames)
             steps += active
             trajectory[:, t + 1] = obs
             active &= ~terminated
+            if stop_at_goal:
+                reached = np.maximum(reached, task.outcomes(obs))
+                active &= ~((full_score > 0) & (task.goal_scores(reached, goal_outcome) >= full_score))
             t_run = t + 1
             bar.update()
             bar.set_postfix(active=int(active.sum()), refresh=False)
         bar.close()
+        if store is not None:
+            store.flush()
+            del store
         wall_s = time.perf_counter() - loop_start
         video_paths = [Path(p) for p in pool.close()]
 
     trajectory = trajectory[:, : t_run + 1]
     final_obs = trajectory[:, -1]
     outcome, first_reached = task.trajectory_outcomes(trajectory)
-    goal_outcome = goal_set.outcome[goal_index]
     result = RolloutResult(
         goal_index=goal_index,
         goal_mode=goal_set.mode[goal_index],

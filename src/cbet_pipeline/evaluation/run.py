@@ -3,9 +3,11 @@ metrics, tables and figures. Kedro's node only unpacks parameters and saves the 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import shutil
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -32,7 +34,7 @@ from cbet_pipeline.evaluation.metrics import (
     mode_confusion,
     summarize,
 )
-from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts
+from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts, write_outcome_videos
 from cbet_pipeline.metrics import markdown_rows
 from cbet_pipeline.policy import VisualPolicy
 from cbet_pipeline.processes import die_with_parent, spawn_context
@@ -63,6 +65,12 @@ class EvaluateConfig:
     scripted_reference: bool = (
         True  # and the scripted agent on the held-out goals (where the simulator has one)
     )
+    # End a rollout once its goal is fully done (datasets whose outcomes stay reached, the
+    # kitchen's): the same scores, fewer frames rendered.
+    stop_at_goal: bool = False
+    # A visual policy's conditioned runs also film one success and one failure per goal kind
+    # (`<run>/outcomes/` in the videos), from the frames it saw: chosen once outcomes are known.
+    outcome_videos: bool = False
     num_threads: int = 2  # torch threads of the policy (in this process): fixed, so runs repeat bit for bit
     # Scenes changed at evaluation only, by name: the simulator's env options for each (the
     # kitchen's {"distractors": 2}); `evaluate_in_scenes` rolls a goal set out in each, as
@@ -230,7 +238,12 @@ def _roll_out(policy: RolloutPolicy, task: DatasetDescription, episodes: pa.Tabl
     results: dict[str, RolloutResult] = {}
     metrics: dict[str, float] = {}
     rollouts = max(len(goal_sets[goal_name]) * per_goal for _, goal_name, _, per_goal, _ in runs)
-    with EnvPool(task.require_simulator(), max(1, min(config.workers, rollouts))) as pool:
+    with contextlib.ExitStack() as own:
+        pool = own.enter_context(EnvPool(task.require_simulator(), max(1, min(config.workers, rollouts))))
+        # a visual run's frames until its outcome videos are written (GBs: not in the catalog)
+        frames_dir = None
+        if config.outcome_videos and video_dir and policy.cameras:
+            frames_dir = Path(own.enter_context(tempfile.TemporaryDirectory(prefix="cbet-frames-")))
         for name, goal_name, conditioned, rollouts_per_goal, options in runs:
             videos = Path(video_dir) / name if video_dir and config.videos else None
             log.info(
@@ -247,6 +260,7 @@ def _roll_out(policy: RolloutPolicy, task: DatasetDescription, episodes: pa.Tabl
             labels = None
             if policy.conditioning == "label":
                 labels = goal_labels_of(goal_sets[goal_name], episodes, policy.label_dim)
+            store = frames_dir / f"{name}.npy" if frames_dir is not None and conditioned else None
             results[name] = run_rollouts(
                 policy,
                 goal_sets[goal_name],
@@ -263,7 +277,13 @@ def _roll_out(policy: RolloutPolicy, task: DatasetDescription, episodes: pa.Tabl
                 goal_labels=labels,
                 pool=pool,
                 env_options=options,
+                stop_at_goal=config.stop_at_goal,
+                frame_store=store,
             )
+            if store is not None:
+                write_outcome_videos(results[name], task, goal_sets[goal_name].kind, store,
+                                     Path(video_dir) / name / "outcomes")  # fmt: skip
+                store.unlink()
             metrics.update(
                 summarize(results[name], task.num_modes, prefix=name, outcome_metrics=task.outcome_metrics)
             )
