@@ -24,9 +24,9 @@ $(VENV)/.installed: pyproject.toml
 
 DATASET ?= blockpush
 # the stage the main job ends with: the fork road's main job is the visual chain (the paper's CARLA experiment)
-DEMO_STAGE = $(if $(filter fork,$(DATASET)),evaluate_visual,evaluate)
+DEMO_STAGE = $(if $(filter fork kitchen_visual,$(DATASET)),evaluate_visual,evaluate)
 
-demo: setup  ## the main job through DVC, then print the results; DATASET=kitchen for the kitchen, DATASET=fork for the fork road's visual chain
+demo: setup  ## the main job through DVC, then print the results; DATASET=kitchen for the kitchen, DATASET=fork or kitchen_visual for a visual chain (the fork road, the paper's kitchen from two cameras)
 	$(BIN)/dvc repro $(DEMO_STAGE)@$(DATASET)
 	$(BIN)/python -m cbet_pipeline.report --dataset $(DATASET)
 

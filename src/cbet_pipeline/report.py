@@ -10,6 +10,7 @@ from pathlib import Path
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.tracking.lineage import dataset_path
 
 # (catalog entry, title, metrics to show with their format)
@@ -98,6 +99,7 @@ OUTPUTS = [
     "visual_cbet_policy",
     "visual_evaluation_metrics",
     "visual_evaluation_video_dir",
+    "visual_scenes_metrics",
 ]
 
 
@@ -128,6 +130,10 @@ def main(argv: list[str] | None = None) -> int:
                 if key in metrics:  # None: undefined on this run (no rollout reached a mode)
                     value = "n/a" if metrics[key] is None else fmt.format(metrics[key])
                     print(f"  {key:<26} {value}")
+        tables = f"{args.dataset}.visual_evaluation_mode_confusion"
+        if dataset_description(args.dataset).kind_tables is not None and catalog.exists(tables):
+            print(f"\nevaluate_visual by goal kind, the benchmark's tables ({_where(catalog, tables)})\n")
+            print(catalog.load(tables))
         print("\nwhere the results are")
         for name in OUTPUTS:
             print(f"  {name:<26} {_where(catalog, f'{args.dataset}.{name}')}")

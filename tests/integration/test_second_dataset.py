@@ -20,6 +20,7 @@ from kedro.framework.project import pipelines
 from kedro.framework.session import KedroSession
 from kedro.framework.startup import bootstrap_project
 
+from cbet_pipeline import report
 from cbet_pipeline.data import column_to_numpy, read_table
 from cbet_pipeline.envs.registry import DATASETS, register_dataset
 from cbet_pipeline.models.bins import ActionBins
@@ -219,7 +220,7 @@ def test_fork_runs_the_visual_chain_and_its_comparison_on_camera_features(toy_pr
     assert probe["motion_lag"] == 1 and probe["validation_frames"] > 0 and probe["speed"]["mae"] > 0
 
 
-def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project):
+def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project, monkeypatch, capsys):
     """The paper's real-robot observation in Franka Kitchen: play of one task each, filmed from
     the two kitchen views, through collect -> ingest -> bins -> encode -> train_visual ->
     evaluate_visual; the policy reads both cameras' embeddings and the arm's angles, no object state."""
@@ -259,6 +260,12 @@ def test_the_visual_kitchen_runs_the_visual_chain_from_two_cameras(toy_project):
     assert [g["kind"] for g in goals["goals"]] == ["microwave_door"]
     tables = (root / "data/08_reporting/kitchen_visual/visual/evaluation_mode_confusion.md").read_text()
     assert "## heldout: goal kind" in tables and "| microwave_door |" in tables  # the paper's Table 4 row
+    assert "| cumulative | 0/1 | 24/50 |" in tables  # and in the paper's form, its figure beside
+    monkeypatch.chdir(root)  # what `make demo DATASET=kitchen_visual` prints after the chain: the tables too
+    capsys.readouterr()
+    assert report.main(["--env", "tiny", "--dataset", "kitchen_visual"]) == 0
+    printed = capsys.readouterr().out
+    assert "the benchmark's tables" in printed and "| cumulative | 0/1 | 24/50 |" in printed
     # what the policy saw in its failure, both cameras side by side (no success in 10 steps)
     outcomes = root / "data/08_reporting/kitchen_visual/visual/videos/heldout/outcomes"
     assert sorted(p.name for p in outcomes.iterdir()) == ["microwave_door_failure_rollout_0000.mp4"]

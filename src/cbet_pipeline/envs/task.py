@@ -16,9 +16,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 class SimulatorEnv(Protocol):
@@ -159,6 +162,9 @@ class DatasetDescription:
     import_episode: Callable[[str, dict[str, Any]], dict[str, Any]] | None = None
     # The kinds of evaluation goal, in turn; the default, the last frames of episodes that ended in a goal.
     goal_kinds: tuple[GoalKind, ...] = (EPISODE_END,)
+    # The goal kinds' outcomes table (`evaluation.metrics.outcomes_by_kind`) -> markdown in the
+    # form the dataset's benchmark reports it (the visual kitchen: the paper's Tables 4 and 5).
+    kind_tables: Callable[[pd.DataFrame], str] | None = None
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():

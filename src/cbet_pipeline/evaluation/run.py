@@ -122,6 +122,8 @@ class EvaluationReport:
                 table = condition_outcomes(result, goal_set.kinds)
                 parts.append(f"## {name}: goal kind (rows) vs the goal's outcomes completed (columns, rollouts)\n\n"
                              f"{markdown_table(table)}\n")  # fmt: skip
+                if self.task.kind_tables is not None:
+                    parts.append(f"### {name}, as the benchmark reports it\n\n{self.task.kind_tables(table)}")
             return "\n".join(parts)
         for name, result in self.results.items():
             goal_set = self.goal_set_of(name)

@@ -1,0 +1,22 @@
+"""The visual-lever study's pieces that need no training: its levers and the evaluation it cuts."""
+
+import argparse
+
+import pytest
+
+from studies.visual_levers import input_folders, lever_params, parse_lever
+
+pytestmark = pytest.mark.slow  # the studies' own pieces (studies/), not the library's
+
+
+def test_a_lever_keeps_its_params_and_evaluates_the_heldout_goals_alone_unless_full(tmp_path):
+    name, params = parse_lever("repeat32=kitchen_visual.train_visual.proprio_repeat=32")
+    assert (name, params) == ("repeat32", "kitchen_visual.train_visual.proprio_repeat=32")
+    cut = lever_params("kitchen_visual", params, full=False).split(",")
+    assert cut[0] == params and "kitchen_visual.evaluate_visual.train_reference=false" in cut
+    assert lever_params("kitchen_visual", params, full=True) == params
+    assert parse_lever("base=") == ("base", "") and lever_params("fork", "", full=True) == ""
+    with pytest.raises(argparse.ArgumentTypeError, match="name=params"):
+        parse_lever("no equals sign")
+    with pytest.raises(FileNotFoundError, match="run `dvc repro train_visual@kitchen_visual`"):
+        input_folders(tmp_path, "kitchen_visual")
