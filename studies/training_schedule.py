@@ -72,24 +72,26 @@ def schedule_params(dataset: str, epochs: int, threads: int | None, batch_size: 
     return ",".join(f"{prefix}{key}={value}" for key, value in chosen.items() if value is not None)
 
 
-def input_folders(root: Path, dataset: str) -> list[str]:
-    """The folders of `root` that train and evaluate read, checked before any copy is made."""
-    folders = [pattern.format(d=dataset) for pattern in INPUTS]
+def input_folders(
+    root: Path, dataset: str, patterns: tuple[str, ...] = INPUTS, made_by: str = "bins"
+) -> list[str]:
+    """The folders of `root` (`patterns` of `{d}`, the dataset) that the study's stages read,
+    checked before any copy is made; `made_by` names the stage that writes the last of them."""
+    folders = [pattern.format(d=dataset) for pattern in patterns]
     for rel in folders:
         if not (root / rel).exists():
             raise FileNotFoundError(
-                f"{root / rel} is missing: run `dvc repro bins@{dataset}` in {root} first"
+                f"{root / rel} is missing: run `dvc repro {made_by}@{dataset}` in {root} first"
             )
     return folders
 
 
-def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict:
-    """Train and evaluate once in `copy` (made fresh from `root`); the row of its figures."""
-    folders = input_folders(root, dataset)
+def run_in_copy(root: Path, copy: Path, folders: list[str], command: list[str], log) -> float:
+    """`command` in `copy`, made fresh from `root`'s committed tree with `folders` linked in:
+    its wall seconds."""
     fresh_copy(root, copy)
     for rel in folders:
         link_tree(root / rel, copy / rel)
-    command = ["kedro", "run", "--pipelines", "train,evaluate", "--namespaces", dataset, "--params", params]
     log.write(f"$ {' '.join(command)}\n")
     log.flush()
     # nothing sampled beside it (scaling.run_stage's memory poller takes a core's quarter)
@@ -97,7 +99,13 @@ def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict
     subprocess.run(
         command, cwd=copy, env=kedro_environment(), stdout=log, stderr=subprocess.STDOUT, check=True
     )
-    wall_s = time.perf_counter() - t0
+    return time.perf_counter() - t0
+
+
+def run_schedule(root: Path, copy: Path, dataset: str, params: str, log) -> dict:
+    """Train and evaluate once in `copy` (made fresh from `root`); the row of its figures."""
+    command = ["kedro", "run", "--pipelines", "train,evaluate", "--namespaces", dataset, "--params", params]
+    wall_s = run_in_copy(root, copy, input_folders(root, dataset), command, log)
     reporting = copy / "data/08_reporting" / dataset
     train = json.loads((reporting / "train_metrics.json").read_text())
     history = json.loads((reporting / "train_history.json").read_text())

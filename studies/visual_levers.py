@@ -20,15 +20,11 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import subprocess
 import tempfile
-import time
 from pathlib import Path
 
 from studies.records import RecordLines
-from studies.reproducibility import fresh_copy
-from studies.scaling import kedro_environment
-from studies.training_schedule import link_tree
+from studies.training_schedule import input_folders, run_in_copy
 
 # What train_visual and evaluate_visual read that the stages before them wrote.
 INPUTS = ("data/01_raw/{d}", "data/02_intermediate/{d}", "data/04_feature/{d}",
@@ -54,30 +50,11 @@ def lever_params(dataset: str, params: str, full: bool) -> str:
     return ",".join([p for p in params.split(",") if p] + evaluation)
 
 
-def input_folders(root: Path, dataset: str) -> list[str]:
-    folders = [pattern.format(d=dataset) for pattern in INPUTS]
-    for rel in folders:
-        if not (root / rel).exists():
-            raise FileNotFoundError(
-                f"{root / rel} is missing: run `dvc repro train_visual@{dataset}` in {root} first"
-            )
-    return folders
-
-
 def run_lever(root: Path, copy: Path, dataset: str, name: str, params: str, log) -> tuple[dict, str]:
     """Train and evaluate once in `copy` (made fresh from `root`): the lever's row and its tables."""
-    fresh_copy(root, copy)
-    for rel in input_folders(root, dataset):
-        link_tree(root / rel, copy / rel)
     command = ["kedro", "run", "--pipelines", "train_visual,evaluate_visual", "--namespaces", dataset]
     command += ["--params", params] if params else []
-    log.write(f"$ {' '.join(command)}\n")
-    log.flush()
-    t0 = time.perf_counter()
-    subprocess.run(
-        command, cwd=copy, env=kedro_environment(), stdout=log, stderr=subprocess.STDOUT, check=True
-    )
-    wall_s = time.perf_counter() - t0
+    wall_s = run_in_copy(root, copy, input_folders(root, dataset, INPUTS, "train_visual"), command, log)
     reporting = copy / "data/08_reporting" / dataset / "visual"
     train = json.loads((reporting / "train_metrics.json").read_text())
     history = json.loads((reporting / "train_history.json").read_text())
@@ -110,7 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
     root = args.root.resolve()
-    input_folders(root, args.dataset)  # a missing input fails before the first copy, not after a training
+    input_folders(
+        root, args.dataset, INPUTS, "train_visual"
+    )  # a missing input fails before the first copy, not after a training
     workdir = args.workdir or Path(tempfile.mkdtemp(prefix="visual-levers-"))
     workdir.mkdir(parents=True, exist_ok=True)
     lines = RecordLines()

@@ -4,7 +4,8 @@ import argparse
 
 import pytest
 
-from studies.visual_levers import input_folders, lever_params, parse_lever
+from studies.training_schedule import input_folders
+from studies.visual_levers import INPUTS, lever_params, parse_lever
 
 pytestmark = pytest.mark.slow  # the studies' own pieces (studies/), not the library's
 
@@ -19,4 +20,4 @@ def test_a_lever_keeps_its_params_and_evaluates_the_heldout_goals_alone_unless_f
     with pytest.raises(argparse.ArgumentTypeError, match="name=params"):
         parse_lever("no equals sign")
     with pytest.raises(FileNotFoundError, match="run `dvc repro train_visual@kitchen_visual`"):
-        input_folders(tmp_path, "kitchen_visual")
+        input_folders(tmp_path, "kitchen_visual", INPUTS, "train_visual")
