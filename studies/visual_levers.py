@@ -3,9 +3,10 @@
     python -m studies.visual_levers --root . --dataset kitchen_visual \
         --lever repeat32=kitchen_visual.train_visual.proprio_repeat=32 \
         --lever epochs5=kitchen_visual.train_visual.optimization.epochs=5
+    python -m studies.visual_levers --root . --from-encode --lever byol400=kitchen_visual.encode.byol.steps=400
 
 A lever is `name=params`: the `--params` of `kedro run --pipelines train_visual,evaluate_visual`
-in a fresh copy of the committed tree (`git archive HEAD`) holding the root's recordings,
+(`encode,train_visual,evaluate_visual` with `--from-encode`: BYOL steps and the like) in a fresh copy of the committed tree (`git archive HEAD`) holding the root's recordings,
 tables, features, encoders and action bins as hard links, one lever at a time on an otherwise
 idle machine. The evaluation is the stage's held-out goals alone (the unseen conditionings of
 the visual kitchen; `--full` runs every reference the stage's parameters ask for): a lever is
@@ -26,9 +27,11 @@ from pathlib import Path
 from studies.records import RecordLines
 from studies.training_schedule import input_folders, run_in_copy
 
-# What train_visual and evaluate_visual read that the stages before them wrote.
+# What train_visual and evaluate_visual read that the stages before them wrote; with
+# `--from-encode` (an encoder lever: BYOL steps, augmentation) the encode stage runs too.
 INPUTS = ("data/01_raw/{d}", "data/02_intermediate/{d}", "data/04_feature/{d}",
           "data/06_models/{d}/visual_encoder", "data/06_models/{d}/bins")  # fmt: skip
+ENCODE_INPUTS = ("data/01_raw/{d}", "data/02_intermediate/{d}", "data/06_models/{d}/bins")
 # The held-out goals alone: no training-goal run, no goal-removed or scripted reference, no videos.
 HELDOUT_ONLY = {"train_reference": "false", "unconditional_reference": "false",
                 "scripted_reference": "false", "videos": "0", "outcome_videos": "false"}  # fmt: skip
@@ -50,11 +53,15 @@ def lever_params(dataset: str, params: str, full: bool) -> str:
     return ",".join([p for p in params.split(",") if p] + evaluation)
 
 
-def run_lever(root: Path, copy: Path, dataset: str, name: str, params: str, log) -> tuple[dict, str]:
-    """Train and evaluate once in `copy` (made fresh from `root`): the lever's row and its tables."""
-    command = ["kedro", "run", "--pipelines", "train_visual,evaluate_visual", "--namespaces", dataset]
+def run_lever(root: Path, copy: Path, dataset: str, name: str, params: str, log,
+              from_encode: bool = False) -> tuple[dict, str]:  # fmt: skip
+    """Train and evaluate once in `copy` (made fresh from `root`), encoding first with
+    `from_encode`: the lever's row and its tables."""
+    pipelines = "encode,train_visual,evaluate_visual" if from_encode else "train_visual,evaluate_visual"
+    command = ["kedro", "run", "--pipelines", pipelines, "--namespaces", dataset]
     command += ["--params", params] if params else []
-    wall_s = run_in_copy(root, copy, input_folders(root, dataset, INPUTS, "train_visual"), command, log)
+    inputs = ENCODE_INPUTS if from_encode else INPUTS
+    wall_s = run_in_copy(root, copy, input_folders(root, dataset, inputs, "train_visual"), command, log)
     reporting = copy / "data/08_reporting" / dataset / "visual"
     train = json.loads((reporting / "train_metrics.json").read_text())
     history = json.loads((reporting / "train_history.json").read_text())
@@ -83,6 +90,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--workdir", type=Path, default=None, help="where the copies go (default: a temporary folder)"
     )
+    parser.add_argument(
+        "--from-encode", action="store_true", help="run the encode stage too (encoder levers)"
+    )
     parser.add_argument("--keep", action="store_true", help="keep each copy (<workdir>/<lever>)")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
@@ -97,7 +107,13 @@ def main(argv: list[str] | None = None) -> int:
         for name, params in args.lever:
             copy = workdir / name
             row, tables = run_lever(
-                root, copy, args.dataset, name, lever_params(args.dataset, params, args.full), log
+                root,
+                copy,
+                args.dataset,
+                name,
+                lever_params(args.dataset, params, args.full),
+                log,
+                args.from_encode,
             )
             lines.add(row)
             print(f"\n## {name}\n\n{tables}", flush=True)
