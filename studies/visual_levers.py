@@ -69,7 +69,9 @@ def run_lever(root: Path, copy: Path, dataset: str, name: str, params: str, log,
     row = {
         "lever": name,
         "params": params,
-        **{k: v for k, v in scores.items() if k.endswith("goal_score")},
+        # the scores, and how much of what the policy did its goal asked for (a policy running one
+        # routine in every rollout scores on goals its routine covers: extra tasks are free)
+        **{k: v for k, v in scores.items() if k.endswith(("goal_score", "extra_tasks", "goal_selectivity"))},
         "final_validation_loss": history[-1].get("validation_loss"),
         "train_wall_s": round(train["wall_s"], 1),
         "train_and_evaluate_wall_s": round(wall_s, 1),
