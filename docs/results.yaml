@@ -24,3 +24,8 @@ rows:
     held-out score: 0.225 of 1
     paper: ""
     comparison: "[docs/visual-ablation.md](docs/visual-ablation.md)"
+  - dataset: kitchen from two cameras (the paper's real robot)
+    command: "`make demo DATASET=kitchen_visual` (the chain about 31 min)"
+    held-out score: "unseen conditionings: single task 26/50, 1.43 tasks per run on pairs; the play's own: 32/50, 1.10"
+    paper: "24/50; 1.1"
+    comparison: "unseen, 1 seed: BeT 22/50 and 0.93, unimodal C-BeT 35/50 and 1.17 (one routine whatever the goal)"
