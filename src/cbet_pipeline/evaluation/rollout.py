@@ -236,12 +236,9 @@ def write_outcome_videos(result: RolloutResult, task: DatasetDescription, kinds:
                 continue
             i = int(rows[0])
             path = video_dir / f"{kind}_{outcome}_rollout_{i:04d}.mp4"
-            writer = VideoWriter(path, frames.shape[3], frames.shape[2], fps, codec="libx264", crf=18)
-            try:
+            with VideoWriter(path, frames.shape[3], frames.shape[2], fps, codec="libx264", crf=18) as writer:
                 for frame in frames[i, : int(result.steps[i]) + 1]:
-                    writer.write(np.ascontiguousarray(frame))
-            finally:
-                writer.close()
+                    writer.write(frame)
             paths.append(path)
     return paths
 
@@ -355,8 +352,9 @@ def run_rollouts(
         active = np.ones(n, dtype=bool)
         steps = np.zeros(n, dtype=np.int64)
         goal_outcome = goal_set.outcome[goal_index]
-        full_score = task.goal_scores(goal_outcome, goal_outcome)
-        reached = np.asarray(task.outcomes(obs), dtype=np.float64)  # the most each outcome has reached
+        if stop_at_goal:
+            full_score = task.goal_scores(goal_outcome, goal_outcome)
+            reached = np.asarray(task.outcomes(obs), dtype=np.float64)  # the most each outcome has reached
         policy_s, t_run = 0.0, 0
         loop_start = time.perf_counter()
         bar = progress_bar(
