@@ -58,13 +58,13 @@ def raw_sampler(arrays, window=3, goal_length=2, rule="random_future"):
     )
 
 
-@pytest.mark.parametrize("rule", ["random_future", "episode_end"])
+@pytest.mark.parametrize("rule", ["random_future", "episode_end", "end_or_future"])
 def test_goal_windows_lie_strictly_in_the_same_episodes_future(rule):
     steps, episodes = make_tables()
     arrays = split_arrays(steps, episodes, "train")
     sampler = raw_sampler(arrays, rule=rule)
     g = torch.Generator().manual_seed(0)
-    seen_goal_starts = set()
+    seen_goal_starts, at_end = set(), []
     for _ in range(20):
         b = sampler.batch(torch.arange(len(sampler)), g)
         ep_obs, t_obs = b.obs[..., 0], b.obs[..., 1]
@@ -76,9 +76,12 @@ def test_goal_windows_lie_strictly_in_the_same_episodes_future(rule):
         assert (t_goal[:, -1] <= length - 1).all()
         if rule == "episode_end":
             assert (t_goal[:, -1] == length - 1).all()
+        at_end.append((t_goal[:, -1] == length - 1).float())
         seen_goal_starts |= set(b.goal_start.tolist())
-    if rule == "random_future":
+    if rule != "episode_end":
         assert len(seen_goal_starts) > 20  # goals are resampled, not fixed
+    if rule == "end_or_future":  # half at the end, beside the random futures that land there too
+        assert 0.5 < torch.cat(at_end).mean() < 0.7
 
 
 def test_random_episode_goals_come_from_anywhere_in_the_same_episode():

@@ -25,9 +25,13 @@ from cbet_pipeline.data.tables import column_to_numpy
 # How a training window's goal is drawn from its episode: "episode_end", its last frames;
 # "random_future", uniformly after the window (hindsight relabelling); "random_episode",
 # uniformly anywhere in the episode, before the window too: for goals that say which way to go
-# (the fork road's route frames) rather than where to stop, which a rollout passes and keeps.
-GoalRule = Literal["random_future", "episode_end", "random_episode"]
-GOAL_RULES = ("random_future", "episode_end", "random_episode")
+# (the fork road's route frames) rather than where to stop, which a rollout passes and keeps;
+# "end_or_future", half of the windows (drawn per batch) the episode's end, the others a random
+# future: goals that are whole outcomes (a sequence's last frames, as the kitchen's evaluation
+# gives them) beside hindsight goals on the way to one.
+GoalRule = Literal["random_future", "episode_end", "random_episode", "end_or_future"]
+GOAL_RULES = ("random_future", "episode_end", "random_episode", "end_or_future")
+END_OR_FUTURE_END_FRACTION = 0.5
 
 
 @dataclass
@@ -337,6 +341,9 @@ class WindowSampler:
             span = (latest - earliest + 1).to(torch.float32)
             u = torch.rand(len(idx), generator=generator)
             goal_start = earliest + (u * span).long().clamp_max(span.long() - 1)
+            if self.goal_rule == "end_or_future":
+                at_end = torch.rand(len(idx), generator=generator) < END_OR_FUTURE_END_FRACTION
+                goal_start = torch.where(at_end, latest, goal_start)
         goal_rows = goal_start[:, None] + self._g_range
         labels = None if self.labels is None else self.labels[self.episode[idx]]
         obs_maps = goal_maps = None
