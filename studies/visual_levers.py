@@ -3,11 +3,14 @@
     python -m studies.visual_levers --root . --dataset kitchen_visual \
         --lever repeat32=kitchen_visual.train_visual.proprio_repeat=32 \
         --lever epochs5=kitchen_visual.train_visual.optimization.epochs=5
-    python -m studies.visual_levers --root . --from-encode --lever byol400=kitchen_visual.encode.byol.steps=400
+    python -m studies.visual_levers --root . --from encode --lever byol400=kitchen_visual.encode.training.steps=400
+    python -m studies.visual_levers --root . --from collect \
+        --lever px112=kitchen_visual.collect.camera_size=112,kitchen_visual.evaluate_visual.camera_size=112
 
 A lever is `name=params`: the `--params` of `kedro run --pipelines train_visual,evaluate_visual`
-(`encode,train_visual,evaluate_visual` with `--from-encode`: BYOL steps and the like) in a fresh copy of the committed tree (`git archive HEAD`) holding the root's recordings,
-tables, features, encoders and action bins as hard links, one lever at a time on an otherwise
+(from `--from encode` for BYOL steps and the like; from `--from collect` for what the recordings
+change: resolution, data size) in a fresh copy of the committed tree (`git archive HEAD`) holding
+what the root's stages before the first wrote as hard links, one lever at a time on an otherwise
 idle machine. The evaluation is the stage's held-out goals alone (the unseen conditionings of
 the visual kitchen; `--full` runs every reference the stage's parameters ask for): a lever is
 read against the root's own `evaluate_visual` on the same goals, which rolls them out first and
@@ -27,11 +30,17 @@ from pathlib import Path
 from studies.records import RecordLines
 from studies.training_schedule import input_folders, run_in_copy
 
-# What train_visual and evaluate_visual read that the stages before them wrote; with
-# `--from-encode` (an encoder lever: BYOL steps, augmentation) the encode stage runs too.
+# What train_visual and evaluate_visual read that the stages before them wrote; an encoder
+# lever (BYOL steps, augmentation) runs the encode stage too, a recording lever every stage.
 INPUTS = ("data/01_raw/{d}", "data/02_intermediate/{d}", "data/04_feature/{d}",
           "data/06_models/{d}/visual_encoder", "data/06_models/{d}/bins")  # fmt: skip
 ENCODE_INPUTS = ("data/01_raw/{d}", "data/02_intermediate/{d}", "data/06_models/{d}/bins")
+# The first stage run -> (the pipelines run, the root's folders they read).
+STARTS = {
+    "train_visual": ("train_visual,evaluate_visual", INPUTS),
+    "encode": ("encode,train_visual,evaluate_visual", ENCODE_INPUTS),
+    "collect": ("collect,ingest,encode,bins,train_visual,evaluate_visual", ()),
+}
 # The held-out goals alone: no training-goal run, no goal-removed or scripted reference, no videos.
 HELDOUT_ONLY = {"train_reference": "false", "unconditional_reference": "false",
                 "scripted_reference": "false", "videos": "0", "outcome_videos": "false"}  # fmt: skip
@@ -54,13 +63,12 @@ def lever_params(dataset: str, params: str, full: bool) -> str:
 
 
 def run_lever(root: Path, copy: Path, dataset: str, name: str, params: str, log,
-              from_encode: bool = False) -> tuple[dict, str]:  # fmt: skip
-    """Train and evaluate once in `copy` (made fresh from `root`), encoding first with
-    `from_encode`: the lever's row and its tables."""
-    pipelines = "encode,train_visual,evaluate_visual" if from_encode else "train_visual,evaluate_visual"
+              start: str = "train_visual") -> tuple[dict, str]:  # fmt: skip
+    """Train and evaluate once in `copy` (made fresh from `root`), running the stages from
+    `start` on: the lever's row and its tables."""
+    pipelines, inputs = STARTS[start]
     command = ["kedro", "run", "--pipelines", pipelines, "--namespaces", dataset]
     command += ["--params", params] if params else []
-    inputs = ENCODE_INPUTS if from_encode else INPUTS
     wall_s = run_in_copy(root, copy, input_folders(root, dataset, inputs, "train_visual"), command, log)
     reporting = copy / "data/08_reporting" / dataset / "visual"
     train = json.loads((reporting / "train_metrics.json").read_text())
@@ -93,15 +101,15 @@ def main(argv: list[str] | None = None) -> int:
         "--workdir", type=Path, default=None, help="where the copies go (default: a temporary folder)"
     )
     parser.add_argument(
-        "--from-encode", action="store_true", help="run the encode stage too (encoder levers)"
-    )
+        "--from", dest="start", choices=STARTS, default="train_visual",
+        help="the first stage run: encode for encoder levers, collect for recording levers",
+    )  # fmt: skip
     parser.add_argument("--keep", action="store_true", help="keep each copy (<workdir>/<lever>)")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
     root = args.root.resolve()
-    input_folders(
-        root, args.dataset, INPUTS, "train_visual"
-    )  # a missing input fails before the first copy, not after a training
+    # a missing input fails before the first copy, not after a training
+    input_folders(root, args.dataset, STARTS[args.start][1], "train_visual")
     workdir = args.workdir or Path(tempfile.mkdtemp(prefix="visual-levers-"))
     workdir.mkdir(parents=True, exist_ok=True)
     lines = RecordLines()
@@ -115,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
                 name,
                 lever_params(args.dataset, params, args.full),
                 log,
-                args.from_encode,
+                args.start,
             )
             lines.add(row)
             print(f"\n## {name}\n\n{tables}", flush=True)

@@ -7,3 +7,8 @@ blockpush:
 fork:
   collect:
     camera_size: 224
+
+# The paper's kitchen cameras (section 5): 224 x 224 frames, as its ResNet-18s take them.
+kitchen_visual:
+  collect:
+    camera_size: 224

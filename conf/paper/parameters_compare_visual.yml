@@ -3,3 +3,8 @@ fork:
     common:
       evaluate:
         camera_size: 224
+kitchen_visual:
+  compare_visual:
+    common:
+      evaluate:
+        camera_size: 224

@@ -2,3 +2,6 @@
 fork:
   evaluate_visual:
     camera_size: 224
+kitchen_visual:
+  evaluate_visual:
+    camera_size: 224

@@ -5,7 +5,7 @@ import argparse
 import pytest
 
 from studies.training_schedule import input_folders
-from studies.visual_levers import INPUTS, lever_params, parse_lever
+from studies.visual_levers import INPUTS, STARTS, lever_params, parse_lever
 
 pytestmark = pytest.mark.slow  # the studies' own pieces (studies/), not the library's
 
@@ -21,3 +21,6 @@ def test_a_lever_keeps_its_params_and_evaluates_the_heldout_goals_alone_unless_f
         parse_lever("no equals sign")
     with pytest.raises(FileNotFoundError, match="run `dvc repro train_visual@kitchen_visual`"):
         input_folders(tmp_path, "kitchen_visual", INPUTS, "train_visual")
+    # a recording lever runs every stage in its copy: it needs nothing of the root's data
+    assert STARTS["collect"][0].startswith("collect,ingest,encode,bins,")
+    assert input_folders(tmp_path, "kitchen_visual", STARTS["collect"][1], "train_visual") == []
