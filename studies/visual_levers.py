@@ -62,6 +62,14 @@ def lever_params(dataset: str, params: str, full: bool) -> str:
     return ",".join([p for p in params.split(",") if p] + evaluation)
 
 
+def encoder_agreement(path: Path) -> dict[str, float]:
+    """How often a held-out frame's nearest neighbour agrees on each task's state, per task."""
+    prefix = "diagnostic.all_cameras."
+    metrics = json.loads(path.read_text())
+    return {k.removeprefix(prefix): v for k, v in metrics.items()
+            if k.startswith(prefix + "nn_") and k.endswith("_agreement")}  # fmt: skip
+
+
 def run_lever(root: Path, copy: Path, dataset: str, name: str, params: str, log,
               start: str = "train_visual") -> tuple[dict, str]:  # fmt: skip
     """Train and evaluate once in `copy` (made fresh from `root`), running the stages from
@@ -80,6 +88,8 @@ def run_lever(root: Path, copy: Path, dataset: str, name: str, params: str, log,
         # the scores, and how much of what the policy did its goal asked for (a policy running one
         # routine in every rollout scores on goals its routine covers: extra tasks are free)
         **{k: v for k, v in scores.items() if k.endswith(("goal_score", "extra_tasks", "goal_selectivity"))},
+        # an encoder's lever: the paper's failure analysis of its embeddings (both cameras')
+        **(encoder_agreement(reporting / "encode_metrics.json") if start != "train_visual" else {}),
         "final_validation_loss": history[-1].get("validation_loss"),
         "train_wall_s": round(train["wall_s"], 1),
         "train_and_evaluate_wall_s": round(wall_s, 1),

@@ -1,11 +1,12 @@
 """The visual-lever study's pieces that need no training: its levers and the evaluation it cuts."""
 
 import argparse
+import json
 
 import pytest
 
 from studies.training_schedule import input_folders
-from studies.visual_levers import INPUTS, STARTS, lever_params, parse_lever
+from studies.visual_levers import INPUTS, STARTS, encoder_agreement, lever_params, parse_lever
 
 pytestmark = pytest.mark.slow  # the studies' own pieces (studies/), not the library's
 
@@ -24,3 +25,7 @@ def test_a_lever_keeps_its_params_and_evaluates_the_heldout_goals_alone_unless_f
     # a recording lever runs every stage in its copy: it needs nothing of the root's data
     assert STARTS["collect"][0].startswith("collect,ingest,encode,bins,")
     assert input_folders(tmp_path, "kitchen_visual", STARTS["collect"][1], "train_visual") == []
+    metrics = {"diagnostic.all_cameras.nn_kettle_agreement": 0.99, "diagnostic.front_left.nn_kettle_agreement": 0.9,
+               "diagnostic.all_cameras.random_kettle_agreement": 0.6, "front_left.byol_final_loss": 2.0}  # fmt: skip
+    (tmp_path / "encode_metrics.json").write_text(json.dumps(metrics))
+    assert encoder_agreement(tmp_path / "encode_metrics.json") == {"nn_kettle_agreement": 0.99}
