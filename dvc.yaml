@@ -473,7 +473,7 @@ stages:
   compare_method:
     matrix:
       dataset: ${state_datasets}
-      method: [cbet, cbet_unimodal, bet, gcbc, cbet_labels]
+      method: [cbet, cbet_unimodal, bet, gcbc, wgcsl, gofar, cibc, cbet_labels]
     cmd: kedro run --pipelines compare_${item.method} --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
@@ -525,6 +525,9 @@ stages:
       - data/07_model_output/${item.dataset}/compare/cbet_unimodal
       - data/07_model_output/${item.dataset}/compare/bet
       - data/07_model_output/${item.dataset}/compare/gcbc
+      - data/07_model_output/${item.dataset}/compare/wgcsl
+      - data/07_model_output/${item.dataset}/compare/gofar
+      - data/07_model_output/${item.dataset}/compare/cibc
       - data/07_model_output/${item.dataset}/compare/cbet_labels
       - src/cbet_pipeline/comparison
       - src/cbet_pipeline/data

@@ -117,8 +117,11 @@ class ToyCollectResult:
 
 
 def collect(out_dir: Path, params: dict[str, Any]) -> ToyCollectResult:
-    """A noisy scripted reacher: to the switch first half of the time, then to a random corner."""
+    """A noisy scripted reacher: to the switch first half of the time, then to a random corner;
+    with `dwell_steps`, it then stays that many steps where it arrived (zero actions), so that
+    the data shows stopping at a goal as well as heading for it."""
     result = ToyCollectResult()
+    dwell = int(params.get("dwell_steps", 0))
     size = int(params.get("camera_size", 32))
     cameras = [CameraSpec(name, size, size) for name in params.get("cameras", [])]
     env = PointReachEnv(camera_size=size, max_steps=int(params["max_steps"]))
@@ -130,13 +133,16 @@ def collect(out_dir: Path, params: dict[str, Any]) -> ToyCollectResult:
         with EpisodeWriter(out_dir / f"episode_{i:06d}", env_id=ENV_ID, fps=CONTROL_HZ, seed=seed, cameras=cameras,
                            state_names=["x", "y", "z", "lamp"], action_names=["dx", "dy", "dz"],
                            source="tests.toy_dataset") as writer:  # fmt: skip
+            arrived = None
             for t in range(env.max_steps):
                 while targets and np.linalg.norm(obs[:3] - targets[0]) < 0.1:
                     targets.pop(0)
-                done = not targets or t == env.max_steps - 1
+                if not targets and arrived is None:
+                    arrived = t
+                done = (not targets and t >= arrived + dwell) or t == env.max_steps - 1
                 action = (
                     np.zeros(3, np.float32)
-                    if done
+                    if done or not targets
                     else np.clip(targets[0] - obs[:3] + rng.normal(0, 0.02, 3), -MAX_SPEED, MAX_SPEED).astype(
                         np.float32
                     )
@@ -164,6 +170,7 @@ TOY = DatasetDescription(
     goal_rule="random_future",
     probe_dims=(0, 1, 2),
     probe_point_size=3,  # one 3-D point
+    goal_reached_distance=REACH_RADIUS,  # every dimension: the point's place and the lamp
     evaluation=EvaluationProtocol(num_goals=2, rollouts_per_goal=1, max_steps=20),
     simulator=Simulator(
         env_id=ENV_ID, control_hz=CONTROL_HZ, make_env=make_env, goal_video=PointVideo, collect=collect

@@ -66,6 +66,69 @@ blockpush:
           epochs: 100
           batch_size: 256
           warmup_steps: 200
+      wgcsl:
+        paper_score: 0.10
+        # Yang et al. 2022: GCSL weighted by gamma^(t'-t-1), the clipped exp-advantage of a TD
+        # critic on the sparse reward of reaching the dataset's compact goal (both blocks' xy within 5 cm), and
+        # a rising advantage percentile; hindsight goals from the episode's future. 3 x 256 MLPs
+        # as its reference code; gamma from the mean episode length. MLPs train far faster per
+        # step than the transformer: the GCBC baseline's epochs and batch.
+        description: "WGCSL: weighted goal-conditioned supervised learning (TD critic, compact goals)"
+        architecture: wgcsl
+        goal_rule: random_future
+        model:
+          hidden: 256
+          n_layer: 3
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+          goal_keep: [0, 1, 3, 4]
+        optimization:
+          epochs: 100
+          batch_size: 256
+          warmup_steps: 200
+      gofar:
+        paper_score: 0.04
+        # Ma et al. 2022: a discriminator's logit on (achieved goal, goal) as reward, the value by
+        # the chi-squared dual with each goal paired with its episode's first state, actions
+        # regressed with weights relu(e + 1). No hindsight relabelling: each transition's goal
+        # is its own episode's outcome (episode_end). gamma 0.98, 3 x 256 MLPs, as the paper.
+        description: "GoFAR: goal-conditioned f-advantage regression (discriminator reward, chi-squared dual)"
+        architecture: gofar
+        goal_rule: episode_end
+        model:
+          hidden: 256
+          n_layer: 3
+          gamma: 0.98
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+          goal_keep: [0, 1, 3, 4]
+        optimization:
+          epochs: 100
+          batch_size: 256
+          warmup_steps: 200
+      cibc:
+        paper_score: 0.01
+        # Florence et al. 2021, conditioned on a goal frame: an energy MLP (pre-activation
+        # ResNet, 8 layers of 128) on [two observations, goal, action], InfoNCE against 256
+        # uniform counter-examples in the widened action box, the derivative-free optimiser to
+        # act. 1,024 optimiser samples instead of the paper's 16,384: at 16,384 one env step costs
+        # about 17 GFLOP, hours of rollouts per seed on 2 cores (benchmarks/goal_reaching_inference.py).
+        # A quarter of the MLP baselines' epochs: 257 energies per sample make a step 30x dearer.
+        description: "C-IBC: implicit BC, energy over (observations, goal, action), derivative-free optimiser"
+        architecture: ibc
+        goal_rule: random_future
+        model:
+          window: 2
+          goal_length: 1
+          width: 128
+          depth: 8
+          counter_examples: 256
+          inference_samples: 1024
+          inference_iterations: 3
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+          goal_keep: [0, 1, 3, 4]
+        optimization:
+          epochs: 25
+          batch_size: 256
+          warmup_steps: 200
       cbet_labels:
         paper_score: 0.89        # the labels table
         # The paper's "labels" column: the play agent's mode (one of 4) as a one-hot label on
@@ -133,6 +196,69 @@ kitchen:
           epochs: 20
           batch_size: 256
           warmup_steps: 200
+      wgcsl:
+        paper_score: 1.17
+        # Yang et al. 2022: GCSL weighted by gamma^(t'-t-1), the clipped exp-advantage of a TD
+        # critic on the sparse reward of reaching the dataset's compact goal (every object joint within the env's 0.3), and
+        # a rising advantage percentile; hindsight goals from the episode's future. 3 x 256 MLPs
+        # as its reference code; gamma from the mean episode length. MLPs train far faster per
+        # step than the transformer: the GCBC baseline's epochs and batch.
+        description: "WGCSL: weighted goal-conditioned supervised learning (TD critic, compact goals)"
+        architecture: wgcsl
+        goal_rule: random_future
+        model:
+          hidden: 256
+          n_layer: 3
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 20
+          batch_size: 256
+          warmup_steps: 200
+      gofar:
+        paper_score: 1.24
+        # Ma et al. 2022: a discriminator's logit on (achieved goal, goal) as reward, the value by
+        # the chi-squared dual with each goal paired with its episode's first state, actions
+        # regressed with weights relu(e + 1). No hindsight relabelling: each transition's goal
+        # is its own episode's outcome (episode_end). gamma 0.98, 3 x 256 MLPs, as the paper.
+        description: "GoFAR: goal-conditioned f-advantage regression (discriminator reward, chi-squared dual)"
+        architecture: gofar
+        goal_rule: episode_end
+        model:
+          hidden: 256
+          n_layer: 3
+          gamma: 0.98
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 20
+          batch_size: 256
+          warmup_steps: 200
+      cibc:
+        paper_score: 0.13
+        # Florence et al. 2021, conditioned on a goal frame: an energy MLP (pre-activation
+        # ResNet, 8 layers of 128) on [two observations, goal, action], InfoNCE against 256
+        # uniform counter-examples in the widened action box, the derivative-free optimiser to
+        # act. 1,024 optimiser samples instead of the paper's 16,384: at 16,384 one env step costs
+        # about 17 GFLOP, hours of rollouts per seed on 2 cores (benchmarks/goal_reaching_inference.py).
+        # A quarter of the MLP baselines' epochs: 257 energies per sample make a step 30x dearer.
+        description: "C-IBC: implicit BC, energy over (observations, goal, action), derivative-free optimiser"
+        architecture: ibc
+        goal_rule: random_future
+        model:
+          window: 2
+          goal_length: 1
+          width: 128
+          depth: 8
+          counter_examples: 256
+          inference_samples: 1024
+          inference_iterations: 3
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 5
+          batch_size: 256
+          warmup_steps: 200
       cbet_labels:
         paper_score: 2.75        # the labels table (binary task labels)
         # The authors' one-hot goals: the goal episode's completed tasks as a 7-D multi-hot
@@ -192,6 +318,69 @@ fork:
           goal_keep: [0, 1]
         optimization:
           epochs: 40
+          batch_size: 256
+          warmup_steps: 200
+      wgcsl:
+        paper_score: 0.02
+        # Yang et al. 2022: GCSL weighted by gamma^(t'-t-1), the clipped exp-advantage of a TD
+        # critic on the sparse reward of reaching the dataset's compact goal (the car within 5 m of the goal position), and
+        # a rising advantage percentile; hindsight goals from the episode's future. 3 x 256 MLPs
+        # as its reference code; gamma from the mean episode length. MLPs train far faster per
+        # step than the transformer: the GCBC baseline's epochs and batch.
+        description: "WGCSL: weighted goal-conditioned supervised learning (TD critic, compact goals)"
+        architecture: wgcsl
+        goal_rule: random_future
+        model:
+          hidden: 256
+          n_layer: 3
+          obs_keep: [0, 1, 2, 3]
+          goal_keep: [0, 1]
+        optimization:
+          epochs: 40
+          batch_size: 256
+          warmup_steps: 200
+      gofar:
+        paper_score: 0.72
+        # Ma et al. 2022: a discriminator's logit on (achieved goal, goal) as reward, the value by
+        # the chi-squared dual with each goal paired with its episode's first state, actions
+        # regressed with weights relu(e + 1). No hindsight relabelling: each transition's goal
+        # is its own episode's outcome (episode_end). gamma 0.98, 3 x 256 MLPs, as the paper.
+        description: "GoFAR: goal-conditioned f-advantage regression (discriminator reward, chi-squared dual)"
+        architecture: gofar
+        goal_rule: episode_end
+        model:
+          hidden: 256
+          n_layer: 3
+          gamma: 0.98
+          obs_keep: [0, 1, 2, 3]
+          goal_keep: [0, 1]
+        optimization:
+          epochs: 40
+          batch_size: 256
+          warmup_steps: 200
+      cibc:
+        paper_score: 0.65
+        # Florence et al. 2021, conditioned on a goal frame: an energy MLP (pre-activation
+        # ResNet, 8 layers of 128) on [two observations, goal, action], InfoNCE against 256
+        # uniform counter-examples in the widened action box, the derivative-free optimiser to
+        # act. 1,024 optimiser samples instead of the paper's 16,384: at 16,384 one env step costs
+        # about 17 GFLOP, hours of rollouts per seed on 2 cores (benchmarks/goal_reaching_inference.py).
+        # A quarter of the MLP baselines' epochs: 257 energies per sample make a step 30x dearer.
+        description: "C-IBC: implicit BC, energy over (observations, goal, action), derivative-free optimiser"
+        architecture: ibc
+        goal_rule: random_future
+        model:
+          window: 2
+          goal_length: 1
+          width: 128
+          depth: 8
+          counter_examples: 256
+          inference_samples: 1024
+          inference_iterations: 3
+          obs_keep: [0, 1, 2, 3]
+          goal_keep: [0, 1]
+        optimization:
+          epochs: 10
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
@@ -255,6 +444,69 @@ kitchen_visual:
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
         optimization:
           epochs: 20
+          batch_size: 256
+          warmup_steps: 200
+      wgcsl:
+        paper_score: null
+        # Yang et al. 2022: GCSL weighted by gamma^(t'-t-1), the clipped exp-advantage of a TD
+        # critic on the sparse reward of reaching the dataset's compact goal (every object joint within the env's 0.3), and
+        # a rising advantage percentile; hindsight goals from the episode's future. 3 x 256 MLPs
+        # as its reference code; gamma from the mean episode length. MLPs train far faster per
+        # step than the transformer: the GCBC baseline's epochs and batch.
+        description: "WGCSL: weighted goal-conditioned supervised learning (TD critic, compact goals)"
+        architecture: wgcsl
+        goal_rule: random_future
+        model:
+          hidden: 256
+          n_layer: 3
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 20
+          batch_size: 256
+          warmup_steps: 200
+      gofar:
+        paper_score: null
+        # Ma et al. 2022: a discriminator's logit on (achieved goal, goal) as reward, the value by
+        # the chi-squared dual with each goal paired with its episode's first state, actions
+        # regressed with weights relu(e + 1). No hindsight relabelling: each transition's goal
+        # is its own episode's outcome (episode_end). gamma 0.98, 3 x 256 MLPs, as the paper.
+        description: "GoFAR: goal-conditioned f-advantage regression (discriminator reward, chi-squared dual)"
+        architecture: gofar
+        goal_rule: episode_end
+        model:
+          hidden: 256
+          n_layer: 3
+          gamma: 0.98
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 20
+          batch_size: 256
+          warmup_steps: 200
+      cibc:
+        paper_score: null
+        # Florence et al. 2021, conditioned on a goal frame: an energy MLP (pre-activation
+        # ResNet, 8 layers of 128) on [two observations, goal, action], InfoNCE against 256
+        # uniform counter-examples in the widened action box, the derivative-free optimiser to
+        # act. 1,024 optimiser samples instead of the paper's 16,384: at 16,384 one env step costs
+        # about 17 GFLOP, hours of rollouts per seed on 2 cores (benchmarks/goal_reaching_inference.py).
+        # A quarter of the MLP baselines' epochs: 257 energies per sample make a step 30x dearer.
+        description: "C-IBC: implicit BC, energy over (observations, goal, action), derivative-free optimiser"
+        architecture: ibc
+        goal_rule: random_future
+        model:
+          window: 2
+          goal_length: 1
+          width: 128
+          depth: 8
+          counter_examples: 256
+          inference_samples: 1024
+          inference_iterations: 3
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 5
           batch_size: 256
           warmup_steps: 200
       cbet_labels:

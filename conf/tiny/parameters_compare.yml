@@ -12,6 +12,25 @@ blockpush:
       optimization:
         epochs: 1
         validation_batches: 2
+    methods:
+      wgcsl:
+        model:
+          hidden: 32
+        optimization:
+          epochs: 1
+      gofar:
+        model:
+          hidden: 32
+        optimization:
+          epochs: 1
+      cibc:                 # a tiny energy and optimiser: the chain's wiring, not its scores
+        model:
+          width: 32
+          depth: 2
+          counter_examples: 16
+          inference_samples: 64
+        optimization:
+          epochs: 1
 kitchen:
   compare:
     common:
@@ -28,6 +47,24 @@ kitchen:
         validation_batches: 2
     methods:
       gcbc:
+        optimization:
+          epochs: 1
+      wgcsl:
+        model:
+          hidden: 32
+        optimization:
+          epochs: 1
+      gofar:
+        model:
+          hidden: 32
+        optimization:
+          epochs: 1
+      cibc:                 # a tiny energy and optimiser: the chain's wiring, not its scores
+        model:
+          width: 32
+          depth: 2
+          counter_examples: 16
+          inference_samples: 64
         optimization:
           epochs: 1
 fork:
@@ -48,6 +85,24 @@ fork:
       gcbc:
         optimization:
           epochs: 1
+      wgcsl:
+        model:
+          hidden: 32
+        optimization:
+          epochs: 1
+      gofar:
+        model:
+          hidden: 32
+        optimization:
+          epochs: 1
+      cibc:                 # a tiny energy and optimiser: the chain's wiring, not its scores
+        model:
+          width: 32
+          depth: 2
+          counter_examples: 16
+          inference_samples: 64
+        optimization:
+          epochs: 1
 
 kitchen_visual:
   compare:
@@ -65,5 +120,23 @@ kitchen_visual:
         validation_batches: 2
     methods:
       gcbc:
+        optimization:
+          epochs: 1
+      wgcsl:
+        model:
+          hidden: 32
+        optimization:
+          epochs: 1
+      gofar:
+        model:
+          hidden: 32
+        optimization:
+          epochs: 1
+      cibc:                 # a tiny energy and optimiser: the chain's wiring, not its scores
+        model:
+          width: 32
+          depth: 2
+          counter_examples: 16
+          inference_samples: 64
         optimization:
           epochs: 1

@@ -34,7 +34,8 @@ from cbet_pipeline.encoders.features import FeatureMaps, VisualEncoder, observat
 from cbet_pipeline.encoders.fit import reconstruction_targets
 from cbet_pipeline.envs.task import DatasetDescription
 from cbet_pipeline.evaluation.readout import trained_keypoint_readout
-from cbet_pipeline.models.registry import ARCHITECTURES, BINNED
+from cbet_pipeline.models.goal_reaching import DATA_STATISTICS
+from cbet_pipeline.models.registry import ARCHITECTURES, BINNED, GOAL_REACHING
 from cbet_pipeline.models.training import TrainConfig, TrainResult, train
 from cbet_pipeline.models.training_data import TrainingData, build_training_data, keypoint_normalizer
 from cbet_pipeline.policy import Policy, VisualPolicy
@@ -94,13 +95,14 @@ def fit_policy(
         view = Episodes.of(episodes)
         labels = {s: view.labels(int(params["label_dim"]), view.in_split(s)) for s in labels}
     defaults = {f.name: f.default for f in dataclasses.fields(config_cls)}  # one source for the window sizes
+    reads_first_frame = bool(getattr(net_cls, "reads_first_frame", False))
     data = build_training_data(
         steps, episodes, bin_centers,
         window=params.get("window", defaults["window"]), goal_length=params.get("goal_length", defaults["goal_length"]),
         goal_rule=goal_rule,
         obs_keep=params.get("obs_keep"), goal_keep=params.get("goal_keep"),
         train_labels=labels["train"], validation_labels=labels["validation"], observations=observations,
-        maps=maps,
+        maps=maps, first_frame=reads_first_frame,
     )  # fmt: skip
     extra = {"n_bins": len(bin_centers)} if architecture in BINNED else {}
     action_dim, low_dim = data.train.actions.shape[1], data.train.obs_dim
@@ -117,6 +119,9 @@ def fit_policy(
         if maps:
             raise ValueError(f"feature maps are read by the keypoint_cbet architecture, not {architecture!r}")
         config = config_cls(obs_dim=low_dim, action_dim=action_dim, **extra, **params)
+    if hasattr(config, "fitted_to"):  # statistics of the training split the network is built on
+        view = Episodes.of(episodes)
+        config = config.fitted_to(data, float(np.mean(view.length[view.in_split("train")])))
     seed_everything(train_config.seed, train_config.num_threads)  # the initial weights come from the run seed
     model = net_cls(config)
     if before_training is not None:  # e.g. pretraining a keypoint model's heads
@@ -133,7 +138,7 @@ def fit_policy(
 
 RECIPE_KEYS = ("architecture", "model", "optimization", "goal_rule", "temperature")
 # config fields the data sets (sizes, cameras), never a recipe
-DATA_FIELDS = ("obs_dim", "action_dim", "n_bins", "cameras", "map_shape", "low_dim")
+DATA_FIELDS = ("obs_dim", "action_dim", "n_bins", "cameras", "map_shape", "low_dim", *DATA_STATISTICS)
 
 
 @dataclass(frozen=True)
@@ -194,6 +199,20 @@ class TrainingRecipe:
             goal_rule=str(overrides.get("goal_rule", self.goal_rule)),
             temperature=float(overrides.get("temperature", self.temperature)),
         )
+
+    def for_dataset(self, task: DatasetDescription) -> TrainingRecipe:
+        """This recipe with `task`'s compact achieved goal where the architecture's reward compares
+        achieved goals (WGCSL, GoFAR) and the recipe names none of its own."""
+        if self.architecture not in GOAL_REACHING or "achieved_goal" in self.model:
+            return self
+        if task.goal_reached_distance is None:
+            raise ValueError(f"{self.architecture} rewards reaching a goal, but dataset {task.name!r} defines no "
+                             "goal_reached_distance (its description's achieved goal)")  # fmt: skip
+        defaults = {
+            "achieved_goal": list(task.achieved_goal),
+            "goal_threshold": float(task.goal_reached_distance),
+        }
+        return dataclasses.replace(self, model={**defaults, **self.model})
 
     def train_config(self, **changes: Any) -> TrainConfig:
         return config_from_params(TrainConfig, {**self.optimization, **changes})

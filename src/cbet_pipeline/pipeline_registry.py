@@ -68,7 +68,7 @@ STAGES: dict[str, tuple[Callable[[], Pipeline], Callable[[DatasetDescription], b
     "compare_visual_goals": (create_visual_goals_pipeline, _visual_rollouts),
     **{
         f"compare_visual_{m}": ((lambda m=m: create_visual_method_pipeline(m)), _visual_rollouts)
-        for m in compare.METHODS
+        for m in compare.VISUAL_METHODS
     },
     "compare_visual_summary": (create_visual_summary_pipeline, _visual_rollouts),
 }
@@ -92,7 +92,7 @@ def register_pipelines() -> dict[str, Pipeline]:
         Pipeline([]),
     )
     pipelines["compare_visual"] = sum(
-        (pipelines[s] for s in ("compare_visual_goals", *(f"compare_visual_{m}" for m in compare.METHODS),
+        (pipelines[s] for s in ("compare_visual_goals", *(f"compare_visual_{m}" for m in compare.VISUAL_METHODS),
                                 "compare_visual_summary")),
         Pipeline([]),
     )  # fmt: skip

@@ -52,15 +52,20 @@ def test_method_trains_and_acts_through_the_policy_interface(method, tiny_datase
     from cbet_pipeline.data.tables import column_to_numpy
 
     steps, episodes = tiny_dataset.steps, tiny_dataset.episodes
-    spec = MethodSpec.from_params(method, COMPARE["methods"][method], RECIPE, COMPARE["common"])
+    spec = MethodSpec.from_params(method, COMPARE["methods"][method], RECIPE, COMPARE["common"]).for_dataset(
+        BLOCKPUSH
+    )
     recipe = spec.recipe.overridden({"optimization": {"epochs": 1, "validation_batches": 1}})
+    if method == "cibc":  # the optimiser's wiring, not its search: a few candidates
+        recipe = recipe.overridden({"model": {"inference_samples": 64, "counter_examples": 16}})
     bins = fit_action_bins(column_to_numpy(steps, "action"), k=8, seed=0)
     fitted = recipe.fit(steps, episodes, bins.centers, seed=0)
     history = fitted.result.history
     assert len(history) == 1 and math.isfinite(history[0]["train_loss"])
     policy = fitted.policy
     expected = {"cbet": ("cbet", "goal"), "cbet_unimodal": ("cbet", "goal"), "bet": ("cbet", "none"),
-                "gcbc": ("gcbc", "goal"), "cbet_labels": ("cbet", "label")}[method]  # fmt: skip
+                "gcbc": ("gcbc", "goal"), "cbet_labels": ("cbet", "label"), "wgcsl": ("wgcsl", "goal"),
+                "gofar": ("gofar", "goal"), "cibc": ("ibc", "goal")}[method]  # fmt: skip
     assert (policy.architecture, policy.conditioning) == expected
 
     goal_set = build_goal_set(steps, episodes, BLOCKPUSH, "validation", 2, goal_length=3).last_frames(

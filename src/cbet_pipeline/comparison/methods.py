@@ -58,6 +58,10 @@ class MethodSpec:
         """The optimisation settings; the seed is each run's own."""
         return {k: v for k, v in self.recipe.optimization.items() if k != "seed"}
 
+    def for_dataset(self, task: DatasetDescription) -> MethodSpec:
+        """The method with what its recipe reads from the dataset's description (`TrainingRecipe.for_dataset`)."""
+        return dataclasses.replace(self, recipe=self.recipe.for_dataset(task))
+
     def train_config(self, seed: int) -> TrainConfig:
         return self.recipe.train_config(seed=int(seed))
 
@@ -95,6 +99,7 @@ class SeedRecord:
     policy_dir: str | None = None
     video_paths: list[str] = field(default_factory=list)
     params: dict[str, str] = field(default_factory=dict)  # the method's settings as this seed ran them
+    history: list[dict] = field(default_factory=list)  # per epoch: the loss curves and weight statistics
 
 
 def run_method_seed(
@@ -142,6 +147,7 @@ def run_method_seed(
         str(policy_dir) if policy_dir else None,
         videos,
         {**spec.params(), "seed": str(seed), "evaluate.workers": str(evaluate_config.workers)},
+        list(fitted.result.history),
     )
 
 

@@ -36,6 +36,7 @@ def log_seed_run(
         # <video_dir>/<goal set>/<rollout>.mp4 -> videos/<goal set>/
         files=[(path, f"videos/{Path(path).parent.name}") for path in record.video_paths],
         folders=[(record.policy_dir, "policy")] if record.policy_dir else [],
+        history=record.history,
     )  # fmt: skip
 
 

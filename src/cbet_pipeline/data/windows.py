@@ -237,6 +237,9 @@ class Batch:
     # Structured observations: per-camera feature maps beside `obs` (then the proprio part).
     obs_maps: dict[str, torch.Tensor] | None = None  # {camera: [B, T, C, H, W]}
     goal_maps: dict[str, torch.Tensor] | None = None  # {camera: [B, G, C, H, W]}
+    # The window's episode's first observation, for objectives that pair a goal with where its
+    # episode began (GoFAR's dual); gathered only by a sampler built with `first_frame`.
+    first_obs: torch.Tensor | None = None  # [B, 1, D] normalised and masked
 
     def to(self, device: torch.device) -> Batch:
         """The batch on `device` (the sampler keeps its windows in host memory)."""
@@ -266,6 +269,7 @@ class WindowSampler:
         labels: np.ndarray | None = None,
         maps: dict[str, np.ndarray] | None = None,
         rows: np.ndarray | None = None,
+        first_frame: bool = False,
     ):
         """`states` [rows, D] in memory are normalised once, here; a `RowSource` (observations
         that need not fit in memory) is read and normalised per batch: the same float32
@@ -274,10 +278,12 @@ class WindowSampler:
         split is not copied out of; by default the split's rows are `states`' own.
 
         `maps` {camera: [rows, C, H, W]} (any float dtype, kept as it is: float16 halves the
-        memory; a memory-mapped array stays on disk) are gathered beside the states."""
+        memory; a memory-mapped array stays on disk) are gathered beside the states. With
+        `first_frame` every batch carries its windows' episodes' first observations."""
         if goal_rule not in GOAL_RULES:
             raise ValueError(f"unknown goal rule {goal_rule!r}; known: {GOAL_RULES}")
         self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
+        self.first_frame = first_frame
         self.processor, self.source, self.obs, self.goal_obs = processor, None, None, None
         self.row_map = None if rows is None else torch.from_numpy(np.asarray(rows, np.int64))
         if isinstance(states, np.ndarray) and rows is None:
@@ -350,11 +356,17 @@ class WindowSampler:
         if self.maps is not None:
             obs_maps = {c: self._gather(m, rows) for c, m in self.maps.items()}
             goal_maps = {c: self._gather(m, goal_rows) for c, m in self.maps.items()}
+        first_rows = self.first_goal_start[idx][:, None] if self.first_frame else None
+        first_obs = None
         if self.source is None:
             obs, goal = self.obs[rows], self.goal_obs[goal_rows]
+            if first_rows is not None:
+                first_obs = self.obs[first_rows]
         else:
             obs = self.processor.observations(torch.from_numpy(self._read(rows)))
             goal = self.processor.goals(torch.from_numpy(self._read(goal_rows)))
+            if first_rows is not None:
+                first_obs = self.processor.observations(torch.from_numpy(self._read(first_rows)))
         return Batch(
             obs=obs,
             actions=self.actions[rows],
@@ -365,6 +377,7 @@ class WindowSampler:
             goal_start=goal_start,
             obs_maps=obs_maps,
             goal_maps=goal_maps,
+            first_obs=first_obs,
         )
 
     def _source_rows(self, rows: torch.Tensor) -> np.ndarray:

@@ -145,6 +145,11 @@ class DatasetDescription:
     )
     policy_state_dims: tuple[int, ...] | None = None  # None: the policy sees every state dimension
     goal_dims: tuple[int, ...] | None = None  # None: goals keep every state dimension
+    # The compact achieved goal that goal-reaching rewards compare (WGCSL, GoFAR): its state
+    # dims (None: goal_dims) and the distance within which a goal counts as reached, in their
+    # units (None: the dataset defines no such reward).
+    achieved_goal_dims: tuple[int, ...] | None = None
+    goal_reached_distance: float | None = None
     mode_names: tuple[str, ...] = ()
     achieved_modes: Callable[[np.ndarray], np.ndarray] | None = None
     goal_rule: str = "episode_end"
@@ -171,7 +176,13 @@ class DatasetDescription:
             raise ValueError(
                 f"dataset name {self.name!r} must be an identifier (it names folders and namespaces)"
             )
-        for field_name in ("policy_state_dims", "goal_dims", "proprio_dims", "probe_dims"):
+        for field_name in (
+            "policy_state_dims",
+            "goal_dims",
+            "achieved_goal_dims",
+            "proprio_dims",
+            "probe_dims",
+        ):
             dims = getattr(self, field_name)
             if dims is not None and any(not 0 <= d < self.state_dim for d in dims):
                 raise ValueError(
@@ -185,6 +196,16 @@ class DatasetDescription:
             raise ValueError(f"{self.name}: goal_kinds must be distinct and at least one")
         if self.max_score <= 0:
             raise ValueError(f"{self.name}: max_score must be > 0, got {self.max_score}")
+        if self.goal_reached_distance is not None and not self.goal_reached_distance > 0:
+            raise ValueError(
+                f"{self.name}: goal_reached_distance must be > 0, got {self.goal_reached_distance}"
+            )
+
+    @property
+    def achieved_goal(self) -> tuple[int, ...]:
+        """The state dims of the compact achieved goal."""
+        dims = self.achieved_goal_dims if self.achieved_goal_dims is not None else self.goal_dims
+        return tuple(range(self.state_dim)) if dims is None else tuple(dims)
 
     @property
     def state_dim(self) -> int:

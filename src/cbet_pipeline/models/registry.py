@@ -6,15 +6,23 @@ import torch
 
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
+from cbet_pipeline.models.gofar import GoFAR, GoFARConfig
+from cbet_pipeline.models.ibc import IBC, IBCConfig
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
+from cbet_pipeline.models.wgcsl import WGCSL, WGCSLConfig
 
 # name: (config class, network class)
 ARCHITECTURES: dict[str, tuple[type, type]] = {
     "cbet": (CBeTConfig, CBeT),
     "gcbc": (GCBCConfig, GCBC),
     "keypoint_cbet": (KeypointCBeTConfig, KeypointCBeT),
+    "wgcsl": (WGCSLConfig, WGCSL),
+    "gofar": (GoFARConfig, GoFAR),
+    "ibc": (IBCConfig, IBC),
 }
 BINNED = ("cbet", "keypoint_cbet")  # architectures that predict k-means bins and offsets (need n_bins)
+# architectures whose reward compares compact achieved goals (`achieved_goal`, `goal_threshold`)
+GOAL_REACHING = ("wgcsl", "gofar")
 
 
 def architecture_of(model: torch.nn.Module) -> str:

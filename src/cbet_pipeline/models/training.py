@@ -201,6 +201,8 @@ def training_step(
     (losses["loss"] * loss_scale if loss_scale != 1.0 else losses["loss"]).backward()
     torch.nn.utils.clip_grad_norm_(model.parameters(), grad_clip, foreach=True)
     optimizer.step()
+    if after_step := getattr(model, "after_step", None):  # e.g. target networks following
+        after_step()
     return {k: v.detach() for k, v in losses.items()}
 
 

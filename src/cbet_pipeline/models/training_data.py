@@ -41,12 +41,14 @@ def build_training_data(
     validation_labels: np.ndarray | None = None,
     observations: np.ndarray | RowSource | None = None,
     maps: dict[str, np.ndarray] | None = None,
+    first_frame: bool = False,
 ) -> TrainingData:
     """Samplers of the train and validation splits, normalised with train statistics only.
 
     `observations` [steps rows, D] stand in for the state column (visual features); a
     `RowSource` is read a chunk or a batch at a time, never whole. `maps` {camera: [steps
-    rows, C, H, W]} travel beside them (structured observations)."""
+    rows, C, H, W]} travel beside them (structured observations). `first_frame`: batches carry
+    their episodes' first observations."""
     tr = split_arrays(steps, episodes, "train", observations, maps)
     va = split_arrays(steps, episodes, "validation", observations, maps)
     if len(tr["actions"]) == 0:
@@ -68,6 +70,7 @@ def build_training_data(
             labels,
             arrays["maps"],
             arrays["rows"],
+            first_frame,
         )
 
     validation = sampler(va, validation_labels) if len(va["actions"]) else None

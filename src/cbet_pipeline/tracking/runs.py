@@ -20,6 +20,7 @@ PARENT_RUN_TAG = "mlflow.parentRunId"
 EXPERIMENT_KIND_TAG, MODEL_TRAINING = "mlflow.experimentKind", "custom_model_development"
 RUNNING = RunStatus.to_string(RunStatus.RUNNING)
 KILLED = RunStatus.to_string(RunStatus.KILLED)
+MAX_METRICS_PER_BATCH = 1000  # MLflow's limit on one log_batch call
 
 
 def log_epoch_metrics(epoch: int, record: dict, prefix: str = "") -> None:
@@ -92,15 +93,21 @@ def find_or_create_parent_run(
 
 def log_child_run(client: MlflowClient, experiment_id: str, parent_id: str, run_name: str, tags: dict[str, str],
                   params: dict[str, str], metrics: dict[str, float | None],
-                  files: Iterable[tuple[str | Path, str]] = (), folders: Iterable[tuple[str | Path, str]] = ()) -> str:  # fmt: skip
+                  files: Iterable[tuple[str | Path, str]] = (), folders: Iterable[tuple[str | Path, str]] = (),
+                  history: Iterable[dict[str, float]] = ()) -> str:  # fmt: skip
     """A finished child run of `parent_id`: params, finite metrics, (path, artifact folder) files
-    and folders."""
+    and folders; `history`, one dict per epoch ("epoch" the step), as metric curves."""
     run = client.create_run(experiment_id, run_name=run_name, tags={PARENT_RUN_TAG: parent_id, **tags})
     run_id = run.info.run_id
     for k, v in params.items():
         client.log_param(run_id, k, param_value(v))
     for k, v in finite_metrics(metrics).items():
         client.log_metric(run_id, k, v)
+    now = int(time.time() * 1000)
+    curves = [Metric(k, v, now, int(epoch.get("epoch", i)))
+              for i, epoch in enumerate(history) for k, v in finite_metrics(epoch).items() if k != "epoch"]  # fmt: skip
+    for i in range(0, len(curves), MAX_METRICS_PER_BATCH):
+        client.log_batch(run_id, metrics=curves[i : i + MAX_METRICS_PER_BATCH])
     for path, artifact_path in files:
         client.log_artifact(run_id, str(path), artifact_path=artifact_path)
     for path, artifact_path in folders:

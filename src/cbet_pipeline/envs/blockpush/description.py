@@ -84,6 +84,7 @@ BLOCKPUSH = DatasetDescription(
     proprio_dims=(6, 7),  # no joints: the effector's x, y stand in for them
     policy_state_dims=tuple(range(10)),  # the targets' poses are zeroed, as the authors do
     goal_dims=tuple(int(d) for d in OBS_BLOCKS_XY),  # goals: the blocks' xy only
+    goal_reached_distance=0.05,  # both blocks' xy within 5 cm (a target's radius) of the goal's
     mode_names=MODE_NAMES,
     achieved_modes=achieved_modes,
     goal_rule="episode_end",

@@ -62,6 +62,7 @@ FORK = DatasetDescription(
     proprio_dims=(),
     policy_state_dims=(X, Y, HEADING, SPEED),  # a state policy sees the car's pose, never the route flags
     goal_dims=(X, Y),
+    goal_reached_distance=5.0,  # metres: within a lane's width or so of the goal position
     mode_names=ROUTE_NAMES,
     achieved_modes=route_of,
     goal_rule="random_future",

@@ -13,10 +13,12 @@ from cbet_pipeline.envs.kitchen.collect import (
 )
 from cbet_pipeline.envs.kitchen.env import (
     ACTION_NAMES,
+    COMPLETION_THRESHOLD,
     ENV_ID,
     KITCHEN_VIEWS,
     OBS_DIMS,
     QPOS_DIMS,
+    ROBOT_JOINTS,
     STATE_NAMES,
     KitchenConfig,
     KitchenEnv,
@@ -67,6 +69,8 @@ KITCHEN = DatasetDescription(
     outcome_metrics=outcome_metrics,
     policy_state_dims=OBS_DIMS,  # the env's noisy observation; the true qpos and qvel are for replay only
     goal_dims=OBS_DIMS,
+    achieved_goal_dims=OBS_DIMS[len(ROBOT_JOINTS) :],  # the objects' joints, not the arm's
+    goal_reached_distance=COMPLETION_THRESHOLD,  # the env's task threshold, over all objects at once
     goal_rule="random_future",
     evaluation=EvaluationProtocol(num_goals=20, rollouts_per_goal=5, max_steps=600),
     plot_play=plot_play,

@@ -39,7 +39,7 @@ def _run_method(method: str, task: DatasetDescription, tables: PlayTables, bins:
         raise KeyError(
             f"the comparison parameters have no method {method!r} (they have {sorted(params['methods'])})"
         )
-    spec = MethodSpec.from_params(method, params["methods"][method], recipe, common)
+    spec = MethodSpec.from_params(method, params["methods"][method], recipe, common).for_dataset(task)
     sets = {k: GoalSet.from_dict(v) for k, v in goal_sets.items()}
     evaluate = config_from_params(EvaluateConfig, common["evaluate"])
     return run_method(task, spec, tables.steps, tables.episodes, bins.centers, sets, evaluate, run_dir, common,

@@ -9,7 +9,10 @@ from cbet_pipeline.pipelines.compare.nodes import (
 )
 
 # The methods of the comparison; each has a block in conf/base/parameters_compare.yml.
-METHODS = ("cbet", "cbet_unimodal", "bet", "gcbc", "cbet_labels")
+METHODS = ("cbet", "cbet_unimodal", "bet", "gcbc", "wgcsl", "gofar", "cibc", "cbet_labels")
+# The methods of the comparison on camera features (parameters_compare_visual.yml): the goal-reaching
+# baselines' rewards compare states' achieved goals, which camera features do not carry.
+VISUAL_METHODS = ("cbet", "cbet_unimodal", "bet", "gcbc", "cbet_labels")
 
 
 def create_goals_pipeline() -> Pipeline:
@@ -64,7 +67,7 @@ def create_visual_summary_pipeline() -> Pipeline:
     return Pipeline([
         Node(
             summarize_visual_comparison,
-            inputs=["dataset_description", "params:compare_visual", *[f"compare_visual_{m}_results" for m in METHODS]],
+            inputs=["dataset_description", "params:compare_visual", *[f"compare_visual_{m}_results" for m in VISUAL_METHODS]],
             outputs=["compare_visual_table", "compare_visual_table_markdown", "compare_visual_chart",
                      "compare_visual_metrics", "compare_visual_mlflow_metrics"],
             name="compare_visual_summary",

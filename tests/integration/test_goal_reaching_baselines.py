@@ -1,0 +1,63 @@
+"""The Table 3 baselines that learn from rewards or energies (WGCSL, GoFAR, C-IBC) first prove
+they are not broken: on the toy point reacher of `tests.toy_dataset` (a unimodal task, in all
+three methods' regime), briefly trained, each reaches at least 90% of the maximum score on
+held-out goals, far above the same policy with its goal removed.
+
+The toy's play dwells five steps where it arrived, so that the data shows stopping at a goal as
+well as heading for one (without it every method overshoots into the walls). The recipes are
+the comparison's architectures at toy sizes: C-IBC with a smaller energy and optimiser, GoFAR
+at a learning rate of 3e-4 (at 1e-3 its value dual, chasing the discriminator's moving reward,
+fell to 1.4 of 2 after 40 epochs; 2.0 at 3e-4)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
+from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
+from cbet_pipeline.fitting import TrainingRecipe
+from tests.toy_dataset import TOY, collect
+
+pytestmark = pytest.mark.integration
+
+OPTIMIZATION = {"epochs": 20, "batch_size": 256, "lr": 1e-3, "weight_decay": 0.0, "validation_batches": 5}
+RECIPES = {
+    "wgcsl": TrainingRecipe(architecture="wgcsl", goal_rule="random_future", optimization=OPTIMIZATION),
+    "gofar": TrainingRecipe(
+        architecture="gofar", goal_rule="episode_end", optimization={**OPTIMIZATION, "lr": 3e-4}
+    ),
+    "ibc": TrainingRecipe(
+        architecture="ibc",
+        goal_rule="random_future",
+        model={"width": 64, "depth": 4, "counter_examples": 64, "inference_samples": 512},
+        optimization=OPTIMIZATION,
+    ),
+}
+WEIGHT_STATISTICS = {"wgcsl": ("train_weight_mean", "train_advantage_threshold", "train_reward_rate"),
+                     "gofar": ("train_weight_mean", "train_weight_nonzero", "train_reward_mean"),
+                     "ibc": ("train_positive_ranked_first",)}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def toy_tables(tmp_path_factory):
+    raw = tmp_path_factory.mktemp("toy_reacher") / "raw"
+    collect(raw, {"num_episodes": 300, "max_steps": 60, "seed": 0, "dwell_steps": 5})
+    tables = ingest_recordings(raw, IngestConfig(workers=1))
+    return tables.steps, tables.episodes
+
+
+@pytest.mark.parametrize("architecture", sorted(RECIPES))
+def test_baseline_reaches_the_toy_reachers_goals(architecture, toy_tables):
+    steps, episodes = toy_tables
+    recipe = RECIPES[architecture].for_dataset(TOY)
+    fitted = recipe.fit(steps, episodes, np.zeros((1, 3), np.float32), seed=0)
+    history = fitted.result.history
+    assert len(history) == OPTIMIZATION["epochs"]
+    assert history[-1]["train_loss"] < history[0]["train_loss"]
+    assert all(np.isfinite(history[-1][k]) for k in WEIGHT_STATISTICS[architecture])
+    config = EvaluateConfig(num_goals=10, rollouts_per_goal=2, max_steps=40, workers=1, videos=0,
+                            train_reference=False, scripted_reference=False)  # fmt: skip
+    metrics = evaluate_goal_conditioned(fitted.policy, TOY, steps, episodes, config).metrics
+    assert metrics["heldout_goal_score"] >= 0.9 * TOY.max_score
+    assert metrics["unconditional_goal_score"] < 0.5 * TOY.max_score  # the goal is what it follows
