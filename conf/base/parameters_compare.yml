@@ -101,6 +101,8 @@ blockpush:
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
           goal_keep: [0, 1, 3, 4]
         optimization:
+          lr: 0.0003            # at 1e-3 its value dual, chasing the discriminator's moving reward, fell
+                                # to 1.4 of 2 on the toy reacher after 40 epochs (2.0 at 3e-4)
           epochs: 100
           batch_size: 256
           warmup_steps: 200
@@ -109,9 +111,10 @@ blockpush:
         # Florence et al. 2021, conditioned on a goal frame: an energy MLP (pre-activation
         # ResNet, 8 layers of 128) on [two observations, goal, action], InfoNCE against 256
         # uniform counter-examples in the widened action box, the derivative-free optimiser to
-        # act. 1,024 optimiser samples instead of the paper's 16,384: at 16,384 one env step costs
-        # about 17 GFLOP, hours of rollouts per seed on 2 cores (benchmarks/goal_reaching_inference.py).
-        # A quarter of the MLP baselines' epochs: 257 energies per sample make a step 30x dearer.
+        # act. 256 optimiser samples instead of the paper's 16,384, and few epochs: every
+        # sample scores 257 actions in training (130 samples/s against WGCSL's 13,000) and every
+        # env step 4 x 256 (block push: about 130 env steps/s at 256, 1.2 at 16,384 on 2 cores;
+        # `python -m benchmarks.baselines`), so the paper's sizes would take days here.
         description: "C-IBC: implicit BC, energy over (observations, goal, action), derivative-free optimiser"
         architecture: ibc
         goal_rule: random_future
@@ -121,12 +124,12 @@ blockpush:
           width: 128
           depth: 8
           counter_examples: 256
-          inference_samples: 1024
+          inference_samples: 256
           inference_iterations: 3
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
           goal_keep: [0, 1, 3, 4]
         optimization:
-          epochs: 25
+          epochs: 5
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
@@ -231,6 +234,8 @@ kitchen:
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
         optimization:
+          lr: 0.0003            # at 1e-3 its value dual, chasing the discriminator's moving reward, fell
+                                # to 1.4 of 2 on the toy reacher after 40 epochs (2.0 at 3e-4)
           epochs: 20
           batch_size: 256
           warmup_steps: 200
@@ -239,9 +244,10 @@ kitchen:
         # Florence et al. 2021, conditioned on a goal frame: an energy MLP (pre-activation
         # ResNet, 8 layers of 128) on [two observations, goal, action], InfoNCE against 256
         # uniform counter-examples in the widened action box, the derivative-free optimiser to
-        # act. 1,024 optimiser samples instead of the paper's 16,384: at 16,384 one env step costs
-        # about 17 GFLOP, hours of rollouts per seed on 2 cores (benchmarks/goal_reaching_inference.py).
-        # A quarter of the MLP baselines' epochs: 257 energies per sample make a step 30x dearer.
+        # act. 256 optimiser samples instead of the paper's 16,384, and few epochs: every
+        # sample scores 257 actions in training (130 samples/s against WGCSL's 13,000) and every
+        # env step 4 x 256 (block push: about 130 env steps/s at 256, 1.2 at 16,384 on 2 cores;
+        # `python -m benchmarks.baselines`), so the paper's sizes would take days here.
         description: "C-IBC: implicit BC, energy over (observations, goal, action), derivative-free optimiser"
         architecture: ibc
         goal_rule: random_future
@@ -251,12 +257,12 @@ kitchen:
           width: 128
           depth: 8
           counter_examples: 256
-          inference_samples: 1024
+          inference_samples: 256
           inference_iterations: 3
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
         optimization:
-          epochs: 5
+          epochs: 2
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
@@ -355,6 +361,8 @@ fork:
           obs_keep: [0, 1, 2, 3]
           goal_keep: [0, 1]
         optimization:
+          lr: 0.0003            # at 1e-3 its value dual, chasing the discriminator's moving reward, fell
+                                # to 1.4 of 2 on the toy reacher after 40 epochs (2.0 at 3e-4)
           epochs: 40
           batch_size: 256
           warmup_steps: 200
@@ -363,9 +371,10 @@ fork:
         # Florence et al. 2021, conditioned on a goal frame: an energy MLP (pre-activation
         # ResNet, 8 layers of 128) on [two observations, goal, action], InfoNCE against 256
         # uniform counter-examples in the widened action box, the derivative-free optimiser to
-        # act. 1,024 optimiser samples instead of the paper's 16,384: at 16,384 one env step costs
-        # about 17 GFLOP, hours of rollouts per seed on 2 cores (benchmarks/goal_reaching_inference.py).
-        # A quarter of the MLP baselines' epochs: 257 energies per sample make a step 30x dearer.
+        # act. 256 optimiser samples instead of the paper's 16,384, and few epochs: every
+        # sample scores 257 actions in training (130 samples/s against WGCSL's 13,000) and every
+        # env step 4 x 256 (block push: about 130 env steps/s at 256, 1.2 at 16,384 on 2 cores;
+        # `python -m benchmarks.baselines`), so the paper's sizes would take days here.
         description: "C-IBC: implicit BC, energy over (observations, goal, action), derivative-free optimiser"
         architecture: ibc
         goal_rule: random_future
@@ -375,12 +384,12 @@ fork:
           width: 128
           depth: 8
           counter_examples: 256
-          inference_samples: 1024
+          inference_samples: 256
           inference_iterations: 3
           obs_keep: [0, 1, 2, 3]
           goal_keep: [0, 1]
         optimization:
-          epochs: 10
+          epochs: 5
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
@@ -481,6 +490,8 @@ kitchen_visual:
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
         optimization:
+          lr: 0.0003            # at 1e-3 its value dual, chasing the discriminator's moving reward, fell
+                                # to 1.4 of 2 on the toy reacher after 40 epochs (2.0 at 3e-4)
           epochs: 20
           batch_size: 256
           warmup_steps: 200
@@ -489,9 +500,10 @@ kitchen_visual:
         # Florence et al. 2021, conditioned on a goal frame: an energy MLP (pre-activation
         # ResNet, 8 layers of 128) on [two observations, goal, action], InfoNCE against 256
         # uniform counter-examples in the widened action box, the derivative-free optimiser to
-        # act. 1,024 optimiser samples instead of the paper's 16,384: at 16,384 one env step costs
-        # about 17 GFLOP, hours of rollouts per seed on 2 cores (benchmarks/goal_reaching_inference.py).
-        # A quarter of the MLP baselines' epochs: 257 energies per sample make a step 30x dearer.
+        # act. 256 optimiser samples instead of the paper's 16,384, and few epochs: every
+        # sample scores 257 actions in training (130 samples/s against WGCSL's 13,000) and every
+        # env step 4 x 256 (block push: about 130 env steps/s at 256, 1.2 at 16,384 on 2 cores;
+        # `python -m benchmarks.baselines`), so the paper's sizes would take days here.
         description: "C-IBC: implicit BC, energy over (observations, goal, action), derivative-free optimiser"
         architecture: ibc
         goal_rule: random_future
@@ -501,12 +513,12 @@ kitchen_visual:
           width: 128
           depth: 8
           counter_examples: 256
-          inference_samples: 1024
+          inference_samples: 256
           inference_iterations: 3
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
         optimization:
-          epochs: 5
+          epochs: 2
           batch_size: 256
           warmup_steps: 200
       cbet_labels:

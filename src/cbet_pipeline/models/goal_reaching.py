@@ -20,7 +20,6 @@ import dataclasses
 import json
 from dataclasses import asdict, dataclass, field
 
-import numpy as np
 import torch
 import torch.nn as nn
 
@@ -223,7 +222,3 @@ class GoalReachingNet(nn.Module):
         if goal is None:  # the goal-removed reference: the goal the normalised data averages to
             goal = torch.zeros(obs.shape[0], 1, obs.shape[-1])
         return self.box.unnormalise(self.policy(obs[:, -1], self.achieved(goal[:, -1])))
-
-
-def mean_episode_length(lengths: np.ndarray) -> float:
-    return float(np.mean(lengths)) if len(lengths) else 0.0

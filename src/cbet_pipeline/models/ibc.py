@@ -24,8 +24,9 @@ import torch.nn.functional as F
 from cbet_pipeline.models.goal_reaching import ActionBox, action_range
 from cbet_pipeline.models.training_data import TrainingData
 
-# candidate rows scored at once by the optimiser (envs x samples): bounds its activations' memory
-INFERENCE_CHUNK_ROWS = 1 << 17
+# Candidate rows scored at once by the optimiser (envs x samples): their activations stay in cache
+# (1,024 samples x 100 block-push envs: 35 env steps/s at 2^14 rows, 25 at 2^16, 28 at 2^12).
+INFERENCE_CHUNK_ROWS = 1 << 14
 
 
 @dataclass
