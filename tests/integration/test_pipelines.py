@@ -289,6 +289,10 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     assert sorted((c.data.tags["cbet.method"], c.data.tags["cbet.seed"]) for c in children) == sorted(
         (m, "0") for m in METHODS
     )
+    curves = {c.data.tags["cbet.method"]: c.info.run_id for c in children}
+    for method, statistic in (("cbet", "train_loss"), ("wgcsl", "train_weight_mean"), ("gofar", "train_weight_nonzero"),
+                              ("cibc", "train_info_nce")):  # fmt: skip
+        assert [m.step for m in client.get_metric_history(curves[method], statistic)] == [0]  # one tiny epoch
     for method in METHODS:
         mine = [
             c.data.metrics["heldout_goal_score"] for c in children if c.data.tags["cbet.method"] == method
