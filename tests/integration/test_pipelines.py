@@ -313,6 +313,8 @@ def test_comparison_notebook_runs_headless(project):
     import nbformat
     from nbclient import NotebookClient
 
+    from cbet_pipeline.pipelines.compare import METHODS
+
     notebook = nbformat.read(project / "notebooks/compare_methods.ipynb", as_version=4)
     os.environ["CBET_PROJECT_ROOT"] = str(project)
     try:
@@ -322,8 +324,8 @@ def test_comparison_notebook_runs_headless(project):
         del os.environ["CBET_PROJECT_ROOT"]
     outputs = [o for cell in notebook.cells if cell.cell_type == "code" for o in cell.get("outputs", [])]
     text = "\n".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
-    assert "5 child runs" in text  # the tiny comparison: five methods, one seed
+    assert f"{len(METHODS)} child runs" in text  # the tiny comparison: every method, one seed
     videos = [o for o in outputs if "<video" in o.get("data", {}).get("text/html", "")]
-    assert len(videos) == 5  # one per method
+    assert len(videos) == len(METHODS)  # one per method
     images = [o for o in outputs if "image/png" in o.get("data", {})]
     assert images  # the chart
