@@ -1,5 +1,7 @@
 """The dataset description: its checks, the registry, and the toy dataset's rules."""
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -42,3 +44,13 @@ def test_toy_rules_score_out_of_two_and_its_collector_records_the_raw_format(tmp
     assert (TOY.modes_of(states[None]) == -1).all()  # no play modes
     result = collect(tmp_path, {"num_episodes": 2, "max_steps": 40, "seed": 1})
     assert result.metrics()["episodes"] == 2 and len(list(tmp_path.glob("episode_*"))) == 2
+
+
+def test_every_registered_description_pickles():
+    """A comparison's parallel seeds receive the description in spawned workers by pickle
+    (the visual kitchen's goal kinds were closures once, and its comparison failed there)."""
+    for name, description in DATASETS.items():
+        restored = pickle.loads(pickle.dumps(description))
+        assert restored.name == name and [k.name for k in restored.goal_kinds] == [
+            k.name for k in description.goal_kinds
+        ]

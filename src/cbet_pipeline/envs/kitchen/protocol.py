@@ -11,6 +11,7 @@ the rollout completed (so a single-task goal scores its success, a long-horizon 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -27,15 +28,20 @@ def tasks_in_order(states: np.ndarray) -> tuple[str, ...]:
     return tuple(TASKS[t] for t in sorted(np.flatnonzero(ever), key=lambda t: first[t]))
 
 
-def episode_that_did(*plans: tuple[str, ...]) -> Callable[[np.ndarray], int]:
+@dataclass(frozen=True)
+class EpisodeThatDid:
     """A goal kind's `window_end`: the episode's last step if it completed exactly one of
-    `plans` (its tasks, in that order, nothing else), else -1."""
-    wanted = {tuple(p) for p in plans}
+    `plans` (its tasks, in that order, nothing else), else -1. A dataclass, not a closure: the
+    description travels to spawned workers (a comparison's parallel seeds) by pickle."""
 
-    def window_end(states: np.ndarray) -> int:
-        return len(states) - 1 if tasks_in_order(states) in wanted else -1
+    plans: frozenset[tuple[str, ...]]
 
-    return window_end
+    def __call__(self, states: np.ndarray) -> int:
+        return len(states) - 1 if tasks_in_order(states) in self.plans else -1
+
+
+def episode_that_did(*plans: tuple[str, ...]) -> Callable[[np.ndarray], int]:
+    return EpisodeThatDid(frozenset(tuple(p) for p in plans))
 
 
 # Table 4: trials knobs 20, the others 10 each (shares 2 : 1 : 1 : 1 of the goals, the same rollouts per goal)
