@@ -19,6 +19,7 @@ import torch
 
 from cbet_pipeline.data.windows import Normalizer, ObservationProcessor, WindowSampler
 from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.fitting import TrainingRecipe
 from cbet_pipeline.models.registry import ARCHITECTURES
 from cbet_pipeline.models.training import TrainConfig, make_optimizer, training_step
 from cbet_pipeline.models.training_data import TrainingData
@@ -44,12 +45,7 @@ def _play(state_dim: int, action_dim: int, goal_rule: str, window: int, first_fr
 def _model(architecture: str, dataset: str, **params) -> tuple[torch.nn.Module, TrainingData]:
     task = dataset_description(dataset)
     config_cls, net_cls = ARCHITECTURES[architecture]
-    if architecture in ("wgcsl", "gofar"):
-        params = {
-            "achieved_goal": list(task.achieved_goal),
-            "goal_threshold": task.goal_reached_distance,
-            **params,
-        }
+    params = TrainingRecipe(architecture=architecture, model=params).for_dataset(task).model
     goal_rule = "episode_end" if architecture == "gofar" else "random_future"
     config = config_cls(obs_dim=task.state_dim, action_dim=task.action_dim, **params)
     data = _play(

@@ -8,7 +8,7 @@ compact *achieved goal* (block push: the blocks' xy; the kitchen: the objects' j
 fork: the car's position), `DatasetDescription.achieved_goal_dims`, in the units of its
 `goal_reached_distance`.
 
-The data statistics these configs carry (`achieved_mean`, `action_low`, ...) are filled from
+The data statistics these configs carry (`achieved_std`, `action_low`, ...) are filled from
 the training split by `fitted_to`, once, before training, and saved beside the weights, so a
 loaded policy needs nothing but its folder.
 """
@@ -26,7 +26,7 @@ import torch.nn as nn
 from cbet_pipeline.models.training_data import TrainingData
 
 # Config fields measured on the training data, never set by a recipe (`fitting.DATA_FIELDS`).
-DATA_STATISTICS = ("achieved_mean", "achieved_std", "action_low", "action_high", "horizon")
+DATA_STATISTICS = ("achieved_std", "action_low", "action_high", "horizon")
 
 
 def mlp(in_dim: int, hidden: int, n_layer: int, out_dim: int) -> nn.Sequential:
@@ -106,8 +106,7 @@ class GoalReachingConfig:
     obs_keep: list[int] | None = None
     goal_keep: list[int] | None = None
     # measured on the training split (`fitted_to`)
-    achieved_mean: list[float] | None = None
-    achieved_std: list[float] | None = None
+    achieved_std: list[float] | None = None  # the distance's units (normalised goals' differences)
     action_low: list[float] | None = None
     action_high: list[float] | None = None
     horizon: float | None = None  # mean training episode length, steps
@@ -151,7 +150,6 @@ class GoalReachingConfig:
         low, high = action_range(data)
         return dataclasses.replace(
             self,
-            achieved_mean=data.normalizer.mean[dims].tolist(),
             achieved_std=data.normalizer.std[dims].tolist(),
             action_low=low,
             action_high=high,
@@ -172,14 +170,13 @@ class GoalReachingNet(nn.Module):
 
     def __init__(self, config: GoalReachingConfig):
         super().__init__()
-        if config.achieved_mean is None or config.action_low is None:
+        if config.achieved_std is None or config.action_low is None:
             raise ValueError(
                 f"{type(self).__name__} needs its data statistics: build it from `config.fitted_to(data)`"
             )
         self.config = config
         self.goal_dim = len(config.achieved_goal)
         self.register_buffer("achieved_index", torch.tensor(config.achieved_goal), persistent=False)
-        self.register_buffer("achieved_mean", torch.tensor(config.achieved_mean), persistent=False)
         self.register_buffer("achieved_std", torch.tensor(config.achieved_std), persistent=False)
         self.box = ActionBox.of(config.action_low, config.action_high)
         self.actor = mlp(config.obs_dim + self.goal_dim, config.hidden, config.n_layer, config.action_dim)

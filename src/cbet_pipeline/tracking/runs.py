@@ -105,7 +105,7 @@ def log_child_run(client: MlflowClient, experiment_id: str, parent_id: str, run_
         client.log_metric(run_id, k, v)
     now = int(time.time() * 1000)
     curves = [Metric(k, v, now, int(epoch.get("epoch", i)))
-              for i, epoch in enumerate(history) for k, v in finite_metrics(epoch).items() if k != "epoch"]  # fmt: skip
+              for i, epoch in enumerate(history) for k, v in _epoch_metrics(epoch, "").items()]  # fmt: skip
     for i in range(0, len(curves), MAX_METRICS_PER_BATCH):
         client.log_batch(run_id, metrics=curves[i : i + MAX_METRICS_PER_BATCH])
     for path, artifact_path in files:
