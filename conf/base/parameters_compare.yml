@@ -132,6 +132,30 @@ blockpush:
           epochs: 5
           batch_size: 256
           warmup_steps: 200
+      gti:
+        paper_score: 0.04    # Table 3 (shown beside, never used)
+        # Mandlekar et al. 2020, stage 1 as the C-BeT authors ran it: a cVAE goal network
+        # q(z | s_t, s_t+10) / p(s_t+10 | s_t, z) and C-BeT's transformer trunk (continuous head)
+        # conditioned on z; at rollout z is the posterior mean for (s_t, goal frame). Trunk
+        # sizes, window, action scale and masks as C-BeT's here; the goal network reconstructs
+        # the blocks' xy as its goal space (C-BeT's goal_keep).
+        # KL weight 1e-4: robomimic's 1 collapses the posterior (models/gti.py).
+        description: "GTI: cVAE goal network (z from current and goal frame) + transformer low level"
+        architecture: gti
+        goal_rule: random_future
+        model:
+          window: 5
+          goal_length: 1
+          subgoal_horizon: 10
+          latent_dim: 16
+          kl_weight: 0.0001
+          n_layer: 4
+          n_head: 4
+          n_embd: 72
+          dropout: 0.1
+          action_loss_scale: 100000.0
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+          goal_keep: [0, 1, 3, 4]
       cbet_labels:
         paper_score: 0.89        # the labels table
         # The paper's "labels" column: the play agent's mode (one of 4) as a one-hot label on
@@ -265,6 +289,30 @@ kitchen:
           epochs: 2
           batch_size: 256
           warmup_steps: 200
+      gti:
+        paper_score: 1.61    # Table 3 (shown beside, never used)
+        # Mandlekar et al. 2020, stage 1 as the C-BeT authors ran it: a cVAE goal network
+        # q(z | s_t, s_t+10) / p(s_t+10 | s_t, z) and C-BeT's transformer trunk (continuous head)
+        # conditioned on z; at rollout z is the posterior mean for (s_t, goal frame). Trunk
+        # sizes, window, action scale and masks as C-BeT's here; the goal network reconstructs
+        # the kitchen's 30-D observation.
+        # KL weight 1e-4: robomimic's 1 collapses the posterior (models/gti.py).
+        description: "GTI: cVAE goal network (z from current and goal frame) + transformer low level"
+        architecture: gti
+        goal_rule: random_future
+        model:
+          window: 10
+          goal_length: 1
+          subgoal_horizon: 10
+          latent_dim: 16
+          kl_weight: 0.0001
+          n_layer: 4
+          n_head: 4
+          n_embd: 96
+          dropout: 0.1
+          action_loss_scale: 1000.0
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
       cbet_labels:
         paper_score: 2.75        # the labels table (binary task labels)
         # The authors' one-hot goals: the goal episode's completed tasks as a 7-D multi-hot
@@ -392,6 +440,30 @@ fork:
           epochs: 5
           batch_size: 256
           warmup_steps: 200
+      gti:
+        paper_score: 0.74    # Table 3 (shown beside, never used)
+        # Mandlekar et al. 2020, stage 1 as the C-BeT authors ran it: a cVAE goal network
+        # q(z | s_t, s_t+10) / p(s_t+10 | s_t, z) and C-BeT's transformer trunk (continuous head)
+        # conditioned on z; at rollout z is the posterior mean for (s_t, goal frame). Trunk
+        # sizes, window, action scale and masks as C-BeT's here; the goal network reconstructs
+        # where the car is (C-BeT's goal_keep).
+        # KL weight 1e-4: robomimic's 1 collapses the posterior (models/gti.py).
+        description: "GTI: cVAE goal network (z from current and goal frame) + transformer low level"
+        architecture: gti
+        goal_rule: random_future
+        model:
+          window: 5
+          goal_length: 1
+          subgoal_horizon: 10
+          latent_dim: 16
+          kl_weight: 0.0001
+          n_layer: 4
+          n_head: 4
+          n_embd: 72
+          dropout: 0.1
+          action_loss_scale: 100.0
+          obs_keep: [0, 1, 2, 3]
+          goal_keep: [0, 1]
       cbet_labels:
         paper_score: 1.0         # the labels table (one-hot route)
         description: "C-BeT conditioned on the route driven (one-hot) instead of goals"
@@ -521,6 +593,30 @@ kitchen_visual:
           epochs: 2
           batch_size: 256
           warmup_steps: 200
+      gti:
+        paper_score: null      # the paper has no state-based row for its real kitchen
+        # Mandlekar et al. 2020, stage 1 as the C-BeT authors ran it: a cVAE goal network
+        # q(z | s_t, s_t+10) / p(s_t+10 | s_t, z) and C-BeT's transformer trunk (continuous head)
+        # conditioned on z; at rollout z is the posterior mean for (s_t, goal frame). Trunk
+        # sizes, window, action scale and masks as C-BeT's here; the goal network reconstructs
+        # the kitchen's 30-D observation.
+        # KL weight 1e-4: robomimic's 1 collapses the posterior (models/gti.py).
+        description: "GTI: cVAE goal network (z from current and goal frame) + transformer low level"
+        architecture: gti
+        goal_rule: random_future
+        model:
+          window: 10
+          goal_length: 1
+          subgoal_horizon: 10
+          latent_dim: 16
+          kl_weight: 0.0001
+          n_layer: 4
+          n_head: 4
+          n_embd: 96
+          dropout: 0.1
+          action_loss_scale: 1000.0
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
       cbet_labels:
         paper_score: null      # the paper has no state-based row for its real kitchen
         # The authors' one-hot goals: the goal episode's completed tasks as a 7-D multi-hot

@@ -31,6 +31,14 @@ blockpush:
           inference_samples: 64
         optimization:
           epochs: 1
+      gti:                  # a tiny goal network and trunk: the chain's wiring, not its scores
+        model:
+          vae_hidden: 32
+          n_layer: 1
+          n_head: 2
+          n_embd: 16
+        optimization:
+          epochs: 1
 kitchen:
   compare:
     common:
@@ -65,6 +73,14 @@ kitchen:
           depth: 2
           counter_examples: 16
           inference_samples: 64
+        optimization:
+          epochs: 1
+      gti:                  # a tiny goal network and trunk: the chain's wiring, not its scores
+        model:
+          vae_hidden: 32
+          n_layer: 1
+          n_head: 2
+          n_embd: 16
         optimization:
           epochs: 1
 fork:
@@ -103,6 +119,14 @@ fork:
           inference_samples: 64
         optimization:
           epochs: 1
+      gti:                  # a tiny goal network and trunk: the chain's wiring, not its scores
+        model:
+          vae_hidden: 32
+          n_layer: 1
+          n_head: 2
+          n_embd: 16
+        optimization:
+          epochs: 1
 
 kitchen_visual:
   compare:
@@ -138,5 +162,13 @@ kitchen_visual:
           depth: 2
           counter_examples: 16
           inference_samples: 64
+        optimization:
+          epochs: 1
+      gti:                  # a tiny goal network and trunk: the chain's wiring, not its scores
+        model:
+          vae_hidden: 32
+          n_layer: 1
+          n_head: 2
+          n_embd: 16
         optimization:
           epochs: 1

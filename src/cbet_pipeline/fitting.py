@@ -96,13 +96,15 @@ def fit_policy(
         labels = {s: view.labels(int(params["label_dim"]), view.in_split(s)) for s in labels}
     defaults = {f.name: f.default for f in dataclasses.fields(config_cls)}  # one source for the window sizes
     reads_first_frame = bool(getattr(net_cls, "reads_first_frame", False))
+    future_field = getattr(net_cls, "future_frame_field", None)  # the config field naming the offset
+    future_offset = int(params.get(future_field, defaults[future_field])) if future_field else 0
     data = build_training_data(
         steps, episodes, bin_centers,
         window=params.get("window", defaults["window"]), goal_length=params.get("goal_length", defaults["goal_length"]),
         goal_rule=goal_rule,
         obs_keep=params.get("obs_keep"), goal_keep=params.get("goal_keep"),
         train_labels=labels["train"], validation_labels=labels["validation"], observations=observations,
-        maps=maps, first_frame=reads_first_frame,
+        maps=maps, first_frame=reads_first_frame, future_offset=future_offset,
     )  # fmt: skip
     extra = {"n_bins": len(bin_centers)} if architecture in BINNED else {}
     action_dim, low_dim = data.train.actions.shape[1], data.train.obs_dim

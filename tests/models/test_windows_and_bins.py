@@ -43,7 +43,7 @@ def make_tables(lengths=(20, 15, 30, 12), splits=("train", "validation", "train"
     return steps, episodes
 
 
-def raw_sampler(arrays, window=3, goal_length=2, rule="random_future"):
+def raw_sampler(arrays, window=3, goal_length=2, rule="random_future", future_offset=0):
     identity = Normalizer(np.zeros(4, np.float32), np.ones(4, np.float32))
     return WindowSampler(
         arrays["states"],
@@ -55,6 +55,7 @@ def raw_sampler(arrays, window=3, goal_length=2, rule="random_future"):
         ObservationProcessor(identity),
         np.zeros((3, 2), np.float32),
         rule,
+        future_offset=future_offset,
     )
 
 
@@ -96,6 +97,22 @@ def test_random_episode_goals_come_from_anywhere_in_the_same_episode():
     assert (t_goal[:, 0] <= t_obs[:, 0]).any() and (t_goal[:, 0] > t_obs[:, -1]).any()  # before and after
     with pytest.raises(ValueError, match="unknown goal rule"):
         raw_sampler(arrays, rule="random_past")
+
+
+def test_future_frame_lies_offset_steps_after_the_window_or_at_its_episodes_end():
+    steps, episodes = make_tables()
+    arrays = split_arrays(steps, episodes, "train")
+    b = raw_sampler(arrays, future_offset=10).batch(torch.arange(len(raw_sampler(arrays))))
+    ep_obs, t_obs = b.obs[..., 0], b.obs[..., 1]
+    ep_future, t_future = b.future_goal[..., 0], b.future_goal[..., 1]
+    length = torch.as_tensor(arrays["length"])[_episode_pos(arrays, ep_obs[:, 0])]
+    assert b.future_goal.shape == (len(b.obs), 1, 4) and (ep_future == ep_obs[:, :1]).all()
+    expected = torch.minimum(t_obs[:, -1] + 10, length - 1.0)
+    assert (t_future[:, 0] == expected).all()
+    assert (t_future[:, 0] == t_obs[:, -1] + 10).any() and (t_future[:, 0] < t_obs[:, -1] + 10).any()
+    assert raw_sampler(arrays).batch(torch.arange(4)).future_goal is None
+    with pytest.raises(ValueError, match="future_offset"):
+        raw_sampler(arrays, future_offset=-1)
 
 
 def _episode_pos(arrays, episode_values):

@@ -240,6 +240,9 @@ class Batch:
     # The window's episode's first observation, for objectives that pair a goal with where its
     # episode began (GoFAR's dual); gathered only by a sampler built with `first_frame`.
     first_obs: torch.Tensor | None = None  # [B, 1, D] normalised and masked
+    # The frame `future_offset` steps after the window's last step (its episode's last frame
+    # where that runs past the end), as a goal (GTI's goal network); with `future_offset` only.
+    future_goal: torch.Tensor | None = None  # [B, 1, D] normalised and goal-masked
 
     def to(self, device: torch.device) -> Batch:
         """The batch on `device` (the sampler keeps its windows in host memory)."""
@@ -270,6 +273,7 @@ class WindowSampler:
         maps: dict[str, np.ndarray] | None = None,
         rows: np.ndarray | None = None,
         first_frame: bool = False,
+        future_offset: int = 0,
     ):
         """`states` [rows, D] in memory are normalised once, here; a `RowSource` (observations
         that need not fit in memory) is read and normalised per batch: the same float32
@@ -279,11 +283,15 @@ class WindowSampler:
 
         `maps` {camera: [rows, C, H, W]} (any float dtype, kept as it is: float16 halves the
         memory; a memory-mapped array stays on disk) are gathered beside the states. With
-        `first_frame` every batch carries its windows' episodes' first observations."""
+        `first_frame` every batch carries its windows' episodes' first observations; with
+        `future_offset` > 0, the goal frame that many steps after each window's last step."""
         if goal_rule not in GOAL_RULES:
             raise ValueError(f"unknown goal rule {goal_rule!r}; known: {GOAL_RULES}")
         self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
         self.first_frame = first_frame
+        if future_offset < 0:
+            raise ValueError(f"future_offset counts steps ahead: >= 0, got {future_offset}")
+        self.future_offset = int(future_offset)
         self.processor, self.source, self.obs, self.goal_obs = processor, None, None, None
         self.row_map = None if rows is None else torch.from_numpy(np.asarray(rows, np.int64))
         if isinstance(states, np.ndarray) and rows is None:
@@ -324,6 +332,7 @@ class WindowSampler:
         self.last_goal_start = torch.from_numpy(first_row[episode] + length[episode] - goal_length)
         # "random_episode": from the episode's start
         self.first_goal_start = torch.from_numpy(first_row[episode])
+        self.last_row = torch.from_numpy(first_row[episode] + length[episode] - 1)
         self._t_range = torch.arange(window)
         self._g_range = torch.arange(goal_length)
 
@@ -357,16 +366,24 @@ class WindowSampler:
             obs_maps = {c: self._gather(m, rows) for c, m in self.maps.items()}
             goal_maps = {c: self._gather(m, goal_rows) for c, m in self.maps.items()}
         first_rows = self.first_goal_start[idx][:, None] if self.first_frame else None
-        first_obs = None
+        future_rows = None
+        if self.future_offset:
+            ahead = start + self.window - 1 + self.future_offset
+            future_rows = torch.minimum(ahead, self.last_row[idx])[:, None]
+        first_obs = future_goal = None
         if self.source is None:
             obs, goal = self.obs[rows], self.goal_obs[goal_rows]
             if first_rows is not None:
                 first_obs = self.obs[first_rows]
+            if future_rows is not None:
+                future_goal = self.goal_obs[future_rows]
         else:
             obs = self.processor.observations(torch.from_numpy(self._read(rows)))
             goal = self.processor.goals(torch.from_numpy(self._read(goal_rows)))
             if first_rows is not None:
                 first_obs = self.processor.observations(torch.from_numpy(self._read(first_rows)))
+            if future_rows is not None:
+                future_goal = self.processor.goals(torch.from_numpy(self._read(future_rows)))
         return Batch(
             obs=obs,
             actions=self.actions[rows],
@@ -378,6 +395,7 @@ class WindowSampler:
             obs_maps=obs_maps,
             goal_maps=goal_maps,
             first_obs=first_obs,
+            future_goal=future_goal,
         )
 
     def _source_rows(self, rows: torch.Tensor) -> np.ndarray:

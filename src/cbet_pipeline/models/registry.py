@@ -7,6 +7,7 @@ import torch
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.gcbc import GCBC, GCBCConfig
 from cbet_pipeline.models.gofar import GoFAR, GoFARConfig
+from cbet_pipeline.models.gti import GTI, GTIConfig
 from cbet_pipeline.models.ibc import IBC, IBCConfig
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
 from cbet_pipeline.models.wgcsl import WGCSL, WGCSLConfig
@@ -19,6 +20,7 @@ ARCHITECTURES: dict[str, tuple[type, type]] = {
     "wgcsl": (WGCSLConfig, WGCSL),
     "gofar": (GoFARConfig, GoFAR),
     "ibc": (IBCConfig, IBC),
+    "gti": (GTIConfig, GTI),
 }
 BINNED = ("cbet", "keypoint_cbet")  # architectures that predict k-means bins and offsets (need n_bins)
 # architectures whose reward compares compact achieved goals (`achieved_goal`, `goal_threshold`)

@@ -42,13 +42,15 @@ def build_training_data(
     observations: np.ndarray | RowSource | None = None,
     maps: dict[str, np.ndarray] | None = None,
     first_frame: bool = False,
+    future_offset: int = 0,
 ) -> TrainingData:
     """Samplers of the train and validation splits, normalised with train statistics only.
 
     `observations` [steps rows, D] stand in for the state column (visual features); a
     `RowSource` is read a chunk or a batch at a time, never whole. `maps` {camera: [steps
     rows, C, H, W]} travel beside them (structured observations). `first_frame`: batches carry
-    their episodes' first observations."""
+    their episodes' first observations; `future_offset`: the frame that many steps after each
+    window (`Batch.future_goal`)."""
     tr = split_arrays(steps, episodes, "train", observations, maps)
     va = split_arrays(steps, episodes, "validation", observations, maps)
     if len(tr["actions"]) == 0:
@@ -71,6 +73,7 @@ def build_training_data(
             arrays["maps"],
             arrays["rows"],
             first_frame,
+            future_offset,
         )
 
     validation = sampler(va, validation_labels) if len(va["actions"]) else None
