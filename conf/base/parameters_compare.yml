@@ -156,6 +156,31 @@ blockpush:
           action_loss_scale: 100000.0
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
           goal_keep: [0, 1, 3, 4]
+      ril:
+        paper_score: 0.07    # Table 3 (shown beside, never used)
+        # Gupta et al. 2019, relay imitation without the RL fine-tuning: a high-level MLP picks a
+        # subgoal every H steps with a 5-component Gaussian mixture over the goal frame's kept
+        # dims (a mode of play's subgoals, not their average), a low-level MLP heads for it; relay
+        # relabelling with W_l = 24, W_h = 208, H = 24 (10 Hz: the paper's 30 and 260 steps at 12.5 Hz scaled by 0.8). GCBC's
+        # MLP sizes, action scale, epochs and batch (models/relay.py).
+        description: "RIL: relay imitation, a subgoal every H steps (mixture head) + goal-conditioned low level"
+        architecture: relay
+        goal_rule: random_future
+        model:
+          window: 25
+          goal_length: 1
+          high_horizon: 208
+          replan_every: 24
+          hidden: 256
+          n_layer: 3
+          mixtures: 5
+          action_loss_scale: 100000.0
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+          goal_keep: [0, 1, 3, 4]
+        optimization:
+          epochs: 100
+          batch_size: 256
+          warmup_steps: 200
       cbet_labels:
         paper_score: 0.89        # the labels table
         # The paper's "labels" column: the play agent's mode (one of 4) as a one-hot label on
@@ -313,6 +338,31 @@ kitchen:
           action_loss_scale: 1000.0
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+      ril:
+        paper_score: 0.39    # Table 3 (shown beside, never used)
+        # Gupta et al. 2019, relay imitation without the RL fine-tuning: a high-level MLP picks a
+        # subgoal every H steps with a 5-component Gaussian mixture over the goal frame's kept
+        # dims (a mode of play's subgoals, not their average), a low-level MLP heads for it; relay
+        # relabelling with W_l = 30, W_h = 260, H = 30 (the paper's, on the same kitchen at 12.5 Hz). GCBC's
+        # MLP sizes, action scale, epochs and batch (models/relay.py).
+        description: "RIL: relay imitation, a subgoal every H steps (mixture head) + goal-conditioned low level"
+        architecture: relay
+        goal_rule: random_future
+        model:
+          window: 31
+          goal_length: 1
+          high_horizon: 260
+          replan_every: 30
+          hidden: 256
+          n_layer: 3
+          mixtures: 5
+          action_loss_scale: 1000.0
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 20
+          batch_size: 256
+          warmup_steps: 200
       cbet_labels:
         paper_score: 2.75        # the labels table (binary task labels)
         # The authors' one-hot goals: the goal episode's completed tasks as a 7-D multi-hot
@@ -464,6 +514,31 @@ fork:
           action_loss_scale: 100.0
           obs_keep: [0, 1, 2, 3]
           goal_keep: [0, 1]
+      ril:
+        paper_score: 0.59    # Table 3 (shown beside, never used)
+        # Gupta et al. 2019, relay imitation without the RL fine-tuning: a high-level MLP picks a
+        # subgoal every H steps with a 5-component Gaussian mixture over the goal frame's kept
+        # dims (a mode of play's subgoals, not their average), a low-level MLP heads for it; relay
+        # relabelling with W_l = 24, W_h = 208, H = 24 (10 Hz: the paper's 30 and 260 steps at 12.5 Hz scaled by 0.8). GCBC's
+        # MLP sizes, action scale, epochs and batch (models/relay.py).
+        description: "RIL: relay imitation, a subgoal every H steps (mixture head) + goal-conditioned low level"
+        architecture: relay
+        goal_rule: random_future
+        model:
+          window: 25
+          goal_length: 1
+          high_horizon: 208
+          replan_every: 24
+          hidden: 256
+          n_layer: 3
+          mixtures: 5
+          action_loss_scale: 100.0
+          obs_keep: [0, 1, 2, 3]
+          goal_keep: [0, 1]
+        optimization:
+          epochs: 40
+          batch_size: 256
+          warmup_steps: 200
       cbet_labels:
         paper_score: 1.0         # the labels table (one-hot route)
         description: "C-BeT conditioned on the route driven (one-hot) instead of goals"
@@ -617,6 +692,31 @@ kitchen_visual:
           action_loss_scale: 1000.0
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+      ril:
+        paper_score: null      # the paper has no state-based row for its real kitchen
+        # Gupta et al. 2019, relay imitation without the RL fine-tuning: a high-level MLP picks a
+        # subgoal every H steps with a 5-component Gaussian mixture over the goal frame's kept
+        # dims (a mode of play's subgoals, not their average), a low-level MLP heads for it; relay
+        # relabelling with W_l = 30, W_h = 260, H = 30 (the paper's, on the same kitchen at 12.5 Hz). GCBC's
+        # MLP sizes, action scale, epochs and batch (models/relay.py).
+        description: "RIL: relay imitation, a subgoal every H steps (mixture head) + goal-conditioned low level"
+        architecture: relay
+        goal_rule: random_future
+        model:
+          window: 31
+          goal_length: 1
+          high_horizon: 260
+          replan_every: 30
+          hidden: 256
+          n_layer: 3
+          mixtures: 5
+          action_loss_scale: 1000.0
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          epochs: 20
+          batch_size: 256
+          warmup_steps: 200
       cbet_labels:
         paper_score: null      # the paper has no state-based row for its real kitchen
         # The authors' one-hot goals: the goal episode's completed tasks as a 7-D multi-hot

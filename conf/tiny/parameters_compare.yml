@@ -39,6 +39,14 @@ blockpush:
           n_embd: 16
         optimization:
           epochs: 1
+      ril:                  # tiny MLPs and windows: the chain's wiring, not its scores
+        model:
+          window: 4
+          high_horizon: 8
+          replan_every: 3
+          hidden: 32
+        optimization:
+          epochs: 1
 kitchen:
   compare:
     common:
@@ -81,6 +89,14 @@ kitchen:
           n_layer: 1
           n_head: 2
           n_embd: 16
+        optimization:
+          epochs: 1
+      ril:                  # tiny MLPs and windows: the chain's wiring, not its scores
+        model:
+          window: 4
+          high_horizon: 8
+          replan_every: 3
+          hidden: 32
         optimization:
           epochs: 1
 fork:
@@ -127,6 +143,14 @@ fork:
           n_embd: 16
         optimization:
           epochs: 1
+      ril:                  # tiny MLPs and windows: the chain's wiring, not its scores
+        model:
+          window: 4
+          high_horizon: 8
+          replan_every: 3
+          hidden: 32
+        optimization:
+          epochs: 1
 
 kitchen_visual:
   compare:
@@ -170,5 +194,13 @@ kitchen_visual:
           n_layer: 1
           n_head: 2
           n_embd: 16
+        optimization:
+          epochs: 1
+      ril:                  # tiny MLPs and windows: the chain's wiring, not its scores
+        model:
+          window: 4
+          high_horizon: 8
+          replan_every: 3
+          hidden: 32
         optimization:
           epochs: 1

@@ -105,6 +105,7 @@ def fit_policy(
         obs_keep=params.get("obs_keep"), goal_keep=params.get("goal_keep"),
         train_labels=labels["train"], validation_labels=labels["validation"], observations=observations,
         maps=maps, first_frame=reads_first_frame, future_offset=future_offset,
+        pad_end=bool(getattr(net_cls, "pads_window_end", False)),
     )  # fmt: skip
     extra = {"n_bins": len(bin_centers)} if architecture in BINNED else {}
     action_dim, low_dim = data.train.actions.shape[1], data.train.obs_dim

@@ -291,7 +291,8 @@ def test_compare_table_is_rebuilt_from_the_mlflow_child_runs(project):
     )
     curves = {c.data.tags["cbet.method"]: c.info.run_id for c in children}
     for method, statistic in (("cbet", "train_loss"), ("wgcsl", "train_weight_mean"), ("gofar", "train_weight_nonzero"),
-                              ("cibc", "train_info_nce"), ("gti", "train_kl")):  # fmt: skip
+                              ("cibc", "train_info_nce"), ("gti", "train_kl"),
+                              ("ril", "train_subgoal_nll")):  # fmt: skip
         assert [m.step for m in client.get_metric_history(curves[method], statistic)] == [0]  # one tiny epoch
     for method in METHODS:
         mine = [

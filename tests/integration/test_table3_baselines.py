@@ -1,5 +1,5 @@
 """The Table 3 baselines first prove they are not broken: the ones that learn from rewards or
-energies (WGCSL, GoFAR, C-IBC) and the hierarchical GTI, on the toy point reacher of
+energies (WGCSL, GoFAR, C-IBC) and the hierarchical GTI and relay imitation, on the toy point reacher of
 `tests.toy_dataset` (a unimodal task, in every method's regime), briefly trained, each reach at
 least 90% of the maximum score on held-out goals, far above the same policy with its goal removed.
 
@@ -8,7 +8,8 @@ well as heading for one (without it every method overshoots into the walls). The
 the comparison's architectures at toy sizes: C-IBC with a smaller energy and optimiser, GoFAR
 at a learning rate of 3e-4 (at 1e-3 its value dual, chasing the discriminator's moving reward,
 fell to 1.4 of 2 after 40 epochs; 2.0 at 3e-4), GTI with a 3-frame window and a small trunk
-(its goal network as in the comparison: H = 10, KL weight 1e-4)."""
+(its goal network as in the comparison: H = 10, KL weight 1e-4), relay imitation with windows
+scaled to the toy's 12-25-step episodes (W_l = 10, W_h = 60, H = 10)."""
 
 from __future__ import annotations
 
@@ -34,6 +35,18 @@ RECIPES = {
         model={"width": 64, "depth": 4, "counter_examples": 64, "inference_samples": 512},
         optimization=OPTIMIZATION,
     ),
+    "relay": TrainingRecipe(
+        architecture="relay",
+        goal_rule="random_future",
+        model={
+            "window": 11,
+            "high_horizon": 60,
+            "replan_every": 10,
+            "hidden": 128,
+            "action_loss_scale": 100.0,
+        },
+        optimization=OPTIMIZATION,
+    ),
     "gti": TrainingRecipe(
         architecture="gti",
         goal_rule="random_future",
@@ -44,7 +57,8 @@ RECIPES = {
 WEIGHT_STATISTICS = {"wgcsl": ("train_weight_mean", "train_advantage_threshold", "train_reward_rate"),
                      "gofar": ("train_weight_mean", "train_weight_nonzero", "train_reward_mean"),
                      "ibc": ("train_positive_ranked_first",),
-                     "gti": ("train_reconstruction", "train_kl")}  # fmt: skip
+                     "gti": ("train_reconstruction", "train_kl"),
+                     "relay": ("train_action_loss", "train_subgoal_nll")}  # fmt: skip
 
 
 @pytest.fixture(scope="module")

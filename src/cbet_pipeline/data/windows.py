@@ -274,6 +274,7 @@ class WindowSampler:
         rows: np.ndarray | None = None,
         first_frame: bool = False,
         future_offset: int = 0,
+        pad_end: bool = False,
     ):
         """`states` [rows, D] in memory are normalised once, here; a `RowSource` (observations
         that need not fit in memory) is read and normalised per batch: the same float32
@@ -284,7 +285,10 @@ class WindowSampler:
         `maps` {camera: [rows, C, H, W]} (any float dtype, kept as it is: float16 halves the
         memory; a memory-mapped array stays on disk) are gathered beside the states. With
         `first_frame` every batch carries its windows' episodes' first observations; with
-        `future_offset` > 0, the goal frame that many steps after each window's last step."""
+        `future_offset` > 0, the goal frame that many steps after each window's last step. With
+        `pad_end` a window may start at any step but the last and run past its episode's end,
+        the frames (and goals) beyond it the episode's last: every step is some window's first
+        (relay imitation's relabelling reaches the end of play this way)."""
         if goal_rule not in GOAL_RULES:
             raise ValueError(f"unknown goal rule {goal_rule!r}; known: {GOAL_RULES}")
         self.window, self.goal_length, self.goal_rule = window, goal_length, goal_rule
@@ -321,10 +325,11 @@ class WindowSampler:
                          for c, m in maps.items()}  # fmt: skip
 
         # A window may start at t (episode-relative) when a goal fits strictly after it:
-        # t + T + 1 <= L - G  <=>  t <= L - G - T - 1.
+        # t + T + 1 <= L - G  <=>  t <= L - G - T - 1; with pad_end at any t <= L - 2.
         first_row = np.asarray(first_row, np.int64)
         length = np.asarray(length, np.int64)
-        n_starts = np.maximum(length - goal_length - window, 0)
+        self.pad_end = bool(pad_end)
+        n_starts = np.maximum(length - 1 if pad_end else length - goal_length - window, 0)
         episode = np.repeat(np.arange(len(length)), n_starts)
         offset = np.arange(n_starts.sum()) - np.repeat(np.cumsum(n_starts) - n_starts, n_starts)
         self.start = torch.from_numpy(first_row[episode] + offset)
@@ -350,6 +355,9 @@ class WindowSampler:
             self.first_goal_start[idx] if self.goal_rule == "random_episode" else start + self.window + 1
         )
         latest = self.last_goal_start[idx]
+        if self.pad_end:
+            rows = torch.minimum(rows, self.last_row[idx][:, None])
+            earliest = torch.minimum(earliest, latest)
         if self.goal_rule == "episode_end":
             goal_start = latest
         else:

@@ -43,6 +43,7 @@ def build_training_data(
     maps: dict[str, np.ndarray] | None = None,
     first_frame: bool = False,
     future_offset: int = 0,
+    pad_end: bool = False,
 ) -> TrainingData:
     """Samplers of the train and validation splits, normalised with train statistics only.
 
@@ -50,7 +51,7 @@ def build_training_data(
     `RowSource` is read a chunk or a batch at a time, never whole. `maps` {camera: [steps
     rows, C, H, W]} travel beside them (structured observations). `first_frame`: batches carry
     their episodes' first observations; `future_offset`: the frame that many steps after each
-    window (`Batch.future_goal`)."""
+    window (`Batch.future_goal`); `pad_end`: windows run past their episode's end (`WindowSampler`)."""
     tr = split_arrays(steps, episodes, "train", observations, maps)
     va = split_arrays(steps, episodes, "validation", observations, maps)
     if len(tr["actions"]) == 0:
@@ -74,6 +75,7 @@ def build_training_data(
             arrays["rows"],
             first_frame,
             future_offset,
+            pad_end,
         )
 
     validation = sampler(va, validation_labels) if len(va["actions"]) else None

@@ -47,6 +47,7 @@ class Policy:
         self.processor = ObservationProcessor(normalizer, self.config.obs_keep, self.config.goal_keep)
         self._history: torch.Tensor | None = None
         self._filled = 0
+        self._plans: torch.Tensor | None = None  # [N, P] a planning model's plan per env slot
 
     # ---------------------------------------------------------------- properties
     @property
@@ -84,6 +85,7 @@ class Policy:
         """Forget the observation history; the next call starts `num_envs` new episodes."""
         self._history = torch.zeros(num_envs, self.window, self.obs_dim)
         self._filled = 0
+        self._plans = None
 
     def _goal_tensor(self, goals: np.ndarray | None, n: int) -> torch.Tensor | None:
         if goals is None or self.config.conditioning != "goal":
@@ -136,14 +138,28 @@ class Policy:
             actions = torch.zeros(n, self.config.action_dim)
             if len(rows):
                 actions[rows] = self._act(self._history[rows], None if goal is None else goal[rows],
-                                          None if label is None else label[rows])  # fmt: skip
+                                          None if label is None else label[rows], rows)  # fmt: skip
             return actions.numpy()
-        return self._act(self._history, goal, label).numpy()
+        return self._act(self._history, goal, label, torch.arange(n)).numpy()
 
     def _act(
-        self, history: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None
+        self, history: torch.Tensor, goal: torch.Tensor | None, label: torch.Tensor | None, rows: torch.Tensor
     ) -> torch.Tensor:
-        return self.model.act(history, goal, label, self.bin_centers, self.temperature, self.generator)
+        """The actions of env slots `rows`. A planning model (one with `plan`: relay imitation's
+        subgoal, `models/plans.py`) plans at the episode's first step and every
+        `replan_every` steps after it, and acts on the plan its slot holds in between."""
+        model = self.model
+        if not hasattr(model, "plan"):
+            return model.act(history, goal, label, self.bin_centers, self.temperature, self.generator)
+        since = (
+            self._filled - 1
+        ) % model.replan_every  # steps since the last plan (all slots reset together)
+        if since == 0 or self._plans is None:
+            plans = model.plan(history, goal, self.generator)
+            if self._plans is None:
+                self._plans = torch.zeros(self._history.shape[0], plans.shape[-1])
+            self._plans[rows] = plans
+        return model.act_planned(history, goal, self._plans[rows], since)
 
     def act(
         self, observation: np.ndarray, goal: np.ndarray | None = None, label: np.ndarray | None = None
