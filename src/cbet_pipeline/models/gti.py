@@ -5,8 +5,10 @@ network and a transformer low-level policy conditioned on the goal network's lat
 Goal network: q(z | s_t, s_t+H) encodes where the play went H steps after t; the decoder
 p(s_t+H | s_t, z) reconstructs that frame (mean squared error); the prior is N(0, I); latent 16
 and H = 10 as robomimic's goal-learning defaults. Its KL weight of 1 collapses the posterior on
-low-dimensional states: on the toy reacher the KL fell to 5e-4 nats and the policy scored its
-goal-removed 0.5 of 2; 1e-2 gave 1.2, 1e-3 1.6, 1e-4 1.8-2.0 (KL 21 nats), hence 1e-4. Low level: our GPT trunk (`cbet.CBeT` with a
+low-dimensional states: on the toy reacher (`python -m studies.toy_reacher --architecture gti
+--model '{"kl_weight": 1.0}' --seeds 0 1`) the KL fell to 4e-4 nats and the policy scored its
+goal-removed 0.8 and 0.6 of 2; 1e-2 gave 2.0 and 1.7, 1e-3 and 1e-4 2.0 and 2.0 (KL 6 and 22
+nats), hence 1e-4. Low level: our GPT trunk (`cbet.CBeT` with a
 continuous head) over the observation window with z beside every token, regressing the action.
 The code it is trained on is a posterior sample, detached: the goal network learns from its
 ELBO alone, as GTI trains its two networks apart.
