@@ -63,6 +63,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--goal-spaces", nargs="+", default=list(GOAL_SPACES), choices=GOAL_SPACES)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--epochs", type=int, default=None, help="default: the comparison's")
+    parser.add_argument(
+        "--threads", type=int, default=2, help="torch threads (1 when seeds run as processes side by side)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
     root, dataset = args.root, args.dataset
@@ -74,13 +77,15 @@ def main(argv: list[str] | None = None) -> int:
     saved = json.loads((root / f"data/07_model_output/{dataset}/compare/goal_sets.json").read_text())
     goal_sets = {k: GoalSet.from_dict(v) for k, v in saved.items()}
     evaluate = config_from_params(EvaluateConfig, {**compare["common"]["evaluate"], "videos": 0})
+    if args.threads == 1:  # a process beside others: as the comparison runs its parallel seeds
+        evaluate = dataclasses.replace(evaluate, workers=1, num_threads=1)
     lines = RecordLines()
     for method in args.methods:
         spec = MethodSpec.from_params(
             method, compare["methods"][method], recipe, compare["common"]
         ).for_dataset(task)
         for goal_space in args.goal_spaces:
-            variant = method_in_goal_space(spec, goal_space)
+            variant = method_in_goal_space(spec, goal_space).with_threads(args.threads)
             if args.epochs is not None:
                 variant = dataclasses.replace(
                     variant, recipe=variant.recipe.overridden({"optimization": {"epochs": args.epochs}})
