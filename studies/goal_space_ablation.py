@@ -1,16 +1,19 @@
-"""WGCSL and GoFAR with the full observed state as their achieved goal, against the dataset's
-compact one: why ours score above the paper's Table 3 (block push: WGCSL 0.19 against 0.10,
-GoFAR 0.27 against 0.04).
+"""The baselines that read a compact goal space, with the full observed state instead: why ours
+score above the paper's Table 3 (block push: WGCSL 0.19 against 0.10, GoFAR 0.27 against 0.04,
+relay imitation 0.66 against 0.07).
 
     python -m studies.goal_space_ablation --root . --methods wgcsl gofar --seeds 0 1 2
     python -m studies.goal_space_ablation --root . --dataset kitchen --methods gofar --seeds 0
+    python -m studies.goal_space_ablation --root . --methods ril --model '{"mixtures": 1}' --seeds 0
 
 In a project that has run the comparison's goal sets (`dvc repro compare_goals@<dataset>`), each
 method is the comparison's own (conf/base/parameters_compare.yml: its recipe, epochs, rollouts)
 with one change, `--goal-space`: `compact` is the comparison as it runs; `full` makes the
-achieved goal, and the goal the policy reads, every observed state dimension (the `obs_keep`
-dims; the reward's threshold stays the description's), as a goal-conditioned baseline reads
-a future observation when nobody defines a goal space for it. The reward-rate and weight
+goal the policy reads (and WGCSL's and GoFAR's achieved goal; relay imitation's subgoals)
+every observed state dimension (the `obs_keep` dims; a reward's threshold stays the
+description's), as a goal-conditioned baseline reads a future observation when nobody defines
+a goal space for it. `--model` (JSON) changes model settings besides (relay imitation's
+`mixtures: 1`: one Gaussian, its mean the MSE's subgoal). The reward-rate and weight
 statistics of the last epoch say what each goal space gave the method to learn from. Trains
 and evaluates in this process, logs nothing to MLflow and writes no catalog output; prints one
 JSON line per (method, goal space, seed).
@@ -36,11 +39,18 @@ from studies.parameters import DATASET, stage_parameters
 from studies.records import RecordLines
 
 GOAL_SPACES = ("compact", "full")
-REPORTED = ("train_reward_rate", "train_reward_mean", "train_weight_mean", "train_weight_nonzero")
+REPORTED = (
+    "train_reward_rate",
+    "train_reward_mean",
+    "train_weight_mean",
+    "train_weight_nonzero",
+    "train_subgoal_nll",
+)
+METHODS = ("wgcsl", "gofar", "ril")  # the compared methods with a goal space of their own
 
 
 def method_in_goal_space(spec: MethodSpec, goal_space: str) -> MethodSpec:
-    """`spec` with its achieved goal (and goal input) the observed state, or as it is."""
+    """`spec` with its goal input (and achieved goal, where it has one) the observed state, or as it is."""
     if goal_space == "compact":
         return spec
     model = spec.recipe.model
@@ -49,7 +59,9 @@ def method_in_goal_space(spec: MethodSpec, goal_space: str) -> MethodSpec:
         raise ValueError(
             f"{spec.name} keeps every observation dim: name them (obs_keep) for a full-state goal"
         )
-    full = {"achieved_goal": list(observed), "goal_keep": list(observed)}
+    full = {"goal_keep": list(observed)}
+    if "achieved_goal" in model:
+        full["achieved_goal"] = list(observed)
     return dataclasses.replace(spec, recipe=spec.recipe.overridden({"model": full}))
 
 
@@ -59,7 +71,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--root", type=Path, default=Path.cwd(), help="a project that has run compare_goals")
     parser.add_argument("--dataset", default=DATASET)
-    parser.add_argument("--methods", nargs="+", default=["wgcsl", "gofar"], choices=["wgcsl", "gofar"])
+    parser.add_argument("--methods", nargs="+", default=["wgcsl", "gofar"], choices=METHODS)
+    parser.add_argument("--model", type=json.loads, default={}, help="JSON model settings besides")
     parser.add_argument("--goal-spaces", nargs="+", default=list(GOAL_SPACES), choices=GOAL_SPACES)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--epochs", type=int, default=None, help="default: the comparison's")
@@ -86,6 +99,10 @@ def main(argv: list[str] | None = None) -> int:
         ).for_dataset(task)
         for goal_space in args.goal_spaces:
             variant = method_in_goal_space(spec, goal_space).with_threads(args.threads)
+            if args.model:
+                variant = dataclasses.replace(
+                    variant, recipe=variant.recipe.overridden({"model": args.model})
+                )
             if args.epochs is not None:
                 variant = dataclasses.replace(
                     variant, recipe=variant.recipe.overridden({"optimization": {"epochs": args.epochs}})
@@ -97,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
                 last = record.history[-1] if record.history else {}
                 lines.add({
                     "dataset": dataset, "method": method, "goal_space": goal_space, "seed": seed,
-                    "achieved_goal": variant.recipe.model["achieved_goal"],
+                    "goal_keep": variant.recipe.model.get("goal_keep"), "model": args.model,
                     "heldout_goal_score": record.metrics.get("heldout_goal_score"),
                     "train_goal_score": record.metrics.get("train_goal_score"),
                     **{k: last.get(k) for k in REPORTED if k in last},

@@ -13,7 +13,7 @@ from studies.goal_space_ablation import method_in_goal_space
 from tests.toy_dataset import PROJECT_ROOT
 
 
-@pytest.mark.parametrize("method", ["wgcsl", "gofar"])
+@pytest.mark.parametrize("method", ["wgcsl", "gofar", "ril"])
 def test_full_goal_space_reads_every_observed_dim(method):
     load = lambda name: yaml.safe_load((PROJECT_ROOT / f"conf/base/{name}").read_text())["blockpush"]  # noqa: E731
     compare, train = load("parameters_compare.yml")["compare"], load("parameters_train.yml")["train"]
@@ -23,8 +23,10 @@ def test_full_goal_space_reads_every_observed_dim(method):
     assert method_in_goal_space(spec, "compact") is spec
     full = method_in_goal_space(spec, "full").recipe
     observed = compare["methods"][method]["model"]["obs_keep"]
-    assert full.model["achieved_goal"] == full.model["goal_keep"] == observed
-    assert full.model["goal_threshold"] == spec.recipe.model["goal_threshold"]
+    assert full.model["goal_keep"] == observed
+    if method != "ril":  # the goal-reaching ones' reward reads the same dims; the threshold stays
+        assert full.model["achieved_goal"] == observed
+        assert full.model["goal_threshold"] == spec.recipe.model["goal_threshold"]
     assert {k: v for k, v in full.model.items() if k not in ("achieved_goal", "goal_keep")} == {
         k: v for k, v in spec.recipe.model.items() if k not in ("achieved_goal", "goal_keep")
     }
