@@ -43,7 +43,7 @@ def make_tables(lengths=(20, 15, 30, 12), splits=("train", "validation", "train"
     return steps, episodes
 
 
-def raw_sampler(arrays, window=3, goal_length=2, rule="random_future", future_offset=0):
+def raw_sampler(arrays, window=3, goal_length=2, rule="random_future", future_offset=0, pad_end=False):
     identity = Normalizer(np.zeros(4, np.float32), np.ones(4, np.float32))
     return WindowSampler(
         arrays["states"],
@@ -56,6 +56,7 @@ def raw_sampler(arrays, window=3, goal_length=2, rule="random_future", future_of
         np.zeros((3, 2), np.float32),
         rule,
         future_offset=future_offset,
+        pad_end=pad_end,
     )
 
 
@@ -113,6 +114,22 @@ def test_future_frame_lies_offset_steps_after_the_window_or_at_its_episodes_end(
     assert raw_sampler(arrays).batch(torch.arange(4)).future_goal is None
     with pytest.raises(ValueError, match="future_offset"):
         raw_sampler(arrays, future_offset=-1)
+
+
+def test_padded_windows_start_at_every_step_and_repeat_the_episodes_last_frame():
+    steps, episodes = make_tables()
+    arrays = split_arrays(steps, episodes, "train")
+    sampler = raw_sampler(arrays, window=5, goal_length=1, pad_end=True)
+    assert len(sampler) == int((arrays["length"] - 1).sum())  # every step but the last starts one
+    b = sampler.batch(torch.arange(len(sampler)), torch.Generator().manual_seed(0))
+    ep_obs, t_obs, ep_goal, t_goal = b.obs[..., 0], b.obs[..., 1], b.goal[..., 0], b.goal[..., 1]
+    length = torch.as_tensor(arrays["length"])[_episode_pos(arrays, ep_obs[:, 0])].float()
+    assert (ep_obs == ep_obs[:, :1]).all() and (ep_goal == ep_obs[:, :1]).all()
+    expected = torch.minimum(t_obs[:, :1] + torch.arange(5), length[:, None] - 1)
+    assert (t_obs == expected).all() and (t_obs[:, -1] == length - 1).any()  # padded with the last frame
+    assert (t_goal[:, 0] <= length - 1).all() and (
+        t_goal[:, 0] >= torch.minimum(t_obs[:, 0] + 6, length - 1)
+    ).all()
 
 
 def _episode_pos(arrays, episode_values):
