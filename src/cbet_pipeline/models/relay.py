@@ -82,9 +82,8 @@ class Relay(nn.Module):
         self.config = config
         d = config.obs_dim
         self.register_buffer("goal_mask", goal_view(d, config.obs_keep, config.goal_keep), persistent=False)
-        kept = torch.as_tensor(
-            np.flatnonzero(keep_mask(d, config.goal_keep))
-        )  # numpy: the model may be built on "meta"
+        # the kept dims by numpy: torch's nonzero cannot run where the model is built on "meta"
+        kept = torch.as_tensor(np.flatnonzero(keep_mask(d, config.goal_keep)))
         self.register_buffer("goal_dims", kept, persistent=False)
         self.subgoal_dim = len(kept)
         self.low = mlp(2 * d, config.hidden, config.n_layer, config.action_dim)
