@@ -1,5 +1,6 @@
-"""The goal-space ablation changes only what it says: the full variant's achieved goal and goal
-input are the observed state dims, the compact one is the comparison's method as it runs."""
+"""The goal-space ablation changes only what it says: the full variant's goal input (and the
+goal-reaching methods' achieved goal) are the observed state dims, with the reward's threshold
+kept; the compact one is the comparison's method as it runs."""
 
 from __future__ import annotations
 
