@@ -473,7 +473,7 @@ stages:
   compare_method:
     matrix:
       dataset: ${state_datasets}
-      method: [cbet, cbet_unimodal, bet, gcbc, wgcsl, gofar, cibc, gti, ril, cbet_labels]
+      method: [cbet, cbet_unimodal, bet, gcbc, wgcsl, gofar, cibc, gti, ril, play_lmp, cbet_labels]
     cmd: kedro run --pipelines compare_${item.method} --namespaces ${item.dataset}
     deps:
       - data/02_intermediate/${item.dataset}
@@ -530,6 +530,7 @@ stages:
       - data/07_model_output/${item.dataset}/compare/cibc
       - data/07_model_output/${item.dataset}/compare/gti
       - data/07_model_output/${item.dataset}/compare/ril
+      - data/07_model_output/${item.dataset}/compare/play_lmp
       - data/07_model_output/${item.dataset}/compare/cbet_labels
       - src/cbet_pipeline/comparison
       - src/cbet_pipeline/data

@@ -181,6 +181,28 @@ blockpush:
           epochs: 100
           batch_size: 256
           warmup_steps: 200
+      play_lmp:
+        paper_score: 0.02    # Table 3 (shown beside, never used)
+        # Lynch et al. 2019: a bidirectional-GRU plan recogniser q(z | window), an MLP plan
+        # proposer p(z | s_i, s_g), a GRU policy over (s_t, s_g, z) with a 5-component Gaussian
+        # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 10 steps at 10 Hz (the paper's 32 at 30 Hz: about 1 s).
+        # Half the windows take a far goal from the episode's future (our goals are episode
+        # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
+        description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
+        architecture: play_lmp
+        goal_rule: random_future
+        model:
+          window: 10
+          goal_length: 1
+          latent_dim: 32
+          hidden: 256
+          beta: 0.01
+          far_goal_fraction: 0.5
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+          goal_keep: [0, 1, 3, 4]
+        optimization:
+          batch_size: 256
+          warmup_steps: 200
       cbet_labels:
         paper_score: 0.89        # the labels table
         # The paper's "labels" column: the play agent's mode (one of 4) as a one-hot label on
@@ -363,6 +385,28 @@ kitchen:
           epochs: 20
           batch_size: 256
           warmup_steps: 200
+      play_lmp:
+        paper_score: 0.04    # Table 3 (shown beside, never used)
+        # Lynch et al. 2019: a bidirectional-GRU plan recogniser q(z | window), an MLP plan
+        # proposer p(z | s_i, s_g), a GRU policy over (s_t, s_g, z) with a 5-component Gaussian
+        # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 13 steps at 12.5 Hz (the paper's 32 at 30 Hz: about 1 s).
+        # Half the windows take a far goal from the episode's future (our goals are episode
+        # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
+        description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
+        architecture: play_lmp
+        goal_rule: random_future
+        model:
+          window: 13
+          goal_length: 1
+          latent_dim: 32
+          hidden: 256
+          beta: 0.01
+          far_goal_fraction: 0.5
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
+          batch_size: 256
+          warmup_steps: 200
       cbet_labels:
         paper_score: 2.75        # the labels table (binary task labels)
         # The authors' one-hot goals: the goal episode's completed tasks as a 7-D multi-hot
@@ -537,6 +581,28 @@ fork:
           goal_keep: [0, 1]
         optimization:
           epochs: 40
+          batch_size: 256
+          warmup_steps: 200
+      play_lmp:
+        paper_score: 0.0    # Table 3 (shown beside, never used)
+        # Lynch et al. 2019: a bidirectional-GRU plan recogniser q(z | window), an MLP plan
+        # proposer p(z | s_i, s_g), a GRU policy over (s_t, s_g, z) with a 5-component Gaussian
+        # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 10 steps at 10 Hz (the paper's 32 at 30 Hz: about 1 s).
+        # Half the windows take a far goal from the episode's future (our goals are episode
+        # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
+        description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
+        architecture: play_lmp
+        goal_rule: random_future
+        model:
+          window: 10
+          goal_length: 1
+          latent_dim: 32
+          hidden: 256
+          beta: 0.01
+          far_goal_fraction: 0.5
+          obs_keep: [0, 1, 2, 3]
+          goal_keep: [0, 1]
+        optimization:
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
@@ -715,6 +781,28 @@ kitchen_visual:
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
         optimization:
           epochs: 20
+          batch_size: 256
+          warmup_steps: 200
+      play_lmp:
+        paper_score: null      # the paper has no state-based row for its real kitchen
+        # Lynch et al. 2019: a bidirectional-GRU plan recogniser q(z | window), an MLP plan
+        # proposer p(z | s_i, s_g), a GRU policy over (s_t, s_g, z) with a 5-component Gaussian
+        # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 13 steps at 12.5 Hz (the paper's 32 at 30 Hz: about 1 s).
+        # Half the windows take a far goal from the episode's future (our goals are episode
+        # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
+        description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
+        architecture: play_lmp
+        goal_rule: random_future
+        model:
+          window: 13
+          goal_length: 1
+          latent_dim: 32
+          hidden: 256
+          beta: 0.01
+          far_goal_fraction: 0.5
+          obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+          goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        optimization:
           batch_size: 256
           warmup_steps: 200
       cbet_labels:

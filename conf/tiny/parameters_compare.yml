@@ -47,6 +47,13 @@ blockpush:
           hidden: 32
         optimization:
           epochs: 1
+      play_lmp:             # a tiny plan space, GRUs and window: the chain's wiring, not its scores
+        model:
+          window: 3
+          latent_dim: 4
+          hidden: 16
+        optimization:
+          epochs: 1
 kitchen:
   compare:
     common:
@@ -97,6 +104,13 @@ kitchen:
           high_horizon: 8
           replan_every: 3
           hidden: 32
+        optimization:
+          epochs: 1
+      play_lmp:             # a tiny plan space, GRUs and window: the chain's wiring, not its scores
+        model:
+          window: 3
+          latent_dim: 4
+          hidden: 16
         optimization:
           epochs: 1
 fork:
@@ -151,6 +165,13 @@ fork:
           hidden: 32
         optimization:
           epochs: 1
+      play_lmp:             # a tiny plan space, GRUs and window: the chain's wiring, not its scores
+        model:
+          window: 3
+          latent_dim: 4
+          hidden: 16
+        optimization:
+          epochs: 1
 
 kitchen_visual:
   compare:
@@ -202,5 +223,12 @@ kitchen_visual:
           high_horizon: 8
           replan_every: 3
           hidden: 32
+        optimization:
+          epochs: 1
+      play_lmp:             # a tiny plan space, GRUs and window: the chain's wiring, not its scores
+        model:
+          window: 3
+          latent_dim: 4
+          hidden: 16
         optimization:
           epochs: 1

@@ -66,7 +66,7 @@ def test_method_trains_and_acts_through_the_policy_interface(method, tiny_datase
     expected = {"cbet": ("cbet", "goal"), "cbet_unimodal": ("cbet", "goal"), "bet": ("cbet", "none"),
                 "gcbc": ("gcbc", "goal"), "cbet_labels": ("cbet", "label"), "wgcsl": ("wgcsl", "goal"),
                 "gofar": ("gofar", "goal"), "cibc": ("ibc", "goal"), "gti": ("gti", "goal"),
-                "ril": ("relay", "goal")}[method]  # fmt: skip
+                "ril": ("relay", "goal"), "play_lmp": ("play_lmp", "goal")}[method]  # fmt: skip
     assert (policy.architecture, policy.conditioning) == expected
 
     goal_set = build_goal_set(steps, episodes, BLOCKPUSH, "validation", 2, goal_length=3).last_frames(

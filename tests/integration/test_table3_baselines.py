@@ -53,12 +53,19 @@ RECIPES = {
         model={"window": 3, "n_layer": 2, "n_embd": 64, "action_loss_scale": 100.0},
         optimization=OPTIMIZATION,
     ),
+    "play_lmp": TrainingRecipe(
+        architecture="play_lmp",
+        goal_rule="random_future",
+        model={"window": 10, "hidden": 128},
+        optimization=OPTIMIZATION,
+    ),
 }
 WEIGHT_STATISTICS = {"wgcsl": ("train_weight_mean", "train_advantage_threshold", "train_reward_rate"),
                      "gofar": ("train_weight_mean", "train_weight_nonzero", "train_reward_mean"),
                      "ibc": ("train_positive_ranked_first",),
                      "gti": ("train_reconstruction", "train_kl"),
-                     "relay": ("train_action_loss", "train_subgoal_nll")}  # fmt: skip
+                     "relay": ("train_action_loss", "train_subgoal_nll"),
+                     "play_lmp": ("train_action_nll", "train_kl")}  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -127,6 +127,8 @@ def test_padded_windows_start_at_every_step_and_repeat_the_episodes_last_frame()
     assert (ep_obs == ep_obs[:, :1]).all() and (ep_goal == ep_obs[:, :1]).all()
     expected = torch.minimum(t_obs[:, :1] + torch.arange(5), length[:, None] - 1)
     assert (t_obs == expected).all() and (t_obs[:, -1] == length - 1).any()  # padded with the last frame
+    unclamped = t_obs[:, :1] + torch.arange(5)
+    assert (b.inside == (unclamped <= length[:, None] - 1)).all() and not b.inside.all()  # padding marked
     assert (t_goal[:, 0] <= length - 1).all() and (
         t_goal[:, 0] >= torch.minimum(t_obs[:, 0] + 6, length - 1)
     ).all()

@@ -243,6 +243,9 @@ class Batch:
     # The frame `future_offset` steps after the window's last step (its episode's last frame
     # where that runs past the end), as a goal (GTI's goal network); with `future_offset` only.
     future_goal: torch.Tensor | None = None  # [B, 1, D] normalised and goal-masked
+    # Which frames lie inside the window's episode (the rest repeat its last frame and action);
+    # only from a sampler built with `pad_end`, for objectives that weigh each step's action.
+    inside: torch.Tensor | None = None  # [B, T] bool
 
     def to(self, device: torch.device) -> Batch:
         """The batch on `device` (the sampler keeps its windows in host memory)."""
@@ -355,7 +358,9 @@ class WindowSampler:
             self.first_goal_start[idx] if self.goal_rule == "random_episode" else start + self.window + 1
         )
         latest = self.last_goal_start[idx]
+        inside = None
         if self.pad_end:
+            inside = rows <= self.last_row[idx][:, None]
             rows = torch.minimum(rows, self.last_row[idx][:, None])
             earliest = torch.minimum(earliest, latest)
         if self.goal_rule == "episode_end":
@@ -404,6 +409,7 @@ class WindowSampler:
             goal_maps=goal_maps,
             first_obs=first_obs,
             future_goal=future_goal,
+            inside=inside,
         )
 
     def _source_rows(self, rows: torch.Tensor) -> np.ndarray:

@@ -10,6 +10,7 @@ from cbet_pipeline.models.gofar import GoFAR, GoFARConfig
 from cbet_pipeline.models.gti import GTI, GTIConfig
 from cbet_pipeline.models.ibc import IBC, IBCConfig
 from cbet_pipeline.models.keypoint_cbet import KeypointCBeT, KeypointCBeTConfig
+from cbet_pipeline.models.play_lmp import PlayLMP, PlayLMPConfig
 from cbet_pipeline.models.relay import Relay, RelayConfig
 from cbet_pipeline.models.wgcsl import WGCSL, WGCSLConfig
 
@@ -23,6 +24,7 @@ ARCHITECTURES: dict[str, tuple[type, type]] = {
     "ibc": (IBCConfig, IBC),
     "gti": (GTIConfig, GTI),
     "relay": (RelayConfig, Relay),
+    "play_lmp": (PlayLMPConfig, PlayLMP),
 }
 BINNED = ("cbet", "keypoint_cbet")  # architectures that predict k-means bins and offsets (need n_bins)
 # architectures whose reward compares compact achieved goals (`achieved_goal`, `goal_threshold`)
