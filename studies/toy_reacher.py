@@ -6,7 +6,7 @@ method that is in its regime (GTI's KL weight, relay imitation's windows).
     python -m studies.toy_reacher --architecture relay --model '{"window": 11, "high_horizon": 60}'
 
 The data, training and evaluation are the integration test's (300 play episodes with 5 dwell
-steps, `--epochs` 20 at batch 256 and lr 1e-3, 10 held-out goals x 2 rollouts of 40 steps);
+steps, the test's epochs (20 at batch 256 and lr 1e-3 but where a recipe says otherwise), 10 held-out goals x 2 rollouts of 40 steps);
 `--model` and `--optimization` are JSON, laid over the test's recipe for the architecture. Run from the repository's
 root (the toy is a module of its tests). Prints one JSON line per seed: the held-out and the
 goal-removed score (of 2) and the last epoch's losses.
@@ -27,7 +27,7 @@ from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
 from cbet_pipeline.evaluation.run import EvaluateConfig, evaluate_goal_conditioned
 from cbet_pipeline.fitting import TrainingRecipe
 from studies.records import RecordLines
-from tests.integration.test_table3_baselines import OPTIMIZATION, RECIPES
+from tests.integration.test_table3_baselines import RECIPES
 from tests.toy_dataset import TOY, collect
 
 
@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--architecture", required=True, choices=sorted(RECIPES))
     parser.add_argument("--model", type=json.loads, default={}, help="JSON model settings over the test's")
-    parser.add_argument("--epochs", type=int, default=OPTIMIZATION["epochs"])
+    parser.add_argument("--epochs", type=int, default=None, help="default: the test recipe's")
     parser.add_argument("--optimization", type=json.loads, default={}, help="JSON optimisation settings over the test's")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--threads", type=int, default=1)
@@ -53,7 +53,8 @@ def main(argv: list[str] | None = None) -> int:
         architecture=base.architecture,
         goal_rule=base.goal_rule,
         model={**base.model, **args.model},
-        optimization={**base.optimization, "epochs": args.epochs, **args.optimization, "num_threads": args.threads},
+        optimization={**base.optimization, **({} if args.epochs is None else {"epochs": args.epochs}),
+                      **args.optimization, "num_threads": args.threads},
     ).for_dataset(TOY)
     config = EvaluateConfig(num_goals=10, rollouts_per_goal=2, max_steps=40, workers=1, videos=0,
                             train_reference=False, scripted_reference=False)  # fmt: skip
@@ -66,8 +67,8 @@ def main(argv: list[str] | None = None) -> int:
         metrics = evaluate_goal_conditioned(fitted.policy, TOY, tables.steps, tables.episodes, config).metrics
         last = fitted.result.history[-1]
         lines.add({
-            "architecture": args.architecture, "model": recipe.model, "epochs": args.epochs,
-            "optimization": args.optimization, "seed": seed,
+            "architecture": args.architecture, "model": recipe.model, "optimization": recipe.optimization,
+            "seed": seed,
             "heldout_goal_score": metrics["heldout_goal_score"],
             "unconditional_goal_score": metrics["unconditional_goal_score"],
             **{k: round(v, 5) for k, v in last.items() if k.startswith(("train_", "validation_"))},

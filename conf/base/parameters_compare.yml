@@ -188,6 +188,9 @@ blockpush:
         # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 10 steps at 10 Hz (the paper's 32 at 30 Hz: about 1 s).
         # Half the windows take a far goal from the episode's future (our goals are episode
         # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
+        # GRUs of 128 and 10 epochs: a step costs ~0.1 s on one core (3 GRU passes over the
+        # window), and every step of play starts a window; 256 and the common epochs would
+        # take ~2 h a seed (docs/hierarchical-baselines.md).
         description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
         architecture: play_lmp
         goal_rule: random_future
@@ -195,12 +198,13 @@ blockpush:
           window: 10
           goal_length: 1
           latent_dim: 32
-          hidden: 256
+          hidden: 128
           beta: 0.01
           far_goal_fraction: 0.5
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
           goal_keep: [0, 1, 3, 4]
         optimization:
+          epochs: 10
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
@@ -392,6 +396,9 @@ kitchen:
         # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 13 steps at 12.5 Hz (the paper's 32 at 30 Hz: about 1 s).
         # Half the windows take a far goal from the episode's future (our goals are episode
         # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
+        # GRUs of 128 and 10 epochs: a step costs ~0.1 s on one core (3 GRU passes over the
+        # window), and every step of play starts a window; 256 and the common epochs would
+        # take ~2 h a seed (docs/hierarchical-baselines.md).
         description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
         architecture: play_lmp
         goal_rule: random_future
@@ -399,12 +406,13 @@ kitchen:
           window: 13
           goal_length: 1
           latent_dim: 32
-          hidden: 256
+          hidden: 128
           beta: 0.01
           far_goal_fraction: 0.5
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
         optimization:
+          epochs: 10
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
@@ -590,6 +598,9 @@ fork:
         # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 10 steps at 10 Hz (the paper's 32 at 30 Hz: about 1 s).
         # Half the windows take a far goal from the episode's future (our goals are episode
         # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
+        # GRUs of 128 and 10 epochs: a step costs ~0.1 s on one core (3 GRU passes over the
+        # window), and every step of play starts a window; 256 and the common epochs would
+        # take ~2 h a seed (docs/hierarchical-baselines.md).
         description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
         architecture: play_lmp
         goal_rule: random_future
@@ -597,12 +608,13 @@ fork:
           window: 10
           goal_length: 1
           latent_dim: 32
-          hidden: 256
+          hidden: 128
           beta: 0.01
           far_goal_fraction: 0.5
           obs_keep: [0, 1, 2, 3]
           goal_keep: [0, 1]
         optimization:
+          epochs: 10
           batch_size: 256
           warmup_steps: 200
       cbet_labels:
@@ -790,6 +802,9 @@ kitchen_visual:
         # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 13 steps at 12.5 Hz (the paper's 32 at 30 Hz: about 1 s).
         # Half the windows take a far goal from the episode's future (our goals are episode
         # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
+        # GRUs of 128 and 10 epochs: a step costs ~0.1 s on one core (3 GRU passes over the
+        # window), and every step of play starts a window; 256 and the common epochs would
+        # take ~2 h a seed (docs/hierarchical-baselines.md).
         description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
         architecture: play_lmp
         goal_rule: random_future
@@ -797,12 +812,13 @@ kitchen_visual:
           window: 13
           goal_length: 1
           latent_dim: 32
-          hidden: 256
+          hidden: 128
           beta: 0.01
           far_goal_fraction: 0.5
           obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
           goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
         optimization:
+          epochs: 10
           batch_size: 256
           warmup_steps: 200
       cbet_labels:

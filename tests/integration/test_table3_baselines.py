@@ -57,7 +57,7 @@ RECIPES = {
         architecture="play_lmp",
         goal_rule="random_future",
         model={"window": 10, "hidden": 128},
-        optimization=OPTIMIZATION,
+        optimization={**OPTIMIZATION, "epochs": 40, "lr": 3e-3},
     ),
 }
 WEIGHT_STATISTICS = {"wgcsl": ("train_weight_mean", "train_advantage_threshold", "train_reward_rate"),
@@ -82,7 +82,7 @@ def test_baseline_reaches_the_toy_reachers_goals(architecture, toy_tables):
     recipe = RECIPES[architecture].for_dataset(TOY)
     fitted = recipe.fit(steps, episodes, np.zeros((1, 3), np.float32), seed=0)
     history = fitted.result.history
-    assert len(history) == OPTIMIZATION["epochs"]
+    assert len(history) == recipe.optimization["epochs"]
     assert history[-1]["train_loss"] < history[0]["train_loss"]
     assert all(np.isfinite(history[-1][k]) for k in WEIGHT_STATISTICS[architecture])
     config = EvaluateConfig(num_goals=10, rollouts_per_goal=2, max_steps=40, workers=1, videos=0,
