@@ -31,6 +31,25 @@ from tests.integration.test_table3_baselines import RECIPES
 from tests.toy_dataset import TOY, collect
 
 
+def toy_play_tables():
+    """The integration test's play: 300 episodes with 5 dwell steps, ingested."""
+    with tempfile.TemporaryDirectory(prefix="toy-reacher-") as folder:
+        raw = Path(folder) / "raw"
+        collect(raw, {"num_episodes": 300, "max_steps": 60, "seed": 0, "dwell_steps": 5})
+        return ingest_recordings(raw, IngestConfig(workers=1))
+
+
+def toy_recipe(architecture: str, model: dict, optimization: dict, threads: int) -> TrainingRecipe:
+    """The integration test's recipe for `architecture` with `model` and `optimization` laid over."""
+    base = RECIPES[architecture]
+    return TrainingRecipe(
+        architecture=base.architecture,
+        goal_rule=base.goal_rule,
+        model={**base.model, **model},
+        optimization={**base.optimization, **optimization, "num_threads": threads},
+    ).for_dataset(TOY)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -38,24 +57,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--architecture", required=True, choices=sorted(RECIPES))
     parser.add_argument("--model", type=json.loads, default={}, help="JSON model settings over the test's")
     parser.add_argument("--epochs", type=int, default=None, help="default: the test recipe's")
-    parser.add_argument("--optimization", type=json.loads, default={}, help="JSON optimisation settings over the test's")
+    parser.add_argument(
+        "--optimization", type=json.loads, default={}, help="JSON optimisation settings over the test's"
+    )
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
-    with tempfile.TemporaryDirectory(prefix="toy-reacher-") as folder:
-        raw = Path(folder) / "raw"
-        collect(raw, {"num_episodes": 300, "max_steps": 60, "seed": 0, "dwell_steps": 5})
-        tables = ingest_recordings(raw, IngestConfig(workers=1))
-    base = RECIPES[args.architecture]
-    recipe = TrainingRecipe(
-        architecture=base.architecture,
-        goal_rule=base.goal_rule,
-        model={**base.model, **args.model},
-        optimization={**base.optimization, **({} if args.epochs is None else {"epochs": args.epochs}),
-                      **args.optimization, "num_threads": args.threads},
-    ).for_dataset(TOY)
+    tables = toy_play_tables()
+    optimization = {**({} if args.epochs is None else {"epochs": args.epochs}), **args.optimization}
+    recipe = toy_recipe(args.architecture, args.model, optimization, args.threads)
     config = EvaluateConfig(num_goals=10, rollouts_per_goal=2, max_steps=40, workers=1, videos=0,
                             train_reference=False, scripted_reference=False)  # fmt: skip
     lines = RecordLines()

@@ -10,7 +10,7 @@ from cbet_pipeline.pipelines.compare.nodes import (
 
 # The methods of the comparison; each has a block in conf/base/parameters_compare.yml.
 METHODS = ("cbet", "cbet_unimodal", "bet", "gcbc", "wgcsl", "gofar", "cibc", "gti", "ril", "play_lmp",
-           "cbet_labels")
+           "cbet_labels")  # fmt: skip
 # The methods of the comparison on camera features (parameters_compare_visual.yml): the goal-reaching
 # baselines' rewards compare states' achieved goals, which camera features do not carry.
 VISUAL_METHODS = ("cbet", "cbet_unimodal", "bet", "gcbc", "cbet_labels")
