@@ -5,6 +5,8 @@ relay imitation 0.66 against 0.07).
     python -m studies.goal_space_ablation --root . --methods wgcsl gofar --seeds 0 1 2
     python -m studies.goal_space_ablation --root . --dataset kitchen --methods gofar --seeds 0
     python -m studies.goal_space_ablation --root . --methods ril --model '{"mixtures": 1}' --seeds 0
+    python -m studies.goal_space_ablation --root . --methods play_lmp --goal-spaces compact \
+        --model '{"hidden": 256}' --epochs 35 --seeds 0 --threads 1    # a larger, longer Play-LMP
 
 In a project that has run the comparison's goal sets (`dvc repro compare_goals@<dataset>`), each
 method is the comparison's own (conf/base/parameters_compare.yml: its recipe, epochs, rollouts)
@@ -45,8 +47,10 @@ REPORTED = (
     "train_weight_mean",
     "train_weight_nonzero",
     "train_subgoal_nll",
+    "train_kl",
+    "validation_action_error",
 )
-METHODS = ("wgcsl", "gofar", "ril")  # the compared methods with a goal space of their own
+METHODS = ("wgcsl", "gofar", "ril", "play_lmp")  # the compared methods with a goal space of their own
 
 
 def method_in_goal_space(spec: MethodSpec, goal_space: str) -> MethodSpec:
