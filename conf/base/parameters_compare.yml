@@ -188,9 +188,9 @@ blockpush:
         # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 10 steps at 10 Hz (the paper's 32 at 30 Hz: about 1 s).
         # Half the windows take a far goal from the episode's future (our goals are episode
         # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
-        # GRUs of 128 and 10 epochs: a step costs ~0.1 s on one core (3 GRU passes over the
-        # window), and every step of play starts a window; 256 and the common epochs would
-        # take ~2 h a seed (docs/hierarchical-baselines.md).
+        # GRUs of 128 and 10 epochs: every step of play starts a window and each step runs 3
+        # GRU passes over it; on block push 256 and the common 35 epochs took 39 min a seed
+        # and scored no higher (0.01 against 0.005; docs/hierarchical-baselines.md).
         description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
         architecture: play_lmp
         goal_rule: random_future
@@ -396,9 +396,9 @@ kitchen:
         # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 13 steps at 12.5 Hz (the paper's 32 at 30 Hz: about 1 s).
         # Half the windows take a far goal from the episode's future (our goals are episode
         # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
-        # GRUs of 128 and 10 epochs: a step costs ~0.1 s on one core (3 GRU passes over the
-        # window), and every step of play starts a window; 256 and the common epochs would
-        # take ~2 h a seed (docs/hierarchical-baselines.md).
+        # GRUs of 128 and 10 epochs: every step of play starts a window and each step runs 3
+        # GRU passes over it; on block push 256 and the common 35 epochs took 39 min a seed
+        # and scored no higher (0.01 against 0.005; docs/hierarchical-baselines.md).
         description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
         architecture: play_lmp
         goal_rule: random_future
@@ -598,9 +598,9 @@ fork:
         # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 10 steps at 10 Hz (the paper's 32 at 30 Hz: about 1 s).
         # Half the windows take a far goal from the episode's future (our goals are episode
         # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
-        # GRUs of 128 and 10 epochs: a step costs ~0.1 s on one core (3 GRU passes over the
-        # window), and every step of play starts a window; 256 and the common epochs would
-        # take ~2 h a seed (docs/hierarchical-baselines.md).
+        # GRUs of 128 and 10 epochs: every step of play starts a window and each step runs 3
+        # GRU passes over it; on block push 256 and the common 35 epochs took 39 min a seed
+        # and scored no higher (0.01 against 0.005; docs/hierarchical-baselines.md).
         description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
         architecture: play_lmp
         goal_rule: random_future
@@ -802,9 +802,9 @@ kitchen_visual:
         # mixture over the normalised actions, loss NLL + 0.01 KL(q || p); kappa = 13 steps at 12.5 Hz (the paper's 32 at 30 Hz: about 1 s).
         # Half the windows take a far goal from the episode's future (our goals are episode
         # ends); at rollout z ~ p every kappa steps (models/play_lmp.py). Masks as C-BeT's.
-        # GRUs of 128 and 10 epochs: a step costs ~0.1 s on one core (3 GRU passes over the
-        # window), and every step of play starts a window; 256 and the common epochs would
-        # take ~2 h a seed (docs/hierarchical-baselines.md).
+        # GRUs of 128 and 10 epochs: every step of play starts a window and each step runs 3
+        # GRU passes over it; on block push 256 and the common 35 epochs took 39 min a seed
+        # and scored no higher (0.01 against 0.005; docs/hierarchical-baselines.md).
         description: "Play-LMP: latent plans from play (recogniser, proposer, recurrent policy)"
         architecture: play_lmp
         goal_rule: random_future
