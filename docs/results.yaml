@@ -8,7 +8,7 @@ rows:
     command: "`make demo` (13.6 min from a fresh clone)"
     held-out score: 0.935 of 1 (goal removed 0.000)
     paper: "0.90"
-    comparison: "C-BeT 0.907 [0.855, 0.958] above unimodal C-BeT, BeT, GCBC, WGCSL, GoFAR, GTI, RIL (the highest, 0.663 [0.575, 0.751]) and Play-LMP (0.010), 3 seeds each (`dvc repro compare_method@blockpush-<method>`; C-IBC not run yet)"
+    comparison: "C-BeT 0.907 [0.855, 0.958] above unimodal C-BeT, BeT, GCBC, WGCSL, GoFAR, C-IBC, GTI, RIL (the highest, 0.663 [0.575, 0.751]) and Play-LMP, 3 seeds each (`dvc repro compare_method@blockpush-<method>`)"
   - dataset: kitchen (state)
     command: "`make demo DATASET=kitchen`"
     held-out score: 3.01 of 4 tasks (goal removed 0.64)
