@@ -15,16 +15,16 @@ one JSON line: the mean error (inside the episode) and its value at each window 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from cbet_pipeline.models.mixture import mixture_choice
+from cbet_pipeline.models.plans import gaussian_sample
 from cbet_pipeline.models.training_data import build_training_data
 from studies.records import RecordLines
-from studies.toy_reacher import toy_play_tables, toy_recipe
+from studies.toy_reacher import add_recipe_arguments, toy_play_tables, toy_recipe
 from tests.toy_dataset import TOY
 
 
@@ -32,17 +32,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--model", type=json.loads, default={}, help="JSON model settings over the test's")
-    parser.add_argument("--epochs", type=int, default=None, help="default: the test recipe's")
-    parser.add_argument("--optimization", type=json.loads, default={}, help="JSON optimisation settings")
+    add_recipe_arguments(parser)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON line here")
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     tables = toy_play_tables()
-    optimization = {**({} if args.epochs is None else {"epochs": args.epochs}), **args.optimization}
-    recipe = toy_recipe("play_lmp", args.model, optimization, args.threads)
+    recipe = toy_recipe("play_lmp", args)
     fitted = recipe.fit(
         tables.steps, tables.episodes, np.zeros((1, TOY.action_dim), np.float32), seed=args.seed
     )
@@ -68,10 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     with torch.no_grad():
         mean_q, _ = model.recognise(obs)
         mean_p, log_var_p = model.propose(obs[:, 0], goal)
-        sample_p = (
-            mean_p
-            + torch.randn(mean_p.shape, generator=torch.Generator().manual_seed(0)) * (0.5 * log_var_p).exp()
-        )
+        sample_p = gaussian_sample(mean_p, log_var_p, torch.Generator().manual_seed(0))
         no_goal = torch.zeros_like(goal)
         record = {
             "model": recipe.model, "optimization": recipe.optimization, "seed": args.seed,

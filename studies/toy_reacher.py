@@ -39,14 +39,25 @@ def toy_play_tables():
         return ingest_recordings(raw, IngestConfig(workers=1))
 
 
-def toy_recipe(architecture: str, model: dict, optimization: dict, threads: int) -> TrainingRecipe:
-    """The integration test's recipe for `architecture` with `model` and `optimization` laid over."""
+def add_recipe_arguments(parser: argparse.ArgumentParser) -> None:
+    """The settings laid over the test's recipe: --model, --epochs, --optimization, --threads."""
+    parser.add_argument("--model", type=json.loads, default={}, help="JSON model settings over the test's")
+    parser.add_argument("--epochs", type=int, default=None, help="default: the test recipe's")
+    parser.add_argument(
+        "--optimization", type=json.loads, default={}, help="JSON optimisation settings over the test's"
+    )
+    parser.add_argument("--threads", type=int, default=1)
+
+
+def toy_recipe(architecture: str, args: argparse.Namespace) -> TrainingRecipe:
+    """The integration test's recipe for `architecture` with the arguments' settings laid over."""
     base = RECIPES[architecture]
+    epochs = {} if args.epochs is None else {"epochs": args.epochs}
     return TrainingRecipe(
         architecture=base.architecture,
         goal_rule=base.goal_rule,
-        model={**base.model, **model},
-        optimization={**base.optimization, **optimization, "num_threads": threads},
+        model={**base.model, **args.model},
+        optimization={**base.optimization, **epochs, **args.optimization, "num_threads": args.threads},
     ).for_dataset(TOY)
 
 
@@ -55,19 +66,13 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--architecture", required=True, choices=sorted(RECIPES))
-    parser.add_argument("--model", type=json.loads, default={}, help="JSON model settings over the test's")
-    parser.add_argument("--epochs", type=int, default=None, help="default: the test recipe's")
-    parser.add_argument(
-        "--optimization", type=json.loads, default={}, help="JSON optimisation settings over the test's"
-    )
+    add_recipe_arguments(parser)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
-    parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     tables = toy_play_tables()
-    optimization = {**({} if args.epochs is None else {"epochs": args.epochs}), **args.optimization}
-    recipe = toy_recipe(args.architecture, args.model, optimization, args.threads)
+    recipe = toy_recipe(args.architecture, args)
     config = EvaluateConfig(num_goals=10, rollouts_per_goal=2, max_steps=40, workers=1, videos=0,
                             train_reference=False, scripted_reference=False)  # fmt: skip
     lines = RecordLines()

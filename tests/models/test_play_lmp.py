@@ -7,7 +7,8 @@ from __future__ import annotations
 import torch
 
 from cbet_pipeline.data.windows import Batch
-from cbet_pipeline.models.play_lmp import PlayLMP, PlayLMPConfig, kl_divergence
+from cbet_pipeline.models.plans import kl_divergence
+from cbet_pipeline.models.play_lmp import PlayLMP, PlayLMPConfig
 
 
 def fixed_batch(n: int = 128, dim: int = 4, window: int = 3) -> Batch:
@@ -26,6 +27,9 @@ def test_kl_of_identical_gaussians_is_zero_and_grows_with_the_gap():
     mean, log_var = torch.zeros(2, 3), torch.zeros(2, 3)
     torch.testing.assert_close(kl_divergence(mean, log_var, mean, log_var), torch.zeros(2))
     assert (kl_divergence(mean + 1.0, log_var, mean, log_var) > 1.4).all()  # 0.5 * 3 dims * 1^2
+    torch.testing.assert_close(
+        kl_divergence(mean + 1.0, log_var), kl_divergence(mean + 1.0, log_var, mean, log_var)
+    )
 
 
 def test_the_proposed_plan_and_goal_steer_the_policy_on_a_fixed_batch():

@@ -32,6 +32,7 @@ import torch.nn.functional as F
 
 from cbet_pipeline.models.cbet import CBeT, CBeTConfig
 from cbet_pipeline.models.goal_reaching import mlp
+from cbet_pipeline.models.plans import gaussian_sample, kl_divergence
 
 
 @dataclass
@@ -108,9 +109,9 @@ class GTI(nn.Module):
         c = self.config
         current, future = batch.obs[:, -1], batch.future_goal[:, 0]
         mean, log_var = self.posterior(current, future)
-        z = mean + torch.randn_like(mean) * (0.5 * log_var).exp()
+        z = gaussian_sample(mean, log_var)
         reconstruction = F.mse_loss(self.decoder(torch.cat([current, z], dim=-1)), future)
-        kl = 0.5 * (mean.pow(2) + log_var.exp() - 1.0 - log_var).sum(dim=-1).mean()
+        kl = kl_divergence(mean, log_var).mean()
         _, actions = self.policy(batch.obs, None, z.detach())
         action_loss = F.mse_loss(actions, batch.actions)
         return {

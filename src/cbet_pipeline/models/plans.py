@@ -1,5 +1,5 @@
-"""What the hierarchical baselines (relay imitation; Play-LMP's latent plans next) share: a plan
-held over several steps, and goals read out of the observation window.
+"""What the hierarchical baselines (relay imitation, Play-LMP, GTI) share: a plan held over
+several steps, goals read out of the observation window, and diagonal-Gaussian latents.
 
 A planning model has `replan_every`, `plan(history, goal, generator) -> [N, P]` and
 `act_planned(history, goal, plan, steps_since_plan) -> [N, A]`; the `Policy` keeps each env
@@ -22,3 +22,23 @@ def goal_view(obs_dim: int, obs_keep: list[int] | None, goal_keep: list[int] | N
     if obs_keep is not None and (missing := sorted(set(goal_keep) - set(obs_keep))):
         raise ValueError(f"goal dims {missing} are zeroed by obs_keep: a window's frames cannot be its goals")
     return torch.as_tensor(keep_mask(obs_dim, goal_keep))
+
+
+def goal_frame(history: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
+    """[N, D] the goal window's last frame; with the goal removed, zeros: the goal the
+    normalised data averages to (the goal-removed reference)."""
+    return torch.zeros_like(history[:, -1]) if goal is None else goal[:, -1]
+
+
+def gaussian_sample(mean: torch.Tensor, log_var: torch.Tensor, generator=None) -> torch.Tensor:
+    """A reparameterised draw from the diagonal Gaussian (mean, log variance)."""
+    return mean + torch.randn(mean.shape, generator=generator) * (0.5 * log_var).exp()
+
+
+def kl_divergence(mean_q, log_var_q, mean_p=None, log_var_p=None) -> torch.Tensor:
+    """[B] KL(q || p) of diagonal Gaussians, summed over the latent dimensions; p is N(0, I)
+    when not given."""
+    if mean_p is None:
+        return 0.5 * (mean_q.pow(2) + log_var_q.exp() - 1.0 - log_var_q).sum(-1)
+    ratio = (log_var_q - log_var_p).exp()
+    return 0.5 * (ratio + (mean_q - mean_p).pow(2) / log_var_p.exp() - 1.0 - (log_var_q - log_var_p)).sum(-1)

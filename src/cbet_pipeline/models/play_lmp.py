@@ -26,14 +26,8 @@ import torch.nn as nn
 
 from cbet_pipeline.models.goal_reaching import ActionBox, action_range, mlp
 from cbet_pipeline.models.mixture import mixture_choice, mixture_nll, mixture_outputs, spread_components
-from cbet_pipeline.models.plans import goal_view
+from cbet_pipeline.models.plans import gaussian_sample, goal_frame, goal_view, kl_divergence
 from cbet_pipeline.models.training_data import TrainingData
-
-
-def kl_divergence(mean_q, log_var_q, mean_p, log_var_p) -> torch.Tensor:
-    """[B] KL(q || p) of diagonal Gaussians, summed over the latent dimensions."""
-    ratio = (log_var_q - log_var_p).exp()
-    return 0.5 * (ratio + (mean_q - mean_p).pow(2) / log_var_p.exp() - 1.0 - (log_var_q - log_var_p)).sum(-1)
 
 
 @dataclass
@@ -124,7 +118,7 @@ class PlayLMP(nn.Module):
         c = self.config
         obs = batch.obs
         mean_q, log_var_q = self.recognise(obs)
-        z = mean_q + torch.randn_like(mean_q) * (0.5 * log_var_q).exp()
+        z = gaussian_sample(mean_q, log_var_q)
         far = (torch.rand(len(obs)) < c.far_goal_fraction)[:, None]
         goal = torch.where(far, batch.goal[:, -1], obs[:, -1] * self.goal_mask)
         mean_p, log_var_p = self.propose(obs[:, 0], goal)
@@ -141,22 +135,16 @@ class PlayLMP(nn.Module):
             "action_error": (chosen - batch.actions[:, -1]).norm(dim=-1).mean(),
         }
 
-    def _goal(self, obs: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
-        # the goal-removed reference: the goal the normalised data averages to
-        return torch.zeros_like(obs[:, -1]) if goal is None else goal[:, -1]
-
     @torch.no_grad()
     def plan(self, history: torch.Tensor, goal: torch.Tensor | None, generator=None) -> torch.Tensor:
         """z ~ p(z | s_t, s_g) [N, Z]."""
-        mean, log_var = self.propose(history[:, -1], self._goal(history, goal))
-        noise = torch.randn(mean.shape, generator=generator)
-        return mean + noise * (0.5 * log_var).exp()
+        return gaussian_sample(*self.propose(history[:, -1], goal_frame(history, goal)), generator)
 
     @torch.no_grad()
     def act_planned(self, history, goal, plan: torch.Tensor, since: int) -> torch.Tensor:
         """The action at the last frame, the GRU run from the plan's first frame (`since` steps back)."""
         c = self.config
-        raw = self.action_outputs(history[:, -(since + 1) :], self._goal(history, goal), plan)
+        raw = self.action_outputs(history[:, -(since + 1) :], goal_frame(history, goal), plan)
         return self.box.unnormalise(mixture_choice(raw[:, -1], c.mixtures, c.action_dim, c.min_std))
 
     @torch.no_grad()

@@ -28,7 +28,7 @@ import torch.nn.functional as F
 from cbet_pipeline.data.windows import keep_mask
 from cbet_pipeline.models.goal_reaching import mlp
 from cbet_pipeline.models.mixture import mixture_choice, mixture_nll, mixture_outputs, spread_components
-from cbet_pipeline.models.plans import goal_view
+from cbet_pipeline.models.plans import goal_frame, goal_view
 
 
 @dataclass
@@ -129,9 +129,7 @@ class Relay(nn.Module):
     @torch.no_grad()
     def plan(self, history: torch.Tensor, goal: torch.Tensor | None, generator=None) -> torch.Tensor:
         """The subgoal frame [N, D] for the last frame and the goal (a mixture component's mean)."""
-        state = history[:, -1]
-        goal = torch.zeros_like(state) if goal is None else goal[:, -1]  # goal removed: the data's mean
-        raw = self.high(torch.cat([state, goal], dim=-1))
+        raw = self.high(torch.cat([history[:, -1], goal_frame(history, goal)], dim=-1))
         c = self.config
         return self.subgoal_frame(mixture_choice(raw, c.mixtures, self.subgoal_dim, c.min_std, generator))
 
