@@ -157,6 +157,7 @@ stages:
       - src/cbet_pipeline/datasets/__init__.py
       - src/cbet_pipeline/datasets/base.py
       - src/cbet_pipeline/datasets/bins.py
+      - src/cbet_pipeline/datasets/description.py
       - src/cbet_pipeline/datasets/paths.py
       - src/cbet_pipeline/datasets/policy.py
       - src/cbet_pipeline/datasets/tables.py

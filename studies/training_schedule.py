@@ -2,6 +2,11 @@
 
     python -m studies.training_schedule --root . --epochs 15 25 40 --threads 1
     python -m studies.training_schedule --root . --epochs 20 --batch-size 128 --lr 0.0014
+    python -m studies.training_schedule --root . --epochs 20 35 --lr 0.002 --seeds 0 1 2
+
+A point of one training seed says little where the curve is steep (20 epochs at 2e-3 held out
+0.935 on one machine and 0.695 on another from the same data and code: floating-point kernels
+differ between CPUs); `--seeds` trains each schedule once per seed.
 
 Each schedule runs as a user would run it: in a fresh copy of the committed tree (`git archive
 HEAD`) holding the root's play data and action bins (hard links, so the copy costs no disk),
@@ -16,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import itertools
 import json
 import os
 import shutil
@@ -59,11 +65,12 @@ def folder_digest(folder: Path) -> str:
 
 
 def schedule_params(dataset: str, epochs: int, threads: int | None, batch_size: int | None, lr: float | None,
-                    warmup_steps: int | None) -> str:  # fmt: skip
+                    warmup_steps: int | None, seed: int | None = None) -> str:  # fmt: skip
     """The `--params` of one schedule: only what the study changes, the rest from conf/base."""
     prefix = f"{dataset}.train.optimization."
     chosen = {
         "epochs": epochs,
+        "seed": seed,
         "num_threads": threads,
         "batch_size": batch_size,
         "lr": lr,
@@ -145,9 +152,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lr", type=float, default=None)
     parser.add_argument("--warmup-steps", type=int, default=None)
     parser.add_argument(
+        "--seeds", type=int, nargs="+", default=[None], help="train.optimization.seed, one training each"
+    )
+    parser.add_argument(
         "--workdir", type=Path, default=None, help="where the copies go (default: a temporary folder)"
     )
-    parser.add_argument("--keep", action="store_true", help="keep each copy (<workdir>/epochs-<n>)")
+    parser.add_argument(
+        "--keep", action="store_true", help="keep each copy (<workdir>/epochs-<n>[-seed-<s>])"
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON lines here")
     args = parser.parse_args(argv)
     root = args.root.resolve()
@@ -156,10 +168,10 @@ def main(argv: list[str] | None = None) -> int:
     input_folders(root, args.dataset)  # a missing input fails before the first copy, not after a training
     lines, rows = RecordLines(), []
     with open(workdir / "training_schedule.log", "a") as log:
-        for epochs in args.epochs:
-            copy = workdir / f"epochs-{epochs}"
+        for epochs, seed in itertools.product(args.epochs, args.seeds):
+            copy = workdir / (f"epochs-{epochs}" if seed is None else f"epochs-{epochs}-seed-{seed}")
             params = schedule_params(
-                args.dataset, epochs, args.threads, args.batch_size, args.lr, args.warmup_steps
+                args.dataset, epochs, args.threads, args.batch_size, args.lr, args.warmup_steps, seed
             )
             rows.append(run_schedule(root, copy, args.dataset, params, log))
             lines.add(rows[-1])

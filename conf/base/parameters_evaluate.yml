@@ -12,6 +12,7 @@ blockpush:
     seed: 0
     num_threads: 2             # torch threads of the batched policy; fixed so a rerun repeats bit for bit
     unconditional_reference: true   # the same model with the goal removed, for reference
+    outcome_goals: true        # the held-out goals again, asked by block positions alone (each block at its target's centre)
 
 # The authors' kitchen protocol: 20 goals x 5 rollouts, the goal = the last 10 observations of
 # an episode that completed its 4 tasks; every rollout starts from the env's fixed reset.
@@ -26,6 +27,11 @@ kitchen:
     seed: 0
     num_threads: 2
     unconditional_reference: true
+    # Goals by outcome: the held-out goals asked by their tasks alone (the objects at the tasks'
+    # goals, the arm at its start pose), and each of the 35 four-task combinations, with and
+    # without the goal; a table per combination in evaluation_mode_confusion.md.
+    outcome_goals: true
+    playable_rollouts_per_goal: 2
 
 # The authors' CARLA protocol: goals of two kinds in turn, a frame on one route (twice) and
 # the shared goal area (once), from held-out and training drives; every rollout starts where

@@ -5,6 +5,7 @@ blockpush:
     max_steps: 20
     videos: 1
     camera_size: 48
+    outcome_goals: true
 kitchen:
   evaluate:
     num_goals: 1
@@ -12,6 +13,8 @@ kitchen:
     max_steps: 20
     videos: 1
     camera_size: 48
+    outcome_goals: true
+    playable_rollouts_per_goal: 1
 fork:
   evaluate:
     num_goals: 3

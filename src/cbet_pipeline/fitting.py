@@ -90,6 +90,9 @@ def fit_policy(
         raise ValueError(f"unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
     config_cls, net_cls = ARCHITECTURES[architecture]
     params = dict(model_params)
+    if params.get("goal_keep") == OUTCOME_GOAL:
+        raise ValueError("goal_keep: outcome names the dataset's outcome dims: resolve it with "
+                         "TrainingRecipe.for_dataset(task) before fitting")  # fmt: skip
     labels: dict[str, np.ndarray | None] = {"train": None, "validation": None}
     if params.get("conditioning") == "label":
         view = Episodes.of(episodes)
@@ -140,6 +143,8 @@ def fit_policy(
 
 
 RECIPE_KEYS = ("architecture", "model", "optimization", "goal_rule", "temperature")
+# `goal_keep: outcome`: the goal keeps the dataset's outcome dims only (`TrainingRecipe.for_dataset`)
+OUTCOME_GOAL = "outcome"
 # config fields the data sets (sizes, cameras), never a recipe
 DATA_FIELDS = ("obs_dim", "action_dim", "n_bins", "cameras", "map_shape", "low_dim", *DATA_STATISTICS)
 
@@ -170,7 +175,10 @@ class TrainingRecipe:
                              f"{sorted(f.name for f in dataclasses.fields(TrainConfig))}")  # fmt: skip
         if self.goal_rule not in GOAL_RULES:
             raise ValueError(f"goal_rule must be one of {GOAL_RULES}, got {self.goal_rule!r}")
-        check_field_types(config_cls, self.model)
+        typed = dict(self.model)
+        if typed.get("goal_keep") == OUTCOME_GOAL:  # the dataset's dims, read by for_dataset
+            typed["goal_keep"] = []
+        check_field_types(config_cls, typed)
         self.train_config()  # the optimisation's types and ranges, before any work
 
     @classmethod
@@ -205,7 +213,11 @@ class TrainingRecipe:
 
     def for_dataset(self, task: DatasetDescription) -> TrainingRecipe:
         """This recipe with `task`'s compact achieved goal where the architecture's reward compares
-        achieved goals (WGCSL, GoFAR) and the recipe names none of its own."""
+        achieved goals (WGCSL, GoFAR) and the recipe names none of its own, and `goal_keep:
+        outcome` read as those dims (goals by outcome: the kitchen's objects, not its arm)."""
+        if self.model.get("goal_keep") == OUTCOME_GOAL:
+            outcome_model = {**self.model, "goal_keep": list(task.achieved_goal)}
+            return dataclasses.replace(self, model=outcome_model).for_dataset(task)
         if self.architecture not in GOAL_REACHING or "achieved_goal" in self.model:
             return self
         if task.goal_reached_distance is None:

@@ -49,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
             main_rank = dist.get_rank() == 0
             run = mlflow.start_run(run_name=f"torchrun train {args.dataset}") if main_rank else nullcontext()
             with run:
-                outputs = train_policy(tables, bins, checkpoint, params)
+                task = catalog.load(f"{args.dataset}.dataset_description")
+                outputs = train_policy(task, tables, bins, checkpoint, params)
                 if main_rank:  # what the train node's outputs are, saved where the catalog keeps them
                     for name, value in zip(TRAIN_OUTPUTS, outputs, strict=True):
                         catalog.save(f"{args.dataset}.{name}", value)

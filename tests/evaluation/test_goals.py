@@ -12,6 +12,7 @@ from cbet_pipeline.envs.blockpush.env import blocks_in_targets
 from cbet_pipeline.envs.kitchen.env import QPOS_DIMS, TASK_GOALS, TASK_QPOS
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.evaluation import GoalSet, build_goal_set
+from cbet_pipeline.evaluation.goals import outcome_goal, playable_goal_set, split_outcomes
 
 BLOCKPUSH = dataset_description("blockpush")
 
@@ -185,3 +186,60 @@ def test_the_visual_kitchen_takes_its_goals_of_the_papers_kinds_in_turn_and_drop
     oven_then_pot = goals.outcome[goals.kinds.index("oven_then_pot")]
     assert oven_then_pot.sum() == 2  # scored on both of its tasks
     assert "no train episode left has a 'oven_door' goal" in caplog.text
+
+
+def test_goals_by_outcome_put_each_block_at_its_target_and_keep_the_rest():
+    t0, t1 = TARGETS
+    steps, episodes = _tables([(_episode(t0, t1), "validation"), (_episode(t1, t0), "train"),
+                               (_episode(t1, t0, length=8), "validation")])  # fmt: skip
+    goals = build_goal_set(steps, episodes, BLOCKPUSH, "validation", num_goals=2, goal_length=3)
+    by_outcome = goals.by_outcome(BLOCKPUSH)
+    assert by_outcome.episode_index.tolist() == goals.episode_index.tolist()
+    np.testing.assert_array_equal(by_outcome.seed, goals.seed)
+    assert all(name.endswith(":outcome") for name in by_outcome.episode_name)
+    for k, outcome in enumerate(goals.outcome):
+        frames = by_outcome.states[k]
+        assert (frames == frames[-1]).all()  # an outcome has no motion: every frame the same state
+        np.testing.assert_array_equal(frames[-1, [0, 1]], TARGETS[outcome[0]].astype(np.float32))
+        np.testing.assert_array_equal(frames[-1, [3, 4]], TARGETS[outcome[1]].astype(np.float32))
+        np.testing.assert_array_equal(frames[-1, 5:], goals.initial_state[k, 5:])  # the rest from the start
+        np.testing.assert_array_equal(blocks_in_targets(frames[-1]), outcome)
+    playable = playable_goal_set(steps, episodes, BLOCKPUSH, "validation", goal_length=2, seed=0)
+    assert playable.outcome.tolist() == [[0, 1], [1, 0]] and playable.goal_length == 2
+    assert set(playable.episode_index.tolist()) <= {0, 2} and (playable.mode == -1).all()
+    assert playable.episode_name[0].startswith("block0_target=0,block1_target=1@ep")
+    np.testing.assert_array_equal(split_outcomes(steps, episodes, BLOCKPUSH, "train"), [[1, 0]])
+    frames = outcome_goal(BLOCKPUSH, {"block0_target": 1, "block1_target": 0}, goals.initial_state[0], 3)
+    assert frames.shape == (3, 16) and blocks_in_targets(frames[-1]).tolist() == [1, 0]
+    with pytest.raises(ValueError, match="not \\['block2_target'\\]"):
+        BLOCKPUSH.outcome_of({"block2_target": 1})
+    with pytest.raises(ValueError, match="names no playable outcomes"):
+        playable_goal_set(
+            steps, episodes, dataclasses.replace(BLOCKPUSH, playable_outcomes=()), "validation", 2
+        )
+    lying = dataclasses.replace(BLOCKPUSH, goal_from_outcome=lambda outcome, start: start)
+    with pytest.raises(ValueError, match="the goal built for outcome \\[0, 1\\] reaches \\[-1, -1\\]"):
+        lying.goal_states_of(np.array([[0, 1]]), goals.initial_state[:1])
+
+
+def test_kitchen_goals_by_outcome_finish_exactly_the_asked_tasks_with_the_arm_at_its_start():
+    kitchen = dataset_description("kitchen")
+    assert len(kitchen.playable_outcomes) == 35 and all(sum(o) == 4 for o in kitchen.playable_outcomes)
+    start = np.zeros((2, 89), dtype=np.float32)
+    start[:, QPOS_DIMS[0] + np.arange(9)] = start[:, :9] = np.linspace(-1, 1, 9)  # an arm pose to keep
+    start[:, [QPOS_DIMS[0] + 19, 19]] = 0.0  # the slide cabinet shut
+    asked = np.stack([kitchen.outcome_of({"microwave": 1, "kettle": 1, "light_switch": 1, "top_burner": 1}),
+                      kitchen.outcome_of({})])  # fmt: skip
+    goal = kitchen.goal_states_of(asked, start)
+    np.testing.assert_array_equal(kitchen.outcomes(goal), asked)
+    np.testing.assert_array_equal(goal[:, :9], start[:, :9])  # the arm where it started
+    np.testing.assert_array_equal(goal[1], start[1])  # nothing asked: nothing moved
+    for task in ("microwave", "kettle"):
+        dims = np.asarray(TASK_QPOS[task])
+        np.testing.assert_allclose(goal[0, dims], TASK_GOALS[task], rtol=0, atol=1e-6)  # the observation
+        np.testing.assert_allclose(goal[0, QPOS_DIMS[0] + dims], TASK_GOALS[task], rtol=0, atol=1e-6)
+    assert kitchen.label_of(asked[0]) == "top_burner+light_switch+microwave+kettle"
+    assert kitchen.label_of(asked[1]) == "none"
+    assert (
+        dataset_description("kitchen_visual").goal_from_outcome is None
+    )  # camera goals: no outcome draws them

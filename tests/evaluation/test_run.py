@@ -18,6 +18,8 @@ def test_evaluation_reports_both_goal_sets_and_the_reference(tiny_dataset, tmp_p
         videos=1,
         camera_size=32,
         unconditional_rollouts_per_goal=1,
+        outcome_goals=True,
+        playable_rollouts_per_goal=1,
     )
     report = evaluate_goal_conditioned(
         GoalSteeringPolicy(),
@@ -34,13 +36,32 @@ def test_evaluation_reports_both_goal_sets_and_the_reference(tiny_dataset, tmp_p
     assert "unconditional_goal_score" in m and m["env_steps_per_s"] > 0
     assert m["heldout_rollouts"] == 2 * len(report.goal_sets["heldout"])
     assert m["unconditional_rollouts"] == len(report.goal_sets["heldout"])  # the reference's own count
+    # goals by outcome: the held-out goals with each block at its target's centre, and both assignments
+    assert m["outcome_goal_score"] >= 0.8 and m["outcome_rollouts"] == m["heldout_rollouts"]
+    outcome_goals = report.goal_sets["outcome"]
+    np.testing.assert_array_equal(outcome_goals.outcome, report.goal_sets["heldout"].outcome)
+    np.testing.assert_allclose(outcome_goals.states[:, -1, [0, 1]], outcome_goals.states[:, -1, [10, 11]]
+                               * (outcome_goals.outcome[:, :1] == 0) + outcome_goals.states[:, -1, [13, 14]]
+                               * (outcome_goals.outcome[:, :1] == 1))  # fmt: skip
+    table = report.outcome_tables["playable"]
+    assert list(table.index) == ["block0_target=0,block1_target=1", "block0_target=1,block1_target=0"]
+    assert (table["rollouts"] == 1).all() and table["in_training_play"].all()
+    assert m["playable_goal_score"] >= 0.5 and np.isnan(m["playable_unseen_goal_score"])
+    assert "playable_unconditional_goal_score" in m
     frame = report.rollouts_frame()
-    assert set(frame["run"]) == {"heldout", "train", "unconditional"}
-    assert frame["goal_episode"].str.startswith("episode_").all()
+    assert set(frame["run"]) == {
+        "heldout",
+        "train",
+        "unconditional",
+        "outcome",
+        "playable",
+        "playable_unconditional",
+    }
+    assert frame["goal_episode"].str.contains("episode_").all()
     assert np.isclose(frame[frame.run == "heldout"]["score"].mean(), m["heldout_goal_score"])
     md = report.confusion_markdown()
-    assert md.count("## ") == 3 and "| mode0 |" in md
-    for run in ("heldout", "train", "unconditional"):
+    assert md.count("## ") == 7 and "| mode0 |" in md and "goals by outcome" in md
+    for run in ("heldout", "train", "unconditional", "outcome"):
         assert len(list((tmp_path / "videos" / run).glob("*.mp4"))) == 1
 
 

@@ -4,6 +4,7 @@ import pytest
 import yaml
 
 from cbet_pipeline.comparison import MethodSpec
+from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.fitting import TrainingRecipe
 from cbet_pipeline.pipeline_registry import register_pipelines
 from cbet_pipeline.pipelines.parameter_checks import ParameterError, check_pipeline_parameters
@@ -142,3 +143,13 @@ def test_proprio_latest_only_shows_the_proprio_numbers_at_the_last_step_only():
         VisualTrainStageConfig.from_params(
             _params("train"), {**_params("train_visual"), "proprio_latest_only": "yes"}
         )
+
+
+def test_goal_keep_outcome_keeps_the_datasets_outcome_dims_only():
+    recipe = TrainStageConfig.from_params(_params("train")).recipe.overridden(
+        {"model": {"goal_keep": "outcome"}}
+    )
+    kitchen = recipe.for_dataset(dataset_description("kitchen"))
+    assert kitchen.model["goal_keep"] == list(range(9, 30))  # the objects' joints, never the arm's
+    assert recipe.for_dataset(dataset_description("blockpush")).model["goal_keep"] == [0, 1, 3, 4]
+    assert kitchen.for_dataset(dataset_description("kitchen")) == kitchen  # resolved once

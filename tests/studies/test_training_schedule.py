@@ -17,6 +17,11 @@ def test_a_schedule_overrides_only_what_it_names():
         "kitchen.train.optimization.lr=0.002",
         "kitchen.train.optimization.warmup_steps=100",
     ]
+    assert schedule_params("blockpush", 20, None, None, 0.002, None, seed=1).split(",") == [
+        "blockpush.train.optimization.epochs=20",
+        "blockpush.train.optimization.seed=1",
+        "blockpush.train.optimization.lr=0.002",
+    ]
 
 
 def test_linked_inputs_have_the_sources_bytes_and_the_digest_sees_a_changed_file(tmp_path):

@@ -170,6 +170,17 @@ class DatasetDescription:
     # The goal kinds' outcomes table (`evaluation.metrics.outcomes_by_kind`) -> markdown in the
     # form the dataset's benchmark reports it (the visual kitchen: the paper's Tables 4 and 5).
     kind_tables: Callable[[pd.DataFrame], str] | None = None
+    # Goals by outcome: `goal_from_outcome(outcome [N, A], start [N, D]) -> [N, D]`, a state whose
+    # outcome is `outcome` and whose other dims are `start`'s (the kitchen: the asked tasks'
+    # objects at their goals, the arm at its start pose), so that a user can say what should be
+    # done rather than record it; only its `achieved_goal` dims mean anything, and a policy
+    # trained with `goal_keep: outcome` reads no others. `playable_outcomes` are the outcomes
+    # the scripted play can reach (the kitchen's 35 four-task combinations), evaluated one by one.
+    goal_from_outcome: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    playable_outcomes: tuple[tuple[int, ...], ...] = ()
+    # `outcome_label(outcome [A]) -> str` names an outcome in tables (the kitchen: its tasks
+    # joined by "+"); None: "name=value" per column.
+    outcome_label: Callable[[np.ndarray], str] | None = None
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
@@ -196,6 +207,11 @@ class DatasetDescription:
             raise ValueError(f"{self.name}: goal_kinds must be distinct and at least one")
         if self.max_score <= 0:
             raise ValueError(f"{self.name}: max_score must be > 0, got {self.max_score}")
+        if any(len(o) != len(self.outcome_names) for o in self.playable_outcomes):
+            raise ValueError(f"{self.name}: playable_outcomes must have one value per outcome "
+                             f"{list(self.outcome_names)}")  # fmt: skip
+        if self.playable_outcomes and self.goal_from_outcome is None:
+            raise ValueError(f"{self.name}: playable_outcomes need goal_from_outcome to build their goals")
         if self.goal_reached_distance is not None and not self.goal_reached_distance > 0:
             raise ValueError(
                 f"{self.name}: goal_reached_distance must be > 0, got {self.goal_reached_distance}"
@@ -206,6 +222,36 @@ class DatasetDescription:
         """The state dims of the compact achieved goal."""
         dims = self.achieved_goal_dims if self.achieved_goal_dims is not None else self.goal_dims
         return tuple(range(self.state_dim)) if dims is None else tuple(dims)
+
+    def outcome_of(self, values: dict[str, int]) -> np.ndarray:
+        """[A] int: an outcome from its columns by name (`outcome_names`); columns left out are 0
+        (the kitchen: a task not asked for is not done). Unknown names are refused."""
+        unknown = sorted(set(values) - set(self.outcome_names))
+        if unknown:
+            raise ValueError(f"{self.name} has the outcomes {list(self.outcome_names)}, not {unknown}")
+        return np.array([int(values.get(name, 0)) for name in self.outcome_names], dtype=np.int64)
+
+    def label_of(self, outcome: np.ndarray) -> str:
+        """An outcome's name for tables and goal names."""
+        if self.outcome_label is not None:
+            return self.outcome_label(np.asarray(outcome))
+        return ",".join(f"{n}={int(v)}" for n, v in zip(self.outcome_names, outcome, strict=True))
+
+    def goal_states_of(self, outcome: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """[N, D] goal states for outcomes [N, A] from start states [N, D] (`goal_from_outcome`),
+        checked to reach the outcome they were built for."""
+        if self.goal_from_outcome is None:
+            raise ValueError(
+                f"dataset {self.name!r} cannot build a goal from an outcome (no goal_from_outcome)"
+            )
+        outcome = np.asarray(outcome, dtype=np.int64).reshape(-1, len(self.outcome_names))
+        start = np.asarray(start, dtype=np.float32).reshape(len(outcome), self.state_dim)
+        states = np.asarray(self.goal_from_outcome(outcome, start), dtype=np.float32)
+        reached = np.asarray(self.outcomes(states)).reshape(outcome.shape)
+        if (wrong := np.flatnonzero((reached != outcome).any(axis=1))).size:
+            raise ValueError(f"{self.name}: the goal built for outcome {outcome[wrong[0]].tolist()} "
+                             f"reaches {reached[wrong[0]].tolist()}")  # fmt: skip
+        return states
 
     @property
     def state_dim(self) -> int:

@@ -109,6 +109,18 @@ class GoalSet:
             raise ValueError(f"goal set has {self.goal_length} frames per goal, asked for {goal_length}")
         return dataclasses.replace(self, states=self.states[:, self.goal_length - goal_length :])
 
+    def by_outcome(self, task: DatasetDescription) -> GoalSet:
+        """The same goals asked by outcome: every frame the state `task.goal_from_outcome` builds
+        from the goal's outcome and its episode's first state (the kitchen: the goal's tasks done,
+        the arm at its start pose), instead of the episode's recorded end."""
+        states = task.goal_states_of(self.outcome, self.initial_state)
+        return dataclasses.replace(
+            self,
+            states=np.repeat(states[:, None], self.goal_length, axis=1),
+            episode_name=[f"{name}:outcome" for name in self.episode_name],
+            first_reached=None,  # an outcome says nothing of the order
+        )
+
     @property
     def final_state(self) -> np.ndarray:
         """[K, D]: the last state of each goal, the outcome to reach."""
@@ -221,13 +233,7 @@ def build_goal_set(
     env_seed = episodes.column("seed").to_numpy(zero_copy_only=False)
     has_seed = ~np.isnan(env_seed.astype(np.float64))
     long_enough = length >= max(goal_length, 1)
-    last = state[np.clip(first + length - 1, 0, max(len(state) - 1, 0))]
-    final_outcome = np.asarray(task.outcomes(last)).reshape(len(last), -1)
-    # the most each column reached, per episode
-    if task.outcome_once_reached and (length > 0).all() and len(first):
-        final_outcome = np.maximum.reduceat(
-            np.asarray(task.outcomes(state)).reshape(len(state), -1), first, axis=0
-        )
+    final_outcome = _episode_outcomes(task, state, first, length)
     solved = np.asarray(task.is_goal(final_outcome), dtype=bool).reshape(-1)
     unseeded = in_split & long_enough & solved & ~has_seed
     if unseeded.any():
@@ -260,6 +266,26 @@ def build_goal_set(
     return _goal_set_of_kinds(
         task, split, state, view, order, final_outcome, env_seed, num_goals, goal_length, seed
     )
+
+
+def _episode_outcomes(task: DatasetDescription, state: np.ndarray, first: np.ndarray,
+                      length: np.ndarray) -> np.ndarray:  # fmt: skip
+    """[E, A]: what each episode achieved (its last state's outcome, or with
+    `outcome_once_reached` the most each column reached)."""
+    last = state[np.clip(first + length - 1, 0, max(len(state) - 1, 0))]
+    final_outcome = np.asarray(task.outcomes(last)).reshape(len(last), -1)
+    if task.outcome_once_reached and (length > 0).all() and len(first):
+        final_outcome = np.maximum.reduceat(
+            np.asarray(task.outcomes(state)).reshape(len(state), -1), first, axis=0
+        )
+    return final_outcome
+
+
+def split_outcomes(steps: pa.Table, episodes: pa.Table, task: DatasetDescription, split: str) -> np.ndarray:
+    """[E, A]: the outcomes the episodes of `split` achieved (which combinations play has done)."""
+    view = Episodes.of(episodes)
+    outcomes = _episode_outcomes(task, column_to_numpy(steps, "state"), view.first_row, view.length)
+    return outcomes[view.in_split(split)]
 
 
 def _goal_set_of_kinds(task: DatasetDescription, split: str, state: np.ndarray, view: Episodes, order: np.ndarray,
@@ -326,4 +352,45 @@ def _goal_set_of_kinds(task: DatasetDescription, split: str, state: np.ndarray, 
         first_reached=first_reached,
         kind=kinds,
         window_end=ends_arr,
+    )
+
+
+def outcome_goal(task: DatasetDescription, outcome: dict[str, int] | np.ndarray, start_state: np.ndarray,
+                 goal_length: int) -> np.ndarray:  # fmt: skip
+    """[goal_length, D] goal frames asking for `outcome` (by name, `{"microwave": 1, "kettle": 1}`,
+    or the [A] array) from `start_state` [D]: what `Policy.act` takes as its goal."""
+    values = task.outcome_of(outcome) if isinstance(outcome, dict) else np.asarray(outcome)
+    state = task.goal_states_of(values[None], np.asarray(start_state)[None])[0]
+    return np.repeat(state[None], goal_length, axis=0)
+
+
+def playable_goal_set(steps: pa.Table, episodes: pa.Table, task: DatasetDescription, split: str,
+                      goal_length: int, seed: int = 0) -> GoalSet:  # fmt: skip
+    """One goal by outcome per `task.playable_outcomes` (the kitchen's 35 four-task combinations),
+    each starting where a seeded draw of `split`'s episodes started (its env seed and first state):
+    whether the policy does what it is asked, combination by combination, including those no
+    episode of the split has."""
+    if not task.playable_outcomes:
+        raise ValueError(f"dataset {task.name!r} names no playable outcomes to ask for")
+    view = Episodes.of(episodes)
+    env_seed = episodes.column("seed").to_numpy(zero_copy_only=False).astype(np.float64)
+    candidates = np.flatnonzero(view.in_split(split) & (view.length > 0) & ~np.isnan(env_seed))
+    if len(candidates) == 0:
+        raise ValueError(f"no seeded {split} episode of {task.name!r} to start goals by outcome from")
+    outcome = np.asarray(task.playable_outcomes, dtype=np.int64)
+    starts = np.random.default_rng(seed).permutation(candidates)
+    chosen = starts[np.arange(len(outcome)) % len(starts)]
+    first_state = column_to_numpy(steps, "state")[view.first_row[chosen]]
+    names = [task.label_of(o) for o in outcome]
+    states = task.goal_states_of(outcome, first_state)
+    return GoalSet(
+        split=split,
+        episode_index=view.index[chosen],
+        episode_name=[f"{name}@{view.name[e]}" for name, e in zip(names, chosen, strict=True)],
+        seed=env_seed[chosen].astype(np.int64),
+        states=np.repeat(states[:, None], goal_length, axis=1),
+        outcome=outcome,
+        mode=np.full(len(outcome), -1, dtype=np.int64),  # an outcome alone plays no particular mode
+        initial_state=first_state,
+        selection_seed=seed,
     )

@@ -149,3 +149,33 @@ def confusion_frame(matrix: np.ndarray, mode_names: tuple[str, ...]) -> pd.DataF
     frame.insert(0, "goal_mode", [f"mode{k}" for k in range(m)])
     frame["total"] = matrix.sum(axis=1)
     return frame
+
+
+def outcome_table(goal_names: list[str], conditioned: RolloutResult, unconditional: RolloutResult | None,
+                  seen: np.ndarray) -> pd.DataFrame:  # fmt: skip
+    """Goals by outcome, one row per goal (`goal_names[k]`): its rollouts' mean score with the
+    goal, with the goal removed (when run), and whether the training play ever reached that
+    outcome (`seen` [E, A], the training episodes' outcomes)."""
+    seen_rows = {tuple(o) for o in np.asarray(seen).tolist()}
+    rows = []
+    for k, name in enumerate(goal_names):
+        mine = conditioned.goal_index == k
+        row = {"goal": name, "in_training_play": tuple(conditioned.goal_outcome[mine][0].tolist()) in seen_rows,
+               "rollouts": int(mine.sum()), "score": float(conditioned.score[mine].mean())}  # fmt: skip
+        if unconditional is not None:
+            row["goal_removed_score"] = float(unconditional.score[unconditional.goal_index == k].mean())
+        rows.append(row)
+    return pd.DataFrame(rows).set_index("goal")
+
+
+def outcome_table_metrics(table: pd.DataFrame, prefix: str) -> dict[str, float]:
+    """`<prefix>_unseen_goal_score` and `<prefix>_seen_goal_score`: the per-outcome table's mean
+    score over outcomes the training play never reached, and over those it did (NaN when none)."""
+    seen = table["in_training_play"].astype(bool)
+    score = table["score"] * table["rollouts"]
+    return {
+        f"{prefix}_{name}_goal_score": (
+            float(score[rows].sum() / table["rollouts"][rows].sum()) if rows.any() else float("nan")
+        )
+        for name, rows in (("unseen", ~seen), ("seen", seen))
+    }

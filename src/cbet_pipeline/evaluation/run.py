@@ -24,7 +24,7 @@ from cbet_pipeline.data.tables import VALIDATION
 from cbet_pipeline.data.windows import RowSource, take_rows
 from cbet_pipeline.envs.pool import EnvPool
 from cbet_pipeline.envs.task import DatasetDescription
-from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set
+from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set, playable_goal_set, split_outcomes
 from cbet_pipeline.evaluation.metrics import (
     condition_confusion,
     condition_names,
@@ -32,6 +32,8 @@ from cbet_pipeline.evaluation.metrics import (
     confusion_frame,
     kind_metrics,
     mode_confusion,
+    outcome_table,
+    outcome_table_metrics,
     summarize,
 )
 from cbet_pipeline.evaluation.rollout import RolloutPolicy, RolloutResult, run_rollouts, write_outcome_videos
@@ -43,6 +45,8 @@ from cbet_pipeline.seeding import derived_seed
 log = logging.getLogger(__name__)
 
 HELDOUT, TRAIN, UNCONDITIONAL, SCRIPTED = "heldout", "train", "unconditional", "scripted"
+# goals by outcome: the held-out goals asked by their outcome alone, and every playable outcome
+OUTCOME, PLAYABLE, PLAYABLE_UNCONDITIONAL = "outcome", "playable", "playable_unconditional"
 GOAL_SET_SPLITS = {HELDOUT: VALIDATION, TRAIN: TRAIN_SPLIT}  # goal set -> the split its episodes come from
 # a run of rollouts: (name, goal set name, conditioned, rollouts per goal, the simulator's env options)
 Run = tuple[str, str, bool, int, dict[str, Any]]
@@ -76,9 +80,14 @@ class EvaluateConfig:
     # kitchen's {"distractors": 2}); `evaluate_in_scenes` rolls a goal set out in each, as
     # `<name>_...` metrics (the evaluate stages themselves leave them alone).
     scene_variants: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # Goals by outcome (datasets with `goal_from_outcome`): the held-out goals again, asked by
+    # their outcome alone (`outcome_...` metrics), and one goal per playable outcome, with and
+    # without the goal (`playable_...`, `playable_unconditional_...`, a per-outcome table).
+    outcome_goals: bool = False
+    playable_rollouts_per_goal: int | None = None  # per playable outcome (None: rollouts_per_goal)
 
     def __post_init__(self) -> None:
-        reserved = {HELDOUT, TRAIN, UNCONDITIONAL, SCRIPTED}
+        reserved = {HELDOUT, TRAIN, UNCONDITIONAL, SCRIPTED, OUTCOME, PLAYABLE, PLAYABLE_UNCONDITIONAL}
         bad = [n for n in self.scene_variants if n in reserved or not str(n).isidentifier()]
         if bad:
             raise ValueError(
@@ -95,6 +104,7 @@ class EvaluationReport:
     run_goal_sets: dict[str, str] = field(
         default_factory=dict
     )  # run -> its goal set (default: HELDOUT or the run's name)
+    outcome_tables: dict[str, Any] = field(default_factory=dict)  # goal set -> per-outcome DataFrame
 
     def goal_set_of(self, run: str) -> GoalSet:
         name = self.run_goal_sets.get(run, HELDOUT if run == UNCONDITIONAL else run)
@@ -113,10 +123,11 @@ class EvaluationReport:
         return pd.concat(frames, ignore_index=True)
 
     def confusion_markdown(self) -> str:
-        parts = []
+        parts = [f"## {name}: goals by outcome, one per row (mean score of its rollouts)\n\n{markdown_table(table)}\n"
+                 for name, table in self.outcome_tables.items()]  # fmt: skip
         if not self.task.num_modes:
             if all(self.goal_set_of(n).kind is None for n in self.results):
-                return f"{self.task.name} has no play modes: no mode confusion.\n"
+                return "\n".join([*parts, f"{self.task.name} has no play modes: no mode confusion.\n"])
             for name, result in self.results.items():  # no modes, but goals of kinds: what each kind got done
                 goal_set = self.goal_set_of(name)
                 table = condition_outcomes(result, goal_set.kinds)
@@ -180,12 +191,26 @@ def evaluate_goal_conditioned(
     runs: list[Run] = [(HELDOUT, HELDOUT, True, config.rollouts_per_goal, {})]
     if config.train_reference:
         runs.append((TRAIN, TRAIN, True, config.rollouts_per_goal, {}))
+    per_goal = config.unconditional_rollouts_per_goal
+    per_goal = config.rollouts_per_goal if per_goal is None else per_goal
     if config.unconditional_reference:
-        per_goal = config.unconditional_rollouts_per_goal
-        runs.append(
-            (UNCONDITIONAL, HELDOUT, False, config.rollouts_per_goal if per_goal is None else per_goal, {})
-        )
+        runs.append((UNCONDITIONAL, HELDOUT, False, per_goal, {}))
+    if config.outcome_goals:
+        goal_sets = {**goal_sets, **outcome_goal_sets(task, steps, episodes, goal_sets[HELDOUT], policy.goal_length,
+                                                      config.seed, observations)}  # fmt: skip
+        runs.append((OUTCOME, OUTCOME, True, config.rollouts_per_goal, {}))
+        if PLAYABLE in goal_sets:
+            playable = config.playable_rollouts_per_goal or config.rollouts_per_goal
+            runs.append((PLAYABLE, PLAYABLE, True, playable, {}))
+            if config.unconditional_reference:
+                runs.append((PLAYABLE_UNCONDITIONAL, PLAYABLE, False, playable, {}))
     results, metrics = _roll_out(policy, task, episodes, goal_sets, runs, config, video_dir, observations)
+    tables = {}
+    if PLAYABLE in results:
+        names = [name.split("@")[0] for name in goal_sets[PLAYABLE].episode_name]
+        seen = split_outcomes(steps, episodes, task, TRAIN_SPLIT)
+        tables[PLAYABLE] = outcome_table(names, results[PLAYABLE], results.get(PLAYABLE_UNCONDITIONAL), seen)
+        metrics.update(outcome_table_metrics(tables[PLAYABLE], PLAYABLE))
     if config.scripted_reference and task.require_simulator().scripted_play is not None:
         scripted = scripted_reference(task, goal_sets[HELDOUT], episodes, config)
         metrics.update(
@@ -201,7 +226,25 @@ def evaluate_goal_conditioned(
         metrics.get("unconditional_goal_score", float("nan")),
         metrics["env_steps_per_s"],
     )
-    return EvaluationReport(task, metrics, goal_sets, results, {name: goal for name, goal, *_ in runs})
+    return EvaluationReport(
+        task, metrics, goal_sets, results, {name: goal for name, goal, *_ in runs}, tables
+    )
+
+
+def outcome_goal_sets(task: DatasetDescription, steps: pa.Table, episodes: pa.Table, heldout: GoalSet,
+                      goal_length: int, seed: int, observations: Any = None) -> dict[str, GoalSet]:  # fmt: skip
+    """The goal sets by outcome: the held-out goals asked by their outcome alone, and (where the
+    dataset names them) one goal per playable outcome from the held-out episodes' starts."""
+    if task.goal_from_outcome is None:
+        raise ValueError(f"outcome_goals: dataset {task.name!r} cannot build goals from outcomes")
+    if observations is not None:
+        raise ValueError(
+            "outcome_goals: goals by outcome are states, and this policy observes encoded frames"
+        )
+    sets = {OUTCOME: heldout.by_outcome(task)}
+    if task.playable_outcomes:
+        sets[PLAYABLE] = playable_goal_set(steps, episodes, task, VALIDATION, goal_length, seed)
+    return sets
 
 
 def evaluate_in_scenes(

@@ -14,6 +14,8 @@ from cbet_pipeline.envs.blockpush.env import (
     OBS_BLOCKS_XY,
     OBS_DIM,
     OBS_NAMES,
+    OBS_TARGET0,
+    OBS_TARGET1,
     BlockPushConfig,
     BlockPushMultimodalEnv,
     blocks_in_targets,
@@ -60,6 +62,19 @@ def achieved_modes(states: np.ndarray) -> np.ndarray:
     )
 
 
+def blocks_at_targets(block_target: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """[N, 16] states with each block at the centre of its target (`block_target` [N, 2]; -1
+    leaves a block where `start` has it) and everything else as in `start`: a goal by outcome."""
+    block_target, states = np.asarray(block_target), np.array(start, dtype=np.float32, copy=True)
+    targets = np.stack([states[:, OBS_TARGET0][:, :2], states[:, OBS_TARGET1][:, :2]], axis=1)  # [N, 2, 2]
+    for block in (0, 1):
+        chosen = block_target[:, block]
+        xy = OBS_BLOCKS_XY[2 * block : 2 * block + 2]
+        moved = chosen >= 0
+        states[np.ix_(moved, xy)] = targets[moved, chosen[moved]]
+    return states
+
+
 def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int) -> BlockPushMultimodalEnv:
     config = dataclasses.replace(BlockPushConfig(), max_episode_steps=max_steps)
     return BlockPushMultimodalEnv(camera_size=camera_size, cameras=cameras or ("overhead",), config=config)
@@ -88,6 +103,8 @@ BLOCKPUSH = DatasetDescription(
     mode_names=MODE_NAMES,
     achieved_modes=achieved_modes,
     goal_rule="episode_end",
+    goal_from_outcome=blocks_at_targets,
+    playable_outcomes=((0, 1), (1, 0)),  # each block in a target of its own
     probe_dims=tuple(int(d) for d in OBS_BLOCKS_XY),
     evaluation=EvaluationProtocol(num_goals=50, rollouts_per_goal=2, max_steps=300),
     draw_rollout=draw_rollout,

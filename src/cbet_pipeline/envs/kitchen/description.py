@@ -7,8 +7,10 @@ import functools
 
 from cbet_pipeline.envs.collection import collect_from_params
 from cbet_pipeline.envs.kitchen.collect import (
+    COMBINATIONS,
     CollectConfig,
     collect_play_dataset,
+    feasible_orders,
     scripted_play,
 )
 from cbet_pipeline.envs.kitchen.env import (
@@ -20,8 +22,10 @@ from cbet_pipeline.envs.kitchen.env import (
     QPOS_DIMS,
     ROBOT_JOINTS,
     STATE_NAMES,
+    TASKS,
     KitchenConfig,
     KitchenEnv,
+    goal_state_of_tasks,
     task_completion,
 )
 from cbet_pipeline.envs.kitchen.formats import import_episode
@@ -31,6 +35,7 @@ from cbet_pipeline.envs.kitchen.metrics import (
     is_goal,
     is_goal_of_any_length,
     outcome_metrics,
+    tasks_label,
 )
 from cbet_pipeline.envs.kitchen.play_agent import PlayAgentConfig
 from cbet_pipeline.envs.kitchen.plots import plot_play
@@ -49,6 +54,13 @@ def make_env(camera_size: int, cameras: tuple[str, ...], max_steps: int, distrac
     config = KitchenConfig(max_episode_steps=max_steps, distractors=distractors)
     return KitchenEnv(config, camera_size=camera_size, cameras=cameras)
 
+
+# The four-task combinations the scripted agent can play in some order: goals by outcome.
+PLAYABLE_TASK_SETS = tuple(
+    tuple(int(task in combination) for task in TASKS)
+    for combination in COMBINATIONS
+    if feasible_orders(combination)
+)
 
 # scripted play from the `collect` parameters (the agent's in their `agent` block)
 collect = functools.partial(
@@ -72,6 +84,9 @@ KITCHEN = DatasetDescription(
     achieved_goal_dims=OBS_DIMS[len(ROBOT_JOINTS) :],  # the objects' joints, not the arm's
     goal_reached_distance=COMPLETION_THRESHOLD,  # the env's task threshold, over all objects at once
     goal_rule="random_future",
+    goal_from_outcome=goal_state_of_tasks,
+    playable_outcomes=PLAYABLE_TASK_SETS,
+    outcome_label=tasks_label,
     evaluation=EvaluationProtocol(num_goals=20, rollouts_per_goal=5, max_steps=600),
     plot_play=plot_play,
     simulator=Simulator(
@@ -105,4 +120,6 @@ KITCHEN_VISUAL = dataclasses.replace(
     kind_tables=paper_tables,
     evaluation=EvaluationProtocol(num_goals=16, rollouts_per_goal=5, max_steps=600),
     import_episode=None,  # only our own camera recordings
+    goal_from_outcome=None,  # its goals are camera frames, which no outcome alone draws
+    playable_outcomes=(),
 )

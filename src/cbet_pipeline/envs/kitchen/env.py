@@ -142,6 +142,21 @@ def task_completion(states: np.ndarray) -> np.ndarray:
     return np.stack(done, axis=-1).astype(np.int64)
 
 
+def goal_state_of_tasks(completed: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """[N, 89] states with each asked task's joints (`completed` [N, 7] > 0) at the env's goal for
+    it, in the observation and the true qpos alike, and everything else (the arm, the tasks not
+    asked for) as in `start` [N, 89]: a goal by outcome."""
+    completed, states = np.asarray(completed) > 0, np.array(start, dtype=np.float32, copy=True)
+    if states.shape[-1] != STATE_DIM or completed.shape != (len(states), len(TASKS)):
+        raise ValueError(f"need completed [N, {len(TASKS)}] and start [N, {STATE_DIM}], got "
+                         f"{completed.shape} and {states.shape}")  # fmt: skip
+    for t, task in enumerate(TASKS):
+        joints = np.asarray(TASK_QPOS[task])
+        for dims in (joints, QPOS_DIMS[0] + joints):  # the observation's copy of qpos, then qpos
+            states[np.ix_(completed[:, t], dims)] = np.asarray(TASK_GOALS[task], dtype=np.float32)
+    return states
+
+
 # Objects the paper puts into its kitchen at evaluation only (its Figure 1, bottom rows), in
 # view of both kitchen views and off the tasks' objects: (position, geom type, size, colour).
 # Drawn only: no contacts, no joints, so the physics and the 89-D state are the scene's own.

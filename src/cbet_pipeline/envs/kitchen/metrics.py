@@ -16,6 +16,14 @@ def goal_score(completed: np.ndarray, goal_completed: np.ndarray) -> np.ndarray:
     return (completed & goal_completed).sum(axis=-1).astype(np.float64)
 
 
+def tasks_label(completed: np.ndarray) -> str:
+    """The tasks an outcome has done, joined by "+" (`none` for none)."""
+    return (
+        "+".join(name for name, done in zip(TASK_NAMES, np.asarray(completed) > 0, strict=True) if done)
+        or "none"
+    )
+
+
 def is_goal(completed: np.ndarray) -> np.ndarray:
     """[N] an episode that completed exactly four tasks (its whole plan, nothing else) is a goal."""
     return (np.asarray(completed) > 0).sum(axis=-1) == 4

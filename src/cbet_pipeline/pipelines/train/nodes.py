@@ -24,10 +24,11 @@ from cbet_pipeline.recording import RecordingSet
 from cbet_pipeline.tracking.runs import EpochMetricsLogger
 
 
-def train_policy(tables: PlayTables, action_bins: ActionBins, checkpoint: Path, params: dict[str, Any]):
+def train_policy(task: DatasetDescription, tables: PlayTables, action_bins: ActionBins, checkpoint: Path,
+                 params: dict[str, Any]):  # fmt: skip
     """C-BeT on the state observations."""
     config = TrainStageConfig.from_params(params)
-    fitted = config.recipe.fit(tables.steps, tables.episodes, action_bins.centers, distributed=config.distributed,
+    fitted = config.recipe.for_dataset(task).fit(tables.steps, tables.episodes, action_bins.centers, distributed=config.distributed,
                                checkpoint_path=checkpoint, on_epoch_end=EpochMetricsLogger.for_active_run("train."))  # fmt: skip
     return _outputs(fitted)
 

@@ -10,7 +10,13 @@ def create_pipeline(**kwargs) -> Pipeline:
         [
             Node(
                 train_policy,
-                inputs=["play_tables", "action_bins", "cbet_checkpoint", "params:train"],
+                inputs=[
+                    "dataset_description",
+                    "play_tables",
+                    "action_bins",
+                    "cbet_checkpoint",
+                    "params:train",
+                ],
                 outputs=TRAIN_OUTPUTS,
                 name="train_cbet",
             ),
