@@ -23,7 +23,7 @@ blockpush:
       # for every method, so they differ only in what the comparison asks them to differ in.
       optimization:
         epochs: 35
-        lr: 0.001               # the comparison's own schedule, kept when the main job's went to 2e-3 over 20 epochs
+        lr: 0.001               # the main job's schedule (parameters_train.yml), said again so the comparison's figures stay its own
         validation_batches: 20
     methods:
       cbet:

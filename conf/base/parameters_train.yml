@@ -15,15 +15,17 @@ blockpush:
       goal_keep: [0, 1, 3, 4]                    # condition on the blocks' xy only
     goal_rule: episode_end      # block push: the episode's last G frames; or random_future
     temperature: 1.0            # sampling temperature of the policy (1 = the authors' sampling)
-    # Optimisation sized for the main job on 2 CPU cores (about 7 minutes of training): the
-    # paper's 350 epochs at a constant 1e-4 take hours here, so this warms up to 2e-3 and
-    # decays it on a cosine. `kedro run --env paper` restores the paper's schedule.
-    # Held out against the schedule (studies/training_schedule.py, docs/performance.md): at
-    # 1e-3, 10 epochs 0.08, 15 0.295, 20 0.825, 25 0.945, 100 (2 threads) 0.91; 20 at 2e-3 0.935.
+    # Optimisation sized for the main job on 2 CPU cores (about 10 minutes of training): the
+    # paper's 350 epochs at a constant 1e-4 take hours here, so this warms up to 1e-3 and
+    # decays it on a cosine: the comparison's schedule, whose three seeds held out 0.93, 0.90,
+    # 0.89. `kedro run --env paper` restores the paper's schedule. Shorter schedules sit on the
+    # curve's steep part, where another CPU's rounding moves the score (docs/performance.md):
+    # 20 epochs at 2e-3 held out 0.935 on one machine and 0.695 / 0.655 (seeds 0 / 1) on another,
+    # same code and data; 25 epochs 0.865 at 2e-3, 0.845 at 1e-3 (seed 0).
     optimization:
-      epochs: 20
+      epochs: 35
       batch_size: 64
-      lr: 0.002
+      lr: 0.001
       lr_schedule: cosine
       warmup_steps: 1000
       weight_decay: 0.1

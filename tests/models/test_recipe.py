@@ -20,7 +20,7 @@ def _params(stage: str) -> dict:
 
 def test_unknown_keys_are_refused_wherever_they_are():
     recipe = TrainStageConfig.from_params(_params("train")).recipe
-    assert recipe.model["window"] == 5 and recipe.train_config().epochs == 20
+    assert recipe.model["window"] == 5 and recipe.train_config().epochs == 35
     with pytest.raises(ValueError, match=r"unknown training recipe parameters \['epochs'\]"):
         TrainingRecipe.from_params({"epochs": 3})
     with pytest.raises(ValueError, match=r"unknown cbet model parameters \['windw'\]"):
