@@ -198,7 +198,9 @@ def toy_parameters(name: str = "toy") -> dict[str, Any]:
     ):
         model["obs_keep"] = model["goal_keep"] = None  # every toy dimension
     params["train"].update(goal_rule="random_future", registered_model_name=f"cbet-{name}-tiny")
-    params["evaluate"].update(num_goals=2, max_steps=20, videos=1, camera_size=32, workers=1)
+    params["evaluate"].update(
+        num_goals=2, max_steps=20, videos=1, camera_size=32, workers=1, outcome_goals=False
+    )  # the toy builds no goal from an outcome
     params["compare"]["common"].update(num_goals=2, parallel_seeds=1)
     params["compare"]["common"]["evaluate"].update(max_steps=10, camera_size=32, workers=1)
     if name == "toy_camera":  # the visual chain on 48-pixel top views

@@ -19,8 +19,8 @@ blockpush:
       input_noise: 0.0
     optimization:
       epochs: 80                # about 13 minutes on 2 cores, inside the visual chain's 45
-      lr: 0.001                 # the visual chain's figures were made at these two, before the main job's
-      num_threads: 2            # schedule went to 20 epochs at 2e-3 on one thread (docs/performance.md)
+      lr: 0.001                 # the visual chain's figures were made at these two; the main job
+      num_threads: 2            # trains 35 epochs on one thread (docs/performance.md)
     registered_model_name: cbet-blockpush-visual
 
 # C-BeT on the fork road's BYOL embeddings (512-D per frame), goals the encoded frames of a

@@ -166,7 +166,11 @@ def test_visual_chain_writes_features_a_visual_policy_and_the_same_metrics(proje
         assert key in encode
     state_metrics = json.loads((reports / "evaluation_metrics.json").read_text())
     visual_metrics = json.loads((reports / "visual/evaluation_metrics.json").read_text())
-    assert set(visual_metrics) == set(state_metrics)  # the same names: they compare directly
+    # the same names, so they compare directly, beside the state policy's goals by outcome (states,
+    # which no camera frame shows)
+    by_outcome = {k for k in state_metrics if k.startswith(("outcome_", "playable_"))}
+    assert by_outcome and set(visual_metrics) == set(state_metrics) - by_outcome
+    assert 0.0 <= state_metrics["outcome_goal_score"] <= 1.0
     assert list((reports / "visual/videos/heldout").glob("*.mp4"))
     assert (reports / "visual/representation_diagnostic.png").stat().st_size > 10_000
 

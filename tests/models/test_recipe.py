@@ -44,11 +44,10 @@ def test_visual_chain_and_methods_are_the_train_recipe_with_their_overrides():
     recipe = TrainStageConfig.from_params(_params("train")).recipe
     visual = VisualTrainStageConfig.from_params(_params("train"), _params("train_visual")).recipe
     assert visual.model == {**recipe.model, "obs_keep": None, "goal_keep": None, "input_noise": 0.0}
-    # the visual recipe keeps its own learning rate; what it does not set comes from the train recipe
-    assert (
-        visual.train_config().epochs == 80 and visual.train_config().lr == 0.001 != recipe.train_config().lr
-    )
+    # the visual recipe keeps its own schedule; what it does not set comes from the train recipe
+    assert visual.train_config().epochs == 80 != recipe.train_config().epochs
     assert visual.train_config().batch_size == recipe.train_config().batch_size
+    assert visual.train_config().num_threads == 2 != recipe.train_config().num_threads
     compare = _params("compare")
     specs = {
         m: MethodSpec.from_params(m, block, recipe, compare["common"])

@@ -94,7 +94,7 @@ def binned(ingested, params) -> dict[str, Any]:
 
 @pytest.fixture(scope="package")
 def trained(ingested, binned, params, work) -> dict[str, Any]:
-    inputs = {"play_tables": ingested["play_tables"], "action_bins": binned["action_bins"],
+    inputs = {"dataset_description": TOY, "play_tables": ingested["play_tables"], "action_bins": binned["action_bins"],
               "cbet_checkpoint": work / "checkpoints" / "cbet_last.pt", "params:train": params["train"]}  # fmt: skip
     registration = {
         "cbet_model_registration": PolicyRegistrationDataset(str(work / "cbet_model_registration.json"))

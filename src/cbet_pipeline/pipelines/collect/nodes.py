@@ -17,7 +17,8 @@ log = logging.getLogger(__name__)
 def collect_play_data(task: DatasetDescription, params: dict[str, Any]) -> tuple[RecordingSet, dict, dict]:
     """Record scripted play into a staging folder; the catalog moves it into place."""
     simulator = task.require_simulator()
-    staging = Path(tempfile.mkdtemp(prefix=f"cbet-collect-{task.name}-")) / "recordings"
+    # the temporary folder itself is what the catalog moves into place: nothing is left behind
+    staging = Path(tempfile.mkdtemp(prefix=f"cbet-collect-{task.name}-"))
     summary = simulator.collect(staging, params)
     metrics = summary.metrics()
     log.info("%s: %s", task.name, summary.describe())
