@@ -238,6 +238,11 @@ def test_kitchen_goals_by_outcome_finish_exactly_the_asked_tasks_with_the_arm_at
         dims = np.asarray(TASK_QPOS[task])
         np.testing.assert_allclose(goal[0, dims], TASK_GOALS[task], rtol=0, atol=1e-6)  # the observation
         np.testing.assert_allclose(goal[0, QPOS_DIMS[0] + dims], TASK_GOALS[task], rtol=0, atol=1e-6)
+    door = kitchen.goal_states_of(kitchen.outcome_of({"hinge_cabinet": 1})[None], start[:1] - 0.01)
+    left, right = QPOS_DIMS[0] + np.asarray(TASK_QPOS["hinge_cabinet".replace("_", " ")])
+    assert door[0, left] == start[0, left] - 0.01 and door[0, right] == np.float32(
+        1.45
+    )  # play opens the right door only
     assert kitchen.label_of(asked[0]) == "top_burner+light_switch+microwave+kettle"
     assert kitchen.label_of(asked[1]) == "none"
     assert (

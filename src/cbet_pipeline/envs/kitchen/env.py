@@ -63,6 +63,7 @@ TASK_GOALS = {  # the env's OBS_ELEMENT_GOALS (its docstring is wrong on several
     "kettle": (-0.23, 0.75, 1.62, 0.99, 0.0, 0.0, -0.06),
 }  # fmt: skip
 COMPLETION_THRESHOLD = 0.3  # the env's BONUS_THRESH
+UNMOVED_JOINT = 0.03  # a task's joint whose goal is this close to its start is not one the task moves
 
 ROBOT_JOINTS = (*(f"panda_joint{i}" for i in range(1, 8)), "finger_right", "finger_left")
 OBJECT_QPOS = (
@@ -143,17 +144,23 @@ def task_completion(states: np.ndarray) -> np.ndarray:
 
 
 def goal_state_of_tasks(completed: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """[N, 89] states with each asked task's joints (`completed` [N, 7] > 0) at the env's goal for
-    it, in the observation and the true qpos alike, and everything else (the arm, the tasks not
-    asked for) as in `start` [N, 89]: a goal by outcome."""
+    """[N, 89] states with each asked task (`completed` [N, 7] > 0) done: the joints it moves at
+    the env's goal for them, in the observation and the true qpos alike; everything else (the
+    arm, the tasks not asked for) as in `start` [N, 89]. A task's joint whose goal lies within
+    `UNMOVED_JOINT` of where it starts stays there: play never moves it (the hinge cabinet's left
+    door, the kettle's tilt), and its exact goal value, a few of the data's standard deviations
+    off, took a policy's held-out score by outcome from 3.0 to 1.4 on goals with that task."""
     completed, states = np.asarray(completed) > 0, np.array(start, dtype=np.float32, copy=True)
     if states.shape[-1] != STATE_DIM or completed.shape != (len(states), len(TASKS)):
         raise ValueError(f"need completed [N, {len(TASKS)}] and start [N, {STATE_DIM}], got "
                          f"{completed.shape} and {states.shape}")  # fmt: skip
     for t, task in enumerate(TASKS):
         joints = np.asarray(TASK_QPOS[task])
+        goal = np.broadcast_to(np.asarray(TASK_GOALS[task], dtype=np.float32), (len(states), len(joints)))
+        moved = completed[:, t, None] & (np.abs(goal - states[:, QPOS_DIMS[0] + joints]) > UNMOVED_JOINT)
         for dims in (joints, QPOS_DIMS[0] + joints):  # the observation's copy of qpos, then qpos
-            states[np.ix_(completed[:, t], dims)] = np.asarray(TASK_GOALS[task], dtype=np.float32)
+            part = states[:, dims]
+            states[:, dims] = np.where(moved, goal, part)
     return states
 
 
