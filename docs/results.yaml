@@ -5,8 +5,8 @@
 columns: [dataset, command, held-out score, paper, comparison]
 rows:
   - dataset: block push (state)
-    command: "`make demo` (13.6 min from a fresh clone)"
-    held-out score: 0.935 of 1 (goal removed 0.000)
+    command: "`make demo` (18.7 min from a fresh clone)"
+    held-out score: "0.930 of 1 (goal removed 0.000); goals by block positions alone 0.980"
     paper: "0.90"
     comparison: "C-BeT 0.907 [0.855, 0.958] above unimodal C-BeT, BeT, GCBC, WGCSL, GoFAR, C-IBC, GTI, RIL (the highest, 0.663 [0.575, 0.751]) and Play-LMP, 3 seeds each (`dvc repro compare_method@blockpush-<method>`)"
   - dataset: kitchen (state)
