@@ -4,6 +4,7 @@ the summary atop docs/results.md must be what `scripts/results_table.py` generat
 from __future__ import annotations
 
 import pytest
+import yaml
 
 from scripts.results_table import SOURCE, TARGETS, expected, main, render
 
@@ -16,11 +17,12 @@ def test_the_results_tables_are_generated_from_the_one_source(path):
 
 
 def test_a_figure_changed_in_one_place_only_is_caught(tmp_path, monkeypatch):
+    figure = yaml.safe_load(SOURCE.read_text())["rows"][0]["held-out score"]  # whatever it is now
     readme = tmp_path / "README.md"
-    readme.write_text(next(iter(TARGETS)).read_text().replace("0.935 of 1", "0.999 of 1"))
+    readme.write_text(next(iter(TARGETS)).read_text().replace(figure, "0.999 of 1"))
     monkeypatch.setattr("scripts.results_table.TARGETS", {readme: ""})
     assert main([]) == 1
-    assert main(["--write"]) == 0 and "0.935 of 1" in readme.read_text() and main([]) == 0
+    assert main(["--write"]) == 0 and figure in readme.read_text() and main([]) == 0
 
 
 def test_a_row_without_a_column_is_refused(tmp_path):
