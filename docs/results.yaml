@@ -11,7 +11,7 @@ rows:
     comparison: "C-BeT 0.907 [0.855, 0.958] above unimodal C-BeT, BeT, GCBC, WGCSL, GoFAR, C-IBC, GTI, RIL (the highest, 0.663 [0.575, 0.751]) and Play-LMP, 3 seeds each (`dvc repro compare_method@blockpush-<method>`)"
   - dataset: kitchen (state)
     command: "`make demo DATASET=kitchen`"
-    held-out score: 3.01 of 4 tasks (goal removed 0.64)
+    held-out score: "3.01 of 4 tasks (goal removed 0.64); by outcome, trained with `goal_keep: outcome`: 3.03 over the 35 four-task combinations (goal removed 0.29)"
     paper: "2.80"
     comparison: C-BeT 2.42 above BeT 1.60 and GCBC 0.95, 3 seeds (`dvc repro compare_summary@kitchen`)
   - dataset: fork road (camera)
