@@ -116,7 +116,7 @@ class GoalSet:
         states = task.goal_states_of(self.outcome, self.initial_state)
         return dataclasses.replace(
             self,
-            states=np.repeat(states[:, None], self.goal_length, axis=1),
+            states=_still_frames(states, self.goal_length),
             episode_name=[f"{name}:outcome" for name in self.episode_name],
             first_reached=None,  # an outcome says nothing of the order
         )
@@ -355,13 +355,17 @@ def _goal_set_of_kinds(task: DatasetDescription, split: str, state: np.ndarray, 
     )
 
 
+def _still_frames(states: np.ndarray, goal_length: int) -> np.ndarray:
+    """[N, goal_length, D]: each goal state [N, D] held for every frame (an outcome has no motion)."""
+    return np.repeat(states[:, None], goal_length, axis=1)
+
+
 def outcome_goal(task: DatasetDescription, outcome: dict[str, int] | np.ndarray, start_state: np.ndarray,
                  goal_length: int) -> np.ndarray:  # fmt: skip
     """[goal_length, D] goal frames asking for `outcome` (by name, `{"microwave": 1, "kettle": 1}`,
     or the [A] array) from `start_state` [D]: what `Policy.act` takes as its goal."""
     values = task.outcome_of(outcome) if isinstance(outcome, dict) else np.asarray(outcome)
-    state = task.goal_states_of(values[None], np.asarray(start_state)[None])[0]
-    return np.repeat(state[None], goal_length, axis=0)
+    return _still_frames(task.goal_states_of(values[None], np.asarray(start_state)[None]), goal_length)[0]
 
 
 def playable_goal_set(steps: pa.Table, episodes: pa.Table, task: DatasetDescription, split: str,
@@ -388,7 +392,7 @@ def playable_goal_set(steps: pa.Table, episodes: pa.Table, task: DatasetDescript
         episode_index=view.index[chosen],
         episode_name=[f"{name}@{view.name[e]}" for name, e in zip(names, chosen, strict=True)],
         seed=env_seed[chosen].astype(np.int64),
-        states=np.repeat(states[:, None], goal_length, axis=1),
+        states=_still_frames(states, goal_length),
         outcome=outcome,
         mode=np.full(len(outcome), -1, dtype=np.int64),  # an outcome alone plays no particular mode
         initial_state=first_state,
