@@ -57,7 +57,11 @@ kitchen:
       focal_gamma: 2.0
       offset_loss_scale: 1000.0 # the paper's kitchen scale
       obs_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]   # the env's noisy observation: robot qpos 9 + objects 21
-      goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+      # The goal is the objects' 21 joints, not the arm's: a goal by outcome ("microwave open,
+      # kettle moved") is then in distribution, and recorded goals still score 3.0 (one seed:
+      # 3.03 by outcome against 2.60 for full-state goals; docs/outcome-goals.md). The paper's
+      # full future frame: the list [0, ..., 29], as in conf/paper.
+      goal_keep: outcome
     goal_rule: random_future    # goals relabelled from the same episode's future
     temperature: 0.5            # bin sampling at eval; 1.0 (the authors) -> 0.5: held out 2.53 -> 3.01 (docs/results.md)
     optimization:

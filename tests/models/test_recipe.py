@@ -12,10 +12,8 @@ from cbet_pipeline.pipelines.train.config import TrainStageConfig, VisualTrainSt
 from tests.conftest import PROJECT_ROOT
 
 
-def _params(stage: str) -> dict:
-    return yaml.safe_load((PROJECT_ROOT / f"conf/base/parameters_{stage}.yml").read_text())["blockpush"][
-        stage
-    ]
+def _params(stage: str, dataset: str = "blockpush") -> dict:
+    return yaml.safe_load((PROJECT_ROOT / f"conf/base/parameters_{stage}.yml").read_text())[dataset][stage]
 
 
 def test_unknown_keys_are_refused_wherever_they_are():
@@ -152,3 +150,18 @@ def test_goal_keep_outcome_keeps_the_datasets_outcome_dims_only():
     assert kitchen.model["goal_keep"] == list(range(9, 30))  # the objects' joints, never the arm's
     assert recipe.for_dataset(dataset_description("blockpush")).model["goal_keep"] == [0, 1, 3, 4]
     assert kitchen.for_dataset(dataset_description("kitchen")) == kitchen  # resolved once
+
+
+def test_kitchen_job_asks_by_outcome_while_its_comparison_keeps_the_papers_whole_frame():
+    kitchen = dataset_description("kitchen")
+    job = TrainStageConfig.from_params(_params("train", "kitchen")).recipe.for_dataset(kitchen)
+    assert job.model["goal_keep"] == list(range(9, 30))
+    compare = _params("compare", "kitchen")
+    specs = {
+        m: MethodSpec.from_params(m, compare["methods"][m], job, compare["common"]).for_dataset(kitchen)
+        for m in ("cbet", "cbet_unimodal", "gcbc")
+    }
+    assert specs["cbet"].model["goal_keep"] == specs["cbet_unimodal"].model["goal_keep"] == list(range(30))
+    assert specs["cbet"].model["n_layer"] == job.model["n_layer"]  # common.model merges, not replaces
+    # gcbc is another architecture: its model is its own block, C-BeT's keys dropped
+    assert specs["gcbc"].architecture == "gcbc" and "n_head" not in specs["gcbc"].model

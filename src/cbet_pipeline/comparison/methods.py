@@ -42,10 +42,12 @@ class MethodSpec:
     def from_params(
         cls, name: str, method: dict[str, Any], base: TrainingRecipe, common: dict[str, Any]
     ) -> MethodSpec:
-        """A method block of parameters_compare.yml: `base` with `common.optimization`, then the
+        """A method block of parameters_compare.yml: `base` with `common.optimization` and
+        `common.model` (kept by the methods whose architecture extends the base's), then the
         method's own recipe keys, applied."""
         overrides = {k: v for k, v in method.items() if k not in NOT_RECIPE_KEYS}
-        recipe = base.overridden({"optimization": common.get("optimization", {})}).overridden(overrides)
+        shared = {"optimization": common.get("optimization", {}), "model": common.get("model", {})}
+        recipe = base.overridden(shared).overridden(overrides)
         return cls(name=name, recipe=recipe, description=method.get("description", ""))
 
     architecture = property(lambda self: self.recipe.architecture)
