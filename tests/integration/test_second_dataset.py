@@ -113,7 +113,7 @@ def test_toy_dataset_runs_the_tiny_chain_through_the_same_stages(toy_project):
 
 def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     """The kitchen (registered like block push) through the same stages, on its own tiny parameters:
-    89-D recorded states, 30-D policy input, scores out of 4 with its own task metrics, and the
+    89-D recorded states, 30-D policy input, goals on the objects' 21 joints, scores out of 4 with its own task metrics, and the
     label baseline conditioned on the goal's completed tasks (7-D multi-hot); then the same play
     imported from a Minari dataset."""
     root = toy_project
@@ -123,7 +123,7 @@ def test_kitchen_runs_the_tiny_chain_and_the_label_baseline(toy_project):
     assert "validation" in episodes.column("split").to_pylist()  # the held-out combination's episodes
     assert all(len(t) == 4 for t in episodes.column("tasks_completed").to_pylist())
     policy = Policy.load(root / "data/06_models/kitchen/cbet")
-    assert policy.model.config.obs_dim == 89 and policy.model.config.goal_keep == list(range(30))
+    assert policy.model.config.obs_dim == 89 and policy.model.config.goal_keep == list(range(9, 30))
     metrics = json.loads((root / "data/08_reporting/kitchen/evaluation_metrics.json").read_text())
     assert 0.0 <= metrics["heldout_goal_score"] <= 4.0
     assert metrics["heldout_goal_fraction"] == pytest.approx(metrics["heldout_goal_score"] / 4)
