@@ -242,7 +242,7 @@ kitchen:
       # The paper's goal, the whole future frame (the main job conditions on the objects' joints
       # only, goal_keep: outcome); the methods on C-BeT's trunk keep it.
       model:
-        goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+        goal_keep: observation   # obs_keep's 30 dims
     methods:
       cbet:
         paper_score: 2.80       # Table 3 (shown beside, never used)

@@ -60,7 +60,7 @@ kitchen:
       # The goal is the objects' 21 joints, not the arm's: a goal by outcome ("microwave open,
       # kettle moved") is then in distribution, and recorded goals still score 3.0 (one seed:
       # 3.03 by outcome against 2.60 for full-state goals; docs/outcome-goals.md). The paper's
-      # full future frame: the list [0, ..., 29], as in conf/paper.
+      # full future frame: `goal_keep: observation` (obs_keep's dims), as in conf/paper.
       goal_keep: outcome
     goal_rule: random_future    # goals relabelled from the same episode's future
     temperature: 0.5            # bin sampling at eval; 1.0 (the authors) -> 0.5: held out 2.53 -> 3.01 (docs/results.md)

@@ -14,7 +14,7 @@ kitchen:
       n_head: 6
       n_embd: 120
       # The paper's goal: the whole future frame, the arm's joints too (base: the objects' only).
-      goal_keep: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29]
+      goal_keep: observation   # obs_keep's 30 dims
     optimization:
       epochs: 50
       lr: 0.0001

@@ -90,8 +90,8 @@ def fit_policy(
         raise ValueError(f"unknown architecture {architecture!r}; known: {sorted(ARCHITECTURES)}")
     config_cls, net_cls = ARCHITECTURES[architecture]
     params = dict(model_params)
-    if params.get("goal_keep") == OUTCOME_GOAL:
-        raise ValueError("goal_keep: outcome names the dataset's outcome dims: resolve it with "
+    if params.get("goal_keep") in GOAL_KEEP_NAMES:
+        raise ValueError(f"goal_keep: {params['goal_keep']} names dims the recipe resolves: call "
                          "TrainingRecipe.for_dataset(task) before fitting")  # fmt: skip
     labels: dict[str, np.ndarray | None] = {"train": None, "validation": None}
     if params.get("conditioning") == "label":
@@ -143,8 +143,13 @@ def fit_policy(
 
 
 RECIPE_KEYS = ("architecture", "model", "optimization", "goal_rule", "temperature")
-# `goal_keep: outcome`: the goal keeps the dataset's outcome dims only (`TrainingRecipe.for_dataset`)
+# `goal_keep: outcome`: the goal keeps the dataset's outcome dims only; `goal_keep: observation`:
+# the dims the observation keeps (`obs_keep`), the paper's whole future frame. Names, so that
+# `kedro run --params` can switch them (its values cannot hold a list's commas); resolved by
+# `TrainingRecipe.for_dataset`.
 OUTCOME_GOAL = "outcome"
+OBSERVATION_GOAL = "observation"
+GOAL_KEEP_NAMES = (OUTCOME_GOAL, OBSERVATION_GOAL)
 # config fields the data sets (sizes, cameras), never a recipe
 DATA_FIELDS = ("obs_dim", "action_dim", "n_bins", "cameras", "map_shape", "low_dim", *DATA_STATISTICS)
 
@@ -176,8 +181,10 @@ class TrainingRecipe:
         if self.goal_rule not in GOAL_RULES:
             raise ValueError(f"goal_rule must be one of {GOAL_RULES}, got {self.goal_rule!r}")
         typed = dict(self.model)
-        if typed.get("goal_keep") == OUTCOME_GOAL:  # the dataset's dims, read by for_dataset
+        if typed.get("goal_keep") in GOAL_KEEP_NAMES:  # dims for_dataset resolves
             typed["goal_keep"] = []
+        elif isinstance(typed.get("goal_keep"), str):
+            raise ValueError(f"goal_keep names one of {GOAL_KEEP_NAMES} or lists dims, got {typed['goal_keep']!r}")
         check_field_types(config_cls, typed)
         self.train_config()  # the optimisation's types and ranges, before any work
 
@@ -214,10 +221,13 @@ class TrainingRecipe:
     def for_dataset(self, task: DatasetDescription) -> TrainingRecipe:
         """This recipe with `task`'s compact achieved goal where the architecture's reward compares
         achieved goals (WGCSL, GoFAR) and the recipe names none of its own, and `goal_keep:
-        outcome` read as those dims (goals by outcome: the kitchen's objects, not its arm)."""
-        if self.model.get("goal_keep") == OUTCOME_GOAL:
-            outcome_model = {**self.model, "goal_keep": list(task.achieved_goal)}
-            return dataclasses.replace(self, model=outcome_model).for_dataset(task)
+        outcome` read as those dims (goals by outcome: the kitchen's objects, not its arm), `goal_keep:
+        observation` as the observation's (`obs_keep`; all dims where it keeps all)."""
+        named = self.model.get("goal_keep")
+        if named in GOAL_KEEP_NAMES:
+            obs_keep = self.model.get("obs_keep")
+            dims = list(task.achieved_goal) if named == OUTCOME_GOAL else (None if obs_keep is None else list(obs_keep))
+            return dataclasses.replace(self, model={**self.model, "goal_keep": dims}).for_dataset(task)
         if self.architecture not in GOAL_REACHING or "achieved_goal" in self.model:
             return self
         if task.goal_reached_distance is None:

@@ -150,6 +150,10 @@ def test_goal_keep_outcome_keeps_the_datasets_outcome_dims_only():
     assert kitchen.model["goal_keep"] == list(range(9, 30))  # the objects' joints, never the arm's
     assert recipe.for_dataset(dataset_description("blockpush")).model["goal_keep"] == [0, 1, 3, 4]
     assert kitchen.for_dataset(dataset_description("kitchen")) == kitchen  # resolved once
+    whole = recipe.overridden({"model": {"goal_keep": "observation", "obs_keep": [0, 2, 5]}})
+    assert whole.for_dataset(dataset_description("kitchen")).model["goal_keep"] == [0, 2, 5]
+    with pytest.raises(ValueError, match="goal_keep names one of"):
+        recipe.overridden({"model": {"goal_keep": "arm"}})
 
 
 def test_kitchen_job_asks_by_outcome_while_its_comparison_keeps_the_papers_whole_frame():
