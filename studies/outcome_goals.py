@@ -34,7 +34,7 @@ from cbet_pipeline.comparison.statistics import mean_ci95
 from cbet_pipeline.configs import config_from_params
 from cbet_pipeline.data.tables import TRAIN
 from cbet_pipeline.envs.registry import dataset_description
-from cbet_pipeline.evaluation.goals import GoalSet, split_outcomes
+from cbet_pipeline.evaluation.goals import GoalSet, outcome_of_playable_goal, split_outcomes
 from cbet_pipeline.evaluation.run import (
     HELDOUT,
     OUTCOME,
@@ -78,7 +78,7 @@ def playable_table(rollouts: dict[str, pd.DataFrame], seen: pd.Series) -> pd.Dat
         for run, suffix in (("playable", ""), ("playable_unconditional", " (goal removed)")):
             mine = frame[frame["run"] == run]
             if len(mine):
-                outcome = mine["goal_episode"].str.split("@").str[0]
+                outcome = mine["goal_episode"].map(outcome_of_playable_goal)
                 columns[f"{name}{suffix}"] = mine.groupby(outcome)["score"].mean()
     table = pd.DataFrame(columns)
     if len(table):

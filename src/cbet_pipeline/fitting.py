@@ -184,7 +184,9 @@ class TrainingRecipe:
         if typed.get("goal_keep") in GOAL_KEEP_NAMES:  # dims for_dataset resolves
             typed["goal_keep"] = []
         elif isinstance(typed.get("goal_keep"), str):
-            raise ValueError(f"goal_keep names one of {GOAL_KEEP_NAMES} or lists dims, got {typed['goal_keep']!r}")
+            raise ValueError(
+                f"goal_keep names one of {GOAL_KEEP_NAMES} or lists dims, got {typed['goal_keep']!r}"
+            )
         check_field_types(config_cls, typed)
         self.train_config()  # the optimisation's types and ranges, before any work
 
@@ -226,7 +228,11 @@ class TrainingRecipe:
         named = self.model.get("goal_keep")
         if named in GOAL_KEEP_NAMES:
             obs_keep = self.model.get("obs_keep")
-            dims = list(task.achieved_goal) if named == OUTCOME_GOAL else (None if obs_keep is None else list(obs_keep))
+            dims = (
+                list(task.achieved_goal)
+                if named == OUTCOME_GOAL
+                else (None if obs_keep is None else list(obs_keep))
+            )
             return dataclasses.replace(self, model={**self.model, "goal_keep": dims}).for_dataset(task)
         if self.architecture not in GOAL_REACHING or "achieved_goal" in self.model:
             return self

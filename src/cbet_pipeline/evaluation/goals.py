@@ -368,6 +368,15 @@ def outcome_goal(task: DatasetDescription, outcome: dict[str, int] | np.ndarray,
     return _still_frames(task.goal_states_of(values[None], np.asarray(start_state)[None]), goal_length)[0]
 
 
+# A playable goal's name: the outcome's label, then the episode whose start it starts from.
+PLAYABLE_NAME_SEPARATOR = "@"
+
+
+def outcome_of_playable_goal(name: str) -> str:
+    """The outcome label of a playable goal's name (`<outcome label>@<episode name>`)."""
+    return name.split(PLAYABLE_NAME_SEPARATOR, 1)[0]
+
+
 def playable_goal_set(steps: pa.Table, episodes: pa.Table, task: DatasetDescription, split: str,
                       goal_length: int, seed: int = 0) -> GoalSet:  # fmt: skip
     """One goal by outcome per `task.playable_outcomes` (the kitchen's 35 four-task combinations),
@@ -390,7 +399,9 @@ def playable_goal_set(steps: pa.Table, episodes: pa.Table, task: DatasetDescript
     return GoalSet(
         split=split,
         episode_index=view.index[chosen],
-        episode_name=[f"{name}@{view.name[e]}" for name, e in zip(names, chosen, strict=True)],
+        episode_name=[
+            f"{name}{PLAYABLE_NAME_SEPARATOR}{view.name[e]}" for name, e in zip(names, chosen, strict=True)
+        ],
         seed=env_seed[chosen].astype(np.int64),
         states=_still_frames(states, goal_length),
         outcome=outcome,

@@ -24,7 +24,13 @@ from cbet_pipeline.data.tables import VALIDATION
 from cbet_pipeline.data.windows import RowSource, take_rows
 from cbet_pipeline.envs.pool import EnvPool
 from cbet_pipeline.envs.task import DatasetDescription
-from cbet_pipeline.evaluation.goals import GoalSet, build_goal_set, playable_goal_set, split_outcomes
+from cbet_pipeline.evaluation.goals import (
+    GoalSet,
+    build_goal_set,
+    outcome_of_playable_goal,
+    playable_goal_set,
+    split_outcomes,
+)
 from cbet_pipeline.evaluation.metrics import (
     condition_confusion,
     condition_names,
@@ -207,7 +213,7 @@ def evaluate_goal_conditioned(
     results, metrics = _roll_out(policy, task, episodes, goal_sets, runs, config, video_dir, observations)
     tables = {}
     if PLAYABLE in results:
-        names = [name.split("@")[0] for name in goal_sets[PLAYABLE].episode_name]
+        names = [outcome_of_playable_goal(name) for name in goal_sets[PLAYABLE].episode_name]
         seen = split_outcomes(steps, episodes, task, TRAIN_SPLIT)
         tables[PLAYABLE] = outcome_table(names, results[PLAYABLE], results.get(PLAYABLE_UNCONDITIONAL), seen)
         metrics.update(outcome_table_metrics(tables[PLAYABLE], PLAYABLE))
