@@ -10,8 +10,8 @@ rows:
     paper: "0.90"
     comparison: "C-BeT 0.907 [0.855, 0.958] above unimodal C-BeT, BeT, GCBC, WGCSL, GoFAR, C-IBC, GTI, RIL (the highest, 0.663 [0.575, 0.751]) and Play-LMP, 3 seeds each (`dvc repro compare_method@blockpush-<method>`)"
   - dataset: kitchen (state)
-    command: "`make demo DATASET=kitchen`"
-    held-out score: "3.01 of 4 tasks (goal removed 0.64); by outcome, trained with `goal_keep: outcome`: 3.03 over the 35 four-task combinations (goal removed 0.29)"
+    command: "`make demo DATASET=kitchen` (49.8 min from a fresh clone)"
+    held-out score: "3.00 of 4 tasks (goal removed 0.07); asked by outcome, 2.94 over the 35 four-task combinations (goal removed 0.24)"
     paper: "2.80"
     comparison: C-BeT 2.42 above BeT 1.60 and GCBC 0.95, 3 seeds (`dvc repro compare_summary@kitchen`)
   - dataset: fork road (camera)
