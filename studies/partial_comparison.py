@@ -4,7 +4,7 @@
 
 `compare_summary` needs every method of `parameters_compare.yml` (its inputs are each method's
 results), and a full comparison of one dataset takes hours on 2 cores. This builds the same
-table from the same MLflow child runs (`comparison.stage.summarize`: 95% Student-t intervals
+table from the same MLflow child runs (the stage's own `summarize_comparison`: 95% Student-t intervals
 over seeds, the paper's score beside) for the methods whose `compare_method` stage has
 finished in `ROOT`, prints its Markdown and writes it and the chart to
 `data/08_reporting/<dataset>/compare/partial_comparison.{md,png}`. The parent run's note is
@@ -20,8 +20,8 @@ from pathlib import Path
 import mlflow
 from kedro.config import OmegaConfigLoader
 
-from cbet_pipeline.comparison.stage import summarize
 from cbet_pipeline.envs.registry import dataset_description
+from cbet_pipeline.pipelines.compare.nodes import summarize_comparison
 from cbet_pipeline.settings import CONFIG_LOADER_ARGS
 
 
@@ -34,11 +34,7 @@ def partial_table(root: Path, dataset: str, methods: list[str]) -> tuple[str, ob
         if not path.exists():
             raise FileNotFoundError(f"{path}: compare_method@{dataset}-{method} has not run in {root}")
         results.append(json.loads(path.read_text()))
-    paper = {m: params["methods"].get(m, {}).get("paper_score") for m in methods}
-    task = dataset_description(dataset)
-    title = f"{dataset}: goal-conditioned score per method (partial: {len(methods)} methods)"
-    _, markdown, figure, _, _ = summarize(tuple(results), list(params["common"]["seeds"]), paper, title,
-                                          task.max_score)  # fmt: skip
+    _, markdown, figure, _, _ = summarize_comparison(dataset_description(dataset), params, *results)
     return markdown, figure
 
 
