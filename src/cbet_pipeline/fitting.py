@@ -227,13 +227,9 @@ class TrainingRecipe:
         observation` as the observation's (`obs_keep`; all dims where it keeps all)."""
         named = self.model.get("goal_keep")
         if named in GOAL_KEEP_NAMES:
-            obs_keep = self.model.get("obs_keep")
-            dims = (
-                list(task.achieved_goal)
-                if named == OUTCOME_GOAL
-                else (None if obs_keep is None else list(obs_keep))
-            )
-            return dataclasses.replace(self, model={**self.model, "goal_keep": dims}).for_dataset(task)
+            dims = task.achieved_goal if named == OUTCOME_GOAL else self.model.get("obs_keep")
+            goal_keep = None if dims is None else list(dims)
+            return dataclasses.replace(self, model={**self.model, "goal_keep": goal_keep}).for_dataset(task)
         if self.architecture not in GOAL_REACHING or "achieved_goal" in self.model:
             return self
         if task.goal_reached_distance is None:
