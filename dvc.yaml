@@ -5,7 +5,7 @@ vars:
   - datasets: [blockpush, kitchen, fork, kitchen_visual]   # the datasets of cbet_pipeline.envs.registry that have recordings here
   - state_datasets: [blockpush, kitchen, fork]   # those whose policies and comparison also run on the simulator's state
   - visual_datasets: [blockpush, fork, kitchen_visual]   # those recorded with cameras (the visual chain)
-  - visual_compare_datasets: [fork]        # those whose comparison also runs on camera features (compare_visual)
+  - visual_compare_datasets: [fork, kitchen_visual]   # those whose comparison also runs on camera features (compare_visual)
   - scene_datasets: [kitchen_visual]       # those whose visual policy is also evaluated in changed scenes (distractors)
   # Where each dataset's ingest and export read its play: our recordings, made by the collect
   # stage, or a dataset in another format through an import env (conf/import_bet,
@@ -659,6 +659,7 @@ stages:
       dataset: ${visual_compare_datasets}
     cmd: kedro run --pipelines compare_visual_summary --namespaces ${item.dataset}
     deps:
+      - data/07_model_output/${item.dataset}/compare_visual/goal_sets.json
       - data/07_model_output/${item.dataset}/compare_visual/cbet
       - data/07_model_output/${item.dataset}/compare_visual/cbet_unimodal
       - data/07_model_output/${item.dataset}/compare_visual/bet

@@ -144,7 +144,8 @@ kitchen_visual:
         workers: 2
         videos: 1
         camera_size: 96         # the recorded frame size the encoders were trained on
-        train_reference: true   # the paper's tables condition on its play (the training goals)
+        train_reference: false  # the unseen conditionings only (fresh held-out sequences): the training goals would double
+                                # each seed's rollouts; evaluate_visual reports them for the main policy
       optimization:
         epochs: 10              # the visual recipe's (parameters_train_visual.yml)
         validation_batches: 20

@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 import yaml
 
+from cbet_pipeline.comparison.methods import SeedRecord
+from cbet_pipeline.comparison.stage import kind_tables_markdown
 from cbet_pipeline.data.episodes import Episodes
 from cbet_pipeline.data.ingest import IngestConfig, ingest_recordings
 from cbet_pipeline.data.tables import column_to_numpy
@@ -37,7 +39,7 @@ from cbet_pipeline.envs.kitchen.env import (
     task_completion,
 )
 from cbet_pipeline.envs.kitchen.metrics import goal_score, goal_selectivity, is_goal, outcome_metrics
-from cbet_pipeline.envs.kitchen.protocol import paper_tables
+from cbet_pipeline.envs.kitchen.protocol import paper_method_tables, paper_tables
 from cbet_pipeline.envs.pool import EnvPool, EnvSpec
 from cbet_pipeline.envs.registry import dataset_description
 from cbet_pipeline.envs.rendering import mujoco
@@ -305,6 +307,32 @@ def test_the_papers_tables_count_successes_per_conditional_and_each_task_of_a_pa
     tables = paper_tables(outcomes_by_kind(kinds, np.array(goal), np.array(done), np.array(score), names))
     assert "| oven_door | 1/2 | 9/10 |" in tables and "| cumulative | 1/2 | 24/50 |" in tables
     assert "| oven_then_pot | (1, 2)/2 | (5, 4)/10 |" in tables and "| tasks per run | 1.50 | 1.1 |" in tables
+
+
+def test_the_papers_tables_per_method_average_the_seeds_beside_the_papers_rows():
+    """The comparison's Tables 4 and 5: each seed's per-kind scores as successes of trials, a row
+    per method; a goal set whose scores some seed lacks (the training goals not evaluated) is left out."""
+    trials = {"knobs": 20, "oven_door": 10, "microwave_door": 10, "pot": 10,
+              "oven_then_pot": 10, "microwave_then_oven": 10, "pot_then_microwave": 10}  # fmt: skip
+    per_seed = {"cbet": ([0.5, 1.0, 0.7, 0.5, 1.0, 1.5, 0.5], [0.6, 0.8, 0.7, 0.3, 0.8, 1.5, 0.7]),
+                "bet": ([0.25, 0.6, 0.1, 0.0, 0.6, 0.7, 0.1], [0.25, 0.6, 0.1, 0.0, 0.6, 0.7, 0.1])}  # fmt: skip
+    records = [SeedRecord(m, seed, {f"heldout_{k}_goal_score": v for k, v in zip(trials, scores)})
+               for m, seeds in per_seed.items() for seed, scores in enumerate(seeds)]  # fmt: skip
+    tables = kind_tables_markdown(
+        records, ["cbet", "bet"], {"heldout": trials, "train": trials}, paper_method_tables
+    )
+    assert "### heldout goals" in tables and "### train goals" not in tables
+    assert (
+        "| cbet | 11.0/20 (10, 12) | 9.0/10 (10, 8) | 7.0/10 (7, 7) | 4.0/10 (5, 3) | 31.0/50 (32, 30) |"
+        in tables
+    )
+    assert "| cbet, paper | 3/20 | 9/10 | 7/10 | 5/10 | 24/50 |" in tables
+    assert "| bet, paper | 5/20 | 6/10 | 1/10 | 0/10 | 12/50 |" in tables
+    assert "| cbet | 0.90 | 1.50 | 0.60 | 1.00 (1.00, 1.00) |" in tables
+    assert (
+        "| cbet, paper | 0.90 | 1.60 | 0.80 | 1.10 |" in tables
+        and "| bet, paper | 0.60 | 0.70 | 0.10 | 0.47 |" in tables
+    )
 
 
 def test_envs_of_one_scene_share_a_renderer_and_each_draws_its_own_state():

@@ -27,7 +27,7 @@ from cbet_pipeline.comparison.runs import (
     records_from_child_runs,
     reusable_records,
 )
-from cbet_pipeline.comparison.stage import VISUAL_PREFIX, comparison_key, run_method, summarize
+from cbet_pipeline.comparison.stage import VISUAL_PREFIX, comparison_key, kind_trials, run_method, summarize
 from cbet_pipeline.comparison.statistics import (
     SUMMARY_METRICS,
     comparison_id,
@@ -46,6 +46,7 @@ __all__ = [
     "SeedRecord",
     "comparison_id",
     "comparison_key",
+    "kind_trials",
     "log_seed_run",
     "mean_ci95",
     "parent_run",

@@ -7,6 +7,8 @@ from __future__ import annotations
 import hashlib
 import logging
 import shutil
+from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -79,12 +81,37 @@ def run_method(task: DatasetDescription, spec: MethodSpec, steps: pa.Table, epis
             "seeds": [{"seed": s, "run_id": done[s][0], "metrics": done[s][1].metrics} for s in seeds]}  # fmt: skip
 
 
+KindTables = Callable[[dict[str, dict[str, list[float]]], dict[str, int]], str]
+
+
+def kind_trials(goal_sets: dict[str, GoalSet], rollouts_per_goal: int) -> dict[str, dict[str, int]]:
+    """Per goal set whose goals have kinds, each kind's rollouts per seed."""
+    return {name: {k: n * rollouts_per_goal for k, n in Counter(g.kind).items()}
+            for name, g in goal_sets.items() if g.kind is not None}  # fmt: skip
+
+
+def kind_tables_markdown(records: list[SeedRecord], methods: list[str], trials: dict[str, dict[str, int]],
+                         render: KindTables) -> str:  # fmt: skip
+    """The dataset's per-kind tables (`render`, a row per method) of every goal set in `trials`
+    whose kinds' scores (`<set>_<kind>_goal_score`) every record has; a set not evaluated is left out."""
+    parts = []
+    for name, kinds in trials.items():
+        scores = {m: {k: [r.metrics.get(f"{name}_{k}_goal_score") for r in records if r.method == m] for k in kinds}
+                  for m in methods}  # fmt: skip
+        if all(v is not None for per_kind in scores.values() for seeds in per_kind.values() for v in seeds):
+            parts.append(f"### {name} goals, per goal kind\n\n{render(scores, kinds)}")
+    return "\n".join(parts)
+
+
 def summarize(method_results: tuple[dict, ...], seeds: list[int], paper_scores: dict[str, float | None], title: str,
-              max_score: float) -> tuple[pd.DataFrame, str, Any, dict[str, float], str]:  # fmt: skip
+              max_score: float, trials: dict[str, dict[str, int]] | None = None,
+              method_kind_tables: KindTables | None = None) -> tuple[pd.DataFrame, str, Any, dict[str, float], str]:  # fmt: skip
     """The table (and its Markdown, chart and flat metrics) rebuilt from the comparison's child
     runs in MLflow, not from the stages' JSON files; the parent run gets the metrics and the
-    table as its note. Every method must have every seed. Returns the table, its Markdown, the
-    chart, the flat metrics ("<method>.<metric>") and the parent run's id."""
+    table as its note. Every method must have every seed. With goal kinds' `trials` and the
+    dataset's `method_kind_tables`, the Markdown also has those tables (the visual kitchen's
+    Tables 4 and 5 per method). Returns the table, its Markdown, the chart, the flat metrics
+    ("<method>.<metric>") and the parent run's id."""
     parents = {r["parent_run_id"] for r in method_results}
     if len(parents) != 1:
         raise ValueError(
@@ -100,8 +127,11 @@ def summarize(method_results: tuple[dict, ...], seeds: list[int], paper_scores: 
     ]
     if missing:
         raise ValueError(f"MLflow has no child runs for {missing} under comparison run {parent}")
-    table = summary_table([r for r in records if r.seed in set(seeds)], methods, paper_scores)
+    records = [r for r in records if r.seed in set(seeds)]
+    table = summary_table(records, methods, paper_scores)
     markdown = table_markdown(table)
+    if trials and method_kind_tables is not None:
+        markdown += "\n\n" + kind_tables_markdown(records, methods, trials, method_kind_tables)
     log.info("comparison (MLflow parent run %s):\n%s", parent, markdown)
     metrics = {f"{r.method}.{k}": getattr(r, k) for r in table.itertuples(index=False) for k in TABLE_METRICS}
     annotate_run(client, parent, metrics, note=markdown)

@@ -170,6 +170,9 @@ class DatasetDescription:
     # The goal kinds' outcomes table (`evaluation.metrics.outcomes_by_kind`) -> markdown in the
     # form the dataset's benchmark reports it (the visual kitchen: the paper's Tables 4 and 5).
     kind_tables: Callable[[pd.DataFrame], str] | None = None
+    # The same for a comparison of methods: `{method: {kind: [each seed's mean score]}}` and each
+    # kind's rollouts per seed -> markdown, a row per method (the paper's rows beside).
+    method_kind_tables: Callable[[dict[str, dict[str, list[float]]], dict[str, int]], str] | None = None
     # Goals by outcome: `goal_from_outcome(outcome [N, A], start [N, D]) -> [N, D]`, a state whose
     # outcome is `outcome` and whose other dims are `start`'s (the kitchen: the asked tasks'
     # objects at their goals, the arm at its start pose), so that a user can say what should be

@@ -39,7 +39,7 @@ from cbet_pipeline.envs.kitchen.metrics import (
 )
 from cbet_pipeline.envs.kitchen.play_agent import PlayAgentConfig
 from cbet_pipeline.envs.kitchen.plots import plot_play
-from cbet_pipeline.envs.kitchen.protocol import PAPER_GOAL_KINDS, paper_tables
+from cbet_pipeline.envs.kitchen.protocol import PAPER_GOAL_KINDS, paper_method_tables, paper_tables
 from cbet_pipeline.envs.kitchen.render import goal_video
 from cbet_pipeline.envs.task import DatasetDescription, EvaluationProtocol, Simulator
 
@@ -118,6 +118,7 @@ KITCHEN_VISUAL = dataclasses.replace(
     # the paper's single-task (Table 4) and long-horizon (Table 5) conditionals, from recorded sequences
     goal_kinds=PAPER_GOAL_KINDS,
     kind_tables=paper_tables,
+    method_kind_tables=paper_method_tables,
     evaluation=EvaluationProtocol(num_goals=16, rollouts_per_goal=5, max_steps=600),
     import_episode=None,  # only our own camera recordings
     goal_from_outcome=None,  # its goals are camera frames, which no outcome alone draws

@@ -74,6 +74,69 @@ _PAIR_TASKS = {  # outcome columns (TASK_NAMES) of each pair, in its order
 }
 
 
+# Every method of the paper's Tables 4 and 5 (its comparison stage's names), successes of trials
+PAPER_METHODS_SINGLE_TASK = {
+    "cbet": PAPER_SINGLE_TASK,
+    "cbet_unimodal": {"knobs": (1, 20), "oven_door": (8, 10), "microwave_door": (4, 10), "pot": (0, 10)},
+    "bet": {"knobs": (5, 20), "oven_door": (6, 10), "microwave_door": (1, 10), "pot": (0, 10)},
+    "gofar": {"knobs": (0, 10), "oven_door": (0, 5), "microwave_door": (0, 5), "pot": (0, 5)},
+}
+PAPER_METHODS_LONG_HORIZON = {
+    "cbet": PAPER_LONG_HORIZON,
+    "cbet_unimodal": {
+        "oven_then_pot": (1, 1, 10),
+        "microwave_then_oven": (2, 0, 10),
+        "pot_then_microwave": (8, 0, 10),
+    },
+    "bet": {"oven_then_pot": (6, 0, 10), "microwave_then_oven": (1, 6, 10), "pot_then_microwave": (0, 1, 10)},
+}
+
+
+def paper_method_tables(kind_scores: dict[str, dict[str, list[float]]], trials: dict[str, int]) -> str:
+    """Tables 4 and 5 with a row per method, from each seed's mean score per goal kind
+    (`kind_scores[method][kind]`, a seed each) and each kind's rollouts per seed (`trials`): the
+    single tasks as successes of trials (the seeds' mean, each seed's in brackets), the pairs as
+    tasks per run; the paper's row of the method beside where it has one."""
+
+    def successes(method: str, kinds: list[str]) -> np.ndarray:  # [seeds, kinds]
+        return np.array([[s * trials[k] for s in kind_scores[method][k]] for k in kinds]).T
+
+    single = [k.name for k in SINGLE_TASK_KINDS if k.name in trials]
+    pairs = [k.name for k in LONG_HORIZON_KINDS if k.name in trials]
+    lines = [
+        "| single task (Table 4) | " + " | ".join(single) + " | cumulative |",
+        "|---" * (len(single) + 2) + "|",
+    ]
+    for method in kind_scores:
+        done = successes(method, single)
+        cells = [f"{m:.1f}/{trials[k]} ({', '.join(f'{x:.0f}' for x in done[:, i])})"
+                 for i, (k, m) in enumerate(zip(single, done.mean(axis=0)))]  # fmt: skip
+        total = done.sum(axis=1)
+        cells.append(
+            f"{total.mean():.1f}/{sum(trials[k] for k in single)} ({', '.join(f'{x:.0f}' for x in total)})"
+        )
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+        if paper := PAPER_METHODS_SINGLE_TASK.get(method):
+            cumulative = [sum(x) for x in zip(*(paper[k] for k in single))]
+            lines.append(f"| {method}, paper | " + " | ".join(f"{paper[k][0]}/{paper[k][1]}" for k in single)
+                         + f" | {cumulative[0]}/{cumulative[1]} |")  # fmt: skip
+    lines += ["", "| long horizon (Table 5), tasks per run | " + " | ".join(pairs) + " | all pairs |",
+              "|---" * (len(pairs) + 2) + "|"]  # fmt: skip
+    for method in kind_scores:
+        per_seed = np.array([kind_scores[method][k] for k in pairs]).T  # [seeds, pairs]
+        weights = np.array([trials[k] for k in pairs], np.float64)
+        overall = per_seed @ weights / weights.sum()
+        cells = [f"{m:.2f}" for m in per_seed.mean(axis=0)]
+        cells.append(f"{overall.mean():.2f} ({', '.join(f'{x:.2f}' for x in overall)})")
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+        if paper := PAPER_METHODS_LONG_HORIZON.get(method):
+            runs = [(paper[k][0] + paper[k][1]) / paper[k][2] for k in pairs]
+            n = [paper[k][2] for k in pairs]
+            lines.append(f"| {method}, paper | " + " | ".join(f"{r:.2f}" for r in runs)
+                         + f" | {np.dot(runs, n) / sum(n):.2f} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
 def paper_tables(by_kind: pd.DataFrame) -> str:
     """Tables 4 and 5 in the paper's form (successes/trials; (first, second)/trials, tasks per
     run) from `evaluation.metrics.outcomes_by_kind`'s table, the paper's multimodal C-BeT beside."""

@@ -8,7 +8,7 @@ from typing import Any
 
 import pyarrow as pa
 
-from cbet_pipeline.comparison import MethodSpec, run_method, summarize
+from cbet_pipeline.comparison import MethodSpec, kind_trials, run_method, summarize
 from cbet_pipeline.data.tables import PlayTables
 from cbet_pipeline.encoders.features import VisualEncoder, observation_rows
 from cbet_pipeline.envs.task import DatasetDescription
@@ -80,19 +80,22 @@ def summarize_comparison(task: DatasetDescription, params: dict[str, Any], *meth
     return _summarize(task, params, method_results, f"{task.name}: goal-conditioned score per method")
 
 
-def summarize_visual_comparison(task: DatasetDescription, params: dict[str, Any], *method_results: dict):
-    """The same for the comparison on camera features."""
-    return _summarize(
-        task, params, method_results, f"{task.name} from the camera: goal-conditioned score per method"
-    )
+def summarize_visual_comparison(task: DatasetDescription, params: dict[str, Any], goal_sets: dict,
+                                *method_results: dict):  # fmt: skip
+    """The same for the comparison on camera features, with the dataset's per-kind tables
+    (`method_kind_tables`) where its goals have kinds."""
+    return _summarize(task, params, method_results, f"{task.name} from the camera: goal-conditioned score per method",
+                      {k: GoalSet.from_dict(v) for k, v in goal_sets.items()})  # fmt: skip
 
 
-def _summarize(
-    task: DatasetDescription, params: dict[str, Any], method_results: tuple[dict, ...], title: str
-):
+def _summarize(task: DatasetDescription, params: dict[str, Any], method_results: tuple[dict, ...], title: str,
+               goal_sets: dict[str, GoalSet] | None = None):  # fmt: skip
     paper = {r["method"]: params["methods"].get(r["method"], {}).get("paper_score") for r in method_results}
+    trials = (
+        kind_trials(goal_sets, int(params["common"]["evaluate"]["rollouts_per_goal"])) if goal_sets else None
+    )
     table, markdown, figure, metrics, parent = summarize(method_results, list(params["common"]["seeds"]), paper,
-                                                         title, task.max_score)  # fmt: skip
+                                                         title, task.max_score, trials, task.method_kind_tables)  # fmt: skip
     return (
         table,
         markdown,

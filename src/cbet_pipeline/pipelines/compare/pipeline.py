@@ -68,7 +68,8 @@ def create_visual_summary_pipeline() -> Pipeline:
     return Pipeline([
         Node(
             summarize_visual_comparison,
-            inputs=["dataset_description", "params:compare_visual", *[f"compare_visual_{m}_results" for m in VISUAL_METHODS]],
+            inputs=["dataset_description", "params:compare_visual", "compare_visual_goal_sets",
+                    *[f"compare_visual_{m}_results" for m in VISUAL_METHODS]],
             outputs=["compare_visual_table", "compare_visual_table_markdown", "compare_visual_chart",
                      "compare_visual_metrics", "compare_visual_mlflow_metrics"],
             name="compare_visual_summary",
