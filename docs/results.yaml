@@ -28,4 +28,4 @@ rows:
     command: "`make demo DATASET=kitchen_visual` (the chain about 31 min)"
     held-out score: "unseen conditionings: single task 26/50, 1.43 tasks per run on pairs; the play's own: 32/50, 1.10"
     paper: "24/50; 1.1"
-    comparison: "unseen, 1 seed: BeT 22/50 and 0.93, unimodal C-BeT 35/50 and 1.17 (one routine whatever the goal)"
+    comparison: "`dvc repro compare_visual_summary@kitchen_visual`, unseen, 2 seeds: C-BeT 33.0/50 and 1.12, unimodal C-BeT 32.5/50 and 1.00, BeT 27.0/50 and 0.87 (paper 24, 13, 12 of 50; 1.1, 0.37, 0.47)"
