@@ -13,7 +13,7 @@ rows:
     command: "`make demo DATASET=kitchen` (49.8 min from a fresh clone)"
     held-out score: "3.00 of 4 tasks (goal removed 0.07); asked by outcome, 2.94 over the 35 four-task combinations (goal removed 0.24)"
     paper: "2.80"
-    comparison: "C-BeT 2.42 above BeT 1.60, GCBC 0.95, WGCSL 0.65, GoFAR 0.50, RIL 0.51 and Play-LMP 0.36, 3 seeds each (`dvc repro compare_method@kitchen-<method>`; C-IBC, GTI not run yet)"
+    comparison: "C-BeT 2.42 above BeT 1.60, GCBC 0.95, WGCSL 0.65, GoFAR 0.50, RIL 0.51, Play-LMP 0.36 and GTI 0.02, 3 seeds each (`dvc repro compare_method@kitchen-<method>`; C-IBC not run yet)"
   - dataset: fork road (camera)
     command: "`make demo DATASET=fork` (32.0 min from a fresh clone, the chain 29.5)"
     held-out score: "0.967 of 1 (route goals 0.963, goal removed 0.567 with route goals 0.400); training seed 1 0.975; a second goal set 0.942 and 0.967"
