@@ -8,7 +8,6 @@ import hashlib
 import logging
 import shutil
 from collections import Counter
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +21,7 @@ from cbet_pipeline.comparison.plots import plot_comparison
 from cbet_pipeline.comparison.runs import log_seed_run, parent_run, records_from_child_runs, reusable_records
 from cbet_pipeline.comparison.statistics import comparison_id, summary_table, table_markdown
 from cbet_pipeline.encoders.features import VisualEncoder
-from cbet_pipeline.envs.task import DatasetDescription
+from cbet_pipeline.envs.task import DatasetDescription, MethodKindTables
 from cbet_pipeline.evaluation.goals import GoalSet
 from cbet_pipeline.evaluation.run import EvaluateConfig
 from cbet_pipeline.tracking.runs import active_experiment_id, annotate_run
@@ -81,9 +80,6 @@ def run_method(task: DatasetDescription, spec: MethodSpec, steps: pa.Table, epis
             "seeds": [{"seed": s, "run_id": done[s][0], "metrics": done[s][1].metrics} for s in seeds]}  # fmt: skip
 
 
-KindTables = Callable[[dict[str, dict[str, list[float]]], dict[str, int]], str]
-
-
 def kind_trials(goal_sets: dict[str, GoalSet], rollouts_per_goal: int) -> dict[str, dict[str, int]]:
     """Per goal set whose goals have kinds, each kind's rollouts per seed."""
     return {name: {k: n * rollouts_per_goal for k, n in Counter(g.kind).items()}
@@ -91,7 +87,7 @@ def kind_trials(goal_sets: dict[str, GoalSet], rollouts_per_goal: int) -> dict[s
 
 
 def kind_tables_markdown(records: list[SeedRecord], methods: list[str], trials: dict[str, dict[str, int]],
-                         render: KindTables) -> str:  # fmt: skip
+                         render: MethodKindTables) -> str:  # fmt: skip
     """The dataset's per-kind tables (`render`, a row per method) of every goal set in `trials`
     whose kinds' scores (`<set>_<kind>_goal_score`) every record has; a set not evaluated is left out."""
     parts = []
@@ -105,7 +101,7 @@ def kind_tables_markdown(records: list[SeedRecord], methods: list[str], trials: 
 
 def summarize(method_results: tuple[dict, ...], seeds: list[int], paper_scores: dict[str, float | None], title: str,
               max_score: float, trials: dict[str, dict[str, int]] | None = None,
-              method_kind_tables: KindTables | None = None) -> tuple[pd.DataFrame, str, Any, dict[str, float], str]:  # fmt: skip
+              method_kind_tables: MethodKindTables | None = None) -> tuple[pd.DataFrame, str, Any, dict[str, float], str]:  # fmt: skip
     """The table (and its Markdown, chart and flat metrics) rebuilt from the comparison's child
     runs in MLflow, not from the stages' JSON files; the parent run gets the metrics and the
     table as its note. Every method must have every seed. With goal kinds' `trials` and the

@@ -111,6 +111,10 @@ class EvaluationProtocol:
     max_steps: int = 300
 
 
+# `{method: {goal kind: [each seed's mean score]}}`, each kind's rollouts per seed -> markdown
+MethodKindTables = Callable[[dict[str, dict[str, list[float]]], dict[str, int]], str]
+
+
 @dataclass(frozen=True)
 class DatasetDescription:
     """A dataset/task: names, dimensions, and the rules that score what a policy did.
@@ -172,7 +176,7 @@ class DatasetDescription:
     kind_tables: Callable[[pd.DataFrame], str] | None = None
     # The same for a comparison of methods: `{method: {kind: [each seed's mean score]}}` and each
     # kind's rollouts per seed -> markdown, a row per method (the paper's rows beside).
-    method_kind_tables: Callable[[dict[str, dict[str, list[float]]], dict[str, int]], str] | None = None
+    method_kind_tables: MethodKindTables | None = None
     # Goals by outcome: `goal_from_outcome(outcome [N, A], start [N, D]) -> [N, D]`, a state whose
     # outcome is `outcome` and whose other dims are `start`'s (the kitchen: the asked tasks'
     # objects at their goals, the arm at its start pose), so that a user can say what should be
